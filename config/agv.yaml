@@ -1,0 +1,199 @@
+# Every number of the docking stack, with its default: simulated robot, world and sensors
+# (sim), wheel speed loops (wheels), trial sampling (trials) and the two controller presets.
+# Units are in the names. `agv-sim run --config FILE` and the ROS launch files take a file
+# with any subset of these keys; the README explains where each number comes from.
+# Regenerate with: .venv/bin/python scripts/write_config.py
+sim:
+  control_rate_hz: 50.0
+  physics_substeps: 1
+  max_time_s: 90.0
+  rest_time_s: 1.0
+  noise: true
+  robot:
+    wheel_radius_mm: 47.3
+    track_width_mm: 300.0
+    footprint_front_mm: 120.0
+    footprint_rear_mm: 300.0
+    footprint_half_width_mm: 150.0
+    side_sensors:
+      spacing_mm: 195.0
+      lateral_mm: 150.0
+      behind_mm: 87.0
+    forward_sensor_x_mm: 120.0
+    forward_sensor_y_mm: 100.0
+    left_motor:
+      dead_zone_pwm: 480.0
+      gain_rad_s_per_pwm: 0.5
+      time_constant_s: 0.08
+      max_speed_rad_s: 20.0
+    right_motor:
+      dead_zone_pwm: 450.0
+      gain_rad_s_per_pwm: 0.5
+      time_constant_s: 0.08
+      max_speed_rad_s: 20.0
+  world:
+    side_wall_start_x_mm: -1500.0
+    straight_wall_end_x_mm: 9000.0
+    end_wall_x_mm: 4000.0
+    end_wall_length_mm: 3000.0
+  pololu:
+    rate_hz: 15.0
+    noise_sigma_mm: 3.0
+    resolution_mm: 1.0
+    min_range_mm: 10.0
+    max_range_mm: 2000.0
+    dropout_probability: 0.01
+    spike_probability: 0.03
+    spike_min_mm: 5.0
+    spike_max_mm: 10.0
+  tfmini:
+    rate_hz: 100.0
+    noise_sigma_mm: 20.0
+    resolution_mm: 10.0
+    min_range_mm: 100.0
+    max_range_mm: 12000.0
+    dropout_probability: 0.005
+    spike_probability: 0.0
+    spike_min_mm: 5.0
+    spike_max_mm: 10.0
+  laser:
+    beams: 360
+    rate_hz: 10.0
+    min_range_mm: 150.0
+    max_range_mm: 12000.0
+    noise_sigma_mm: 10.0
+    mount_x_mm: 0.0
+  encoders:
+    noise_sigma_rad_s: 0.03
+    resolution_rad_s: 0.04
+wheels:
+  left:
+    pid:
+      kp: 5.0
+      ki: 5.0
+      kd: 0.1
+      output_min: -1000.0
+      output_max: 1000.0
+    dead_zone_offset_pwm: 480.0
+    min_speed_rad_s: 2.5
+    pwm_limit: 1000.0
+  right:
+    pid:
+      kp: 6.0
+      ki: 5.0
+      kd: 0.1
+      output_min: -1000.0
+      output_max: 1000.0
+    dead_zone_offset_pwm: 450.0
+    min_speed_rad_s: 2.5
+    pwm_limit: 1000.0
+trials:
+  distance_mm:
+  - 250.0
+  - 850.0
+  angle_rad:
+  - -0.3
+  - 0.3
+  wide_angle_share: 0.1
+  wide_angle_rad:
+  - -0.45
+  - 0.45
+  base_speed_rad_s:
+  - 2.5
+  - 2.8
+  distance_setpoint_mm:
+  - 300.0
+  - 700.0
+  front_setpoint_mm:
+  - 150.0
+  - 400.0
+  min_clearance_mm: 30.0
+controllers:
+  default:
+    distance_pid:
+      kp: 0.002
+      ki: 2.0e-05
+      kd: 2.0e-05
+      output_min: -0.3
+      output_max: 0.3
+    align_pid:
+      kp: 3.0
+      ki: 0.5
+      kd: 0.008
+      output_min: -20.0
+      output_max: 20.0
+    layout:
+      spacing_mm: 195.0
+      lateral_mm: 150.0
+      behind_mm: 87.0
+    wheel_radius_mm: 47.3
+    track_width_mm: 300.0
+    median_window: 5
+    estimator_time_s: 1.5
+    measurement_lag_s: 0.13
+    setpoint_feedforward: true
+    max_feedforward_rate_rad_s: 0.5
+    conditional_integration: true
+    stop_rule: precise
+    distance_tolerance_mm: 3.0
+    angle_tolerance_rad: 0.006
+    settle_time_s: 0.2
+    legacy_band_fraction: 0.1
+    legacy_side_difference_mm: 10.0
+    capture_time_s: 1.0
+    capture_band_mm: 20.0
+    zero_angle_in_band: false
+    allocation: shift
+    min_wheel_speed_rad_s: 2.5
+    front_tolerance_mm: 3.0
+    front_lag_s: 0.15
+    stop_time_s: 0.08
+    front_agreement_mm: 40.0
+    wall_lost_time_s: 0.5
+    approach_timeout_s: 60.0
+    align_timeout_s: 30.0
+    final_timeout_s: 60.0
+  legacy:
+    distance_pid:
+      kp: 0.001
+      ki: 0.0
+      kd: 0.0
+      output_min: -0.3
+      output_max: 0.3
+    align_pid:
+      kp: 3.0
+      ki: 0.5
+      kd: 0.008
+      output_min: -20.0
+      output_max: 20.0
+    layout:
+      spacing_mm: 195.0
+      lateral_mm: 150.0
+      behind_mm: 87.0
+    wheel_radius_mm: 47.3
+    track_width_mm: 300.0
+    median_window: 5
+    estimator_time_s: 0.0
+    measurement_lag_s: 0.13
+    setpoint_feedforward: false
+    max_feedforward_rate_rad_s: 0.5
+    conditional_integration: false
+    stop_rule: legacy
+    distance_tolerance_mm: 3.0
+    angle_tolerance_rad: 0.006
+    settle_time_s: 0.0
+    legacy_band_fraction: 0.1
+    legacy_side_difference_mm: 10.0
+    capture_time_s: 0.0
+    capture_band_mm: 20.0
+    zero_angle_in_band: true
+    allocation: clamp
+    min_wheel_speed_rad_s: 2.5
+    front_tolerance_mm: 3.0
+    front_lag_s: 0.15
+    stop_time_s: 0.08
+    front_agreement_mm: 40.0
+    wall_lost_time_s: 0.5
+    approach_timeout_s: 60.0
+    align_timeout_s: 30.0
+    final_timeout_s: 60.0

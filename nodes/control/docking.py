@@ -1,0 +1,445 @@
+"""The docking controller: a batched state machine around the PID cascade.
+
+Cascade (per control step, for each robot):
+
+1. side readings (median-filtered) -> ``angle`` and axle ``distance`` (seed geometry);
+2. distance PID: distance error [mm] -> angle setpoint [rad] (positive turns toward the wall);
+3. alignment PID: angle error [rad] -> wheel speed difference ``u`` [rad/s];
+4. wheel speed setpoints ``left = base - u``, ``right = base + u`` [rad/s] (the wall is on the
+   robot's left), allocated so that no wheel drops under the motors' minimum speed.
+
+Phases: ``APPROACH`` (closing in on the distance setpoint), ``ALIGN`` (inside the capture band,
+settling on the setpoint and parallel), ``FINAL`` (L corner only: docked on the side wall,
+driving on to the front setpoint measured by the forward sensors), ``DOCKED``; failure states
+``TIMEOUT`` (per phase), ``WALL_LOST`` (no valid side reading for too long), ``COLLISION``
+(reported by the world), ``CANCELLED``, ``UNALIGNED`` (L: the end wall came before the robot
+was parallel at the distance setpoint, so it had to stop short of docking).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Dict, Tuple
+
+import numpy as np
+
+from nodes.config import require, require_non_negative, require_positive
+from nodes.control.geometry import SideSensorLayout, get_angle, get_distance_from_wall
+from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig
+
+
+class Phase(enum.IntEnum):
+    """Docking phase of one robot; values at or above ``DOCKED`` are final."""
+
+    IDLE = 0
+    APPROACH = 1
+    ALIGN = 2
+    FINAL = 3
+    DOCKED = 4
+    TIMEOUT = 5
+    WALL_LOST = 6
+    COLLISION = 7
+    CANCELLED = 8
+    UNALIGNED = 9
+
+    @property
+    def outcome(self) -> str:
+        return self.name.lower()
+
+
+_IDLE, _APPROACH, _ALIGN, _FINAL, _DOCKED = 0, 1, 2, 3, 4  # hot-path copies of Phase values
+
+
+def _distance_pid() -> PIDConfig:
+    return PIDConfig(0.002, 0.00002, 0.00002, -0.3, 0.3)
+
+
+def _align_pid() -> PIDConfig:
+    return PIDConfig(3.0, 0.5, 0.008, -20.0, 20.0)
+
+
+@dataclass(frozen=True)
+class DockingConfig:
+    """Every number of the docking controller; ``legacy_preset`` gives the original robot's."""
+
+    distance_pid: PIDConfig = field(default_factory=_distance_pid)
+    align_pid: PIDConfig = field(default_factory=_align_pid)
+    layout: SideSensorLayout = field(default_factory=SideSensorLayout)
+    wheel_radius_mm: float = 47.3
+    track_width_mm: float = 300.0
+    median_window: int = 5
+    # State estimate: angle and distance predicted from wheel odometry each step and pulled
+    # toward the (median-filtered, lagged) side-sensor measurement with time constant
+    # estimator_time_s; the measurement is compared with the estimate measurement_lag_s ago.
+    # 0 disables the estimator (the controller then uses the measurement directly, as legacy).
+    estimator_time_s: float = 1.5
+    measurement_lag_s: float = 0.13
+    # Feed-forward of the angle setpoint's rate of change into the wheel speed difference
+    # (the turn rate the setpoint asks for, converted with wheel radius and track width).
+    setpoint_feedforward: bool = True
+    max_feedforward_rate_rad_s: float = 0.5
+    # Integrate the distance PID only inside the capture band (ALIGN and FINAL phases), so the
+    # long approach at the angle limit cannot wind it up; False integrates always (legacy).
+    conditional_integration: bool = True
+    # Stop rule: "precise" (tolerances below, held for settle_time_s) or "legacy"
+    # (|error| < legacy_band_fraction * setpoint and |rear - front| < legacy_side_difference_mm).
+    stop_rule: str = "precise"
+    distance_tolerance_mm: float = 3.0
+    angle_tolerance_rad: float = 0.006
+    settle_time_s: float = 0.2
+    legacy_band_fraction: float = 0.1
+    legacy_side_difference_mm: float = 10.0
+    # Angle setpoint shaping while approaching: the distance PID output is replaced by the
+    # heading that would land the robot on the setpoint line if it turned parallel now
+    # (capture_time_s = time constant of that turn), whichever is steeper, within its limits.
+    capture_time_s: float = 1.0
+    capture_band_mm: float = 20.0
+    zero_angle_in_band: bool = False
+    # Wheel allocation: "shift" keeps the commanded speed difference when the slower wheel
+    # would fall below min_wheel_speed_rad_s; "clamp" (legacy) lets the wheel controller raise it.
+    allocation: str = "shift"
+    min_wheel_speed_rad_s: float = 2.5
+    # L corner: stop when the lag-compensated front distance is within the coasting distance
+    # (measured axle speed * stop_time_s) of the front setpoint.
+    front_tolerance_mm: float = 3.0
+    front_lag_s: float = 0.15
+    stop_time_s: float = 0.08
+    front_agreement_mm: float = 40.0
+    # Failures.
+    wall_lost_time_s: float = 0.5
+    approach_timeout_s: float = 60.0
+    align_timeout_s: float = 30.0
+    final_timeout_s: float = 60.0
+
+    def __post_init__(self) -> None:
+        require(
+            self.stop_rule in ("precise", "legacy"),
+            "stop_rule",
+            f"must be 'precise' or 'legacy', got {self.stop_rule!r}",
+        )
+        require(
+            self.allocation in ("shift", "clamp"),
+            "allocation",
+            f"must be 'shift' or 'clamp', got {self.allocation!r}",
+        )
+        require(self.median_window >= 1, "median_window", "must be >= 1")
+        for name in (
+            "wheel_radius_mm",
+            "distance_tolerance_mm",
+            "angle_tolerance_rad",
+            "front_tolerance_mm",
+            "wall_lost_time_s",
+            "approach_timeout_s",
+            "align_timeout_s",
+            "final_timeout_s",
+            "legacy_band_fraction",
+            "legacy_side_difference_mm",
+            "capture_band_mm",
+            "front_agreement_mm",
+        ):
+            require_positive(getattr(self, name), name)
+        require_positive(self.track_width_mm, "track_width_mm")
+        require_positive(self.max_feedforward_rate_rad_s, "max_feedforward_rate_rad_s")
+        for name in (
+            "settle_time_s",
+            "capture_time_s",
+            "estimator_time_s",
+            "measurement_lag_s",
+            "front_lag_s",
+            "stop_time_s",
+            "min_wheel_speed_rad_s",
+        ):
+            require_non_negative(getattr(self, name), name)
+
+
+def legacy_preset() -> DockingConfig:
+    """The original controller: distance PID as its code ran it (0.001/0/0), stop at +-10 %."""
+    return DockingConfig(
+        distance_pid=PIDConfig(0.001, 0.0, 0.0, -0.3, 0.3),
+        stop_rule="legacy",
+        zero_angle_in_band=True,
+        allocation="clamp",
+        settle_time_s=0.0,
+        capture_time_s=0.0,
+        estimator_time_s=0.0,
+        setpoint_feedforward=False,
+        conditional_integration=False,
+    )
+
+
+PRESETS = {"default": DockingConfig, "legacy": legacy_preset}
+
+
+@dataclass
+class DockingTargets:
+    """Per-robot goals of one docking (arrays of shape (N,))."""
+
+    distance_setpoint_mm: FloatArray
+    base_speed_rad_s: FloatArray
+    is_l: BoolArray
+    front_setpoint_mm: FloatArray  # ignored where not is_l
+
+
+@dataclass
+class Telemetry:
+    """What one control step computed, for plots and bags (arrays of shape (N,))."""
+
+    front_mm: FloatArray
+    rear_mm: FloatArray
+    angle_rad: FloatArray
+    distance_mm: FloatArray
+    angle_setpoint_rad: FloatArray
+    distance_error_mm: FloatArray
+    front_distance_mm: FloatArray
+    align_output_rad_s: FloatArray
+
+    def as_dict(self) -> Dict[str, FloatArray]:
+        return dict(self.__dict__)
+
+
+class DockingController:
+    """N docking controllers in lockstep."""
+
+    def __init__(self, config: DockingConfig, n: int) -> None:
+        self.config = config
+        self.n = n
+        self.distance_pid = PID(config.distance_pid, n)
+        self.align_pid = PID(config.align_pid, n)
+        self.phase = np.full(n, Phase.IDLE, dtype=np.int64)
+        self.phase_time_s = np.zeros(n)
+        self.settled_s = np.zeros(n)
+        self.invalid_s = np.zeros(n)
+        self.estimate = np.full((n, 2), np.nan)  # [angle_rad, distance_mm]
+        lag_steps = 16
+        self.history = np.full((lag_steps, n, 2), np.nan)
+        self.history_pos = 0
+        self.last_angle_sp = np.full(n, np.nan)
+        self.targets = DockingTargets(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n))
+
+    def start(self, targets: DockingTargets, mask: BoolArray) -> None:
+        """Begin docking for the robots in ``mask`` with ``targets``."""
+        for name in ("distance_setpoint_mm", "base_speed_rad_s", "is_l", "front_setpoint_mm"):
+            getattr(self.targets, name)[mask] = getattr(targets, name)[mask]
+        self.distance_pid.reset(mask)
+        self.align_pid.reset(mask)
+        self._enter(_APPROACH, mask)
+        self.invalid_s[mask] = 0.0
+        self.estimate[mask] = np.nan
+        self.history[:, mask] = np.nan
+        self.last_angle_sp[mask] = np.nan
+
+    def stop(self, phase: Phase, mask: BoolArray) -> None:
+        """End docking of the still-active robots in ``mask`` with ``phase`` (e.g. CANCELLED)."""
+        self._enter(phase, mask & self.active)
+
+    @property
+    def active(self) -> BoolArray:
+        result: BoolArray = (self.phase > _IDLE) & (self.phase < _DOCKED)
+        return result
+
+    def _enter(self, phase: int, mask: BoolArray) -> None:
+        if not mask.any():
+            return
+        self.phase = np.where(mask, phase, self.phase)
+        self.phase_time_s = np.where(mask, 0.0, self.phase_time_s)
+        self.settled_s = np.where(mask, 0.0, self.settled_s)
+
+    def step(
+        self, side_mm: FloatArray, forward_mm: FloatArray, wheel_rad_s: FloatArray, dt_s: float
+    ) -> Tuple[FloatArray, Telemetry]:
+        """One control step: (N, 2) side [front, rear] and forward [left, right] readings in mm
+        (NaN = no valid reading), (N, 2) measured wheel speeds [left, right] rad/s.
+
+        Returns the (N, 2) wheel speed setpoints [left, right] rad/s and the telemetry.
+        """
+        cfg = self.config
+        tgt = self.targets
+        active = self.active
+        front, rear = side_mm[:, 0], side_mm[:, 1]
+        valid = np.isfinite(front) & np.isfinite(rear)
+        measured_angle = get_angle(rear - front, cfg.layout.spacing_mm)
+        measured_distance = get_distance_from_wall(front, rear, cfg.layout)
+        angle, distance = self._estimate(
+            measured_angle, measured_distance, valid, wheel_rad_s, dt_s
+        )
+        error = distance - tgt.distance_setpoint_mm
+        run = active & valid
+
+        integrate = None
+        if cfg.conditional_integration:
+            integrate = (self.phase == _ALIGN) | (self.phase == _FINAL)
+        angle_sp = self.distance_pid(
+            -tgt.distance_setpoint_mm,
+            -np.where(valid, distance, 0.0),
+            dt_s,
+            active=run,
+            integrate=integrate,
+        )
+        angle_sp = self._shape_angle_setpoint(angle_sp, error, wheel_rad_s, run)
+        u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
+        u = u + self._feedforward(angle_sp, run, dt_s)
+        speeds = self._allocate(tgt.base_speed_rad_s, u)
+
+        front_distance = self._front_distance(forward_mm, angle, wheel_rad_s)
+        self._advance(active, valid, error, angle, front_distance, wheel_rad_s, dt_s)
+        moving = self.active & valid
+        speeds = np.where(moving[:, None], speeds, 0.0)
+        telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
+        return speeds, telemetry
+
+    def _estimate(
+        self,
+        angle: FloatArray,
+        distance: FloatArray,
+        valid: BoolArray,
+        wheel_rad_s: FloatArray,
+        dt_s: float,
+    ) -> Tuple[FloatArray, FloatArray]:
+        """Odometry-aided estimate of (angle, distance); the measurement itself when off."""
+        cfg = self.config
+        if cfg.estimator_time_s <= 0:
+            return angle, distance
+        est = self.estimate
+        fresh = ~np.isfinite(est[:, 0]) & valid
+        est[fresh, 0], est[fresh, 1] = angle[fresh], distance[fresh]
+        lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
+        past = self.history[(self.history_pos - lag) % len(self.history)]
+        past = np.where(np.isfinite(past), past, est)
+        gain = min(dt_s / cfg.estimator_time_s, 1.0)
+        ok = valid & np.isfinite(est[:, 0])
+        innovation = np.stack([angle, distance], axis=1) - past
+        delta = np.where(ok[:, None], gain * innovation, 0.0)
+        est += delta
+        self.history += delta[None]
+        result = est[:, 0].copy(), est[:, 1].copy()
+        r = cfg.wheel_radius_mm
+        yaw_rate = r * (wheel_rad_s[:, 1] - wheel_rad_s[:, 0]) / cfg.track_width_mm
+        speed = r * 0.5 * (wheel_rad_s[:, 0] + wheel_rad_s[:, 1])
+        est[:, 0] = est[:, 0] + yaw_rate * dt_s
+        est[:, 1] = est[:, 1] - speed * np.sin(est[:, 0]) * dt_s
+        self.history_pos = (self.history_pos + 1) % len(self.history)
+        self.history[self.history_pos] = est
+        return result
+
+    def _feedforward(self, angle_sp: FloatArray, run: BoolArray, dt_s: float) -> FloatArray:
+        cfg = self.config
+        if not cfg.setpoint_feedforward:
+            return np.zeros_like(angle_sp)
+        rate = np.where(
+            np.isfinite(self.last_angle_sp), (angle_sp - self.last_angle_sp) / dt_s, 0.0
+        )
+        limit = cfg.max_feedforward_rate_rad_s
+        rate = np.clip(rate, -limit, limit)
+        self.last_angle_sp = np.where(run, angle_sp, np.nan)
+        wheel_diff = rate * cfg.track_width_mm / cfg.wheel_radius_mm
+        result: FloatArray = np.where(run, 0.5 * wheel_diff, 0.0)
+        return result
+
+    def _shape_angle_setpoint(
+        self, angle_sp: FloatArray, error: FloatArray, wheel_rad_s: FloatArray, run: BoolArray
+    ) -> FloatArray:
+        cfg = self.config
+        if cfg.zero_angle_in_band:
+            in_band = self._in_band(error, np.zeros_like(error))
+            angle_sp = np.where(in_band, 0.0, angle_sp)
+        if cfg.capture_time_s > 0:
+            speed = np.maximum(self._axle_speed(wheel_rad_s), 1.0)
+            capture = np.arctan(error / (speed * cfg.capture_time_s))
+            limit = cfg.distance_pid.output_max
+            capture = np.clip(capture, -limit, limit)
+            steeper = np.abs(capture) > np.abs(angle_sp)
+            angle_sp = np.where(steeper & run, capture, angle_sp)
+        return angle_sp
+
+    def _axle_speed(self, wheel_rad_s: FloatArray) -> FloatArray:
+        result: FloatArray = self.config.wheel_radius_mm * wheel_rad_s.mean(axis=1)
+        return result
+
+    def _allocate(self, base: FloatArray, u: FloatArray) -> FloatArray:
+        left, right = base - u, base + u
+        if self.config.allocation == "shift":
+            lift = np.maximum(self.config.min_wheel_speed_rad_s - np.minimum(left, right), 0.0)
+            left, right = left + lift, right + lift
+        return np.stack([left, right], axis=1)
+
+    def _front_distance(
+        self, forward_mm: FloatArray, angle: FloatArray, wheel_rad_s: FloatArray
+    ) -> FloatArray:
+        """Distance of the forward sensors from the end wall, compensated for filter lag."""
+        cfg = self.config
+        left, right = forward_mm[:, 0], forward_mm[:, 1]
+        both = np.isfinite(left) & np.isfinite(right)
+        agree = both & (np.abs(left - right) <= cfg.front_agreement_mm)
+        raw = np.where(agree, 0.5 * (left + right), np.fmax(left, right))
+        lag = self._axle_speed(wheel_rad_s) * cfg.front_lag_s
+        result: FloatArray = raw * np.cos(np.where(np.isfinite(angle), angle, 0.0)) - lag
+        return result
+
+    def _coast_turn(self, wheel_rad_s: FloatArray) -> FloatArray:
+        """Yaw change while the wheels coast to rest after a stop (stop_time_s lag each)."""
+        cfg = self.config
+        diff = wheel_rad_s[:, 1] - wheel_rad_s[:, 0]
+        result: FloatArray = cfg.wheel_radius_mm * diff * cfg.stop_time_s / cfg.track_width_mm
+        return result
+
+    def _in_band(self, error: FloatArray, angle: FloatArray) -> BoolArray:
+        cfg, tgt = self.config, self.targets
+        if cfg.stop_rule == "legacy":
+            side_diff = cfg.layout.spacing_mm * np.tan(angle)
+            result: BoolArray = (
+                np.abs(error) < cfg.legacy_band_fraction * tgt.distance_setpoint_mm
+            ) & (np.abs(side_diff) < cfg.legacy_side_difference_mm)
+            return result
+        within: BoolArray = (np.abs(error) <= cfg.distance_tolerance_mm) & (
+            np.abs(angle) <= cfg.angle_tolerance_rad
+        )
+        return within
+
+    def _advance(
+        self,
+        active: BoolArray,
+        valid: BoolArray,
+        error: FloatArray,
+        angle: FloatArray,
+        front: FloatArray,
+        wheel_rad_s: FloatArray,
+        dt_s: float,
+    ) -> None:
+        cfg, tgt = self.config, self.targets
+        self.phase_time_s = np.where(active, self.phase_time_s + dt_s, self.phase_time_s)
+        self.invalid_s = np.where(active & ~valid, self.invalid_s + dt_s, 0.0)
+        self._enter(Phase.WALL_LOST, active & (self.invalid_s >= cfg.wall_lost_time_s))
+        ok = self.active & valid
+        in_tol = ok & self._in_band(error, angle + self._coast_turn(wheel_rad_s))
+        self.settled_s = np.where(in_tol, self.settled_s + dt_s, 0.0)
+        settled = in_tol & (self.settled_s >= cfg.settle_time_s - 1e-9)
+
+        phase = self.phase
+        approach = ok & (phase == _APPROACH)
+        self._enter(_ALIGN, approach & (np.abs(error) <= cfg.capture_band_mm))
+        phase = self.phase
+        done_side = settled & ((phase == _ALIGN) | (phase == _APPROACH))
+        self._enter(_DOCKED, done_side & ~tgt.is_l)
+        self._enter(_FINAL, done_side & tgt.is_l)
+
+        coast = self._axle_speed(wheel_rad_s) * cfg.stop_time_s
+        at_front = (
+            ok
+            & tgt.is_l
+            & np.isfinite(front)
+            & (front - tgt.front_setpoint_mm <= coast + 0.5 * cfg.front_tolerance_mm)
+        )
+        phase = self.phase
+        self._enter(_DOCKED, at_front & (phase == _FINAL))
+        self._enter(Phase.UNALIGNED, at_front & ((phase == _APPROACH) | (phase == _ALIGN)))
+        self._check_timeouts()
+
+    def _check_timeouts(self) -> None:
+        cfg = self.config
+        limits = np.select(
+            [self.phase == _APPROACH, self.phase == _ALIGN, self.phase == _FINAL],
+            [cfg.approach_timeout_s, cfg.align_timeout_s, cfg.final_timeout_s],
+            np.inf,
+        )
+        self._enter(Phase.TIMEOUT, self.active & (self.phase_time_s > limits))

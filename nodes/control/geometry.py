@@ -1,0 +1,55 @@
+"""The seed's wall geometry: robot angle and axle-centre distance from two side readings.
+
+``get_angle(e) = asin(e / sqrt(D^2 + e^2))`` with ``e = rear - front`` and
+``get_distance_from_wall(front, rear) = front cos a + X0 cos a - Y0 sin a``.
+
+Both are exact for an infinite straight wall and noise-free readings with this layout
+(``SideSensorLayout``): yaw ``a`` positive when the heading turns toward the wall; the front
+side sensor ``X0`` toward the wall from the axle centre and ``Y0`` behind it; the rear side
+sensor ``D`` behind the front one; both beams perpendicular to the heading. The distance is
+that of the axle centre, the point the robot turns about.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nodes.config import require_positive
+from nodes.control.pid import ArrayLike, FloatArray
+
+
+@dataclass(frozen=True)
+class SideSensorLayout:
+    """Where the two side sensors sit, relative to the axle centre [mm]."""
+
+    spacing_mm: float = 195.0  # D: front side sensor to rear side sensor, along the heading
+    lateral_mm: float = 150.0  # X0: axle centre to the sensors, toward the wall
+    behind_mm: float = 87.0  # Y0: axle centre to the front side sensor, backwards
+
+    def __post_init__(self) -> None:
+        require_positive(self.spacing_mm, "spacing_mm")
+        require_positive(self.lateral_mm, "lateral_mm")
+
+
+DEFAULT_LAYOUT = SideSensorLayout()
+
+
+def get_angle(error_mm: ArrayLike, spacing_mm: float = DEFAULT_LAYOUT.spacing_mm) -> FloatArray:
+    """Robot angle to the wall [rad] from ``error = rear - front`` [mm]."""
+    error = np.asarray(error_mm, dtype=float)
+    result: FloatArray = np.arcsin(error / np.sqrt(spacing_mm**2 + error**2))
+    return result
+
+
+def get_distance_from_wall(
+    front_mm: ArrayLike, rear_mm: ArrayLike, layout: SideSensorLayout = DEFAULT_LAYOUT
+) -> FloatArray:
+    """Axle-centre distance from the wall [mm] from the front and rear side readings [mm]."""
+    front = np.asarray(front_mm, dtype=float)
+    angle = get_angle(np.asarray(rear_mm, dtype=float) - front, layout.spacing_mm)
+    result: FloatArray = (
+        front * np.cos(angle) + layout.lateral_mm * np.cos(angle) - layout.behind_mm * np.sin(angle)
+    )
+    return result

@@ -1,0 +1,85 @@
+"""Batched PID controller with the legacy (simple-pid 2.x) semantics.
+
+Per step, for each robot: ``error = setpoint - measurement``; P on the error; the integral
+``+= ki * error * dt`` is clamped to the output limits (anti-windup); the derivative is on the
+measurement (``-kd * d(measurement) / dt``, zero on the first call after a reset); the sum is
+clamped to the output limits. ``dt_s`` is explicit; nothing reads a clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from nodes.config import require
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+ArrayLike = Union[float, FloatArray]
+
+
+@dataclass(frozen=True)
+class PIDConfig:
+    """Gains and output limits of one PID loop."""
+
+    kp: float = 1.0
+    ki: float = 0.0
+    kd: float = 0.0
+    output_min: float = -1.0
+    output_max: float = 1.0
+
+    def __post_init__(self) -> None:
+        require(self.output_min < self.output_max, "output_min", "must be below output_max")
+
+
+class PID:
+    """N independent PID loops sharing one configuration."""
+
+    def __init__(self, config: PIDConfig, n: int) -> None:
+        self.config = config
+        self.integral = np.zeros(n)
+        self.last_measurement = np.zeros(n)
+        self.has_last = np.zeros(n, dtype=bool)
+
+    def reset(self, mask: Optional[BoolArray] = None) -> None:
+        """Forget the integral and the last measurement (of the robots in ``mask``)."""
+        where = np.ones_like(self.has_last) if mask is None else mask
+        self.integral[where] = 0.0
+        self.has_last[where] = False
+
+    def __call__(
+        self,
+        setpoint: ArrayLike,
+        measurement: FloatArray,
+        dt_s: float,
+        active: Optional[BoolArray] = None,
+        integrate: Optional[BoolArray] = None,
+    ) -> FloatArray:
+        """One step; robots outside ``active`` keep their state and output 0.
+
+        Where ``integrate`` is false the integral is held (conditional integration); by
+        default it always integrates, as simple-pid does.
+        """
+        if not dt_s > 0:
+            raise ValueError(f"dt_s must be positive, got {dt_s!r}")
+        cfg = self.config
+        lo, hi = cfg.output_min, cfg.output_max
+        error = setpoint - measurement
+        d_meas = np.where(self.has_last, measurement - self.last_measurement, 0.0)
+        gained = cfg.ki * error * dt_s
+        if integrate is not None:
+            gained = np.where(integrate, gained, 0.0)
+        integral = np.clip(self.integral + gained, lo, hi)
+        output = np.clip(cfg.kp * error + integral - cfg.kd * d_meas / dt_s, lo, hi)
+        if active is None:
+            self.integral = integral
+            self.last_measurement = np.array(measurement, dtype=float)
+            self.has_last[:] = True
+            return output
+        self.integral = np.where(active, integral, self.integral)
+        self.last_measurement = np.where(active, measurement, self.last_measurement)
+        self.has_last |= active
+        return np.where(active, output, 0.0)

@@ -1,0 +1,103 @@
+"""Per-wheel speed control: wheel speed setpoint [rad/s] + measured speed -> PWM command.
+
+Legacy semantics, kept on purpose: a non-zero setpoint below the motor's minimum speed is
+raised to it (motor dead band); a PID output whose sign opposes the commanded direction is cut
+to 0; the dead-zone offset is added in the direction of motion; a zero setpoint commands PWM 0
+and resets that wheel's PID.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nodes.config import require, require_non_negative, require_positive
+from nodes.control.pid import PID, FloatArray, PIDConfig
+
+
+@dataclass(frozen=True)
+class WheelConfig:
+    """One wheel's speed loop."""
+
+    pid: PIDConfig = field(default_factory=PIDConfig)
+    dead_zone_offset_pwm: float = 450.0
+    min_speed_rad_s: float = 2.5
+    pwm_limit: float = 1000.0
+
+    def __post_init__(self) -> None:
+        require_non_negative(self.dead_zone_offset_pwm, "dead_zone_offset_pwm")
+        require_non_negative(self.min_speed_rad_s, "min_speed_rad_s")
+        require_positive(self.pwm_limit, "pwm_limit")
+        require(
+            self.dead_zone_offset_pwm < self.pwm_limit,
+            "dead_zone_offset_pwm",
+            "must be below pwm_limit",
+        )
+
+
+def _right_default() -> WheelConfig:
+    return WheelConfig(PIDConfig(6.0, 5.0, 0.1, -1000.0, 1000.0), 450.0)
+
+
+def _left_default() -> WheelConfig:
+    return WheelConfig(PIDConfig(5.0, 5.0, 0.1, -1000.0, 1000.0), 480.0)
+
+
+@dataclass(frozen=True)
+class WheelControlConfig:
+    """Both wheels' speed loops (legacy gains and offsets by default)."""
+
+    left: WheelConfig = field(default_factory=_left_default)
+    right: WheelConfig = field(default_factory=_right_default)
+
+
+def apply_min_speed(setpoint_rad_s: FloatArray, min_speed_rad_s: float) -> FloatArray:
+    """Raise non-zero setpoints below ``min_speed_rad_s`` in magnitude to it (keeps the sign)."""
+    small = (setpoint_rad_s != 0.0) & (np.abs(setpoint_rad_s) < min_speed_rad_s)
+    result: FloatArray = np.where(small, np.sign(setpoint_rad_s) * min_speed_rad_s, setpoint_rad_s)
+    return result
+
+
+class WheelController:
+    """Speed loop of one wheel for N robots."""
+
+    def __init__(self, config: WheelConfig, n: int) -> None:
+        self.config = config
+        self.pid = PID(config.pid, n)
+
+    def reset(self, mask: np.ndarray) -> None:
+        self.pid.reset(mask)
+
+    def compute_pwm(
+        self, setpoint_rad_s: FloatArray, measured_rad_s: FloatArray, dt_s: float
+    ) -> FloatArray:
+        """PWM command for this step (N,)."""
+        cfg = self.config
+        moving = setpoint_rad_s != 0.0
+        self.pid.reset(~moving)
+        target = apply_min_speed(setpoint_rad_s, cfg.min_speed_rad_s)
+        out = self.pid(target, measured_rad_s, dt_s, active=moving)
+        direction = np.sign(target)
+        out = np.where(out * direction > 0.0, out, 0.0)
+        out = np.where(out != 0.0, out + direction * cfg.dead_zone_offset_pwm, 0.0)
+        result: FloatArray = np.clip(out, -cfg.pwm_limit, cfg.pwm_limit)
+        return result
+
+
+class WheelPair:
+    """Left and right wheel loops; ``compute_pwm`` returns (left, right)."""
+
+    def __init__(self, config: WheelControlConfig, n: int) -> None:
+        self.left = WheelController(config.left, n)
+        self.right = WheelController(config.right, n)
+
+    def reset(self, mask: np.ndarray) -> None:
+        self.left.reset(mask)
+        self.right.reset(mask)
+
+    def compute_pwm(self, setpoints: FloatArray, measured: FloatArray, dt_s: float) -> FloatArray:
+        """``setpoints`` and ``measured`` are (N, 2) [left, right] rad/s; returns (N, 2) PWM."""
+        left = self.left.compute_pwm(setpoints[:, 0], measured[:, 0], dt_s)
+        right = self.right.compute_pwm(setpoints[:, 1], measured[:, 1], dt_s)
+        return np.stack([left, right], axis=1)

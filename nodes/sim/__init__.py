@@ -1,0 +1,1 @@
+"""Pure, batched kinematic simulator: walls, differential drive, motors, sensors, engine."""

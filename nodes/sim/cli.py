@@ -1,0 +1,141 @@
+"""``agv-sim``: headless, batched docking sweeps.
+
+    agv-sim run --wall both --trials 1000 --seed 1 [--controller legacy] [--json]
+
+Prints a short table (and a progress bar on a terminal), or one JSON object with ``--json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import List, NoReturn, Optional, TextIO
+
+from nodes.errors import DockingError
+from nodes.settings import load_config
+from nodes.sim.summary import format_table, summarise
+from nodes.sim.sweep import run_sweep, sample_sweep, walls_for
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad argument on one line."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _positive(text: str) -> int:
+    value = _count(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be >= 1, got 0")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="agv-sim", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = sub.add_parser("run", help="run a headless docking sweep and print its summary")
+    run.add_argument(
+        "--wall",
+        choices=("straight", "L", "both"),
+        default="both",
+        help="wall type; 'both' runs --trials of each (default: both)",
+    )
+    run.add_argument(
+        "--trials", type=_count, default=200, help="trials per wall type (default: 200)"
+    )
+    run.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
+    run.add_argument("--config", type=Path, help="YAML overrides of config/agv.yaml")
+    run.add_argument(
+        "--controller",
+        choices=("default", "legacy"),
+        default="default",
+        help="docking controller preset (default: default)",
+    )
+    run.add_argument(
+        "--sensor",
+        choices=("pololu", "tfmini"),
+        default="pololu",
+        help="range sensors the controller uses (default: pololu ToF)",
+    )
+    run.add_argument(
+        "--batch", type=_positive, default=1000, help="trials simulated in lockstep (default: 1000)"
+    )
+    run.add_argument(
+        "--no-noise", action="store_true", help="switch off every sensor and encoder error"
+    )
+    run.add_argument("--json", action="store_true", help="print one JSON object")
+    return parser
+
+
+class ProgressBar:
+    """A one-line progress bar on a terminal (silent elsewhere)."""
+
+    def __init__(self, stream: Optional[TextIO] = None, width: int = 30) -> None:
+        self.stream: TextIO = stream if stream is not None else sys.stderr
+        self.width = width
+        self.enabled = self.stream.isatty()
+        self._last = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or total <= 0:
+            return
+        filled = int(self.width * done / total)
+        if filled == self._last and done < total:
+            return
+        self._last = filled
+        bar = "#" * filled + "-" * (self.width - filled)
+        end = "\n" if done >= total else ""
+        self.stream.write(f"\r[{bar}] {done}/{total} trials{end}")
+        self.stream.flush()
+
+
+def run_command(args: argparse.Namespace) -> int:
+    config = load_config(args.config)
+    sets = sample_sweep(config, walls_for(args.wall), args.trials, args.seed)
+    progress = None if args.json else ProgressBar()
+    results, seconds = run_sweep(
+        config,
+        sets,
+        args.controller,
+        args.sensor,
+        args.batch,
+        noise=not args.no_noise,
+        progress=progress,
+    )
+    summary = summarise(results, seconds)
+    summary.update(controller=args.controller, sensor=args.sensor, seed=args.seed)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(format_table(summary))
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return run_command(args)
+    except (DockingError, ValueError) as err:
+        print(f"agv-sim: error: {err}", file=sys.stderr)
+        return 2
+
+
+def entry() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

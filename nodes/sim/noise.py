@@ -1,0 +1,56 @@
+"""Counter-based random numbers: every draw is a pure function of (seed, stream, counter, channel).
+
+A trial's noise therefore does not depend on which other trials share its batch, nor on the
+order in which draws are made: a batch of N gives exactly the results of N single runs, and the
+ROS simulator (N = 1) draws the same numbers as the headless engine for the same seed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+U64 = npt.NDArray[np.uint64]
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+
+
+def _mix(z: U64) -> U64:
+    """SplitMix64 finaliser (wrapping uint64 arithmetic)."""
+    z = z + _GOLDEN
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    result: U64 = z ^ (z >> np.uint64(31))
+    return result
+
+
+class CounterNoise:
+    """Noise for N trials, one seed per trial."""
+
+    def __init__(self, seeds: npt.ArrayLike) -> None:
+        self.seeds = _mix(np.asarray(seeds, dtype=np.uint64).reshape(-1))
+
+    def _bits(self, stream: int, counter: npt.ArrayLike, channels: int) -> U64:
+        with np.errstate(over="ignore"):
+            base = _mix(self.seeds ^ np.uint64(stream))
+            count = np.broadcast_to(np.asarray(counter, dtype=np.uint64), base.shape)
+            base = _mix(base + count * _GOLDEN)
+            chan = np.arange(channels, dtype=np.uint64)
+            return _mix(base[:, None] ^ (chan[None, :] * _M1))
+
+    def uniform(
+        self, stream: int, counter: npt.ArrayLike, channels: int
+    ) -> npt.NDArray[np.float64]:
+        """(N, channels) uniforms in [0, 1)."""
+        bits = self._bits(stream, counter, channels)
+        result: npt.NDArray[np.float64] = (bits >> np.uint64(11)).astype(np.float64) * 2.0**-53
+        return result
+
+    def normal(self, stream: int, counter: npt.ArrayLike, channels: int) -> npt.NDArray[np.float64]:
+        """(N, channels) standard normals (Box-Muller on two independent uniforms)."""
+        u1 = self.uniform(2 * stream, counter, channels)
+        u2 = self.uniform(2 * stream + 1, counter, channels)
+        result: npt.NDArray[np.float64] = np.sqrt(-2.0 * np.log1p(-u1)) * np.cos(2 * np.pi * u2)
+        return result

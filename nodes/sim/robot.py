@@ -1,0 +1,165 @@
+"""The robot body: geometry, sensor mounts, motors and exact differential-drive kinematics.
+
+Robot frame [mm]: origin at the axle centre, ``x`` forward, ``y`` to the left (the wall side).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nodes.config import require, require_non_negative, require_positive
+from nodes.control.geometry import SideSensorLayout
+from nodes.control.pid import FloatArray
+
+
+@dataclass(frozen=True)
+class MotorConfig:
+    """PWM -> wheel speed: no motion inside the dead zone, linear above it, first-order lag.
+
+    Steady speed = ``gain * (|pwm| - dead_zone)`` in the direction of the PWM sign.
+    """
+
+    dead_zone_pwm: float = 450.0
+    gain_rad_s_per_pwm: float = 0.5
+    time_constant_s: float = 0.08
+    max_speed_rad_s: float = 20.0
+
+    def __post_init__(self) -> None:
+        require_non_negative(self.dead_zone_pwm, "dead_zone_pwm")
+        require_positive(self.gain_rad_s_per_pwm, "gain_rad_s_per_pwm")
+        require_positive(self.time_constant_s, "time_constant_s")
+        require_positive(self.max_speed_rad_s, "max_speed_rad_s")
+
+
+def _left_motor() -> MotorConfig:
+    return MotorConfig(dead_zone_pwm=480.0)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Every number of the robot body (legacy robot where known; see the README)."""
+
+    wheel_radius_mm: float = 47.3
+    track_width_mm: float = 300.0
+    footprint_front_mm: float = 120.0
+    footprint_rear_mm: float = 300.0
+    footprint_half_width_mm: float = 150.0
+    side_sensors: SideSensorLayout = field(default_factory=SideSensorLayout)
+    forward_sensor_x_mm: float = 120.0
+    forward_sensor_y_mm: float = 100.0
+    left_motor: MotorConfig = field(default_factory=_left_motor)
+    right_motor: MotorConfig = field(default_factory=MotorConfig)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "wheel_radius_mm",
+            "track_width_mm",
+            "footprint_front_mm",
+            "footprint_rear_mm",
+            "footprint_half_width_mm",
+            "forward_sensor_y_mm",
+        ):
+            require_positive(getattr(self, name), name)
+        rear_sensor = self.side_sensors.behind_mm + self.side_sensors.spacing_mm
+        require(
+            self.footprint_rear_mm >= rear_sensor,
+            "footprint_rear_mm",
+            f"must reach the rear side sensor ({rear_sensor} mm behind the axle)",
+        )
+        require(
+            self.forward_sensor_x_mm <= self.footprint_front_mm,
+            "forward_sensor_x_mm",
+            "must lie on or inside the footprint",
+        )
+
+    def range_mounts(self) -> FloatArray:
+        """(4, 3) mounts [x_mm, y_mm, yaw_rad] of range sensors 0..3 (legacy indices):
+        0 left front and 1 right front look forward, 2 front side and 3 rear side look left."""
+        s = self.side_sensors
+        fx, fy = self.forward_sensor_x_mm, self.forward_sensor_y_mm
+        half_pi = math.pi / 2
+        return np.array(
+            [
+                [fx, fy, 0.0],
+                [fx, -fy, 0.0],
+                [-s.behind_mm, s.lateral_mm, half_pi],
+                [-s.behind_mm - s.spacing_mm, s.lateral_mm, half_pi],
+            ]
+        )
+
+    def footprint(self) -> FloatArray:
+        """(4, 2) footprint corners in the robot frame, counter-clockwise."""
+        f, r, w = self.footprint_front_mm, self.footprint_rear_mm, self.footprint_half_width_mm
+        return np.array([[f, -w], [f, w], [-r, w], [-r, -w]])
+
+
+def to_world(pose: FloatArray, points: FloatArray) -> FloatArray:
+    """Robot-frame points (K, 2) -> world (N, K, 2) for poses (N, 3) [x_mm, y_mm, yaw_rad]."""
+    c = np.cos(pose[:, 2])[:, None]
+    s = np.sin(pose[:, 2])[:, None]
+    x = pose[:, 0:1] + c * points[None, :, 0] - s * points[None, :, 1]
+    y = pose[:, 1:2] + s * points[None, :, 0] + c * points[None, :, 1]
+    return np.stack([x, y], axis=-1)
+
+
+def motor_steady_speed(pwm: FloatArray, config: MotorConfig) -> FloatArray:
+    """Steady-state wheel speed [rad/s] for a PWM command."""
+    above = np.maximum(np.abs(pwm) - config.dead_zone_pwm, 0.0)
+    speed = np.minimum(config.gain_rad_s_per_pwm * above, config.max_speed_rad_s)
+    result: FloatArray = np.sign(pwm) * speed
+    return result
+
+
+def arc_step(pose: FloatArray, v_mm_s: FloatArray, w_rad_s: FloatArray, dt_s: float) -> FloatArray:
+    """Exact pose after ``dt_s`` at constant forward speed and yaw rate (N, 3)."""
+    x, y, th = pose[:, 0], pose[:, 1], pose[:, 2]
+    dth = w_rad_s * dt_s
+    turning = np.abs(dth) > 1e-9
+    safe_w = np.where(turning, w_rad_s, 1.0)
+    th1 = th + dth
+    dx_arc = v_mm_s / safe_w * (np.sin(th1) - np.sin(th))
+    dy_arc = -v_mm_s / safe_w * (np.cos(th1) - np.cos(th))
+    mid = th + 0.5 * dth
+    dx = np.where(turning, dx_arc, v_mm_s * dt_s * np.cos(mid))
+    dy = np.where(turning, dy_arc, v_mm_s * dt_s * np.sin(mid))
+    return np.stack([x + dx, y + dy, th1], axis=1)
+
+
+class Drive:
+    """Motors and kinematics of N robots: pose, true wheel speeds and path length."""
+
+    def __init__(self, config: RobotConfig, pose: FloatArray) -> None:
+        self.config = config
+        self.pose = np.array(pose, dtype=float)
+        n = len(self.pose)
+        self.wheel_rad_s = np.zeros((n, 2))  # true [left, right]
+        self.path_mm = np.zeros(n)
+
+    def step(self, pwm: FloatArray, dt_s: float) -> None:
+        """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant.
+
+        Each wheel follows its first-order lag exactly; the pose follows the exact arc of the
+        mean wheel speeds over the step (the exact average of the exponential response).
+        """
+        cfg = self.config
+        target = np.stack(
+            [
+                motor_steady_speed(pwm[:, 0], cfg.left_motor),
+                motor_steady_speed(pwm[:, 1], cfg.right_motor),
+            ],
+            axis=1,
+        )
+        tau = np.array([cfg.left_motor.time_constant_s, cfg.right_motor.time_constant_s])
+        decay = np.exp(-dt_s / tau)
+        start = self.wheel_rad_s
+        end = target + (start - target) * decay
+        mean = target + (start - target) * (1.0 - decay) * tau / dt_s
+        r = cfg.wheel_radius_mm
+        v = r * 0.5 * (mean[:, 0] + mean[:, 1])
+        w = r * (mean[:, 1] - mean[:, 0]) / cfg.track_width_mm
+        self.pose = arc_step(self.pose, v, w, dt_s)
+        self.path_mm = self.path_mm + np.abs(v) * dt_s
+        self.wheel_rad_s = end

@@ -1,0 +1,176 @@
+"""Range sensors (ToF and single-beam lidar), the 360-beam laser scanner and wheel encoders.
+
+Each model is a pure function of the true pose, the walls and counter-based noise, so a
+reading depends only on (trial seed, sample index). Range readings are in mm, quantised to
+the sensor's resolution; a dropout reads 0 or the maximum range, as real sensors do, and
+anything outside (min_range, max_range) is "no valid reading" for the controller.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from nodes.config import require, require_non_negative, require_positive, require_probability
+from nodes.control.pid import FloatArray
+from nodes.sim.noise import CounterNoise
+from nodes.sim.robot import to_world
+from nodes.sim.world import raycast
+
+
+@dataclass(frozen=True)
+class RangeSensorConfig:
+    """Noise model of one kind of range sensor (four of them, legacy layout)."""
+
+    rate_hz: float = 15.0
+    noise_sigma_mm: float = 3.0
+    resolution_mm: float = 1.0
+    min_range_mm: float = 10.0
+    max_range_mm: float = 2000.0
+    dropout_probability: float = 0.01
+    spike_probability: float = 0.03
+    spike_min_mm: float = 5.0
+    spike_max_mm: float = 10.0
+
+    def __post_init__(self) -> None:
+        require_positive(self.rate_hz, "rate_hz")
+        require_non_negative(self.noise_sigma_mm, "noise_sigma_mm")
+        require_positive(self.resolution_mm, "resolution_mm")
+        require_non_negative(self.min_range_mm, "min_range_mm")
+        require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
+        require_probability(self.dropout_probability, "dropout_probability")
+        require_probability(self.spike_probability, "spike_probability")
+        require(
+            0 <= self.spike_min_mm <= self.spike_max_mm,
+            "spike_min_mm",
+            "must satisfy 0 <= spike_min_mm <= spike_max_mm",
+        )
+
+
+def _tfmini() -> RangeSensorConfig:
+    return RangeSensorConfig(
+        rate_hz=100.0,
+        noise_sigma_mm=20.0,
+        resolution_mm=10.0,
+        min_range_mm=100.0,
+        max_range_mm=12000.0,
+        dropout_probability=0.005,
+        spike_probability=0.0,
+    )
+
+
+TFMINI_DEFAULT = _tfmini()
+
+
+@dataclass(frozen=True)
+class LaserConfig:
+    """The 2D laser scanner (legacy robot: 360 beams, 0.15-12 m)."""
+
+    beams: int = 360
+    rate_hz: float = 10.0
+    min_range_mm: float = 150.0
+    max_range_mm: float = 12000.0
+    noise_sigma_mm: float = 10.0
+    mount_x_mm: float = 0.0
+
+    def __post_init__(self) -> None:
+        require(self.beams >= 1, "beams", "must be >= 1")
+        require_positive(self.rate_hz, "rate_hz")
+        require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
+        require_non_negative(self.noise_sigma_mm, "noise_sigma_mm")
+
+    def angles_rad(self) -> FloatArray:
+        step = 2 * math.pi / self.beams
+        result: FloatArray = -math.pi + step * np.arange(self.beams, dtype=np.float64)
+        return result
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    """Wheel speed measurement as published in /joint_states."""
+
+    noise_sigma_rad_s: float = 0.03
+    resolution_rad_s: float = 0.04
+
+    def __post_init__(self) -> None:
+        require_non_negative(self.noise_sigma_rad_s, "noise_sigma_rad_s")
+        require_non_negative(self.resolution_rad_s, "resolution_rad_s")
+
+
+def quantise(values: FloatArray, step: float) -> FloatArray:
+    if step <= 0:
+        return values
+    result: FloatArray = np.round(values / step) * step
+    return result
+
+
+def cast_from_mounts(pose: FloatArray, mounts: FloatArray, segments: FloatArray) -> FloatArray:
+    """True distances [mm] (N, K) along the beams of mounts (K, 3) [x, y, yaw]."""
+    origins = to_world(pose, mounts[:, :2])
+    yaw = pose[:, 2:3] + mounts[None, :, 2]
+    directions = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)
+    return raycast(origins, directions, segments)
+
+
+def range_readings(
+    true_mm: FloatArray,
+    config: RangeSensorConfig,
+    noise: CounterNoise,
+    stream: int,
+    sample: np.ndarray | int,
+) -> FloatArray:
+    """Noisy, quantised readings [mm] (N, K) of the true distances for one sample index."""
+    k = true_mm.shape[1]
+    reading: FloatArray = true_mm + config.noise_sigma_mm * noise.normal(stream, sample, k)
+    u = noise.uniform(stream + 100, sample, 3 * k)
+    spike = u[:, :k] < config.spike_probability
+    size = config.spike_min_mm + (config.spike_max_mm - config.spike_min_mm) * u[:, k : 2 * k]
+    sign = np.where(u[:, 2 * k :] < 0.5, -1.0, 1.0)
+    reading = np.where(spike, reading + sign * size, reading)
+    reading = quantise(reading, config.resolution_mm)
+    out_of_range = ~np.isfinite(true_mm) | (reading >= config.max_range_mm)
+    reading = np.where(out_of_range, config.max_range_mm, np.maximum(reading, 0.0))
+    drop = noise.uniform(stream + 200, sample, k) < config.dropout_probability
+    drop_to_max = u[:, 2 * k :] < 0.5
+    result: FloatArray = np.where(drop, np.where(drop_to_max, config.max_range_mm, 0.0), reading)
+    return result
+
+
+def valid_or_nan(readings_mm: FloatArray, min_range_mm: float, max_range_mm: float) -> FloatArray:
+    """Readings with everything outside (min_range, max_range) replaced by NaN."""
+    ok = np.isfinite(readings_mm) & (readings_mm > min_range_mm) & (readings_mm < max_range_mm)
+    result: FloatArray = np.where(ok, readings_mm, np.nan)
+    return result
+
+
+def laser_scan(
+    pose: FloatArray,
+    config: LaserConfig,
+    segments: FloatArray,
+    noise: CounterNoise,
+    stream: int,
+    sample: np.ndarray | int,
+) -> FloatArray:
+    """One scan [mm] (N, beams); ``inf`` where no wall is within range."""
+    mounts = np.zeros((config.beams, 3))
+    mounts[:, 0] = config.mount_x_mm
+    mounts[:, 2] = config.angles_rad()
+    true_mm = cast_from_mounts(pose, mounts, segments)
+    reading = true_mm + config.noise_sigma_mm * noise.normal(stream, sample, config.beams)
+    ok = np.isfinite(true_mm) & (reading >= config.min_range_mm) & (reading <= config.max_range_mm)
+    result: FloatArray = np.where(ok, reading, np.inf)
+    return result
+
+
+def encoder_readings(
+    true_rad_s: FloatArray,
+    config: EncoderConfig,
+    noise: CounterNoise,
+    stream: int,
+    sample: np.ndarray | int,
+) -> FloatArray:
+    """Measured wheel speeds (N, 2) [left, right] rad/s."""
+    noisy = true_rad_s + config.noise_sigma_rad_s * noise.normal(stream, sample, 2)
+    return quantise(noisy, config.resolution_rad_s)

@@ -1,0 +1,147 @@
+"""The simulated world and robots for N trials of one wall type (no controller inside).
+
+Drivers (the headless engine, the ROS ``sim_node``) call ``step`` with PWM commands and read
+sensors by sample index, so that the same seed gives the same readings whichever drives it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from nodes.config import require, require_positive
+from nodes.control.pid import BoolArray, FloatArray
+from nodes.sim.noise import CounterNoise
+from nodes.sim.robot import Drive, RobotConfig, to_world
+from nodes.sim.sensors import (
+    TFMINI_DEFAULT,
+    EncoderConfig,
+    LaserConfig,
+    RangeSensorConfig,
+    cast_from_mounts,
+    encoder_readings,
+    laser_scan,
+    range_readings,
+)
+from nodes.sim.world import WorldConfig, build_segments, polygon_hits_walls
+
+SENSOR_KINDS = ("pololu", "tfmini")
+STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40}
+
+
+def _tfmini() -> RangeSensorConfig:
+    return TFMINI_DEFAULT
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Every number of the simulated robot, world and sensors, plus the step rates."""
+
+    control_rate_hz: float = 50.0
+    physics_substeps: int = 1
+    max_time_s: float = 90.0
+    rest_time_s: float = 1.0
+    noise: bool = True
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)
+    pololu: RangeSensorConfig = field(default_factory=RangeSensorConfig)
+    tfmini: RangeSensorConfig = field(default_factory=_tfmini)
+    laser: LaserConfig = field(default_factory=LaserConfig)
+    encoders: EncoderConfig = field(default_factory=EncoderConfig)
+
+    def __post_init__(self) -> None:
+        require_positive(self.control_rate_hz, "control_rate_hz")
+        require(self.physics_substeps >= 1, "physics_substeps", "must be >= 1")
+        require_positive(self.max_time_s, "max_time_s")
+        require_positive(self.rest_time_s, "rest_time_s")
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    def sensor(self, kind: str) -> RangeSensorConfig:
+        require(kind in SENSOR_KINDS, "sensor", f"must be one of {SENSOR_KINDS}, got {kind!r}")
+        cfg: RangeSensorConfig = getattr(self, kind)
+        return cfg
+
+    def without_noise(self) -> SimConfig:
+        """The same robot with every random error (noise, spikes, dropouts) switched off."""
+        quiet = {"noise_sigma_mm": 0.0, "dropout_probability": 0.0, "spike_probability": 0.0}
+        return replace(
+            self,
+            noise=False,
+            pololu=replace(self.pololu, **quiet),
+            tfmini=replace(self.tfmini, **quiet),
+            laser=replace(self.laser, noise_sigma_mm=0.0),
+            encoders=replace(self.encoders, noise_sigma_rad_s=0.0),
+        )
+
+
+def sample_index(time_s: float, rate_hz: float) -> int:
+    """Index of the sensor sample current at ``time_s`` (samples at k / rate_hz)."""
+    return int(math.floor(time_s * rate_hz + 1e-9))
+
+
+class Simulator:
+    """N robots in one world (straight wall or L corner)."""
+
+    def __init__(self, config: SimConfig, wall: str, pose: FloatArray, seeds: np.ndarray) -> None:
+        self.config = config
+        self.wall = wall
+        self.segments = build_segments(config.world, wall)
+        self.drive = Drive(config.robot, pose)
+        self.noise = CounterNoise(seeds)
+        self.mounts = config.robot.range_mounts()
+        self.footprint = config.robot.footprint()
+        self.collided = self.touching()
+
+    @property
+    def n(self) -> int:
+        return len(self.drive.pose)
+
+    def touching(self) -> BoolArray:
+        """Whether each robot's footprint touches a wall now."""
+        return polygon_hits_walls(to_world(self.drive.pose, self.footprint), self.segments)
+
+    def step(self, pwm: FloatArray, dt_s: float) -> None:
+        """Advance the physics by one control step; robots that collided stay put."""
+        sub = dt_s / self.config.physics_substeps
+        frozen = self.collided.copy()
+        before = self.drive.pose.copy()
+        for _ in range(self.config.physics_substeps):
+            self.drive.step(pwm, sub)
+        self.drive.pose[frozen] = before[frozen]
+        self.drive.wheel_rad_s[frozen] = 0.0
+        self.collided |= self.touching()
+
+    def ranges(self, kind: str, sample: int | np.ndarray) -> FloatArray:
+        """Readings [mm] (N, 4) of range sensors 0..3 of ``kind`` for sample index ``sample``."""
+        cfg = self.config.sensor(kind)
+        true_mm = cast_from_mounts(self.drive.pose, self.mounts, self.segments)
+        return range_readings(true_mm, cfg, self.noise, STREAMS[kind], sample)
+
+    def scan(self, sample: int | np.ndarray) -> FloatArray:
+        """One laser scan [mm] (N, beams)."""
+        return laser_scan(
+            self.drive.pose, self.config.laser, self.segments, self.noise, STREAMS["laser"], sample
+        )
+
+    def encoders(self, sample: int | np.ndarray) -> FloatArray:
+        """Measured wheel speeds (N, 2) [left, right] rad/s."""
+        return encoder_readings(
+            self.drive.wheel_rad_s, self.config.encoders, self.noise, STREAMS["encoders"], sample
+        )
+
+    def true_distance_mm(self) -> FloatArray:
+        """Axle-centre distance from the side wall."""
+        result: FloatArray = -self.drive.pose[:, 1]
+        return result
+
+    def true_front_mm(self) -> FloatArray:
+        """Distance from the forward sensors' baseline to the end wall (L), along ``x``."""
+        x, yaw = self.drive.pose[:, 0], self.drive.pose[:, 2]
+        fx = self.config.robot.forward_sensor_x_mm
+        result: FloatArray = self.config.world.end_wall_x_mm - x - fx * np.cos(yaw)
+        return result

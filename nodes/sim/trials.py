@@ -1,0 +1,140 @@
+"""Sampling docking trials from a seed: initial pose, setpoints, base speed, noise seed."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from nodes.config import require, require_non_negative, require_probability, require_range
+from nodes.control.pid import BoolArray, FloatArray
+from nodes.sim.noise import CounterNoise
+from nodes.sim.robot import RobotConfig, to_world
+from nodes.sim.world import WorldConfig, build_segments, check_wall_type, polygon_hits_walls
+
+
+@dataclass(frozen=True)
+class TrialSamplingConfig:
+    """Ranges that trials are drawn from (uniformly)."""
+
+    distance_mm: Tuple[float, float] = (250.0, 850.0)
+    angle_rad: Tuple[float, float] = (-0.3, 0.3)
+    wide_angle_share: float = 0.1
+    wide_angle_rad: Tuple[float, float] = (-0.45, 0.45)
+    base_speed_rad_s: Tuple[float, float] = (2.5, 2.8)
+    distance_setpoint_mm: Tuple[float, float] = (300.0, 700.0)
+    front_setpoint_mm: Tuple[float, float] = (150.0, 400.0)
+    min_clearance_mm: float = 30.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "distance_mm",
+            "angle_rad",
+            "wide_angle_rad",
+            "base_speed_rad_s",
+            "distance_setpoint_mm",
+            "front_setpoint_mm",
+        ):
+            low, high = getattr(self, name)
+            require_range(low, high, name)
+        require_probability(self.wide_angle_share, "wide_angle_share")
+        require_non_negative(self.min_clearance_mm, "min_clearance_mm")
+        require(self.distance_mm[0] > 0, "distance_mm", "must be positive")
+
+
+@dataclass
+class TrialSet:
+    """N trials of one wall type (arrays of shape (N,))."""
+
+    wall: str
+    trial_id: np.ndarray
+    seed: np.ndarray  # uint64 noise seed per trial
+    distance_mm: FloatArray
+    angle_rad: FloatArray
+    base_speed_rad_s: FloatArray
+    distance_setpoint_mm: FloatArray
+    front_setpoint_mm: FloatArray  # NaN for the straight wall
+
+    def __len__(self) -> int:
+        return len(self.trial_id)
+
+    @property
+    def is_l(self) -> BoolArray:
+        return np.full(len(self), self.wall == "L")
+
+    def pose(self) -> FloatArray:
+        """Initial poses (N, 3): x = 0, the given distance from the wall and yaw."""
+        return np.stack([np.zeros(len(self)), -self.distance_mm, self.angle_rad], axis=1)
+
+    def subset(self, index: np.ndarray) -> TrialSet:
+        return TrialSet(
+            self.wall,
+            *(
+                getattr(self, k)[index]
+                for k in (
+                    "trial_id",
+                    "seed",
+                    "distance_mm",
+                    "angle_rad",
+                    "base_speed_rad_s",
+                    "distance_setpoint_mm",
+                    "front_setpoint_mm",
+                )
+            ),
+        )
+
+
+WALL_CODES = {"straight": 1, "L": 2}
+
+
+def trial_seeds(seed: int, wall: str, trial_id: np.ndarray) -> np.ndarray:
+    """Noise seed of each trial: a hash of (campaign seed, wall type, trial id)."""
+    noise = CounterNoise([seed])
+    bits = noise._bits(WALL_CODES[wall], 0, 1)[0, 0]
+    mixed = CounterNoise(np.asarray(trial_id, dtype=np.uint64) ^ bits)._bits(7, 0, 1)[:, 0]
+    return mixed
+
+
+def _clear(
+    distance: FloatArray,
+    angle: FloatArray,
+    robot: RobotConfig,
+    world: WorldConfig,
+    wall: str,
+    clearance: float,
+) -> BoolArray:
+    pose = np.stack([np.zeros_like(distance), -distance + clearance, angle], axis=1)
+    corners = to_world(pose, robot.footprint())
+    hit: BoolArray = polygon_hits_walls(corners, build_segments(world, wall))
+    return ~hit
+
+
+def sample_trials(
+    n: int,
+    seed: int,
+    wall: str,
+    config: TrialSamplingConfig,
+    robot: RobotConfig,
+    world: WorldConfig,
+) -> TrialSet:
+    """Draw ``n`` trials; poses closer than ``min_clearance_mm`` to a wall are redrawn."""
+    check_wall_type(wall)
+    require(n >= 0, "trials", f"must be >= 0, got {n}")
+    rng = np.random.default_rng([seed, WALL_CODES[wall]])
+    c = config
+    distance = rng.uniform(*c.distance_mm, n)
+    wide = rng.random(n) < c.wide_angle_share
+    angle = np.where(wide, rng.uniform(*c.wide_angle_rad, n), rng.uniform(*c.angle_rad, n))
+    for _ in range(1000):
+        bad = ~_clear(distance, angle, robot, world, wall, c.min_clearance_mm)
+        if not bad.any():
+            break
+        k = int(bad.sum())
+        distance[bad] = rng.uniform(*c.distance_mm, k)
+        angle[bad] = rng.uniform(*c.angle_rad, k)
+    base = rng.uniform(*c.base_speed_rad_s, n)
+    setpoint = rng.uniform(*c.distance_setpoint_mm, n)
+    front = rng.uniform(*c.front_setpoint_mm, n) if wall == "L" else np.full(n, np.nan)
+    ids = np.arange(n)
+    return TrialSet(wall, ids, trial_seeds(seed, wall, ids), distance, angle, base, setpoint, front)
