@@ -3,6 +3,8 @@
 Each robot and channel keeps the last ``window`` valid samples. The first valid sample fills
 the whole window (the legacy filter started from zeros, which put bogus zero readings at the
 start of every ride); invalid readings are never pushed, so a dropout cannot pull the median.
+After ``max_misses`` invalid samples in a row a channel reads NaN (no valid reading): a wall
+that is really gone is not hidden behind a stale median.
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ from nodes.control.pid import BoolArray, FloatArray
 class MedianFilter:
     """Median of the last ``window`` valid samples, per robot and channel."""
 
-    def __init__(self, n: int, channels: int, window: int) -> None:
+    def __init__(self, n: int, channels: int, window: int, max_misses: int = 0) -> None:
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
         self.window = window
+        self.max_misses = max_misses if max_misses > 0 else window
+        self.misses = np.zeros((n, channels), dtype=np.int64)
         self.buffer = np.zeros((n, channels, window))
         self.filled = np.zeros((n, channels), dtype=bool)
         self.cursor = np.zeros((n, channels), dtype=np.int64)
@@ -29,10 +33,13 @@ class MedianFilter:
         """Empty the windows of the robots in ``mask``."""
         self.filled[mask] = False
         self.cursor[mask] = 0
+        self.misses[mask] = 0
         self._value = None
 
     def push(self, samples: FloatArray, accept: BoolArray) -> None:
-        """Add ``samples`` (N, channels) where ``accept`` is true."""
+        """Add ``samples`` (N, channels) where ``accept`` is true; where it is false the
+        sample counts as a miss (an invalid reading arrived)."""
+        self.misses = np.where(accept, 0, self.misses + 1)
         first = accept & ~self.filled
         if first.any():
             self.buffer[first] = samples[first][:, None]
@@ -52,6 +59,7 @@ class MedianFilter:
             med = np.sort(self.buffer, axis=-1)[..., self._median_index]
         else:
             med = np.median(self.buffer, axis=-1)
-        result: FloatArray = np.where(self.filled, med, np.nan)
+        ok = self.filled & (self.misses < self.max_misses)
+        result: FloatArray = np.where(ok, med, np.nan)
         self._value = result
         return result

@@ -108,6 +108,7 @@ class Engine:
         src = cfg.sensor(self.sensor)
         end_time = np.full(n, np.nan)
         end_path = np.full(n, np.nan)
+        end_pose = sim.drive.pose.copy()
         rest = np.zeros(n)
         running = np.ones(n, dtype=bool)
         max_steps = int(round(cfg.max_time_s / dt))
@@ -123,7 +124,7 @@ class Engine:
                     readings[kind] = sim.ranges(kind, idx)
             if fresh[self.sensor]:
                 valid = valid_or_nan(readings[self.sensor], src.min_range_mm, src.max_range_mm)
-                filt.push(valid, np.isfinite(valid) & running[:, None])
+                filt.push(valid, np.isfinite(valid))
             if record_sensors:
                 idx = sample_index(t, cfg.laser.rate_hz)
                 fresh["laser"] = idx != last["laser"]
@@ -160,11 +161,14 @@ class Engine:
             rest = np.where(~ctrl.active, rest + dt, 0.0)
             finished = running & (resting | (rest >= cfg.rest_time_s) | sim.collided)
             end_path = np.where(finished, sim.drive.path_mm, end_path)
+            end_pose[finished] = sim.drive.pose[finished]
             running &= ~finished
             if progress is not None:
                 progress(n - int(running.sum()), n)
             if not running.any():
                 break
+        end_pose[running] = sim.drive.pose[running]
+        sim.drive.pose = end_pose
         return self._results(trials, sim, ctrl, end_time, end_path, max_steps * dt)
 
     def _results(

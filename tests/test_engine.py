@@ -1,0 +1,73 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from nodes.settings import AgvConfig
+from nodes.sim.engine import Engine
+from nodes.sim.sweep import run_sweep, sample_sweep
+
+CONFIG = AgvConfig()
+
+
+def _engine(controller: str = "default") -> Engine:
+    return Engine(CONFIG.sim, CONFIG.controller(controller), CONFIG.wheels)
+
+
+@pytest.mark.parametrize("wall", ["straight", "L"])
+def test_batch_equals_single_runs(wall: str) -> None:
+    trials = sample_sweep(CONFIG, [wall], 4, seed=3)[0]
+    batch = _engine().run(trials)
+    for i in range(len(trials)):
+        single = _engine().run(trials.subset(np.array([i])))
+        assert single.outcome[0] == batch.outcome[i]
+        for name in ("docking_time_s", "docking_distance_mm", "distance_error_mm",
+                     "angle_error_rad"):
+            assert getattr(single, name)[0] == getattr(batch, name)[i], name
+
+
+def test_same_seed_same_result_and_different_seed_differs() -> None:
+    a = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=5)[0])
+    b = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=5)[0])
+    c = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=6)[0])
+    assert np.array_equal(a.docking_distance_mm, b.docking_distance_mm)
+    assert not np.array_equal(a.docking_distance_mm, c.docking_distance_mm)
+
+
+@pytest.mark.parametrize("wall", ["straight", "L"])
+def test_default_controller_docks_precisely(wall: str) -> None:
+    results, _ = run_sweep(CONFIG, sample_sweep(CONFIG, [wall], 30, seed=11))
+    r = results[0]
+    assert r.docked.all(), r.outcome
+    assert np.abs(r.distance_error_mm).max() < 10.0
+    assert not r.collided.any()
+    if wall == "L":
+        assert np.abs(r.front_error_mm).max() < 15.0
+
+
+def test_legacy_preset_stops_inside_ten_percent() -> None:
+    results, _ = run_sweep(CONFIG, sample_sweep(CONFIG, ["straight"], 20, seed=2), "legacy")
+    r = results[0]
+    assert r.docked.all()
+    band = 0.1 * r.trials.distance_setpoint_mm
+    # the legacy rule stops as soon as the (filtered) estimate is inside +-10 %
+    assert (np.abs(r.distance_error_mm) < band + 10.0).all()
+
+
+def test_trials_respect_sampling_ranges_and_clearance() -> None:
+    sets = sample_sweep(CONFIG, ["straight", "L"], 500, seed=1)
+    for s in sets:
+        assert s.distance_mm.min() >= 250 and s.distance_mm.max() <= 850
+        assert np.abs(s.angle_rad).max() <= 0.45
+        assert (np.abs(s.angle_rad) > 0.3).any()
+        assert s.base_speed_rad_s.min() >= 2.5 and s.base_speed_rad_s.max() <= 2.8
+    assert np.isnan(sets[0].front_setpoint_mm).all()
+    assert sets[1].front_setpoint_mm.min() >= 150 and sets[1].front_setpoint_mm.max() <= 400
+
+
+def test_a_robot_that_loses_the_wall_stops() -> None:
+    short = dataclasses.replace(CONFIG.sim.world, straight_wall_end_x_mm=300.0)
+    sim = dataclasses.replace(CONFIG.sim, world=short)
+    trials = sample_sweep(CONFIG, ["straight"], 3, seed=1)[0]
+    r = Engine(sim, CONFIG.default_controller, CONFIG.wheels).run(trials)
+    assert set(r.outcome) == {"wall_lost"}

@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+from simple_pid import PID as OraclePID
+
+from nodes.config import from_mapping
+from nodes.control.pid import PID, PIDConfig
+from nodes.errors import ConfigError
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_matches_simple_pid_on_random_sequences(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    kp, ki, kd = rng.uniform(0, 5, 3)
+    lo, hi = -rng.uniform(0.5, 20), rng.uniform(0.5, 20)
+    oracle = OraclePID(kp, ki, kd, setpoint=0.0, sample_time=None, output_limits=(lo, hi))
+    ours = PID(PIDConfig(kp, ki, kd, lo, hi), 1)
+    for _ in range(300):
+        setpoint = rng.uniform(-3, 3)
+        measurement = rng.uniform(-3, 3)
+        dt = rng.uniform(0.001, 0.1)
+        oracle.setpoint = setpoint
+        expected = oracle(measurement, dt=dt)
+        got = ours(np.array([setpoint]), np.array([measurement]), dt)[0]
+        assert got == pytest.approx(expected, abs=1e-9)
+
+
+def test_hand_computed_steps() -> None:
+    pid = PID(PIDConfig(2.0, 1.0, 0.5, -10.0, 10.0), 1)
+    # error 1 -> P 2, I 1*1*0.1 = 0.1, D 0 on the first call
+    assert pid(np.array([1.0]), np.array([0.0]), 0.1)[0] == pytest.approx(2.1)
+    # measurement 0 -> 0.5: error 0.5 -> P 1, I 0.1 + 0.05, D -0.5 * 0.5 / 0.1 = -2.5
+    assert pid(np.array([1.0]), np.array([0.5]), 0.1)[0] == pytest.approx(1.0 + 0.15 - 2.5)
+
+
+def test_integral_is_clamped_to_output_limits() -> None:
+    pid = PID(PIDConfig(0.0, 10.0, 0.0, -1.0, 1.0), 1)
+    for _ in range(100):
+        pid(np.array([5.0]), np.array([0.0]), 0.1)
+    assert pid.integral[0] == 1.0
+    # anti-windup: one step of opposite error leaves the limit at once
+    assert pid(np.array([-5.0]), np.array([0.0]), 0.1)[0] < 1.0
+
+
+def test_reset_forgets_integral_and_derivative() -> None:
+    pid = PID(PIDConfig(1.0, 1.0, 1.0, -100.0, 100.0), 2)
+    pid(np.array([1.0, 1.0]), np.array([0.0, 0.0]), 0.1)
+    pid.reset(np.array([True, False]))
+    assert pid.integral.tolist() == [0.0, pytest.approx(0.1)]
+    assert pid.has_last.tolist() == [False, True]
+
+
+def test_inactive_robots_hold_state_and_output_zero() -> None:
+    pid = PID(PIDConfig(1.0, 1.0, 0.0, -100.0, 100.0), 2)
+    out = pid(np.array([1.0, 1.0]), np.zeros(2), 0.1, active=np.array([True, False]))
+    assert out.tolist() == [pytest.approx(1.1), 0.0]
+    assert pid.integral[1] == 0.0
+
+
+def test_conditional_integration_holds_integral() -> None:
+    pid = PID(PIDConfig(0.0, 1.0, 0.0, -100.0, 100.0), 1)
+    pid(np.array([1.0]), np.zeros(1), 0.1, integrate=np.array([False]))
+    assert pid.integral[0] == 0.0
+
+
+def test_bad_limits_and_dt_are_rejected() -> None:
+    with pytest.raises(ConfigError, match="output_min"):
+        PIDConfig(1.0, 0.0, 0.0, 1.0, -1.0)
+    with pytest.raises(ConfigError, match="distance_pid.output_min"):
+        from_mapping(PIDConfig, {"output_min": 2.0, "output_max": 1.0}, "distance_pid")
+    with pytest.raises(ValueError, match="dt_s"):
+        PID(PIDConfig(), 1)(np.zeros(1), np.zeros(1), 0.0)

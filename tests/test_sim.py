@@ -1,0 +1,77 @@
+import math
+
+import numpy as np
+import pytest
+
+from nodes.sim.noise import CounterNoise
+from nodes.sim.robot import Drive, MotorConfig, RobotConfig, arc_step, motor_steady_speed
+from nodes.sim.sensors import RangeSensorConfig, range_readings, valid_or_nan
+from nodes.sim.world import WorldConfig, build_segments, polygon_hits_walls, raycast
+
+
+def test_arc_step_follows_the_circle() -> None:
+    # v = 100 mm/s, w = 0.5 rad/s: radius 200 mm around (0, 200) starting at the origin
+    pose = arc_step(np.zeros((1, 3)), np.array([100.0]), np.array([0.5]), 2.0)[0]
+    assert pose[0] == pytest.approx(200 * math.sin(1.0))
+    assert pose[1] == pytest.approx(200 * (1 - math.cos(1.0)))
+    assert pose[2] == pytest.approx(1.0)
+    # many small steps land on the same point as one exact step
+    p = np.zeros((1, 3))
+    for _ in range(100):
+        p = arc_step(p, np.array([100.0]), np.array([0.5]), 0.02)
+    assert np.allclose(p[0], pose, atol=1e-9)
+
+
+def test_arc_step_straight_line() -> None:
+    pose = arc_step(np.array([[0.0, 0.0, 0.3]]), np.array([100.0]), np.array([0.0]), 1.0)[0]
+    assert pose[:2] == pytest.approx([100 * math.cos(0.3), 100 * math.sin(0.3)])
+
+
+def test_motor_dead_zone_and_gain() -> None:
+    cfg = MotorConfig(dead_zone_pwm=450.0, gain_rad_s_per_pwm=0.5, max_speed_rad_s=20.0)
+    out = motor_steady_speed(np.array([0.0, 440.0, 455.0, -455.0, 1000.0]), cfg)
+    assert out.tolist() == [0.0, 0.0, 2.5, -2.5, 20.0]
+
+
+def test_drive_first_order_lag_and_path() -> None:
+    drive = Drive(RobotConfig(), np.zeros((1, 3)))
+    pwm = np.array([[480.0 + 5.0, 450.0 + 5.0]])  # both wheels 2.5 rad/s steady
+    for _ in range(200):
+        drive.step(pwm, 0.01)
+    assert drive.wheel_rad_s[0] == pytest.approx([2.5, 2.5], abs=1e-6)
+    assert drive.pose[0, 1] == pytest.approx(0.0, abs=1e-9)
+    # path: 2 s at 2.5 rad/s * 47.3 mm minus the lag's 0.08 s of start-up
+    assert drive.path_mm[0] == pytest.approx(47.3 * 2.5 * (2.0 - 0.08), rel=1e-3)
+
+
+def test_raycast_hits_nearest_segment() -> None:
+    segments = build_segments(WorldConfig(end_wall_x_mm=1000.0), "L")
+    origins = np.array([[0.0, -300.0], [0.0, -300.0], [0.0, -300.0]])
+    dirs = np.array([[0.0, 1.0], [1.0, 0.0], [-1.0, 0.0]])
+    assert raycast(origins, dirs, segments).tolist() == [300.0, 1000.0, math.inf]
+
+
+def test_collision_detection() -> None:
+    segments = build_segments(WorldConfig(), "straight")
+    square = np.array([[[0, -100], [100, -100], [100, 10], [0, 10]],
+                       [[0, -300], [100, -300], [100, -10], [0, -10]]], dtype=float)
+    assert polygon_hits_walls(square, segments).tolist() == [True, False]
+
+
+def test_range_noise_quantisation_and_dropouts() -> None:
+    cfg = RangeSensorConfig(noise_sigma_mm=3.0, dropout_probability=0.1, spike_probability=0.0)
+    noise = CounterNoise(np.arange(2000))
+    true = np.full((2000, 4), 400.0)
+    r = range_readings(true, cfg, noise, 10, 3)
+    valid = valid_or_nan(r, cfg.min_range_mm, cfg.max_range_mm)
+    ok = np.isfinite(valid)
+    assert 0.85 < ok.mean() < 0.95
+    assert np.all(r[ok] == np.round(r[ok]))
+    assert np.std(r[ok]) == pytest.approx(3.0, rel=0.1)
+    assert set(np.unique(r[~ok])) <= {0.0, cfg.max_range_mm}
+
+
+def test_counter_noise_does_not_depend_on_the_batch() -> None:
+    alone = CounterNoise([42]).normal(3, 17, 4)
+    batch = CounterNoise([7, 42, 9]).normal(3, 17, 4)
+    assert np.array_equal(alone[0], batch[1])
