@@ -21,8 +21,12 @@ def test_batch_equals_single_runs(wall: str) -> None:
     for i in range(len(trials)):
         single = _engine().run(trials.subset(np.array([i])))
         assert single.outcome[0] == batch.outcome[i]
-        for name in ("docking_time_s", "docking_distance_mm", "distance_error_mm",
-                     "angle_error_rad"):
+        for name in (
+            "docking_time_s",
+            "docking_distance_mm",
+            "distance_error_mm",
+            "angle_error_rad",
+        ):
             assert getattr(single, name)[0] == getattr(batch, name)[i], name
 
 

@@ -14,8 +14,9 @@ def test_seed_formulas_are_exact_for_the_sensor_layout() -> None:
     yaw = np.linspace(-0.5, 0.5, 41)
     d, a = (g.ravel() for g in np.meshgrid(distance, yaw))
     pose = np.stack([np.zeros_like(d), -d, a], axis=1)
-    readings = cast_from_mounts(pose, robot.range_mounts()[2:4],
-                                build_segments(WorldConfig(), "straight"))
+    readings = cast_from_mounts(
+        pose, robot.range_mounts()[2:4], build_segments(WorldConfig(), "straight")
+    )
     front, rear = readings[:, 0], readings[:, 1]
     assert np.abs(get_distance_from_wall(front, rear) - d).max() < 0.01
     assert np.abs(get_angle(rear - front) - a).max() < 1e-9

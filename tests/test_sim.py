@@ -53,8 +53,13 @@ def test_raycast_hits_nearest_segment() -> None:
 
 def test_collision_detection() -> None:
     segments = build_segments(WorldConfig(), "straight")
-    square = np.array([[[0, -100], [100, -100], [100, 10], [0, 10]],
-                       [[0, -300], [100, -300], [100, -10], [0, -10]]], dtype=float)
+    square = np.array(
+        [
+            [[0, -100], [100, -100], [100, 10], [0, 10]],
+            [[0, -300], [100, -300], [100, -10], [0, -10]],
+        ],
+        dtype=float,
+    )
     assert polygon_hits_walls(square, segments).tolist() == [True, False]
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from nodes.control.wheels import WheelController, WheelControlConfig, apply_min_speed
+from nodes.control.wheels import WheelControlConfig, WheelController, apply_min_speed
 
 
 def test_min_speed_raises_small_setpoints_and_keeps_zero() -> None:
@@ -31,4 +31,4 @@ def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
 
 def test_pwm_is_limited() -> None:
     wheel = WheelController(WheelControlConfig().left, 1)
-    assert wheel.compute_pwm(np.array([20.0]), np.array([0.0]), 0.02)[0] == 1000.0
+    assert wheel.compute_pwm(np.array([300.0]), np.array([0.0]), 0.02)[0] == 1000.0

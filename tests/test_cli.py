@@ -1,0 +1,88 @@
+import json
+from pathlib import Path
+
+import pytest
+
+from nodes.settings import AgvConfig, config_as_yaml_mapping, load_config
+from nodes.sim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_json_summary_has_every_promised_field(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "--wall", "both", "--trials", "3", "--seed", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in (
+        "trials",
+        "docked",
+        "success_rate",
+        "collisions",
+        "distance_error_mm",
+        "angle_error_rad",
+        "front_error_mm",
+        "docking_time_s",
+        "docking_distance_mm",
+        "wall_seconds",
+        "trials_per_second",
+    ):
+        assert key in out, key
+    assert out["trials"] == 6
+    assert set(out["distance_error_mm"]) == {"p50", "p95", "max"}
+    assert set(out["docking_time_s"]) == {"p50", "p95"}
+
+
+def test_table_output(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "--wall", "straight", "--trials", "2", "--controller", "legacy"]) == 0
+    out = capsys.readouterr().out
+    assert "docked" in out and "|distance error|" in out
+
+
+def _error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, lines
+    return lines[0]
+
+
+def test_negative_trial_count(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--trials", "-5"])
+    assert exc.value.code != 0
+    assert "--trials" in _error_line(capsys)
+
+
+def test_unknown_wall_type(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--wall", "U"])
+    assert exc.value.code != 0
+    assert "--wall" in _error_line(capsys)
+
+
+def test_invalid_config_value_names_the_field(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sim:\n  pololu:\n    noise_sigma_mm: -1\n")
+    assert main(["run", "--trials", "1", "--config", str(bad)]) == 2
+    line = _error_line(capsys)
+    assert "sim.pololu.noise_sigma_mm" in line and str(bad) in line
+
+
+def test_unknown_config_key_and_missing_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controllers:\n  default:\n    distance_pid:\n      kq: 1\n")
+    assert main(["run", "--trials", "1", "--config", str(bad)]) == 2
+    assert "default_controller.distance_pid.kq: unknown field" in _error_line(capsys)
+    assert main(["run", "--trials", "1", "--config", str(tmp_path / "none.yaml")]) == 2
+    assert "none.yaml" in _error_line(capsys)
+
+
+def test_shipped_yaml_equals_the_defaults() -> None:
+    import yaml
+
+    shipped = yaml.safe_load((ROOT / "config" / "agv.yaml").read_text())
+    assert shipped == config_as_yaml_mapping(AgvConfig())
+    assert load_config(ROOT / "config" / "agv.yaml") == AgvConfig()
