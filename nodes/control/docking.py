@@ -229,6 +229,29 @@ class DockingController:
         self.history[:, mask] = np.nan
         self.last_angle_sp[mask] = np.nan
 
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order); used to drop finished trials."""
+        self.distance_pid.take(index)
+        self.align_pid.take(index)
+        for name in (
+            "phase",
+            "phase_time_s",
+            "settled_s",
+            "invalid_s",
+            "estimate",
+            "last_angle_sp",
+        ):
+            setattr(self, name, getattr(self, name)[index])
+        self.history = self.history[:, index]
+        t = self.targets
+        self.targets = DockingTargets(
+            t.distance_setpoint_mm[index],
+            t.base_speed_rad_s[index],
+            t.is_l[index],
+            t.front_setpoint_mm[index],
+        )
+        self.n = len(index)
+
     def stop(self, phase: Phase, mask: BoolArray) -> None:
         """End docking of the still-active robots in ``mask`` with ``phase`` (e.g. CANCELLED)."""
         self._enter(phase, mask & self.active)

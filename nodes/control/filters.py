@@ -29,6 +29,12 @@ class MedianFilter:
         self._median_index = window // 2
         self._value: FloatArray | None = None
 
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order)."""
+        for name in ("buffer", "filled", "cursor", "misses"):
+            setattr(self, name, getattr(self, name)[index])
+        self._value = None
+
     def reset(self, mask: BoolArray) -> None:
         """Empty the windows of the robots in ``mask``."""
         self.filled[mask] = False

@@ -44,6 +44,12 @@ class PID:
         self.last_measurement = np.zeros(n)
         self.has_last = np.zeros(n, dtype=bool)
 
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order)."""
+        self.integral = self.integral[index]
+        self.last_measurement = self.last_measurement[index]
+        self.has_last = self.has_last[index]
+
     def reset(self, mask: Optional[BoolArray] = None) -> None:
         """Forget the integral and the last measurement (of the robots in ``mask``)."""
         where = np.ones_like(self.has_last) if mask is None else mask

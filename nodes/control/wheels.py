@@ -92,6 +92,10 @@ class WheelPair:
         self.left = WheelController(config.left, n)
         self.right = WheelController(config.right, n)
 
+    def take(self, index: np.ndarray) -> None:
+        self.left.pid.take(index)
+        self.right.pid.take(index)
+
     def reset(self, mask: np.ndarray) -> None:
         self.left.reset(mask)
         self.right.reset(mask)

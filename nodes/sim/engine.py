@@ -106,14 +106,24 @@ class Engine:
         last = {k: -1 for k in kinds}
         last["laser"] = -1
         src = cfg.sensor(self.sensor)
+        final = _Final(n, sim)
+        alive = np.arange(n)  # original index of each simulated robot
         end_time = np.full(n, np.nan)
-        end_path = np.full(n, np.nan)
-        end_pose = sim.drive.pose.copy()
         rest = np.zeros(n)
         running = np.ones(n, dtype=bool)
         max_steps = int(round(cfg.max_time_s / dt))
         for step in range(max_steps):
             t = step * dt
+            if recorder is None and step % 25 == 0 and running.sum() < 0.75 * len(running):
+                keep = np.nonzero(running)[0]
+                for part in (sim, ctrl, wheels, filt):
+                    part.take(keep)
+                alive, end_time, rest, running = (
+                    alive[keep],
+                    end_time[keep],
+                    rest[keep],
+                    running[keep],
+                )
             fresh: Dict[str, bool] = {}
             readings: Dict[str, FloatArray] = {}
             for kind in kinds:
@@ -135,8 +145,7 @@ class Engine:
             filtered = filt.value()
             was_active = ctrl.active
             setpoints, telem = ctrl.step(filtered[:, 2:4], filtered[:, 0:2], enc, dt)
-            just_ended = was_active & ~ctrl.active
-            end_time = np.where(just_ended, t + dt, end_time)
+            end_time = np.where(was_active & ~ctrl.active, t + dt, end_time)
             pwm = wheels.compute_pwm(setpoints, enc, dt)
             if recorder is not None:
                 recorder(
@@ -160,40 +169,58 @@ class Engine:
             resting = ~ctrl.active & (np.abs(sim.drive.wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S)
             rest = np.where(~ctrl.active, rest + dt, 0.0)
             finished = running & (resting | (rest >= cfg.rest_time_s) | sim.collided)
-            end_path = np.where(finished, sim.drive.path_mm, end_path)
-            end_pose[finished] = sim.drive.pose[finished]
+            final.record(finished, alive, sim, ctrl, end_time)
             running &= ~finished
             if progress is not None:
                 progress(n - int(running.sum()), n)
             if not running.any():
                 break
-        end_pose[running] = sim.drive.pose[running]
-        sim.drive.pose = end_pose
-        return self._results(trials, sim, ctrl, end_time, end_path, max_steps * dt)
+        final.record(running, alive, sim, ctrl, end_time)
+        return self._results(trials, final, max_steps * dt)
 
-    def _results(
-        self,
-        trials: TrialSet,
-        sim: Simulator,
-        ctrl: DockingController,
-        end_time: FloatArray,
-        end_path: FloatArray,
-        horizon_s: float,
-    ) -> TrialResults:
-        phase = ctrl.phase.copy()
-        unfinished = phase < Phase.DOCKED
-        phase[unfinished] = Phase.TIMEOUT
-        phase[sim.collided] = Phase.COLLISION
-        end_time = np.where(np.isnan(end_time), horizon_s, end_time)
-        end_path = np.where(np.isnan(end_path), sim.drive.path_mm, end_path)
-        front_err = sim.true_front_mm() - trials.front_setpoint_mm
+    def _results(self, trials: TrialSet, final: _Final, horizon_s: float) -> TrialResults:
+        phase = final.phase.copy()
+        phase[phase < Phase.DOCKED] = Phase.TIMEOUT
+        phase[final.collided] = Phase.COLLISION
+        end_time = np.where(np.isnan(final.time_s), horizon_s, final.time_s)
+        x, y, yaw = final.pose[:, 0], final.pose[:, 1], final.pose[:, 2]
+        cfg = self.sim_config
+        front = cfg.world.end_wall_x_mm - x - cfg.robot.forward_sensor_x_mm * np.cos(yaw)
         return TrialResults(
             trials=trials,
             outcome=[Phase(int(p)).outcome for p in phase],
             docking_time_s=end_time,
-            docking_distance_mm=end_path,
-            distance_error_mm=sim.true_distance_mm() - trials.distance_setpoint_mm,
-            angle_error_rad=sim.drive.pose[:, 2].copy(),
-            front_error_mm=np.where(trials.is_l, front_err, np.nan),
-            collided=sim.collided.copy(),
+            docking_distance_mm=final.path_mm,
+            distance_error_mm=-y - trials.distance_setpoint_mm,
+            angle_error_rad=yaw.copy(),
+            front_error_mm=np.where(trials.is_l, front - trials.front_setpoint_mm, np.nan),
+            collided=final.collided,
         )
+
+
+class _Final:
+    """Per-trial values captured when each trial finishes (indexed by original trial)."""
+
+    def __init__(self, n: int, sim: Simulator) -> None:
+        self.pose = sim.drive.pose.copy()
+        self.path_mm = np.zeros(n)
+        self.time_s = np.full(n, np.nan)
+        self.phase = np.zeros(n, dtype=np.int64)
+        self.collided = np.zeros(n, dtype=bool)
+
+    def record(
+        self,
+        mask: BoolArray,
+        alive: np.ndarray,
+        sim: Simulator,
+        ctrl: DockingController,
+        end_time: FloatArray,
+    ) -> None:
+        if not mask.any():
+            return
+        where = alive[mask]
+        self.pose[where] = sim.drive.pose[mask]
+        self.path_mm[where] = sim.drive.path_mm[mask]
+        self.time_s[where] = end_time[mask]
+        self.phase[where] = ctrl.phase[mask]
+        self.collided[where] = sim.collided[mask]

@@ -97,6 +97,13 @@ class Simulator:
         self.footprint = config.robot.footprint()
         self.collided = self.touching()
 
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order)."""
+        d = self.drive
+        d.pose, d.wheel_rad_s, d.path_mm = d.pose[index], d.wheel_rad_s[index], d.path_mm[index]
+        self.collided = self.collided[index]
+        self.noise.seeds = self.noise.seeds[index]
+
     @property
     def n(self) -> int:
         return len(self.drive.pose)
