@@ -8,7 +8,6 @@ merges overrides onto defaults. It has no ROS and no I/O besides reading a YAML 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 import typing
@@ -143,9 +142,3 @@ def read_yaml(path: Path) -> Dict[str, Any]:
     require(isinstance(data, dict), str(path), "must hold a mapping at the top level")
     result: Dict[str, Any] = data
     return result
-
-
-def config_hash(config: Any) -> str:
-    """A short, stable hash of a config dataclass (for trial metadata and provenance)."""
-    text = json.dumps(to_mapping(config), sort_keys=True)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]

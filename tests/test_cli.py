@@ -45,39 +45,45 @@ def _error_line(capsys: pytest.CaptureFixture[str]) -> str:
     return lines[0]
 
 
-def test_negative_trial_count(capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    ("argv", "culprit"),
+    [(["run", "--trials", "-5"], "--trials"), (["run", "--wall", "U"], "--wall")],
+)
+def test_bad_argument_names_itself(
+    argv: list, culprit: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     with pytest.raises(SystemExit) as exc:
-        main(["run", "--trials", "-5"])
+        main(argv)
     assert exc.value.code != 0
-    assert "--trials" in _error_line(capsys)
+    assert culprit in _error_line(capsys)
 
 
-def test_unknown_wall_type(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exc:
-        main(["run", "--wall", "U"])
-    assert exc.value.code != 0
-    assert "--wall" in _error_line(capsys)
+def _run_with_config(path: Path, capsys: pytest.CaptureFixture[str]) -> str:
+    assert main(["run", "--trials", "1", "--config", str(path)]) == 2
+    return _error_line(capsys)
 
 
-def test_invalid_config_value_names_the_field(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+@pytest.mark.parametrize(
+    ("text", "culprit"),
+    [
+        ("sim:\n  pololu:\n    noise_sigma_mm: -1\n", "sim.pololu.noise_sigma_mm"),
+        (
+            "controllers:\n  default:\n    distance_pid:\n      kq: 1\n",
+            "default_controller.distance_pid.kq: unknown field",
+        ),
+    ],
+)
+def test_bad_config_names_file_and_field(
+    text: str, culprit: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     bad = tmp_path / "bad.yaml"
-    bad.write_text("sim:\n  pololu:\n    noise_sigma_mm: -1\n")
-    assert main(["run", "--trials", "1", "--config", str(bad)]) == 2
-    line = _error_line(capsys)
-    assert "sim.pololu.noise_sigma_mm" in line and str(bad) in line
+    bad.write_text(text)
+    line = _run_with_config(bad, capsys)
+    assert culprit in line and str(bad) in line
 
 
-def test_unknown_config_key_and_missing_file(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("controllers:\n  default:\n    distance_pid:\n      kq: 1\n")
-    assert main(["run", "--trials", "1", "--config", str(bad)]) == 2
-    assert "default_controller.distance_pid.kq: unknown field" in _error_line(capsys)
-    assert main(["run", "--trials", "1", "--config", str(tmp_path / "none.yaml")]) == 2
-    assert "none.yaml" in _error_line(capsys)
+def test_missing_config_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert "none.yaml" in _run_with_config(tmp_path / "none.yaml", capsys)
 
 
 def test_shipped_yaml_equals_the_defaults() -> None:

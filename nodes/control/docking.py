@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Dict, Tuple
+from typing import Tuple
 
 import numpy as np
 
@@ -48,7 +48,10 @@ class Phase(enum.IntEnum):
         return self.name.lower()
 
 
-_IDLE, _APPROACH, _ALIGN, _FINAL, _DOCKED = 0, 1, 2, 3, 4  # hot-path copies of Phase values
+# Plain ints of the phases used on the hot path (enum attribute access is slow in numpy code).
+_IDLE, _APPROACH, _ALIGN, _FINAL, _DOCKED = (
+    int(p) for p in (Phase.IDLE, Phase.APPROACH, Phase.ALIGN, Phase.FINAL, Phase.DOCKED)
+)
 
 
 def _distance_pid() -> PIDConfig:
@@ -193,9 +196,6 @@ class Telemetry:
     distance_error_mm: FloatArray
     front_distance_mm: FloatArray
     align_output_rad_s: FloatArray
-
-    def as_dict(self) -> Dict[str, FloatArray]:
-        return dict(self.__dict__)
 
 
 class DockingController:

@@ -18,7 +18,13 @@ from nodes.control.filters import MedianFilter
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.control.wheels import WheelControlConfig, WheelPair
 from nodes.sim.sensors import valid_or_nan
-from nodes.sim.simulator import SimConfig, Simulator, sample_index
+from nodes.sim.simulator import (
+    SimConfig,
+    Simulator,
+    sample_index,
+    true_distance_mm,
+    true_front_mm,
+)
 from nodes.sim.trials import TrialSet
 
 REST_SPEED_RAD_S = 0.05
@@ -183,16 +189,14 @@ class Engine:
         phase[phase < Phase.DOCKED] = Phase.TIMEOUT
         phase[final.collided] = Phase.COLLISION
         end_time = np.where(np.isnan(final.time_s), horizon_s, final.time_s)
-        x, y, yaw = final.pose[:, 0], final.pose[:, 1], final.pose[:, 2]
-        cfg = self.sim_config
-        front = cfg.world.end_wall_x_mm - x - cfg.robot.forward_sensor_x_mm * np.cos(yaw)
+        front = true_front_mm(final.pose, self.sim_config)
         return TrialResults(
             trials=trials,
             outcome=[Phase(int(p)).outcome for p in phase],
             docking_time_s=end_time,
             docking_distance_mm=final.path_mm,
-            distance_error_mm=-y - trials.distance_setpoint_mm,
-            angle_error_rad=yaw.copy(),
+            distance_error_mm=true_distance_mm(final.pose) - trials.distance_setpoint_mm,
+            angle_error_rad=final.pose[:, 2].copy(),
             front_error_mm=np.where(trials.is_l, front - trials.front_setpoint_mm, np.nan),
             collided=final.collided,
         )

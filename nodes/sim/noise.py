@@ -32,7 +32,8 @@ class CounterNoise:
     def __init__(self, seeds: npt.ArrayLike) -> None:
         self.seeds = _mix(np.asarray(seeds, dtype=np.uint64).reshape(-1))
 
-    def _bits(self, stream: int, counter: npt.ArrayLike, channels: int) -> U64:
+    def bits(self, stream: int, counter: npt.ArrayLike, channels: int) -> U64:
+        """(N, channels) raw 64-bit hashes of (seed, stream, counter, channel)."""
         with np.errstate(over="ignore"):
             base = _mix(self.seeds ^ np.uint64(stream))
             count = np.broadcast_to(np.asarray(counter, dtype=np.uint64), base.shape)
@@ -44,7 +45,7 @@ class CounterNoise:
         self, stream: int, counter: npt.ArrayLike, channels: int
     ) -> npt.NDArray[np.float64]:
         """(N, channels) uniforms in [0, 1)."""
-        bits = self._bits(stream, counter, channels)
+        bits = self.bits(stream, counter, channels)
         result: npt.NDArray[np.float64] = (bits >> np.uint64(11)).astype(np.float64) * 2.0**-53
         return result
 

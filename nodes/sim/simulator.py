@@ -142,13 +142,21 @@ class Simulator:
         )
 
     def true_distance_mm(self) -> FloatArray:
-        """Axle-centre distance from the side wall."""
-        result: FloatArray = -self.drive.pose[:, 1]
-        return result
+        return true_distance_mm(self.drive.pose)
 
     def true_front_mm(self) -> FloatArray:
-        """Distance from the forward sensors' baseline to the end wall (L), along ``x``."""
-        x, yaw = self.drive.pose[:, 0], self.drive.pose[:, 2]
-        fx = self.config.robot.forward_sensor_x_mm
-        result: FloatArray = self.config.world.end_wall_x_mm - x - fx * np.cos(yaw)
-        return result
+        return true_front_mm(self.drive.pose, self.config)
+
+
+def true_distance_mm(pose: FloatArray) -> FloatArray:
+    """Axle-centre distance from the side wall for poses (N, 3)."""
+    result: FloatArray = -pose[:, 1]
+    return result
+
+
+def true_front_mm(pose: FloatArray, config: SimConfig) -> FloatArray:
+    """Distance from the forward sensors' baseline to the end wall (L), along ``x``."""
+    x, yaw = pose[:, 0], pose[:, 2]
+    fx = config.robot.forward_sensor_x_mm
+    result: FloatArray = config.world.end_wall_x_mm - x - fx * np.cos(yaw)
+    return result

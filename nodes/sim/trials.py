@@ -91,8 +91,8 @@ WALL_CODES = {"straight": 1, "L": 2}
 def trial_seeds(seed: int, wall: str, trial_id: np.ndarray) -> np.ndarray:
     """Noise seed of each trial: a hash of (campaign seed, wall type, trial id)."""
     noise = CounterNoise([seed])
-    bits = noise._bits(WALL_CODES[wall], 0, 1)[0, 0]
-    mixed = CounterNoise(np.asarray(trial_id, dtype=np.uint64) ^ bits)._bits(7, 0, 1)[:, 0]
+    bits = noise.bits(WALL_CODES[wall], 0, 1)[0, 0]
+    mixed = CounterNoise(np.asarray(trial_id, dtype=np.uint64) ^ bits).bits(7, 0, 1)[:, 0]
     return mixed
 
 
