@@ -30,6 +30,15 @@ def test_batch_equals_single_runs(wall: str) -> None:
             assert getattr(single, name)[0] == getattr(batch, name)[i], name
 
 
+def test_small_batch_refilled_from_the_queue_equals_one_batch() -> None:
+    trials = sample_sweep(CONFIG, ["straight"], 7, seed=4)[0]
+    whole = _engine().run(trials)
+    slots = _engine().run(trials, batch=2)
+    assert slots.outcome == whole.outcome
+    for name in ("docking_time_s", "docking_distance_mm", "distance_error_mm", "angle_error_rad"):
+        assert np.array_equal(getattr(slots, name), getattr(whole, name)), name
+
+
 def test_same_seed_same_result_and_different_seed_differs() -> None:
     a = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=5)[0])
     b = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=5)[0])
@@ -73,5 +82,7 @@ def test_a_robot_that_loses_the_wall_stops() -> None:
     short = dataclasses.replace(CONFIG.sim.world, straight_wall_end_x_mm=300.0)
     sim = dataclasses.replace(CONFIG.sim, world=short)
     trials = sample_sweep(CONFIG, ["straight"], 3, seed=1)[0]
+    trials.distance_mm[:] = 800.0  # far from every setpoint: it cannot dock in 300 mm
+    trials.distance_setpoint_mm[:] = 300.0
     r = Engine(sim, CONFIG.default_controller, CONFIG.wheels).run(trials)
     assert set(r.outcome) == {"wall_lost"}

@@ -207,6 +207,8 @@ class DockingController:
         self.distance_pid = PID(config.distance_pid, n)
         self.align_pid = PID(config.align_pid, n)
         self.phase = np.full(n, Phase.IDLE, dtype=np.int64)
+        self._active_for: np.ndarray | None = None
+        self._active = np.zeros(n, dtype=bool)
         self.phase_time_s = np.zeros(n)
         self.settled_s = np.zeros(n)
         self.invalid_s = np.zeros(n)
@@ -214,6 +216,7 @@ class DockingController:
         lag_steps = 16
         self.history = np.full((lag_steps, n, 2), np.nan)
         self.history_pos = 0
+        self.correction = np.zeros((n, 2))
         self.last_angle_sp = np.full(n, np.nan)
         self.targets = DockingTargets(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n))
 
@@ -227,6 +230,7 @@ class DockingController:
         self.invalid_s[mask] = 0.0
         self.estimate[mask] = np.nan
         self.history[:, mask] = np.nan
+        self.correction[mask] = 0.0
         self.last_angle_sp[mask] = np.nan
 
     def take(self, index: np.ndarray) -> None:
@@ -243,6 +247,7 @@ class DockingController:
         ):
             setattr(self, name, getattr(self, name)[index])
         self.history = self.history[:, index]
+        self.correction = self.correction[index]
         t = self.targets
         self.targets = DockingTargets(
             t.distance_setpoint_mm[index],
@@ -258,8 +263,11 @@ class DockingController:
 
     @property
     def active(self) -> BoolArray:
-        result: BoolArray = (self.phase > _IDLE) & (self.phase < _DOCKED)
-        return result
+        """Robots still docking (read-only; cached until the phases change)."""
+        if self._active_for is not self.phase:
+            self._active = (self.phase > _IDLE) & (self.phase < _DOCKED)
+            self._active_for = self.phase
+        return self._active
 
     def _enter(self, phase: int, mask: BoolArray) -> None:
         if not mask.any():
@@ -299,13 +307,14 @@ class DockingController:
             active=run,
             integrate=integrate,
         )
-        angle_sp = self._shape_angle_setpoint(angle_sp, error, wheel_rad_s, run)
+        speed = self._axle_speed(wheel_rad_s)
+        angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run)
         u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
         u = u + self._feedforward(angle_sp, run, dt_s)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
-        front_distance = self._front_distance(forward_mm, angle, wheel_rad_s)
-        self._advance(active, valid, error, angle, front_distance, wheel_rad_s, dt_s)
+        front_distance = self._front_distance(forward_mm, angle, speed)
+        self._advance(active, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
         moving = self.active & valid
         speeds = np.where(moving[:, None], speeds, 0.0)
         telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
@@ -328,13 +337,13 @@ class DockingController:
         est[fresh, 0], est[fresh, 1] = angle[fresh], distance[fresh]
         lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
         past = self.history[(self.history_pos - lag) % len(self.history)]
-        past = np.where(np.isfinite(past), past, est)
+        past = np.where(np.isfinite(past), past + self.correction, est)
         gain = min(dt_s / cfg.estimator_time_s, 1.0)
         ok = valid & np.isfinite(est[:, 0])
         innovation = np.stack([angle, distance], axis=1) - past
         delta = np.where(ok[:, None], gain * innovation, 0.0)
         est += delta
-        self.history += delta[None]
+        self.correction += delta
         result = est[:, 0].copy(), est[:, 1].copy()
         r = cfg.wheel_radius_mm
         yaw_rate = r * (wheel_rad_s[:, 1] - wheel_rad_s[:, 0]) / cfg.track_width_mm
@@ -342,7 +351,9 @@ class DockingController:
         est[:, 0] = est[:, 0] + yaw_rate * dt_s
         est[:, 1] = est[:, 1] - speed * np.sin(est[:, 0]) * dt_s
         self.history_pos = (self.history_pos + 1) % len(self.history)
-        self.history[self.history_pos] = est
+        # stored without the corrections so far: every later correction shifts the whole
+        # history alike, so a stored value plus the correction total is its corrected value
+        self.history[self.history_pos] = est - self.correction
         return result
 
     def _feedforward(self, angle_sp: FloatArray, run: BoolArray, dt_s: float) -> FloatArray:
@@ -360,14 +371,14 @@ class DockingController:
         return result
 
     def _shape_angle_setpoint(
-        self, angle_sp: FloatArray, error: FloatArray, wheel_rad_s: FloatArray, run: BoolArray
+        self, angle_sp: FloatArray, error: FloatArray, speed_mm_s: FloatArray, run: BoolArray
     ) -> FloatArray:
         cfg = self.config
         if cfg.zero_angle_in_band:
             in_band = self._in_band(error, np.zeros_like(error))
             angle_sp = np.where(in_band, 0.0, angle_sp)
         if cfg.capture_time_s > 0:
-            speed = np.maximum(self._axle_speed(wheel_rad_s), 1.0)
+            speed = np.maximum(speed_mm_s, 1.0)
             capture = np.arctan(error / (speed * cfg.capture_time_s))
             limit = cfg.distance_pid.output_max
             capture = np.clip(capture, -limit, limit)
@@ -387,7 +398,7 @@ class DockingController:
         return np.stack([left, right], axis=1)
 
     def _front_distance(
-        self, forward_mm: FloatArray, angle: FloatArray, wheel_rad_s: FloatArray
+        self, forward_mm: FloatArray, angle: FloatArray, speed_mm_s: FloatArray
     ) -> FloatArray:
         """Distance of the forward sensors from the end wall, compensated for filter lag."""
         cfg = self.config
@@ -395,7 +406,7 @@ class DockingController:
         both = np.isfinite(left) & np.isfinite(right)
         agree = both & (np.abs(left - right) <= cfg.front_agreement_mm)
         raw = np.where(agree, 0.5 * (left + right), np.fmax(left, right))
-        lag = self._axle_speed(wheel_rad_s) * cfg.front_lag_s
+        lag = speed_mm_s * cfg.front_lag_s
         result: FloatArray = raw * np.cos(np.where(np.isfinite(angle), angle, 0.0)) - lag
         return result
 
@@ -427,6 +438,7 @@ class DockingController:
         angle: FloatArray,
         front: FloatArray,
         wheel_rad_s: FloatArray,
+        speed_mm_s: FloatArray,
         dt_s: float,
     ) -> None:
         cfg, tgt = self.config, self.targets
@@ -446,7 +458,7 @@ class DockingController:
         self._enter(_DOCKED, done_side & ~tgt.is_l)
         self._enter(_FINAL, done_side & tgt.is_l)
 
-        coast = self._axle_speed(wheel_rad_s) * cfg.stop_time_s
+        coast = speed_mm_s * cfg.stop_time_s
         at_front = (
             ok
             & tgt.is_l

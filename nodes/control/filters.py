@@ -9,6 +9,8 @@ that is really gone is not hidden behind a stale median.
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 from nodes.control.pid import BoolArray, FloatArray
@@ -42,10 +44,13 @@ class MedianFilter:
         self.misses[mask] = 0
         self._value = None
 
-    def push(self, samples: FloatArray, accept: BoolArray) -> None:
-        """Add ``samples`` (N, channels) where ``accept`` is true; where it is false the
-        sample counts as a miss (an invalid reading arrived)."""
-        self.misses = np.where(accept, 0, self.misses + 1)
+    def push(
+        self, samples: FloatArray, accept: BoolArray, arrived: Optional[BoolArray] = None
+    ) -> None:
+        """Add ``samples`` (N, channels) where ``accept`` is true; a sample that ``arrived``
+        (by default: all) but is not accepted counts as a miss (an invalid reading)."""
+        missed = ~accept if arrived is None else arrived & ~accept
+        self.misses = np.where(accept, 0, np.where(missed, self.misses + 1, self.misses))
         first = accept & ~self.filled
         if first.any():
             self.buffer[first] = samples[first][:, None]

@@ -8,8 +8,10 @@ and the robot has come to rest; final errors come from the true pose at rest.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Optional
+from fractions import Fraction
+from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -21,7 +23,6 @@ from nodes.sim.sensors import valid_or_nan
 from nodes.sim.simulator import (
     SimConfig,
     Simulator,
-    sample_index,
     true_distance_mm,
     true_front_mm,
 )
@@ -91,98 +92,31 @@ class Engine:
         recorder: Optional[Recorder] = None,
         progress: Optional[Progress] = None,
         record_sensors: bool = False,
+        batch: Optional[int] = None,
     ) -> TrialResults:
-        cfg = self.sim_config
-        n = len(trials)
-        sim = Simulator(cfg, trials.wall, trials.pose(), trials.seed)
-        ctrl = DockingController(self.docking, n)
-        wheels = WheelPair(self.wheels, n)
-        filt = MedianFilter(n, 4, self.docking.median_window)
-        targets = DockingTargets(
-            trials.distance_setpoint_mm,
-            trials.base_speed_rad_s,
-            trials.is_l,
-            np.nan_to_num(trials.front_setpoint_mm),
-        )
-        ctrl.start(targets, np.ones(n, dtype=bool))
-        ctrl.stop(Phase.COLLISION, sim.collided)
+        """Run every trial; at most ``batch`` at once (all by default).
 
-        dt = cfg.dt_s
-        kinds = ("pololu", "tfmini") if record_sensors else (self.sensor,)
-        last = {k: -1 for k in kinds}
-        last["laser"] = -1
-        src = cfg.sensor(self.sensor)
-        final = _Final(n, sim)
-        alive = np.arange(n)  # original index of each simulated robot
-        end_time = np.full(n, np.nan)
-        rest = np.zeros(n)
-        running = np.ones(n, dtype=bool)
-        max_steps = int(round(cfg.max_time_s / dt))
-        for step in range(max_steps):
-            t = step * dt
-            if recorder is None and step % 25 == 0 and running.sum() < 0.75 * len(running):
-                keep = np.nonzero(running)[0]
-                for part in (sim, ctrl, wheels, filt):
-                    part.take(keep)
-                alive, end_time, rest, running = (
-                    alive[keep],
-                    end_time[keep],
-                    rest[keep],
-                    running[keep],
-                )
-            fresh: Dict[str, bool] = {}
-            readings: Dict[str, FloatArray] = {}
-            for kind in kinds:
-                idx = sample_index(t, cfg.sensor(kind).rate_hz)
-                fresh[kind] = idx != last[kind]
-                if fresh[kind]:
-                    last[kind] = idx
-                    readings[kind] = sim.ranges(kind, idx)
-            if fresh[self.sensor]:
-                valid = valid_or_nan(readings[self.sensor], src.min_range_mm, src.max_range_mm)
-                filt.push(valid, np.isfinite(valid))
-            if record_sensors:
-                idx = sample_index(t, cfg.laser.rate_hz)
-                fresh["laser"] = idx != last["laser"]
-                if fresh["laser"]:
-                    last["laser"] = idx
-                    readings["laser"] = sim.scan(idx)
-            enc = sim.encoders(step)
-            filtered = filt.value()
-            was_active = ctrl.active
-            setpoints, telem = ctrl.step(filtered[:, 2:4], filtered[:, 0:2], enc, dt)
-            end_time = np.where(was_active & ~ctrl.active, t + dt, end_time)
-            pwm = wheels.compute_pwm(setpoints, enc, dt)
-            if recorder is not None:
-                recorder(
-                    StepRecord(
-                        step,
-                        t,
-                        sim,
-                        ctrl,
-                        telem,
-                        enc,
-                        setpoints,
-                        pwm,
-                        fresh,
-                        readings,
-                        running.copy(),
-                    )
-                )
-            sim.step(pwm, dt)
-            ctrl.stop(Phase.COLLISION, sim.collided)
-            end_time = np.where(sim.collided & np.isnan(end_time), t + dt, end_time)
-            resting = ~ctrl.active & (np.abs(sim.drive.wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S)
-            rest = np.where(~ctrl.active, rest + dt, 0.0)
-            finished = running & (resting | (rest >= cfg.rest_time_s) | sim.collided)
-            final.record(finished, alive, sim, ctrl, end_time)
-            running &= ~finished
+        A slot freed by a finished trial takes the next waiting one, so the batch stays full;
+        each trial runs on its own clock (step count), so its result does not depend on
+        when it started or on its neighbours. Once none wait, finished trials are dropped.
+        With a ``recorder`` every trial runs from the first step in one batch.
+        """
+        n = len(trials)
+        slots = n if batch is None or recorder is not None else max(1, min(batch, n))
+        run = _Run(self, trials, slots, record_sensors)
+        max_steps = int(round(self.sim_config.max_time_s / self.sim_config.dt_s))
+        period = run.sensor_period_steps()
+        step = 0
+        while run.running.any():
+            if recorder is None and step % period == 0:
+                run.refill_or_compact()
+            record = run.step(max_steps, recorder is not None)
+            if recorder is not None and record is not None:
+                recorder(record)
             if progress is not None:
-                progress(n - int(running.sum()), n)
-            if not running.any():
-                break
-        final.record(running, alive, sim, ctrl, end_time)
-        return self._results(trials, final, max_steps * dt)
+                progress(run.done, n)
+            step += 1
+        return self._results(trials, run.final, max_steps * self.sim_config.dt_s)
 
     def _results(self, trials: TrialSet, final: _Final, horizon_s: float) -> TrialResults:
         phase = final.phase.copy()
@@ -205,8 +139,9 @@ class Engine:
 class _Final:
     """Per-trial values captured when each trial finishes (indexed by original trial)."""
 
-    def __init__(self, n: int, sim: Simulator) -> None:
-        self.pose = sim.drive.pose.copy()
+    def __init__(self, pose: FloatArray) -> None:
+        n = len(pose)
+        self.pose = pose.copy()
         self.path_mm = np.zeros(n)
         self.time_s = np.full(n, np.nan)
         self.phase = np.zeros(n, dtype=np.int64)
@@ -228,3 +163,153 @@ class _Final:
         self.time_s[where] = end_time[mask]
         self.phase[where] = ctrl.phase[mask]
         self.collided[where] = sim.collided[mask]
+
+
+class _Run:
+    """The mutable state of one engine run: components for ``slots`` robots and the queue."""
+
+    def __init__(self, engine: Engine, trials: TrialSet, slots: int, sensors: bool) -> None:
+        self.engine = engine
+        self.trials = trials
+        cfg = engine.sim_config
+        first = np.arange(slots)
+        part = trials.subset(first)
+        self.sim = Simulator(cfg, trials.wall, part.pose(), part.seed)
+        self.ctrl = DockingController(engine.docking, slots)
+        self.wheels = WheelPair(engine.wheels, slots)
+        self.filt = MedianFilter(slots, 4, engine.docking.median_window)
+        self.kinds = ("pololu", "tfmini") if sensors else (engine.sensor,)
+        self.sensors = sensors
+        self.final = _Final(trials.pose())
+        self.alive = first.copy()  # trial index of each slot
+        self.next = slots
+        self.done = 0
+        self.local = np.zeros(slots, dtype=np.int64)  # each slot's own step count
+        self.last = {k: np.full(slots, -1, dtype=np.int64) for k in (*self.kinds, "laser")}
+        self.end_time = np.full(slots, np.nan)
+        self.rest = np.zeros(slots)
+        self.running = np.ones(slots, dtype=bool)
+        self._start(np.ones(slots, dtype=bool))
+
+    def sensor_period_steps(self, cap: int = 50) -> int:
+        """Control steps after which every sensor's sampling pattern repeats (at most ``cap``).
+
+        Trials that start on such a step share their sensors' sampling phase, so one ray cast
+        serves every slot whose sample is due; the result is the same whenever a trial starts.
+        """
+        cfg = self.engine.sim_config
+        rates = [cfg.sensor(k).rate_hz for k in self.kinds]
+        if self.sensors:
+            rates.append(cfg.laser.rate_hz)
+        period = 1
+        for rate in rates:
+            ratio = Fraction(rate / cfg.control_rate_hz).limit_denominator(1000)
+            period = period * ratio.denominator // math.gcd(period, ratio.denominator)
+        return min(period, cap)
+
+    def _start(self, mask: BoolArray) -> None:
+        t = self.trials
+        idx = self.alive[mask]
+        targets = DockingTargets(
+            t.distance_setpoint_mm[self.alive],
+            t.base_speed_rad_s[self.alive],
+            t.is_l[self.alive],
+            np.nan_to_num(t.front_setpoint_mm[self.alive]),
+        )
+        self.ctrl.start(targets, mask)
+        self.wheels.reset(mask)
+        self.filt.reset(mask)
+        self.ctrl.stop(Phase.COLLISION, mask & self.sim.collided)
+        self.final.pose[idx] = self.sim.drive.pose[mask]
+        self.local[mask] = 0
+        for last in self.last.values():
+            last[mask] = -1
+        self.end_time[mask] = np.nan
+        self.rest[mask] = 0.0
+        self.running[mask] = True
+
+    def refill_or_compact(self) -> None:
+        free = ~self.running
+        if not free.any():
+            return
+        waiting = len(self.trials) - self.next
+        if waiting > 0:
+            slots = np.nonzero(free)[0][:waiting]
+            mask = np.zeros_like(free)
+            mask[slots] = True
+            new = np.arange(self.next, self.next + len(slots))
+            self.next += len(slots)
+            self.alive[mask] = new
+            part = self.trials.subset(new)
+            self.sim.place(mask, part.pose(), part.seed)
+            self._start(mask)
+        elif self.running.sum() < 0.75 * len(self.running):
+            keep = np.nonzero(self.running)[0]
+            for component in (self.sim, self.ctrl, self.wheels, self.filt):
+                component.take(keep)
+            self.alive, self.local = self.alive[keep], self.local[keep]
+            self.end_time, self.rest = self.end_time[keep], self.rest[keep]
+            self.running = self.running[keep]
+            self.last = {k: v[keep] for k, v in self.last.items()}
+
+    def _sample(self, kind: str, rate_hz: float, t: FloatArray) -> Tuple[np.ndarray, BoolArray]:
+        idx = np.floor(t * rate_hz + 1e-9).astype(np.int64)
+        fresh = (idx != self.last[kind]) & self.running
+        self.last[kind] = np.where(fresh, idx, self.last[kind])
+        return idx, fresh
+
+    def step(self, max_steps: int, keep_record: bool) -> Optional[StepRecord]:
+        cfg = self.engine.sim_config
+        sim, ctrl, filt = self.sim, self.ctrl, self.filt
+        dt = cfg.dt_s
+        t: FloatArray = (self.local * dt).astype(np.float64)
+        fresh: Dict[str, BoolArray] = {}
+        readings: Dict[str, FloatArray] = {}
+        for kind in self.kinds:
+            idx, fresh[kind] = self._sample(kind, cfg.sensor(kind).rate_hz, t)
+            if fresh[kind].any():
+                readings[kind] = sim.ranges(kind, idx)
+        own = fresh[self.engine.sensor]
+        if own.any():
+            src = cfg.sensor(self.engine.sensor)
+            valid = valid_or_nan(readings[self.engine.sensor], src.min_range_mm, src.max_range_mm)
+            filt.push(valid, np.isfinite(valid) & own[:, None], own[:, None])
+        if self.sensors:
+            idx, fresh["laser"] = self._sample("laser", cfg.laser.rate_hz, t)
+            if fresh["laser"].any():
+                readings["laser"] = sim.scan(idx)
+        enc = sim.encoders(self.local)
+        filtered = filt.value()
+        was_active = ctrl.active
+        setpoints, telem = ctrl.step(filtered[:, 2:4], filtered[:, 0:2], enc, dt)
+        self.end_time = np.where(was_active & ~ctrl.active, t + dt, self.end_time)
+        pwm = self.wheels.compute_pwm(setpoints, enc, dt)
+        record = None
+        if keep_record:
+            record = StepRecord(
+                int(self.local.max()),
+                float(t.max()),
+                sim,
+                ctrl,
+                telem,
+                enc,
+                setpoints,
+                pwm,
+                {k: bool(v.any()) for k, v in fresh.items()},
+                readings,
+                self.running.copy(),
+            )
+        sim.step(pwm, dt)
+        ctrl.stop(Phase.COLLISION, sim.collided)
+        self.end_time = np.where(sim.collided & np.isnan(self.end_time), t + dt, self.end_time)
+        resting = ~ctrl.active & (np.abs(sim.drive.wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S)
+        self.rest = np.where(~ctrl.active, self.rest + dt, 0.0)
+        self.local += 1
+        out_of_time = self.local >= max_steps
+        finished = self.running & (
+            resting | (self.rest >= cfg.rest_time_s) | sim.collided | out_of_time
+        )
+        self.final.record(finished, self.alive, sim, ctrl, self.end_time)
+        self.running &= ~finished
+        self.done += int(finished.sum())
+        return record

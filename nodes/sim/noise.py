@@ -7,6 +7,8 @@ ROS simulator (N = 1) draws the same numbers as the headless engine for the same
 
 from __future__ import annotations
 
+from typing import Dict
+
 import numpy as np
 import numpy.typing as npt
 
@@ -31,11 +33,29 @@ class CounterNoise:
 
     def __init__(self, seeds: npt.ArrayLike) -> None:
         self.seeds = _mix(np.asarray(seeds, dtype=np.uint64).reshape(-1))
+        self._streams: Dict[int, U64] = {}
+
+    def take(self, index: npt.NDArray[np.int64]) -> None:
+        """Keep only the trials at ``index`` (in that order)."""
+        self.seeds = self.seeds[index]
+        self._streams = {k: v[index] for k, v in self._streams.items()}
+
+    def replace(self, mask: npt.NDArray[np.bool_], seeds: npt.ArrayLike) -> None:
+        """Give the trials in ``mask`` new seeds (a freed batch slot takes the next trial)."""
+        self.seeds[mask] = _mix(np.asarray(seeds, dtype=np.uint64).reshape(-1))
+        for stream, base in self._streams.items():
+            base[mask] = _mix(self.seeds[mask] ^ np.uint64(stream))
+
+    def _stream(self, stream: int) -> U64:
+        base = self._streams.get(stream)
+        if base is None:
+            base = self._streams[stream] = _mix(self.seeds ^ np.uint64(stream))
+        return base
 
     def bits(self, stream: int, counter: npt.ArrayLike, channels: int) -> U64:
         """(N, channels) raw 64-bit hashes of (seed, stream, counter, channel)."""
         with np.errstate(over="ignore"):
-            base = _mix(self.seeds ^ np.uint64(stream))
+            base = self._stream(stream)
             count = np.broadcast_to(np.asarray(counter, dtype=np.uint64), base.shape)
             base = _mix(base + count * _GOLDEN)
             chan = np.arange(channels, dtype=np.uint64)
@@ -50,8 +70,12 @@ class CounterNoise:
         return result
 
     def normal(self, stream: int, counter: npt.ArrayLike, channels: int) -> npt.NDArray[np.float64]:
-        """(N, channels) standard normals (Box-Muller on two independent uniforms)."""
-        u1 = self.uniform(2 * stream, counter, channels)
-        u2 = self.uniform(2 * stream + 1, counter, channels)
-        result: npt.NDArray[np.float64] = np.sqrt(-2.0 * np.log1p(-u1)) * np.cos(2 * np.pi * u2)
+        """(N, channels) standard normals: Box-Muller, both the cosine and the sine of each
+        pair of uniforms."""
+        pairs = (channels + 1) // 2
+        u = self.uniform(stream, counter, 2 * pairs)
+        radius = np.sqrt(-2.0 * np.log1p(-u[:, :pairs]))
+        phase = 2 * np.pi * u[:, pairs:]
+        both = np.concatenate([radius * np.cos(phase), radius * np.sin(phase)], axis=1)
+        result: npt.NDArray[np.float64] = both[:, :channels]
         return result

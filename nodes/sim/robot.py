@@ -114,18 +114,18 @@ def motor_steady_speed(pwm: FloatArray, config: MotorConfig) -> FloatArray:
 
 
 def arc_step(pose: FloatArray, v_mm_s: FloatArray, w_rad_s: FloatArray, dt_s: float) -> FloatArray:
-    """Exact pose after ``dt_s`` at constant forward speed and yaw rate (N, 3)."""
-    x, y, th = pose[:, 0], pose[:, 1], pose[:, 2]
+    """Exact pose after ``dt_s`` at constant forward speed and yaw rate (N, 3).
+
+    The axle centre moves along the chord of its arc: length ``v dt sinc(dth / 2)`` in the
+    direction of the mean heading ``th + dth / 2`` (a straight line when ``dth = 0``).
+    """
+    th = pose[:, 2]
     dth = w_rad_s * dt_s
-    turning = np.abs(dth) > 1e-9
-    safe_w = np.where(turning, w_rad_s, 1.0)
-    th1 = th + dth
-    dx_arc = v_mm_s / safe_w * (np.sin(th1) - np.sin(th))
-    dy_arc = -v_mm_s / safe_w * (np.cos(th1) - np.cos(th))
     mid = th + 0.5 * dth
-    dx = np.where(turning, dx_arc, v_mm_s * dt_s * np.cos(mid))
-    dy = np.where(turning, dy_arc, v_mm_s * dt_s * np.sin(mid))
-    return np.stack([x + dx, y + dy, th1], axis=1)
+    chord = v_mm_s * dt_s * np.sinc(dth / (2 * np.pi))
+    return np.stack(
+        [pose[:, 0] + chord * np.cos(mid), pose[:, 1] + chord * np.sin(mid), th + dth], axis=1
+    )
 
 
 class Drive:
@@ -137,6 +137,11 @@ class Drive:
         n = len(self.pose)
         self.wheel_rad_s = np.zeros((n, 2))  # true [left, right]
         self.path_mm = np.zeros(n)
+        motors = (config.left_motor, config.right_motor)
+        self._dead_zone = np.array([m.dead_zone_pwm for m in motors])
+        self._gain = np.array([m.gain_rad_s_per_pwm for m in motors])
+        self._max_speed = np.array([m.max_speed_rad_s for m in motors])
+        self._tau = np.array([m.time_constant_s for m in motors])
 
     def step(self, pwm: FloatArray, dt_s: float) -> None:
         """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant.
@@ -145,14 +150,9 @@ class Drive:
         mean wheel speeds over the step (the exact average of the exponential response).
         """
         cfg = self.config
-        target = np.stack(
-            [
-                motor_steady_speed(pwm[:, 0], cfg.left_motor),
-                motor_steady_speed(pwm[:, 1], cfg.right_motor),
-            ],
-            axis=1,
-        )
-        tau = np.array([cfg.left_motor.time_constant_s, cfg.right_motor.time_constant_s])
+        above = np.maximum(np.abs(pwm) - self._dead_zone, 0.0)
+        target = np.sign(pwm) * np.minimum(self._gain * above, self._max_speed)
+        tau = self._tau
         decay = np.exp(-dt_s / tau)
         start = self.wheel_rad_s
         end = target + (start - target) * decay

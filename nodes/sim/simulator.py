@@ -25,7 +25,7 @@ from nodes.sim.sensors import (
     laser_scan,
     range_readings,
 )
-from nodes.sim.world import WorldConfig, build_segments, polygon_hits_walls
+from nodes.sim.world import WorldConfig, build_segments, distance_to_segments, polygon_hits_walls
 
 SENSOR_KINDS = ("pololu", "tfmini")
 STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40}
@@ -95,22 +95,58 @@ class Simulator:
         self.noise = CounterNoise(seeds)
         self.mounts = config.robot.range_mounts()
         self.footprint = config.robot.footprint()
+        self.reach_mm = float(np.hypot(self.footprint[:, 0], self.footprint[:, 1]).max())
+        robot = config.robot
+        top_speed = max(robot.left_motor.max_speed_rad_s, robot.right_motor.max_speed_rad_s)
+        self._step_travel_mm = top_speed * robot.wheel_radius_mm * config.dt_s
+        self._steps_to_recheck = 0
+        self._near = np.ones(len(pose), dtype=bool)
         self.collided = self.touching()
+
+    def place(self, mask: BoolArray, pose: FloatArray, seeds: np.ndarray) -> None:
+        """Start new trials in the slots of ``mask``: pose (k, 3) at rest, new noise seeds."""
+        d = self.drive
+        d.pose[mask] = pose
+        d.wheel_rad_s[mask] = 0.0
+        d.path_mm[mask] = 0.0
+        self.noise.replace(mask, seeds)
+        self._steps_to_recheck = 0
+        self.collided[mask] = self.touching()[mask]
 
     def take(self, index: np.ndarray) -> None:
         """Keep only the robots at ``index`` (in that order)."""
         d = self.drive
         d.pose, d.wheel_rad_s, d.path_mm = d.pose[index], d.wheel_rad_s[index], d.path_mm[index]
         self.collided = self.collided[index]
-        self.noise.seeds = self.noise.seeds[index]
+        self._steps_to_recheck = 0
+        self.noise.take(index)
 
     @property
     def n(self) -> int:
         return len(self.drive.pose)
 
     def touching(self) -> BoolArray:
-        """Whether each robot's footprint touches a wall now."""
-        return polygon_hits_walls(to_world(self.drive.pose, self.footprint), self.segments)
+        """Whether each robot's footprint touches a wall now.
+
+        Only robots whose axle centre is within the footprint's reach of a wall get the exact
+        polygon test; the others cannot touch one.
+        """
+        pose = self.drive.pose
+        near = self._near_walls()
+        hit = np.zeros(len(pose), dtype=bool)
+        if near.any():
+            corners = to_world(pose[near], self.footprint)
+            hit[near] = polygon_hits_walls(corners, self.segments)
+        return hit
+
+    def _near_walls(self, every: int = 5) -> BoolArray:
+        """Robots that could touch a wall within the next ``every`` steps (rechecked then)."""
+        if self._steps_to_recheck <= 0 or len(self._near) != self.n:
+            margin = self.reach_mm + every * self._step_travel_mm + 1.0
+            self._near = distance_to_segments(self.drive.pose[:, :2], self.segments) <= margin
+            self._steps_to_recheck = every
+        self._steps_to_recheck -= 1
+        return self._near
 
     def step(self, pwm: FloatArray, dt_s: float) -> None:
         """Advance the physics by one control step; robots that collided stay put."""

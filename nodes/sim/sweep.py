@@ -5,8 +5,6 @@ from __future__ import annotations
 import time
 from typing import Callable, List, Optional, Sequence, Tuple
 
-import numpy as np
-
 from nodes.config import require
 from nodes.settings import AgvConfig
 from nodes.sim.engine import Engine, TrialResults
@@ -48,37 +46,11 @@ def run_sweep(
     results: List[TrialResults] = []
     start = time.perf_counter()
     for trial_set in sets:
-        parts = []
-        for first in range(0, len(trial_set), batch):
-            chunk = trial_set.subset(np.arange(first, min(first + batch, len(trial_set))))
 
-            def report(finished: int, n: int, offset: int = done) -> None:
-                if progress is not None:
-                    progress(offset + finished, total)
+        def report(finished: int, n: int, offset: int = done) -> None:
+            if progress is not None:
+                progress(offset + finished, total)
 
-            parts.append(engine.run(chunk, progress=report))
-            done += len(chunk)
-        results.append(merge_results(trial_set, parts))
+        results.append(engine.run(trial_set, progress=report, batch=batch))
+        done += len(trial_set)
     return results, time.perf_counter() - start
-
-
-def merge_results(trials: TrialSet, parts: List[TrialResults]) -> TrialResults:
-    """Concatenate batch results of one TrialSet (in order)."""
-    if len(parts) == 1:
-        return parts[0]
-
-    def cat(name: str) -> np.ndarray:
-        if not parts:
-            return np.zeros(0)
-        return np.concatenate([getattr(p, name) for p in parts])
-
-    return TrialResults(
-        trials=trials,
-        outcome=[o for p in parts for o in p.outcome],
-        docking_time_s=cat("docking_time_s"),
-        docking_distance_mm=cat("docking_distance_mm"),
-        distance_error_mm=cat("distance_error_mm"),
-        angle_error_rad=cat("angle_error_rad"),
-        front_error_mm=cat("front_error_mm"),
-        collided=cat("collided").astype(bool),
-    )

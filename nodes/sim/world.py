@@ -95,3 +95,14 @@ def polygon_hits_walls(corners: FloatArray, segments: FloatArray) -> BoolArray:
     """Whether a closed polygon (N, K, 2) touches any wall; result (N,)."""
     edges_hit = segments_intersect(corners, np.roll(corners, -1, axis=-2), segments)
     return np.asarray(edges_hit.any(axis=-1))
+
+
+def distance_to_segments(points: FloatArray, segments: FloatArray) -> FloatArray:
+    """Distance of each point (N, 2) to the nearest wall segment; result (N,)."""
+    start = segments[:, 0]
+    edge = segments[:, 1] - start
+    rel = points[:, None, :] - start[None]
+    t = np.clip((rel * edge).sum(axis=-1) / (edge * edge).sum(axis=-1), 0.0, 1.0)
+    gap = rel - t[..., None] * edge
+    result: FloatArray = np.sqrt((gap * gap).sum(axis=-1)).min(axis=-1)
+    return result
