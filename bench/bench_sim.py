@@ -5,6 +5,7 @@ Prints, for the same sampled trials, the default and the legacy controller side 
 headless throughput at batch N (>= 1000) beside N = 1. Run:
 
     .venv/bin/python bench/bench_sim.py [--trials 1000] [--seed 1] [--repeats 3]
+        [--throughput-trials 10000] [--batches 1000 4000]
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import argparse
 import json
 import statistics
 import time
-from typing import Any, Dict
+from typing import Any, Dict, Sequence
 
 import numpy as np
 
@@ -38,12 +39,19 @@ def compare(config: AgvConfig, trials: int, seed: int) -> Dict[str, Any]:
     return table
 
 
-def throughput(config: AgvConfig, trials: int, seed: int, repeats: int) -> Dict[str, Any]:
+def throughput(
+    config: AgvConfig, trials: int, batches: Sequence[int], seed: int, repeats: int
+) -> Dict[str, Any]:
+    """Straight-wall trials per second of wall time for each batch size (medians of
+    ``repeats``), beside the same engine running trials one at a time (N = 1)."""
     sets = sample_sweep(config, ["straight"], trials, seed)
-    batch_rates = []
-    for _ in range(repeats):
-        _, seconds = run_sweep(config, sets, batch=trials)
-        batch_rates.append(trials / seconds)
+    rates: Dict[str, float] = {}
+    for batch in batches:
+        runs = []
+        for _ in range(repeats):
+            _, seconds = run_sweep(config, sets, batch=batch)
+            runs.append(trials / seconds)
+        rates[str(batch)] = statistics.median(runs)
     engine = Engine(config.sim, config.default_controller, config.wheels)
     singles = min(20, trials)
     single_rates = []
@@ -52,11 +60,12 @@ def throughput(config: AgvConfig, trials: int, seed: int, repeats: int) -> Dict[
         for i in range(singles):
             engine.run(sets[0].subset(np.array([i])))
         single_rates.append(singles / (time.perf_counter() - start))
+    single = statistics.median(single_rates)
     return {
-        "batch_size": trials,
-        "batch_trials_per_second_median": statistics.median(batch_rates),
-        "single_trials_per_second_median": statistics.median(single_rates),
-        "speedup": statistics.median(batch_rates) / statistics.median(single_rates),
+        "trials": trials,
+        "trials_per_second_by_batch": rates,
+        "single_trials_per_second": single,
+        "speedup_by_batch": {k: v / single for k, v in rates.items()},
         "repeats": repeats,
     }
 
@@ -66,12 +75,27 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--throughput-trials",
+        type=int,
+        default=10000,
+        help="straight-wall trials of the throughput run (default: 10000)",
+    )
+    parser.add_argument(
+        "--batches",
+        type=int,
+        nargs="+",
+        default=[1000, 4000],
+        help="batch sizes of the throughput run (default: 1000 4000)",
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     config = AgvConfig()
     report = {
         "controllers": compare(config, args.trials, args.seed),
-        "throughput": throughput(config, args.trials, args.seed, args.repeats),
+        "throughput": throughput(
+            config, args.throughput_trials, args.batches, args.seed, args.repeats
+        ),
     }
     if args.json:
         print(json.dumps(report, indent=2))
@@ -102,11 +126,14 @@ def main() -> None:
             f"{c[w]['time_ratio_default_over_legacy']:.3f}"
         )
     t = report["throughput"]
+    for batch, rate in t["trials_per_second_by_batch"].items():
+        print(
+            f"throughput, {t['trials']} straight-wall trials, batch {batch}: {rate:.0f} trials/s "
+            f"(x{t['speedup_by_batch'][batch]:.0f} over N = 1)"
+        )
     print(
-        f"throughput, straight wall: batch {t['batch_size']}: "
-        f"{t['batch_trials_per_second_median']:.0f} trials/s; N = 1: "
-        f"{t['single_trials_per_second_median']:.1f} trials/s "
-        f"(x{t['speedup']:.0f}; medians of {t['repeats']})"
+        f"throughput, N = 1 (one trial at a time): {t['single_trials_per_second']:.1f} trials/s "
+        f"(medians of {t['repeats']})"
     )
 
 
