@@ -77,6 +77,7 @@ wheels:
     dead_zone_offset_pwm: 480.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
+    measurement_filter_s: 0.03
   right:
     pid:
       kp: 6.0
@@ -87,6 +88,30 @@ wheels:
     dead_zone_offset_pwm: 450.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
+    measurement_filter_s: 0.03
+legacy_wheels:
+  left:
+    pid:
+      kp: 5.0
+      ki: 5.0
+      kd: 0.1
+      output_min: -1000.0
+      output_max: 1000.0
+    dead_zone_offset_pwm: 480.0
+    min_speed_rad_s: 2.5
+    pwm_limit: 1000.0
+    measurement_filter_s: 0.0
+  right:
+    pid:
+      kp: 6.0
+      ki: 5.0
+      kd: 0.1
+      output_min: -1000.0
+      output_max: 1000.0
+    dead_zone_offset_pwm: 450.0
+    min_speed_rad_s: 2.5
+    pwm_limit: 1000.0
+    measurement_filter_s: 0.0
 trials:
   distance_mm:
   - 250.0
@@ -129,13 +154,13 @@ controllers:
     wheel_radius_mm: 47.3
     track_width_mm: 300.0
     median_window: 5
-    estimator_time_s: 1.5
-    measurement_lag_s: 0.13
+    estimator_time_s: 2.5
+    measurement_lag_s: 0.17
     setpoint_feedforward: true
     max_feedforward_rate_rad_s: 0.5
     conditional_integration: true
     stop_rule: precise
-    distance_tolerance_mm: 3.0
+    distance_tolerance_mm: 2.0
     angle_tolerance_rad: 0.006
     settle_time_s: 0.2
     legacy_band_fraction: 0.1
@@ -146,6 +171,7 @@ controllers:
     allocation: shift
     min_wheel_speed_rad_s: 2.5
     front_tolerance_mm: 3.0
+    front_estimator_time_s: 0.3
     front_lag_s: 0.15
     stop_time_s: 0.08
     front_agreement_mm: 40.0
@@ -174,12 +200,12 @@ controllers:
     track_width_mm: 300.0
     median_window: 5
     estimator_time_s: 0.0
-    measurement_lag_s: 0.13
+    measurement_lag_s: 0.17
     setpoint_feedforward: false
     max_feedforward_rate_rad_s: 0.5
     conditional_integration: false
     stop_rule: legacy
-    distance_tolerance_mm: 3.0
+    distance_tolerance_mm: 2.0
     angle_tolerance_rad: 0.006
     settle_time_s: 0.0
     legacy_band_fraction: 0.1
@@ -190,6 +216,7 @@ controllers:
     allocation: clamp
     min_wheel_speed_rad_s: 2.5
     front_tolerance_mm: 3.0
+    front_estimator_time_s: 0.3
     front_lag_s: 0.15
     stop_time_s: 0.08
     front_agreement_mm: 40.0

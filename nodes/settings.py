@@ -12,7 +12,7 @@ from typing import Any, Dict, Mapping, Optional
 
 from nodes.config import from_mapping, merge, read_yaml, require, to_mapping
 from nodes.control.docking import PRESETS, DockingConfig
-from nodes.control.wheels import WheelControlConfig
+from nodes.control.wheels import WheelControlConfig, legacy_wheels
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSamplingConfig
 
@@ -27,6 +27,7 @@ class AgvConfig:
 
     sim: SimConfig = field(default_factory=SimConfig)
     wheels: WheelControlConfig = field(default_factory=WheelControlConfig)
+    legacy_wheels: WheelControlConfig = field(default_factory=legacy_wheels)
     trials: TrialSamplingConfig = field(default_factory=TrialSamplingConfig)
     default_controller: DockingConfig = field(default_factory=DockingConfig)
     legacy_controller: DockingConfig = field(default_factory=_legacy)
@@ -35,6 +36,11 @@ class AgvConfig:
         require(name in PRESETS, "controller", f"must be one of {', '.join(PRESETS)}, got {name!r}")
         result: DockingConfig = getattr(self, f"{name}_controller")
         return result
+
+    def wheel_loops(self, name: str) -> WheelControlConfig:
+        """The wheel loops that go with controller preset ``name``."""
+        self.controller(name)
+        return self.legacy_wheels if name == "legacy" else self.wheels
 
 
 def config_from_mapping(data: Mapping[str, Any], where: str = "") -> AgvConfig:
@@ -77,6 +83,7 @@ def config_as_yaml_mapping(config: AgvConfig) -> Dict[str, Any]:
     return {
         "sim": flat["sim"],
         "wheels": flat["wheels"],
+        "legacy_wheels": flat["legacy_wheels"],
         "trials": flat["trials"],
         "controllers": {
             "default": flat["default_controller"],

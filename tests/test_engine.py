@@ -11,7 +11,7 @@ CONFIG = AgvConfig()
 
 
 def _engine(controller: str = "default") -> Engine:
-    return Engine(CONFIG.sim, CONFIG.controller(controller), CONFIG.wheels)
+    return Engine(CONFIG.sim, CONFIG.controller(controller), CONFIG.wheel_loops(controller))
 
 
 @pytest.mark.parametrize("wall", ["straight", "L"])

@@ -32,3 +32,21 @@ def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
 def test_pwm_is_limited() -> None:
     wheel = WheelController(WheelControlConfig().left, 1)
     assert wheel.compute_pwm(np.array([300.0]), np.array([0.0]), 0.02)[0] == 1000.0
+
+
+def test_measurement_filter_smooths_the_measured_speed() -> None:
+    cfg = WheelControlConfig().left
+    assert cfg.measurement_filter_s == pytest.approx(0.03)
+    wheel = WheelController(cfg, 1)
+    wheel.compute_pwm(np.array([3.0]), np.array([2.0]), 0.02)
+    wheel.compute_pwm(np.array([3.0]), np.array([4.0]), 0.02)
+    alpha = 0.02 / (0.03 + 0.02)
+    assert wheel.filtered[0] == pytest.approx(2.0 + alpha * 2.0)
+
+
+def test_legacy_wheel_loops_have_no_filter() -> None:
+    from nodes.control.wheels import legacy_wheels
+
+    legacy = legacy_wheels()
+    assert legacy.left.measurement_filter_s == 0.0 and legacy.right.measurement_filter_s == 0.0
+    assert legacy.left.pid == WheelControlConfig().left.pid

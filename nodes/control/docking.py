@@ -72,12 +72,13 @@ class DockingConfig:
     wheel_radius_mm: float = 47.3
     track_width_mm: float = 300.0
     median_window: int = 5
-    # State estimate: angle and distance predicted from wheel odometry each step and pulled
-    # toward the (median-filtered, lagged) side-sensor measurement with time constant
-    # estimator_time_s; the measurement is compared with the estimate measurement_lag_s ago.
+    # State estimate: angle, distance (and, for L, front distance) predicted from wheel
+    # odometry each step and pulled toward the median-filtered measurement with time constant
+    # estimator_time_s; the measurement is compared with the estimate measurement_lag_s ago
+    # (0.17 s: the 5-sample median's delay of 2 samples plus half a sample period at 15 Hz).
     # 0 disables the estimator (the controller then uses the measurement directly, as legacy).
-    estimator_time_s: float = 1.5
-    measurement_lag_s: float = 0.13
+    estimator_time_s: float = 2.5
+    measurement_lag_s: float = 0.17
     # Feed-forward of the angle setpoint's rate of change into the wheel speed difference
     # (the turn rate the setpoint asks for, converted with wheel radius and track width).
     setpoint_feedforward: bool = True
@@ -88,7 +89,7 @@ class DockingConfig:
     # Stop rule: "precise" (tolerances below, held for settle_time_s) or "legacy"
     # (|error| < legacy_band_fraction * setpoint and |rear - front| < legacy_side_difference_mm).
     stop_rule: str = "precise"
-    distance_tolerance_mm: float = 3.0
+    distance_tolerance_mm: float = 2.0
     angle_tolerance_rad: float = 0.006
     settle_time_s: float = 0.2
     legacy_band_fraction: float = 0.1
@@ -103,9 +104,12 @@ class DockingConfig:
     # would fall below min_wheel_speed_rad_s; "clamp" (legacy) lets the wheel controller raise it.
     allocation: str = "shift"
     min_wheel_speed_rad_s: float = 2.5
-    # L corner: stop when the lag-compensated front distance is within the coasting distance
-    # (measured axle speed * stop_time_s) of the front setpoint.
+    # L corner: stop when the front distance is within the coasting distance (measured axle
+    # speed * stop_time_s) of the front setpoint. With the estimator on, the front distance is
+    # its third channel (front_estimator_time_s); without it the median-filtered reading less
+    # the distance driven in front_lag_s.
     front_tolerance_mm: float = 3.0
+    front_estimator_time_s: float = 0.3
     front_lag_s: float = 0.15
     stop_time_s: float = 0.08
     front_agreement_mm: float = 40.0
@@ -144,6 +148,7 @@ class DockingConfig:
             require_positive(getattr(self, name), name)
         require_positive(self.track_width_mm, "track_width_mm")
         require_positive(self.max_feedforward_rate_rad_s, "max_feedforward_rate_rad_s")
+        require_positive(self.front_estimator_time_s, "front_estimator_time_s")
         for name in (
             "settle_time_s",
             "capture_time_s",
@@ -212,11 +217,11 @@ class DockingController:
         self.phase_time_s = np.zeros(n)
         self.settled_s = np.zeros(n)
         self.invalid_s = np.zeros(n)
-        self.estimate = np.full((n, 2), np.nan)  # [angle_rad, distance_mm]
+        self.estimate = np.full((n, 3), np.nan)  # [angle_rad, distance_mm, front_mm]
         lag_steps = 16
-        self.history = np.full((lag_steps, n, 2), np.nan)
+        self.history = np.full((lag_steps, n, 3), np.nan)
         self.history_pos = 0
-        self.correction = np.zeros((n, 2))
+        self.correction = np.zeros((n, 3))
         self.last_angle_sp = np.full(n, np.nan)
         self.targets = DockingTargets(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n))
 
@@ -289,11 +294,17 @@ class DockingController:
         active = self.active
         front, rear = side_mm[:, 0], side_mm[:, 1]
         valid = np.isfinite(front) & np.isfinite(rear)
-        measured_angle = get_angle(rear - front, cfg.layout.spacing_mm)
-        measured_distance = get_distance_from_wall(front, rear, cfg.layout)
-        angle, distance = self._estimate(
-            measured_angle, measured_distance, valid, wheel_rad_s, dt_s
-        )
+        angle = get_angle(rear - front, cfg.layout.spacing_mm)
+        distance = get_distance_from_wall(front, rear, cfg.layout)
+        front_distance = self._front_reading(forward_mm, angle)
+        speed = self._axle_speed(wheel_rad_s)
+        if cfg.estimator_time_s > 0:
+            measured = np.stack([angle, distance, front_distance], axis=1)
+            ok = np.stack([valid, valid, np.isfinite(front_distance)], axis=1)
+            est = self._estimate(measured, ok, wheel_rad_s, dt_s)
+            angle, distance, front_distance = est[:, 0], est[:, 1], est[:, 2]
+        else:
+            front_distance = front_distance - speed * cfg.front_lag_s
         error = distance - tgt.distance_setpoint_mm
         run = active & valid
 
@@ -307,13 +318,11 @@ class DockingController:
             active=run,
             integrate=integrate,
         )
-        speed = self._axle_speed(wheel_rad_s)
         angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run)
         u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
         u = u + self._feedforward(angle_sp, run, dt_s)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
-        front_distance = self._front_distance(forward_mm, angle, speed)
         self._advance(active, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
         moving = self.active & valid
         speeds = np.where(moving[:, None], speeds, 0.0)
@@ -321,35 +330,35 @@ class DockingController:
         return speeds, telemetry
 
     def _estimate(
-        self,
-        angle: FloatArray,
-        distance: FloatArray,
-        valid: BoolArray,
-        wheel_rad_s: FloatArray,
-        dt_s: float,
-    ) -> Tuple[FloatArray, FloatArray]:
-        """Odometry-aided estimate of (angle, distance); the measurement itself when off."""
+        self, measured: FloatArray, valid: BoolArray, wheel_rad_s: FloatArray, dt_s: float
+    ) -> FloatArray:
+        """Odometry-aided estimate (N, 3) of [angle, distance, front distance].
+
+        Each channel is predicted from the wheel speeds every step and pulled toward its
+        measurement (where ``valid``), which is compared with the estimate of
+        ``measurement_lag_s`` ago because the median filter and the sensor rate delay it.
+        A channel starts from its first valid measurement.
+        """
         cfg = self.config
-        if cfg.estimator_time_s <= 0:
-            return angle, distance
         est = self.estimate
-        fresh = ~np.isfinite(est[:, 0]) & valid
-        est[fresh, 0], est[fresh, 1] = angle[fresh], distance[fresh]
+        start = ~np.isfinite(est) & valid
+        est[start] = measured[start]
         lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
-        gain = min(dt_s / cfg.estimator_time_s, 1.0)
-        ok = valid & np.isfinite(est[:, 0])
-        innovation = np.stack([angle, distance], axis=1) - past
-        delta = np.where(ok[:, None], gain * innovation, 0.0)
+        times = np.array([cfg.estimator_time_s, cfg.estimator_time_s, cfg.front_estimator_time_s])
+        gain = np.minimum(dt_s / times, 1.0)
+        ok = valid & np.isfinite(est)
+        delta = np.where(ok, gain * (measured - past), 0.0)
         est += delta
         self.correction += delta
-        result = est[:, 0].copy(), est[:, 1].copy()
+        result = est.copy()
         r = cfg.wheel_radius_mm
         yaw_rate = r * (wheel_rad_s[:, 1] - wheel_rad_s[:, 0]) / cfg.track_width_mm
         speed = r * 0.5 * (wheel_rad_s[:, 0] + wheel_rad_s[:, 1])
-        est[:, 0] = est[:, 0] + yaw_rate * dt_s
-        est[:, 1] = est[:, 1] - speed * np.sin(est[:, 0]) * dt_s
+        est[:, 0] += yaw_rate * dt_s
+        est[:, 1] -= speed * np.sin(est[:, 0]) * dt_s
+        est[:, 2] -= speed * np.cos(est[:, 0]) * dt_s
         self.history_pos = (self.history_pos + 1) % len(self.history)
         # stored without the corrections so far: every later correction shifts the whole
         # history alike, so a stored value plus the correction total is its corrected value
@@ -397,17 +406,17 @@ class DockingController:
             left, right = left + lift, right + lift
         return np.stack([left, right], axis=1)
 
-    def _front_distance(
-        self, forward_mm: FloatArray, angle: FloatArray, speed_mm_s: FloatArray
-    ) -> FloatArray:
-        """Distance of the forward sensors from the end wall, compensated for filter lag."""
+    def _front_reading(self, forward_mm: FloatArray, angle: FloatArray) -> FloatArray:
+        """Distance of the forward sensors from the end wall along the side wall.
+
+        The mean of both forward readings when they agree within ``front_agreement_mm``;
+        NaN otherwise (while the robot is angled one of them may see the side wall).
+        """
         cfg = self.config
         left, right = forward_mm[:, 0], forward_mm[:, 1]
-        both = np.isfinite(left) & np.isfinite(right)
-        agree = both & (np.abs(left - right) <= cfg.front_agreement_mm)
-        raw = np.where(agree, 0.5 * (left + right), np.fmax(left, right))
-        lag = speed_mm_s * cfg.front_lag_s
-        result: FloatArray = raw * np.cos(np.where(np.isfinite(angle), angle, 0.0)) - lag
+        agree = np.abs(left - right) <= cfg.front_agreement_mm  # False where either is NaN
+        raw = np.where(agree, 0.5 * (left + right), np.nan)
+        result: FloatArray = raw * np.cos(np.where(np.isfinite(angle), angle, 0.0))
         return result
 
     def _coast_turn(self, wheel_rad_s: FloatArray) -> FloatArray:

@@ -8,7 +8,7 @@ and resets that wheel's PID.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -24,9 +24,13 @@ class WheelConfig:
     dead_zone_offset_pwm: float = 450.0
     min_speed_rad_s: float = 2.5
     pwm_limit: float = 1000.0
+    # First-order low-pass of the measured speed before the PID (0: none, the legacy loop).
+    # The derivative term on quantised encoder speeds otherwise turns their noise into PWM.
+    measurement_filter_s: float = 0.0
 
     def __post_init__(self) -> None:
         require_non_negative(self.dead_zone_offset_pwm, "dead_zone_offset_pwm")
+        require_non_negative(self.measurement_filter_s, "measurement_filter_s")
         require_non_negative(self.min_speed_rad_s, "min_speed_rad_s")
         require_positive(self.pwm_limit, "pwm_limit")
         require(
@@ -37,16 +41,25 @@ class WheelConfig:
 
 
 def _right_default() -> WheelConfig:
-    return WheelConfig(PIDConfig(6.0, 5.0, 0.1, -1000.0, 1000.0), 450.0)
+    return WheelConfig(PIDConfig(6.0, 5.0, 0.1, -1000.0, 1000.0), 450.0, measurement_filter_s=0.03)
 
 
 def _left_default() -> WheelConfig:
-    return WheelConfig(PIDConfig(5.0, 5.0, 0.1, -1000.0, 1000.0), 480.0)
+    return WheelConfig(PIDConfig(5.0, 5.0, 0.1, -1000.0, 1000.0), 480.0, measurement_filter_s=0.03)
+
+
+def legacy_wheels() -> WheelControlConfig:
+    """The original robot's wheel loops: the same gains, no measurement filter."""
+    base = WheelControlConfig()
+    return WheelControlConfig(
+        left=replace(base.left, measurement_filter_s=0.0),
+        right=replace(base.right, measurement_filter_s=0.0),
+    )
 
 
 @dataclass(frozen=True)
 class WheelControlConfig:
-    """Both wheels' speed loops (legacy gains and offsets by default)."""
+    """Both wheels' speed loops (legacy gains and offsets, a 30 ms measurement filter)."""
 
     left: WheelConfig = field(default_factory=_left_default)
     right: WheelConfig = field(default_factory=_right_default)
@@ -65,9 +78,24 @@ class WheelController:
     def __init__(self, config: WheelConfig, n: int) -> None:
         self.config = config
         self.pid = PID(config.pid, n)
+        self.filtered = np.full(n, np.nan)
 
     def reset(self, mask: np.ndarray) -> None:
         self.pid.reset(mask)
+        self.filtered[mask] = np.nan
+
+    def take(self, index: np.ndarray) -> None:
+        self.pid.take(index)
+        self.filtered = self.filtered[index]
+
+    def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
+        tau = self.config.measurement_filter_s
+        if tau <= 0:
+            return measured_rad_s
+        alpha = dt_s / (tau + dt_s)
+        prev = np.where(np.isfinite(self.filtered), self.filtered, measured_rad_s)
+        self.filtered = prev + alpha * (measured_rad_s - prev)
+        return self.filtered
 
     def compute_pwm(
         self, setpoint_rad_s: FloatArray, measured_rad_s: FloatArray, dt_s: float
@@ -77,7 +105,7 @@ class WheelController:
         moving = setpoint_rad_s != 0.0
         self.pid.reset(~moving)
         target = apply_min_speed(setpoint_rad_s, cfg.min_speed_rad_s)
-        out = self.pid(target, measured_rad_s, dt_s, active=moving)
+        out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         direction = np.sign(target)
         out = np.where(out * direction > 0.0, out, 0.0)
         out = np.where(out != 0.0, out + direction * cfg.dead_zone_offset_pwm, 0.0)
@@ -93,8 +121,8 @@ class WheelPair:
         self.right = WheelController(config.right, n)
 
     def take(self, index: np.ndarray) -> None:
-        self.left.pid.take(index)
-        self.right.pid.take(index)
+        self.left.take(index)
+        self.right.take(index)
 
     def reset(self, mask: np.ndarray) -> None:
         self.left.reset(mask)

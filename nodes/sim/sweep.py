@@ -40,7 +40,9 @@ def run_sweep(
     """Run every TrialSet in batches of ``batch``; returns results and wall seconds."""
     require(batch >= 1, "batch", f"must be >= 1, got {batch}")
     sim_config = config.sim if noise else config.sim.without_noise()
-    engine = Engine(sim_config, config.controller(controller), config.wheels, sensor)
+    engine = Engine(
+        sim_config, config.controller(controller), config.wheel_loops(controller), sensor
+    )
     total = sum(len(s) for s in sets)
     done = 0
     results: List[TrialResults] = []

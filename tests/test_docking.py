@@ -1,0 +1,59 @@
+import numpy as np
+import pytest
+
+from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase
+from nodes.errors import ConfigError
+
+
+def _controller(n: int = 1, **overrides: object) -> DockingController:
+    import dataclasses
+
+    ctrl = DockingController(dataclasses.replace(DockingConfig(), **overrides), n)
+    targets = DockingTargets(
+        np.full(n, 500.0), np.full(n, 2.6), np.ones(n, bool), np.full(n, 300.0)
+    )
+    ctrl.start(targets, np.ones(n, bool))
+    return ctrl
+
+
+def test_front_reading_needs_both_forward_sensors_to_agree() -> None:
+    ctrl = _controller(3)
+    forward = np.array([[800.0, 805.0], [600.0, np.nan], [400.0, 900.0]])
+    front = ctrl._front_reading(forward, np.zeros(3))
+    assert front[0] == pytest.approx(802.5)
+    assert np.isnan(front[1]) and np.isnan(front[2])
+
+
+def test_estimator_dead_reckons_the_front_distance_between_samples() -> None:
+    ctrl = _controller()
+    side = np.array([[350.0, 350.0]])  # parallel, distance 350 + 150 = 500 mm
+    wheels = np.array([[2.6, 2.6]])
+    _, first = ctrl.step(side, np.array([[1000.0, 1000.0]]), wheels, 0.02)
+    assert first.front_distance_mm[0] == pytest.approx(1000.0)
+    _, second = ctrl.step(side, np.array([[np.nan, np.nan]]), wheels, 0.02)
+    assert second.front_distance_mm[0] == pytest.approx(1000.0 - 47.3 * 2.6 * 0.02)
+
+
+def test_wall_lost_after_missing_side_readings() -> None:
+    ctrl = _controller(wall_lost_time_s=0.1)
+    for _ in range(6):
+        speeds, _ = ctrl.step(
+            np.full((1, 2), np.nan), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02
+        )
+    assert ctrl.phase[0] == Phase.WALL_LOST
+    assert speeds.tolist() == [[0.0, 0.0]]
+
+
+def test_cancel_stops_only_active_robots() -> None:
+    ctrl = _controller(2)
+    ctrl.stop(Phase.CANCELLED, np.array([True, False]))
+    assert ctrl.phase.tolist() == [Phase.CANCELLED, Phase.APPROACH]
+    ctrl.stop(Phase.COLLISION, np.array([True, False]))
+    assert ctrl.phase[0] == Phase.CANCELLED
+
+
+def test_bad_controller_values_are_rejected() -> None:
+    with pytest.raises(ConfigError, match="stop_rule"):
+        DockingConfig(stop_rule="sometimes")
+    with pytest.raises(ConfigError, match="front_estimator_time_s"):
+        DockingConfig(front_estimator_time_s=0.0)
