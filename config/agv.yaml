@@ -38,7 +38,7 @@ sim:
     end_wall_length_mm: 3000.0
   pololu:
     rate_hz: 15.0
-    noise_sigma_mm: 3.0
+    noise_sigma_mm: 3.6
     resolution_mm: 1.0
     min_range_mm: 10.0
     max_range_mm: 2000.0
@@ -154,14 +154,15 @@ controllers:
     wheel_radius_mm: 47.3
     track_width_mm: 300.0
     median_window: 5
-    estimator_time_s: 2.5
+    estimator_time_s: 3.5
+    distance_estimator_time_s: 2.5
     measurement_lag_s: 0.17
     setpoint_feedforward: true
     max_feedforward_rate_rad_s: 0.5
     conditional_integration: true
     stop_rule: precise
     distance_tolerance_mm: 2.0
-    angle_tolerance_rad: 0.006
+    angle_tolerance_rad: 0.005
     settle_time_s: 0.2
     legacy_band_fraction: 0.1
     legacy_side_difference_mm: 10.0
@@ -200,13 +201,14 @@ controllers:
     track_width_mm: 300.0
     median_window: 5
     estimator_time_s: 0.0
+    distance_estimator_time_s: 2.5
     measurement_lag_s: 0.17
     setpoint_feedforward: false
     max_feedforward_rate_rad_s: 0.5
     conditional_integration: false
     stop_rule: legacy
     distance_tolerance_mm: 2.0
-    angle_tolerance_rad: 0.006
+    angle_tolerance_rad: 0.005
     settle_time_s: 0.0
     legacy_band_fraction: 0.1
     legacy_side_difference_mm: 10.0

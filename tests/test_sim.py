@@ -80,3 +80,22 @@ def test_counter_noise_does_not_depend_on_the_batch() -> None:
     alone = CounterNoise([42]).normal(3, 17, 4)
     batch = CounterNoise([7, 42, 9]).normal(3, 17, 4)
     assert np.array_equal(alone[0], batch[1])
+
+
+def test_default_tof_noise_is_as_harsh_as_the_legacy_logs() -> None:
+    """DESIGN: after the 5-sample median the legacy side readings keep sigma ~2 mm."""
+    from nodes.control.filters import MedianFilter
+
+    cfg = RangeSensorConfig()
+    noise = CounterNoise(np.arange(300))
+    median = MedianFilter(300, 1, 5)
+    out = []
+    for k in range(200):
+        r = valid_or_nan(
+            range_readings(np.full((300, 1), 400.0), cfg, noise, 10, k),
+            cfg.min_range_mm,
+            cfg.max_range_mm,
+        )
+        median.push(r, np.isfinite(r))
+        out.append(median.value()[:, 0].copy())
+    assert 1.9 <= np.std(np.array(out)[10:]) <= 2.2

@@ -73,11 +73,13 @@ class DockingConfig:
     track_width_mm: float = 300.0
     median_window: int = 5
     # State estimate: angle, distance (and, for L, front distance) predicted from wheel
-    # odometry each step and pulled toward the median-filtered measurement with time constant
-    # estimator_time_s; the measurement is compared with the estimate measurement_lag_s ago
-    # (0.17 s: the 5-sample median's delay of 2 samples plus half a sample period at 15 Hz).
+    # odometry each step and pulled toward the median-filtered measurement with time constants
+    # estimator_time_s (angle) and distance_estimator_time_s; the measurement is compared
+    # with the estimate measurement_lag_s ago (0.17 s: the 5-sample median's delay of 2
+    # samples plus half a sample period at 15 Hz).
     # 0 disables the estimator (the controller then uses the measurement directly, as legacy).
-    estimator_time_s: float = 2.5
+    estimator_time_s: float = 3.5
+    distance_estimator_time_s: float = 2.5
     measurement_lag_s: float = 0.17
     # Feed-forward of the angle setpoint's rate of change into the wheel speed difference
     # (the turn rate the setpoint asks for, converted with wheel radius and track width).
@@ -90,7 +92,7 @@ class DockingConfig:
     # (|error| < legacy_band_fraction * setpoint and |rear - front| < legacy_side_difference_mm).
     stop_rule: str = "precise"
     distance_tolerance_mm: float = 2.0
-    angle_tolerance_rad: float = 0.006
+    angle_tolerance_rad: float = 0.005
     settle_time_s: float = 0.2
     legacy_band_fraction: float = 0.1
     legacy_side_difference_mm: float = 10.0
@@ -149,6 +151,7 @@ class DockingConfig:
         require_positive(self.track_width_mm, "track_width_mm")
         require_positive(self.max_feedforward_rate_rad_s, "max_feedforward_rate_rad_s")
         require_positive(self.front_estimator_time_s, "front_estimator_time_s")
+        require_positive(self.distance_estimator_time_s, "distance_estimator_time_s")
         for name in (
             "settle_time_s",
             "capture_time_s",
@@ -346,7 +349,9 @@ class DockingController:
         lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
-        times = np.array([cfg.estimator_time_s, cfg.estimator_time_s, cfg.front_estimator_time_s])
+        times = np.array(
+            [cfg.estimator_time_s, cfg.distance_estimator_time_s, cfg.front_estimator_time_s]
+        )
         gain = np.minimum(dt_s / times, 1.0)
         ok = valid & np.isfinite(est)
         delta = np.where(ok, gain * (measured - past), 0.0)

@@ -25,7 +25,9 @@ class RangeSensorConfig:
     """Noise model of one kind of range sensor (four of them, legacy layout)."""
 
     rate_hz: float = 15.0
-    noise_sigma_mm: float = 3.0
+    # 3.6 mm raw leaves sigma 1.95 mm after the 5-sample median at 15 Hz (DESIGN: ~2 mm in
+    # the legacy logs, >= 3 mm raw); measured by tests/test_sim.py.
+    noise_sigma_mm: float = 3.6
     resolution_mm: float = 1.0
     min_range_mm: float = 10.0
     max_range_mm: float = 2000.0
