@@ -142,3 +142,11 @@ def read_yaml(path: Path) -> Dict[str, Any]:
     require(isinstance(data, dict), str(path), "must hold a mapping at the top level")
     result: Dict[str, Any] = data
     return result
+
+
+def config_hash(config: Any) -> str:
+    """A short, stable hash of a config dataclass (trial metadata, provenance)."""
+    import hashlib
+
+    text = json.dumps(to_mapping(config), sort_keys=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]

@@ -77,6 +77,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-noise", action="store_true", help="switch off every sensor and encoder error"
     )
     run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.add_argument(
+        "--out", type=Path, help="write one ROS 1 bag per trial into this folder (and summary.json)"
+    )
+    run.add_argument(
+        "--force", action="store_true", help="allow --out to be a folder that already holds bags"
+    )
     return parser
 
 
@@ -102,9 +108,20 @@ class ProgressBar:
         self.stream.flush()
 
 
+def _prepare_out(out: Optional[Path], force: bool) -> None:
+    if out is None:
+        return
+    if out.exists() and not out.is_dir():
+        raise DockingError(f"--out {out}: exists and is not a folder")
+    if out.is_dir() and any(out.glob("*.bag")) and not force:
+        raise DockingError(f"--out {out}: already holds bags (use a new folder or --force)")
+    out.mkdir(parents=True, exist_ok=True)
+
+
 def run_command(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     sets = sample_sweep(config, walls_for(args.wall), args.trials, args.seed)
+    _prepare_out(args.out, args.force)
     progress = None if args.json else ProgressBar()
     results, seconds = run_sweep(
         config,
@@ -114,9 +131,14 @@ def run_command(args: argparse.Namespace) -> int:
         args.batch,
         noise=not args.no_noise,
         progress=progress,
+        out_dir=args.out,
+        metadata={"campaign_seed": args.seed},
     )
     summary = summarise(results, seconds)
     summary.update(controller=args.controller, sensor=args.sensor, seed=args.seed)
+    if args.out is not None:
+        summary["out"] = str(args.out)
+        (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

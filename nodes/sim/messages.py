@@ -1,0 +1,111 @@
+"""Driver-neutral messages (``nodes.topics.Message``) built from simulator values (pure).
+
+Both the headless bag writer (rosbags) and the ROS ``sim_node`` (rospy) turn these into real
+messages, so the two drivers publish and record the same fields in the same units.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import List, Sequence
+
+import numpy as np
+
+from nodes import topics
+from nodes.control.pid import FloatArray
+from nodes.sim.sensors import LaserConfig, RangeSensorConfig
+from nodes.topics import Message
+
+BASE_STAMP_NS = 1_000_000_000  # sim time starts at 1 s (rospy treats time 0 as "unset")
+FIELD_OF_VIEW_RAD = {"pololu": 0.44, "tfmini": 0.04}
+INFRARED = 1
+
+
+def stamp_ns(time_s: float) -> int:
+    """Bag/ROS stamp of a simulation time."""
+    return BASE_STAMP_NS + int(round(time_s * 1e9))
+
+
+def range_messages(
+    kind: str,
+    stamp: int,
+    readings_mm: Sequence[float],
+    config: RangeSensorConfig,
+    unit_scale: float = 1.0,
+) -> List[Message]:
+    """The four Range messages of one sample; ``unit_scale`` 1 = mm (legacy), 0.001 = m."""
+    out = []
+    for topic, frame, value in zip(topics.range_topics(kind), topics.RANGE_FRAMES, readings_mm):
+        fields = {
+            "frame_id": f"{kind}_{frame}",
+            "radiation_type": INFRARED,
+            "field_of_view": FIELD_OF_VIEW_RAD[kind],
+            "min_range": config.min_range_mm * unit_scale,
+            "max_range": config.max_range_mm * unit_scale,
+            "range": float(value) * unit_scale,
+        }
+        out.append(Message(topic, stamp, "range", fields))
+    return out
+
+
+def joint_state_message(
+    stamp: int, position_rad: Sequence[float], velocity_rad_s: Sequence[float]
+) -> Message:
+    """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s."""
+    fields = {
+        "frame_id": "",
+        "name": list(topics.JOINT_NAMES),
+        "position": [float(p) for p in position_rad],
+        "velocity": [float(v) for v in velocity_rad_s],
+    }
+    return Message(topics.JOINT_STATES, stamp, "joint_state", fields)
+
+
+def laser_message(stamp: int, ranges_mm: FloatArray, config: LaserConfig) -> Message:
+    """/scan in metres; ``inf`` where no wall is within range."""
+    step = 2 * math.pi / config.beams
+    fields = {
+        "frame_id": "laser",
+        "angle_min": -math.pi,
+        "angle_max": -math.pi + step * (config.beams - 1),
+        "angle_increment": step,
+        "scan_time": 1.0 / config.rate_hz,
+        "range_min": config.min_range_mm / 1000.0,
+        "range_max": config.max_range_mm / 1000.0,
+        "ranges": (np.asarray(ranges_mm) / 1000.0).astype(np.float32),
+    }
+    return Message(topics.SCAN, stamp, "laser_scan", fields)
+
+
+def odometry_message(stamp: int, pose: Sequence[float], v_mm_s: float, w_rad_s: float) -> Message:
+    """Ground-truth pose in the world frame [m]; the side wall lies on y = 0."""
+    x, y, yaw = (float(p) for p in pose)
+    fields = {
+        "frame_id": "world",
+        "child_frame_id": "base_link",
+        "x": x / 1000.0,
+        "y": y / 1000.0,
+        "yaw": yaw,
+        "qz": math.sin(yaw / 2),
+        "qw": math.cos(yaw / 2),
+        "v": v_mm_s / 1000.0,
+        "w": w_rad_s,
+    }
+    return Message(topics.GROUND_TRUTH, stamp, "odometry", fields)
+
+
+def scalar_message(topic: str, stamp: int, value: float) -> Message:
+    return Message(topic, stamp, "float64", {"data": float(value)})
+
+
+def text_message(topic: str, stamp: int, text: str) -> Message:
+    return Message(topic, stamp, "string", {"data": text})
+
+
+def telemetry_message(stamp: int, values: Sequence[float]) -> Message:
+    fields = {"label": topics.telemetry_label(), "data": [float(v) for v in values]}
+    return Message(topics.TELEMETRY, stamp, "float64_array", fields)
+
+
+def clock_message(stamp: int) -> Message:
+    return Message(topics.CLOCK, stamp, "clock", {})

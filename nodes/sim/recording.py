@@ -1,0 +1,167 @@
+"""Record headless trials as ROS 1 bags: one bag per trial, the same layout as the ROS nodes.
+
+``BagRecorder`` is an engine recorder: it turns each control step of every running trial into
+the messages the ROS nodes would publish (nodes.topics) and writes them with rosbags; when the
+engine is done, ``finish`` adds each trial's result and gives every bag its final name.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from nodes import topics
+from nodes.control.docking import Phase
+from nodes.sim import messages as m
+from nodes.sim.bagfile import RosbagsEncoder, TrialBagWriter
+from nodes.sim.engine import StepRecord, TrialResults
+from nodes.sim.simulator import SimConfig
+from nodes.sim.trials import TrialSet
+
+
+def bag_name(wall: str, trial_id: int) -> str:
+    return f"{wall}_{int(trial_id):05d}.bag"
+
+
+def trial_metadata(trials: TrialSet, i: int, extra: Dict[str, Any]) -> Dict[str, Any]:
+    """The /trial/metadata object of trial ``i``."""
+    return {
+        "schema_version": topics.SCHEMA_VERSION,
+        "trial_id": int(trials.trial_id[i]),
+        "noise_seed": int(trials.seed[i]),
+        "wall": trials.wall,
+        "initial_pose": {
+            "x_mm": 0.0,
+            "y_mm": -float(trials.distance_mm[i]),
+            "yaw_rad": float(trials.angle_rad[i]),
+        },
+        "distance_mm": float(trials.distance_mm[i]),
+        "angle_rad": float(trials.angle_rad[i]),
+        "distance_setpoint_mm": float(trials.distance_setpoint_mm[i]),
+        "front_setpoint_mm": None if trials.wall != "L" else float(trials.front_setpoint_mm[i]),
+        "base_speed_rad_s": float(trials.base_speed_rad_s[i]),
+        **extra,
+    }
+
+
+def trial_result(results: TrialResults, i: int) -> Dict[str, Any]:
+    """The /trial/result object of trial ``i``."""
+
+    def num(value: float) -> Optional[float]:
+        return float(value) if np.isfinite(value) else None
+
+    return {
+        "outcome": results.outcome[i],
+        "docking_time_s": num(results.docking_time_s[i]),
+        "docking_distance_mm": num(results.docking_distance_mm[i]),
+        "distance_error_mm": num(results.distance_error_mm[i]),
+        "angle_error_rad": num(results.angle_error_rad[i]),
+        "front_error_mm": num(results.front_error_mm[i]),
+        "collided": bool(results.collided[i]),
+    }
+
+
+class BagRecorder:
+    """Engine recorder writing one bag per trial of a TrialSet into ``out_dir``."""
+
+    def __init__(
+        self,
+        out_dir: Path,
+        trials: TrialSet,
+        sim_config: SimConfig,
+        metadata: Dict[str, Any],
+        unit_scale: float = 1.0,
+    ) -> None:
+        self.out_dir = Path(out_dir)
+        self.trials = trials
+        self.cfg = sim_config
+        self.metadata = metadata
+        self.unit_scale = unit_scale
+        encoder = RosbagsEncoder()
+        self.writers: List[TrialBagWriter] = [
+            TrialBagWriter(self.out_dir / bag_name(trials.wall, tid), encoder)
+            for tid in trials.trial_id
+        ]
+        n = len(trials)
+        self.position = np.zeros((n, 2))
+        self.phase = np.full(n, -1)
+        self.last_stamp = np.zeros(n, dtype=np.int64)
+        self.started = False
+
+    def __call__(self, rec: StepRecord) -> None:
+        stamp = m.stamp_ns(rec.time_s)
+        n = len(self.writers)
+        if not self.started:
+            for i in range(n):
+                meta = trial_metadata(self.trials, i, self.metadata)
+                self.writers[i].write(m.text_message(topics.METADATA, stamp, json.dumps(meta)))
+            self.started = True
+        self.position += rec.encoders * self.cfg.dt_s
+        drive = rec.sim.drive
+        r, track = self.cfg.robot.wheel_radius_mm, self.cfg.robot.track_width_mm
+        v = r * drive.wheel_rad_s.mean(axis=1)
+        w = r * (drive.wheel_rad_s[:, 1] - drive.wheel_rad_s[:, 0]) / track
+        telem = self._telemetry(rec)
+        self.last_stamp[rec.running] = stamp
+        for i in (int(k) for k in np.nonzero(rec.running)[0]):
+            for msg in self._step_messages(rec, i, stamp, v[i], w[i], telem[i]):
+                self.writers[i].write(msg)
+
+    def _telemetry(self, rec: StepRecord) -> np.ndarray:
+        t, tgt = rec.telemetry, rec.controller.targets
+        front_sp = np.where(tgt.is_l, tgt.front_setpoint_mm, np.nan)
+        columns = {
+            "front_mm": t.front_mm,
+            "rear_mm": t.rear_mm,
+            "angle_rad": t.angle_rad,
+            "distance_mm": t.distance_mm,
+            "angle_setpoint_rad": t.angle_setpoint_rad,
+            "distance_setpoint_mm": tgt.distance_setpoint_mm,
+            "distance_error_mm": t.distance_error_mm,
+            "front_distance_mm": t.front_distance_mm,
+            "front_setpoint_mm": front_sp,
+            "align_output_rad_s": t.align_output_rad_s,
+        }
+        return np.stack([columns[name] for name in topics.TELEMETRY_FIELDS], axis=1)
+
+    def _step_messages(
+        self, rec: StepRecord, i: int, stamp: int, v: float, w: float, telem: np.ndarray
+    ) -> List[topics.Message]:
+        out: List[topics.Message] = [m.clock_message(stamp)]
+        for kind in ("pololu", "tfmini"):
+            if rec.fresh.get(kind) and kind in rec.readings:
+                out += m.range_messages(
+                    kind, stamp, rec.readings[kind][i], self.cfg.sensor(kind), self.unit_scale
+                )
+        if rec.fresh.get("laser") and "laser" in rec.readings:
+            out.append(m.laser_message(stamp, rec.readings["laser"][i], self.cfg.laser))
+        out.append(m.joint_state_message(stamp, self.position[i], rec.encoders[i]))
+        out.append(m.odometry_message(stamp, rec.sim.drive.pose[i], v, w))
+        out.append(m.scalar_message(topics.LEFT_SETPOINT, stamp, rec.setpoints[i, 0]))
+        out.append(m.scalar_message(topics.RIGHT_SETPOINT, stamp, rec.setpoints[i, 1]))
+        out.append(m.scalar_message(topics.LEFT_PWM, stamp, rec.pwm[i, 0]))
+        out.append(m.scalar_message(topics.RIGHT_PWM, stamp, rec.pwm[i, 1]))
+        out.append(m.telemetry_message(stamp, telem.tolist()))
+        phase = int(rec.controller.phase[i])
+        if phase != self.phase[i]:
+            self.phase[i] = phase
+            out.append(m.text_message(topics.PHASE, stamp, Phase(phase).outcome))
+        return out
+
+    def finish(self, results: TrialResults) -> List[Path]:
+        """Write every trial's result and close its bag under its final name."""
+        paths = []
+        for i, writer in enumerate(self.writers):
+            end = int(self.last_stamp[i])
+            text = json.dumps(trial_result(results, i))
+            writer.write(m.text_message(topics.RESULT, end, text))
+            paths.append(writer.close())
+        return paths
+
+    def abort(self) -> None:
+        """Drop every unfinished bag (an interrupted run leaves no complete-looking bag)."""
+        for writer in self.writers:
+            writer.abort()

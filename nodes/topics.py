@@ -1,0 +1,100 @@
+"""Topic names, message layouts and trial metadata shared by every driver (pure).
+
+The ROS nodes publish these topics, the trial runner records them, and the headless engine
+writes the same layout with rosbags, so learning has one input format. Names default to the
+legacy robot's (DESIGN section 4) and are remappable in ROS.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, List, Tuple
+
+POLOLU_TOPIC = "/mega_driver/pololu/scan_{}"
+TFMINI_TOPIC = "/mega_driver/tfmini/scan_{}"
+JOINT_STATES = "/joint_states"
+SCAN = "/scan"
+GROUND_TRUTH = "/ground_truth/odom"
+LEFT_PWM = "left_velocity/command"
+RIGHT_PWM = "right_velocity/command"
+LEFT_SETPOINT = "/docking/left_wheel_setpoint"
+RIGHT_SETPOINT = "/docking/right_wheel_setpoint"
+PHASE = "/docking/phase"
+TELEMETRY = "/docking/telemetry"
+METADATA = "/trial/metadata"
+RESULT = "/trial/result"
+CLOCK = "/clock"
+
+JOINT_NAMES = ("left_wheel_joint", "right_wheel_joint")
+RANGE_FRAMES = ("front_left", "front_right", "side_front", "side_rear")
+
+# Order of the values in a /docking/telemetry Float64MultiArray (its layout label holds them).
+TELEMETRY_FIELDS = (
+    "front_mm",
+    "rear_mm",
+    "angle_rad",
+    "distance_mm",
+    "angle_setpoint_rad",
+    "distance_setpoint_mm",
+    "distance_error_mm",
+    "front_distance_mm",
+    "front_setpoint_mm",
+    "align_output_rad_s",
+)
+
+SCHEMA_VERSION = 1
+
+
+def range_topics(kind: str) -> Tuple[str, ...]:
+    """The four Range topics of sensor kind ``pololu`` or ``tfmini``."""
+    pattern = POLOLU_TOPIC if kind == "pololu" else TFMINI_TOPIC
+    return tuple(pattern.format(i) for i in range(4))
+
+
+@dataclass(frozen=True)
+class Message:
+    """One message in driver-neutral form: ``kind`` names the ROS type, ``fields`` its values.
+
+    kinds: range, joint_state, laser_scan, odometry, float64, string, float64_array, clock.
+    """
+
+    topic: str
+    stamp_ns: int
+    kind: str
+    fields: Dict[str, Any]
+
+
+MSGTYPES = {
+    "range": "sensor_msgs/msg/Range",
+    "joint_state": "sensor_msgs/msg/JointState",
+    "laser_scan": "sensor_msgs/msg/LaserScan",
+    "odometry": "nav_msgs/msg/Odometry",
+    "float64": "std_msgs/msg/Float64",
+    "string": "std_msgs/msg/String",
+    "float64_array": "std_msgs/msg/Float64MultiArray",
+    "clock": "rosgraph_msgs/msg/Clock",
+}
+
+
+def telemetry_label() -> str:
+    return ",".join(TELEMETRY_FIELDS)
+
+
+def all_topics() -> List[str]:
+    """Every topic a trial bag holds."""
+    return [
+        *range_topics("pololu"),
+        *range_topics("tfmini"),
+        JOINT_STATES,
+        SCAN,
+        GROUND_TRUTH,
+        LEFT_PWM,
+        RIGHT_PWM,
+        LEFT_SETPOINT,
+        RIGHT_SETPOINT,
+        PHASE,
+        TELEMETRY,
+        METADATA,
+        RESULT,
+        CLOCK,
+    ]
