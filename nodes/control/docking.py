@@ -13,7 +13,8 @@ settling on the setpoint and parallel), ``FINAL`` (L corner only: docked on the 
 driving on to the front setpoint measured by the forward sensors), ``DOCKED``; failure states
 ``TIMEOUT`` (per phase), ``WALL_LOST`` (no valid side reading for too long), ``COLLISION``
 (reported by the world), ``CANCELLED``, ``UNALIGNED`` (L: the end wall came before the robot
-was parallel at the distance setpoint, so it had to stop short of docking).
+was parallel at the distance setpoint, so it had to stop short of docking), ``FAULT`` (set by a
+driver, e.g. the ROS node when wheel speeds stop arriving).
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class Phase(enum.IntEnum):
     COLLISION = 7
     CANCELLED = 8
     UNALIGNED = 9
+    FAULT = 10
 
     @property
     def outcome(self) -> str:

@@ -1,0 +1,8 @@
+# sim_node private params (see the node's docstring); robot and sensor numbers live in agv.yaml
+wall: straight
+real_time_factor: 1.0
+range_units: mm
+noise: true
+initial_distance_mm: 600.0
+initial_angle_rad: 0.1
+noise_seed: 0

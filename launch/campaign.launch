@@ -1,0 +1,28 @@
+<!-- A docking campaign through the ROS nodes, one bag per trial:
+     roslaunch agv_docking campaign.launch out_dir:=/tmp/campaign trials:=10 wall:=both -->
+<launch>
+  <arg name="out_dir"/>
+  <arg name="trials" default="10"/>
+  <arg name="seed" default="0"/>
+  <arg name="wall" default="both"/>
+  <arg name="controller" default="default"/>
+  <arg name="config" default=""/>
+  <arg name="real_time_factor" default="10.0"/>
+
+  <include file="$(find agv_docking)/launch/docking.launch">
+    <arg name="autostart" value="false"/>
+    <arg name="config" value="$(arg config)"/>
+    <arg name="controller" value="$(arg controller)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+  </include>
+
+  <node pkg="agv_docking" type="trial_runner_node.py" name="trial_runner" output="screen"
+        required="true">
+    <param name="out_dir" value="$(arg out_dir)"/>
+    <param name="trials" value="$(arg trials)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="wall" value="$(arg wall)"/>
+    <param name="controller" value="$(arg controller)"/>
+    <param name="config" value="$(arg config)"/>
+  </node>
+</launch>

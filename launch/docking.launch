@@ -1,0 +1,35 @@
+<!-- One docking in the simulator: sim_node + wheel_controller_node + docking_node.
+     roslaunch agv_docking docking.launch wall:=L real_time_factor:=5 -->
+<launch>
+  <arg name="wall" default="straight"/>
+  <arg name="config" default=""/>
+  <arg name="controller" default="default"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="autostart" default="true"/>
+  <arg name="range_units" default="mm"/>
+  <param name="/use_sim_time" value="true"/>
+
+  <node pkg="agv_docking" type="sim_node.py" name="sim_node" output="screen" required="true">
+    <rosparam command="load" file="$(find agv_docking)/config/sim_node.yaml"/>
+    <param name="wall" value="$(arg wall)"/>
+    <param name="config" value="$(arg config)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="range_units" value="$(arg range_units)"/>
+  </node>
+
+  <node pkg="agv_docking" type="wheel_controller_node.py" name="wheel_controller_node"
+        output="screen" required="true">
+    <param name="config" value="$(arg config)"/>
+    <param name="controller" value="$(arg controller)"/>
+  </node>
+
+  <node pkg="agv_docking" type="docking_node.py" name="docking_node" output="screen"
+        required="true">
+    <rosparam command="load" file="$(find agv_docking)/config/docking_node.yaml"/>
+    <param name="wall" value="$(arg wall)"/>
+    <param name="config" value="$(arg config)"/>
+    <param name="controller" value="$(arg controller)"/>
+    <param name="autostart" value="$(arg autostart)"/>
+    <param name="range_units" value="$(arg range_units)"/>
+  </node>
+</launch>

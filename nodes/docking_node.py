@@ -1,0 +1,190 @@
+#!/usr/bin/env python3
+"""docking_node: the docking controller (PID cascade and phases) as a ROS 1 node.
+
+Subscribes
+  /mega_driver/<~sensor>/scan_{0..3}  sensor_msgs/Range  (mm, or m with ~range_units m);
+      0/1 forward left/right (L corner), 2/3 side front/rear
+  /joint_states  sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
+Publishes
+  /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
+  /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
+                      wall_lost, collision, cancelled, unaligned, fault
+  /docking/telemetry  std_msgs/Float64MultiArray  nodes.topics.TELEMETRY_FIELDS, every step
+Services
+  ~start   std_srvs/Trigger  begin a docking with the params as they are now
+  ~cancel  std_srvs/Trigger  stop (phase cancelled, setpoints 0)
+Params (read at start; units in the names)
+  ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)  ~sensor (pololu|tfmini)
+  ~distance_setpoint_mm (500)  ~front_setpoint_mm (250, L)  ~base_speed_rad_s (2.5)
+  ~range_units (mm|m)  ~autostart (false: start when the first readings arrive, as legacy)
+  ~control_rate_hz (50)  ~stale_timeout_s (0.3): a Range topic silent that long is invalid
+  ~fault_timeout_s (1.0): no joint states that long -> phase fault, wheels stopped
+Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
+"""
+
+import sys
+import threading
+from typing import List, Optional
+
+if __name__ == "__main__":
+    from node_entry import fix_path  # type: ignore[import-not-found]
+
+    fix_path(__file__)
+
+import contextlib
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import JointState, Range
+from std_msgs.msg import Float64, Float64MultiArray, String
+from std_srvs.srv import Trigger, TriggerResponse
+
+from nodes import topics
+from nodes.control.docking import DockingController, DockingTargets, Phase
+from nodes.control.filters import MedianFilter
+from nodes.node_entry import private_getter, run
+from nodes.rosio.convert import range_mm, to_rospy, wheel_speeds
+from nodes.rosio.params import DockingSettings, docking_settings
+from nodes.sim import messages as m
+
+
+class DockingNode:
+    def __init__(self) -> None:
+        self.get = private_getter()
+        self.settings = docking_settings(self.get)
+        self.lock = threading.Lock()
+        self._build(self.settings)
+        self.wheels: Optional[np.ndarray] = None
+        self.wheels_time: Optional[rospy.Time] = None
+        self.left = rospy.Publisher(topics.LEFT_SETPOINT, Float64, queue_size=10)
+        self.right = rospy.Publisher(topics.RIGHT_SETPOINT, Float64, queue_size=10)
+        self.phase_pub = rospy.Publisher(topics.PHASE, String, queue_size=10, latch=True)
+        self.telemetry = rospy.Publisher(topics.TELEMETRY, Float64MultiArray, queue_size=10)
+        for i, topic in enumerate(topics.range_topics(self.settings.sensor)):
+            rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
+        rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
+        rospy.Service("~start", Trigger, self._on_start)
+        rospy.Service("~cancel", Trigger, self._on_cancel)
+        rospy.on_shutdown(self._stop_wheels)
+        self.published_phase = -1
+        self.pending_autostart = self.settings.autostart
+
+    def _build(self, settings: DockingSettings) -> None:
+        self.controller = DockingController(settings.config.controller(settings.controller), 1)
+        window = self.controller.config.median_window
+        self.filter = MedianFilter(1, 4, window)
+        self.range_time: List[Optional[rospy.Time]] = [None] * 4
+
+    def _on_range(self, msg: Range, channel: int) -> None:
+        value = range_mm(msg, self.settings.range_scale)
+        samples = np.full((1, 4), np.nan)
+        accept = np.zeros((1, 4), dtype=bool)
+        arrived = np.zeros((1, 4), dtype=bool)
+        arrived[0, channel] = True
+        if value is not None:
+            samples[0, channel], accept[0, channel] = value, True
+        with self.lock:
+            self.filter.push(samples, accept, arrived)
+            self.range_time[channel] = rospy.get_rostime()
+
+    def _on_joints(self, msg: JointState) -> None:
+        speeds = wheel_speeds(msg)
+        if speeds is not None:
+            with self.lock:
+                self.wheels = np.array([speeds])
+                self.wheels_time = rospy.get_rostime()
+
+    def _targets(self, s: DockingSettings) -> DockingTargets:
+        return DockingTargets(
+            np.array([s.distance_setpoint_mm]),
+            np.array([s.base_speed_rad_s]),
+            np.array([s.wall == "L"]),
+            np.array([s.front_setpoint_mm]),
+        )
+
+    def _on_start(self, _req: object) -> TriggerResponse:
+        try:
+            settings = docking_settings(self.get)
+        except ValueError as err:
+            return TriggerResponse(success=False, message=str(err))
+        with self.lock:
+            self.settings = settings
+            self._build(settings)
+            self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
+        return TriggerResponse(success=True, message="docking started")
+
+    def _on_cancel(self, _req: object) -> TriggerResponse:
+        with self.lock:
+            active = bool(self.controller.active[0])
+            self.controller.stop(Phase.CANCELLED, np.ones(1, dtype=bool))
+        self._stop_wheels()
+        return TriggerResponse(success=active, message="cancelled" if active else "not docking")
+
+    def _stop_wheels(self) -> None:
+        self.left.publish(Float64(0.0))
+        self.right.publish(Float64(0.0))
+
+    def _readings(self, now: rospy.Time) -> np.ndarray:
+        values = self.filter.value().copy()
+        limit = rospy.Duration.from_sec(self.settings.stale_timeout_s)
+        for i, stamp in enumerate(self.range_time):
+            if stamp is None or now - stamp > limit:
+                values[0, i] = np.nan
+        return values
+
+    def control_step(self, dt: float) -> None:
+        now = rospy.get_rostime()
+        with self.lock:
+            readings = self._readings(now)
+            if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():
+                self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
+                self.pending_autostart = False
+            fault = self.wheels_time is None or (
+                now - self.wheels_time > rospy.Duration.from_sec(self.settings.fault_timeout_s)
+            )
+            if fault and self.controller.active[0] and self.wheels_time is not None:
+                self.controller.stop(Phase.FAULT, np.ones(1, dtype=bool))
+                rospy.logerr(
+                    "docking_node: no joint states for %.1f s: fault, wheels stopped",
+                    self.settings.fault_timeout_s,
+                )
+            wheels = self.wheels if self.wheels is not None else np.zeros((1, 2))
+            speeds, telem = self.controller.step(readings[:, 2:4], readings[:, 0:2], wheels, dt)
+            phase = int(self.controller.phase[0])
+            values = [getattr(telem, name, None) for name in topics.TELEMETRY_FIELDS]
+        self.left.publish(Float64(float(speeds[0, 0])))
+        self.right.publish(Float64(float(speeds[0, 1])))
+        self.telemetry.publish(to_rospy(m.telemetry_message(0, self._telemetry_values(values))))
+        if phase != self.published_phase:
+            self.published_phase = phase
+            self.phase_pub.publish(String(data=Phase(phase).outcome))
+            rospy.loginfo("docking_node: phase %s", Phase(phase).outcome)
+
+    def _telemetry_values(self, values: list) -> list:
+        s = self.settings
+        out = []
+        for name, value in zip(topics.TELEMETRY_FIELDS, values):
+            if name == "distance_setpoint_mm":
+                out.append(s.distance_setpoint_mm)
+            elif name == "front_setpoint_mm":
+                out.append(s.front_setpoint_mm if s.wall == "L" else float("nan"))
+            else:
+                out.append(float(value[0]) if value is not None else float("nan"))
+        return out
+
+    def spin(self) -> None:
+        rate = rospy.Rate(self.settings.control_rate_hz)
+        dt = 1.0 / self.settings.control_rate_hz
+        while not rospy.is_shutdown():
+            self.control_step(dt)
+            with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
+                rate.sleep()
+
+
+def main() -> int:
+    rospy.init_node("docking_node")
+    return run(DockingNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

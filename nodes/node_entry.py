@@ -1,0 +1,43 @@
+"""Helpers shared by the rosrun executables (imports rospy lazily; Python 3.8 compatible)."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from typing import Any, Callable
+
+
+def fix_path(script: str) -> None:
+    """Drop the script's own folder (nodes/) from sys.path so that nodes/config.py and the
+    like can never shadow a top-level module; the package itself comes from the venv."""
+    here = os.path.dirname(os.path.abspath(script))
+    sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]
+    root = os.path.dirname(here)
+    if root not in sys.path:
+        sys.path.append(root)
+
+
+def run(build: Callable[[], Any]) -> int:
+    """Build and spin a node; a bad parameter is one fatal log line and exit status 2."""
+    import rospy
+
+    from nodes.errors import DockingError
+
+    try:
+        node = build()
+    except (DockingError, ValueError) as err:
+        rospy.logfatal(f"{rospy.get_name()}: {err}")
+        return 2
+    with contextlib.suppress(rospy.ROSInterruptException):
+        node.spin()
+    return 0
+
+
+def private_getter() -> Callable[[str, Any], Any]:
+    import rospy
+
+    def get(name: str, default: Any) -> Any:
+        return rospy.get_param("~" + name, default)
+
+    return get

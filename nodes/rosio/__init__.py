@@ -1,0 +1,1 @@
+"""ROS adapters: parameters -> configs (pure, ``params``) and messages (``convert``, rospy)."""

@@ -1,0 +1,160 @@
+#!/usr/bin/env python3
+"""sim_node: the kinematic simulator (N = 1) as a ROS 1 node; it is also the /clock source.
+
+Publishes
+  /mega_driver/pololu/scan_{0..3}, /mega_driver/tfmini/scan_{0..3}  sensor_msgs/Range
+      (mm by default, ~range_units m for metres; 0/1 forward left/right, 2/3 side front/rear)
+  /joint_states        sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
+  /scan                sensor_msgs/LaserScan   360 beams [m]
+  /ground_truth/odom   nav_msgs/Odometry       true pose in the world frame [m]
+  /sim/collision       std_msgs/Bool           latched; true once the footprint hit a wall
+  /clock               rosgraph_msgs/Clock     sim time at ~real_time_factor
+Subscribes
+  left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000
+Services
+  ~reset  std_srvs/Trigger  puts the robot at rest at x = 0, ~initial_distance_mm from the
+          wall, yaw ~initial_angle_rad, in world ~wall, with noise seed ~noise_seed (all read
+          at each call)
+Params
+  ~config (str, "")              YAML overrides of config/agv.yaml (robot, sensors, world)
+  ~wall (str, straight)          straight | L
+  ~real_time_factor (float, 1.0) sim seconds per wall second
+  ~range_units (str, mm)         mm (legacy) | m
+  ~noise (bool, true)            false switches every sensor/encoder error off
+  ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
+  ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
+"""
+
+import sys
+import threading
+import time
+
+if __name__ == "__main__":
+    from node_entry import fix_path  # type: ignore[import-not-found]
+
+    fix_path(__file__)
+
+import numpy as np
+import rospy
+from std_msgs.msg import Bool, Float64
+from std_srvs.srv import Trigger, TriggerResponse
+
+from nodes import topics
+from nodes.node_entry import private_getter, run
+from nodes.rosio.convert import ROSPY_TYPES, to_rospy
+from nodes.rosio.params import TrialPose, sim_settings, trial_pose
+from nodes.sim import messages as m
+from nodes.sim.simulator import Simulator, sample_index
+
+
+class SimNode:
+    def __init__(self) -> None:
+        get = private_getter()
+        self.settings = sim_settings(get)
+        self.get = get
+        cfg = self.settings.config.sim
+        self.cfg = cfg if self.settings.noise else cfg.without_noise()
+        self.lock = threading.Lock()
+        self.pwm = np.zeros((1, 2))
+        self.publishers = {}
+        for topic in (*topics.range_topics("pololu"), *topics.range_topics("tfmini")):
+            self.publishers[topic] = rospy.Publisher(topic, ROSPY_TYPES["range"], queue_size=10)
+        for topic, kind in (
+            (topics.JOINT_STATES, "joint_state"),
+            (topics.SCAN, "laser_scan"),
+            (topics.GROUND_TRUTH, "odometry"),
+            (topics.CLOCK, "clock"),
+        ):
+            self.publishers[topic] = rospy.Publisher(topic, ROSPY_TYPES[kind], queue_size=10)
+        self.collision_pub = rospy.Publisher("/sim/collision", Bool, queue_size=1, latch=True)
+        rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
+        rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
+        self.sim_time_s = 0.0
+        self._reset(trial_pose(get))
+        rospy.Service("~reset", Trigger, self._on_reset)
+
+    def _on_pwm(self, msg: Float64, wheel: int) -> None:
+        with self.lock:
+            self.pwm[0, wheel] = float(np.clip(msg.data, -1000.0, 1000.0))
+
+    def _reset(self, pose: TrialPose) -> None:
+        start = np.array([[0.0, -pose.distance_mm, pose.angle_rad]])
+        seeds = np.array([pose.noise_seed], dtype=np.uint64)
+        self.sim = Simulator(self.cfg, pose.wall, start, seeds)
+        self.local_step = 0
+        self.joint_position = np.zeros(2)
+        self.last = {"pololu": -1, "tfmini": -1, "laser": -1}
+        self.pwm[:] = 0.0
+        self.collision_pub.publish(Bool(data=bool(self.sim.collided[0])))
+
+    def _on_reset(self, _req: object) -> TriggerResponse:
+        try:
+            pose = trial_pose(self.get)
+        except ValueError as err:
+            return TriggerResponse(success=False, message=str(err))
+        with self.lock:
+            self._reset(pose)
+        return TriggerResponse(success=True, message=f"robot at {pose}")
+
+    def _publish(self, msg: topics.Message) -> None:
+        self.publishers[msg.topic].publish(to_rospy(msg))
+
+    def step(self) -> None:
+        cfg = self.cfg
+        with self.lock:
+            stamp = m.stamp_ns(self.sim_time_s)
+            self._publish(m.clock_message(stamp))
+            t = self.local_step * cfg.dt_s
+            for kind in ("pololu", "tfmini"):
+                idx = sample_index(t, cfg.sensor(kind).rate_hz)
+                if idx != self.last[kind]:
+                    self.last[kind] = idx
+                    readings = self.sim.ranges(kind, idx)[0]
+                    for msg in m.range_messages(
+                        kind, stamp, readings, cfg.sensor(kind), self.settings.range_scale
+                    ):
+                        self._publish(msg)
+            idx = sample_index(t, cfg.laser.rate_hz)
+            if idx != self.last["laser"]:
+                self.last["laser"] = idx
+                self._publish(m.laser_message(stamp, self.sim.scan(idx)[0], cfg.laser))
+            enc = self.sim.encoders(self.local_step)[0]
+            self.joint_position += enc * cfg.dt_s
+            self._publish(m.joint_state_message(stamp, self.joint_position, enc))
+            wheels = self.sim.drive.wheel_rad_s[0]
+            r, track = cfg.robot.wheel_radius_mm, cfg.robot.track_width_mm
+            self._publish(
+                m.odometry_message(
+                    stamp,
+                    self.sim.drive.pose[0],
+                    r * wheels.mean(),
+                    r * (wheels[1] - wheels[0]) / track,
+                )
+            )
+            was_collided = bool(self.sim.collided[0])
+            self.sim.step(self.pwm.copy(), cfg.dt_s)
+            if self.sim.collided[0] and not was_collided:
+                self.collision_pub.publish(Bool(data=True))
+            self.local_step += 1
+            self.sim_time_s += cfg.dt_s
+
+    def spin(self) -> None:
+        period = self.cfg.dt_s / self.settings.real_time_factor
+        next_wall = time.monotonic()
+        while not rospy.is_shutdown():
+            self.step()
+            next_wall += period
+            delay = next_wall - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                next_wall = time.monotonic()
+
+
+def main() -> int:
+    rospy.init_node("sim_node")
+    return run(SimNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

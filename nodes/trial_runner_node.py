@@ -1,0 +1,248 @@
+#!/usr/bin/env python3
+"""trial_runner_node: runs a docking campaign through the ROS nodes and records one bag a trial.
+
+Trials are sampled exactly as ``agv-sim run`` samples them (~seed, ~wall, ~trials per wall
+type). For each: set the sim_node and docking_node params, call /sim_node/reset, call
+/docking_node/start, wait for a final phase (or ~trial_timeout_s of sim time), wait for the
+robot to come to rest, write the bag. Bags are named and laid out like ``agv-sim run --out``
+ones (plus /trial/metadata and /trial/result); a bag is written as NAME.bag.part and renamed
+when complete, so an interrupted campaign resumes where it stopped and leaves no bag that
+looks complete but is not. The campaign ends with ``summary.json`` (the agv-sim summary).
+
+Params
+  ~out_dir (str, required)  ~trials (int, 10, per wall type)  ~seed (int, 0)
+  ~wall (straight|L|both, both)  ~controller (default|legacy)  ~config (str, "")
+  ~trial_timeout_s (float, 120)
+Uses /sim_node/reset, /docking_node/start, /docking_node/cancel; reads every trial topic.
+"""
+
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+if __name__ == "__main__":
+    from node_entry import fix_path  # type: ignore[import-not-found]
+
+    fix_path(__file__)
+
+import rosbag
+import rospy
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
+
+from nodes import topics
+from nodes.config import config_hash
+from nodes.control.docking import Phase
+from nodes.node_entry import private_getter, run
+from nodes.rosio.campaign import plan, remaining, result_dict, results_from_dicts
+from nodes.rosio.convert import ROSPY_TYPES
+from nodes.rosio.params import CampaignSettings, campaign_settings
+from nodes.sim.bagfile import PART_SUFFIX
+from nodes.sim.recording import bag_name, trial_metadata
+from nodes.sim.summary import summarise
+
+FINAL = {p.outcome for p in Phase if p >= Phase.DOCKED}
+RECORDED = {  # topic -> message kind (everything but metadata/result, which the runner writes)
+    **{t: "range" for t in (*topics.range_topics("pololu"), *topics.range_topics("tfmini"))},
+    topics.JOINT_STATES: "joint_state",
+    topics.SCAN: "laser_scan",
+    topics.GROUND_TRUTH: "odometry",
+    topics.LEFT_PWM: "float64",
+    topics.RIGHT_PWM: "float64",
+    topics.LEFT_SETPOINT: "float64",
+    topics.RIGHT_SETPOINT: "float64",
+    topics.PHASE: "string",
+    topics.TELEMETRY: "float64_array",
+    topics.CLOCK: "clock",
+}
+
+
+class TrialRunner:
+    def __init__(self) -> None:
+        self.settings: CampaignSettings = campaign_settings(private_getter())
+        self.lock = threading.Lock()
+        self.bag: Optional[rosbag.Bag] = None
+        self.phase = ""
+        self.collided = False
+        self.odom: List[Any] = []
+        for topic, kind in RECORDED.items():
+            rospy.Subscriber(topic, ROSPY_TYPES[kind], self._record, callback_args=topic)
+        rospy.Subscriber(topics.PHASE, String, self._on_phase)
+        rospy.Subscriber("/sim/collision", Bool, self._on_collision)
+        rospy.Subscriber(topics.GROUND_TRUTH, ROSPY_TYPES["odometry"], self._on_odom)
+        self.metadata_pub = rospy.Publisher(topics.METADATA, String, queue_size=1, latch=True)
+        self.result_pub = rospy.Publisher(topics.RESULT, String, queue_size=1, latch=True)
+        rospy.on_shutdown(self._abort)
+        for name in ("/sim_node/reset", "/docking_node/start", "/docking_node/cancel"):
+            rospy.wait_for_service(name, timeout=60.0)
+        self.reset = rospy.ServiceProxy("/sim_node/reset", Trigger)
+        self.start = rospy.ServiceProxy("/docking_node/start", Trigger)
+        self.cancel = rospy.ServiceProxy("/docking_node/cancel", Trigger)
+
+    def _record(self, msg: Any, topic: str) -> None:
+        with self.lock:
+            if self.bag is not None:
+                self.bag.write(topic, msg, rospy.get_rostime())
+
+    def _on_phase(self, msg: String) -> None:
+        self.phase = msg.data
+
+    def _on_collision(self, msg: Bool) -> None:
+        self.collided = bool(msg.data)
+
+    def _on_odom(self, msg: Any) -> None:
+        if self.bag is not None:
+            self.odom.append(msg)
+
+    def _abort(self) -> None:
+        with self.lock:
+            if self.bag is not None:
+                part = Path(self.bag.filename)
+                self.bag.close()
+                self.bag = None
+                part.unlink(missing_ok=True)
+
+    def _wait(self, condition: Any, timeout_s: float) -> bool:
+        deadline = rospy.get_rostime() + rospy.Duration.from_sec(timeout_s)
+        while not rospy.is_shutdown() and rospy.get_rostime() < deadline:
+            if condition():
+                return True
+            time.sleep(0.005)
+        return bool(condition())
+
+    def _configure(self, trials: Any, i: int) -> None:
+        rospy.set_param("/sim_node/initial_distance_mm", float(trials.distance_mm[i]))
+        rospy.set_param("/sim_node/initial_angle_rad", float(trials.angle_rad[i]))
+        rospy.set_param("/sim_node/noise_seed", str(int(trials.seed[i])))
+        rospy.set_param("/sim_node/wall", trials.wall)
+        rospy.set_param("/docking_node/wall", trials.wall)
+        rospy.set_param("/docking_node/controller", self.settings.controller)
+        rospy.set_param("/docking_node/distance_setpoint_mm", float(trials.distance_setpoint_mm[i]))
+        rospy.set_param("/docking_node/base_speed_rad_s", float(trials.base_speed_rad_s[i]))
+        if trials.wall == "L":
+            rospy.set_param("/docking_node/front_setpoint_mm", float(trials.front_setpoint_mm[i]))
+
+    def run_trial(self, trials: Any, i: int) -> Dict[str, Any]:
+        s = self.settings
+        path = s.out_dir / bag_name(trials.wall, int(trials.trial_id[i]))
+        self._configure(trials, i)
+        reply = self.reset()
+        if not reply.success:
+            raise RuntimeError(f"/sim_node/reset failed: {reply.message}")
+        self.collided = False
+        meta = trial_metadata(
+            trials,
+            i,
+            {
+                "controller": s.controller,
+                "sensor": "pololu",
+                "driver": "ros",
+                "config_hash": config_hash(s.config),
+                "campaign_seed": s.seed,
+                "noise": True,
+            },
+        )
+        part = path.with_name(path.name + PART_SUFFIX)
+        with self.lock:
+            self.odom = []
+            self.bag = rosbag.Bag(str(part), "w")
+            self.phase = ""
+            text = json.dumps(meta)
+            self.bag.write(topics.METADATA, String(data=text), rospy.get_rostime())
+        self.metadata_pub.publish(String(data=text))
+        started = rospy.get_rostime()
+        reply = self.start()
+        if not reply.success:
+            raise RuntimeError(f"/docking_node/start failed: {reply.message}")
+        done = self._wait(lambda: self.phase in FINAL or self.collided, s.trial_timeout_s)
+        ended = rospy.get_rostime()
+        outcome = self.phase if self.phase in FINAL else "timeout"
+        if self.collided:
+            outcome = "collision"
+        if not done or self.collided:
+            self.cancel()
+        self._wait(self._at_rest, s.config.sim.rest_time_s)
+        result = self._result(trials, i, outcome, (ended - started).to_sec())
+        with self.lock:
+            text = json.dumps(result)
+            self.bag.write(topics.RESULT, String(data=text), rospy.get_rostime())
+            self.bag.close()
+            self.bag = None
+        part.replace(path)
+        self.result_pub.publish(String(data=text))
+        return result
+
+    def _at_rest(self) -> bool:
+        if not self.odom:
+            return False
+        twist = self.odom[-1].twist.twist
+        return abs(twist.linear.x) < 0.002 and abs(twist.angular.z) < 0.01
+
+    def _result(self, trials: Any, i: int, outcome: str, time_s: float) -> Dict[str, Any]:
+        path = 0.0
+        for a, b in zip(self.odom, self.odom[1:]):
+            pa, pb = a.pose.pose.position, b.pose.pose.position
+            path += math.hypot(pb.x - pa.x, pb.y - pa.y) * 1000.0
+        last = self.odom[-1].pose.pose if self.odom else None
+        pose = (0.0, -float(trials.distance_mm[i]), float(trials.angle_rad[i]))
+        if last is not None:
+            yaw = 2.0 * math.atan2(last.orientation.z, last.orientation.w)
+            pose = (last.position.x * 1000.0, last.position.y * 1000.0, yaw)
+        return result_dict(
+            self.settings.config, trials, i, outcome, time_s, path, pose, self.collided
+        )
+
+    def spin(self) -> None:
+        s = self.settings
+        s.out_dir.mkdir(parents=True, exist_ok=True)
+        sets = plan(s.config, s.wall, s.trials, s.seed)
+        total = sum(len(t) for t in sets)
+        done = 0
+        all_results = []
+        started = time.monotonic()
+        for trials in sets:
+            todo = set(remaining(trials, s.out_dir))
+            dicts = []
+            for i in range(len(trials)):
+                name = bag_name(trials.wall, int(trials.trial_id[i]))
+                result = self.run_trial(trials, i) if i in todo else read_result(s.out_dir / name)
+                done += 1
+                rospy.loginfo(
+                    "trial_runner: [%d/%d] %s: %s in %.1f s",
+                    done,
+                    total,
+                    name,
+                    result["outcome"],
+                    result["docking_time_s"] or float("nan"),
+                )
+                dicts.append(result)
+                if rospy.is_shutdown():
+                    return
+            all_results.append(results_from_dicts(trials, dicts))
+        summary = summarise(all_results, time.monotonic() - started)
+        summary.update(controller=s.controller, sensor="pololu", seed=s.seed, driver="ros")
+        (s.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        print(json.dumps(summary, indent=2))
+        rospy.loginfo("trial_runner: campaign done, summary in %s", s.out_dir / "summary.json")
+
+
+def read_result(path: Path) -> Dict[str, Any]:
+    """The /trial/result of a finished trial bag."""
+    with rosbag.Bag(str(path)) as bag:
+        for _, msg, _ in bag.read_messages(topics=[topics.RESULT]):
+            result: Dict[str, Any] = json.loads(msg.data)
+            return result
+    raise RuntimeError(f"{path}: no {topics.RESULT} message")
+
+
+def main() -> int:
+    rospy.init_node("trial_runner")
+    return run(TrialRunner)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

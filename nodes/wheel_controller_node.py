@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""wheel_controller_node: the two wheel speed PIDs (legacy gains) as a ROS 1 node.
+
+Subscribes
+  /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
+  /joint_states  sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
+Publishes (at ~rate_hz)
+  left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000
+  PWM 0 while setpoints or joint states are older than ~stale_timeout_s, and on shutdown.
+Params
+  ~config (str, "")            YAML overrides of config/agv.yaml (wheels, legacy_wheels)
+  ~controller (str, default)   default | legacy: which wheel loops (legacy: no speed filter)
+  ~rate_hz (float, 50)         loop rate (sim time when /use_sim_time is set)
+  ~stale_timeout_s (float, 0.2)
+"""
+
+import sys
+import threading
+from typing import Optional
+
+if __name__ == "__main__":
+    from node_entry import fix_path  # type: ignore[import-not-found]
+
+    fix_path(__file__)
+
+import contextlib
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from nodes import topics
+from nodes.control.wheels import WheelPair
+from nodes.node_entry import private_getter, run
+from nodes.rosio.convert import wheel_speeds
+from nodes.rosio.params import wheel_settings
+
+
+class WheelControllerNode:
+    def __init__(self) -> None:
+        self.settings = wheel_settings(private_getter())
+        loops = self.settings.config.wheel_loops(self.settings.controller)
+        self.wheels = WheelPair(loops, 1)
+        self.lock = threading.Lock()
+        self.setpoint = np.zeros((1, 2))
+        self.setpoint_time: list = [None, None]
+        self.measured: Optional[np.ndarray] = None
+        self.measured_time: Optional[rospy.Time] = None
+        self.left = rospy.Publisher(topics.LEFT_PWM, Float64, queue_size=10)
+        self.right = rospy.Publisher(topics.RIGHT_PWM, Float64, queue_size=10)
+        rospy.Subscriber(topics.LEFT_SETPOINT, Float64, self._on_setpoint, callback_args=0)
+        rospy.Subscriber(topics.RIGHT_SETPOINT, Float64, self._on_setpoint, callback_args=1)
+        rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
+        rospy.on_shutdown(self.stop)
+
+    def _on_setpoint(self, msg: Float64, wheel: int) -> None:
+        with self.lock:
+            self.setpoint[0, wheel] = msg.data if np.isfinite(msg.data) else 0.0
+            self.setpoint_time[wheel] = rospy.get_rostime()
+
+    def _on_joints(self, msg: JointState) -> None:
+        speeds = wheel_speeds(msg)
+        if speeds is None:
+            return
+        with self.lock:
+            self.measured = np.array([speeds])
+            self.measured_time = rospy.get_rostime()
+
+    def _fresh(self, now: rospy.Time) -> bool:
+        limit = rospy.Duration.from_sec(self.settings.stale_timeout_s)
+        stamps = [*self.setpoint_time, self.measured_time]
+        return all(s is not None and now - s <= limit for s in stamps)
+
+    def stop(self) -> None:
+        """Command PWM 0 on both wheels."""
+        for _ in range(3):
+            self.left.publish(Float64(0.0))
+            self.right.publish(Float64(0.0))
+
+    def spin(self) -> None:
+        rate = rospy.Rate(self.settings.rate_hz)
+        dt = 1.0 / self.settings.rate_hz
+        while not rospy.is_shutdown():
+            with self.lock:
+                if self._fresh(rospy.get_rostime()) and self.measured is not None:
+                    pwm = self.wheels.compute_pwm(self.setpoint.copy(), self.measured, dt)[0]
+                else:
+                    self.wheels.reset(np.ones(1, dtype=bool))
+                    pwm = np.zeros(2)
+            self.left.publish(Float64(float(pwm[0])))
+            self.right.publish(Float64(float(pwm[1])))
+            with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
+                rate.sleep()
+
+
+def main() -> int:
+    rospy.init_node("wheel_controller_node")
+    return run(WheelControllerNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
