@@ -1,0 +1,105 @@
+"""Integration tests: the ROS nodes on a private roscore (marked ``ros``)."""
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from nodes import topics
+from tests.rosenv import RosMaster, echo_once
+
+pytestmark = pytest.mark.ros
+
+
+def _campaign(ros: RosMaster, out: Path, wall: str, extra: tuple = ()) -> dict:
+    argv = [
+        "roslaunch",
+        "agv_docking",
+        "campaign.launch",
+        f"out_dir:={out}",
+        "trials:=1",
+        f"wall:={wall}",
+        "real_time_factor:=2",
+        "seed:=0",
+        *extra,
+    ]
+    done = ros.run(argv, timeout_s=240)
+    assert done.returncode == 0, done.stdout[-3000:]
+    return json.loads((out / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("wall", ["straight", "L"])
+def test_campaign_docks_and_writes_a_readable_bag(
+    ros: RosMaster, tmp_path: Path, wall: str
+) -> None:
+    out = tmp_path / "campaign"
+    summary = _campaign(ros, out, wall)
+    assert summary["docked"] == 1, summary
+    bag = out / f"{wall}_00000.bag"
+    with AnyReader([bag]) as reader:
+        present = {c.topic for c in reader.connections}
+        conn = next(c for c in reader.connections if c.topic == topics.RESULT)
+        _, _, raw = next(reader.messages(connections=[conn]))
+        result = json.loads(reader.deserialize(raw, conn.msgtype).data)
+    assert set(topics.all_topics()) <= present
+    assert result["outcome"] == "docked"
+    assert abs(result["distance_error_mm"]) < 10.0
+    # a second run resumes: the finished trial is not redone, its result is reused
+    before = bag.stat().st_mtime_ns
+    again = _campaign(ros, out, wall)
+    assert again["docked"] == 1
+    assert bag.stat().st_mtime_ns == before
+
+
+def _launch_single(ros: RosMaster, tmp_path: Path, *args: str):
+    return ros.start(
+        ["roslaunch", "agv_docking", "docking.launch", "real_time_factor:=2", *args],
+        tmp_path / "launch.log",
+    )
+
+
+def _last_pwm_after(ros: RosMaster, tmp_path: Path, victim: str) -> list:
+    """Start a docking, SIGINT ``victim``, return the last PWM values seen on both topics."""
+    launch = _launch_single(ros, tmp_path)
+    assert echo_once(ros, topics.PHASE) is not None
+    log = {}
+    echo = {
+        t: ros.start(["rostopic", "echo", "-p", t], tmp_path / f"echo{i}.log")
+        for i, t in enumerate((topics.LEFT_PWM, topics.RIGHT_PWM))
+    }
+    time.sleep(4.0)
+    pid = ros.run(["rosnode", "info", victim]).stdout
+    node_pid = int(pid.split("Pid: ")[1].split()[0])
+    os.kill(node_pid, signal.SIGINT)
+    time.sleep(2.0)
+    for proc in echo.values():
+        ros.stop(proc)
+    ros.stop(launch)
+    for i, t in enumerate(echo):
+        lines = [
+            ln
+            for ln in (tmp_path / f"echo{i}.log").read_text().splitlines()
+            if ln and ln[0].isdigit()
+        ]
+        log[t] = float(lines[-1].split(",")[1])
+    return list(log.values())
+
+
+@pytest.mark.parametrize("victim", ["/wheel_controller_node", "/docking_node"])
+def test_sigint_leaves_pwm_zero(ros: RosMaster, tmp_path: Path, victim: str) -> None:
+    """SIGINT to the wheel node: it sends PWM 0 on shutdown. SIGINT to the docking node: it
+    sends zero setpoints on shutdown and the wheel node, seeing them go stale, PWM 0."""
+    assert _last_pwm_after(ros, tmp_path, victim) == [0.0, 0.0]
+
+
+def test_bad_param_is_fatal_and_named(ros: RosMaster, tmp_path: Path) -> None:
+    done = ros.run(
+        ["rosrun", "agv_docking", "docking_node.py", "_wall:=U", "__name:=bad_docking"],
+        timeout_s=60,
+    )
+    assert done.returncode != 0
+    assert "~wall" in done.stdout + done.stderr
