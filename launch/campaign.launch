@@ -7,13 +7,15 @@
   <arg name="wall" default="both"/>
   <arg name="controller" default="default"/>
   <arg name="config" default=""/>
-  <arg name="real_time_factor" default="10.0"/>
+  <arg name="real_time_factor" default="4.0"/>
+  <arg name="noise" default="true"/>
 
   <include file="$(find agv_docking)/launch/docking.launch">
     <arg name="autostart" value="false"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="controller" value="$(arg controller)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="noise" value="$(arg noise)"/>
   </include>
 
   <node pkg="agv_docking" type="trial_runner_node.py" name="trial_runner" output="screen"
@@ -24,5 +26,6 @@
     <param name="wall" value="$(arg wall)"/>
     <param name="controller" value="$(arg controller)"/>
     <param name="config" value="$(arg config)"/>
+    <param name="noise" value="$(arg noise)"/>
   </node>
 </launch>

@@ -7,6 +7,7 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="autostart" default="true"/>
   <arg name="range_units" default="mm"/>
+  <arg name="noise" default="true"/>
   <param name="/use_sim_time" value="true"/>
 
   <node pkg="agv_docking" type="sim_node.py" name="sim_node" output="screen" required="true">
@@ -15,6 +16,7 @@
     <param name="config" value="$(arg config)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="range_units" value="$(arg range_units)"/>
+    <param name="noise" value="$(arg noise)"/>
   </node>
 
   <node pkg="agv_docking" type="wheel_controller_node.py" name="wheel_controller_node"

@@ -17,6 +17,8 @@ Params (read at start; units in the names)
   ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)  ~sensor (pololu|tfmini)
   ~distance_setpoint_mm (500)  ~front_setpoint_mm (250, L)  ~base_speed_rad_s (2.5)
   ~range_units (mm|m)  ~autostart (false: start when the first readings arrive, as legacy)
+  ~trigger (joint_states|timer, joint_states): run a control step on each /joint_states
+      message (dt from their arrival) or on a ~control_rate_hz timer
   ~control_rate_hz (50)  ~stale_timeout_s (0.3): a Range topic silent that long is invalid
   ~fault_timeout_s (1.0): no joint states that long -> phase fault, wheels stopped
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
@@ -89,10 +91,16 @@ class DockingNode:
 
     def _on_joints(self, msg: JointState) -> None:
         speeds = wheel_speeds(msg)
-        if speeds is not None:
-            with self.lock:
-                self.wheels = np.array([speeds])
-                self.wheels_time = rospy.get_rostime()
+        if speeds is None:
+            return
+        with self.lock:
+            self.wheels = np.array([speeds])
+            now = rospy.get_rostime()
+            previous, self.wheels_time = self.wheels_time, now
+        if self.settings.trigger == "joint_states":
+            nominal = 1.0 / self.settings.control_rate_hz
+            dt = nominal if previous is None else (now - previous).to_sec()
+            self.control_step(min(max(dt, 0.2 * nominal), 5.0 * nominal))
 
     def _targets(self, s: DockingSettings) -> DockingTargets:
         return DockingTargets(
@@ -172,7 +180,22 @@ class DockingNode:
                 out.append(float(value[0]) if value is not None else float("nan"))
         return out
 
+    def _watch_joint_states(self) -> None:
+        """Control steps run on /joint_states; when they stop, step here so that the
+        controller reports a fault and the wheels get zero setpoints."""
+        rate = rospy.Rate(10.0)
+        limit = rospy.Duration.from_sec(self.settings.fault_timeout_s)
+        while not rospy.is_shutdown():
+            last = self.wheels_time
+            if last is not None and rospy.get_rostime() - last > limit:
+                self.control_step(0.1)
+            with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
+                rate.sleep()
+
     def spin(self) -> None:
+        if self.settings.trigger == "joint_states":
+            self._watch_joint_states()
+            return
         rate = rospy.Rate(self.settings.control_rate_hz)
         dt = 1.0 / self.settings.control_rate_hz
         while not rospy.is_shutdown():

@@ -21,6 +21,8 @@ Params
   ~real_time_factor (float, 1.0) sim seconds per wall second
   ~range_units (str, mm)         mm (legacy) | m
   ~noise (bool, true)            false switches every sensor/encoder error off
+  ~lockstep (bool, true)         after publishing a step, wait for both PWM commands (at most
+                                 ~lockstep_timeout_s wall seconds, 0.1) before advancing
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
   ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
 """
@@ -55,6 +57,8 @@ class SimNode:
         cfg = self.settings.config.sim
         self.cfg = cfg if self.settings.noise else cfg.without_noise()
         self.lock = threading.Lock()
+        self.answered = threading.Condition()
+        self.fresh_pwm = [False, False]
         self.pwm = np.zeros((1, 2))
         self.publishers = {}
         for topic in (*topics.range_topics("pololu"), *topics.range_topics("tfmini")):
@@ -74,8 +78,17 @@ class SimNode:
         rospy.Service("~reset", Trigger, self._on_reset)
 
     def _on_pwm(self, msg: Float64, wheel: int) -> None:
-        with self.lock:
+        with self.answered:
             self.pwm[0, wheel] = float(np.clip(msg.data, -1000.0, 1000.0))
+            self.fresh_pwm[wheel] = True
+            self.answered.notify_all()
+
+    def _await_pwm(self) -> None:
+        """Lockstep: wait (up to ~lockstep_timeout_s wall time) for both PWM commands that
+        answer this step's readings, so the loop delay does not depend on the host's load."""
+        with self.answered:
+            self.answered.wait_for(lambda: all(self.fresh_pwm), self.settings.lockstep_timeout_s)
+            self.fresh_pwm = [False, False]
 
     def _reset(self, pose: TrialPose) -> None:
         start = np.array([[0.0, -pose.distance_mm, pose.angle_rad]])
@@ -101,6 +114,8 @@ class SimNode:
 
     def step(self) -> None:
         cfg = self.cfg
+        with self.answered:
+            self.fresh_pwm = [False, False]
         with self.lock:
             stamp = m.stamp_ns(self.sim_time_s)
             self._publish(m.clock_message(stamp))
@@ -132,6 +147,9 @@ class SimNode:
                 )
             )
             was_collided = bool(self.sim.collided[0])
+        if self.settings.lockstep:
+            self._await_pwm()
+        with self.lock:
             self.sim.step(self.pwm.copy(), cfg.dt_s)
             if self.sim.collided[0] and not was_collided:
                 self.collision_pub.publish(Bool(data=True))

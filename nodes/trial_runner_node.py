@@ -12,7 +12,7 @@ looks complete but is not. The campaign ends with ``summary.json`` (the agv-sim 
 Params
   ~out_dir (str, required)  ~trials (int, 10, per wall type)  ~seed (int, 0)
   ~wall (straight|L|both, both)  ~controller (default|legacy)  ~config (str, "")
-  ~trial_timeout_s (float, 120)
+  ~trial_timeout_s (float, 120)  ~noise (bool, true; recorded in the metadata)
 Uses /sim_node/reset, /docking_node/start, /docking_node/cancel; reads every trial topic.
 """
 
@@ -143,7 +143,7 @@ class TrialRunner:
                 "driver": "ros",
                 "config_hash": config_hash(s.config),
                 "campaign_seed": s.seed,
-                "noise": True,
+                "noise": s.noise,
             },
         )
         part = path.with_name(path.name + PART_SUFFIX)

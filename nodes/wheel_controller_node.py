@@ -4,9 +4,10 @@
 Subscribes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /joint_states  sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
-Publishes (at ~rate_hz)
-  left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000
-  PWM 0 while setpoints or joint states are older than ~stale_timeout_s, and on shutdown.
+Publishes
+  left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000, computed as
+  each pair of setpoints arrives; PWM 0 (at ~rate_hz) while setpoints or joint states are
+  older than ~stale_timeout_s, and on shutdown.
 Params
   ~config (str, "")            YAML overrides of config/agv.yaml (wheels, legacy_wheels)
   ~controller (str, default)   default | legacy: which wheel loops (legacy: no speed filter)
@@ -45,6 +46,8 @@ class WheelControllerNode:
         self.lock = threading.Lock()
         self.setpoint = np.zeros((1, 2))
         self.setpoint_time: list = [None, None]
+        self.pair = [False, False]  # both setpoints of a step arrived
+        self.last_compute: Optional[rospy.Time] = None
         self.measured: Optional[np.ndarray] = None
         self.measured_time: Optional[rospy.Time] = None
         self.left = rospy.Publisher(topics.LEFT_PWM, Float64, queue_size=10)
@@ -57,7 +60,30 @@ class WheelControllerNode:
     def _on_setpoint(self, msg: Float64, wheel: int) -> None:
         with self.lock:
             self.setpoint[0, wheel] = msg.data if np.isfinite(msg.data) else 0.0
-            self.setpoint_time[wheel] = rospy.get_rostime()
+            now = rospy.get_rostime()
+            self.setpoint_time[wheel] = now
+            self.pair[wheel] = True
+            if not all(self.pair):
+                return
+            self.pair = [False, False]
+            pwm = self._compute(now)
+        self._publish(pwm)
+
+    def _compute(self, now: rospy.Time) -> np.ndarray:
+        """PWM for the latest setpoint pair, or 0 (and a reset) when anything is stale."""
+        if not self._fresh(now) or self.measured is None:
+            self.wheels.reset(np.ones(1, dtype=bool))
+            self.last_compute = None
+            return np.zeros(2)
+        nominal = 1.0 / self.settings.rate_hz
+        dt = nominal if self.last_compute is None else (now - self.last_compute).to_sec()
+        self.last_compute = now
+        dt = min(max(dt, 0.2 * nominal), 5.0 * nominal)
+        return self.wheels.compute_pwm(self.setpoint.copy(), self.measured, dt)[0]
+
+    def _publish(self, pwm: np.ndarray) -> None:
+        self.left.publish(Float64(float(pwm[0])))
+        self.right.publish(Float64(float(pwm[1])))
 
     def _on_joints(self, msg: JointState) -> None:
         speeds = wheel_speeds(msg)
@@ -79,17 +105,16 @@ class WheelControllerNode:
             self.right.publish(Float64(0.0))
 
     def spin(self) -> None:
+        """PWM is computed as each setpoint pair arrives; this loop only enforces staleness."""
         rate = rospy.Rate(self.settings.rate_hz)
-        dt = 1.0 / self.settings.rate_hz
         while not rospy.is_shutdown():
             with self.lock:
-                if self._fresh(rospy.get_rostime()) and self.measured is not None:
-                    pwm = self.wheels.compute_pwm(self.setpoint.copy(), self.measured, dt)[0]
-                else:
+                stale = not self._fresh(rospy.get_rostime())
+                if stale:
                     self.wheels.reset(np.ones(1, dtype=bool))
-                    pwm = np.zeros(2)
-            self.left.publish(Float64(float(pwm[0])))
-            self.right.publish(Float64(float(pwm[1])))
+                    self.last_compute = None
+            if stale:
+                self._publish(np.zeros(2))
             with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
                 rate.sleep()
 

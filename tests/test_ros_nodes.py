@@ -103,3 +103,40 @@ def test_bad_param_is_fatal_and_named(ros: RosMaster, tmp_path: Path) -> None:
     )
     assert done.returncode != 0
     assert "~wall" in done.stdout + done.stderr
+
+
+def test_ros_and_headless_drivers_agree_without_noise(ros: RosMaster, tmp_path: Path) -> None:
+    """Same trials (seed 0), sensor noise off: per trial the docking distance within 3 % and
+    the final distance and front errors within 5 mm of the headless engine's."""
+    from nodes.settings import AgvConfig
+    from nodes.sim.sweep import run_sweep, sample_sweep
+
+    out = tmp_path / "parity"
+    argv = [
+        "roslaunch",
+        "agv_docking",
+        "campaign.launch",
+        f"out_dir:={out}",
+        "trials:=2",
+        "wall:=both",
+        "real_time_factor:=2",
+        "seed:=0",
+        "noise:=false",
+    ]
+    done = ros.run(argv, timeout_s=400)
+    assert done.returncode == 0, done.stdout[-3000:]
+    config = AgvConfig()
+    headless, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], 2, 0), noise=False)
+    for res in headless:
+        for i in range(len(res.outcome)):
+            with AnyReader([out / f"{res.trials.wall}_{i:05d}.bag"]) as reader:
+                conn = next(c for c in reader.connections if c.topic == topics.RESULT)
+                _, _, raw = next(reader.messages(connections=[conn]))
+                ros_result = json.loads(reader.deserialize(raw, conn.msgtype).data)
+            name = f"{res.trials.wall} trial {i}"
+            assert ros_result["outcome"] == res.outcome[i] == "docked", name
+            distance = res.docking_distance_mm[i]
+            assert ros_result["docking_distance_mm"] == pytest.approx(distance, rel=0.03), name
+            assert abs(ros_result["distance_error_mm"] - res.distance_error_mm[i]) < 5.0, name
+            if res.trials.wall == "L":
+                assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < 5.0, name

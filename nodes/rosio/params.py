@@ -61,6 +61,8 @@ class SimSettings:
     real_time_factor: float
     range_scale: float
     noise: bool
+    lockstep: bool
+    lockstep_timeout_s: float
 
 
 def sim_settings(get: Getter) -> SimSettings:
@@ -69,6 +71,8 @@ def sim_settings(get: Getter) -> SimSettings:
         real_time_factor=_number(get, "real_time_factor", 1.0, 0.01, 1000.0),
         range_scale=UNIT_SCALES[_choice(get, "range_units", "mm", UNIT_SCALES)],
         noise=_flag(get, "noise", True),
+        lockstep=_flag(get, "lockstep", True),
+        lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
     )
 
 
@@ -110,6 +114,7 @@ class DockingSettings:
     control_rate_hz: float
     stale_timeout_s: float
     fault_timeout_s: float
+    trigger: str
 
 
 def docking_settings(get: Getter) -> DockingSettings:
@@ -127,6 +132,7 @@ def docking_settings(get: Getter) -> DockingSettings:
         control_rate_hz=_number(get, "control_rate_hz", config.sim.control_rate_hz, 1.0, 1000.0),
         stale_timeout_s=_number(get, "stale_timeout_s", 0.3, 0.01, 10.0),
         fault_timeout_s=_number(get, "fault_timeout_s", 1.0, 0.01, 60.0),
+        trigger=_choice(get, "trigger", "joint_states", ("joint_states", "timer")),
     )
 
 
@@ -164,6 +170,7 @@ class CampaignSettings:
     out_dir: Path
     controller: str
     trial_timeout_s: float
+    noise: bool
 
 
 def campaign_settings(get: Getter) -> CampaignSettings:
@@ -183,4 +190,5 @@ def campaign_settings(get: Getter) -> CampaignSettings:
         out_dir=out,
         controller=_choice(get, "controller", "default", ("default", "legacy")),
         trial_timeout_s=_number(get, "trial_timeout_s", 120.0, 1.0, 3600.0),
+        noise=_flag(get, "noise", True),
     )
