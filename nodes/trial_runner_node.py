@@ -69,6 +69,7 @@ class TrialRunner:
         self.phase = ""
         self.collided = False
         self.odom: List[Any] = []
+        self.seen: set = set()
         for topic, kind in RECORDED.items():
             rospy.Subscriber(topic, ROSPY_TYPES[kind], self._record, callback_args=topic)
         rospy.Subscriber(topics.PHASE, String, self._on_phase)
@@ -84,6 +85,7 @@ class TrialRunner:
         self.cancel = rospy.ServiceProxy("/docking_node/cancel", Trigger)
 
     def _record(self, msg: Any, topic: str) -> None:
+        self.seen.add(topic)
         with self.lock:
             if self.bag is not None:
                 self.bag.write(topic, msg, rospy.get_rostime())
@@ -166,7 +168,7 @@ class TrialRunner:
         if not done or self.collided:
             self.cancel()
         self._wait(self._at_rest, s.config.sim.rest_time_s)
-        result = self._result(trials, i, outcome, (ended - started).to_sec())
+        result = self._result(trials, i, outcome, (ended - started).to_sec(), started)
         with self.lock:
             text = json.dumps(result)
             self.bag.write(topics.RESULT, String(data=text), rospy.get_rostime())
@@ -182,12 +184,17 @@ class TrialRunner:
         twist = self.odom[-1].twist.twist
         return abs(twist.linear.x) < 0.002 and abs(twist.angular.z) < 0.01
 
-    def _result(self, trials: Any, i: int, outcome: str, time_s: float) -> Dict[str, Any]:
+    def _result(
+        self, trials: Any, i: int, outcome: str, time_s: float, started: rospy.Time
+    ) -> Dict[str, Any]:
+        # only ground truth stamped after the start: earlier messages may still show the
+        # pose from before the reset, and the teleport is no part of the docking's path
+        odom = [o for o in self.odom if o.header.stamp >= started]
         path = 0.0
-        for a, b in zip(self.odom, self.odom[1:]):
+        for a, b in zip(odom, odom[1:]):
             pa, pb = a.pose.pose.position, b.pose.pose.position
             path += math.hypot(pb.x - pa.x, pb.y - pa.y) * 1000.0
-        last = self.odom[-1].pose.pose if self.odom else None
+        last = odom[-1].pose.pose if odom else None
         pose = (0.0, -float(trials.distance_mm[i]), float(trials.angle_rad[i]))
         if last is not None:
             yaw = 2.0 * math.atan2(last.orientation.z, last.orientation.w)
@@ -196,14 +203,35 @@ class TrialRunner:
             self.settings.config, trials, i, outcome, time_s, path, pose, self.collided
         )
 
+    def _wait_for_loop(self, timeout_s: float = 60.0) -> None:
+        """Before the first trial: every node of the loop is up and talking (PWM, setpoints,
+        telemetry and joint states all flowing), so no trial starts on a half-connected graph."""
+        needed = {
+            topics.LEFT_PWM,
+            topics.RIGHT_PWM,
+            topics.TELEMETRY,
+            topics.JOINT_STATES,
+            topics.LEFT_SETPOINT,
+        }
+        deadline = time.monotonic() + timeout_s
+        while not needed <= self.seen:
+            if time.monotonic() > deadline or rospy.is_shutdown():
+                raise RuntimeError(
+                    f"no messages on {sorted(needed - self.seen)} after "
+                    f"{timeout_s:.0f} s: are all nodes running?"
+                )
+            time.sleep(0.05)
+
     def spin(self) -> None:
         s = self.settings
         s.out_dir.mkdir(parents=True, exist_ok=True)
+        self._wait_for_loop()
         sets = plan(s.config, s.wall, s.trials, s.seed)
         total = sum(len(t) for t in sets)
         done = 0
         all_results = []
         started = time.monotonic()
+        sim_started = rospy.get_rostime()
         for trials in sets:
             todo = set(remaining(trials, s.out_dir))
             dicts = []
@@ -223,8 +251,17 @@ class TrialRunner:
                 if rospy.is_shutdown():
                     return
             all_results.append(results_from_dicts(trials, dicts))
-        summary = summarise(all_results, time.monotonic() - started)
-        summary.update(controller=s.controller, sensor="pololu", seed=s.seed, driver="ros")
+        wall = time.monotonic() - started
+        summary = summarise(all_results, wall)
+        sim_seconds = (rospy.get_rostime() - sim_started).to_sec()
+        summary.update(
+            controller=s.controller,
+            sensor="pololu",
+            seed=s.seed,
+            driver="ros",
+            sim_seconds=sim_seconds,
+            real_time_factor=sim_seconds / max(wall, 1e-9),
+        )
         (s.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         print(json.dumps(summary, indent=2))
         rospy.loginfo("trial_runner: campaign done, summary in %s", s.out_dir / "summary.json")

@@ -10,7 +10,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from nodes import topics
-from tests.rosenv import RosMaster, echo_once
+from nodes.rosio.launcher import RosMaster, echo_once
 
 pytestmark = pytest.mark.ros
 
@@ -38,7 +38,7 @@ def test_campaign_docks_and_writes_a_readable_bag(
 ) -> None:
     out = tmp_path / "campaign"
     summary = _campaign(ros, out, wall)
-    assert summary["docked"] == 1, summary
+    assert summary["docked"] == 1, summary["outcomes"]
     bag = out / f"{wall}_00000.bag"
     with AnyReader([bag]) as reader:
         present = {c.topic for c in reader.connections}
@@ -140,3 +140,62 @@ def test_ros_and_headless_drivers_agree_without_noise(ros: RosMaster, tmp_path: 
             assert abs(ros_result["distance_error_mm"] - res.distance_error_mm[i]) < 5.0, name
             if res.trials.wall == "L":
                 assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < 5.0, name
+
+
+RELAY = """
+import sys, time, rospy
+from sensor_msgs.msg import Range
+rospy.init_node("relay")
+pub = rospy.Publisher("/relay/scan_2", Range, queue_size=10)
+rospy.Subscriber("/mega_driver/pololu/scan_2", Range, pub.publish)
+end = time.monotonic() + float(sys.argv[1])
+while time.monotonic() < end and not rospy.is_shutdown():
+    time.sleep(0.05)
+"""
+
+
+def test_remapped_sensor_that_stops_publishing_stops_the_robot(
+    ros: RosMaster, tmp_path: Path
+) -> None:
+    """The docking node reads side sensor 2 through a remapped topic fed by a relay; when the
+    relay stops, the docking ends with wall_lost and the robot comes to rest."""
+    import sys
+
+    assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
+    ros.start(
+        [
+            "rosrun",
+            "agv_docking",
+            "sim_node.py",
+            "_real_time_factor:=2",
+            "_initial_distance_mm:=700",
+        ],
+        tmp_path / "sim.log",
+    )
+    ros.start(["rosrun", "agv_docking", "wheel_controller_node.py"], tmp_path / "wheels.log")
+    ros.start([sys.executable, "-c", RELAY, "6.0"], tmp_path / "relay.log")
+    ros.start(
+        [
+            "rosrun",
+            "agv_docking",
+            "docking_node.py",
+            "_autostart:=true",
+            "_distance_setpoint_mm:=300",
+            "/mega_driver/pololu/scan_2:=/relay/scan_2",
+        ],
+        tmp_path / "docking.log",
+    )
+    deadline = time.monotonic() + 60
+    phase = ""
+    while time.monotonic() < deadline:
+        phase = echo_once(ros, topics.PHASE, timeout_s=10) or ""
+        if "wall_lost" in phase:
+            break
+        time.sleep(0.5)
+    assert "wall_lost" in phase, (tmp_path / "docking.log").read_text()[-2000:]
+    log = (tmp_path / "docking.log").read_text()
+    assert "phase approach" in log  # it did dock on the remapped topic before the loss
+    time.sleep(2.0)
+    odom = echo_once(ros, topics.GROUND_TRUTH) or ""
+    speed = float(odom.split("linear:")[1].split("x:")[1].split()[0])
+    assert abs(speed) < 0.005

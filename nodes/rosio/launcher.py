@@ -1,4 +1,6 @@
-"""A private ROS master for integration tests: free port, own ROS_HOME, everything stopped."""
+"""A private ROS master (roscore on a free port, own ROS_HOME) and the processes started
+against it, all stopped by ``close`` (process groups, SIGINT then SIGKILL). Used by the
+integration tests and the benchmarks; it starts programs, it does not import rospy."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Dict, List, Optional
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HAVE_ROS = shutil.which("roscore") is not None and shutil.which("roslaunch") is not None
 
 

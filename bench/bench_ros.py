@@ -1,0 +1,125 @@
+"""Benchmark of the ROS drivers (issue: ROS 1 nodes that run docking trials and write bags).
+
+1. A campaign through all ROS nodes (own roscore on a free port, lockstep simulator, as fast as
+   the nodes go): the real-time factor it reaches (sim seconds / wall seconds of the campaign).
+2. The same trials headless: medians of docking distance and time, ROS / headless.
+3. The bag-writing rate of ``agv-sim run --out`` (trials/s and MB/s).
+
+    .venv/bin/python bench/bench_ros.py [--trials 10] [--seed 0] [--bag-trials 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Dict
+
+import numpy as np
+
+from nodes.rosio.launcher import HAVE_ROS, RosMaster
+from nodes.settings import AgvConfig
+from nodes.sim.cli import main as agv_sim
+from nodes.sim.sweep import run_sweep, sample_sweep
+
+
+def ros_campaign(trials: int, seed: int, rtf: float, work: Path) -> Dict[str, Any]:
+    master = RosMaster(work)
+    try:
+        out = work / "campaign"
+        argv = [
+            "roslaunch",
+            "agv_docking",
+            "campaign.launch",
+            f"out_dir:={out}",
+            f"trials:={trials}",
+            "wall:=both",
+            f"seed:={seed}",
+            f"real_time_factor:={rtf}",
+        ]
+        done = master.run(argv, timeout_s=3600)
+        if done.returncode != 0:
+            raise RuntimeError(done.stdout[-2000:])
+    finally:
+        master.close()
+    summary: Dict[str, Any] = json.loads((out / "summary.json").read_text())
+    summary["bags"] = str(out)
+    return summary
+
+
+def headless(trials: int, seed: int) -> Dict[str, float]:
+    config = AgvConfig()
+    results, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], trials, seed))
+    docked = np.concatenate([r.docked for r in results])
+    dist = np.concatenate([r.docking_distance_mm for r in results])[docked]
+    secs = np.concatenate([r.docking_time_s for r in results])[docked]
+    return {
+        "docking_distance_mm_p50": float(np.median(dist)),
+        "docking_time_s_p50": float(np.median(secs)),
+        "docked": int(docked.sum()),
+    }
+
+
+def bag_rate(trials: int, work: Path) -> Dict[str, float]:
+    out = work / "headless-bags"
+    start = time.perf_counter()
+    code = agv_sim(
+        ["run", "--wall", "both", "--trials", str(trials // 2), "--out", str(out), "--json"]
+    )
+    seconds = time.perf_counter() - start
+    if code != 0:
+        raise RuntimeError("agv-sim run --out failed")
+    size = sum(p.stat().st_size for p in out.glob("*.bag"))
+    n = len(list(out.glob("*.bag")))
+    return {
+        "trials": n,
+        "seconds": seconds,
+        "trials_per_second": n / seconds,
+        "megabytes_per_second": size / 1e6 / seconds,
+        "megabytes_per_trial": size / 1e6 / n,
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--trials", type=int, default=10, help="ROS trials per wall type")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--rtf",
+        type=float,
+        default=100.0,
+        help="requested real-time factor (lockstep caps it at what the nodes do)",
+    )
+    parser.add_argument("--bag-trials", type=int, default=20)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        rates = bag_rate(args.bag_trials, work)
+        print(
+            f"agv-sim run --out: {rates['trials']} trials in {rates['seconds']:.1f} s: "
+            f"{rates['trials_per_second']:.2f} trials/s, "
+            f"{rates['megabytes_per_second']:.1f} MB/s ({rates['megabytes_per_trial']:.1f} "
+            "MB a trial)"
+        )
+        if not HAVE_ROS:
+            print("ROS 1 is not installed: no campaign figures", file=sys.stderr)
+            return 1
+        ros = ros_campaign(args.trials, args.seed, args.rtf, work)
+        head = headless(args.trials, args.seed)
+    print(
+        f"ROS campaign: {ros['trials']} trials, {ros['docked']} docked, "
+        f"{ros['sim_seconds']:.0f} sim s in {ros['wall_seconds']:.0f} wall s: "
+        f"real-time factor {ros['real_time_factor']:.1f}"
+    )
+    rd, rt = ros["docking_distance_mm"]["p50"], ros["docking_time_s"]["p50"]
+    hd, ht = head["docking_distance_mm_p50"], head["docking_time_s_p50"]
+    print(f"median docking distance: ROS {rd:.0f} mm, headless {hd:.0f} mm (ratio {rd / hd:.3f})")
+    print(f"median docking time:     ROS {rt:.2f} s, headless {ht:.2f} s (ratio {rt / ht:.3f})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
