@@ -12,7 +12,8 @@ Publishes
 Subscribes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000
 Services
-  ~reset  std_srvs/Trigger  puts the robot at rest at x = 0, ~initial_distance_mm from the
+  ~reset  std_srvs/Trigger  (its message starts with the sim time of the reset in ns) puts
+          the robot at rest at x = 0, ~initial_distance_mm from the
           wall, yaw ~initial_angle_rad, in world ~wall, with noise seed ~noise_seed (all read
           at each call)
 Params
@@ -107,7 +108,9 @@ class SimNode:
             return TriggerResponse(success=False, message=str(err))
         with self.lock:
             self._reset(pose)
-        return TriggerResponse(success=True, message=f"robot at {pose}")
+            stamp = m.stamp_ns(self.sim_time_s)
+        # the stamp first: messages stamped earlier still show the robot before the reset
+        return TriggerResponse(success=True, message=f"{stamp} ns: robot at {pose}")
 
     def _publish(self, msg: topics.Message) -> None:
         self.publishers[msg.topic].publish(to_rospy(msg))

@@ -135,6 +135,7 @@ class TrialRunner:
         reply = self.reset()
         if not reply.success:
             raise RuntimeError(f"/sim_node/reset failed: {reply.message}")
+        reset_at = rospy.Time(nsecs=int(reply.message.split()[0]))
         self.collided = False
         meta = trial_metadata(
             trials,
@@ -168,7 +169,7 @@ class TrialRunner:
         if not done or self.collided:
             self.cancel()
         self._wait(self._at_rest, s.config.sim.rest_time_s)
-        result = self._result(trials, i, outcome, (ended - started).to_sec(), started)
+        result = self._result(trials, i, outcome, (ended - started).to_sec(), reset_at)
         with self.lock:
             text = json.dumps(result)
             self.bag.write(topics.RESULT, String(data=text), rospy.get_rostime())
@@ -185,11 +186,11 @@ class TrialRunner:
         return abs(twist.linear.x) < 0.002 and abs(twist.angular.z) < 0.01
 
     def _result(
-        self, trials: Any, i: int, outcome: str, time_s: float, started: rospy.Time
+        self, trials: Any, i: int, outcome: str, time_s: float, since: rospy.Time
     ) -> Dict[str, Any]:
-        # only ground truth stamped after the start: earlier messages may still show the
-        # pose from before the reset, and the teleport is no part of the docking's path
-        odom = [o for o in self.odom if o.header.stamp >= started]
+        # only ground truth stamped from the reset on: earlier messages still show the pose
+        # from before it, and that jump is no part of the docking's path
+        odom = [o for o in self.odom if o.header.stamp >= since]
         path = 0.0
         for a, b in zip(odom, odom[1:]):
             pa, pb = a.pose.pose.position, b.pose.pose.position

@@ -199,3 +199,32 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     odom = echo_once(ros, topics.GROUND_TRUTH) or ""
     speed = float(odom.split("linear:")[1].split("x:")[1].split()[0])
     assert abs(speed) < 0.005
+
+
+def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
+    ros: RosMaster, tmp_path: Path
+) -> None:
+    out = tmp_path / "cut"
+    launch = ros.start(
+        [
+            "roslaunch",
+            "agv_docking",
+            "campaign.launch",
+            f"out_dir:={out}",
+            "trials:=3",
+            "wall:=straight",
+            "real_time_factor:=4",
+        ],
+        tmp_path / "campaign.log",
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / "straight_00000.bag").exists():
+        time.sleep(0.2)
+    time.sleep(1.0)  # well inside the second trial
+    ros.stop(launch)
+    bags = sorted(p.name for p in out.glob("*.bag"))
+    assert bags and bags[0] == "straight_00000.bag"
+    assert not list(out.glob("*.part"))
+    for name in bags:
+        with AnyReader([out / name]) as reader:
+            assert any(c.topic == topics.RESULT for c in reader.connections), name
