@@ -16,7 +16,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Dict
+from typing import Any, Dict, List
 
 import numpy as np
 
@@ -50,16 +50,40 @@ def ros_campaign(trials: int, seed: int, rtf: float, work: Path) -> Dict[str, An
     return summary
 
 
-def headless(trials: int, seed: int) -> Dict[str, float]:
+def headless(trials: int, seed: int) -> Dict[str, Dict[str, float]]:
+    """Median docking distance and time of the docked trials, per wall type."""
     config = AgvConfig()
     results, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], trials, seed))
-    docked = np.concatenate([r.docked for r in results])
-    dist = np.concatenate([r.docking_distance_mm for r in results])[docked]
-    secs = np.concatenate([r.docking_time_s for r in results])[docked]
     return {
-        "docking_distance_mm_p50": float(np.median(dist)),
-        "docking_time_s_p50": float(np.median(secs)),
-        "docked": int(docked.sum()),
+        r.trials.wall: {
+            "distance": float(np.median(r.docking_distance_mm[r.docked])),
+            "time": float(np.median(r.docking_time_s[r.docked])),
+        }
+        for r in results
+    }
+
+
+def ros_medians(bags: Path) -> Dict[str, Dict[str, float]]:
+    """The same medians from the campaign's /trial/result messages."""
+    from rosbags.highlevel import AnyReader
+
+    from nodes import topics
+
+    found: Dict[str, List[Dict[str, Any]]] = {"straight": [], "L": []}
+    for path in sorted(bags.glob("*.bag")):
+        with AnyReader([path]) as reader:
+            conn = next(c for c in reader.connections if c.topic == topics.RESULT)
+            _, _, raw = next(reader.messages(connections=[conn]))
+            result = json.loads(reader.deserialize(raw, conn.msgtype).data)
+        if result["outcome"] == "docked":
+            found[path.name.split("_")[0]].append(result)
+    return {
+        wall: {
+            "distance": float(np.median([r["docking_distance_mm"] for r in rs])),
+            "time": float(np.median([r["docking_time_s"] for r in rs])),
+        }
+        for wall, rs in found.items()
+        if rs
     }
 
 
@@ -108,16 +132,21 @@ def main() -> int:
             print("ROS 1 is not installed: no campaign figures", file=sys.stderr)
             return 1
         ros = ros_campaign(args.trials, args.seed, args.rtf, work)
+        ros_walls = ros_medians(Path(ros["bags"]))
         head = headless(args.trials, args.seed)
     print(
         f"ROS campaign: {ros['trials']} trials, {ros['docked']} docked, "
         f"{ros['sim_seconds']:.0f} sim s in {ros['wall_seconds']:.0f} wall s: "
         f"real-time factor {ros['real_time_factor']:.1f}"
     )
-    rd, rt = ros["docking_distance_mm"]["p50"], ros["docking_time_s"]["p50"]
-    hd, ht = head["docking_distance_mm_p50"], head["docking_time_s_p50"]
-    print(f"median docking distance: ROS {rd:.0f} mm, headless {hd:.0f} mm (ratio {rd / hd:.3f})")
-    print(f"median docking time:     ROS {rt:.2f} s, headless {ht:.2f} s (ratio {rt / ht:.3f})")
+    for wall, med in ros_walls.items():
+        h = head[wall]
+        print(
+            f"{wall:8s} median docking distance: ROS {med['distance']:.0f} mm, headless "
+            f"{h['distance']:.0f} mm (ratio {med['distance'] / h['distance']:.3f}); "
+            f"time: ROS {med['time']:.2f} s, headless {h['time']:.2f} s "
+            f"(ratio {med['time'] / h['time']:.3f})"
+        )
     return 0
 
 

@@ -31,6 +31,7 @@ Params
 import sys
 import threading
 import time
+from typing import Optional, Tuple
 
 if __name__ == "__main__":
     from node_entry import fix_path  # type: ignore[import-not-found]
@@ -75,6 +76,8 @@ class SimNode:
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         self.sim_time_s = 0.0
+        self.pending_reset: Optional[Tuple[TrialPose, threading.Event]] = None
+        self.reset_stamp = 0
         self._reset(trial_pose(get))
         rospy.Service("~reset", Trigger, self._on_reset)
 
@@ -106,11 +109,13 @@ class SimNode:
             pose = trial_pose(self.get)
         except ValueError as err:
             return TriggerResponse(success=False, message=str(err))
+        done = threading.Event()
         with self.lock:
-            self._reset(pose)
-            stamp = m.stamp_ns(self.sim_time_s)
-        # the stamp first: messages stamped earlier still show the robot before the reset
-        return TriggerResponse(success=True, message=f"{stamp} ns: robot at {pose}")
+            self.pending_reset = (pose, done)
+        if not done.wait(timeout=30.0):
+            return TriggerResponse(success=False, message="the simulation loop is not running")
+        # the stamp first: every message stamped from then on shows the robot after the reset
+        return TriggerResponse(success=True, message=f"{self.reset_stamp} ns: robot at {pose}")
 
     def _publish(self, msg: topics.Message) -> None:
         self.publishers[msg.topic].publish(to_rospy(msg))
@@ -121,6 +126,12 @@ class SimNode:
             self.fresh_pwm = [False, False]
         with self.lock:
             stamp = m.stamp_ns(self.sim_time_s)
+            if self.pending_reset is not None:  # resets happen between steps
+                pose, done = self.pending_reset
+                self._reset(pose)
+                self.pending_reset = None
+                self.reset_stamp = stamp
+                done.set()
             self._publish(m.clock_message(stamp))
             t = self.local_step * cfg.dt_s
             for kind in ("pololu", "tfmini"):
