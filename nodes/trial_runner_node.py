@@ -70,11 +70,11 @@ class TrialRunner:
         self.collided = False
         self.odom: List[Any] = []
         self.seen: set = set()
+        # recorded as received, without deserialising; /clock is rospy's own typed subscription
         for topic, kind in RECORDED.items():
-            rospy.Subscriber(topic, ROSPY_TYPES[kind], self._record, callback_args=topic)
-        rospy.Subscriber(topics.PHASE, String, self._on_phase)
+            msg_type = ROSPY_TYPES[kind] if topic == topics.CLOCK else rospy.AnyMsg
+            rospy.Subscriber(topic, msg_type, self._record, callback_args=(topic, kind))
         rospy.Subscriber("/sim/collision", Bool, self._on_collision)
-        rospy.Subscriber(topics.GROUND_TRUTH, ROSPY_TYPES["odometry"], self._on_odom)
         self.metadata_pub = rospy.Publisher(topics.METADATA, String, queue_size=1, latch=True)
         self.result_pub = rospy.Publisher(topics.RESULT, String, queue_size=1, latch=True)
         rospy.on_shutdown(self._abort)
@@ -84,21 +84,26 @@ class TrialRunner:
         self.start = rospy.ServiceProxy("/docking_node/start", Trigger)
         self.cancel = rospy.ServiceProxy("/docking_node/cancel", Trigger)
 
-    def _record(self, msg: Any, topic: str) -> None:
+    def _record(self, msg: Any, where: Any) -> None:
+        topic, kind = where
         self.seen.add(topic)
+        cls = ROSPY_TYPES[kind]
+        buff = getattr(msg, "_buff", None)
+        if topic == topics.PHASE:
+            self.phase = cls().deserialize(buff).data
+        elif topic == topics.GROUND_TRUTH and self.bag is not None:
+            self.odom.append(cls().deserialize(buff))
         with self.lock:
-            if self.bag is not None:
+            if self.bag is None:
+                return
+            if buff is None:
                 self.bag.write(topic, msg, rospy.get_rostime())
-
-    def _on_phase(self, msg: String) -> None:
-        self.phase = msg.data
+            else:
+                raw = (cls._type, buff, cls._md5sum, cls)
+                self.bag.write(topic, raw, rospy.get_rostime(), raw=True)
 
     def _on_collision(self, msg: Bool) -> None:
         self.collided = bool(msg.data)
-
-    def _on_odom(self, msg: Any) -> None:
-        if self.bag is not None:
-            self.odom.append(msg)
 
     def _abort(self) -> None:
         with self.lock:
