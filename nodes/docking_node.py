@@ -33,7 +33,6 @@ if __name__ == "__main__":
 
     fix_path(__file__)
 
-import contextlib
 
 import numpy as np
 import rospy
@@ -44,7 +43,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 from nodes import topics
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
-from nodes.node_entry import private_getter, run
+from nodes.node_entry import every, private_getter, run, step_dt
 from nodes.rosio.convert import range_mm, to_rospy, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
 from nodes.sim import messages as m
@@ -98,9 +97,7 @@ class DockingNode:
             now = rospy.get_rostime()
             previous, self.wheels_time = self.wheels_time, now
         if self.settings.trigger == "joint_states":
-            nominal = 1.0 / self.settings.control_rate_hz
-            dt = nominal if previous is None else (now - previous).to_sec()
-            self.control_step(min(max(dt, 0.2 * nominal), 5.0 * nominal))
+            self.control_step(step_dt(previous, now, self.settings.control_rate_hz))
 
     def _targets(self, s: DockingSettings) -> DockingTargets:
         return DockingTargets(
@@ -183,25 +180,21 @@ class DockingNode:
     def _watch_joint_states(self) -> None:
         """Control steps run on /joint_states; when they stop, step here so that the
         controller reports a fault and the wheels get zero setpoints."""
-        rate = rospy.Rate(10.0)
         limit = rospy.Duration.from_sec(self.settings.fault_timeout_s)
-        while not rospy.is_shutdown():
+
+        def check() -> None:
             last = self.wheels_time
             if last is not None and rospy.get_rostime() - last > limit:
                 self.control_step(0.1)
-            with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
-                rate.sleep()
+
+        every(10.0, check)
 
     def spin(self) -> None:
         if self.settings.trigger == "joint_states":
             self._watch_joint_states()
-            return
-        rate = rospy.Rate(self.settings.control_rate_hz)
-        dt = 1.0 / self.settings.control_rate_hz
-        while not rospy.is_shutdown():
-            self.control_step(dt)
-            with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
-                rate.sleep()
+        else:
+            rate = self.settings.control_rate_hz
+            every(rate, lambda: self.control_step(1.0 / rate))
 
 
 def main() -> int:

@@ -41,3 +41,23 @@ def private_getter() -> Callable[[str, Any], Any]:
         return rospy.get_param("~" + name, default)
 
     return get
+
+
+def step_dt(previous: Any, now: Any, rate_hz: float) -> float:
+    """Seconds between two event-driven steps (rospy Times), 1/rate_hz for the first one,
+    kept within 0.2x..5x of it so a stall or a burst cannot kick the PIDs."""
+    nominal = 1.0 / rate_hz
+    dt = nominal if previous is None else (now - previous).to_sec()
+    return float(min(max(dt, 0.2 * nominal), 5.0 * nominal))
+
+
+def every(rate_hz: float, step: Callable[[], None]) -> None:
+    """Call ``step`` at ``rate_hz`` (ROS time, so sim time under /use_sim_time) until
+    shutdown; a jump back of the clock (a restarted simulator) is not an error."""
+    import rospy
+
+    rate = rospy.Rate(rate_hz)
+    while not rospy.is_shutdown():
+        step()
+        with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
+            rate.sleep()

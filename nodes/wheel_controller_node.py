@@ -24,7 +24,6 @@ if __name__ == "__main__":
 
     fix_path(__file__)
 
-import contextlib
 
 import numpy as np
 import rospy
@@ -33,7 +32,7 @@ from std_msgs.msg import Float64
 
 from nodes import topics
 from nodes.control.wheels import WheelPair
-from nodes.node_entry import private_getter, run
+from nodes.node_entry import every, private_getter, run, step_dt
 from nodes.rosio.convert import wheel_speeds
 from nodes.rosio.params import wheel_settings
 
@@ -75,10 +74,8 @@ class WheelControllerNode:
             self.wheels.reset(np.ones(1, dtype=bool))
             self.last_compute = None
             return np.zeros(2)
-        nominal = 1.0 / self.settings.rate_hz
-        dt = nominal if self.last_compute is None else (now - self.last_compute).to_sec()
+        dt = step_dt(self.last_compute, now, self.settings.rate_hz)
         self.last_compute = now
-        dt = min(max(dt, 0.2 * nominal), 5.0 * nominal)
         return self.wheels.compute_pwm(self.setpoint.copy(), self.measured, dt)[0]
 
     def _publish(self, pwm: np.ndarray) -> None:
@@ -106,8 +103,8 @@ class WheelControllerNode:
 
     def spin(self) -> None:
         """PWM is computed as each setpoint pair arrives; this loop only enforces staleness."""
-        rate = rospy.Rate(self.settings.rate_hz)
-        while not rospy.is_shutdown():
+
+        def check() -> None:
             with self.lock:
                 stale = not self._fresh(rospy.get_rostime())
                 if stale:
@@ -115,8 +112,8 @@ class WheelControllerNode:
                     self.last_compute = None
             if stale:
                 self._publish(np.zeros(2))
-            with contextlib.suppress(rospy.ROSTimeMovedBackwardsException):
-                rate.sleep()
+
+        every(self.settings.rate_hz, check)
 
 
 def main() -> int:
