@@ -112,8 +112,10 @@ class SimNode:
         done = threading.Event()
         with self.lock:
             self.pending_reset = (pose, done)
-        if not done.wait(timeout=30.0):
-            return TriggerResponse(success=False, message="the simulation loop is not running")
+        deadline = time.monotonic() + 30.0
+        while not done.wait(timeout=0.05):
+            if rospy.is_shutdown() or time.monotonic() > deadline:
+                return TriggerResponse(success=False, message="the simulation loop is not running")
         # the stamp first: every message stamped from then on shows the robot after the reset
         return TriggerResponse(success=True, message=f"{self.reset_stamp} ns: robot at {pose}")
 

@@ -4,6 +4,7 @@ integration tests and the benchmarks; it starts programs, it does not import ros
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -72,7 +73,7 @@ class RosMaster:
         return subprocess.run(argv, env=self.env, capture_output=True, text=True, timeout=timeout_s)
 
     @staticmethod
-    def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout_s: float = 15.0) -> None:
+    def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout_s: float = 25.0) -> None:
         if proc.poll() is not None:
             return
         try:
@@ -87,6 +88,22 @@ class RosMaster:
     def close(self) -> None:
         for proc in reversed(self.procs):
             self.stop(proc)
+        self._kill_strays()
+
+    def _kill_strays(self) -> None:
+        """roslaunch runs each node in its own session; a node that outlived its roslaunch
+        is found by this master's private log folder on its command line and killed by PID."""
+        marker = f"__log:={self.env['ROS_HOME']}"
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit():
+                continue
+            try:
+                cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if marker in cmdline:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(int(entry.name), signal.SIGKILL)
 
 
 def echo_once(master: RosMaster, topic: str, timeout_s: float = 30.0) -> Optional[str]:
