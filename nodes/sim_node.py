@@ -23,7 +23,9 @@ Params
   ~range_units (str, mm)         mm (legacy) | m
   ~noise (bool, true)            false switches every sensor/encoder error off
   ~lockstep (bool, true)         after publishing a step, wait for both PWM commands (at most
-                                 ~lockstep_timeout_s wall seconds, 0.1) before advancing
+                                 ~lockstep_timeout_s wall seconds, 0.1) before advancing; after
+                                 a reset, hold the trial's clock (re-sending its first samples)
+                                 until the first non-zero PWM
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
   ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
 """
@@ -99,6 +101,10 @@ class SimNode:
         seeds = np.array([pose.noise_seed], dtype=np.uint64)
         self.sim = Simulator(self.cfg, pose.wall, start, seeds)
         self.local_step = 0
+        # in lockstep the trial's own clock waits for the first non-zero PWM, so a docking
+        # started some steps after the reset sees exactly the samples and noise of a headless
+        # trial, which starts moving on its first step
+        self.holding = self.settings.lockstep
         self.joint_position = np.zeros(2)
         self.last = {"pololu": -1, "tfmini": -1, "laser": -1}
         self.pwm[:] = 0.0
@@ -136,6 +142,8 @@ class SimNode:
                 done.set()
             self._publish(m.clock_message(stamp))
             t = self.local_step * cfg.dt_s
+            if self.holding:  # re-send the trial's first samples until it is commanded to move
+                self.last["pololu"] = self.last["tfmini"] = -1
             for kind in ("pololu", "tfmini"):
                 idx = sample_index(t, cfg.sensor(kind).rate_hz)
                 if idx != self.last[kind]:
@@ -150,7 +158,8 @@ class SimNode:
                 self.last["laser"] = idx
                 self._publish(m.laser_message(stamp, self.sim.scan(idx)[0], cfg.laser))
             enc = self.sim.encoders(self.local_step)[0]
-            self.joint_position += enc * cfg.dt_s
+            if not self.holding:
+                self.joint_position += enc * cfg.dt_s
             self._publish(m.joint_state_message(stamp, self.joint_position, enc))
             wheels = self.sim.drive.wheel_rad_s[0]
             r, track = cfg.robot.wheel_radius_mm, cfg.robot.track_width_mm
@@ -166,11 +175,14 @@ class SimNode:
         if self.settings.lockstep:
             self._await_pwm()
         with self.lock:
+            self.sim_time_s += cfg.dt_s
+            if self.holding and not self.pwm.any():
+                return  # the trial's clock (sample indices, noise counters) starts on the move
+            self.holding = False
             self.sim.step(self.pwm.copy(), cfg.dt_s)
             if self.sim.collided[0] and not was_collided:
                 self.collision_pub.publish(Bool(data=True))
             self.local_step += 1
-            self.sim_time_s += cfg.dt_s
 
     def spin(self) -> None:
         period = self.cfg.dt_s / self.settings.real_time_factor
