@@ -5,14 +5,17 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
 from nodes import topics
 from nodes.settings import AgvConfig
-from nodes.sim import recording
+from nodes.sim import messages as m
+from nodes.sim import recording, ros1wire
+from nodes.sim.bagfile import RosbagsEncoder
 from nodes.sim.cli import main
-from nodes.sim.sweep import run_sweep, sample_sweep
+from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep
 
 CONFIG = AgvConfig()
 
@@ -109,3 +112,75 @@ def test_out_folder_with_bags_needs_force(
 ) -> None:
     assert main(["run", "--trials", "1", "--out", str(bag_dir)]) == 2
     assert "--force" in capsys.readouterr().err
+
+
+def _messages(path: Path, topic: str) -> list:
+    with AnyReader([path]) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns:
+            return []
+        return [(t, reader.deserialize(raw, c.msgtype)) for c, t, raw in reader.messages(conns)]
+
+
+def _path_length_mm(path: Path) -> float:
+    poses = np.array(
+        [
+            [m.pose.pose.position.x, m.pose.pose.position.y]
+            for _, m in _messages(path, topics.GROUND_TRUTH)
+        ]
+    )
+    return float(np.linalg.norm(np.diff(poses, axis=0), axis=1).sum() * 1000.0)
+
+
+def test_every_kind_packs_the_bytes_rosbags_serialises() -> None:
+    encoder = RosbagsEncoder()
+    stamp = 1_234_567_890_123
+    sensor = CONFIG.sim.sensor("pololu")
+    samples = [
+        *m.range_messages("pololu", stamp, [101.0, 202.0, 303.0, 404.0], sensor, 0.001),
+        m.joint_state_message(stamp, [0.5, -1.5], [2.5, 2.6]),
+        m.laser_message(stamp, np.linspace(150.0, 12000.0, 360), CONFIG.sim.laser),
+        m.odometry_message(stamp, [1.0, -2.0, 0.1], 130.0, 0.02),
+        m.scalar_message(topics.LEFT_PWM, stamp, -512.25),
+        m.text_message(topics.PHASE, stamp, "docked ü"),
+        m.telemetry_message(stamp, [float(v) for v in range(len(topics.TELEMETRY_FIELDS))]),
+        m.clock_message(stamp),
+    ]
+    assert {s.kind for s in samples} == set(ros1wire.kinds())
+    for msg in samples:
+        assert ros1wire.serialize(msg) == encoder.serialize(msg), msg.kind
+    with pytest.raises(ValueError, match="unknown message kind 'pose'"):
+        ros1wire.serialize(topics.Message("/x", stamp, "pose", {}))
+
+
+def test_lighter_bags_keep_every_kth_step_and_the_full_path(tmp_path: Path) -> None:
+    out = tmp_path / "lean"
+    args = ["run", "--wall", "straight", "--trials", "1", "--seed", "3", "--json", "--out"]
+    assert main([*args, str(out), "--record-hz", "5", "--no-scan"]) == 0
+    lean = out / "straight_00000.bag"
+    telemetry = [t for t, _ in _messages(lean, topics.TELEMETRY)]
+    assert np.allclose(np.diff(telemetry), 0.2e9)
+    assert not _messages(lean, topics.SCAN)
+    side = [t for t, _ in _messages(lean, topics.POLOLU_TOPIC.format(2))]
+    assert np.diff(side).min() >= 0.19e9
+    result = json.loads(_messages(lean, topics.RESULT)[0][1].data)
+    assert _path_length_mm(lean) == pytest.approx(result["docking_distance_mm"], abs=1.0)
+
+
+def test_record_hz_must_divide_the_control_rate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", "--trials", "1", "--out", str(tmp_path), "--record-hz", "7"]) == 2
+    assert "--record-hz 7: must divide the control rate 50 Hz" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_bags_written_by_two_processes_match_one(tmp_path: Path) -> None:
+    sets = sample_sweep(CONFIG, ["straight"], 4, seed=5)
+    lean = RecordOptions(every=5, scan=False)
+    one, _ = run_sweep(CONFIG, sets, out_dir=tmp_path / "one", record_batch=2, recording=lean)
+    two_opts = RecordOptions(every=5, scan=False, jobs=2)
+    two, _ = run_sweep(CONFIG, sets, out_dir=tmp_path / "two", record_batch=2, recording=two_opts)
+    assert np.array_equal(one[0].docking_distance_mm, two[0].docking_distance_mm)
+    for bag in sorted((tmp_path / "one").glob("*.bag")):
+        assert bag.read_bytes() == (tmp_path / "two" / bag.name).read_bytes()

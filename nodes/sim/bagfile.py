@@ -1,20 +1,27 @@
 """Write driver-neutral messages into a ROS 1 bag with rosbags (no ROS installation needed).
 
 A bag is written to ``NAME.bag.part`` and renamed to ``NAME.bag`` only when it is complete,
-so an interrupted run never leaves a half-written bag that looks finished.
+so an interrupted run never leaves a half-written bag that looks finished. Messages are packed
+by ``ros1wire`` and appended to rosbags' open chunk directly (``_append``): rosbags' own
+``Writer.write`` searches its connection list per message, which dominated a sweep's time.
 """
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 from typing import Any, Dict, Optional
 
 import numpy as np
 
 from nodes.errors import DockingError
+from nodes.sim import ros1wire
 from nodes.topics import MSGTYPES, Message
 
 PART_SUFFIX = ".part"
+_MSGDATA = 2  # rosbag 1 record opcode of a message
+_U32 = struct.Struct("<I")
+_TIME = struct.Struct("<II")
 
 
 class BagWriteError(DockingError, OSError):
@@ -130,20 +137,42 @@ class TrialBagWriter:
         except Exception as err:
             raise BagWriteError(f"{self.part}: cannot open bag for writing ({err})") from err
         self.connections: Dict[str, Any] = {}
+        self.prefix: Dict[str, bytes] = {}
         self.messages = 0
 
     def write(self, msg: Message) -> None:
-        conn = self.connections.get(msg.topic)
-        if conn is None:
-            conn = self.writer.add_connection(
-                msg.topic,
-                MSGTYPES[msg.kind],
-                typestore=self.encoder.store,
-                latching=1 if msg.kind == "string" else None,
-            )
-            self.connections[msg.topic] = conn
-        self.writer.write(conn, msg.stamp_ns, self.encoder.serialize(msg))
+        prefix = self.prefix.get(msg.topic)
+        if prefix is None:
+            prefix = self._connect(msg)
+        self._append(self.connections[msg.topic].id, prefix, msg.stamp_ns, ros1wire.serialize(msg))
         self.messages += 1
+
+    def _connect(self, msg: Message) -> bytes:
+        conn = self.writer.add_connection(
+            msg.topic,
+            MSGTYPES[msg.kind],
+            typestore=self.encoder.store,
+            latching=1 if msg.kind == "string" else None,
+        )
+        self.connections[msg.topic] = conn
+        # The record header rosbags writes for a message: op, conn, time (as Header.write).
+        fields = [b"op=" + bytes([_MSGDATA]), b"conn=" + _U32.pack(conn.id)]
+        head = b"".join(_U32.pack(len(f)) + f for f in fields) + _U32.pack(13) + b"time="
+        prefix = _U32.pack(len(head) + 8) + head
+        self.prefix[msg.topic] = prefix
+        return prefix
+
+    def _append(self, conn_id: int, prefix: bytes, stamp_ns: int, data: bytes) -> None:
+        """What rosbags' ``Writer.write`` does, without its per-message connection search."""
+        writer = self.writer
+        chunk = writer.chunks[-1]
+        chunk.connections[conn_id].append((stamp_ns, chunk.data.tell()))
+        chunk.start = min(stamp_ns, chunk.start)
+        chunk.end = max(stamp_ns, chunk.end)
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        chunk.data.write(prefix + _TIME.pack(sec, nsec) + _U32.pack(len(data)) + data)
+        if chunk.data.tell() > writer.chunk_threshold:
+            writer.write_chunk(chunk)
 
     def close(self) -> Path:
         """Finish the bag and give it its final name."""

@@ -1,6 +1,7 @@
 """``agv-sim``: headless, batched docking sweeps.
 
     agv-sim run --wall both --trials 1000 --seed 1 [--controller legacy] [--json]
+    agv-sim run --trials 2500 --out bags/runs/sweep --record-hz 10 --no-scan --jobs 2
 
 Prints a short table (and a progress bar on a terminal), or one JSON object with ``--json``.
 """
@@ -16,7 +17,7 @@ from typing import List, NoReturn, Optional, TextIO
 from nodes.errors import DockingError
 from nodes.settings import load_config
 from nodes.sim.summary import format_table, summarise
-from nodes.sim.sweep import run_sweep, sample_sweep, walls_for
+from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep, walls_for
 
 
 class _Parser(argparse.ArgumentParser):
@@ -83,7 +84,31 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--force", action="store_true", help="allow --out to be a folder that already holds bags"
     )
+    run.add_argument(
+        "--record-hz",
+        type=float,
+        help="with --out: record the per-step topics at this rate and each sensor at most at it "
+        "(default: every control step); lighter bags for large sweeps",
+    )
+    run.add_argument("--no-scan", action="store_true", help="with --out: leave /scan out")
+    run.add_argument(
+        "--jobs", type=_positive, default=1, help="with --out: processes writing bags (default: 1)"
+    )
     return parser
+
+
+def record_options(args: argparse.Namespace, control_rate_hz: float) -> RecordOptions:
+    """--record-hz / --no-scan / --jobs as RecordOptions (the rate must divide the control rate)."""
+    every = 1
+    if args.record_hz is not None:
+        ratio = control_rate_hz / args.record_hz if args.record_hz > 0 else 0.0
+        every = int(round(ratio))
+        if every < 1 or abs(ratio - every) > 1e-6:
+            raise DockingError(
+                f"--record-hz {args.record_hz:g}: must divide the control rate "
+                f"{control_rate_hz:g} Hz (e.g. {control_rate_hz / 5:g})"
+            )
+    return RecordOptions(every=every, scan=not args.no_scan, jobs=args.jobs)
 
 
 class ProgressBar:
@@ -133,6 +158,7 @@ def run_command(args: argparse.Namespace) -> int:
         progress=progress,
         out_dir=args.out,
         metadata={"campaign_seed": args.seed},
+        recording=record_options(args, config.sim.control_rate_hz),
     )
     summary = summarise(results, seconds)
     summary.update(controller=args.controller, sensor=args.sensor, seed=args.seed)

@@ -46,6 +46,8 @@ class StepRecord:
     fresh: Dict[str, bool]
     readings: Dict[str, FloatArray]
     running: BoolArray
+    pose: FloatArray  # (N, 3) true pose at the start of the step (``sim`` holds the end)
+    wheel_rad_s: FloatArray  # (N, 2) true wheel speeds at the start of the step
 
 
 Recorder = Callable[[StepRecord], None]
@@ -93,6 +95,7 @@ class Engine:
         progress: Optional[Progress] = None,
         record_sensors: bool = False,
         batch: Optional[int] = None,
+        scan: bool = True,
     ) -> TrialResults:
         """Run every trial; at most ``batch`` at once (all by default).
 
@@ -100,10 +103,12 @@ class Engine:
         each trial runs on its own clock (step count), so its result does not depend on
         when it started or on its neighbours. Once none wait, finished trials are dropped.
         With a ``recorder`` every trial runs from the first step in one batch.
+        ``record_sensors`` samples every range sensor (and the laser unless ``scan`` is off)
+        for the recorder, not only the one the controller uses.
         """
         n = len(trials)
         slots = n if batch is None or recorder is not None else max(1, min(batch, n))
-        run = _Run(self, trials, slots, record_sensors)
+        run = _Run(self, trials, slots, record_sensors, scan)
         max_steps = int(round(self.sim_config.max_time_s / self.sim_config.dt_s))
         period = run.sensor_period_steps()
         step = 0
@@ -168,7 +173,9 @@ class _Final:
 class _Run:
     """The mutable state of one engine run: components for ``slots`` robots and the queue."""
 
-    def __init__(self, engine: Engine, trials: TrialSet, slots: int, sensors: bool) -> None:
+    def __init__(
+        self, engine: Engine, trials: TrialSet, slots: int, sensors: bool, scan: bool = True
+    ) -> None:
         self.engine = engine
         self.trials = trials
         cfg = engine.sim_config
@@ -180,6 +187,7 @@ class _Run:
         self.filt = MedianFilter(slots, 4, engine.docking.median_window)
         self.kinds = ("pololu", "tfmini") if sensors else (engine.sensor,)
         self.sensors = sensors
+        self.scan = sensors and scan
         self.final = _Final(trials.pose())
         self.alive = first.copy()  # trial index of each slot
         self.next = slots
@@ -199,7 +207,7 @@ class _Run:
         """
         cfg = self.engine.sim_config
         rates = [cfg.sensor(k).rate_hz for k in self.kinds]
-        if self.sensors:
+        if self.scan:
             rates.append(cfg.laser.rate_hz)
         period = 1
         for rate in rates:
@@ -274,7 +282,7 @@ class _Run:
             src = cfg.sensor(self.engine.sensor)
             valid = valid_or_nan(readings[self.engine.sensor], src.min_range_mm, src.max_range_mm)
             filt.push(valid, np.isfinite(valid) & own[:, None], own[:, None])
-        if self.sensors:
+        if self.scan:
             idx, fresh["laser"] = self._sample("laser", cfg.laser.rate_hz, t)
             if fresh["laser"].any():
                 readings["laser"] = sim.scan(idx)
@@ -298,6 +306,8 @@ class _Run:
                 {k: bool(v.any()) for k, v in fresh.items()},
                 readings,
                 self.running.copy(),
+                sim.drive.pose.copy(),
+                sim.drive.wheel_rad_s.copy(),
             )
         sim.step(pwm, dt)
         ctrl.stop(Phase.COLLISION, sim.collided)

@@ -3,6 +3,11 @@
 ``BagRecorder`` is an engine recorder: it turns each control step of every running trial into
 the messages the ROS nodes would publish (nodes.topics) and writes them with rosbags; when the
 engine is done, ``finish`` adds each trial's result and gives every bag its final name.
+
+By default every control step is recorded. ``record_every=K`` keeps every K-th step of the
+per-step topics and at most one sample per K steps of each sensor (a lighter bag for large
+sweeps); the last ground-truth pose of every trial is always written, so the path length read
+back from a bag is the trial's. ``scan=False`` leaves out ``/scan``.
 """
 
 from __future__ import annotations
@@ -74,7 +79,11 @@ class BagRecorder:
         sim_config: SimConfig,
         metadata: Dict[str, Any],
         unit_scale: float = 1.0,
+        record_every: int = 1,
+        scan: bool = True,
     ) -> None:
+        if record_every < 1:
+            raise ValueError(f"record_every must be >= 1, got {record_every}")
         self.out_dir = Path(out_dir)
         self.trials = trials
         self.cfg = sim_config
@@ -89,6 +98,11 @@ class BagRecorder:
         self.position = np.zeros((n, 2))
         self.phase = np.full(n, -1)
         self.last_stamp = np.zeros(n, dtype=np.int64)
+        self.every = record_every
+        self.scan = scan
+        self.sensor_time = {"pololu": -np.inf, "tfmini": -np.inf, "laser": -np.inf}
+        self.last_motion = np.zeros((n, 5))  # x, y, yaw, v, w of each trial's latest step
+        self.odom_stamp = np.zeros(n, dtype=np.int64)
         self.started = False
 
     def __call__(self, rec: StepRecord) -> None:
@@ -100,15 +114,50 @@ class BagRecorder:
                 self.writers[i].write(m.text_message(topics.METADATA, stamp, json.dumps(meta)))
             self.started = True
         self.position += rec.encoders * self.cfg.dt_s
-        drive = rec.sim.drive
         r, track = self.cfg.robot.wheel_radius_mm, self.cfg.robot.track_width_mm
-        v = r * drive.wheel_rad_s.mean(axis=1)
-        w = r * (drive.wheel_rad_s[:, 1] - drive.wheel_rad_s[:, 0]) / track
-        telem = self._telemetry(rec)
+        v = r * rec.wheel_rad_s.mean(axis=1)
+        w = r * (rec.wheel_rad_s[:, 1] - rec.wheel_rad_s[:, 0]) / track
         self.last_stamp[rec.running] = stamp
-        for i in (int(k) for k in np.nonzero(rec.running)[0]):
-            for msg in self._step_messages(rec, i, stamp, v[i], w[i], telem[i]):
+        tick = rec.step % self.every == 0
+        due = self._sensors_due(rec)
+        motion = np.column_stack([rec.pose, v, w])
+        self.last_motion[rec.running] = motion[rec.running]
+        if not tick and not due:
+            return
+        running = [int(k) for k in np.nonzero(rec.running)[0]]
+        telem = self._telemetry(rec) if tick else None
+        for i in running:
+            for msg in self._sensor_messages(rec, i, stamp, due):
                 self.writers[i].write(msg)
+            if telem is not None:
+                for msg in self._step_messages(rec, i, stamp, v[i], w[i], telem[i]):
+                    self.writers[i].write(msg)
+                self.odom_stamp[i] = stamp
+
+    def _sensors_due(self, rec: StepRecord) -> List[str]:
+        """Sensor kinds with a fresh sample to record at this step."""
+        kinds = ["pololu", "tfmini"] + (["laser"] if self.scan else [])
+        due = []
+        for kind in kinds:
+            fresh = rec.fresh.get(kind) and kind in rec.readings
+            gap = rec.time_s - self.sensor_time[kind]
+            if fresh and gap >= (self.every - 0.5) * self.cfg.dt_s:
+                self.sensor_time[kind] = rec.time_s
+                due.append(kind)
+        return due
+
+    def _sensor_messages(
+        self, rec: StepRecord, i: int, stamp: int, due: List[str]
+    ) -> List[topics.Message]:
+        out: List[topics.Message] = []
+        for kind in due:
+            if kind == "laser":
+                out.append(m.laser_message(stamp, rec.readings["laser"][i], self.cfg.laser))
+            else:
+                out += m.range_messages(
+                    kind, stamp, rec.readings[kind][i], self.cfg.sensor(kind), self.unit_scale
+                )
+        return out
 
     def _telemetry(self, rec: StepRecord) -> np.ndarray:
         t, tgt = rec.telemetry, rec.controller.targets
@@ -131,15 +180,8 @@ class BagRecorder:
         self, rec: StepRecord, i: int, stamp: int, v: float, w: float, telem: np.ndarray
     ) -> List[topics.Message]:
         out: List[topics.Message] = [m.clock_message(stamp)]
-        for kind in ("pololu", "tfmini"):
-            if rec.fresh.get(kind) and kind in rec.readings:
-                out += m.range_messages(
-                    kind, stamp, rec.readings[kind][i], self.cfg.sensor(kind), self.unit_scale
-                )
-        if rec.fresh.get("laser") and "laser" in rec.readings:
-            out.append(m.laser_message(stamp, rec.readings["laser"][i], self.cfg.laser))
         out.append(m.joint_state_message(stamp, self.position[i], rec.encoders[i]))
-        out.append(m.odometry_message(stamp, rec.sim.drive.pose[i], v, w))
+        out.append(m.odometry_message(stamp, rec.pose[i], v, w))
         out.append(m.scalar_message(topics.LEFT_SETPOINT, stamp, rec.setpoints[i, 0]))
         out.append(m.scalar_message(topics.RIGHT_SETPOINT, stamp, rec.setpoints[i, 1]))
         out.append(m.scalar_message(topics.LEFT_PWM, stamp, rec.pwm[i, 0]))
@@ -156,6 +198,9 @@ class BagRecorder:
         paths = []
         for i, writer in enumerate(self.writers):
             end = int(self.last_stamp[i])
+            if self.started and end > self.odom_stamp[i]:
+                x, y, yaw, v, w = self.last_motion[i]
+                writer.write(m.odometry_message(end, (x, y, yaw), v, w))
             text = json.dumps(trial_result(results, i))
             writer.write(m.text_message(topics.RESULT, end, text))
             paths.append(writer.close())

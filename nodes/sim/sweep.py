@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
@@ -10,6 +12,7 @@ import numpy as np
 
 from nodes.config import config_hash, require
 from nodes.settings import AgvConfig
+from nodes.sim.bagfile import PART_SUFFIX
 from nodes.sim.engine import Engine, TrialResults
 from nodes.sim.trials import TrialSet, sample_trials
 from nodes.sim.world import check_wall_type
@@ -40,15 +43,18 @@ def run_sweep(
     noise: bool = True,
     progress: Optional[Progress] = None,
     out_dir: Optional[Path] = None,
-    record_batch: int = 100,
+    record_batch: int = 250,
     metadata: Optional[Dict[str, Any]] = None,
+    recording: Optional[RecordOptions] = None,
 ) -> Tuple[List[TrialResults], float]:
     """Run every TrialSet (``batch`` trials at once); returns results and wall seconds.
 
     With ``out_dir`` every trial is also written as a ROS 1 bag there (``record_batch``
-    trials at once); an interruption removes the unfinished bags of the current batch.
+    trials at once, in ``recording.jobs`` processes); an interruption removes the unfinished
+    bags.
     """
     require(batch >= 1, "batch", f"must be >= 1, got {batch}")
+    recording = recording or RecordOptions()
     sim_config = config.sim if noise else config.sim.without_noise()
     engine = Engine(
         sim_config, config.controller(controller), config.wheel_loops(controller), sensor
@@ -74,34 +80,80 @@ def run_sweep(
         if out_dir is None:
             results.append(engine.run(trial_set, progress=report, batch=batch))
         else:
-            results.append(_record(engine, trial_set, Path(out_dir), record_batch, extra, report))
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            job = _RecordJob(engine, Path(out_dir), extra, recording)
+            results.append(job.run(trial_set, record_batch, report))
         done += len(trial_set)
     return results, time.perf_counter() - start
 
 
-def _record(
-    engine: Engine,
-    trials: TrialSet,
-    out_dir: Path,
-    batch: int,
-    metadata: Dict[str, Any],
-    progress: Callable[[int, int], None],
-) -> TrialResults:
-    from nodes.sim.recording import BagRecorder
+@dataclass(frozen=True)
+class RecordOptions:
+    """How a sweep writes its bags: every K-th control step, /scan or not, processes."""
 
-    parts = []
-    for first in range(0, len(trials), batch):
-        chunk = trials.subset(np.arange(first, min(first + batch, len(trials))))
-        recorder = BagRecorder(out_dir, chunk, engine.sim_config, metadata)
+    every: int = 1
+    scan: bool = True
+    jobs: int = 1
+
+    def __post_init__(self) -> None:
+        require(self.every >= 1, "record_every", f"must be >= 1, got {self.every}")
+        require(self.jobs >= 1, "jobs", f"must be >= 1, got {self.jobs}")
+
+
+@dataclass
+class _RecordJob:
+    """Records chunks of a TrialSet as bags, in this process or in a pool of ``jobs``."""
+
+    engine: Engine
+    out_dir: Path
+    metadata: Dict[str, Any]
+    options: RecordOptions
+
+    def chunk(self, trials: TrialSet) -> TrialResults:
+        from nodes.sim.recording import BagRecorder
+
+        opts = self.options
+        recorder = BagRecorder(
+            self.out_dir,
+            trials,
+            self.engine.sim_config,
+            self.metadata,
+            record_every=opts.every,
+            scan=opts.scan,
+        )
         try:
-            result = engine.run(chunk, recorder=recorder, record_sensors=True)
+            result = self.engine.run(trials, recorder=recorder, record_sensors=True, scan=opts.scan)
             recorder.finish(result)
         except BaseException:
             recorder.abort()
             raise
-        parts.append(result)
-        progress(first + len(chunk), len(trials))
-    return concat_results(trials, parts)
+        return result
+
+    def run(self, trials: TrialSet, batch: int, progress: Progress) -> TrialResults:
+        chunks = [
+            trials.subset(np.arange(first, min(first + batch, len(trials))))
+            for first in range(0, len(trials), batch)
+        ]
+        parts: List[TrialResults] = []
+        if self.options.jobs == 1 or len(chunks) <= 1:
+            for chunk in chunks:
+                parts.append(self.chunk(chunk))
+                progress(sum(len(p.trials) for p in parts), len(trials))
+            return concat_results(trials, parts)
+        pool = multiprocessing.get_context("fork").Pool(self.options.jobs)
+        try:
+            for part in pool.imap(self.chunk, chunks):
+                parts.append(part)
+                progress(sum(len(p.trials) for p in parts), len(trials))
+        except BaseException:
+            pool.terminate()
+            pool.join()
+            for leftover in self.out_dir.glob("*" + PART_SUFFIX):
+                leftover.unlink(missing_ok=True)
+            raise
+        pool.close()
+        pool.join()
+        return concat_results(trials, parts)
 
 
 def concat_results(trials: TrialSet, parts: List[TrialResults]) -> TrialResults:
