@@ -12,9 +12,10 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import List, NoReturn, Optional, TextIO
+from typing import List, NoReturn, Optional
 
 from nodes.errors import DockingError
+from nodes.progress import ProgressBar
 from nodes.settings import load_config
 from nodes.sim.summary import format_table, summarise
 from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep, walls_for
@@ -109,28 +110,6 @@ def record_options(args: argparse.Namespace, control_rate_hz: float) -> RecordOp
                 f"{control_rate_hz:g} Hz (e.g. {control_rate_hz / 5:g})"
             )
     return RecordOptions(every=every, scan=not args.no_scan, jobs=args.jobs)
-
-
-class ProgressBar:
-    """A one-line progress bar on a terminal (silent elsewhere)."""
-
-    def __init__(self, stream: Optional[TextIO] = None, width: int = 30) -> None:
-        self.stream: TextIO = stream if stream is not None else sys.stderr
-        self.width = width
-        self.enabled = self.stream.isatty()
-        self._last = -1
-
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled or total <= 0:
-            return
-        filled = int(self.width * done / total)
-        if filled == self._last and done < total:
-            return
-        self._last = filled
-        bar = "#" * filled + "-" * (self.width - filled)
-        end = "\n" if done >= total else ""
-        self.stream.write(f"\r[{bar}] {done}/{total} trials{end}")
-        self.stream.flush()
 
 
 def _prepare_out(out: Optional[Path], force: bool) -> None:

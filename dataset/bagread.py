@@ -1,0 +1,270 @@
+"""One trial bag -> one trials-table row and its steps, read with rosbags (ROS 1 typestore).
+
+Only the profile's topics are deserialised. Every way a bag can be unusable (empty,
+truncated, not a bag, required topics missing, no valid side readings) raises ``SkipSource``
+with a one-line reason; nothing unusable becomes a row.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, List, Tuple
+
+import numpy as np
+
+from dataset import features as ft
+from dataset.errors import SkipSource
+from dataset.profiles import TopicProfile
+from nodes import topics
+
+NS = 1e-9
+
+
+@dataclass
+class TrialData:
+    """A trials-table row and the steps-table columns of one trial."""
+
+    trial: Dict[str, Any]
+    steps: Dict[str, np.ndarray]
+
+
+def typestore() -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS1_NOETIC)
+
+
+Series = Dict[str, Tuple[List[int], List[Any]]]
+
+
+def read_topics(path: Path, wanted: Tuple[str, ...], store: Any) -> Series:
+    """{topic: (stamps_ns, messages)} for the wanted topics present in the bag."""
+    from rosbags.rosbag1 import Reader
+
+    if path.stat().st_size == 0:
+        raise SkipSource("empty file")
+    out: Series = {}
+    try:
+        with Reader(path) as reader:
+            conns = [c for c in reader.connections if c.topic in wanted]
+            for topic in {c.topic for c in conns}:
+                out[topic] = ([], [])
+            if not conns:
+                return out
+            for conn, stamp, raw in reader.messages(connections=conns):
+                stamps, msgs = out[conn.topic]
+                stamps.append(stamp)
+                msgs.append(store.deserialize_ros1(raw, conn.msgtype))
+    except SkipSource:
+        raise
+    except Exception as err:  # rosbags raises several types for broken files
+        text = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise SkipSource(f"not a readable ROS 1 bag ({text})") from err
+    return out
+
+
+def _json(series: Series, topic: str) -> Dict[str, Any]:
+    _, msgs = series[topic]
+    try:
+        value = json.loads(msgs[-1].data)
+    except (ValueError, AttributeError) as err:
+        raise SkipSource(f"{topic}: not a JSON object ({err})") from err
+    if not isinstance(value, dict):
+        raise SkipSource(f"{topic}: not a JSON object")
+    return value
+
+
+def _scalars(series: Series, topic: str) -> Tuple[np.ndarray, np.ndarray]:
+    stamps, msgs = series.get(topic, ([], []))
+    return np.asarray(stamps, dtype=np.int64), np.array([m.data for m in msgs], dtype=float)
+
+
+def _joints(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stamps, wheel angles (n, 2) and wheel speeds (n, 2), left then right."""
+    stamps, msgs = series.get(profile.joint_states, ([], []))
+    pos, vel = np.full((len(msgs), 2), np.nan), np.full((len(msgs), 2), np.nan)
+    for k, msg in enumerate(msgs):
+        names = list(msg.name)
+        for j, joint in enumerate(profile.joint_names):
+            i = names.index(joint) if joint in names else j
+            if i < len(msg.position):
+                pos[k, j] = msg.position[i]
+            if i < len(msg.velocity):
+                vel[k, j] = msg.velocity[i]
+    return np.asarray(stamps, dtype=np.int64), pos, vel
+
+
+def read_trial_bag(path: Path, profile: TopicProfile, store: Any) -> TrialData:
+    series = read_topics(path, profile.wanted(), store)
+    missing = [t for t in profile.required() if not series.get(t, ([], []))[0]]
+    if missing:
+        raise SkipSource("missing required topics: " + ", ".join(missing))
+    if profile.metadata is None:
+        return _legacy_trial(series, profile)
+    return _agv_trial(series, profile)
+
+
+def _telemetry(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    assert profile.telemetry is not None
+    stamps, msgs = series[profile.telemetry]
+    label = msgs[0].layout.dim[0].label if msgs[0].layout.dim else topics.telemetry_label()
+    names = label.split(",")
+    data = np.array([np.asarray(m.data, dtype=float) for m in msgs])
+    if data.ndim != 2 or data.shape[1] != len(names):
+        raise SkipSource(f"{profile.telemetry}: rows do not match its label {label!r}")
+    return np.asarray(stamps, dtype=np.int64), {n: data[:, i] for i, n in enumerate(names)}
+
+
+def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
+    meta = _json(series, str(profile.metadata))
+    result = _json(series, str(profile.result))
+    t, tel = _telemetry(series, profile)
+    for key in ("front_mm", "rear_mm"):
+        if key not in tel:
+            raise SkipSource(f"{profile.telemetry}: no {key} field")
+    first = ft.first_valid(tel["front_mm"], tel["rear_mm"])
+    if first is None:
+        raise SkipSource(f"{profile.telemetry}: no valid side readings")
+    distance, angle = ft.initial_pose(tel["front_mm"][first], tel["rear_mm"][first])
+    steps = _agv_steps(series, profile, t, tel)
+    distance_mm, source = _docking_distance(series, profile, steps)
+    row = _metadata_columns(meta)
+    row.update(
+        distance_from_wall=distance,
+        rotation_angle=angle,
+        outcome=str(result.get("outcome", "unknown")),
+        docking_time=_number(result.get("docking_time_s")),
+        docking_distance=distance_mm,
+        distance_source=source,
+        distance_error_mm=_number(result.get("distance_error_mm")),
+        angle_error_rad=_number(result.get("angle_error_rad")),
+        front_error_mm=_number(result.get("front_error_mm")),
+        steps=len(t),
+    )
+    return TrialData(row, steps)
+
+
+def _number(value: Any) -> float:
+    return float(value) if value is not None else float("nan")
+
+
+def _metadata_columns(meta: Dict[str, Any]) -> Dict[str, Any]:
+    try:
+        wall = str(meta["wall"])
+        return {
+            "trial_id": int(meta["trial_id"]),
+            "driver": str(meta.get("driver", "unknown")),
+            "wall_type": wall,
+            "sensor": str(meta.get("sensor", "pololu")),
+            "controller": str(meta.get("controller", "unknown")),
+            "noise_seed": str(meta.get("noise_seed", "")),
+            "base_speed": float(meta["base_speed_rad_s"]),
+            "distance_setpoint": float(meta["distance_setpoint_mm"]),
+            "front_setpoint": _number(meta.get("front_setpoint_mm")) if wall == "L" else np.nan,
+        }
+    except (KeyError, TypeError, ValueError) as err:
+        raise SkipSource(f"{topics.METADATA}: missing or bad field {err}") from err
+
+
+def _agv_steps(
+    series: Series, profile: TopicProfile, t: np.ndarray, tel: Dict[str, np.ndarray]
+) -> Dict[str, np.ndarray]:
+    steps = {"time_s": (t - t[0]) * NS}
+    steps.update({name: tel.get(name, np.full(len(t), np.nan)) for name in topics.TELEMETRY_FIELDS})
+    js, _, vel = _joints(series, profile)
+    for j, side in enumerate(("left", "right")):
+        steps[f"{side}_speed_rad_s"] = ft.asof(js, vel[:, j], t)
+        stamps, values = _scalars(series, profile.setpoints[j])
+        steps[f"{side}_setpoint_rad_s"] = ft.asof(stamps, values, t)
+        stamps, values = _scalars(series, profile.pwm[j])
+        steps[f"{side}_pwm"] = ft.asof(stamps, values, t)
+    steps["phase"] = _phases(series, profile, t)
+    x, y, yaw = _ground_truth(series, profile)
+    gt_t = np.asarray(series.get(str(profile.ground_truth), ([], []))[0], dtype=np.int64)
+    for name, values in (("x_mm", x), ("y_mm", y), ("yaw_rad", yaw)):
+        steps[name] = ft.asof(gt_t, values, t)
+    return steps
+
+
+def _phases(series: Series, profile: TopicProfile, t: np.ndarray) -> np.ndarray:
+    stamps, msgs = series.get(str(profile.phase), ([], []))
+    names = np.array([""] + [str(m.data) for m in msgs], dtype=object)
+    idx = np.searchsorted(np.asarray(stamps, dtype=np.int64), t, side="right")
+    return names[idx]
+
+
+def _ground_truth(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, ...]:
+    _, msgs = series.get(str(profile.ground_truth), ([], []))
+    x = np.array([m.pose.pose.position.x for m in msgs], dtype=float) * 1000.0
+    y = np.array([m.pose.pose.position.y for m in msgs], dtype=float) * 1000.0
+    qz = np.array([m.pose.pose.orientation.z for m in msgs], dtype=float)
+    qw = np.array([m.pose.pose.orientation.w for m in msgs], dtype=float)
+    return x, y, 2.0 * np.arctan2(qz, qw)
+
+
+def _docking_distance(
+    series: Series, profile: TopicProfile, steps: Dict[str, np.ndarray]
+) -> Tuple[float, str]:
+    if profile.ground_truth and series.get(profile.ground_truth, ([], []))[0]:
+        x, y, _ = _ground_truth(series, profile)
+        return ft.path_length_mm(x, y), "ground_truth"
+    _, pos, _ = _joints(series, profile)
+    if len(pos) < 2 or not np.isfinite(pos).all():
+        raise SkipSource(f"no ground truth and no wheel angles on {profile.joint_states}")
+    return ft.wheel_path_mm(pos[:, 0], pos[:, 1], profile.wheel_radius_mm), "wheel_odometry"
+
+
+def _legacy_trial(series: Series, profile: TopicProfile) -> TrialData:
+    """A bag with no trial topics: side ranges and joint states only (profile defaults)."""
+    t, front = _scalars_range(series, profile.side_front, profile.range_scale_mm)
+    _, rear = _scalars_range(series, profile.side_rear, profile.range_scale_mm)
+    n = min(len(front), len(rear))
+    front, rear, t = front[:n], rear[:n], t[:n]
+    first = ft.first_valid(front, rear)
+    if first is None:
+        topics_ = f"{profile.side_front}, {profile.side_rear}"
+        raise SkipSource(f"no valid side readings on {topics_} (all 0 or out of range)")
+    js, pos, vel = _joints(series, profile)
+    speeds = np.abs(np.nan_to_num(vel)).max(axis=1) if len(vel) else np.zeros(0)
+    moving = np.flatnonzero(speeds > 0.1)
+    if len(moving) == 0:
+        raise SkipSource(f"the robot never moved ({profile.joint_states} speeds all 0)")
+    distance, angle = ft.initial_pose(front[first], rear[first])
+    start, end = js[moving[0]], js[moving[-1]]
+    steps = {
+        "time_s": (t - t[0]) * NS,
+        "front_mm": front,
+        "rear_mm": rear,
+        "left_speed_rad_s": ft.asof(js, vel[:, 0], t),
+        "right_speed_rad_s": ft.asof(js, vel[:, 1], t),
+    }
+    row = {
+        "trial_id": 0,
+        "driver": "legacy-robot",
+        "wall_type": profile.wall_type,
+        "sensor": "legacy",
+        "controller": "legacy",
+        "noise_seed": "",
+        "base_speed": float(np.median(np.abs(vel[moving]).mean(axis=1))),
+        "distance_setpoint": profile.distance_setpoint_mm,
+        "front_setpoint": np.nan,
+        "distance_from_wall": distance,
+        "rotation_angle": angle,
+        "outcome": "unknown",
+        "docking_time": (end - start) * NS,
+        "docking_distance": ft.wheel_path_mm(pos[:, 0], pos[:, 1], profile.wheel_radius_mm),
+        "distance_source": "wheel_odometry",
+        "distance_error_mm": np.nan,
+        "angle_error_rad": np.nan,
+        "front_error_mm": np.nan,
+        "steps": n,
+    }
+    return TrialData(row, steps)
+
+
+def _scalars_range(series: Series, topic: str, scale: float) -> Tuple[np.ndarray, np.ndarray]:
+    stamps, msgs = series.get(topic, ([], []))
+    values = np.array([m.range for m in msgs], dtype=float) * scale
+    return np.asarray(stamps, dtype=np.int64), values

@@ -1,0 +1,136 @@
+"""``agv-dataset``: build the docking dataset from trial bags and legacy ride logs, plot trials.
+
+    agv-dataset build bags/runs/sweep bags/runs/campaign -o data/sweep --jobs 2
+    agv-dataset import-legacy ../shared/data/legacy-robot -o data/legacy
+    agv-dataset plot-trial bags/runs/sweep/straight_00000.bag -o straight.png
+
+Skipped sources get one ``skipped PATH: reason`` line on stderr (and are listed in
+dataset.json); a known error is one ``agv-dataset: error: ...`` line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any, List, NoReturn, Optional
+
+from dataset.build import BuildConfig, build, read_source
+from dataset.errors import DatasetError
+from dataset.profiles import PROFILES
+from nodes.progress import ProgressBar
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _add_build_options(cmd: argparse.ArgumentParser) -> None:
+    cmd.add_argument("-o", "--out", type=Path, required=True, help="dataset folder to write")
+    cmd.add_argument("--jobs", type=_jobs, default=1, help="processes reading sources (default 1)")
+    cmd.add_argument("--strict", action="store_true", help="fail on the first skipped source")
+    cmd.add_argument("--force", action="store_true", help="replace an existing output folder")
+    cmd.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="agv-dataset", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    cmd = sub.add_parser("build", help="trial bags -> trials.parquet, steps.parquet, dataset.json")
+    cmd.add_argument("sources", nargs="+", type=Path, help="bags or folders of bags")
+    cmd.add_argument(
+        "--profile",
+        choices=sorted(PROFILES),
+        default="agv",
+        help="topic mapping: agv (this project's bags, default) or legacy-vc200 (the legacy "
+        "robot's recordings)",
+    )
+    _add_build_options(cmd)
+    cmd = sub.add_parser("import-legacy", help="legacy ride CSV logs -> the same tables")
+    cmd.add_argument("sources", nargs="+", type=Path, help="ride_*.csv files or folders of them")
+    _add_build_options(cmd)
+    cmd = sub.add_parser("plot-trial", help="docking-procedure figure of one trial")
+    cmd.add_argument("source", type=Path, help="a trial bag or a legacy ride CSV")
+    cmd.add_argument("-o", "--out", type=Path, required=True, help="PNG file to write")
+    cmd.add_argument("--profile", choices=sorted(PROFILES), default="agv", help="for a bag")
+    return parser
+
+
+def _warn(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
+def run_build(args: argparse.Namespace, kind: str, argv: List[str]) -> int:
+    config = BuildConfig(
+        sources=tuple(args.sources),
+        out=args.out,
+        kind=kind,
+        profile=getattr(args, "profile", "agv"),
+        jobs=args.jobs,
+        strict=args.strict,
+        force=args.force,
+        command=("agv-dataset", *argv),
+    )
+    progress = None if args.quiet else ProgressBar("sources", label="reading")
+    manifest = build(config, progress=progress, warn=_warn)
+    counts = ", ".join(
+        f"{wall} {sum(by.values())} ({', '.join(f'{k} {v}' for k, v in sorted(by.items()))})"
+        for wall, by in sorted(manifest["counts"].items())
+    )
+    print(
+        f"wrote {args.out}: {manifest['trials']} trials [{counts}], "
+        f"{len(manifest['skipped'])} skipped"
+    )
+    return 0
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from dataset.plots import plot_trial
+
+    kind = "legacy" if args.source.suffix == ".csv" else "bags"
+    if not args.source.is_file():
+        raise DatasetError(f"{args.source}: no such file")
+    path, _, data, reason = read_source((str(args.source), kind, args.profile))
+    if data is None:
+        raise DatasetError(f"{path}: {reason}")
+    steps: Any = pd.DataFrame({k: v for k, v in data.steps.items()})
+    plot_trial(data.trial, steps, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "plot-trial":
+            return run_plot(args)
+        kind = "legacy" if args.command == "import-legacy" else "bags"
+        return run_build(args, kind, argv)
+    except DatasetError as err:
+        print(f"agv-dataset: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("agv-dataset: interrupted; nothing written", file=sys.stderr)
+        return 130
+
+
+def entry() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

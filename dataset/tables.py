@@ -1,0 +1,145 @@
+"""The dataset's two tables, their columns, and writing a dataset folder atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any, Dict, List, Sequence
+
+import numpy as np
+
+from dataset.bagread import TrialData
+from dataset.errors import DatasetError
+
+SCHEMA_VERSION = 1
+TRIALS_FILE, STEPS_FILE, MANIFEST_FILE = "trials.parquet", "steps.parquet", "dataset.json"
+
+# One row per trial (units: mm, rad, rad/s, s; README "Dataset" defines each).
+TRIAL_COLUMNS = (
+    "trial",
+    "trial_id",
+    "source",
+    "sha256",
+    "driver",
+    "wall_type",
+    "sensor",
+    "controller",
+    "noise_seed",
+    "base_speed",
+    "distance_from_wall",
+    "rotation_angle",
+    "distance_setpoint",
+    "front_setpoint",
+    "outcome",
+    "docking_time",
+    "docking_distance",
+    "distance_source",
+    "distance_error_mm",
+    "angle_error_rad",
+    "front_error_mm",
+    "steps",
+)
+
+# One row per recorded control step.
+STEP_COLUMNS = (
+    "trial",
+    "time_s",
+    "front_mm",
+    "rear_mm",
+    "angle_rad",
+    "distance_mm",
+    "angle_setpoint_rad",
+    "distance_setpoint_mm",
+    "distance_error_mm",
+    "front_distance_mm",
+    "front_setpoint_mm",
+    "align_output_rad_s",
+    "left_speed_rad_s",
+    "right_speed_rad_s",
+    "left_setpoint_rad_s",
+    "right_setpoint_rad_s",
+    "left_pwm",
+    "right_pwm",
+    "phase",
+    "x_mm",
+    "y_mm",
+    "yaw_rad",
+)
+
+
+def trials_frame(rows: Sequence[Dict[str, Any]]) -> Any:
+    import pandas as pd
+
+    frame = pd.DataFrame(list(rows), columns=list(TRIAL_COLUMNS))
+    return frame.astype({"trial_id": "int64", "steps": "int64"})
+
+
+def steps_frame(trials: Sequence[TrialData]) -> Any:
+    import pandas as pd
+
+    columns: Dict[str, Any] = {}
+    sizes = [len(t.steps["time_s"]) for t in trials]
+    columns["trial"] = np.repeat([t.trial["trial"] for t in trials], sizes).astype(object)
+    for name in STEP_COLUMNS[1:]:
+        parts = [_column(t, name, n) for t, n in zip(trials, sizes)]
+        columns[name] = np.concatenate(parts) if parts else np.zeros(0)
+    return pd.DataFrame(columns, columns=list(STEP_COLUMNS))
+
+
+def _column(trial: TrialData, name: str, n: int) -> np.ndarray:
+    if name in trial.steps:
+        return np.asarray(trial.steps[name])
+    if name == "phase":
+        return np.full(n, "", dtype=object)
+    return np.full(n, np.nan)
+
+
+def prepare_output(out: Path, force: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise DatasetError(f"-o {out}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise DatasetError(f"-o {out}: already exists and is not empty (use --force to replace)")
+
+
+def write_dataset(out: Path, trials: Any, steps: Any, manifest: Dict[str, Any]) -> None:
+    """Write the three files into a hidden sibling folder, then swap it in for ``out``."""
+    out = Path(out)
+    tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    try:
+        trials.to_parquet(tmp / TRIALS_FILE, index=False)
+        steps.to_parquet(tmp / STEPS_FILE, index=False)
+        (tmp / MANIFEST_FILE).write_text(json.dumps(manifest, indent=2) + "\n")
+        replace_folder(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def replace_folder(new: Path, out: Path) -> None:
+    """Move ``new`` to ``out``; an existing ``out`` is removed only after the move."""
+    old = out.with_name(f".{out.name}.old-{os.getpid()}")
+    if out.exists():
+        out.rename(old)
+    new.rename(out)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def read_dataset(folder: Path) -> Dict[str, Any]:
+    """{'trials': DataFrame, 'steps': DataFrame, 'manifest': dict} of a dataset folder."""
+    import pandas as pd
+
+    folder = Path(folder)
+    missing: List[str] = [
+        f for f in (TRIALS_FILE, STEPS_FILE, MANIFEST_FILE) if not (folder / f).is_file()
+    ]
+    if missing:
+        raise DatasetError(f"{folder}: not a dataset folder (missing {', '.join(missing)})")
+    return {
+        "trials": pd.read_parquet(folder / TRIALS_FILE),
+        "steps": pd.read_parquet(folder / STEPS_FILE),
+        "manifest": json.loads((folder / MANIFEST_FILE).read_text()),
+    }
