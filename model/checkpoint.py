@@ -1,0 +1,52 @@
+"""A model folder: ``model.pt`` (checkpoint), ``model.ts`` (TorchScript), ``config.json``.
+
+The checkpoint holds the weights, network and training config, normalisers (buffers of the
+weights), feature names and units, the split's trial keys, metrics, provenance, and the
+training split's features and targets (so baselines can be refitted on the same split).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Dict, Tuple
+
+import torch
+
+from model.errors import ModelError
+from model.network import DockingDistanceNet
+
+FORMAT = 1
+CHECKPOINT, TORCHSCRIPT, CONFIG = "model.pt", "model.ts", "config.json"
+
+
+def save(out: Path, net: DockingDistanceNet, meta: Dict[str, Any]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    payload = {"format": FORMAT, "state_dict": net.state_dict(), **meta}
+    torch.save(payload, out / CHECKPOINT)
+    scripted = torch.jit.script(net.eval())
+    scripted.save(str(out / TORCHSCRIPT))  # type: ignore[no-untyped-call]
+    readable = {k: v for k, v in meta.items() if k not in ("train_data",)}
+    (out / CONFIG).write_text(json.dumps(readable, indent=2, default=str) + "\n")
+
+
+def load(folder: Path) -> Tuple[DockingDistanceNet, Dict[str, Any]]:
+    path = Path(folder) / CHECKPOINT
+    if not path.is_file():
+        raise ModelError(f"{folder}: no model checkpoint ({CHECKPOINT}) there")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:
+        raise ModelError(f"{path}: not a readable checkpoint ({err})") from err
+    if payload.get("format") != FORMAT:
+        raise ModelError(f"{path}: checkpoint format {payload.get('format')!r}, expected {FORMAT}")
+    cfg = payload["train_config"]
+    net = DockingDistanceNet(payload["features"], payload["walls"], cfg["hidden"], cfg["quantiles"])
+    net.load_state_dict(payload["state_dict"])
+    net.eval()
+    return net, payload
+
+
+def config_dict(config: Any) -> Dict[str, Any]:
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(config).items()}

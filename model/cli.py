@@ -1,0 +1,268 @@
+"""``agv-model``: train, evaluate and query the docking-distance network.
+
+    agv-model train data/sweep -o runs/model
+    agv-model evaluate runs/model data/sweep -o reports/sweep
+    agv-model predict runs/model --distance-from-wall 420 --rotation-angle 0.1 \\
+        --distance-setpoint 500 --base-speed 2.5 [--wall L --front-setpoint 250] [--json]
+    agv-model noise-floor -o noise_floor.json [--conditions 200 --repeats 10]
+
+A known error is one ``agv-model: error: ...`` line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, NoReturn, Optional
+
+from model.errors import ModelError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="agv-model", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    cmd = sub.add_parser("train", help="train on a dataset folder (agv-dataset build)")
+    cmd.add_argument("data", type=Path, help="dataset folder")
+    cmd.add_argument("-o", "--out", type=Path, required=True, help="model folder to write")
+    cmd.add_argument("--seed", type=int, default=0, help="split and initialisation seed (0)")
+    cmd.add_argument("--epochs", type=_positive, default=400, help="maximum epochs per head (400)")
+    cmd.add_argument("--patience", type=_positive, default=40, help="early-stopping patience (40)")
+    cmd.add_argument(
+        "--hidden", type=_positive, nargs="+", default=[64, 64], help="hidden widths (64 64)"
+    )
+    cmd.add_argument("--batch-size", type=_positive, default=128, help="mini-batch size (128)")
+    cmd.add_argument("--learning-rate", type=float, default=3e-3, help="Adam learning rate (3e-3)")
+    cmd.add_argument("--force", action="store_true", help="replace an existing model folder")
+    cmd.add_argument("--quiet", action="store_true", help="no per-epoch lines")
+    cmd = sub.add_parser("evaluate", help="metrics, baselines, noise floor, figures, report.md")
+    cmd.add_argument("model", type=Path, help="model folder (agv-model train)")
+    cmd.add_argument("data", type=Path, help="dataset folder")
+    cmd.add_argument("-o", "--out", type=Path, required=True, help="report folder to write")
+    cmd.add_argument(
+        "--noise-floor", type=Path, help="JSON from agv-model noise-floor (else computed)"
+    )
+    cmd.add_argument(
+        "--conditions", type=_positive, default=200, help="noise floor conditions (200)"
+    )
+    cmd.add_argument("--repeats", type=_positive, default=10, help="noise seeds per condition (10)")
+    cmd.add_argument("--title", default="", help="report title")
+    cmd = sub.add_parser("predict", help="predicted docking distance with its 90 %% interval")
+    cmd.add_argument("model", type=Path, help="model folder or its model.ts")
+    cmd.add_argument("--distance-from-wall", type=float, required=True, metavar="MM")
+    cmd.add_argument("--rotation-angle", type=float, required=True, metavar="RAD")
+    cmd.add_argument("--distance-setpoint", type=float, required=True, metavar="MM")
+    cmd.add_argument("--base-speed", type=float, required=True, metavar="RAD_S")
+    cmd.add_argument("--wall", choices=("straight", "L"), default="straight")
+    cmd.add_argument(
+        "--front-setpoint", type=float, default=250.0, metavar="MM", help="L only (250)"
+    )
+    cmd.add_argument("--json", action="store_true", help="print one JSON object")
+    cmd = sub.add_parser("noise-floor", help="estimate the noise floor with the headless simulator")
+    cmd.add_argument("-o", "--out", type=Path, required=True, help="JSON file to write")
+    cmd.add_argument("--conditions", type=_positive, default=200)
+    cmd.add_argument("--repeats", type=_positive, default=10)
+    cmd.add_argument("--seed", type=int, default=1)
+    cmd.add_argument("--wall", choices=("straight", "L", "both"), default="both")
+    cmd.add_argument("--controller", choices=("default", "legacy"), default="default")
+    return parser
+
+
+def _log(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _prepare(out: Path, force: bool) -> None:
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
+        raise ModelError(f"-o {out}: already exists (use --force to replace)")
+
+
+def run_train(args: argparse.Namespace, argv: List[str]) -> int:
+    from dataset.build import sha256
+    from dataset.tables import TRIALS_FILE, read_dataset, replace_folder
+    from model import checkpoint
+    from model.features import UNITS
+    from model.train import TrainConfig, train
+    from nodes.provenance import git_commit, versions
+
+    _prepare(args.out, args.force)
+    config = TrainConfig(
+        hidden=tuple(args.hidden),
+        learning_rate=args.learning_rate,
+        batch_size=args.batch_size,
+        max_epochs=args.epochs,
+        patience=args.patience,
+        seed=args.seed,
+    )
+    data = _read(args.data, read_dataset)
+    trained = train(data["trials"], config, log=None if args.quiet else _log)
+    metrics = _split_metrics(trained, data["trials"])
+    meta: Dict[str, Any] = {
+        "features": list(trained.net.feature_names),
+        "walls": list(trained.net.wall_names),
+        "units": UNITS,
+        "train_config": checkpoint.config_dict(config),
+        "split": trained.split,
+        "best_epochs": trained.epochs,
+        "history": trained.history,
+        "metrics": metrics,
+        "train_seconds": trained.seconds,
+        "train_data": trained.train_data,
+        "provenance": {
+            "dataset": str(args.data),
+            "dataset_trials_sha256": sha256(args.data / TRIALS_FILE),
+            "dataset_git_commit": data["manifest"].get("git_commit"),
+            "git_commit": git_commit(),
+            "command": ["agv-model", *argv],
+            "versions": versions(("agv-docking", "torch", "numpy", "pandas", "scikit-learn")),
+        },
+    }
+    tmp = args.out.with_name(f".{args.out.name}.partial-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        checkpoint.save(tmp, trained.net, meta)
+        replace_folder(tmp, args.out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    summary = ", ".join(f"{w} val MAE {m['val']['mae_mm']:.2f} mm" for w, m in metrics.items())
+    print(f"wrote {args.out} in {trained.seconds:.1f} s: {summary}")
+    return 0
+
+
+def _read(path: Path, reader: Any) -> Dict[str, Any]:
+    from dataset.errors import DatasetError
+
+    try:
+        return dict(reader(path))
+    except DatasetError as err:
+        raise ModelError(str(err)) from err
+
+
+def _split_metrics(trained: Any, frame: Any) -> Dict[str, Any]:
+    """Validation MAE per wall type (test metrics come from agv-model evaluate)."""
+    from model.features import design, usable
+    from model.metrics import errors
+    from model.train import predict
+
+    frame = usable(frame, ("docked",), "training data")
+    out: Dict[str, Any] = {}
+    for wall in trained.net.wall_names:
+        rows = frame[(frame["wall_type"] == wall) & frame["trial"].isin(set(trained.split["val"]))]
+        x, w = design(rows, trained.net.feature_names, trained.net.wall_names)
+        q = predict(trained.net, x, w)
+        actual = rows["docking_distance"].to_numpy(dtype=float)
+        out[wall] = {"val": errors(q[:, 1], actual, q[:, [0, 2]])}
+    return out
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    from model.evaluate import EvalConfig, evaluate
+
+    _prepare(args.out, True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    config = EvalConfig(
+        args.model, args.data, args.out, args.noise_floor, args.conditions, args.repeats, args.title
+    )
+    result = evaluate(config, log=_log)
+    for wall, row in result["comparison"].items():
+        floor = row.get("mae_over_noise_floor")
+        floor_text = "" if floor is None else f", {floor:.2f} x noise floor"
+        print(
+            f"{wall}: MAE {row['network_mae_mm']:.2f} mm{floor_text}, "
+            f"{row['mae_over_best_baseline']:.2f} x {row['best_baseline']}, "
+            f"coverage {100 * row['interval_coverage']:.1f} %"
+        )
+    print(f"wrote {args.out / 'report.md'}")
+    return 0
+
+
+def run_predict(args: argparse.Namespace) -> int:
+    from model.predictor import Predictor, PredictorError
+
+    path = args.model / "model.ts" if args.model.is_dir() else args.model
+    if not path.is_file():
+        raise ModelError(f"{args.model}: no TorchScript model (model.ts) there")
+    values = {
+        "distance_from_wall": args.distance_from_wall,
+        "rotation_angle": args.rotation_angle,
+        "distance_setpoint": args.distance_setpoint,
+        "base_speed": args.base_speed,
+        "front_setpoint": args.front_setpoint,
+    }
+    try:
+        low, median, high = Predictor(str(path)).predict(args.wall, values)
+    except PredictorError as err:
+        raise ModelError(str(err)) from err
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "docking_distance_mm": median,
+                    "low_mm": low,
+                    "high_mm": high,
+                    "interval": 0.9,
+                    "wall": args.wall,
+                }
+            )
+        )
+    else:
+        print(f"docking distance {median:.0f} mm (90 % interval {low:.0f} - {high:.0f} mm)")
+    return 0
+
+
+def run_noise_floor(args: argparse.Namespace) -> int:
+    from model.noise_floor import noise_floor
+
+    walls = ("straight", "L") if args.wall == "both" else (args.wall,)
+    result = noise_floor(walls, args.conditions, args.repeats, args.seed, args.controller)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    for wall in walls:
+        print(f"{wall}: noise floor {result[wall]['floor_mm']:.2f} mm")
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    handlers = {
+        "train": lambda: run_train(args, argv),
+        "evaluate": lambda: run_evaluate(args),
+        "predict": lambda: run_predict(args),
+        "noise-floor": lambda: run_noise_floor(args),
+    }
+    try:
+        return handlers[args.command]()
+    except ModelError as err:
+        print(f"agv-model: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("agv-model: interrupted; nothing written", file=sys.stderr)
+        return 130
+
+
+def entry() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,219 @@
+"""Evaluation of a trained model on a dataset: metrics for the network and for baselines
+fitted on its training split, the noise floor, figures and a ``report.md`` index.
+
+Rows the model trained or early-stopped on are never evaluated. On the dataset the model was
+trained from, only its test split is evaluated; on any other dataset every usable trial is.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional
+
+import numpy as np
+
+from model import baselines, checkpoint, figures
+from model.errors import ModelError
+from model.features import TARGET, WALL, check_columns, design, usable
+from model.metrics import grouped
+from model.noise_floor import noise_floor
+from model.train import predict
+
+Log = Callable[[str], None]
+SIMULATED = ("agv-sim", "ros")
+PROCEDURE_SPEEDS = (2.8, 2.5)
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    model: Path
+    data: Path
+    out: Path
+    noise_floor: Optional[Path] = None  # JSON from `agv-model noise-floor`; computed when None
+    floor_conditions: int = 200
+    floor_repeats: int = 10
+    title: str = ""
+
+
+def select_rows(frame: Any, split: Dict[str, List[str]]) -> Any:
+    """The evaluated trials: never train/val rows; the test split on the training dataset."""
+    seen = set(split["train"]) | set(split["val"])
+    fresh = frame[~frame["trial"].isin(seen)]
+    if len(fresh) < len(frame):  # the model's own dataset: its test split only
+        fresh = fresh[fresh["trial"].isin(set(split["test"]))]
+    if len(fresh) == 0:
+        raise ModelError("no trial left to evaluate: every trial was used for training")
+    return fresh.reset_index(drop=True)
+
+
+def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
+    from dataset.tables import read_dataset
+
+    net, meta = checkpoint.load(config.model)
+    try:
+        data = read_dataset(config.data)
+    except Exception as err:
+        raise ModelError(str(err)) from err
+    check_columns(data["trials"], meta["features"], str(config.data))
+    frame = select_rows(usable(data["trials"], ("docked",), str(config.data)), meta["split"])
+    x, wall = design(frame, meta["features"], meta["walls"])
+    actual = frame[TARGET].to_numpy(dtype=float)
+    q = predict(net, x, wall)
+    result: Dict[str, Any] = {
+        "model": str(config.model),
+        "data": str(config.data),
+        "trials_evaluated": int(len(frame)),
+        "evaluated": "test split"
+        if set(frame["trial"]) <= set(meta["split"]["test"])
+        else "all usable trials",
+        "network": grouped(q[:, 1], actual, frame, q[:, [0, 2]]),
+    }
+    log(f"network: MAE {result['network']['overall']['mae_mm']:.2f} mm on {len(frame)} trials")
+    train = meta["train_data"]
+    base = baselines.fit_predict(
+        train["x"].numpy(),
+        train["wall"].numpy(),
+        train["y"].numpy(),
+        x,
+        wall,
+        meta["train_config"]["seed"],
+    )
+    result["baselines"] = {name: grouped(pred, actual, frame) for name, pred in base.items()}
+    result["noise_floor"] = _floor(config, frame, log)
+    result["comparison"] = compare(result)
+    _figures(config, data, frame, q, result)
+    write_report(config, result)
+    (config.out / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def _floor(config: EvalConfig, frame: Any, log: Log) -> Optional[Dict[str, Any]]:
+    if config.noise_floor is not None:
+        try:
+            return dict(json.loads(Path(config.noise_floor).read_text()))
+        except (OSError, ValueError) as err:
+            raise ModelError(f"--noise-floor {config.noise_floor}: {err}") from err
+    if not frame["driver"].isin(SIMULATED).all():
+        return None  # real-robot data: no simulator to repeat its trials in
+    controller = str(frame["controller"].mode()[0])
+    walls = sorted(set(frame[WALL]))
+    log(
+        f"noise floor: {config.floor_conditions} conditions x {config.floor_repeats} "
+        "noise seeds per wall type"
+    )
+    return noise_floor(walls, config.floor_conditions, config.floor_repeats, controller=controller)
+
+
+def compare(result: Dict[str, Any]) -> Dict[str, Any]:
+    """Per wall type: network MAE over the noise floor and over the best baseline."""
+    out: Dict[str, Any] = {}
+    floor = result.get("noise_floor") or {}
+    for wall, net in result["network"]["by_wall_type"].items():
+        maes = {name: b["by_wall_type"][wall]["mae_mm"] for name, b in result["baselines"].items()}
+        best = min(maes, key=lambda k: maes[k])
+        row = {
+            "network_mae_mm": net["mae_mm"],
+            "best_baseline": best,
+            "best_baseline_mae_mm": maes[best],
+            "mae_over_best_baseline": net["mae_mm"] / maes[best],
+            "interval_coverage": net.get("interval_coverage"),
+        }
+        if isinstance(floor.get(wall), dict):
+            row["noise_floor_mm"] = floor[wall]["floor_mm"]
+            row["mae_over_noise_floor"] = net["mae_mm"] / floor[wall]["floor_mm"]
+        out[wall] = row
+    return out
+
+
+def _figures(
+    config: EvalConfig, data: Dict[str, Any], frame: Any, q: np.ndarray, result: Dict[str, Any]
+) -> None:
+    from dataset.plots import plot_trial
+
+    out = config.out
+    out.mkdir(parents=True, exist_ok=True)
+    floor = {
+        w: v["floor_mm"] for w, v in (result["noise_floor"] or {}).items() if isinstance(v, dict)
+    }
+    made = {
+        "error_histogram": figures.error_histogram(
+            frame, q[:, 1], floor, out / "error_histogram.png"
+        ),
+        "pairplot": figures.pairplot(frame, out / "pairplot.png"),
+        "predicted_vs_actual": figures.predicted_vs_actual(
+            frame, q[:, 1], q[:, [0, 2]], out / "predicted_vs_actual.png"
+        ),
+    }
+    precision = figures.controller_precision(frame, out / "controller_precision.png")
+    if precision is not None:
+        made["controller_precision"] = precision
+    steps = data["steps"]
+    for speed in PROCEDURE_SPEEDS:
+        trial = _closest(frame, speed)
+        rows = steps[steps["trial"] == trial["trial"]]
+        name = f"procedure_{speed:.1f}"
+        made[name] = plot_trial(trial.to_dict(), rows, out / f"{name}.png")
+    result["figures"] = {k: Path(v).name for k, v in made.items()}
+
+
+def _closest(frame: Any, speed: float) -> Any:
+    """The trial whose base speed is closest to ``speed`` (a straight wall when there is one)."""
+    pool = frame[frame[WALL] == "straight"] if (frame[WALL] == "straight").any() else frame
+    return pool.iloc[int(np.argmin(np.abs(pool["base_speed"].to_numpy() - speed)))]
+
+
+FIGURE_TEXT = {
+    "error_histogram": "Histogram of predicted minus actual docking distance, per wall type; "
+    "narrow and centred on 0 is good; the title gives MAE and the noise floor.",
+    "pairplot": "Seaborn pairplot of the evaluated data: initial distance, rotation angle, docking "
+    "time and docking distance, coloured by wall type.",
+    "predicted_vs_actual": "Predicted vs actual docking distance with each prediction's 90 % "
+    "interval; points on the diagonal are perfect.",
+    "controller_precision": "Final distance, angle and front errors from the true pose per wall "
+    "type (boxes: quartiles; labels: p95 of |error|).",
+    "procedure_2.8": "A docking procedure at base speed near 2.8 rad/s: distance and angle over "
+    "time with setpoints and the stop tolerance band.",
+    "procedure_2.5": "The same at base speed near 2.5 rad/s.",
+}
+
+
+def write_report(config: EvalConfig, result: Dict[str, Any]) -> Path:
+    lines = [f"# {config.title or 'Docking-distance model evaluation'}", ""]
+    lines += [
+        f"- model: `{result['model']}`",
+        f"- data: `{result['data']}` ({result['evaluated']}, {result['trials_evaluated']} trials)",
+        "",
+    ]
+    lines += [
+        "| wall | network MAE [mm] | noise floor [mm] | MAE / floor | best baseline | "
+        "its MAE [mm] | MAE / baseline | 90 % interval coverage |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for wall, row in result["comparison"].items():
+        floor = _fmt(row.get("noise_floor_mm"))
+        ratio = _fmt(row.get("mae_over_noise_floor"))
+        lines.append(
+            f"| {wall} | {row['network_mae_mm']:.2f} | {floor} | {ratio} | "
+            f"{row['best_baseline']} | "
+            f"{row['best_baseline_mae_mm']:.2f} | {row['mae_over_best_baseline']:.2f} | "
+            f"{100 * (row['interval_coverage'] or 0):.1f} % |"
+        )
+    if result.get("noise_floor") is None:
+        lines += [
+            "",
+            "No noise floor: these are real-robot trials, which cannot be repeated with "
+            "other noise seeds.",
+        ]
+    lines += ["", "## Figures", ""]
+    for key, name in result["figures"].items():
+        lines.append(f"- [{name}]({name}): {FIGURE_TEXT.get(key, '')}")
+    lines += ["", "All numbers: [metrics.json](metrics.json).", ""]
+    path = config.out / "report.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _fmt(value: Optional[float]) -> str:
+    return "n/a" if value is None else f"{value:.2f}"

@@ -1,0 +1,100 @@
+"""What the network sees and predicts: feature columns, units, and the design matrix."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Sequence, Tuple
+
+import numpy as np
+
+from model.errors import ModelError
+
+FEATURES = (
+    "distance_from_wall",
+    "rotation_angle",
+    "distance_setpoint",
+    "base_speed",
+    "front_setpoint",
+)
+UNITS = {
+    "distance_from_wall": "mm",
+    "rotation_angle": "rad",
+    "distance_setpoint": "mm",
+    "base_speed": "rad/s",
+    "front_setpoint": "mm (L corner; 0 for a straight wall)",
+    "wall_type": "straight | L (selects the network head)",
+    "docking_distance": "mm",
+}
+TARGET = "docking_distance"
+WALL = "wall_type"
+# Trials-table columns that are not inputs: identity, provenance, outcome and targets.
+NOT_FEATURES = {
+    "trial",
+    "trial_id",
+    "source",
+    "sha256",
+    "driver",
+    "sensor",
+    "controller",
+    "noise_seed",
+    "outcome",
+    "docking_time",
+    "docking_distance",
+    "distance_source",
+    "distance_error_mm",
+    "angle_error_rad",
+    "front_error_mm",
+    "steps",
+    WALL,
+}
+
+
+def check_columns(frame: Any, features: Sequence[str], origin: str) -> None:
+    """The frame's feature columns must be exactly the model's (errors name the difference)."""
+    columns = set(frame.columns)
+    missing = [f for f in (*features, WALL, "trial") if f not in columns]
+    extra = sorted(columns - NOT_FEATURES - set(features) - {"trial"})
+    if missing or extra:
+        parts = []
+        if missing:
+            parts.append("missing " + ", ".join(missing))
+        if extra:
+            parts.append("extra " + ", ".join(extra))
+        raise ModelError(
+            f"{origin}: columns do not match the model's features ({'; '.join(parts)})"
+        )
+
+
+def design(
+    frame: Any, features: Sequence[str], walls: Sequence[str]
+) -> Tuple[np.ndarray, np.ndarray]:
+    """(X float32 (n, F), wall index int64 (n,)); a straight wall's front setpoint is 0."""
+    unknown = sorted(set(frame[WALL]) - set(walls))
+    if unknown:
+        names, known = ", ".join(map(str, unknown)), ", ".join(walls)
+        raise ModelError(f"wall types {names} not in the model (trained on {known})")
+    x = frame[list(features)].to_numpy(dtype=np.float64, copy=True)
+    if "front_setpoint" in features:
+        col = list(features).index("front_setpoint")
+        x[:, col] = np.where(frame[WALL].to_numpy() == "L", x[:, col], 0.0)
+    bad = ~np.isfinite(x).all(axis=1)
+    if bad.any():
+        rows = ", ".join(map(str, frame["trial"].to_numpy()[bad][:3]))
+        raise ModelError(f"non-finite feature values in {int(bad.sum())} trials (e.g. {rows})")
+    index = np.array([list(walls).index(w) for w in frame[WALL]], dtype=np.int64)
+    return x.astype(np.float32), index
+
+
+def usable(frame: Any, outcomes: Sequence[str], origin: str) -> Any:
+    """Trials with a wanted outcome and a finite target; an empty result is an error."""
+    if len(frame) == 0:
+        raise ModelError(f"{origin}: the dataset has no trials")
+    keep = frame[frame["outcome"].isin(list(outcomes)) & np.isfinite(frame[TARGET])]
+    if len(keep) == 0:
+        raise ModelError(
+            f"{origin}: no trial with outcome {', '.join(outcomes)} and a docking distance"
+        )
+    return keep.reset_index(drop=True)
+
+
+def feature_table(values: Dict[str, float], features: Sequence[str]) -> List[float]:
+    return [float(values[f]) for f in features]

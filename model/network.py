@@ -1,0 +1,87 @@
+"""The docking-distance network: one MLP head per wall type, each with its own input
+normaliser and target scale (fitted on the training split), predicting three quantiles.
+
+The module is TorchScript-able and self-contained: ``forward(x, wall)`` takes raw features
+(n, F) in the units of ``feature_names`` and the wall index (n,) and returns (n, 3) docking
+distances [mm]: the lower bound, the median and the upper bound of the predictive interval
+(the interval is widened or narrowed by a margin calibrated on the validation split).
+"""
+
+
+from typing import List, Sequence
+
+import torch
+from torch import nn
+
+
+class WallHead(nn.Module):
+    x_mean: torch.Tensor
+    x_std: torch.Tensor
+    y_mean: torch.Tensor
+    y_std: torch.Tensor
+    margin: torch.Tensor
+
+    def __init__(self, n_features: int, hidden: Sequence[int], n_quantiles: int) -> None:
+        super().__init__()
+        layers: List[nn.Module] = []
+        width = n_features
+        for size in hidden:
+            layers += [nn.Linear(width, size), nn.ReLU()]
+            width = size
+        layers.append(nn.Linear(width, n_quantiles))
+        self.mlp = nn.Sequential(*layers)
+        self.register_buffer("x_mean", torch.zeros(n_features))
+        self.register_buffer("x_std", torch.ones(n_features))
+        self.register_buffer("y_mean", torch.zeros(1))
+        self.register_buffer("y_std", torch.ones(1))
+        self.register_buffer("margin", torch.zeros(1))
+
+    def fit_scaling(self, x: torch.Tensor, y: torch.Tensor) -> None:
+        std = x.std(dim=0)
+        self.x_mean.copy_(x.mean(dim=0))
+        self.x_std.copy_(torch.where(std > 1e-6, std, torch.ones_like(std)))
+        self.y_mean.copy_(y.mean().reshape(1))
+        self.y_std.copy_(y.std().clamp_min(1e-6).reshape(1))
+
+    def normalised(self, x: torch.Tensor) -> torch.Tensor:
+        """Quantiles in target-scale units (what the loss sees)."""
+        out: torch.Tensor = self.mlp((x - self.x_mean) / self.x_std)
+        return out
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        q = self.normalised(x) * self.y_std + self.y_mean
+        q, _ = torch.sort(q, dim=1)
+        low = q[:, 0:1] - self.margin
+        high = q[:, -1:] + self.margin
+        return torch.cat(
+            [torch.minimum(low, q[:, 1:2]), q[:, 1:2], torch.maximum(high, q[:, 1:2])], 1
+        )
+
+
+class DockingDistanceNet(nn.Module):
+    def __init__(
+        self,
+        feature_names: Sequence[str],
+        wall_names: Sequence[str],
+        hidden: Sequence[int] = (64, 64),
+        quantiles: Sequence[float] = (0.05, 0.5, 0.95),
+    ) -> None:
+        super().__init__()
+        self.feature_names: List[str] = list(feature_names)
+        self.wall_names: List[str] = list(wall_names)
+        self.quantiles: List[float] = list(quantiles)
+        self.heads = nn.ModuleList(
+            [WallHead(len(feature_names), hidden, len(quantiles)) for _ in wall_names]
+        )
+
+    def forward(self, x: torch.Tensor, wall: torch.Tensor) -> torch.Tensor:
+        out = torch.zeros(x.shape[0], 3, dtype=x.dtype)
+        for i, head in enumerate(self.heads):
+            out = torch.where((wall == i).unsqueeze(1), head(x), out)
+        return out
+
+
+def pinball(pred: torch.Tensor, target: torch.Tensor, quantiles: torch.Tensor) -> torch.Tensor:
+    """Mean quantile (pinball) loss; at q = 0.5 it is half the absolute error."""
+    diff = target.unsqueeze(1) - pred
+    return torch.maximum(quantiles * diff, (quantiles - 1.0) * diff).mean()

@@ -1,0 +1,68 @@
+"""The noise floor: how much of the docking distance no predictor can know.
+
+Initial conditions are drawn like a sweep's trials; each is run ``repeats`` times with
+different noise seeds through the headless engine. The floor is the mean absolute deviation
+of the docking distance from each condition's own mean (docked runs only), per wall type.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any, Dict, Optional, Sequence
+
+import numpy as np
+
+from model.errors import ModelError
+from nodes.settings import AgvConfig
+from nodes.sim.engine import Engine
+from nodes.sim.trials import sample_trials
+
+
+def noise_floor(
+    walls: Sequence[str],
+    conditions: int = 200,
+    repeats: int = 10,
+    seed: int = 1,
+    controller: str = "default",
+    config: Optional[AgvConfig] = None,
+) -> Dict[str, Any]:
+    if conditions < 2 or repeats < 2:
+        raise ModelError(
+            f"noise floor needs >= 2 conditions and repeats, got {conditions}, {repeats}"
+        )
+    config = config or AgvConfig()
+    engine = Engine(config.sim, config.controller(controller), config.wheel_loops(controller))
+    out: Dict[str, Any] = {
+        "conditions": conditions,
+        "repeats": repeats,
+        "seed": seed,
+        "controller": controller,
+    }
+    for wall in walls:
+        start = time.perf_counter()
+        base = sample_trials(
+            conditions, seed, wall, config.trials, config.sim.robot, config.sim.world
+        )
+        runs = base.subset(np.repeat(np.arange(conditions), repeats))
+        rng = np.random.default_rng([seed, 7, len(wall)])
+        runs = dataclasses.replace(
+            runs,
+            seed=rng.integers(0, 2**63, len(runs), dtype=np.uint64),
+            trial_id=np.arange(len(runs)),
+        )
+        result = engine.run(runs, batch=2000)
+        distance = result.docking_distance_mm.reshape(conditions, repeats)
+        docked = result.docked.reshape(conditions, repeats)
+        deviations = []
+        for row, ok in zip(distance, docked):
+            if ok.sum() >= 2:
+                deviations.append(np.abs(row[ok] - row[ok].mean()))
+        floor = float(np.concatenate(deviations).mean()) if deviations else float("nan")
+        out[wall] = {
+            "floor_mm": floor,
+            "docked_share": float(docked.mean()),
+            "conditions_used": len(deviations),
+            "seconds": time.perf_counter() - start,
+        }
+    return out

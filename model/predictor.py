@@ -1,0 +1,49 @@
+"""Robot-side inference from the TorchScript export alone (no training code, Python 3.8).
+
+predictor = Predictor("runs/model/model.ts")
+low, median, high = predictor.predict("straight", {"distance_from_wall": 420.0, ...})
+"""
+
+from typing import Dict, List, Tuple
+
+
+class PredictorError(Exception):
+    """The model file cannot be loaded or the inputs do not fit it."""
+
+
+class Predictor:
+    def __init__(self, path: str) -> None:
+        try:
+            import torch
+        except ImportError as err:
+            raise PredictorError("torch is not installed") from err
+        self._torch = torch
+        try:
+            self.module = torch.jit.load(str(path), map_location="cpu")  # type: ignore[no-untyped-call]
+        except Exception as err:  # torch raises RuntimeError/ValueError for bad files
+            raise PredictorError(f"{path}: not a TorchScript model ({err})") from err
+        self.features: List[str] = list(self.module.feature_names)
+        self.walls: List[str] = list(self.module.wall_names)
+        self.module.eval()
+
+    def predict(self, wall: str, values: Dict[str, float]) -> Tuple[float, float, float]:
+        """(low, median, high) docking distance [mm] for one trial's features."""
+        if wall not in self.walls:
+            raise PredictorError(
+                "wall type {!r} not in the model ({})".format(wall, ", ".join(self.walls))
+            )
+        missing = [f for f in self.features if f not in values and f != "front_setpoint"]
+        if missing:
+            raise PredictorError("missing features: " + ", ".join(missing))
+        row = [
+            float(values.get(f, 0.0)) if (f != "front_setpoint" or wall == "L") else 0.0
+            for f in self.features
+        ]
+        torch = self._torch
+        with torch.no_grad():
+            out = self.module(
+                torch.tensor([row], dtype=torch.float32),
+                torch.tensor([self.walls.index(wall)], dtype=torch.int64),
+            )
+        low, median, high = (float(v) for v in out[0])
+        return low, median, high
