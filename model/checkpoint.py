@@ -8,6 +8,7 @@ training split's features and targets (so baselines can be refitted on the same 
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Dict, Tuple
@@ -15,7 +16,7 @@ from typing import Any, Dict, Tuple
 import torch
 
 from model.errors import ModelError
-from model.network import DockingDistanceNet
+from model.network import DockingDistanceNet, ExportNet
 
 FORMAT = 1
 CHECKPOINT, TORCHSCRIPT, CONFIG = "model.pt", "model.ts", "config.json"
@@ -25,8 +26,13 @@ def save(out: Path, net: DockingDistanceNet, meta: Dict[str, Any]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "state_dict": net.state_dict(), **meta}
     torch.save(payload, out / CHECKPOINT)
-    scripted = torch.jit.script(net.eval())
-    scripted.save(str(out / TORCHSCRIPT))  # type: ignore[no-untyped-call]
+    with warnings.catch_warnings():  # TorchScript is deprecated in torch 2.13 but still the
+        warnings.simplefilter("ignore", DeprecationWarning)  # one format robots load without
+        scripted = torch.jit.script(ExportNet(net).eval())  # project code (see README)
+        frozen = torch.jit.optimize_for_inference(
+            torch.jit.freeze(scripted, preserved_attrs=["feature_names", "wall_names"])
+        )
+        frozen.save(str(out / TORCHSCRIPT))
     readable = {k: v for k, v in meta.items() if k not in ("train_data",)}
     (out / CONFIG).write_text(json.dumps(readable, indent=2, default=str) + "\n")
 

@@ -7,7 +7,6 @@ distances [mm]: the lower bound, the median and the upper bound of the predictiv
 (the interval is widened or narrowed by a margin calibrated on the validation split).
 """
 
-
 from typing import List, Sequence
 
 import torch
@@ -85,3 +84,69 @@ def pinball(pred: torch.Tensor, target: torch.Tensor, quantiles: torch.Tensor) -
     """Mean quantile (pinball) loss; at q = 0.5 it is half the absolute error."""
     diff = target.unsqueeze(1) - pred
     return torch.maximum(quantiles * diff, (quantiles - 1.0) * diff).mean()
+
+
+class ExportHead(nn.Module):
+    """A WallHead for inference: normalisation folded into the first and last layers."""
+
+    offsets: torch.Tensor
+
+    def __init__(self, head: WallHead) -> None:
+        super().__init__()
+        linears = [m for m in head.mlp if isinstance(m, nn.Linear)]
+        layers: List[nn.Module] = []
+        with torch.no_grad():
+            for k, linear in enumerate(linears):
+                weight, bias = linear.weight.clone(), linear.bias.clone()
+                if k == 0:
+                    weight = weight / head.x_std
+                    bias = bias - weight @ head.x_mean
+                if k == len(linears) - 1:
+                    weight = weight * head.y_std
+                    bias = bias * head.y_std + head.y_mean
+                else:
+                    layers.append(_linear(weight, bias))
+                    layers.append(nn.ReLU())
+                    continue
+                layers.append(_linear(weight, bias))
+        self.mlp = nn.Sequential(*layers)
+        margin = float(head.margin)
+        self.register_buffer("offsets", torch.tensor([[-margin, 0.0, margin]]))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Few operations (a single prediction is interpreter-bound): the interval margin is
+        added to the raw quantiles and the three values sorted, so low <= median <= high."""
+        q, _ = torch.sort(self.mlp(x) + self.offsets, dim=1)
+        return q
+
+
+def _linear(weight: torch.Tensor, bias: torch.Tensor) -> nn.Linear:
+    layer = nn.Linear(weight.shape[1], weight.shape[0])
+    with torch.no_grad():
+        layer.weight.copy_(weight)
+        layer.bias.copy_(bias)
+    return layer
+
+
+class ExportNet(nn.Module):
+    """What ``model.ts`` holds: ``forward(x, wall)`` like DockingDistanceNet, running only the
+    heads of the wall types present in the batch (one head for a single prediction)."""
+
+    def __init__(self, net: DockingDistanceNet) -> None:
+        super().__init__()
+        self.feature_names: List[str] = list(net.feature_names)
+        self.wall_names: List[str] = list(net.wall_names)
+        self.quantiles: List[float] = list(net.quantiles)
+        self.heads = nn.ModuleList([ExportHead(h) for h in net.heads if isinstance(h, WallHead)])
+
+    def forward(self, x: torch.Tensor, wall: torch.Tensor) -> torch.Tensor:
+        if x.shape[0] == 1:
+            index = int(wall[0])
+            for i, head in enumerate(self.heads):
+                if i == index:
+                    single: torch.Tensor = head(x)
+                    return single
+        out = torch.zeros(x.shape[0], 3, dtype=x.dtype)
+        for i, head in enumerate(self.heads):
+            out = torch.where((wall == i).unsqueeze(1), head(x), out)
+        return out

@@ -4,6 +4,7 @@ predictor = Predictor("runs/model/model.ts")
 low, median, high = predictor.predict("straight", {"distance_from_wall": 420.0, ...})
 """
 
+import warnings
 from typing import Dict, List, Tuple
 
 
@@ -19,11 +20,17 @@ class Predictor:
             raise PredictorError("torch is not installed") from err
         self._torch = torch
         try:
-            self.module = torch.jit.load(str(path), map_location="cpu")  # type: ignore[no-untyped-call]
+            with warnings.catch_warnings():  # deprecated in torch 2.13, still supported
+                warnings.simplefilter("ignore", DeprecationWarning)
+                self.module = torch.jit.load(str(path), map_location="cpu")  # type: ignore[no-untyped-call]
         except Exception as err:  # torch raises RuntimeError/ValueError for bad files
             raise PredictorError(f"{path}: not a TorchScript model ({err})") from err
         self.features: List[str] = list(self.module.feature_names)
         self.walls: List[str] = list(self.module.wall_names)
+        self._wall_index = {
+            w: torch.tensor([i], dtype=torch.int64) for i, w in enumerate(self.walls)
+        }
+        self._required = {f for f in self.features if f != "front_setpoint"}
         self.module.eval()
 
     def predict(self, wall: str, values: Dict[str, float]) -> Tuple[float, float, float]:
@@ -32,18 +39,15 @@ class Predictor:
             raise PredictorError(
                 "wall type {!r} not in the model ({})".format(wall, ", ".join(self.walls))
             )
-        missing = [f for f in self.features if f not in values and f != "front_setpoint"]
-        if missing:
+        if not self._required.issubset(values):
+            missing = sorted(self._required.difference(values))
             raise PredictorError("missing features: " + ", ".join(missing))
         row = [
             float(values.get(f, 0.0)) if (f != "front_setpoint" or wall == "L") else 0.0
             for f in self.features
         ]
         torch = self._torch
-        with torch.no_grad():
-            out = self.module(
-                torch.tensor([row], dtype=torch.float32),
-                torch.tensor([self.walls.index(wall)], dtype=torch.int64),
-            )
-        low, median, high = (float(v) for v in out[0])
-        return low, median, high
+        with torch.inference_mode():
+            out = self.module(torch.tensor([row], dtype=torch.float32), self._wall_index[wall])
+        low, median, high = out.tolist()[0]
+        return float(low), float(median), float(high)

@@ -1,0 +1,269 @@
+"""agv-model: training lowers the loss, exports agree, evaluation and bad inputs."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any, Dict
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from dataset import tables
+from model import checkpoint
+from model.cli import main
+from model.errors import ModelError
+from model.features import FEATURES, design
+from model.noise_floor import noise_floor
+from model.predictor import Predictor
+from model.split import split_trials
+from model.train import TrainConfig, predict, train
+from nodes.settings import AgvConfig
+
+TINY = TrainConfig(hidden=(16, 16), max_epochs=30, patience=30, batch_size=32)
+
+
+def synthetic_trials(
+    n: int, seed: int = 0, driver: str = "legacy-robot", prefix: str = "syn"
+) -> pd.DataFrame:
+    """Trials whose docking distance is a smooth function of the features plus noise."""
+    rng = np.random.default_rng(seed)
+    wall = np.where(np.arange(n) % 2 == 0, "straight", "L")
+    d0 = rng.uniform(250, 850, n)
+    angle = rng.uniform(-0.3, 0.3, n)
+    setpoint = rng.uniform(300, 700, n)
+    speed = rng.uniform(2.5, 2.8, n)
+    front = np.where(wall == "L", rng.uniform(150, 400, n), np.nan)
+    distance = 800 + 2.0 * np.abs(d0 - setpoint) - 900 * angle + 100 * speed
+    distance = np.where(wall == "L", 3600 - np.nan_to_num(front), distance) + rng.normal(0, 5, n)
+    rows = []
+    for i in range(n):
+        rows.append(
+            {
+                "trial": f"{prefix}/{wall[i]}_{i:05d}",
+                "trial_id": i,
+                "source": f"syn/{i}.bag",
+                "sha256": "0" * 64,
+                "driver": driver,
+                "wall_type": wall[i],
+                "sensor": "pololu",
+                "controller": "default",
+                "noise_seed": str(i),
+                "base_speed": speed[i],
+                "distance_from_wall": d0[i],
+                "rotation_angle": angle[i],
+                "distance_setpoint": setpoint[i],
+                "front_setpoint": front[i],
+                "outcome": "docked",
+                "docking_time": distance[i] / 134.0,
+                "docking_distance": distance[i],
+                "distance_source": "ground_truth",
+                "distance_error_mm": rng.normal(0, 1),
+                "angle_error_rad": rng.normal(0, 0.003),
+                "front_error_mm": rng.normal(0, 1) if wall[i] == "L" else np.nan,
+                "steps": 3,
+            }
+        )
+    return tables.trials_frame(rows)
+
+
+def write_synthetic(folder: Path, trials: pd.DataFrame) -> Path:
+    from dataset.bagread import TrialData
+
+    data = []
+    for _, row in trials.iterrows():
+        t = np.array([0.0, 0.5, 1.0])
+        steps = {
+            "time_s": t,
+            "distance_mm": row["distance_from_wall"] + 10 * t,
+            "angle_rad": row["rotation_angle"] * (1 - t),
+            "angle_setpoint_rad": 0 * t,
+        }
+        data.append(TrialData(row.to_dict(), steps))
+    manifest = {"schema_version": tables.SCHEMA_VERSION, "trials": len(trials)}
+    tables.write_dataset(folder, trials, tables.steps_frame(data), manifest)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def trained_dir(tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Path]:
+    root = tmp_path_factory.mktemp("model")
+    data = write_synthetic(root / "data", synthetic_trials(300))
+    out = root / "model"
+    argv = ["train", str(data), "-o", str(out), "--epochs", "40", "--hidden", "32", "32", "--quiet"]
+    assert main(argv) == 0
+    return {"data": data, "model": out}
+
+
+def test_a_tiny_training_run_lowers_the_loss() -> None:
+    trained = train(synthetic_trials(200), TINY)
+    for name, history in trained.history.items():
+        assert history[-1]["train_loss"] < 0.5 * history[0]["train_loss"], name
+        assert min(h["val_mae_mm"] for h in history) < history[0]["val_mae_mm"]
+
+
+def test_training_is_deterministic_for_a_seed() -> None:
+    one, two = train(synthetic_trials(120), TINY), train(synthetic_trials(120), TINY)
+    for a, b in zip(one.net.state_dict().values(), two.net.state_dict().values()):
+        assert torch.equal(a, b)
+    other = train(synthetic_trials(120), dataclasses.replace(TINY, seed=1))
+    assert other.split != one.split
+
+
+def test_split_is_by_trial_and_stratified() -> None:
+    keys = [f"k{i}" for i in range(100)]
+    walls = ["L" if i % 4 == 0 else "straight" for i in range(100)]
+    split = split_trials(keys, walls, (0.7, 0.15, 0.15), seed=3)
+    sets = [set(v) for v in split.values()]
+    assert set().union(*sets) == set(keys) and sum(len(s) for s in sets) == 100
+    assert sum(1 for k in split["test"] if walls[keys.index(k)] == "L") in (3, 4)
+    with pytest.raises(ModelError, match="not unique"):
+        split_trials(["a", "a", "b"], ["L"] * 3, (0.7, 0.15, 0.15), 0)
+
+
+def test_reloaded_checkpoint_and_torchscript_predict_like_the_trained_model(
+    trained_dir: Dict[str, Path],
+) -> None:
+    frame = synthetic_trials(40, seed=9)
+    net, meta = checkpoint.load(trained_dir["model"])
+    x, wall = design(frame, meta["features"], meta["walls"])
+    ours = predict(net, x, wall)
+    scripted = torch.jit.load(str(trained_dir["model"] / checkpoint.TORCHSCRIPT))
+    with torch.no_grad():
+        exported = scripted(torch.from_numpy(x), torch.from_numpy(wall)).numpy()
+    np.testing.assert_allclose(exported, ours, rtol=1e-6)
+    assert (ours[:, 0] <= ours[:, 1]).all() and (ours[:, 1] <= ours[:, 2]).all()
+    row = frame.iloc[1]
+    values = {f: row[f] for f in FEATURES}
+    low, median, high = Predictor(str(trained_dir["model"] / "model.ts")).predict(
+        row["wall_type"], values
+    )
+    assert median == pytest.approx(float(ours[1, 1]), rel=1e-6)
+    config = json.loads((trained_dir["model"] / checkpoint.CONFIG).read_text())
+    assert config["features"] == list(FEATURES) and set(config["split"]) == {"train", "val", "test"}
+    assert config["provenance"]["dataset"] == str(trained_dir["data"])
+
+
+def test_predict_cli_prints_the_interval(
+    trained_dir: Dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = [
+        "predict",
+        str(trained_dir["model"]),
+        "--distance-from-wall",
+        "400",
+        "--rotation-angle",
+        "0.1",
+        "--distance-setpoint",
+        "500",
+        "--base-speed",
+        "2.6",
+    ]
+    assert main(args) == 0
+    assert "docking distance" in capsys.readouterr().out
+    assert main([*args, "--wall", "L", "--front-setpoint", "200", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["low_mm"] <= out["docking_distance_mm"] <= out["high_mm"] and out["wall"] == "L"
+
+
+def test_evaluate_writes_metrics_figures_and_report(
+    trained_dir: Dict[str, Path], tmp_path: Path
+) -> None:
+    other = write_synthetic(tmp_path / "other", synthetic_trials(60, seed=5, prefix="other"))
+    out = tmp_path / "report"
+    assert main(["evaluate", str(trained_dir["model"]), str(other), "-o", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["trials_evaluated"] == 60 and metrics["noise_floor"] is None
+    for wall in ("straight", "L"):
+        assert set(metrics["baselines"]) == {"mean", "linear", "gradient_boosting"}
+        net = metrics["network"]["by_wall_type"][wall]
+        assert net["mae_mm"] < metrics["baselines"]["mean"]["by_wall_type"][wall]["mae_mm"]
+        assert 0 <= net["interval_coverage"] <= 1
+    assert metrics["network"]["by_base_speed"]
+    report = (out / "report.md").read_text()
+    for name in metrics["figures"].values():
+        assert (out / name).stat().st_size > 1000 and f"({name})" in report
+    own = tmp_path / "own"
+    assert (
+        main(["evaluate", str(trained_dir["model"]), str(trained_dir["data"]), "-o", str(own)]) == 0
+    )
+    own_metrics = json.loads((own / "metrics.json").read_text())
+    assert own_metrics["evaluated"] == "test split"
+    assert own_metrics["trials_evaluated"] == len(
+        checkpoint.load(trained_dir["model"])[1]["split"]["test"]
+    )
+
+
+def test_bad_inputs_give_one_error_line(
+    trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert (
+        main(
+            [
+                "evaluate",
+                str(tmp_path / "none"),
+                str(trained_dir["data"]),
+                "-o",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 2
+    )
+    assert "none: no model checkpoint (model.pt) there" in capsys.readouterr().err
+    wrong = synthetic_trials(20).drop(columns=["base_speed"]).assign(battery_v=12.0)
+    write_synthetic_frame = tmp_path / "wrong"
+    tables.write_dataset(write_synthetic_frame, wrong, pd.DataFrame({"trial": []}), {})
+    assert (
+        main(
+            [
+                "evaluate",
+                str(trained_dir["model"]),
+                str(write_synthetic_frame),
+                "-o",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing base_speed; extra battery_v" in err[0]
+    empty = tmp_path / "empty"
+    tables.write_dataset(empty, synthetic_trials(4).iloc[0:0], pd.DataFrame({"trial": []}), {})
+    assert main(["train", str(empty), "-o", str(tmp_path / "m")]) == 2
+    assert "the dataset has no trials" in capsys.readouterr().err
+    assert main(["train", str(tmp_path / "nowhere"), "-o", str(tmp_path / "m")]) == 2
+    assert "not a dataset folder" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "predict",
+                str(tmp_path),
+                "--distance-from-wall",
+                "1",
+                "--rotation-angle",
+                "0",
+                "--distance-setpoint",
+                "1",
+                "--base-speed",
+                "1",
+            ]
+        )
+        == 2
+    )
+    assert "no TorchScript model (model.ts) there" in capsys.readouterr().err
+    assert main(["train", str(trained_dir["data"]), "-o", str(trained_dir["model"])]) == 2
+    assert "already exists (use --force" in capsys.readouterr().err
+
+
+def test_noise_floor_is_zero_without_noise_and_positive_with_it() -> None:
+    config = AgvConfig()
+    quiet = dataclasses.replace(config, sim=config.sim.without_noise())
+    silent: Any = noise_floor(["L"], conditions=3, repeats=2, config=quiet)
+    assert silent["L"]["floor_mm"] == pytest.approx(0.0, abs=1e-9)
+    noisy: Any = noise_floor(["L"], conditions=3, repeats=2, config=config)
+    assert noisy["L"]["floor_mm"] > 0 and noisy["L"]["docked_share"] == 1.0
+    with pytest.raises(ModelError, match=">= 2 conditions"):
+        noise_floor(["L"], conditions=1, repeats=2)
