@@ -1,5 +1,6 @@
 <!-- One docking in the simulator: sim_node + wheel_controller_node + docking_node.
-     roslaunch agv_docking docking.launch wall:=L real_time_factor:=5 -->
+     roslaunch agv_docking docking.launch wall:=L real_time_factor:=5
+     [model_path:=runs/model/model.ts max_docking_distance_mm:=3000] -->
 <launch>
   <arg name="wall" default="straight"/>
   <arg name="config" default=""/>
@@ -8,6 +9,8 @@
   <arg name="autostart" default="true"/>
   <arg name="range_units" default="mm"/>
   <arg name="noise" default="true"/>
+  <arg name="model_path" default=""/>
+  <arg name="max_docking_distance_mm" default="20000"/>
   <param name="/use_sim_time" value="true"/>
 
   <node pkg="agv_docking" type="sim_node.py" name="sim_node" output="screen" required="true">
@@ -33,5 +36,7 @@
     <param name="controller" value="$(arg controller)"/>
     <param name="autostart" value="$(arg autostart)"/>
     <param name="range_units" value="$(arg range_units)"/>
+    <param name="model_path" value="$(arg model_path)"/>
+    <param name="max_docking_distance_mm" value="$(arg max_docking_distance_mm)"/>
   </node>
 </launch>

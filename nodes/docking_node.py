@@ -10,6 +10,7 @@ Publishes
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
                       wall_lost, collision, cancelled, unaligned, fault
   /docking/telemetry  std_msgs/Float64MultiArray  nodes.topics.TELEMETRY_FIELDS, every step
+  /docking/predicted_distance  std_msgs/Float64MultiArray  latched, with ~model_path only
 Services
   ~start   std_srvs/Trigger  begin a docking with the params as they are now
   ~cancel  std_srvs/Trigger  stop (phase cancelled, setpoints 0)
@@ -21,6 +22,10 @@ Params (read at start; units in the names)
       message (dt from their arrival) or on a ~control_rate_hz timer
   ~control_rate_hz (50)  ~stale_timeout_s (0.3): a Range topic silent that long is invalid
   ~fault_timeout_s (1.0): no joint states that long -> phase fault, wheels stopped
+  ~model_path (str, ""): TorchScript docking-distance model (agv-model train's model.ts);
+      when set, each start predicts the docking distance and publishes it on
+      /docking/predicted_distance (Float64MultiArray low_mm, median_mm, high_mm); a start is
+      refused when the upper bound exceeds ~max_docking_distance_mm (float, 20000)
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
 """
 
@@ -44,9 +49,12 @@ from nodes import topics
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
 from nodes.node_entry import every, private_getter, run, step_dt
+from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import range_mm, to_rospy, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
 from nodes.sim import messages as m
+
+PREDICTED = "/docking/predicted_distance"
 
 
 class DockingNode:
@@ -61,6 +69,8 @@ class DockingNode:
         self.right = rospy.Publisher(topics.RIGHT_SETPOINT, Float64, queue_size=10)
         self.phase_pub = rospy.Publisher(topics.PHASE, String, queue_size=10, latch=True)
         self.telemetry = rospy.Publisher(topics.TELEMETRY, Float64MultiArray, queue_size=10)
+        self.predicted = rospy.Publisher(PREDICTED, Float64MultiArray, queue_size=1, latch=True)
+        self.prediction = self._prediction(self.settings)
         for i, topic in enumerate(topics.range_topics(self.settings.sensor)):
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
@@ -69,6 +79,41 @@ class DockingNode:
         rospy.on_shutdown(self._stop_wheels)
         self.published_phase = -1
         self.pending_autostart = self.settings.autostart
+
+    def _prediction(self, settings: DockingSettings) -> DockingPrediction:
+        try:
+            prediction = DockingPrediction(settings.model_path, settings.max_docking_distance_mm)
+        except PredictionUnavailable as err:
+            raise ValueError(f"~model_path: {err}") from err
+        if prediction.enabled:
+            rospy.loginfo("docking_node: docking-distance prediction on (%s)", settings.model_path)
+        else:
+            rospy.loginfo(
+                "docking_node: docking-distance prediction off (%s)", prediction.off_reason
+            )
+        return prediction
+
+    def _check_prediction(self, settings: DockingSettings, readings: np.ndarray) -> Optional[str]:
+        """Predict and publish the docking distance; the reason to refuse the start, if any."""
+        if not self.prediction.enabled:
+            return None
+        side = (float(readings[0, 2]), float(readings[0, 3]))
+        result = self.prediction.predict(
+            settings.wall,
+            side,
+            settings.distance_setpoint_mm,
+            settings.base_speed_rad_s,
+            settings.front_setpoint_mm,
+        )
+        if result is None:
+            return "no valid side readings yet: cannot predict the docking distance"
+        values = [result.low_mm, result.median_mm, result.high_mm]
+        self.predicted.publish(to_rospy(m.prediction_message(0, values)))
+        rospy.loginfo(
+            "docking_node: predicted docking distance %.0f mm (90 %% interval %.0f - %.0f mm)",
+            *(values[1], values[0], values[2]),
+        )
+        return self.prediction.refusal(result)
 
     def _build(self, settings: DockingSettings) -> None:
         self.controller = DockingController(settings.config.controller(settings.controller), 1)
@@ -112,7 +157,16 @@ class DockingNode:
             settings = docking_settings(self.get)
         except ValueError as err:
             return TriggerResponse(success=False, message=str(err))
+        if settings.model_path != self.settings.model_path:
+            try:
+                self.prediction = self._prediction(settings)
+            except ValueError as err:
+                return TriggerResponse(success=False, message=str(err))
         with self.lock:
+            refusal = self._check_prediction(settings, self._readings(rospy.get_rostime()))
+            if refusal is not None:
+                rospy.logwarn("docking_node: start refused: %s", refusal)
+                return TriggerResponse(success=False, message=refusal)
             self.settings = settings
             self._build(settings)
             self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
@@ -142,8 +196,12 @@ class DockingNode:
         with self.lock:
             readings = self._readings(now)
             if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():
-                self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
                 self.pending_autostart = False
+                refusal = self._check_prediction(self.settings, readings)
+                if refusal is None:
+                    self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
+                else:
+                    rospy.logwarn("docking_node: autostart refused: %s", refusal)
             fault = self.wheels_time is None or (
                 now - self.wheels_time > rospy.Duration.from_sec(self.settings.fault_timeout_s)
             )

@@ -94,6 +94,8 @@ def test_sigint_leaves_pwm_zero(ros: RosMaster, tmp_path: Path, victim: str) -> 
     """SIGINT to the wheel node: it sends PWM 0 on shutdown. SIGINT to the docking node: it
     sends zero setpoints on shutdown and the wheel node, seeing them go stale, PWM 0."""
     assert _last_pwm_after(ros, tmp_path, victim) == [0.0, 0.0]
+    log = (tmp_path / "launch.log").read_text()
+    assert log.count("docking-distance prediction off (no ~model_path)") == 1
 
 
 def test_bad_param_is_fatal_and_named(ros: RosMaster, tmp_path: Path) -> None:
@@ -228,3 +230,41 @@ def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
     for name in bags:
         with AnyReader([out / name]) as reader:
             assert any(c.topic == topics.RESULT for c in reader.connections), name
+
+
+def test_docking_node_predicts_and_refuses_a_too_long_docking(
+    ros: RosMaster, tmp_path: Path
+) -> None:
+    """With ~model_path the start predicts the docking distance, publishes it, and is refused
+    while the upper bound exceeds ~max_docking_distance_mm."""
+    from model import checkpoint
+    from model.train import TrainConfig, train
+    from tests.test_model import synthetic_trials
+
+    trained = train(synthetic_trials(120), TrainConfig(hidden=(8,), max_epochs=5, patience=5))
+    checkpoint.save(tmp_path / "model", trained.net, {"features": trained.net.feature_names})
+    model_ts = tmp_path / "model" / checkpoint.TORCHSCRIPT
+    launch = _launch_single(
+        ros, tmp_path, "autostart:=false", f"model_path:={model_ts}", "max_docking_distance_mm:=1"
+    )
+    call = ["rosservice", "call", "/docking_node/start"]
+    deadline = time.monotonic() + 60
+    answer = ""
+    while time.monotonic() < deadline and "exceeds" not in answer:
+        answer = ros.run(call, timeout_s=30).stdout
+        time.sleep(0.5)
+    assert "success: False" in answer and "exceeds ~max_docking_distance_mm" in answer, answer
+    assert (
+        ros.run(
+            ["rosparam", "set", "/docking_node/max_docking_distance_mm", "1000000.0"]
+        ).returncode
+        == 0
+    )
+    answer = ros.run(call, timeout_s=30).stdout
+    assert "success: True" in answer, answer
+    predicted = echo_once(ros, "/docking/predicted_distance") or ""
+    assert "low_mm,median_mm,high_mm" in predicted
+    values = [float(v) for v in predicted.split("data:")[1].strip(" []\n-").split(",")[:3]]
+    assert values[0] <= values[1] <= values[2]
+    ros.stop(launch)
+    assert "docking-distance prediction on" in (tmp_path / "launch.log").read_text()

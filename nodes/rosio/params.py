@@ -55,6 +55,15 @@ def _config(get: Getter) -> AgvConfig:
         raise ConfigError(f"~config: {err}") from err
 
 
+def _model_path(get: Getter) -> str:
+    path = get("model_path", "")
+    if not isinstance(path, str):
+        raise ConfigError(f"~model_path: must be a file path, got {path!r}")
+    if path and not Path(path).is_file():
+        raise ConfigError(f"~model_path: no such file {path!r}")
+    return path
+
+
 @dataclass(frozen=True)
 class SimSettings:
     config: AgvConfig
@@ -115,6 +124,8 @@ class DockingSettings:
     stale_timeout_s: float
     fault_timeout_s: float
     trigger: str
+    model_path: str = ""
+    max_docking_distance_mm: float = 20000.0
 
 
 def docking_settings(get: Getter) -> DockingSettings:
@@ -133,6 +144,8 @@ def docking_settings(get: Getter) -> DockingSettings:
         stale_timeout_s=_number(get, "stale_timeout_s", 0.3, 0.01, 10.0),
         fault_timeout_s=_number(get, "fault_timeout_s", 1.0, 0.01, 60.0),
         trigger=_choice(get, "trigger", "joint_states", ("joint_states", "timer")),
+        model_path=_model_path(get),
+        max_docking_distance_mm=_number(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
     )
 
 

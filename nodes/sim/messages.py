@@ -107,5 +107,11 @@ def telemetry_message(stamp: int, values: Sequence[float]) -> Message:
     return Message(topics.TELEMETRY, stamp, "float64_array", fields)
 
 
+def prediction_message(stamp: int, values: Sequence[float]) -> Message:
+    """/docking/predicted_distance: low, median, high docking distance [mm]."""
+    fields = {"label": "low_mm,median_mm,high_mm", "data": [float(v) for v in values]}
+    return Message("/docking/predicted_distance", stamp, "float64_array", fields)
+
+
 def clock_message(stamp: int) -> Message:
     return Message(topics.CLOCK, stamp, "clock", {})
