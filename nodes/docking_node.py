@@ -82,7 +82,7 @@ class DockingNode:
 
     def _prediction(self, settings: DockingSettings) -> DockingPrediction:
         try:
-            prediction = DockingPrediction(settings.model_path, settings.max_docking_distance_mm)
+            prediction = DockingPrediction(settings.model_path)
         except PredictionUnavailable as err:
             raise ValueError(f"~model_path: {err}") from err
         if prediction.enabled:
@@ -113,7 +113,7 @@ class DockingNode:
             "docking_node: predicted docking distance %.0f mm (90 %% interval %.0f - %.0f mm)",
             *(values[1], values[0], values[2]),
         )
-        return self.prediction.refusal(result)
+        return self.prediction.refusal(result, settings.max_docking_distance_mm)
 
     def _build(self, settings: DockingSettings) -> None:
         self.controller = DockingController(settings.config.controller(settings.controller), 1)

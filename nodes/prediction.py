@@ -28,8 +28,7 @@ class PredictionUnavailable(Exception):
 
 
 class DockingPrediction:
-    def __init__(self, model_path: str, max_docking_distance_mm: float) -> None:
-        self.max_mm = max_docking_distance_mm
+    def __init__(self, model_path: str) -> None:
         self.predictor = None
         self.off_reason = ""
         if not model_path:
@@ -72,11 +71,12 @@ class DockingPrediction:
         }
         return Prediction(*self.predictor.predict(wall, values))
 
-    def refusal(self, prediction: Prediction) -> Optional[str]:
-        """Why a docking with this prediction must not start, or None."""
-        if prediction.high_mm > self.max_mm:
+    @staticmethod
+    def refusal(prediction: Prediction, max_mm: float) -> Optional[str]:
+        """Why a docking with this prediction must not start (upper bound above ``max_mm``)."""
+        if prediction.high_mm > max_mm:
             return (
                 f"predicted docking distance {prediction.median_mm:.0f} mm, upper bound "
-                f"{prediction.high_mm:.0f} mm exceeds ~max_docking_distance_mm {self.max_mm:.0f}"
+                f"{prediction.high_mm:.0f} mm exceeds ~max_docking_distance_mm {max_mm:.0f}"
             )
         return None
