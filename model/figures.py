@@ -49,7 +49,12 @@ def pairplot(frame: Any, out: Path, max_rows: int = 2000, seed: int = 0) -> Path
     if len(data) > max_rows:
         data = data.sample(max_rows, random_state=seed)
     grid = sns.pairplot(
-        data, hue="wall_type", palette=COLORS, plot_kws={"s": 8, "alpha": 0.5}, height=2.2
+        data,
+        hue="wall_type",
+        palette=COLORS,
+        plot_kws={"s": 8, "alpha": 0.5},
+        height=2.2,
+        diag_kind="hist",
     )
     grid.figure.suptitle(
         "Data: initial distance [mm], rotation angle [rad], docking time [s], "

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The main job. For now: set everything up, then a headless docking sweep of both wall types
-# with the default controller, printing its summary (later stages add the ROS campaign,
-# the dataset, the model and the report). Extra arguments go to `agv-sim run`.
+# The main job (README "Quick start"): set everything up, then run `agv-main`: a ROS docking
+# campaign, a headless sweep, the datasets, the model, its evaluation and reports/<run>/.
+# Re-running reuses finished steps; arguments go to agv-main (e.g. --redo, --run NAME).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-echo "main: headless docking sweep (agv-sim run --wall both --trials 500 --seed 0 $*)" >&2
-exec .venv/bin/agv-sim run --wall both --trials 500 --seed 0 "$@"
+source scripts/env.sh
+exec .venv/bin/agv-main "$@"

@@ -40,11 +40,11 @@ class RosMaster:
             PYTHONUNBUFFERED="1",
         )
         self.env.pop("ROS_HOSTNAME", None)
-        self.procs: List[subprocess.Popen] = []
+        self.procs: List[subprocess.Popen[bytes]] = []
         self.core = self.start(["roscore", "-p", str(self.port)], home / "roscore.log")
         self._wait_for_master()
 
-    def start(self, argv: List[str], log: Path) -> subprocess.Popen:
+    def start(self, argv: List[str], log: Path) -> subprocess.Popen[bytes]:
         proc = subprocess.Popen(
             argv,
             env=self.env,
@@ -69,11 +69,13 @@ class RosMaster:
             time.sleep(0.2)
         raise RuntimeError("roscore did not come up")
 
-    def run(self, argv: List[str], timeout_s: float = 60.0) -> subprocess.CompletedProcess:
+    def run(self, argv: List[str], timeout_s: float = 60.0) -> subprocess.CompletedProcess[str]:
         return subprocess.run(argv, env=self.env, capture_output=True, text=True, timeout=timeout_s)
 
     @staticmethod
-    def stop(proc: subprocess.Popen, sig: int = signal.SIGINT, timeout_s: float = 25.0) -> None:
+    def stop(
+        proc: subprocess.Popen[bytes], sig: int = signal.SIGINT, timeout_s: float = 25.0
+    ) -> None:
         if proc.poll() is not None:
             return
         try:

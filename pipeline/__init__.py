@@ -1,0 +1,1 @@
+"""The main job: ROS campaign, headless sweep, datasets, model, evaluation, report."""
