@@ -5,18 +5,20 @@
 2. The same trials headless: medians of docking distance and time, ROS / headless.
 3. The bag-writing rate of ``agv-sim run --out`` (trials/s and MB/s).
 
-    .venv/bin/python bench/bench_ros.py [--trials 10] [--seed 0] [--bag-trials 20]
+    .venv/bin/python bench/bench_ros.py [--trials 10] [--seed 0] [--bag-trials 20] [--bags-only]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Sequence
 
 import numpy as np
 
@@ -87,12 +89,15 @@ def ros_medians(bags: Path) -> Dict[str, Dict[str, float]]:
     }
 
 
-def bag_rate(trials: int, work: Path) -> Dict[str, float]:
-    out = work / "headless-bags"
+LIGHT = ["--record-hz", "5", "--no-scan", "--jobs", "2"]
+
+
+def bag_rate(trials: int, work: Path, extra: Sequence[str] = ()) -> Dict[str, float]:
+    out = work / ("headless-bags" + "-".join(extra))
+    argv = ["run", "--wall", "both", "--trials", str(trials // 2), "--out", str(out), "--json"]
     start = time.perf_counter()
-    code = agv_sim(
-        ["run", "--wall", "both", "--trials", str(trials // 2), "--out", str(out), "--json"]
-    )
+    with contextlib.redirect_stdout(io.StringIO()):
+        code = agv_sim([*argv, *extra])
     seconds = time.perf_counter() - start
     if code != 0:
         raise RuntimeError("agv-sim run --out failed")
@@ -118,16 +123,24 @@ def main() -> int:
         help="requested real-time factor (lockstep caps it at what the nodes do)",
     )
     parser.add_argument("--bag-trials", type=int, default=20)
+    parser.add_argument("--light-bag-trials", type=int, default=400)
+    parser.add_argument("--bags-only", action="store_true", help="only the bag-writing rates")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        rates = bag_rate(args.bag_trials, work)
-        print(
-            f"agv-sim run --out: {rates['trials']} trials in {rates['seconds']:.1f} s: "
-            f"{rates['trials_per_second']:.2f} trials/s, "
-            f"{rates['megabytes_per_second']:.1f} MB/s ({rates['megabytes_per_trial']:.1f} "
-            "MB a trial)"
-        )
+        for label, trials, extra in (
+            ("every topic, every step", args.bag_trials, ()),
+            (" ".join(LIGHT), args.light_bag_trials, LIGHT),
+        ):
+            rates = bag_rate(trials, work, extra)
+            print(
+                f"agv-sim run --out ({label}): {rates['trials']} trials in "
+                f"{rates['seconds']:.1f} s: {rates['trials_per_second']:.2f} trials/s, "
+                f"{rates['megabytes_per_second']:.1f} MB/s "
+                f"({rates['megabytes_per_trial']:.2f} MB a trial)"
+            )
+        if args.bags_only:
+            return 0
         if not HAVE_ROS:
             print("ROS 1 is not installed: no campaign figures", file=sys.stderr)
             return 1

@@ -18,6 +18,7 @@ from dataset import features as ft
 from dataset.errors import SkipSource
 from dataset.profiles import TopicProfile
 from nodes import topics
+from nodes.control.docking import Phase
 
 NS = 1e-9
 
@@ -117,10 +118,31 @@ def _telemetry(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, Dict[
     return np.asarray(stamps, dtype=np.int64), {n: data[:, i] for i, n in enumerate(names)}
 
 
+ACTIVE_CODES = [float(p) for p in Phase if Phase.IDLE < p < Phase.DOCKED]
+
+
+def trial_rows(tel: Dict[str, np.ndarray]) -> np.ndarray:
+    """Telemetry rows of the docking itself: from the first step with an active phase.
+
+    A ROS campaign's bag opens at the reset; until the docking node starts, its telemetry
+    still shows the previous trial's filtered readings (phase idle or final). Nothing moves
+    before the start. Telemetry without ``phase_code`` (older bags) is used whole.
+    """
+    code = tel.get("phase_code")
+    if code is None:
+        return np.arange(len(next(iter(tel.values()))))
+    active = np.flatnonzero(np.isin(code, ACTIVE_CODES))
+    if len(active) == 0:
+        raise SkipSource("the docking never started (no active phase in the telemetry)")
+    return np.arange(active[0], len(code))
+
+
 def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
     meta = _json(series, str(profile.metadata))
     result = _json(series, str(profile.result))
     t, tel = _telemetry(series, profile)
+    rows = trial_rows(tel)
+    t, tel = t[rows], {k: v[rows] for k, v in tel.items()}
     for key in ("front_mm", "rear_mm"):
         if key not in tel:
             raise SkipSource(f"{profile.telemetry}: no {key} field")

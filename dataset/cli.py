@@ -13,40 +13,28 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any, List, NoReturn, Optional
+from typing import Any, List, Optional
 
 from dataset.build import BuildConfig, build, read_source
 from dataset.errors import DatasetError
 from dataset.profiles import PROFILES
+from nodes.cli_common import OneLineParser, guarded, positive
 from nodes.progress import ProgressBar
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _jobs(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
 
 
 def _add_build_options(cmd: argparse.ArgumentParser) -> None:
     cmd.add_argument("-o", "--out", type=Path, required=True, help="dataset folder to write")
-    cmd.add_argument("--jobs", type=_jobs, default=1, help="processes reading sources (default 1)")
+    cmd.add_argument(
+        "--jobs", type=positive, default=1, help="processes reading sources (default 1)"
+    )
     cmd.add_argument("--strict", action="store_true", help="fail on the first skipped source")
     cmd.add_argument("--force", action="store_true", help="replace an existing output folder")
     cmd.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="agv-dataset", description=__doc__.split("\n\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = OneLineParser(prog="agv-dataset", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     cmd = sub.add_parser("build", help="trial bags -> trials.parquet, steps.parquet, dataset.json")
     cmd.add_argument("sources", nargs="+", type=Path, help="bags or folders of bags")
     cmd.add_argument(
@@ -115,17 +103,10 @@ def run_plot(args: argparse.Namespace) -> int:
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    try:
-        if args.command == "plot-trial":
-            return run_plot(args)
-        kind = "legacy" if args.command == "import-legacy" else "bags"
-        return run_build(args, kind, argv)
-    except DatasetError as err:
-        print(f"agv-dataset: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("agv-dataset: interrupted; nothing written", file=sys.stderr)
-        return 130
+    if args.command == "plot-trial":
+        return guarded("agv-dataset", lambda: run_plot(args), (DatasetError,))
+    kind = "legacy" if args.command == "import-legacy" else "bags"
+    return guarded("agv-dataset", lambda: run_build(args, kind, argv), (DatasetError,))
 
 
 def entry() -> None:

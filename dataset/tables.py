@@ -12,6 +12,7 @@ import numpy as np
 
 from dataset.bagread import TrialData
 from dataset.errors import DatasetError
+from nodes import topics
 
 SCHEMA_VERSION = 1
 TRIALS_FILE, STEPS_FILE, MANIFEST_FILE = "trials.parquet", "steps.parquet", "dataset.json"
@@ -46,16 +47,7 @@ TRIAL_COLUMNS = (
 STEP_COLUMNS = (
     "trial",
     "time_s",
-    "front_mm",
-    "rear_mm",
-    "angle_rad",
-    "distance_mm",
-    "angle_setpoint_rad",
-    "distance_setpoint_mm",
-    "distance_error_mm",
-    "front_distance_mm",
-    "front_setpoint_mm",
-    "align_output_rad_s",
+    *topics.TELEMETRY_FIELDS,
     "left_speed_rad_s",
     "right_speed_rad_s",
     "left_setpoint_rad_s",

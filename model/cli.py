@@ -17,39 +17,25 @@ import os
 import shutil
 import sys
 from pathlib import Path
-from typing import Any, Dict, List, NoReturn, Optional
+from typing import Any, Dict, List, Optional
 
 from model.errors import ModelError
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
+from nodes.cli_common import OneLineParser, guarded, positive
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="agv-model", description=__doc__.split("\n\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = OneLineParser(prog="agv-model", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     cmd = sub.add_parser("train", help="train on a dataset folder (agv-dataset build)")
     cmd.add_argument("data", type=Path, help="dataset folder")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="model folder to write")
     cmd.add_argument("--seed", type=int, default=0, help="split and initialisation seed (0)")
-    cmd.add_argument("--epochs", type=_positive, default=400, help="maximum epochs per head (400)")
-    cmd.add_argument("--patience", type=_positive, default=40, help="early-stopping patience (40)")
+    cmd.add_argument("--epochs", type=positive, default=400, help="maximum epochs per head (400)")
+    cmd.add_argument("--patience", type=positive, default=40, help="early-stopping patience (40)")
     cmd.add_argument(
-        "--hidden", type=_positive, nargs="+", default=[64, 64], help="hidden widths (64 64)"
+        "--hidden", type=positive, nargs="+", default=[64, 64], help="hidden widths (64 64)"
     )
-    cmd.add_argument("--batch-size", type=_positive, default=128, help="mini-batch size (128)")
+    cmd.add_argument("--batch-size", type=positive, default=128, help="mini-batch size (128)")
     cmd.add_argument("--learning-rate", type=float, default=3e-3, help="Adam learning rate (3e-3)")
     cmd.add_argument("--force", action="store_true", help="replace an existing model folder")
     cmd.add_argument("--quiet", action="store_true", help="no per-epoch lines")
@@ -61,9 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--noise-floor", type=Path, help="JSON from agv-model noise-floor (else computed)"
     )
     cmd.add_argument(
-        "--conditions", type=_positive, default=200, help="noise floor conditions (200)"
+        "--conditions", type=positive, default=200, help="noise floor conditions (200)"
     )
-    cmd.add_argument("--repeats", type=_positive, default=10, help="noise seeds per condition (10)")
+    cmd.add_argument("--repeats", type=positive, default=10, help="noise seeds per condition (10)")
     cmd.add_argument("--title", default="", help="report title")
     cmd = sub.add_parser("predict", help="predicted docking distance with its 90 %% interval")
     cmd.add_argument("model", type=Path, help="model folder or its model.ts")
@@ -78,8 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--json", action="store_true", help="print one JSON object")
     cmd = sub.add_parser("noise-floor", help="estimate the noise floor with the headless simulator")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="JSON file to write")
-    cmd.add_argument("--conditions", type=_positive, default=200)
-    cmd.add_argument("--repeats", type=_positive, default=10)
+    cmd.add_argument("--conditions", type=positive, default=200)
+    cmd.add_argument("--repeats", type=positive, default=10)
     cmd.add_argument("--seed", type=int, default=1)
     cmd.add_argument("--wall", choices=("straight", "L", "both"), default="both")
     cmd.add_argument("--controller", choices=("default", "legacy"), default="default")
@@ -250,14 +236,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         "predict": lambda: run_predict(args),
         "noise-floor": lambda: run_noise_floor(args),
     }
-    try:
-        return handlers[args.command]()
-    except ModelError as err:
-        print(f"agv-model: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("agv-model: interrupted; nothing written", file=sys.stderr)
-        return 130
+    return guarded("agv-model", handlers[args.command], (ModelError,))
 
 
 def entry() -> None:

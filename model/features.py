@@ -6,6 +6,7 @@ from typing import Any, Dict, List, Sequence, Tuple
 
 import numpy as np
 
+from dataset.tables import TRIAL_COLUMNS
 from model.errors import ModelError
 
 FEATURES = (
@@ -27,25 +28,7 @@ UNITS = {
 TARGET = "docking_distance"
 WALL = "wall_type"
 # Trials-table columns that are not inputs: identity, provenance, outcome and targets.
-NOT_FEATURES = {
-    "trial",
-    "trial_id",
-    "source",
-    "sha256",
-    "driver",
-    "sensor",
-    "controller",
-    "noise_seed",
-    "outcome",
-    "docking_time",
-    "docking_distance",
-    "distance_source",
-    "distance_error_mm",
-    "angle_error_rad",
-    "front_error_mm",
-    "steps",
-    WALL,
-}
+NOT_FEATURES = set(TRIAL_COLUMNS) - set(FEATURES)
 
 
 def check_columns(frame: Any, features: Sequence[str], origin: str) -> None:

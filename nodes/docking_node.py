@@ -217,13 +217,14 @@ class DockingNode:
             values = [getattr(telem, name, None) for name in topics.TELEMETRY_FIELDS]
         self.left.publish(Float64(float(speeds[0, 0])))
         self.right.publish(Float64(float(speeds[0, 1])))
-        self.telemetry.publish(to_rospy(m.telemetry_message(0, self._telemetry_values(values))))
+        telemetry = self._telemetry_values(values, phase)
+        self.telemetry.publish(to_rospy(m.telemetry_message(0, telemetry)))
         if phase != self.published_phase:
             self.published_phase = phase
             self.phase_pub.publish(String(data=Phase(phase).outcome))
             rospy.loginfo("docking_node: phase %s", Phase(phase).outcome)
 
-    def _telemetry_values(self, values: list) -> list:
+    def _telemetry_values(self, values: list, phase: int) -> list:
         s = self.settings
         out = []
         for name, value in zip(topics.TELEMETRY_FIELDS, values):
@@ -231,6 +232,8 @@ class DockingNode:
                 out.append(s.distance_setpoint_mm)
             elif name == "front_setpoint_mm":
                 out.append(s.front_setpoint_mm if s.wall == "L" else float("nan"))
+            elif name == "phase_code":
+                out.append(float(phase))
             else:
                 out.append(float(value[0]) if value is not None else float("nan"))
         return out

@@ -40,6 +40,7 @@ TELEMETRY_FIELDS = (
     "front_distance_mm",
     "front_setpoint_mm",
     "align_output_rad_s",
+    "phase_code",  # nodes.control.docking.Phase value after the step (1-3 while docking)
 )
 
 SCHEMA_VERSION = 1

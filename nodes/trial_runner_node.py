@@ -7,7 +7,8 @@ type). For each: set the sim_node and docking_node params, call /sim_node/reset,
 robot to come to rest, write the bag. Bags are named and laid out like ``agv-sim run --out``
 ones (plus /trial/metadata and /trial/result); a bag is written as NAME.bag.part and renamed
 when complete, so an interrupted campaign resumes where it stopped and leaves no bag that
-looks complete but is not. The campaign ends with ``summary.json`` (the agv-sim summary).
+looks complete but is not. Stamped messages still in flight from before a trial's reset are
+not recorded in its bag. The campaign ends with ``summary.json`` (the agv-sim summary).
 
 Params
   ~out_dir (str, required)  ~trials (int, 10, per wall type)  ~seed (int, 0)
@@ -18,6 +19,7 @@ Uses /sim_node/reset, /docking_node/start, /docking_node/cancel; reads every tri
 
 import json
 import math
+import struct
 import sys
 import threading
 import time
@@ -61,6 +63,15 @@ RECORDED = {  # topic -> message kind (everything but metadata/result, which the
 }
 
 
+STAMPED = {"range", "joint_state", "laser_scan", "odometry"}  # kinds whose first field is a Header
+
+
+def header_stamp_ns(buff: bytes) -> int:
+    """The header stamp of a serialised stamped message (seq, sec, nsec lead its bytes)."""
+    sec, nsec = struct.unpack_from("<II", buff, 4)
+    return sec * 1_000_000_000 + nsec
+
+
 class TrialRunner:
     def __init__(self) -> None:
         self.settings: CampaignSettings = campaign_settings(private_getter())
@@ -70,6 +81,7 @@ class TrialRunner:
         self.collided = False
         self.odom: List[Any] = []
         self.seen: set = set()
+        self.since_ns = 0  # messages stamped before the current trial's reset are not recorded
         # recorded as received, without deserialising; /clock is rospy's own typed subscription
         for topic, kind in RECORDED.items():
             msg_type = ROSPY_TYPES[kind] if topic == topics.CLOCK else rospy.AnyMsg
@@ -96,6 +108,8 @@ class TrialRunner:
         with self.lock:
             if self.bag is None:
                 return
+            if buff is not None and kind in STAMPED and header_stamp_ns(buff) < self.since_ns:
+                return  # in flight from before the reset: the previous trial's pose or readings
             if buff is None:
                 self.bag.write(topic, msg, rospy.get_rostime())
             else:
@@ -141,6 +155,7 @@ class TrialRunner:
         if not reply.success:
             raise RuntimeError(f"/sim_node/reset failed: {reply.message}")
         reset_at = rospy.Time(nsecs=int(reply.message.split()[0]))
+        self.since_ns = reset_at.to_nsec()
         self.collided = False
         meta = trial_metadata(
             trials,

@@ -26,8 +26,9 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, List, NoReturn, Optional
+from typing import Any, Callable, Dict, List, Optional
 
+from nodes.cli_common import OneLineParser, positive
 from nodes.provenance import REPO, git_commit
 
 STEPS = ("campaign", "sweep", "datasets", "model", "reports")
@@ -286,43 +287,28 @@ def run_job(config: JobConfig) -> Path:
     return config.reports / "report.md"
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     d = JobConfig()
-    parser = _Parser(prog="agv-main", description=__doc__.split("\n\n")[0])
+    parser = OneLineParser(prog="agv-main", description=__doc__.split("\n\n")[0])
     parser.add_argument("--run", default=d.run, help=f"run name (default {d.run})")
     parser.add_argument("--root", type=Path, default=d.root, help="output root (default: repo)")
     parser.add_argument(
         "--campaign-trials",
-        type=_positive,
+        type=positive,
         default=d.campaign_trials,
         help=f"ROS trials per wall type (default {d.campaign_trials})",
     )
     parser.add_argument(
         "--sweep-trials",
-        type=_positive,
+        type=positive,
         default=d.sweep_trials,
         help=f"headless trials per wall type (default {d.sweep_trials})",
     )
     parser.add_argument("--seed", type=int, default=d.seed, help="campaign/sweep/model seed")
-    parser.add_argument("--epochs", type=_positive, default=d.epochs, help="max training epochs")
-    parser.add_argument("--floor-conditions", type=_positive, default=d.floor_conditions)
-    parser.add_argument("--floor-repeats", type=_positive, default=d.floor_repeats)
-    parser.add_argument("--jobs", type=_positive, default=d.jobs, help="processes (default 2)")
+    parser.add_argument("--epochs", type=positive, default=d.epochs, help="max training epochs")
+    parser.add_argument("--floor-conditions", type=positive, default=d.floor_conditions)
+    parser.add_argument("--floor-repeats", type=positive, default=d.floor_repeats)
+    parser.add_argument("--jobs", type=positive, default=d.jobs, help="processes (default 2)")
     parser.add_argument(
         "--legacy",
         type=Path,

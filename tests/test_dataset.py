@@ -47,16 +47,18 @@ RESULT = {
 }
 
 
-def telemetry(front: float, rear: float, k: float) -> List[float]:
+def telemetry(front: float, rear: float, k: float, phase: float = 1.0) -> List[float]:
     values = dict.fromkeys(topics.TELEMETRY_FIELDS, k)
-    values.update(front_mm=front, rear_mm=rear, distance_setpoint_mm=500.0)
+    values.update(front_mm=front, rear_mm=rear, distance_setpoint_mm=500.0, phase_code=phase)
     return [values[name] for name in topics.TELEMETRY_FIELDS]
 
 
 def write_golden(path: Path) -> None:
-    """Three steps 0.2 s apart; the first has an invalid front reading (0)."""
+    """Three steps 0.2 s apart; the first has an invalid front reading (0). Before them an
+    idle step (phase 0) with stale readings, as a ROS bag has before the docking starts."""
     writer = TrialBagWriter(path)
-    writer.write(m.text_message(topics.METADATA, S, json.dumps(META)))
+    writer.write(m.text_message(topics.METADATA, S - S // 10, json.dumps(META)))
+    writer.write(m.telemetry_message(S - S // 10, telemetry(999.0, 999.0, 9.0, phase=0.0)))
     sides = [(0.0, 300.0), (310.0, 320.0), (330.0, 331.0)]
     poses = [(0.0, -400.0, 0.0), (3.0, -404.0, 0.0), (3.0, -404.0 + 5.0 + 3.0, 0.0)]
     for k, ((front, rear), pose) in enumerate(zip(sides, poses)):

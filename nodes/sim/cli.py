@@ -3,7 +3,8 @@
     agv-sim run --wall both --trials 1000 --seed 1 [--controller legacy] [--json]
     agv-sim run --trials 2500 --out bags/runs/sweep --record-hz 10 --no-scan --jobs 2
 
-Prints a short table (and a progress bar on a terminal), or one JSON object with ``--json``.
+Prints a short table, or one JSON object with ``--json``; progress goes to stderr (``--quiet``
+turns it off).
 """
 
 from __future__ import annotations
@@ -12,8 +13,9 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import List, NoReturn, Optional
+from typing import List, Optional
 
+from nodes.cli_common import OneLineParser, count, positive
 from nodes.errors import DockingError
 from nodes.progress import ProgressBar
 from nodes.settings import load_config
@@ -21,33 +23,9 @@ from nodes.sim.summary import format_table, summarise
 from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep, walls_for
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports a bad argument on one line."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
-
-
-def _positive(text: str) -> int:
-    value = _count(text)
-    if value == 0:
-        raise argparse.ArgumentTypeError("must be >= 1, got 0")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="agv-sim", description=__doc__.split("\n\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = OneLineParser(prog="agv-sim", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     run = sub.add_parser("run", help="run a headless docking sweep and print its summary")
     run.add_argument(
         "--wall",
@@ -56,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="wall type; 'both' runs --trials of each (default: both)",
     )
     run.add_argument(
-        "--trials", type=_count, default=200, help="trials per wall type (default: 200)"
+        "--trials", type=count, default=200, help="trials per wall type (default: 200)"
     )
     run.add_argument("--seed", type=int, default=0, help="campaign seed (default: 0)")
     run.add_argument("--config", type=Path, help="YAML overrides of config/agv.yaml")
@@ -73,12 +51,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="range sensors the controller uses (default: pololu ToF)",
     )
     run.add_argument(
-        "--batch", type=_positive, default=1000, help="trials simulated in lockstep (default: 1000)"
+        "--batch", type=positive, default=1000, help="trials simulated in lockstep (default: 1000)"
     )
     run.add_argument(
         "--no-noise", action="store_true", help="switch off every sensor and encoder error"
     )
     run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.add_argument("--quiet", action="store_true", help="no progress on stderr")
     run.add_argument(
         "--out", type=Path, help="write one ROS 1 bag per trial into this folder (and summary.json)"
     )
@@ -93,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-scan", action="store_true", help="with --out: leave /scan out")
     run.add_argument(
-        "--jobs", type=_positive, default=1, help="with --out: processes writing bags (default: 1)"
+        "--jobs", type=positive, default=1, help="with --out: processes writing bags (default: 1)"
     )
     return parser
 
@@ -126,7 +105,7 @@ def run_command(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     sets = sample_sweep(config, walls_for(args.wall), args.trials, args.seed)
     _prepare_out(args.out, args.force)
-    progress = None if args.json else ProgressBar()
+    progress = None if args.quiet else ProgressBar()
     results, seconds = run_sweep(
         config,
         sets,

@@ -173,6 +173,7 @@ class BagRecorder:
             "front_distance_mm": t.front_distance_mm,
             "front_setpoint_mm": front_sp,
             "align_output_rad_s": t.align_output_rad_s,
+            "phase_code": rec.controller.phase.astype(float),
         }
         return np.stack([columns[name] for name in topics.TELEMETRY_FIELDS], axis=1)
 

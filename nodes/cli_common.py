@@ -1,0 +1,46 @@
+"""What every command-line tool here shares: one-line argparse errors, integer argument
+types, and the guard that turns a known error into one ``prog: error: ...`` line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, NoReturn, Tuple, Type
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports a bad argument on one line (exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def count(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def positive(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    value = count(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be >= 1, got 0")
+    return value
+
+
+def guarded(prog: str, run: Callable[[], int], known: Tuple[Type[BaseException], ...]) -> int:
+    """``run()``; a known error is one line on stderr and status 2, Ctrl-C status 130."""
+    try:
+        return run()
+    except known as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted; nothing written", file=sys.stderr)
+        return 130
