@@ -124,6 +124,7 @@ def test_split_is_by_trial_and_stratified() -> None:
         split_trials(["a", "a", "b"], ["L"] * 3, (0.7, 0.15, 0.15), 0)
 
 
+@pytest.mark.filterwarnings("ignore:`torch.jit.load` is deprecated:DeprecationWarning")
 def test_reloaded_checkpoint_and_torchscript_predict_like_the_trained_model(
     trained_dir: Dict[str, Path],
 ) -> None:
