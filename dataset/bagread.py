@@ -7,6 +7,7 @@ with a one-line reason; nothing unusable becomes a row.
 
 from __future__ import annotations
 
+import gc
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,6 +48,8 @@ def read_topics(path: Path, wanted: Tuple[str, ...], store: Any) -> Series:
     if path.stat().st_size == 0:
         raise SkipSource("empty file")
     out: Series = {}
+    collecting = gc.isenabled()
+    gc.disable()  # thousands of live message objects would trigger many useless collections
     try:
         with Reader(path) as reader:
             conns = [c for c in reader.connections if c.topic in wanted]
@@ -63,6 +66,9 @@ def read_topics(path: Path, wanted: Tuple[str, ...], store: Any) -> Series:
     except Exception as err:  # rosbags raises several types for broken files
         text = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise SkipSource(f"not a readable ROS 1 bag ({text})") from err
+    finally:
+        if collecting:
+            gc.enable()
     return out
 
 
@@ -83,17 +89,16 @@ def _scalars(series: Series, topic: str) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def _joints(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Stamps, wheel angles (n, 2) and wheel speeds (n, 2), left then right."""
+    """Stamps, wheel angles (n, 2) and wheel speeds (n, 2), left then right (by joint name)."""
     stamps, msgs = series.get(profile.joint_states, ([], []))
     pos, vel = np.full((len(msgs), 2), np.nan), np.full((len(msgs), 2), np.nan)
-    for k, msg in enumerate(msgs):
-        names = list(msg.name)
-        for j, joint in enumerate(profile.joint_names):
-            i = names.index(joint) if joint in names else j
-            if i < len(msg.position):
-                pos[k, j] = msg.position[i]
-            if i < len(msg.velocity):
-                vel[k, j] = msg.velocity[i]
+    if msgs:
+        names = list(msgs[0].name)
+        order = [names.index(j) if j in names else k for k, j in enumerate(profile.joint_names)]
+        if all(len(m.position) > max(order) and list(m.name) == names for m in msgs):
+            pos = np.array([m.position for m in msgs], dtype=float)[:, order]
+        if all(len(m.velocity) > max(order) for m in msgs):
+            vel = np.array([m.velocity for m in msgs], dtype=float)[:, order]
     return np.asarray(stamps, dtype=np.int64), pos, vel
 
 
@@ -219,11 +224,13 @@ def _phases(series: Series, profile: TopicProfile, t: np.ndarray) -> np.ndarray:
 
 def _ground_truth(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, ...]:
     _, msgs = series.get(str(profile.ground_truth), ([], []))
-    x = np.array([m.pose.pose.position.x for m in msgs], dtype=float) * 1000.0
-    y = np.array([m.pose.pose.position.y for m in msgs], dtype=float) * 1000.0
-    qz = np.array([m.pose.pose.orientation.z for m in msgs], dtype=float)
-    qw = np.array([m.pose.pose.orientation.w for m in msgs], dtype=float)
-    return x, y, 2.0 * np.arctan2(qz, qw)
+    poses = [m.pose.pose for m in msgs]
+    xyzw = np.array(
+        [(p.position.x, p.position.y, p.orientation.z, p.orientation.w) for p in poses],
+        dtype=float,
+    ).reshape(len(poses), 4)
+    yaw = 2.0 * np.arctan2(xyzw[:, 2], xyzw[:, 3])
+    return xyzw[:, 0] * 1000.0, xyzw[:, 1] * 1000.0, yaw
 
 
 def _docking_distance(

@@ -77,7 +77,8 @@ def steps_frame(trials: Sequence[TrialData]) -> Any:
     for name in STEP_COLUMNS[1:]:
         parts = [_column(t, name, n) for t, n in zip(trials, sizes)]
         columns[name] = np.concatenate(parts) if parts else np.zeros(0)
-    return pd.DataFrame(columns, columns=list(STEP_COLUMNS))
+    frame = pd.DataFrame(columns, columns=list(STEP_COLUMNS))
+    return frame.astype({"trial": "category", "phase": "category"})
 
 
 def _column(trial: TrialData, name: str, n: int) -> np.ndarray:
