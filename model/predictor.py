@@ -46,8 +46,8 @@ class Predictor:
             float(values.get(f, 0.0)) if (f != "front_setpoint" or wall == "L") else 0.0
             for f in self.features
         ]
-        torch = self._torch
-        with torch.inference_mode():
-            out = self.module(torch.tensor([row], dtype=torch.float32), self._wall_index[wall])
-        low, median, high = out.tolist()[0]
+        # The export is frozen (its weights are constants), so no autograd context is needed;
+        # entering one costs more than the small network's forward pass.
+        x = self._torch.tensor([row], dtype=self._torch.float32)
+        low, median, high = self.module.forward(x, self._wall_index[wall]).tolist()[0]
         return float(low), float(median), float(high)

@@ -136,6 +136,7 @@ def test_reloaded_checkpoint_and_torchscript_predict_like_the_trained_model(
     with torch.no_grad():
         exported = scripted(torch.from_numpy(x), torch.from_numpy(wall)).numpy()
     np.testing.assert_allclose(exported, ours, rtol=1e-6)
+    assert not scripted(torch.from_numpy(x), torch.from_numpy(wall)).requires_grad  # frozen
     assert (ours[:, 0] <= ours[:, 1]).all() and (ours[:, 1] <= ours[:, 2]).all()
     row = frame.iloc[1]
     values = {f: row[f] for f in FEATURES}
