@@ -32,10 +32,13 @@ SHORT = [
 ]
 
 
-def promised(root: Path, run: str) -> List[Path]:
+LEGACY = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot"
+
+
+def promised(root: Path, run: str, legacy: bool) -> List[Path]:
     reports, work, bags = root / "reports" / run, root / "runs" / run, root / "bags" / "runs" / run
     files = [reports / "report.md", reports / "noise_floor.json"]
-    for name in ("sweep", "campaign", "legacy"):
+    for name in ("sweep", "campaign", "legacy") if legacy else ("sweep", "campaign"):
         files += [
             reports / name / f
             for f in (
@@ -61,22 +64,24 @@ def promised(root: Path, run: str) -> List[Path]:
 def test_shortened_main_job_writes_every_promised_output(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    legacy = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot"
-    if not legacy.is_dir():
-        pytest.skip("../shared/data/legacy-robot is not present")
-    assert main(["--root", str(tmp_path), "--run", "short", *SHORT]) == 0
+    legacy = LEGACY.is_dir()  # without the shared data the legacy step is skipped, said so
+    argv = ["--root", str(tmp_path), "--run", "short", *SHORT, "--legacy", str(LEGACY)]
+    assert main(argv) == 0
     out = capsys.readouterr()
     report = tmp_path / "reports" / "short" / "report.md"
     assert out.out.strip().endswith(str(report))
-    for path in promised(tmp_path, "short"):
+    for path in promised(tmp_path, "short", legacy):
         assert path.is_file() and path.stat().st_size > 0, path
     for page in (tmp_path / "reports" / "short").rglob("report.md"):
         for link in re.findall(r"\]\(([^)]+)\)", page.read_text()):
             assert (page.parent / link).is_file(), f"{page} links {link}"
     text = report.read_text()
-    assert "| campaign | straight |" in text and "| legacy | straight |" in text
+    assert "| campaign | straight |" in text
+    assert ("| legacy | straight |" in text) == legacy
+    if not legacy:
+        assert "no legacy robot data at" in out.err
     # a re-run reuses every finished step
-    assert main(["--root", str(tmp_path), "--run", "short", *SHORT]) == 0
+    assert main(argv) == 0
     assert capsys.readouterr().err.count("done before, reusing") == 5
 
 
