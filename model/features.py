@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Sequence, Tuple
+from typing import Any, Sequence, Tuple
 
 import numpy as np
 
@@ -77,7 +77,3 @@ def usable(frame: Any, outcomes: Sequence[str], origin: str) -> Any:
             f"{origin}: no trial with outcome {', '.join(outcomes)} and a docking distance"
         )
     return keep.reset_index(drop=True)
-
-
-def feature_table(values: Dict[str, float], features: Sequence[str]) -> List[float]:
-    return [float(values[f]) for f in features]
