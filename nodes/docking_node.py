@@ -62,6 +62,7 @@ class DockingNode:
         self.get = private_getter()
         self.settings = docking_settings(self.get)
         self.lock = threading.Lock()
+        self.latest = np.full((1, 4), np.nan)  # the last single reading of each channel
         self._build(self.settings)
         self.wheels: Optional[np.ndarray] = None
         self.wheels_time: Optional[rospy.Time] = None
@@ -131,6 +132,7 @@ class DockingNode:
             samples[0, channel], accept[0, channel] = value, True
         with self.lock:
             self.filter.push(samples, accept, arrived)
+            self.latest[0, channel] = samples[0, channel]
             self.range_time[channel] = rospy.get_rostime()
 
     def _on_joints(self, msg: JointState) -> None:
@@ -163,7 +165,10 @@ class DockingNode:
             except ValueError as err:
                 return TriggerResponse(success=False, message=str(err))
         with self.lock:
-            refusal = self._check_prediction(settings, self._readings(rospy.get_rostime()))
+            # the latest single readings, as the dataset's features are (the first step of a
+            # docking sees one sample); the median may still hold readings from before a move
+            now = rospy.get_rostime()
+            refusal = self._check_prediction(settings, self._fresh(self.latest.copy(), now))
             if refusal is not None:
                 rospy.logwarn("docking_node: start refused: %s", refusal)
                 return TriggerResponse(success=False, message=refusal)
@@ -184,7 +189,10 @@ class DockingNode:
         self.right.publish(Float64(0.0))
 
     def _readings(self, now: rospy.Time) -> np.ndarray:
-        values = self.filter.value().copy()
+        return self._fresh(self.filter.value().copy(), now)
+
+    def _fresh(self, values: np.ndarray, now: rospy.Time) -> np.ndarray:
+        """``values`` with the channels silent for ~stale_timeout_s set to NaN."""
         limit = rospy.Duration.from_sec(self.settings.stale_timeout_s)
         for i, stamp in enumerate(self.range_time):
             if stamp is None or now - stamp > limit:
