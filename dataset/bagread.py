@@ -39,6 +39,8 @@ def typestore() -> Any:
 
 
 Series = Dict[str, Tuple[List[int], List[Any]]]
+Joints = Tuple[np.ndarray, np.ndarray, np.ndarray]  # stamps, wheel angles, wheel speeds
+Truth = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # stamps, x, y, yaw
 
 
 def read_topics(path: Path, wanted: Tuple[str, ...], store: Any) -> Series:
@@ -83,12 +85,16 @@ def _json(series: Series, topic: str) -> Dict[str, Any]:
     return value
 
 
-def _scalars(series: Series, topic: str) -> Tuple[np.ndarray, np.ndarray]:
+def _values(
+    series: Series, topic: str, field: str, scale: float = 1.0
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Stamps and one numeric field (times ``scale``) of every message on ``topic``."""
     stamps, msgs = series.get(topic, ([], []))
-    return np.asarray(stamps, dtype=np.int64), np.array([m.data for m in msgs], dtype=float)
+    values = np.array([getattr(m, field) for m in msgs], dtype=float) * scale
+    return np.asarray(stamps, dtype=np.int64), values
 
 
-def _joints(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _joints(series: Series, profile: TopicProfile) -> Joints:
     """Stamps, wheel angles (n, 2) and wheel speeds (n, 2), left then right (by joint name)."""
     stamps, msgs = series.get(profile.joint_states, ([], []))
     pos, vel = np.full((len(msgs), 2), np.nan), np.full((len(msgs), 2), np.nan)
@@ -155,8 +161,10 @@ def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
     if first is None:
         raise SkipSource(f"{profile.telemetry}: no valid side readings")
     distance, angle = ft.initial_pose(tel["front_mm"][first], tel["rear_mm"][first])
-    steps = _agv_steps(series, profile, t, tel)
-    distance_mm, source = _docking_distance(series, profile, steps)
+    joints = _joints(series, profile)
+    truth = _ground_truth(series, profile)
+    steps = _agv_steps(series, profile, t, tel, joints, truth)
+    distance_mm, source = _docking_distance(profile, joints, truth)
     row = _metadata_columns(meta)
     row.update(
         distance_from_wall=distance,
@@ -196,20 +204,24 @@ def _metadata_columns(meta: Dict[str, Any]) -> Dict[str, Any]:
 
 
 def _agv_steps(
-    series: Series, profile: TopicProfile, t: np.ndarray, tel: Dict[str, np.ndarray]
+    series: Series,
+    profile: TopicProfile,
+    t: np.ndarray,
+    tel: Dict[str, np.ndarray],
+    joints: Joints,
+    truth: Truth,
 ) -> Dict[str, np.ndarray]:
     steps = {"time_s": (t - t[0]) * NS}
     steps.update({name: tel.get(name, np.full(len(t), np.nan)) for name in topics.TELEMETRY_FIELDS})
-    js, _, vel = _joints(series, profile)
+    js, _, vel = joints
     for j, side in enumerate(("left", "right")):
         steps[f"{side}_speed_rad_s"] = ft.asof(js, vel[:, j], t)
-        stamps, values = _scalars(series, profile.setpoints[j])
+        stamps, values = _values(series, profile.setpoints[j], "data")
         steps[f"{side}_setpoint_rad_s"] = ft.asof(stamps, values, t)
-        stamps, values = _scalars(series, profile.pwm[j])
+        stamps, values = _values(series, profile.pwm[j], "data")
         steps[f"{side}_pwm"] = ft.asof(stamps, values, t)
     steps["phase"] = _phases(series, profile, t)
-    x, y, yaw = _ground_truth(series, profile)
-    gt_t = np.asarray(series.get(str(profile.ground_truth), ([], []))[0], dtype=np.int64)
+    gt_t, x, y, yaw = truth
     for name, values in (("x_mm", x), ("y_mm", y), ("yaw_rad", yaw)):
         steps[name] = ft.asof(gt_t, values, t)
     return steps
@@ -222,24 +234,22 @@ def _phases(series: Series, profile: TopicProfile, t: np.ndarray) -> np.ndarray:
     return names[idx]
 
 
-def _ground_truth(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, ...]:
-    _, msgs = series.get(str(profile.ground_truth), ([], []))
+def _ground_truth(series: Series, profile: TopicProfile) -> Truth:
+    stamps, msgs = series.get(str(profile.ground_truth), ([], []))
     poses = [m.pose.pose for m in msgs]
     xyzw = np.array(
         [(p.position.x, p.position.y, p.orientation.z, p.orientation.w) for p in poses],
         dtype=float,
     ).reshape(len(poses), 4)
     yaw = 2.0 * np.arctan2(xyzw[:, 2], xyzw[:, 3])
-    return xyzw[:, 0] * 1000.0, xyzw[:, 1] * 1000.0, yaw
+    return np.asarray(stamps, dtype=np.int64), xyzw[:, 0] * 1000.0, xyzw[:, 1] * 1000.0, yaw
 
 
-def _docking_distance(
-    series: Series, profile: TopicProfile, steps: Dict[str, np.ndarray]
-) -> Tuple[float, str]:
-    if profile.ground_truth and series.get(profile.ground_truth, ([], []))[0]:
-        x, y, _ = _ground_truth(series, profile)
-        return ft.path_length_mm(x, y), "ground_truth"
-    _, pos, _ = _joints(series, profile)
+def _docking_distance(profile: TopicProfile, joints: Joints, truth: Truth) -> Tuple[float, str]:
+    """Path length from ground truth, else from the wheel angles (and which it was)."""
+    if len(truth[0]):
+        return ft.path_length_mm(truth[1], truth[2]), "ground_truth"
+    _, pos, _ = joints
     if len(pos) < 2 or not np.isfinite(pos).all():
         raise SkipSource(f"no ground truth and no wheel angles on {profile.joint_states}")
     return ft.wheel_path_mm(pos[:, 0], pos[:, 1], profile.wheel_radius_mm), "wheel_odometry"
@@ -247,8 +257,8 @@ def _docking_distance(
 
 def _legacy_trial(series: Series, profile: TopicProfile) -> TrialData:
     """A bag with no trial topics: side ranges and joint states only (profile defaults)."""
-    t, front = _scalars_range(series, profile.side_front, profile.range_scale_mm)
-    _, rear = _scalars_range(series, profile.side_rear, profile.range_scale_mm)
+    t, front = _values(series, profile.side_front, "range", profile.range_scale_mm)
+    _, rear = _values(series, profile.side_rear, "range", profile.range_scale_mm)
     n = min(len(front), len(rear))
     front, rear, t = front[:n], rear[:n], t[:n]
     first = ft.first_valid(front, rear)
@@ -291,9 +301,3 @@ def _legacy_trial(series: Series, profile: TopicProfile) -> TrialData:
         "steps": n,
     }
     return TrialData(row, steps)
-
-
-def _scalars_range(series: Series, topic: str, scale: float) -> Tuple[np.ndarray, np.ndarray]:
-    stamps, msgs = series.get(topic, ([], []))
-    values = np.array([m.range for m in msgs], dtype=float) * scale
-    return np.asarray(stamps, dtype=np.int64), values
