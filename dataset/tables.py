@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
 from pathlib import Path
-from typing import Any, Dict, List, Sequence
+from typing import Any, Dict, Iterator, List, Sequence
 
 import numpy as np
 
@@ -98,14 +99,21 @@ def prepare_output(out: Path, force: bool) -> None:
 
 def write_dataset(out: Path, trials: Any, steps: Any, manifest: Dict[str, Any]) -> None:
     """Write the three files into a hidden sibling folder, then swap it in for ``out``."""
-    out = Path(out)
+    with staged_folder(Path(out)) as tmp:
+        trials.to_parquet(tmp / TRIALS_FILE, index=False)
+        steps.to_parquet(tmp / STEPS_FILE, index=False)
+        (tmp / MANIFEST_FILE).write_text(json.dumps(manifest, indent=2) + "\n")
+
+
+@contextlib.contextmanager
+def staged_folder(out: Path) -> Iterator[Path]:
+    """A hidden empty sibling of ``out`` to write into; it replaces ``out`` when the block
+    ends normally and is removed when it raises, so a failed write leaves nothing behind."""
     tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     try:
-        trials.to_parquet(tmp / TRIALS_FILE, index=False)
-        steps.to_parquet(tmp / STEPS_FILE, index=False)
-        (tmp / MANIFEST_FILE).write_text(json.dumps(manifest, indent=2) + "\n")
+        yield tmp
         replace_folder(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

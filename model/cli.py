@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
@@ -83,7 +81,7 @@ def _prepare(out: Path, force: bool) -> None:
 
 def run_train(args: argparse.Namespace, argv: List[str]) -> int:
     from dataset.build import sha256
-    from dataset.tables import TRIALS_FILE, read_dataset, replace_folder
+    from dataset.tables import TRIALS_FILE, read_dataset, staged_folder
     from model import checkpoint
     from model.features import UNITS
     from model.train import TrainConfig, train
@@ -121,14 +119,8 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
             "versions": versions(("agv-docking", "torch", "numpy", "pandas", "scikit-learn")),
         },
     }
-    tmp = args.out.with_name(f".{args.out.name}.partial-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    try:
+    with staged_folder(args.out) as tmp:
         checkpoint.save(tmp, trained.net, meta)
-        replace_folder(tmp, args.out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     summary = ", ".join(f"{w} val MAE {m['val']['mae_mm']:.2f} mm" for w, m in metrics.items())
     print(f"wrote {args.out} in {trained.seconds:.1f} s: {summary}")
     return 0
@@ -163,7 +155,6 @@ def _split_metrics(trained: Any, frame: Any) -> Dict[str, Any]:
 def run_evaluate(args: argparse.Namespace) -> int:
     from model.evaluate import EvalConfig, evaluate
 
-    _prepare(args.out, True)
     args.out.mkdir(parents=True, exist_ok=True)
     config = EvalConfig(
         args.model, args.data, args.out, args.noise_floor, args.conditions, args.repeats, args.title
