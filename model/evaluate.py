@@ -192,8 +192,8 @@ def write_report(config: EvalConfig, result: Dict[str, Any]) -> Path:
         "|---|---|---|---|---|---|---|---|",
     ]
     for wall, row in result["comparison"].items():
-        floor = _fmt(row.get("noise_floor_mm"))
-        ratio = _fmt(row.get("mae_over_noise_floor"))
+        floor = fmt(row.get("noise_floor_mm"))
+        ratio = fmt(row.get("mae_over_noise_floor"))
         lines.append(
             f"| {wall} | {row['network_mae_mm']:.2f} | {floor} | {ratio} | "
             f"{row['best_baseline']} | "
@@ -215,5 +215,6 @@ def write_report(config: EvalConfig, result: Dict[str, Any]) -> Path:
     return path
 
 
-def _fmt(value: Optional[float]) -> str:
+def fmt(value: Optional[float]) -> str:
+    """A report cell: two decimals, or n/a."""
     return "n/a" if value is None else f"{value:.2f}"

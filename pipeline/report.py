@@ -9,6 +9,7 @@ from typing import Any, Dict, List
 
 import numpy as np
 
+from model.evaluate import fmt
 from nodes.provenance import git_commit
 
 SECTIONS = {
@@ -48,8 +49,7 @@ def _model_rows(name: str, metrics: Dict[str, Any]) -> List[str]:
         ratio = row.get("mae_over_noise_floor")
         rows.append(
             f"| {name} | {wall} | {metrics['network']['by_wall_type'][wall]['n']} | "
-            f"{row['network_mae_mm']:.2f} | {'n/a' if floor is None else f'{floor:.2f}'} | "
-            f"{'n/a' if ratio is None else f'{ratio:.2f}'} | {row['best_baseline']} "
+            f"{row['network_mae_mm']:.2f} | {fmt(floor)} | {fmt(ratio)} | {row['best_baseline']} "
             f"{row['best_baseline_mae_mm']:.2f} | {row['mae_over_best_baseline']:.2f} | "
             f"{100 * (row['interval_coverage'] or 0):.1f} % |"
         )
