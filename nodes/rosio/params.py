@@ -45,10 +45,16 @@ def _flag(get: Getter, name: str, default: bool) -> bool:
     return value
 
 
-def _config(get: Getter) -> AgvConfig:
-    path = get("config", "")
+def _path(get: Getter, name: str) -> str:
+    """A file-path param ("" when unset)."""
+    path = get(name, "")
     if not isinstance(path, str):
-        raise ConfigError(f"~config: must be a file path, got {path!r}")
+        raise ConfigError(f"~{name}: must be a file path, got {path!r}")
+    return path
+
+
+def _config(get: Getter) -> AgvConfig:
+    path = _path(get, "config")
     try:
         return load_config(Path(path) if path else None)
     except ConfigError as err:
@@ -56,9 +62,7 @@ def _config(get: Getter) -> AgvConfig:
 
 
 def _model_path(get: Getter) -> str:
-    path = get("model_path", "")
-    if not isinstance(path, str):
-        raise ConfigError(f"~model_path: must be a file path, got {path!r}")
+    path = _path(get, "model_path")
     if path and not Path(path).is_file():
         raise ConfigError(f"~model_path: no such file {path!r}")
     return path
