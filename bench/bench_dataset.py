@@ -21,9 +21,9 @@ import time
 from pathlib import Path
 from typing import Any, Dict, List
 
-from dataset.bagread import typestore
 from dataset.build import BuildConfig, build
 from dataset.profiles import AGV
+from nodes.sim.bagfile import typestore
 from nodes.sim.cli import main as agv_sim
 
 

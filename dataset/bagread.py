@@ -32,12 +32,6 @@ class TrialData:
     steps: Dict[str, np.ndarray]
 
 
-def typestore() -> Any:
-    from rosbags.typesys import Stores, get_typestore
-
-    return get_typestore(Stores.ROS1_NOETIC)
-
-
 Series = Dict[str, Tuple[List[int], List[Any]]]
 Joints = Tuple[np.ndarray, np.ndarray, np.ndarray]  # stamps, wheel angles, wheel speeds
 Truth = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # stamps, x, y, yaw

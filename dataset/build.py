@@ -12,10 +12,11 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
 from dataset import tables
-from dataset.bagread import TrialData, read_trial_bag, typestore
+from dataset.bagread import TrialData, read_trial_bag
 from dataset.errors import DatasetError, SkipSource
 from dataset.profiles import get_profile
 from nodes.provenance import git_commit, versions
+from nodes.sim.bagfile import typestore
 
 Progress = Callable[[int, int], None]
 Warn = Callable[[str], None]

@@ -13,9 +13,9 @@ from nodes import topics
 from nodes.settings import AgvConfig
 from nodes.sim import messages as m
 from nodes.sim import recording, ros1wire
-from nodes.sim.bagfile import RosbagsEncoder
 from nodes.sim.cli import main
 from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep
+from tests.rosbags_oracle import RosbagsEncoder
 
 CONFIG = AgvConfig()
 

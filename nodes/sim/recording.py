@@ -21,7 +21,7 @@ import numpy as np
 from nodes import topics
 from nodes.control.docking import Phase
 from nodes.sim import messages as m
-from nodes.sim.bagfile import RosbagsEncoder, TrialBagWriter
+from nodes.sim.bagfile import TrialBagWriter, typestore
 from nodes.sim.engine import StepRecord, TrialResults
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSet
@@ -89,9 +89,9 @@ class BagRecorder:
         self.cfg = sim_config
         self.metadata = metadata
         self.unit_scale = unit_scale
-        encoder = RosbagsEncoder()
+        store = typestore()
         self.writers: List[TrialBagWriter] = [
-            TrialBagWriter(self.out_dir / bag_name(trials.wall, tid), encoder)
+            TrialBagWriter(self.out_dir / bag_name(trials.wall, tid), store)
             for tid in trials.trial_id
         ]
         n = len(trials)
