@@ -81,8 +81,9 @@ def _prepare(out: Path, force: bool) -> None:
 
 def run_train(args: argparse.Namespace, argv: List[str]) -> int:
     from dataset.build import sha256
-    from dataset.tables import TRIALS_FILE, read_dataset, staged_folder
+    from dataset.tables import TRIALS_FILE, staged_folder
     from model import checkpoint
+    from model.evaluate import read_data
     from model.features import UNITS
     from model.train import TrainConfig, train
     from nodes.provenance import git_commit, versions
@@ -96,7 +97,7 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
         patience=args.patience,
         seed=args.seed,
     )
-    data = _read(args.data, read_dataset)
+    data = read_data(args.data)
     trained = train(data["trials"], config, log=None if args.quiet else _log)
     metrics = _split_metrics(trained, data["trials"])
     meta: Dict[str, Any] = {
@@ -124,15 +125,6 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
     summary = ", ".join(f"{w} val MAE {m['val']['mae_mm']:.2f} mm" for w, m in metrics.items())
     print(f"wrote {args.out} in {trained.seconds:.1f} s: {summary}")
     return 0
-
-
-def _read(path: Path, reader: Any) -> Dict[str, Any]:
-    from dataset.errors import DatasetError
-
-    try:
-        return dict(reader(path))
-    except DatasetError as err:
-        raise ModelError(str(err)) from err
 
 
 def _split_metrics(trained: Any, frame: Any) -> Dict[str, Any]:

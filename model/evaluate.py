@@ -37,6 +37,17 @@ class EvalConfig:
     title: str = ""
 
 
+def read_data(folder: Path) -> Dict[str, Any]:
+    """A dataset folder's tables and manifest; a missing or unreadable one is a ModelError."""
+    from dataset.errors import DatasetError
+    from dataset.tables import read_dataset
+
+    try:
+        return read_dataset(folder)
+    except (DatasetError, OSError, ValueError) as err:  # pyarrow's errors subclass these
+        raise ModelError(str(err)) from err
+
+
 def select_rows(frame: Any, split: Dict[str, List[str]]) -> Any:
     """The evaluated trials: never train/val rows; the test split on the training dataset."""
     seen = set(split["train"]) | set(split["val"])
@@ -49,13 +60,8 @@ def select_rows(frame: Any, split: Dict[str, List[str]]) -> Any:
 
 
 def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
-    from dataset.tables import read_dataset
-
     net, meta = checkpoint.load(config.model)
-    try:
-        data = read_dataset(config.data)
-    except Exception as err:
-        raise ModelError(str(err)) from err
+    data = read_data(config.data)
     check_columns(data["trials"], meta["features"], str(config.data))
     frame = select_rows(usable(data["trials"], ("docked",), str(config.data)), meta["split"])
     x, wall = design(frame, meta["features"], meta["walls"])
