@@ -48,7 +48,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 from nodes import topics
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
-from nodes.node_entry import every, private_getter, run, step_dt
+from nodes.node_entry import every, private_getter, run, send_last, step_dt
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import range_mm, to_rospy, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
@@ -77,7 +77,8 @@ class DockingNode:
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
         rospy.Service("~start", Trigger, self._on_start)
         rospy.Service("~cancel", Trigger, self._on_cancel)
-        rospy.on_shutdown(self._stop_wheels)
+        self.stopped = False  # shutdown began: only zero setpoints go out from now on
+        rospy.on_shutdown(self._shutdown)
         self.published_phase = -1
         self.pending_autostart = self.settings.autostart
 
@@ -184,6 +185,12 @@ class DockingNode:
         self._stop_wheels()
         return TriggerResponse(success=active, message="cancelled" if active else "not docking")
 
+    def _shutdown(self) -> None:
+        """Shutdown hook: zero wheel setpoints are the last ones this node sends."""
+        with self.lock:
+            self.stopped = True
+        send_last((self.left, self.right), 0.0)
+
     def _stop_wheels(self) -> None:
         self.left.publish(Float64(0.0))
         self.right.publish(Float64(0.0))
@@ -202,6 +209,8 @@ class DockingNode:
     def control_step(self, dt: float) -> None:
         now = rospy.get_rostime()
         with self.lock:
+            if self.stopped:
+                return
             readings = self._readings(now)
             if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():
                 self.pending_autostart = False
@@ -223,8 +232,8 @@ class DockingNode:
             speeds, telem = self.controller.step(readings[:, 2:4], readings[:, 0:2], wheels, dt)
             phase = int(self.controller.phase[0])
             values = [getattr(telem, name, None) for name in topics.TELEMETRY_FIELDS]
-        self.left.publish(Float64(float(speeds[0, 0])))
-        self.right.publish(Float64(float(speeds[0, 1])))
+            self.left.publish(Float64(float(speeds[0, 0])))
+            self.right.publish(Float64(float(speeds[0, 1])))
         telemetry = self._telemetry_values(values, phase)
         self.telemetry.publish(to_rospy(m.telemetry_message(0, telemetry)))
         if phase != self.published_phase:

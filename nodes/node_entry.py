@@ -34,6 +34,20 @@ def run(build: Callable[[], Any]) -> int:
     return 0
 
 
+def send_last(publishers: Any, value: float, repeats: int = 3, drain_s: float = 0.2) -> None:
+    """Publish ``value`` as a final std_msgs/Float64 command on each of ``publishers`` (a
+    shutdown hook), then wait ``drain_s`` of wall-clock time so that rospy's queued
+    connections send it before the sockets close; sim time may have stopped by then."""
+    import time
+
+    from std_msgs.msg import Float64
+
+    for _ in range(repeats):
+        for pub in publishers:
+            pub.publish(Float64(value))
+    time.sleep(drain_s)
+
+
 def private_getter() -> Callable[[str, Any], Any]:
     import rospy
 

@@ -32,7 +32,7 @@ from std_msgs.msg import Float64
 
 from nodes import topics
 from nodes.control.wheels import WheelPair
-from nodes.node_entry import every, private_getter, run, step_dt
+from nodes.node_entry import every, private_getter, run, send_last, step_dt
 from nodes.rosio.convert import wheel_speeds
 from nodes.rosio.params import wheel_settings
 
@@ -49,6 +49,7 @@ class WheelControllerNode:
         self.last_compute: Optional[rospy.Time] = None
         self.measured: Optional[np.ndarray] = None
         self.measured_time: Optional[rospy.Time] = None
+        self.stopped = False  # shutdown began: only PWM 0 goes out from now on
         self.left = rospy.Publisher(topics.LEFT_PWM, Float64, queue_size=10)
         self.right = rospy.Publisher(topics.RIGHT_PWM, Float64, queue_size=10)
         rospy.Subscriber(topics.LEFT_SETPOINT, Float64, self._on_setpoint, callback_args=0)
@@ -65,8 +66,7 @@ class WheelControllerNode:
             if not all(self.pair):
                 return
             self.pair = [False, False]
-            pwm = self._compute(now)
-        self._publish(pwm)
+            self._publish(self._compute(now))
 
     def _compute(self, now: rospy.Time) -> np.ndarray:
         """PWM for the latest setpoint pair, or 0 (and a reset) when anything is stale."""
@@ -79,6 +79,10 @@ class WheelControllerNode:
         return self.wheels.compute_pwm(self.setpoint.copy(), self.measured, dt)[0]
 
     def _publish(self, pwm: np.ndarray) -> None:
+        """Send one PWM pair; called with the lock held, so that nothing computed before
+        shutdown can overtake the final PWM 0."""
+        if self.stopped:
+            return
         self.left.publish(Float64(float(pwm[0])))
         self.right.publish(Float64(float(pwm[1])))
 
@@ -96,22 +100,20 @@ class WheelControllerNode:
         return all(s is not None and now - s <= limit for s in stamps)
 
     def stop(self) -> None:
-        """Command PWM 0 on both wheels."""
-        for _ in range(3):
-            self.left.publish(Float64(0.0))
-            self.right.publish(Float64(0.0))
+        """Shutdown hook: PWM 0 on both wheels is the last command this node sends."""
+        with self.lock:
+            self.stopped = True
+        send_last((self.left, self.right), 0.0)
 
     def spin(self) -> None:
         """PWM is computed as each setpoint pair arrives; this loop only enforces staleness."""
 
         def check() -> None:
             with self.lock:
-                stale = not self._fresh(rospy.get_rostime())
-                if stale:
+                if not self._fresh(rospy.get_rostime()):
                     self.wheels.reset(np.ones(1, dtype=bool))
                     self.last_compute = None
-            if stale:
-                self._publish(np.zeros(2))
+                    self._publish(np.zeros(2))
 
         every(self.settings.rate_hz, check)
 
