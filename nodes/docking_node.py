@@ -26,6 +26,8 @@ Params (read at start; units in the names)
       when set, each start predicts the docking distance and publishes it on
       /docking/predicted_distance (Float64MultiArray low_mm, median_mm, high_mm); a start is
       refused when the upper bound exceeds ~max_docking_distance_mm (float, 20000)
+  ~queue_size (int, 0): 0 publishes synchronously (lowest latency); N > 0 uses rospy's
+      queued publishing with N-message queues (a slow subscriber can then not hold it up)
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
 """
 
@@ -48,9 +50,9 @@ from std_srvs.srv import Trigger, TriggerResponse
 from nodes import topics
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
-from nodes.node_entry import every, private_getter, run, send_last, step_dt
+from nodes.node_entry import every, private_getter, publisher, run, send_last, step_dt
 from nodes.prediction import DockingPrediction, PredictionUnavailable
-from nodes.rosio.convert import range_mm, to_rospy, wheel_speeds
+from nodes.rosio.convert import range_mm, to_wire, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
 from nodes.sim import messages as m
 
@@ -66,11 +68,13 @@ class DockingNode:
         self._build(self.settings)
         self.wheels: Optional[np.ndarray] = None
         self.wheels_time: Optional[rospy.Time] = None
-        self.left = rospy.Publisher(topics.LEFT_SETPOINT, Float64, queue_size=10)
-        self.right = rospy.Publisher(topics.RIGHT_SETPOINT, Float64, queue_size=10)
-        self.phase_pub = rospy.Publisher(topics.PHASE, String, queue_size=10, latch=True)
-        self.telemetry = rospy.Publisher(topics.TELEMETRY, Float64MultiArray, queue_size=10)
-        self.predicted = rospy.Publisher(PREDICTED, Float64MultiArray, queue_size=1, latch=True)
+        self.left = publisher(topics.LEFT_SETPOINT, Float64, self.settings.queue_size)
+        self.right = publisher(topics.RIGHT_SETPOINT, Float64, self.settings.queue_size)
+        self.phase_pub = publisher(topics.PHASE, String, self.settings.queue_size, latch=True)
+        self.telemetry = publisher(topics.TELEMETRY, Float64MultiArray, self.settings.queue_size)
+        self.predicted = publisher(
+            PREDICTED, Float64MultiArray, self.settings.queue_size, latch=True
+        )
         self.prediction = self._prediction(self.settings)
         for i, topic in enumerate(topics.range_topics(self.settings.sensor)):
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
@@ -110,7 +114,7 @@ class DockingNode:
         if result is None:
             return "no valid side readings yet: cannot predict the docking distance"
         values = [result.low_mm, result.median_mm, result.high_mm]
-        self.predicted.publish(to_rospy(m.prediction_message(0, values)))
+        self.predicted.publish(to_wire(m.prediction_message(0, values)))
         rospy.loginfo(
             "docking_node: predicted docking distance %.0f mm (90 %% interval %.0f - %.0f mm)",
             *(values[1], values[0], values[2]),
@@ -235,7 +239,7 @@ class DockingNode:
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
         telemetry = self._telemetry_values(values, phase)
-        self.telemetry.publish(to_rospy(m.telemetry_message(0, telemetry)))
+        self.telemetry.publish(to_wire(m.telemetry_message(0, telemetry)))
         if phase != self.published_phase:
             self.published_phase = phase
             self.phase_pub.publish(String(data=Phase(phase).outcome))

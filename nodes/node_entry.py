@@ -34,6 +34,18 @@ def run(build: Callable[[], Any]) -> int:
     return 0
 
 
+def publisher(topic: str, msg_class: Any, queue_size: Any, latch: bool = False) -> Any:
+    """A rospy Publisher; ``queue_size`` None publishes synchronously (see ~queue_size in
+    nodes.rosio.params), on purpose, so rospy's warning about a missing queue_size is muted."""
+    import warnings
+
+    import rospy
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SyntaxWarning)
+        return rospy.Publisher(topic, msg_class, queue_size=queue_size, latch=latch)
+
+
 def send_last(publishers: Any, value: float, repeats: int = 3, drain_s: float = 0.2) -> None:
     """Publish ``value`` as a final std_msgs/Float64 command on each of ``publishers`` (a
     shutdown hook), then wait ``drain_s`` of wall-clock time so that rospy's queued

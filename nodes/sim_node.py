@@ -26,6 +26,8 @@ Params
                                  ~lockstep_timeout_s wall seconds, 0.1) before advancing; after
                                  a reset, hold the trial's clock (re-sending its first samples)
                                  until the first non-zero PWM
+  ~queue_size (int, 0)           0: publish synchronously (lowest latency); N > 0: rospy's
+                                 queued publishing with N-message queues
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
   ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
 """
@@ -46,11 +48,13 @@ from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger, TriggerResponse
 
 from nodes import topics
-from nodes.node_entry import private_getter, run
-from nodes.rosio.convert import ROSPY_TYPES, to_rospy
+from nodes.node_entry import private_getter, publisher, run
+from nodes.rosio.convert import ROSPY_TYPES, to_wire
 from nodes.rosio.params import TrialPose, sim_settings, trial_pose
 from nodes.sim import messages as m
 from nodes.sim.simulator import Simulator, sample_index
+
+LOOKAHEAD = 128  # noise samples drawn at once (one vectorised call instead of 128)
 
 
 class SimNode:
@@ -66,15 +70,17 @@ class SimNode:
         self.pwm = np.zeros((1, 2))
         self.publishers = {}
         for topic in (*topics.range_topics("pololu"), *topics.range_topics("tfmini")):
-            self.publishers[topic] = rospy.Publisher(topic, ROSPY_TYPES["range"], queue_size=10)
+            self.publishers[topic] = publisher(
+                topic, ROSPY_TYPES["range"], self.settings.queue_size
+            )
         for topic, kind in (
             (topics.JOINT_STATES, "joint_state"),
             (topics.SCAN, "laser_scan"),
             (topics.GROUND_TRUTH, "odometry"),
             (topics.CLOCK, "clock"),
         ):
-            self.publishers[topic] = rospy.Publisher(topic, ROSPY_TYPES[kind], queue_size=10)
-        self.collision_pub = rospy.Publisher("/sim/collision", Bool, queue_size=1, latch=True)
+            self.publishers[topic] = publisher(topic, ROSPY_TYPES[kind], self.settings.queue_size)
+        self.collision_pub = publisher("/sim/collision", Bool, self.settings.queue_size, latch=True)
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         self.sim_time_s = 0.0
@@ -99,7 +105,7 @@ class SimNode:
     def _reset(self, pose: TrialPose) -> None:
         start = np.array([[0.0, -pose.distance_mm, pose.angle_rad]])
         seeds = np.array([pose.noise_seed], dtype=np.uint64)
-        self.sim = Simulator(self.cfg, pose.wall, start, seeds)
+        self.sim = Simulator(self.cfg, pose.wall, start, seeds, lookahead=LOOKAHEAD)
         self.local_step = 0
         # in lockstep the trial's own clock waits for the first non-zero PWM, so a docking
         # started some steps after the reset sees exactly the samples and noise of a headless
@@ -126,7 +132,7 @@ class SimNode:
         return TriggerResponse(success=True, message=f"{self.reset_stamp} ns: robot at {pose}")
 
     def _publish(self, msg: topics.Message) -> None:
-        self.publishers[msg.topic].publish(to_rospy(msg))
+        self.publishers[msg.topic].publish(to_wire(msg))
 
     def step(self) -> None:
         cfg = self.cfg
@@ -153,14 +159,11 @@ class SimNode:
                         kind, stamp, readings, cfg.sensor(kind), self.settings.range_scale
                     ):
                         self._publish(msg)
-            idx = sample_index(t, cfg.laser.rate_hz)
-            if idx != self.last["laser"]:
-                self.last["laser"] = idx
-                self._publish(m.laser_message(stamp, self.sim.scan(idx)[0], cfg.laser))
             enc = self.sim.encoders(self.local_step)[0]
             if not self.holding:
                 self.joint_position += enc * cfg.dt_s
             self._publish(m.joint_state_message(stamp, self.joint_position, enc))
+            # what no controller reads goes out last, while the controllers work on this step
             wheels = self.sim.drive.wheel_rad_s[0]
             r, track = cfg.robot.wheel_radius_mm, cfg.robot.track_width_mm
             self._publish(
@@ -171,6 +174,10 @@ class SimNode:
                     r * (wheels[1] - wheels[0]) / track,
                 )
             )
+            idx = sample_index(t, cfg.laser.rate_hz)
+            if idx != self.last["laser"]:
+                self.last["laser"] = idx
+                self._publish(m.laser_message(stamp, self.sim.scan(idx)[0], cfg.laser))
             was_collided = bool(self.sim.collided[0])
         if self.settings.lockstep:
             self._await_pwm()

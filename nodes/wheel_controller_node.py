@@ -13,6 +13,8 @@ Params
   ~controller (str, default)   default | legacy: which wheel loops (legacy: no speed filter)
   ~rate_hz (float, 50)         loop rate (sim time when /use_sim_time is set)
   ~stale_timeout_s (float, 0.2)
+  ~queue_size (int, 0)         0: publish synchronously (lowest latency); N > 0: rospy's
+                               queued publishing with N-message queues
 """
 
 import sys
@@ -32,7 +34,7 @@ from std_msgs.msg import Float64
 
 from nodes import topics
 from nodes.control.wheels import WheelPair
-from nodes.node_entry import every, private_getter, run, send_last, step_dt
+from nodes.node_entry import every, private_getter, publisher, run, send_last, step_dt
 from nodes.rosio.convert import wheel_speeds
 from nodes.rosio.params import wheel_settings
 
@@ -50,8 +52,8 @@ class WheelControllerNode:
         self.measured: Optional[np.ndarray] = None
         self.measured_time: Optional[rospy.Time] = None
         self.stopped = False  # shutdown began: only PWM 0 goes out from now on
-        self.left = rospy.Publisher(topics.LEFT_PWM, Float64, queue_size=10)
-        self.right = rospy.Publisher(topics.RIGHT_PWM, Float64, queue_size=10)
+        self.left = publisher(topics.LEFT_PWM, Float64, self.settings.queue_size)
+        self.right = publisher(topics.RIGHT_PWM, Float64, self.settings.queue_size)
         rospy.Subscriber(topics.LEFT_SETPOINT, Float64, self._on_setpoint, callback_args=0)
         rospy.Subscriber(topics.RIGHT_SETPOINT, Float64, self._on_setpoint, callback_args=1)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)

@@ -63,3 +63,45 @@ def test_range_conversion_units_and_validity() -> None:
     joints = rospy_msgs.JointState(velocity=[1.5, 2.5])
     assert wheel_speeds(joints) == (1.5, 2.5)
     assert wheel_speeds(rospy_msgs.JointState(velocity=[1.0])) is None
+
+
+def test_wire_messages_read_back_in_rospy() -> None:
+    """What the nodes publish (to_wire: ros1wire's bytes in an AnyMsg) deserialises in rospy's
+    own message classes to the values it was built from."""
+    pytest.importorskip("sensor_msgs.msg")
+    import numpy as np
+
+    from nodes.rosio.convert import ROSPY_TYPES, to_wire
+    from nodes.settings import AgvConfig
+    from nodes.sim import messages as m
+
+    sim = AgvConfig().sim
+    stamp = 12_345_678_901
+    ranges = m.range_messages("pololu", stamp, np.array([412.0, 0.0, 655.0, 2000.0]), sim.pololu, 1)
+    built = [
+        *ranges,
+        m.joint_state_message(stamp, np.array([0.5, -0.25]), np.array([2.5, 2.75])),
+        m.laser_message(stamp, np.full(sim.laser.beams, 1500.0), sim.laser),
+        m.odometry_message(stamp, [100.0, -500.0, 0.1], 120.0, 0.05),
+        m.telemetry_message(stamp, [1.0, 2.5, float("nan")]),
+        m.clock_message(stamp),
+    ]
+    for msg in built:
+        back = ROSPY_TYPES[msg.kind]().deserialize(to_wire(msg)._buff)
+        if msg.kind == "clock":
+            assert back.clock.to_nsec() == stamp
+        elif msg.kind == "float64_array":
+            np.testing.assert_array_equal(back.data, msg.fields["data"])
+            assert back.layout.dim[0].label == msg.fields["label"]
+        else:
+            assert back.header.stamp.to_nsec() == stamp and back.header.seq == 0
+    assert [ROSPY_TYPES["range"]().deserialize(to_wire(r)._buff).range for r in ranges] == [
+        pytest.approx(r.fields["range"]) for r in ranges
+    ]
+    joints = ROSPY_TYPES["joint_state"]().deserialize(to_wire(built[4])._buff)
+    assert list(joints.velocity) == [2.5, 2.75] and list(joints.position) == [0.5, -0.25]
+    odom = ROSPY_TYPES["odometry"]().deserialize(to_wire(built[6])._buff)
+    assert odom.pose.pose.position.y == pytest.approx(built[6].fields["y"])
+    assert odom.twist.twist.angular.z == 0.05
+    scan = ROSPY_TYPES["laser_scan"]().deserialize(to_wire(built[5])._buff)
+    assert len(scan.ranges) == sim.laser.beams and scan.ranges[0] == pytest.approx(1.5)

@@ -9,8 +9,9 @@ import rospy
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan, Range
-from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64, Float64MultiArray, String
 
+from nodes.sim import ros1wire
 from nodes.topics import Message
 
 ROSPY_TYPES: Dict[str, Any] = {
@@ -25,60 +26,13 @@ ROSPY_TYPES: Dict[str, Any] = {
 }
 
 
-def stamp(ns: int) -> rospy.Time:
-    return rospy.Time(nsecs=int(ns))
-
-
-def to_rospy(msg: Message) -> Any:
-    """The rospy message of a driver-neutral one."""
-    f = msg.fields
-    if msg.kind == "range":
-        out = Range(
-            radiation_type=f["radiation_type"],
-            field_of_view=f["field_of_view"],
-            min_range=f["min_range"],
-            max_range=f["max_range"],
-            range=f["range"],
-        )
-        out.header.stamp, out.header.frame_id = stamp(msg.stamp_ns), f["frame_id"]
-        return out
-    if msg.kind == "joint_state":
-        out = JointState(
-            name=list(f["name"]), position=list(f["position"]), velocity=list(f["velocity"])
-        )
-        out.header.stamp = stamp(msg.stamp_ns)
-        return out
-    if msg.kind == "laser_scan":
-        out = LaserScan(
-            angle_min=f["angle_min"],
-            angle_max=f["angle_max"],
-            angle_increment=f["angle_increment"],
-            scan_time=f["scan_time"],
-            range_min=f["range_min"],
-            range_max=f["range_max"],
-            ranges=[float(r) for r in f["ranges"]],
-        )
-        out.header.stamp, out.header.frame_id = stamp(msg.stamp_ns), f["frame_id"]
-        return out
-    if msg.kind == "odometry":
-        out = Odometry(child_frame_id=f["child_frame_id"])
-        out.header.stamp, out.header.frame_id = stamp(msg.stamp_ns), f["frame_id"]
-        out.pose.pose.position.x, out.pose.pose.position.y = f["x"], f["y"]
-        out.pose.pose.orientation.z, out.pose.pose.orientation.w = f["qz"], f["qw"]
-        out.twist.twist.linear.x, out.twist.twist.angular.z = f["v"], f["w"]
-        return out
-    if msg.kind == "float64":
-        return Float64(data=f["data"])
-    if msg.kind == "string":
-        return String(data=f["data"])
-    if msg.kind == "float64_array":
-        out = Float64MultiArray(data=list(f["data"]))
-        n = len(f["data"])
-        out.layout.dim = [MultiArrayDimension(label=f["label"], size=n, stride=n)]
-        return out
-    if msg.kind == "clock":
-        return Clock(clock=stamp(msg.stamp_ns))
-    raise ValueError(f"unknown message kind {msg.kind!r} on {msg.topic}")
+def to_wire(msg: Message) -> Any:
+    """A driver-neutral message ready for any rospy Publisher of its type: its ROS 1 bytes
+    (nodes.sim.ros1wire, the bytes the headless bags hold) in a rospy.AnyMsg, which rospy
+    writes out as they are. Header seq stays 0, as in the headless bags."""
+    out = rospy.AnyMsg()
+    out._buff = ros1wire.serialize(msg)
+    return out
 
 
 def range_mm(msg: Any, scale: float) -> Optional[float]:

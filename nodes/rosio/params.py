@@ -53,6 +53,16 @@ def _path(get: Getter, name: str) -> str:
     return path
 
 
+def _queue_size(get: Getter) -> Optional[int]:
+    """``~queue_size``: 0 (the default) publishes synchronously, writing each message to every
+    subscriber's socket in the publishing thread (no queue thread hand-off: the lockstep loop's
+    latency); N > 0 uses rospy's queued publishing with N-message queues. None means 0."""
+    value = get("queue_size", 0)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(f"~queue_size: must be an integer >= 0, got {value!r}")
+    return value or None
+
+
 def _config(get: Getter) -> AgvConfig:
     path = _path(get, "config")
     try:
@@ -76,6 +86,7 @@ class SimSettings:
     noise: bool
     lockstep: bool
     lockstep_timeout_s: float
+    queue_size: Optional[int] = None
 
 
 def sim_settings(get: Getter) -> SimSettings:
@@ -86,6 +97,7 @@ def sim_settings(get: Getter) -> SimSettings:
         noise=_flag(get, "noise", True),
         lockstep=_flag(get, "lockstep", True),
         lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
+        queue_size=_queue_size(get),
     )
 
 
@@ -130,6 +142,7 @@ class DockingSettings:
     trigger: str
     model_path: str = ""
     max_docking_distance_mm: float = 20000.0
+    queue_size: Optional[int] = None
 
 
 def docking_settings(get: Getter) -> DockingSettings:
@@ -150,6 +163,7 @@ def docking_settings(get: Getter) -> DockingSettings:
         trigger=_choice(get, "trigger", "joint_states", ("joint_states", "timer")),
         model_path=_model_path(get),
         max_docking_distance_mm=_number(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
+        queue_size=_queue_size(get),
     )
 
 
@@ -159,6 +173,7 @@ class WheelSettings:
     controller: str
     rate_hz: float
     stale_timeout_s: float
+    queue_size: Optional[int] = None
 
 
 def wheel_settings(get: Getter) -> WheelSettings:
@@ -168,6 +183,7 @@ def wheel_settings(get: Getter) -> WheelSettings:
         controller=_choice(get, "controller", "default", ("default", "legacy")),
         rate_hz=_number(get, "rate_hz", config.sim.control_rate_hz, 1.0, 1000.0),
         stale_timeout_s=_number(get, "stale_timeout_s", 0.2, 0.01, 10.0),
+        queue_size=_queue_size(get),
     )
 
 

@@ -7,7 +7,7 @@ ROS simulator (N = 1) draws the same numbers as the headless engine for the same
 
 from __future__ import annotations
 
-from typing import Dict
+from typing import Any, Dict
 
 import numpy as np
 import numpy.typing as npt
@@ -78,4 +78,53 @@ class CounterNoise:
         phase = 2 * np.pi * u[:, pairs:]
         both = np.concatenate([radius * np.cos(phase), radius * np.sin(phase)], axis=1)
         result: npt.NDArray[np.float64] = both[:, :channels]
+        return result
+
+
+class LookaheadNoise(CounterNoise):
+    """CounterNoise for one trial that draws ``block`` counters of a stream at once.
+
+    A single robot's draws cost mostly per-call overhead, and its counters (sample indices)
+    only move forward, so the next ``block`` counters of each (stream, channels) request are
+    computed in one vectorised call, one row per counter, and served from there. The values
+    are those of CounterNoise: the same element-wise arithmetic, only batched over counters
+    instead of trials (tests/test_sim.py checks they are identical).
+    """
+
+    def __init__(self, seeds: npt.ArrayLike, block: int = 128) -> None:
+        super().__init__(seeds)
+        if len(self.seeds) != 1:
+            raise ValueError(f"LookaheadNoise is for one trial, got {len(self.seeds)} seeds")
+        if block < 1:
+            raise ValueError(f"block must be >= 1, got {block}")
+        self.block = block
+        self._ahead: Dict[tuple, tuple] = {}
+
+    def take(self, index: npt.NDArray[np.int64]) -> None:
+        super().take(index)
+        self._ahead.clear()
+
+    def replace(self, mask: npt.NDArray[np.bool_], seeds: npt.ArrayLike) -> None:
+        super().replace(mask, seeds)
+        self._ahead.clear()
+
+    def _draw(self, kind: str, stream: int, counter: npt.ArrayLike, channels: int) -> Any:
+        first = int(np.asarray(counter).reshape(-1)[0])
+        key = (kind, stream, channels)
+        cached = self._ahead.get(key)
+        if cached is None or not cached[0] <= first < cached[0] + self.block:
+            rows = CounterNoise(np.zeros(self.block, dtype=np.uint64))
+            rows.seeds = np.repeat(self.seeds, self.block)  # already mixed
+            counters = np.arange(first, first + self.block, dtype=np.uint64)
+            cached = self._ahead[key] = (first, getattr(rows, kind)(stream, counters, channels))
+        return cached[1][first - cached[0]][None, :]
+
+    def uniform(
+        self, stream: int, counter: npt.ArrayLike, channels: int
+    ) -> npt.NDArray[np.float64]:
+        result: npt.NDArray[np.float64] = self._draw("uniform", stream, counter, channels)
+        return result
+
+    def normal(self, stream: int, counter: npt.ArrayLike, channels: int) -> npt.NDArray[np.float64]:
+        result: npt.NDArray[np.float64] = self._draw("normal", stream, counter, channels)
         return result

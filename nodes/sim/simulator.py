@@ -13,7 +13,7 @@ import numpy as np
 
 from nodes.config import require, require_positive
 from nodes.control.pid import BoolArray, FloatArray
-from nodes.sim.noise import CounterNoise
+from nodes.sim.noise import CounterNoise, LookaheadNoise
 from nodes.sim.robot import Drive, RobotConfig, to_world
 from nodes.sim.sensors import (
     TFMINI_DEFAULT,
@@ -87,12 +87,21 @@ def sample_index(time_s: float, rate_hz: float) -> int:
 class Simulator:
     """N robots in one world (straight wall or L corner)."""
 
-    def __init__(self, config: SimConfig, wall: str, pose: FloatArray, seeds: np.ndarray) -> None:
+    def __init__(
+        self,
+        config: SimConfig,
+        wall: str,
+        pose: FloatArray,
+        seeds: np.ndarray,
+        lookahead: int = 0,
+    ) -> None:
+        """``lookahead`` > 0 (one robot only): draw noise that many samples ahead at once
+        (LookaheadNoise; the same values, less per-step overhead for the ROS simulator)."""
         self.config = config
         self.wall = wall
         self.segments = build_segments(config.world, wall)
         self.drive = Drive(config.robot, pose)
-        self.noise = CounterNoise(seeds)
+        self.noise = LookaheadNoise(seeds, lookahead) if lookahead else CounterNoise(seeds)
         self.mounts = config.robot.range_mounts()
         self.footprint = config.robot.footprint()
         self.reach_mm = float(np.hypot(self.footprint[:, 0], self.footprint[:, 1]).max())
