@@ -8,6 +8,7 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="autostart" default="true"/>
   <arg name="range_units" default="mm"/>
+  <arg name="sensor" default="pololu"/>
   <arg name="noise" default="true"/>
   <arg name="model_path" default=""/>
   <arg name="max_docking_distance_mm" default="20000"/>
@@ -20,6 +21,7 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="range_units" value="$(arg range_units)"/>
     <param name="noise" value="$(arg noise)"/>
+    <param name="controller_sensor" value="$(arg sensor)"/>
   </node>
 
   <node pkg="agv_docking" type="wheel_controller_node.py" name="wheel_controller_node"
@@ -36,6 +38,7 @@
     <param name="controller" value="$(arg controller)"/>
     <param name="autostart" value="$(arg autostart)"/>
     <param name="range_units" value="$(arg range_units)"/>
+    <param name="sensor" value="$(arg sensor)"/>
     <param name="model_path" value="$(arg model_path)"/>
     <param name="max_docking_distance_mm" value="$(arg max_docking_distance_mm)"/>
   </node>

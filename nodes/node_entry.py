@@ -60,6 +60,19 @@ def send_last(publishers: Any, value: float, repeats: int = 3, drain_s: float = 
     time.sleep(drain_s)
 
 
+def idle_priority() -> bool:
+    """Put every thread of this process (and so every thread it starts later) in Linux's
+    SCHED_IDLE class: it then runs only on CPU time nothing else wants and never preempts
+    the control loop's nodes when a message wakes it. False where the OS has no such class."""
+    policy = getattr(os, "SCHED_IDLE", None)
+    if policy is None or not os.path.isdir("/proc/self/task"):
+        return False
+    for tid in os.listdir("/proc/self/task"):
+        with contextlib.suppress(OSError):  # a thread that has just ended
+            os.sched_setscheduler(int(tid), policy, os.sched_param(0))
+    return True
+
+
 def private_getter() -> Callable[[str, Any], Any]:
     import rospy
 

@@ -26,6 +26,9 @@ Params
                                  ~lockstep_timeout_s wall seconds, 0.1) before advancing; after
                                  a reset, hold the trial's clock (re-sending its first samples)
                                  until the first non-zero PWM
+  ~controller_sensor (str, both) pololu | tfmini | both: the range kind(s) a controller
+                                 reads; they go out before /joint_states (the docking node's
+                                 step trigger), the other kind after it, off the loop's path
   ~queue_size (int, 0)           0: publish synchronously (lowest latency); N > 0: rospy's
                                  queued publishing with N-message queues
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
@@ -84,6 +87,10 @@ class SimNode:
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         self.sim_time_s = 0.0
+        both = ("pololu", "tfmini")
+        early = self.settings.controller_sensor
+        self.early = both if early == "both" else (early,)
+        self.late = tuple(kind for kind in both if kind not in self.early)
         self.pending_reset: Optional[Tuple[TrialPose, threading.Event]] = None
         self.reset_stamp = 0
         self._reset(trial_pose(get))
@@ -134,6 +141,16 @@ class SimNode:
     def _publish(self, msg: topics.Message) -> None:
         self.publishers[msg.topic].publish(to_wire(msg))
 
+    def _publish_ranges(self, kind: str, t: float, stamp: int) -> None:
+        """The four readings of ``kind`` when a new sample of it is due at sim time ``t``."""
+        cfg = self.cfg.sensor(kind)
+        idx = sample_index(t, cfg.rate_hz)
+        if idx != self.last[kind]:
+            self.last[kind] = idx
+            readings = self.sim.ranges(kind, idx)[0]
+            for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale):
+                self._publish(msg)
+
     def step(self) -> None:
         cfg = self.cfg
         with self.answered:
@@ -150,20 +167,15 @@ class SimNode:
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
                 self.last["pololu"] = self.last["tfmini"] = -1
-            for kind in ("pololu", "tfmini"):
-                idx = sample_index(t, cfg.sensor(kind).rate_hz)
-                if idx != self.last[kind]:
-                    self.last[kind] = idx
-                    readings = self.sim.ranges(kind, idx)[0]
-                    for msg in m.range_messages(
-                        kind, stamp, readings, cfg.sensor(kind), self.settings.range_scale
-                    ):
-                        self._publish(msg)
+            for kind in self.early:
+                self._publish_ranges(kind, t, stamp)
             enc = self.sim.encoders(self.local_step)[0]
             if not self.holding:
                 self.joint_position += enc * cfg.dt_s
             self._publish(m.joint_state_message(stamp, self.joint_position, enc))
             # what no controller reads goes out last, while the controllers work on this step
+            for kind in self.late:
+                self._publish_ranges(kind, t, stamp)
             wheels = self.sim.drive.wheel_rad_s[0]
             r, track = cfg.robot.wheel_radius_mm, cfg.robot.track_width_mm
             self._publish(

@@ -14,6 +14,8 @@ Params
   ~out_dir (str, required)  ~trials (int, 10, per wall type)  ~seed (int, 0)
   ~wall (straight|L|both, both)  ~controller (default|legacy)  ~config (str, "")
   ~trial_timeout_s (float, 120)  ~noise (bool, true; recorded in the metadata)
+  ~idle_priority (bool, true): record at Linux SCHED_IDLE priority, so that recording only
+      uses CPU time the simulator and controllers leave and never delays their loop
 Uses /sim_node/reset, /docking_node/start, /docking_node/cancel; reads every trial topic.
 """
 
@@ -39,7 +41,7 @@ from std_srvs.srv import Trigger
 from nodes import topics
 from nodes.config import config_hash
 from nodes.control.docking import Phase
-from nodes.node_entry import private_getter, run
+from nodes.node_entry import idle_priority, private_getter, run
 from nodes.rosio.campaign import plan, remaining, result_dict, results_from_dicts
 from nodes.rosio.convert import ROSPY_TYPES
 from nodes.rosio.params import CampaignSettings, campaign_settings
@@ -75,6 +77,8 @@ def header_stamp_ns(buff: bytes) -> int:
 class TrialRunner:
     def __init__(self) -> None:
         self.settings: CampaignSettings = campaign_settings(private_getter())
+        if self.settings.idle_priority and not idle_priority():
+            rospy.logwarn("trial_runner: no SCHED_IDLE on this OS; recording at normal priority")
         self.lock = threading.Lock()
         self.bag: Optional[rosbag.Bag] = None
         self.phase = ""

@@ -87,6 +87,7 @@ class SimSettings:
     lockstep: bool
     lockstep_timeout_s: float
     queue_size: Optional[int] = None
+    controller_sensor: str = "both"
 
 
 def sim_settings(get: Getter) -> SimSettings:
@@ -98,6 +99,7 @@ def sim_settings(get: Getter) -> SimSettings:
         lockstep=_flag(get, "lockstep", True),
         lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
         queue_size=_queue_size(get),
+        controller_sensor=_choice(get, "controller_sensor", "both", ("pololu", "tfmini", "both")),
     )
 
 
@@ -204,6 +206,7 @@ class CampaignSettings:
     controller: str
     trial_timeout_s: float
     noise: bool
+    idle_priority: bool = True
 
 
 def campaign_settings(get: Getter) -> CampaignSettings:
@@ -224,4 +227,5 @@ def campaign_settings(get: Getter) -> CampaignSettings:
         controller=_choice(get, "controller", "default", ("default", "legacy")),
         trial_timeout_s=_number(get, "trial_timeout_s", 120.0, 1.0, 3600.0),
         noise=_flag(get, "noise", True),
+        idle_priority=_flag(get, "idle_priority", True),
     )
