@@ -27,7 +27,7 @@ import numpy as np
 
 from nodes.config import require, require_non_negative, require_positive
 from nodes.control.geometry import SideSensorLayout, get_angle, get_distance_from_wall
-from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig
+from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
 
 
 class Phase(enum.IntEnum):
@@ -208,6 +208,14 @@ class Telemetry:
     align_output_rad_s: FloatArray
 
 
+def _columns(*columns: np.ndarray) -> np.ndarray:
+    """The 1-D arrays side by side, (N, len(columns)): np.stack(columns, axis=1), cheaper."""
+    out = np.empty((len(columns[0]), len(columns)), dtype=np.result_type(*columns))
+    for i, column in enumerate(columns):
+        out[:, i] = column
+    return out
+
+
 class DockingController:
     """N docking controllers in lockstep."""
 
@@ -304,8 +312,8 @@ class DockingController:
         front_distance = self._front_reading(forward_mm, angle)
         speed = self._axle_speed(wheel_rad_s)
         if cfg.estimator_time_s > 0:
-            measured = np.stack([angle, distance, front_distance], axis=1)
-            ok = np.stack([valid, valid, np.isfinite(front_distance)], axis=1)
+            measured = _columns(angle, distance, front_distance)
+            ok = _columns(valid, valid, np.isfinite(front_distance))
             est = self._estimate(measured, ok, wheel_rad_s, dt_s)
             angle, distance, front_distance = est[:, 0], est[:, 1], est[:, 2]
         else:
@@ -380,7 +388,7 @@ class DockingController:
             np.isfinite(self.last_angle_sp), (angle_sp - self.last_angle_sp) / dt_s, 0.0
         )
         limit = cfg.max_feedforward_rate_rad_s
-        rate = np.clip(rate, -limit, limit)
+        rate = clamp(rate, -limit, limit)
         self.last_angle_sp = np.where(run, angle_sp, np.nan)
         wheel_diff = rate * cfg.track_width_mm / cfg.wheel_radius_mm
         result: FloatArray = np.where(run, 0.5 * wheel_diff, 0.0)
@@ -397,13 +405,16 @@ class DockingController:
             speed = np.maximum(speed_mm_s, 1.0)
             capture = np.arctan(error / (speed * cfg.capture_time_s))
             limit = cfg.distance_pid.output_max
-            capture = np.clip(capture, -limit, limit)
+            capture = clamp(capture, -limit, limit)
             steeper = np.abs(capture) > np.abs(angle_sp)
             angle_sp = np.where(steeper & run, capture, angle_sp)
         return angle_sp
 
     def _axle_speed(self, wheel_rad_s: FloatArray) -> FloatArray:
-        result: FloatArray = self.config.wheel_radius_mm * wheel_rad_s.mean(axis=1)
+        # the mean of the two wheels, written out (ndarray.mean costs more than the sum here)
+        result: FloatArray = self.config.wheel_radius_mm * (
+            (wheel_rad_s[:, 0] + wheel_rad_s[:, 1]) / 2.0
+        )
         return result
 
     def _allocate(self, base: FloatArray, u: FloatArray) -> FloatArray:
@@ -411,7 +422,7 @@ class DockingController:
         if self.config.allocation == "shift":
             lift = np.maximum(self.config.min_wheel_speed_rad_s - np.minimum(left, right), 0.0)
             left, right = left + lift, right + lift
-        return np.stack([left, right], axis=1)
+        return _columns(left, right)
 
     def _front_reading(self, forward_mm: FloatArray, angle: FloatArray) -> FloatArray:
         """Distance of the forward sensors from the end wall along the side wall.
@@ -488,9 +499,14 @@ class DockingController:
 
     def _check_timeouts(self) -> None:
         cfg = self.config
-        limits = np.select(
-            [self.phase == _APPROACH, self.phase == _ALIGN, self.phase == _FINAL],
-            [cfg.approach_timeout_s, cfg.align_timeout_s, cfg.final_timeout_s],
-            np.inf,
+        phase = self.phase
+        limits = np.where(
+            phase == _APPROACH,
+            cfg.approach_timeout_s,
+            np.where(
+                phase == _ALIGN,
+                cfg.align_timeout_s,
+                np.where(phase == _FINAL, cfg.final_timeout_s, np.inf),
+            ),
         )
         self._enter(Phase.TIMEOUT, self.active & (self.phase_time_s > limits))

@@ -21,6 +21,13 @@ BoolArray = npt.NDArray[np.bool_]
 ArrayLike = Union[float, FloatArray]
 
 
+def clamp(values: ArrayLike, low: float, high: float) -> FloatArray:
+    """``values`` limited to [low, high], NaN kept: np.clip's result (for non-zero bounds, where
+    no signed zero can differ) at a fraction of its call overhead on small arrays."""
+    result: FloatArray = np.minimum(np.maximum(values, low), high)
+    return result
+
+
 @dataclass(frozen=True)
 class PIDConfig:
     """Gains and output limits of one PID loop."""
@@ -78,8 +85,8 @@ class PID:
         gained = cfg.ki * error * dt_s
         if integrate is not None:
             gained = np.where(integrate, gained, 0.0)
-        integral = np.clip(self.integral + gained, lo, hi)
-        output = np.clip(cfg.kp * error + integral - cfg.kd * d_meas / dt_s, lo, hi)
+        integral = clamp(self.integral + gained, lo, hi)
+        output = clamp(cfg.kp * error + integral - cfg.kd * d_meas / dt_s, lo, hi)
         if active is None:
             self.integral = integral
             self.last_measurement = np.array(measurement, dtype=float)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from nodes.config import require, require_non_negative, require_positive
-from nodes.control.pid import PID, FloatArray, PIDConfig
+from nodes.control.pid import PID, FloatArray, PIDConfig, clamp
 
 
 @dataclass(frozen=True)
@@ -109,7 +109,7 @@ class WheelController:
         direction = np.sign(target)
         out = np.where(out * direction > 0.0, out, 0.0)
         out = np.where(out != 0.0, out + direction * cfg.dead_zone_offset_pwm, 0.0)
-        result: FloatArray = np.clip(out, -cfg.pwm_limit, cfg.pwm_limit)
+        result: FloatArray = clamp(out, -cfg.pwm_limit, cfg.pwm_limit)
         return result
 
 
