@@ -100,9 +100,10 @@ def to_world(pose: FloatArray, points: FloatArray) -> FloatArray:
     """Robot-frame points (K, 2) -> world (N, K, 2) for poses (N, 3) [x_mm, y_mm, yaw_rad]."""
     c = np.cos(pose[:, 2])[:, None]
     s = np.sin(pose[:, 2])[:, None]
-    x = pose[:, 0:1] + c * points[None, :, 0] - s * points[None, :, 1]
-    y = pose[:, 1:2] + s * points[None, :, 0] + c * points[None, :, 1]
-    return np.stack([x, y], axis=-1)
+    out = np.empty((len(pose), len(points), 2))
+    out[..., 0] = pose[:, 0:1] + c * points[None, :, 0] - s * points[None, :, 1]
+    out[..., 1] = pose[:, 1:2] + s * points[None, :, 0] + c * points[None, :, 1]
+    return out
 
 
 def motor_steady_speed(pwm: FloatArray, config: MotorConfig) -> FloatArray:

@@ -93,7 +93,8 @@ def segments_intersect(a0: FloatArray, a1: FloatArray, segments: FloatArray) -> 
 
 def polygon_hits_walls(corners: FloatArray, segments: FloatArray) -> BoolArray:
     """Whether a closed polygon (N, K, 2) touches any wall; result (N,)."""
-    edges_hit = segments_intersect(corners, np.roll(corners, -1, axis=-2), segments)
+    following = np.concatenate([corners[:, 1:], corners[:, :1]], axis=1)  # the next corner
+    edges_hit = segments_intersect(corners, following, segments)
     return np.asarray(edges_hit.any(axis=-1))
 
 
