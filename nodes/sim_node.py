@@ -60,6 +60,22 @@ from nodes.sim.simulator import Simulator, sample_index
 LOOKAHEAD = 128  # noise samples drawn at once (one vectorised call instead of 128)
 
 
+def stop_listening_to_own_clock() -> bool:
+    """Under /use_sim_time rospy subscribes every node to /clock, this one too: each step's
+    clock would come back into this process over TCP and wake a thread here on the loop's
+    critical path. The clock source drops that subscription (rospy keeps it in
+    rospy.impl.simtime._clock_sub) and sets its own ROS time as it publishes. False (and the
+    subscription kept) where this rospy has no such attribute."""
+    from rospy.impl import simtime
+
+    sub = getattr(simtime, "_clock_sub", None)
+    if sub is None or not hasattr(rospy.rostime, "_set_rostime"):
+        return False
+    sub.unregister()
+    simtime._clock_sub = None
+    return True
+
+
 class SimNode:
     def __init__(self) -> None:
         get = private_getter()
@@ -86,6 +102,7 @@ class SimNode:
         self.collision_pub = publisher("/sim/collision", Bool, self.settings.queue_size, latch=True)
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
+        self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
         both = ("pololu", "tfmini")
         early = self.settings.controller_sensor
@@ -138,6 +155,12 @@ class SimNode:
         # the stamp first: every message stamped from then on shows the robot after the reset
         return TriggerResponse(success=True, message=f"{self.reset_stamp} ns: robot at {pose}")
 
+    def _tick(self, stamp: int) -> None:
+        """Publish this step's /clock; set this process's own ROS time to it directly."""
+        self._publish(m.clock_message(stamp))
+        if self.own_clock:
+            rospy.rostime._set_rostime(rospy.Time(nsecs=stamp))
+
     def _publish(self, msg: topics.Message) -> None:
         self.publishers[msg.topic].publish(to_wire(msg))
 
@@ -163,7 +186,7 @@ class SimNode:
                 self.pending_reset = None
                 self.reset_stamp = stamp
                 done.set()
-            self._publish(m.clock_message(stamp))
+            self._tick(stamp)
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
                 self.last["pololu"] = self.last["tfmini"] = -1
