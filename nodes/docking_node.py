@@ -50,7 +50,15 @@ from std_srvs.srv import Trigger, TriggerResponse
 from nodes import topics
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
-from nodes.node_entry import every, private_getter, publisher, run, send_last, step_dt
+from nodes.node_entry import (
+    every,
+    latest_time,
+    private_getter,
+    publisher,
+    run,
+    send_last,
+    step_dt,
+)
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import range_mm, to_wire, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
@@ -146,7 +154,7 @@ class DockingNode:
             return
         with self.lock:
             self.wheels = np.array([speeds])
-            now = rospy.get_rostime()
+            now = latest_time(msg.header.stamp)
             previous, self.wheels_time = self.wheels_time, now
         if self.settings.trigger == "joint_states":
             self.control_step(step_dt(previous, now, self.settings.control_rate_hz))
@@ -211,7 +219,7 @@ class DockingNode:
         return values
 
     def control_step(self, dt: float) -> None:
-        now = rospy.get_rostime()
+        now = latest_time(self.wheels_time)
         with self.lock:
             if self.stopped:
                 return

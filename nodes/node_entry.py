@@ -82,6 +82,20 @@ def private_getter() -> Callable[[str, Any], Any]:
     return get
 
 
+def latest_time(stamp: Any = None, max_lead_s: float = 0.1) -> Any:
+    """This node's ROS time, or ``stamp`` (a rospy Time) where that is later by at most
+    ``max_lead_s``. Under sim time /clock comes on its own connection, so its thread may run
+    after that of a message the simulator sent after the clock: a message stamped a step
+    ahead of this node's clock shows the clock lags, and its stamp is the current time. A
+    stamp further ahead is a sender's clock skew (a robot driver's) and is ignored."""
+    import rospy
+
+    now = rospy.get_rostime()
+    if stamp is None or not stamp > now:
+        return now
+    return stamp if (stamp - now).to_sec() <= max_lead_s else now
+
+
 def step_dt(previous: Any, now: Any, rate_hz: float) -> float:
     """Seconds between two event-driven steps (rospy Times), 1/rate_hz for the first one,
     kept within 0.2x..5x of it so a stall or a burst cannot kick the PIDs."""

@@ -34,7 +34,15 @@ from std_msgs.msg import Float64
 
 from nodes import topics
 from nodes.control.wheels import WheelPair
-from nodes.node_entry import every, private_getter, publisher, run, send_last, step_dt
+from nodes.node_entry import (
+    every,
+    latest_time,
+    private_getter,
+    publisher,
+    run,
+    send_last,
+    step_dt,
+)
 from nodes.rosio.convert import wheel_speeds
 from nodes.rosio.params import wheel_settings
 
@@ -62,7 +70,7 @@ class WheelControllerNode:
     def _on_setpoint(self, msg: Float64, wheel: int) -> None:
         with self.lock:
             self.setpoint[0, wheel] = msg.data if np.isfinite(msg.data) else 0.0
-            now = rospy.get_rostime()
+            now = latest_time(self.measured_time)
             self.setpoint_time[wheel] = now
             self.pair[wheel] = True
             if not all(self.pair):
@@ -94,7 +102,7 @@ class WheelControllerNode:
             return
         with self.lock:
             self.measured = np.array([speeds])
-            self.measured_time = rospy.get_rostime()
+            self.measured_time = latest_time(msg.header.stamp)
 
     def _fresh(self, now: rospy.Time) -> bool:
         limit = rospy.Duration.from_sec(self.settings.stale_timeout_s)
@@ -112,7 +120,7 @@ class WheelControllerNode:
 
         def check() -> None:
             with self.lock:
-                if not self._fresh(rospy.get_rostime()):
+                if not self._fresh(latest_time(self.measured_time)):
                     self.wheels.reset(np.ones(1, dtype=bool))
                     self.last_compute = None
                     self._publish(np.zeros(2))

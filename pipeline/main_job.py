@@ -39,7 +39,7 @@ class JobConfig:
     run: str = "main"
     root: Path = REPO  # where bags/runs, runs/ and reports/ go
     campaign_trials: int = 10  # per wall type, through the ROS nodes
-    campaign_rtf: float = 4.0
+    campaign_rtf: float = 20.0  # an upper bound: lockstep runs as fast as the nodes go
     sweep_trials: int = 2500  # per wall type, headless
     seed: int = 0
     record_hz: float = 5.0

@@ -1,11 +1,17 @@
 """Node parameter parsing (pure) and message conversion (rospy message classes, no master)."""
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from nodes.errors import ConfigError
 from nodes.rosio.params import campaign_settings, docking_settings, sim_settings, trial_pose
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def getter(values: dict):
@@ -37,6 +43,43 @@ def test_defaults_are_the_legacy_robot_s() -> None:
 def test_bad_docking_params_name_themselves(values: dict, culprit: str) -> None:
     with pytest.raises(ConfigError, match=culprit):
         docking_settings(getter(values))
+
+
+def test_loop_params_publishing_and_sensor_order() -> None:
+    """~queue_size 0 (default) is synchronous publishing (rospy's queue_size None), N a queue;
+    ~controller_sensor picks the range kinds sent before /joint_states; ~idle_priority."""
+    assert sim_settings(getter({})).queue_size is None
+    assert docking_settings(getter({"queue_size": 5})).queue_size == 5
+    assert sim_settings(getter({})).controller_sensor == "both"
+    assert sim_settings(getter({"controller_sensor": "tfmini"})).controller_sensor == "tfmini"
+    assert campaign_settings(getter({"out_dir": "/tmp/x"})).idle_priority is True
+    for settings, values, culprit in (
+        (sim_settings, {"queue_size": -1}, "~queue_size"),
+        (docking_settings, {"queue_size": 2.5}, "~queue_size"),
+        (sim_settings, {"controller_sensor": "sonar"}, "~controller_sensor"),
+        (campaign_settings, {"out_dir": "/tmp/x", "idle_priority": "no"}, "~idle_priority"),
+    ):
+        with pytest.raises(ConfigError, match=culprit):
+            settings(getter(values))
+
+
+@pytest.mark.skipif(not hasattr(os, "SCHED_IDLE"), reason="Linux scheduling classes")
+def test_idle_priority_covers_the_threads_started_later() -> None:
+    """In a child process: after idle_priority() the main thread and a thread it starts later
+    are both SCHED_IDLE (the trial runner's subscriber threads start after it)."""
+    code = (
+        "import os, threading\n"
+        "from nodes.node_entry import idle_priority\n"
+        "assert idle_priority()\n"
+        "seen = []\n"
+        "t = threading.Thread(target=lambda: seen.append(os.sched_getscheduler(0)))\n"
+        "t.start(); t.join()\n"
+        "print(os.sched_getscheduler(0) == os.SCHED_IDLE, seen == [os.SCHED_IDLE])\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60
+    )
+    assert done.stdout.split() == ["True", "True"], done.stderr
 
 
 def test_trial_pose_takes_a_64_bit_seed_as_a_string() -> None:

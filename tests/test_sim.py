@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from nodes.sim.noise import CounterNoise
+from nodes.sim.noise import CounterNoise, LookaheadNoise
 from nodes.sim.robot import Drive, MotorConfig, RobotConfig, arc_step, motor_steady_speed
 from nodes.sim.sensors import RangeSensorConfig, range_readings, valid_or_nan
 from nodes.sim.world import WorldConfig, build_segments, polygon_hits_walls, raycast
@@ -80,6 +80,26 @@ def test_counter_noise_does_not_depend_on_the_batch() -> None:
     alone = CounterNoise([42]).normal(3, 17, 4)
     batch = CounterNoise([7, 42, 9]).normal(3, 17, 4)
     assert np.array_equal(alone[0], batch[1])
+
+
+def test_lookahead_noise_draws_exactly_the_counter_noise() -> None:
+    """The ROS simulator's block-wise draws equal CounterNoise's, bit for bit, for every
+    stream shape it uses, including a counter that repeats (the held first sample) and one
+    that jumps past the block."""
+    for seed in (0, 7, 2**63 + 5):
+        plain, ahead = CounterNoise([seed]), LookaheadNoise([seed], block=16)
+        for counter in [*range(40), 39, 39, 200, 201]:
+            for stream, channels in ((10, 4), (110, 12), (210, 4), (30, 360), (40, 2)):
+                assert np.array_equal(
+                    plain.normal(stream, counter, channels),
+                    ahead.normal(stream, counter, channels),
+                )
+                assert np.array_equal(
+                    plain.uniform(stream, counter, channels),
+                    ahead.uniform(stream, counter, channels),
+                )
+    with pytest.raises(ValueError, match="one trial"):
+        LookaheadNoise([1, 2])
 
 
 def test_default_tof_noise_is_as_harsh_as_the_legacy_logs() -> None:

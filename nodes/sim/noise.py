@@ -7,7 +7,7 @@ ROS simulator (N = 1) draws the same numbers as the headless engine for the same
 
 from __future__ import annotations
 
-from typing import Any, Dict
+from typing import Any, Dict, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -98,7 +98,7 @@ class LookaheadNoise(CounterNoise):
         if block < 1:
             raise ValueError(f"block must be >= 1, got {block}")
         self.block = block
-        self._ahead: Dict[tuple, tuple] = {}
+        self._ahead: Dict[Tuple[str, int, int], Tuple[int, Any]] = {}
 
     def take(self, index: npt.NDArray[np.int64]) -> None:
         super().take(index)
