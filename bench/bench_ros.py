@@ -5,7 +5,7 @@
 2. The same trials headless: medians of docking distance and time, ROS / headless.
 3. The bag-writing rate of ``agv-sim run --out`` (trials/s and MB/s).
 
-    .venv/bin/python bench/bench_ros.py [--trials 10] [--seed 0] [--bag-trials 20] [--bags-only]
+    .venv/bin/python bench/bench_ros.py [--trials 20] [--seed 0] [--bag-trials 20] [--bags-only]
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ def bag_rate(trials: int, work: Path, extra: Sequence[str] = ()) -> Dict[str, fl
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--trials", type=int, default=10, help="ROS trials per wall type")
+    parser.add_argument("--trials", type=int, default=20, help="ROS trials per wall type")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--rtf",
