@@ -137,15 +137,9 @@ class DockingNode:
 
     def _on_range(self, msg: Range, channel: int) -> None:
         value = range_mm(msg, self.settings.range_scale)
-        samples = np.full((1, 4), np.nan)
-        accept = np.zeros((1, 4), dtype=bool)
-        arrived = np.zeros((1, 4), dtype=bool)
-        arrived[0, channel] = True
-        if value is not None:
-            samples[0, channel], accept[0, channel] = value, True
         with self.lock:
-            self.filter.push(samples, accept, arrived)
-            self.latest[0, channel] = samples[0, channel]
+            self.filter.push_one(channel, value)
+            self.latest[0, channel] = np.nan if value is None else value
             self.range_time[channel] = rospy.get_rostime()
 
     def _on_joints(self, msg: JointState) -> None:

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from nodes.control.filters import MedianFilter
 
@@ -36,3 +37,26 @@ def test_channel_reads_nan_after_consecutive_misses() -> None:
     assert np.isnan(f.value()[0, 0])
     f.push(np.array([[90.0]]), np.array([[True]]))
     assert f.value()[0, 0] == 100.0
+
+
+def test_push_one_is_push_for_one_arrived_channel() -> None:
+    """The ROS node's per-message push_one leaves exactly the state push leaves, over a random
+    stream of valid readings and misses on random channels (window 5, misses after 3)."""
+    rng = np.random.default_rng(4)
+    batch, single = MedianFilter(1, 4, 5, max_misses=3), MedianFilter(1, 4, 5, max_misses=3)
+    for _ in range(400):
+        channel = int(rng.integers(4))
+        value = None if rng.random() < 0.2 else float(rng.normal(400.0, 20.0))
+        samples = np.full((1, 4), np.nan)
+        accept = np.zeros((1, 4), dtype=bool)
+        arrived = np.zeros((1, 4), dtype=bool)
+        arrived[0, channel] = True
+        if value is not None:
+            samples[0, channel], accept[0, channel] = value, True
+        batch.push(samples, accept, arrived)
+        single.push_one(channel, value)
+        np.testing.assert_array_equal(batch.value(), single.value())
+        for name in ("buffer", "filled", "cursor", "misses"):
+            np.testing.assert_array_equal(getattr(batch, name), getattr(single, name))
+    with pytest.raises(ValueError, match="one-robot"):
+        MedianFilter(2, 4, 5).push_one(0, 1.0)

@@ -62,6 +62,24 @@ class MedianFilter:
         self.cursor = np.where(accept, (self.cursor + 1) % self.window, self.cursor)
         self._value = None
 
+    def push_one(self, channel: int, sample: Optional[float]) -> None:
+        """``push`` for a one-robot filter and one channel that arrived: ``sample`` None is an
+        invalid reading (a miss). The same state change as ``push``, without the batch's
+        array work: the ROS node gets each reading as its own message."""
+        if self.buffer.shape[0] != 1:
+            raise ValueError(f"push_one is for a one-robot filter, this has {len(self.buffer)}")
+        if sample is None:
+            self.misses[0, channel] += 1
+        else:
+            self.misses[0, channel] = 0
+            if self.filled[0, channel]:
+                self.buffer[0, channel, self.cursor[0, channel]] = sample
+            else:
+                self.buffer[0, channel, :] = sample
+                self.filled[0, channel] = True
+            self.cursor[0, channel] = (self.cursor[0, channel] + 1) % self.window
+        self._value = None
+
     def value(self) -> FloatArray:
         """Current medians (N, channels); NaN where no valid sample arrived yet."""
         if self._value is not None:

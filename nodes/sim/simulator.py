@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -103,6 +104,7 @@ class Simulator:
         self.drive = Drive(config.robot, pose)
         self.noise = LookaheadNoise(seeds, lookahead) if lookahead else CounterNoise(seeds)
         self.mounts = config.robot.range_mounts()
+        self._cast: Optional[Tuple[FloatArray, FloatArray]] = None
         self.footprint = config.robot.footprint()
         self.reach_mm = float(np.hypot(self.footprint[:, 0], self.footprint[:, 1]).max())
         robot = config.robot
@@ -171,8 +173,17 @@ class Simulator:
     def ranges(self, kind: str, sample: int | np.ndarray) -> FloatArray:
         """Readings [mm] (N, 4) of range sensors 0..3 of ``kind`` for sample index ``sample``."""
         cfg = self.config.sensor(kind)
-        true_mm = cast_from_mounts(self.drive.pose, self.mounts, self.segments)
-        return range_readings(true_mm, cfg, self.noise, STREAMS[kind], sample)
+        return range_readings(self._true_ranges(), cfg, self.noise, STREAMS[kind], sample)
+
+    def _true_ranges(self) -> FloatArray:
+        """True distances [mm] (N, 4) along the range sensors' beams from the current poses.
+        Both sensor kinds share the mounts, so a second kind read at the same poses reuses
+        the first one's raycast (kept with a copy of the poses it was cast from)."""
+        pose = self.drive.pose
+        cached = self._cast
+        if cached is None or cached[0].shape != pose.shape or not np.array_equal(cached[0], pose):
+            cached = self._cast = (pose.copy(), cast_from_mounts(pose, self.mounts, self.segments))
+        return cached[1]
 
     def scan(self, sample: int | np.ndarray) -> FloatArray:
         """One laser scan [mm] (N, beams)."""
