@@ -28,6 +28,7 @@
         output="screen" required="true">
     <param name="config" value="$(arg config)"/>
     <param name="controller" value="$(arg controller)"/>
+    <param name="lockstep" value="true"/>
   </node>
 
   <node pkg="agv_docking" type="docking_node.py" name="docking_node" output="screen"
@@ -39,6 +40,7 @@
     <param name="autostart" value="$(arg autostart)"/>
     <param name="range_units" value="$(arg range_units)"/>
     <param name="sensor" value="$(arg sensor)"/>
+    <param name="lockstep" value="true"/>
     <param name="model_path" value="$(arg model_path)"/>
     <param name="max_docking_distance_mm" value="$(arg max_docking_distance_mm)"/>
   </node>

@@ -26,6 +26,10 @@ Params (read at start; units in the names)
       when set, each start predicts the docking distance and publishes it on
       /docking/predicted_distance (Float64MultiArray low_mm, median_mm, high_mm); a start is
       refused when the upper bound exceeds ~max_docking_distance_mm (float, 20000)
+  ~lockstep (bool, false; docking.launch: true) in simulation, before a control step wait
+      (at most ~lockstep_timeout_s wall seconds, 0.1) for this step's Range readings that
+      the simulator flags in /joint_states header.seq (nodes.topics.STEP_RANGE_BITS); leave
+      it false on a robot, whose joint-state seq means something else
   ~queue_size (int, 0): 0 publishes synchronously (lowest latency); N > 0 uses rospy's
       queued publishing with N-message queues (a slow subscriber can then not hold it up)
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
@@ -73,6 +77,9 @@ class DockingNode:
         self.settings = docking_settings(self.get)
         self.lock = threading.Lock()
         self.latest = np.full((1, 4), np.nan)  # the last single reading of each channel
+        self.range_stamp_ns = [-1] * 4  # header stamp of each channel's last reading
+        self.ranges_in = threading.Condition(self.lock)
+        self.step_bit = topics.STEP_RANGE_BITS[self.settings.sensor]
         self._build(self.settings)
         self.wheels: Optional[np.ndarray] = None
         self.wheels_time: Optional[rospy.Time] = None
@@ -140,6 +147,8 @@ class DockingNode:
         with self.lock:
             self.filter.push_one(channel, value)
             self.latest[0, channel] = np.nan if value is None else value
+            self.range_stamp_ns[channel] = msg.header.stamp.to_nsec()
+            self.ranges_in.notify_all()
             self.range_time[channel] = rospy.get_rostime()
 
     def _on_joints(self, msg: JointState) -> None:
@@ -147,11 +156,27 @@ class DockingNode:
         if speeds is None:
             return
         with self.lock:
+            if self.settings.lockstep and msg.header.seq & self.step_bit:
+                self._await_step_ranges(msg.header.stamp.to_nsec())
             self.wheels = np.array([speeds])
             now = latest_time(msg.header.stamp)
             previous, self.wheels_time = self.wheels_time, now
         if self.settings.trigger == "joint_states":
             self.control_step(step_dt(previous, now, self.settings.control_rate_hz))
+
+    def _await_step_ranges(self, stamp_ns: int) -> None:
+        """Lockstep (called with the lock held): the simulator flagged that this step's four
+        readings of our sensor went out before these joint states; wait (at most
+        ~lockstep_timeout_s wall time) until each channel has one stamped with this step."""
+        arrived = self.ranges_in.wait_for(
+            lambda: min(self.range_stamp_ns) >= stamp_ns, self.settings.lockstep_timeout_s
+        )
+        if not arrived:
+            rospy.logwarn_throttle(
+                10.0,
+                "docking_node: lockstep: this step's Range readings did not all arrive within "
+                f"{self.settings.lockstep_timeout_s:.3f} s; stepping with the ones it has",
+            )
 
     def _targets(self, s: DockingSettings) -> DockingTargets:
         return DockingTargets(

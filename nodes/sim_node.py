@@ -4,7 +4,8 @@
 Publishes
   /mega_driver/pololu/scan_{0..3}, /mega_driver/tfmini/scan_{0..3}  sensor_msgs/Range
       (mm by default, ~range_units m for metres; 0/1 forward left/right, 2/3 side front/rear)
-  /joint_states        sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
+  /joint_states        sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]; header.seq
+                       flags the range kinds sent in the same step (nodes.topics.STEP_RANGE_BITS)
   /scan                sensor_msgs/LaserScan   360 beams [m]
   /ground_truth/odom   nav_msgs/Odometry       true pose in the world frame [m]
   /sim/collision       std_msgs/Bool           latched; true once the footprint hit a wall
@@ -104,6 +105,7 @@ class SimNode:
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
+        self.unanswered = 0  # lockstep steps that went on without a fresh PWM pair
         both = ("pololu", "tfmini")
         early = self.settings.controller_sensor
         self.early = both if early == "both" else (early,)
@@ -123,8 +125,17 @@ class SimNode:
         """Lockstep: wait (up to ~lockstep_timeout_s wall time) for both PWM commands that
         answer this step's readings, so the loop delay does not depend on the host's load."""
         with self.answered:
-            self.answered.wait_for(lambda: all(self.fresh_pwm), self.settings.lockstep_timeout_s)
+            answered = self.answered.wait_for(
+                lambda: all(self.fresh_pwm), self.settings.lockstep_timeout_s
+            )
             self.fresh_pwm = [False, False]
+        if not answered:
+            self.unanswered += 1
+            rospy.logwarn_throttle(
+                10.0,
+                f"sim_node: lockstep: no PWM pair within {self.settings.lockstep_timeout_s:.3f} s "
+                f"(wall); stepped on with the last one ({self.unanswered} steps so far)",
+            )
 
     def _reset(self, pose: TrialPose) -> None:
         start = np.array([[0.0, -pose.distance_mm, pose.angle_rad]])
@@ -164,15 +175,18 @@ class SimNode:
     def _publish(self, msg: topics.Message) -> None:
         self.publishers[msg.topic].publish(to_wire(msg))
 
-    def _publish_ranges(self, kind: str, t: float, stamp: int) -> None:
-        """The four readings of ``kind`` when a new sample of it is due at sim time ``t``."""
+    def _publish_ranges(self, kind: str, t: float, stamp: int) -> int:
+        """The four readings of ``kind`` when a new sample of it is due at sim time ``t``;
+        its bit of topics.STEP_RANGE_BITS when they went out, else 0."""
         cfg = self.cfg.sensor(kind)
         idx = sample_index(t, cfg.rate_hz)
-        if idx != self.last[kind]:
-            self.last[kind] = idx
-            readings = self.sim.ranges(kind, idx)[0]
-            for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale):
-                self._publish(msg)
+        if idx == self.last[kind]:
+            return 0
+        self.last[kind] = idx
+        readings = self.sim.ranges(kind, idx)[0]
+        for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale):
+            self._publish(msg)
+        return topics.STEP_RANGE_BITS[kind]
 
     def step(self) -> None:
         cfg = self.cfg
@@ -190,12 +204,13 @@ class SimNode:
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
                 self.last["pololu"] = self.last["tfmini"] = -1
+            sent = 0
             for kind in self.early:
-                self._publish_ranges(kind, t, stamp)
+                sent |= self._publish_ranges(kind, t, stamp)
             enc = self.sim.encoders(self.local_step)[0]
             if not self.holding:
                 self.joint_position += enc * cfg.dt_s
-            self._publish(m.joint_state_message(stamp, self.joint_position, enc))
+            self._publish(m.joint_state_message(stamp, self.joint_position, enc, seq=sent))
             # what no controller reads goes out last, while the controllers work on this step
             for kind in self.late:
                 self._publish_ranges(kind, t, stamp)

@@ -26,6 +26,12 @@ RESULT = "/trial/result"
 CLOCK = "/clock"
 
 JOINT_NAMES = ("left_wheel_joint", "right_wheel_joint")
+# The ROS simulator's /joint_states header.seq: a bit per range kind whose four readings it
+# sent in the same step, before the joint states and with their stamp. Each Range topic has
+# its own connection (and thread) in a subscriber, so a reading sent first may still be
+# processed after the joint states; the docking node in lockstep waits for the flagged ones
+# before its control step, which keeps a ROS trial the headless engine's step for step.
+STEP_RANGE_BITS = {"pololu": 1, "tfmini": 2}
 RANGE_FRAMES = ("front_left", "front_right", "side_front", "side_rear")
 
 # Order of the values in a /docking/telemetry Float64MultiArray (its layout label holds them).

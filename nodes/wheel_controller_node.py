@@ -13,6 +13,9 @@ Params
   ~controller (str, default)   default | legacy: which wheel loops (legacy: no speed filter)
   ~rate_hz (float, 50)         loop rate (sim time when /use_sim_time is set)
   ~stale_timeout_s (float, 0.2)
+  ~lockstep (bool, false; docking.launch: true) in simulation, compute each setpoint pair
+                               from the joint states of its step: wait for new ones (at most
+                               ~lockstep_timeout_s wall seconds, 0.1); false on a robot
   ~queue_size (int, 0)         0: publish synchronously (lowest latency); N > 0: rospy's
                                queued publishing with N-message queues
 """
@@ -60,6 +63,9 @@ class WheelControllerNode:
         self.measured: Optional[np.ndarray] = None
         self.measured_time: Optional[rospy.Time] = None
         self.stopped = False  # shutdown began: only PWM 0 goes out from now on
+        self.joint_stamp_ns = -1  # header stamp of the last joint states
+        self.used_stamp_ns = -1  # ... of those the last PWM was computed from
+        self.joints_in = threading.Condition(self.lock)
         self.left = publisher(topics.LEFT_PWM, Float64, self.settings.queue_size)
         self.right = publisher(topics.RIGHT_PWM, Float64, self.settings.queue_size)
         rospy.Subscriber(topics.LEFT_SETPOINT, Float64, self._on_setpoint, callback_args=0)
@@ -76,7 +82,23 @@ class WheelControllerNode:
             if not all(self.pair):
                 return
             self.pair = [False, False]
+            if self.settings.lockstep:
+                self._await_step_joints()
+                now = latest_time(self.measured_time)
+            self.used_stamp_ns = self.joint_stamp_ns
             self._publish(self._compute(now))
+
+    def _await_step_joints(self) -> None:
+        """Lockstep (called with the lock held): each setpoint pair answers one new
+        /joint_states, which may still be on its way in its own thread; wait for it (at most
+        ~lockstep_timeout_s wall time) so that the PID sees the step's measured speeds."""
+        arrived = self.joints_in.wait_for(
+            lambda: self.joint_stamp_ns > self.used_stamp_ns, self.settings.lockstep_timeout_s
+        )
+        if not arrived:
+            rospy.logwarn_throttle(
+                10.0, "wheel_controller_node: lockstep: setpoints without new joint states"
+            )
 
     def _compute(self, now: rospy.Time) -> np.ndarray:
         """PWM for the latest setpoint pair, or 0 (and a reset) when anything is stale."""
@@ -103,6 +125,8 @@ class WheelControllerNode:
         with self.lock:
             self.measured = np.array([speeds])
             self.measured_time = latest_time(msg.header.stamp)
+            self.joint_stamp_ns = msg.header.stamp.to_nsec()
+            self.joints_in.notify_all()
 
     def _fresh(self, now: rospy.Time) -> bool:
         limit = rospy.Duration.from_sec(self.settings.stale_timeout_s)

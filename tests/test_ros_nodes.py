@@ -107,9 +107,13 @@ def test_bad_param_is_fatal_and_named(ros: RosMaster, tmp_path: Path) -> None:
     assert "~wall" in done.stdout + done.stderr
 
 
-def test_ros_and_headless_drivers_agree_without_noise(ros: RosMaster, tmp_path: Path) -> None:
-    """Same trials (seed 0), sensor noise off: per trial the docking distance within 3 % and
-    the final distance and front errors within 5 mm of the headless engine's."""
+@pytest.mark.parametrize("noise", [False, True])
+def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: bool) -> None:
+    """Same trials (seed 0) through the ROS nodes and the headless engine. Sensor noise off
+    (the issue's check): per trial the docking distance within 3 % and the final distance and
+    front errors within 5 mm. Default noise: the lockstep nodes draw the same noise and take
+    the same steps, so per trial the docking distance agrees within 2 mm (a one-step-stale
+    reading in the ROS loop changes a noisy straight docking by hundreds of mm)."""
     from nodes.settings import AgvConfig
     from nodes.sim.sweep import run_sweep, sample_sweep
 
@@ -121,14 +125,15 @@ def test_ros_and_headless_drivers_agree_without_noise(ros: RosMaster, tmp_path: 
         f"out_dir:={out}",
         "trials:=2",
         "wall:=both",
-        "real_time_factor:=2",
+        "real_time_factor:=20",
         "seed:=0",
-        "noise:=false",
+        f"noise:={str(noise).lower()}",
     ]
     done = ros.run(argv, timeout_s=400)
     assert done.returncode == 0, done.stdout[-3000:]
     config = AgvConfig()
-    headless, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], 2, 0), noise=False)
+    headless, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], 2, 0), noise=noise)
+    errors_mm = 1.0 if noise else 5.0
     for res in headless:
         for i in range(len(res.outcome)):
             with AnyReader([out / f"{res.trials.wall}_{i:05d}.bag"]) as reader:
@@ -138,10 +143,13 @@ def test_ros_and_headless_drivers_agree_without_noise(ros: RosMaster, tmp_path: 
             name = f"{res.trials.wall} trial {i}"
             assert ros_result["outcome"] == res.outcome[i] == "docked", name
             distance = res.docking_distance_mm[i]
-            assert ros_result["docking_distance_mm"] == pytest.approx(distance, rel=0.03), name
-            assert abs(ros_result["distance_error_mm"] - res.distance_error_mm[i]) < 5.0, name
+            if noise:
+                assert abs(ros_result["docking_distance_mm"] - distance) <= 2.0, name
+            else:
+                assert ros_result["docking_distance_mm"] == pytest.approx(distance, rel=0.03), name
+            assert abs(ros_result["distance_error_mm"] - res.distance_error_mm[i]) < errors_mm, name
             if res.trials.wall == "L":
-                assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < 5.0, name
+                assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < errors_mm, name
 
 
 RELAY = """

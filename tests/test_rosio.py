@@ -9,7 +9,13 @@ from pathlib import Path
 import pytest
 
 from nodes.errors import ConfigError
-from nodes.rosio.params import campaign_settings, docking_settings, sim_settings, trial_pose
+from nodes.rosio.params import (
+    campaign_settings,
+    docking_settings,
+    sim_settings,
+    trial_pose,
+    wheel_settings,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,11 +59,14 @@ def test_loop_params_publishing_and_sensor_order() -> None:
     assert sim_settings(getter({})).controller_sensor == "both"
     assert sim_settings(getter({"controller_sensor": "tfmini"})).controller_sensor == "tfmini"
     assert campaign_settings(getter({"out_dir": "/tmp/x"})).idle_priority is True
+    assert not docking_settings(getter({})).lockstep  # a robot's joint-state seq is its own
+    assert wheel_settings(getter({"lockstep": True})).lockstep
     for settings, values, culprit in (
         (sim_settings, {"queue_size": -1}, "~queue_size"),
         (docking_settings, {"queue_size": 2.5}, "~queue_size"),
         (sim_settings, {"controller_sensor": "sonar"}, "~controller_sensor"),
         (campaign_settings, {"out_dir": "/tmp/x", "idle_priority": "no"}, "~idle_priority"),
+        (wheel_settings, {"lockstep_timeout_s": 0}, "~lockstep_timeout_s"),
     ):
         with pytest.raises(ConfigError, match=culprit):
             settings(getter(values))
@@ -123,7 +132,7 @@ def test_wire_messages_read_back_in_rospy() -> None:
     ranges = m.range_messages("pololu", stamp, np.array([412.0, 0.0, 655.0, 2000.0]), sim.pololu, 1)
     built = [
         *ranges,
-        m.joint_state_message(stamp, np.array([0.5, -0.25]), np.array([2.5, 2.75])),
+        m.joint_state_message(stamp, np.array([0.5, -0.25]), np.array([2.5, 2.75]), seq=3),
         m.laser_message(stamp, np.full(sim.laser.beams, 1500.0), sim.laser),
         m.odometry_message(stamp, [100.0, -500.0, 0.1], 120.0, 0.05),
         m.telemetry_message(stamp, [1.0, 2.5, float("nan")]),
@@ -137,7 +146,8 @@ def test_wire_messages_read_back_in_rospy() -> None:
             np.testing.assert_array_equal(back.data, msg.fields["data"])
             assert back.layout.dim[0].label == msg.fields["label"]
         else:
-            assert back.header.stamp.to_nsec() == stamp and back.header.seq == 0
+            seq = 3 if msg.kind == "joint_state" else 0  # the simulator's step flags
+            assert back.header.stamp.to_nsec() == stamp and back.header.seq == seq
     assert [ROSPY_TYPES["range"]().deserialize(to_wire(r)._buff).range for r in ranges] == [
         pytest.approx(r.fields["range"]) for r in ranges
     ]

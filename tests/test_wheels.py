@@ -27,6 +27,8 @@ def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
     wheel.compute_pwm(np.array([3.0]), np.array([0.0]), 0.02)
     assert wheel.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
     assert wheel.pid.integral[0] == 0.0
+    # the speed filter starts afresh too, from the measured speed, its history dropped
+    assert wheel.filtered[0] == 2.0
 
 
 def test_pwm_is_limited() -> None:

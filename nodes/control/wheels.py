@@ -103,7 +103,8 @@ class WheelController:
         """PWM command for this step (N,)."""
         cfg = self.config
         moving = setpoint_rad_s != 0.0
-        self.pid.reset(~moving)
+        # a wheel told to stand starts afresh: PID and speed filter, as at a trial's start
+        self.reset(~moving)
         target = apply_min_speed(setpoint_rad_s, cfg.min_speed_rad_s)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         direction = np.sign(target)

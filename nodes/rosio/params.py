@@ -145,6 +145,8 @@ class DockingSettings:
     model_path: str = ""
     max_docking_distance_mm: float = 20000.0
     queue_size: Optional[int] = None
+    lockstep: bool = False
+    lockstep_timeout_s: float = 0.1
 
 
 def docking_settings(get: Getter) -> DockingSettings:
@@ -166,6 +168,8 @@ def docking_settings(get: Getter) -> DockingSettings:
         model_path=_model_path(get),
         max_docking_distance_mm=_number(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
         queue_size=_queue_size(get),
+        lockstep=_flag(get, "lockstep", False),
+        lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
     )
 
 
@@ -176,6 +180,8 @@ class WheelSettings:
     rate_hz: float
     stale_timeout_s: float
     queue_size: Optional[int] = None
+    lockstep: bool = False
+    lockstep_timeout_s: float = 0.1
 
 
 def wheel_settings(get: Getter) -> WheelSettings:
@@ -186,6 +192,8 @@ def wheel_settings(get: Getter) -> WheelSettings:
         rate_hz=_number(get, "rate_hz", config.sim.control_rate_hz, 1.0, 1000.0),
         stale_timeout_s=_number(get, "stale_timeout_s", 0.2, 0.01, 10.0),
         queue_size=_queue_size(get),
+        lockstep=_flag(get, "lockstep", False),
+        lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
     )
 
 

@@ -49,10 +49,12 @@ def range_messages(
 
 
 def joint_state_message(
-    stamp: int, position_rad: Sequence[float], velocity_rad_s: Sequence[float]
+    stamp: int, position_rad: Sequence[float], velocity_rad_s: Sequence[float], seq: int = 0
 ) -> Message:
-    """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s."""
+    """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s. ``seq`` goes
+    into the header (the ROS simulator's step flags, see nodes.topics.STEP_RANGES)."""
     fields = {
+        "seq": seq,
         "frame_id": "",
         "name": list(topics.JOINT_NAMES),
         "position": [float(p) for p in position_rad],

@@ -30,9 +30,9 @@ def _string(text: str) -> bytes:
     return _U32.pack(len(raw)) + raw
 
 
-def _header(stamp_ns: int, frame_id: str) -> bytes:
+def _header(stamp_ns: int, frame_id: str, seq: int = 0) -> bytes:
     sec, nsec = divmod(stamp_ns, 1_000_000_000)
-    return _HEADER.pack(0, sec, nsec) + _string(frame_id)
+    return _HEADER.pack(seq, sec, nsec) + _string(frame_id)
 
 
 def _f64_array(values: Sequence[float]) -> bytes:
@@ -52,7 +52,7 @@ def _joint_state(msg: Message) -> bytes:
     f = msg.fields
     names = _U32.pack(len(f["name"])) + b"".join(_string(n) for n in f["name"])
     arrays = _f64_array(f["position"]) + _f64_array(f["velocity"]) + _U32.pack(0)
-    return _header(msg.stamp_ns, f["frame_id"]) + names + arrays
+    return _header(msg.stamp_ns, f["frame_id"], f.get("seq", 0)) + names + arrays
 
 
 def _laser_scan(msg: Message) -> bytes:
