@@ -71,12 +71,26 @@ from nodes.sim import messages as m
 PREDICTED = "/docking/predicted_distance"
 
 
+START_WAIT_S = 2.0  # wall seconds a start call waits for the control step that begins it
+
+
+class StartRequest:
+    """A ~start call waiting for the control step that carries it out."""
+
+    def __init__(self, settings: DockingSettings) -> None:
+        self.settings = settings
+        self.done = threading.Event()
+        self.refusal: Optional[str] = None
+
+
 class DockingNode:
     def __init__(self) -> None:
         self.get = private_getter()
         self.settings = docking_settings(self.get)
         self.lock = threading.Lock()
         self.latest = np.full((1, 4), np.nan)  # the last single reading of each channel
+        self.range_time: List[Optional[rospy.Time]] = [None] * 4  # arrival of each one
+        self.pending_start: Optional[StartRequest] = None
         self.range_stamp_ns = [-1] * 4  # header stamp of each channel's last reading
         self.ranges_in = threading.Condition(self.lock)
         self.step_bit = topics.STEP_RANGE_BITS[self.settings.sensor]
@@ -140,7 +154,6 @@ class DockingNode:
         self.controller = DockingController(settings.config.controller(settings.controller), 1)
         window = self.controller.config.median_window
         self.filter = MedianFilter(1, 4, window)
-        self.range_time: List[Optional[rospy.Time]] = [None] * 4
 
     def _on_range(self, msg: Range, channel: int) -> None:
         value = range_mm(msg, self.settings.range_scale)
@@ -187,6 +200,7 @@ class DockingNode:
         )
 
     def _on_start(self, _req: object) -> TriggerResponse:
+        """Read the params afresh; the start itself happens at the next control step."""
         try:
             settings = docking_settings(self.get)
         except ValueError as err:
@@ -196,18 +210,41 @@ class DockingNode:
                 self.prediction = self._prediction(settings)
             except ValueError as err:
                 return TriggerResponse(success=False, message=str(err))
+        request = StartRequest(settings)
         with self.lock:
-            # the latest single readings, as the dataset's features are (the first step of a
-            # docking sees one sample); the median may still hold readings from before a move
-            now = rospy.get_rostime()
-            refusal = self._check_prediction(settings, self._fresh(self.latest.copy(), now))
-            if refusal is not None:
-                rospy.logwarn("docking_node: start refused: %s", refusal)
-                return TriggerResponse(success=False, message=refusal)
-            self.settings = settings
-            self._build(settings)
-            self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
+            self.pending_start = request
+        if not request.done.wait(timeout=START_WAIT_S):
+            with self.lock:
+                if self.pending_start is request:
+                    self.pending_start = None
+            return TriggerResponse(
+                success=False,
+                message=f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?",
+            )
+        if request.refusal is not None:
+            return TriggerResponse(success=False, message=request.refusal)
         return TriggerResponse(success=True, message="docking started")
+
+    def _begin(self, request: StartRequest, now: rospy.Time) -> None:
+        """A start at a step boundary (called with the lock held, before the step reads its
+        inputs): whenever in a step the service call came, the docking begins on that step's
+        readings, as a headless trial begins on its first sample."""
+        settings = request.settings
+        # the latest single readings, as the dataset's features are (the first step of a
+        # docking sees one sample); the median may still hold readings from before a move
+        refusal = self._check_prediction(settings, self._fresh(self.latest.copy(), now))
+        if refusal is not None:
+            rospy.logwarn("docking_node: start refused: %s", refusal)
+            request.refusal = refusal
+            request.done.set()
+            return
+        self.settings = settings
+        self._build(settings)
+        # the new window starts from those readings (the robot stands)
+        for channel, value in enumerate(self.latest[0]):
+            self.filter.push_one(channel, float(value) if np.isfinite(value) else None)
+        self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
+        request.done.set()
 
     def _on_cancel(self, _req: object) -> TriggerResponse:
         with self.lock:
@@ -242,6 +279,9 @@ class DockingNode:
         with self.lock:
             if self.stopped:
                 return
+            request, self.pending_start = self.pending_start, None
+            if request is not None:
+                self._begin(request, now)
             readings = self._readings(now)
             if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():
                 self.pending_autostart = False
