@@ -336,7 +336,7 @@ class DockingNode:
             if last is not None and rospy.get_rostime() - last > limit:
                 self.control_step(0.1)
 
-        every(10.0, check)
+        every(10.0, check, wall=True)
 
     def spin(self) -> None:
         if self.settings.trigger == "joint_states":

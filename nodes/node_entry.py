@@ -104,11 +104,23 @@ def step_dt(previous: Any, now: Any, rate_hz: float) -> float:
     return float(min(max(dt, 0.2 * nominal), 5.0 * nominal))
 
 
-def every(rate_hz: float, step: Callable[[], None]) -> None:
-    """Call ``step`` at ``rate_hz`` (ROS time, so sim time under /use_sim_time) until
-    shutdown; a jump back of the clock (a restarted simulator) is not an error."""
+def every(rate_hz: float, step: Callable[[], None], wall: bool = False) -> None:
+    """Call ``step`` at ``rate_hz`` until shutdown: in ROS time (sim time under
+    /use_sim_time; a jump back of the clock, a restarted simulator, is not an error), or with
+    ``wall`` in wall-clock time. A watchdog wants ``wall``: it only compares ROS-time stamps,
+    and under sim time rospy.Rate wakes its thread at every /clock tick, which takes the GIL
+    from the thread running the control loop's step (measured: about 5 % of a campaign's
+    real-time factor)."""
+    import time
+
     import rospy
 
+    if wall:
+        period = 1.0 / rate_hz
+        while not rospy.is_shutdown():
+            step()
+            time.sleep(period)
+        return
     rate = rospy.Rate(rate_hz)
     while not rospy.is_shutdown():
         step()

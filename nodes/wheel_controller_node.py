@@ -11,7 +11,8 @@ Publishes
 Params
   ~config (str, "")            YAML overrides of config/agv.yaml (wheels, legacy_wheels)
   ~controller (str, default)   default | legacy: which wheel loops (legacy: no speed filter)
-  ~rate_hz (float, 50)         loop rate (sim time when /use_sim_time is set)
+  ~rate_hz (float, 50)         staleness check rate, wall-clock (staleness itself is in ROS
+                               time, so sim time under /use_sim_time)
   ~stale_timeout_s (float, 0.2)
   ~lockstep (bool, false; docking.launch: true) in simulation, compute each setpoint pair
                                from the joint states of its step: wait for new ones (at most
@@ -149,7 +150,7 @@ class WheelControllerNode:
                     self.last_compute = None
                     self._publish(np.zeros(2))
 
-        every(self.settings.rate_hz, check)
+        every(self.settings.rate_hz, check, wall=True)
 
 
 def main() -> int:
