@@ -29,7 +29,8 @@ ROSPY_TYPES: Dict[str, Any] = {
 def to_wire(msg: Message) -> Any:
     """A driver-neutral message ready for any rospy Publisher of its type: its ROS 1 bytes
     (nodes.sim.ros1wire, the bytes the headless bags hold) in a rospy.AnyMsg, which rospy
-    writes out as they are. Header seq stays 0, as in the headless bags."""
+    writes out as they are. Header seq is the message's own (0, as in the headless bags, but
+    for the simulator's /joint_states step flags), not rospy's counter."""
     out = rospy.AnyMsg()
     out._buff = ros1wire.serialize(msg)
     return out

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Dict, Optional
 
 from nodes.errors import ConfigError
 from nodes.settings import AgvConfig, load_config
@@ -63,6 +63,15 @@ def _queue_size(get: Getter) -> Optional[int]:
     return value or None
 
 
+def _lockstep(get: Getter, default: bool) -> Dict[str, Any]:
+    """``~lockstep`` and ``~lockstep_timeout_s`` (wall seconds a lockstep wait lasts at most),
+    as keyword arguments of a node's settings."""
+    return {
+        "lockstep": _flag(get, "lockstep", default),
+        "lockstep_timeout_s": _number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
+    }
+
+
 def _config(get: Getter) -> AgvConfig:
     path = _path(get, "config")
     try:
@@ -96,8 +105,7 @@ def sim_settings(get: Getter) -> SimSettings:
         real_time_factor=_number(get, "real_time_factor", 1.0, 0.01, 1000.0),
         range_scale=UNIT_SCALES[_choice(get, "range_units", "mm", UNIT_SCALES)],
         noise=_flag(get, "noise", True),
-        lockstep=_flag(get, "lockstep", True),
-        lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
+        **_lockstep(get, True),
         queue_size=_queue_size(get),
         controller_sensor=_choice(get, "controller_sensor", "both", ("pololu", "tfmini", "both")),
     )
@@ -168,8 +176,7 @@ def docking_settings(get: Getter) -> DockingSettings:
         model_path=_model_path(get),
         max_docking_distance_mm=_number(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
         queue_size=_queue_size(get),
-        lockstep=_flag(get, "lockstep", False),
-        lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
+        **_lockstep(get, False),
     )
 
 
@@ -192,8 +199,7 @@ def wheel_settings(get: Getter) -> WheelSettings:
         rate_hz=_number(get, "rate_hz", config.sim.control_rate_hz, 1.0, 1000.0),
         stale_timeout_s=_number(get, "stale_timeout_s", 0.2, 0.01, 10.0),
         queue_size=_queue_size(get),
-        lockstep=_flag(get, "lockstep", False),
-        lockstep_timeout_s=_number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
+        **_lockstep(get, False),
     )
 
 

@@ -52,7 +52,7 @@ def joint_state_message(
     stamp: int, position_rad: Sequence[float], velocity_rad_s: Sequence[float], seq: int = 0
 ) -> Message:
     """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s. ``seq`` goes
-    into the header (the ROS simulator's step flags, see nodes.topics.STEP_RANGES)."""
+    into the header (the ROS simulator's step flags, nodes.topics.STEP_RANGE_BITS)."""
     fields = {
         "seq": seq,
         "frame_id": "",
