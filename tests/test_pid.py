@@ -69,3 +69,33 @@ def test_bad_limits_and_dt_are_rejected() -> None:
         from_mapping(PIDConfig, {"output_min": 2.0, "output_max": 1.0}, "distance_pid")
     with pytest.raises(ValueError, match="dt_s"):
         PID(PIDConfig(), 1)(np.zeros(1), np.zeros(1), 0.0)
+
+
+def test_columns_of_configurations_match_separate_loops() -> None:
+    """PID over a sequence of configurations: column j is exactly a loop of config j,
+    with per-loop activity, conditional integration and resets of robots or single loops."""
+    configs = [PIDConfig(5.0, 5.0, 0.1, -1000.0, 1000.0), PIDConfig(0.3, 2.0, 0.0, -0.5, 2.0)]
+    rng = np.random.default_rng(11)
+    both = PID(configs, 4)
+    single = [PID(c, 4) for c in configs]
+    for step in range(300):
+        setpoint = rng.uniform(-3, 3, (4, 2))
+        measurement = rng.uniform(-3, 3, (4, 2))
+        active = rng.uniform(size=(4, 2)) > 0.2
+        integrate = rng.uniform(size=(4, 2)) > 0.5
+        dt = float(rng.uniform(0.001, 0.1))
+        if step % 40 == 39:
+            loops = rng.uniform(size=(4, 2)) > 0.5
+            both.reset(loops)
+            for j, pid in enumerate(single):
+                pid.reset(loops[:, j])
+        got = both(setpoint, measurement, dt, active=active, integrate=integrate)
+        for j, pid in enumerate(single):
+            expected = pid(
+                setpoint[:, j],
+                measurement[:, j],
+                dt,
+                active=active[:, j],
+                integrate=integrate[:, j],
+            )
+            assert got[:, j].tolist() == expected.tolist()

@@ -52,3 +52,33 @@ def test_legacy_wheel_loops_have_no_filter() -> None:
     legacy = legacy_wheels()
     assert legacy.left.measurement_filter_s == 0.0 and legacy.right.measurement_filter_s == 0.0
     assert legacy.left.pid == WheelControlConfig().left.pid
+
+
+@pytest.mark.parametrize("filters", [(0.03, 0.03), (0.0, 0.0), (0.03, 0.0)])
+def test_wheel_pair_matches_two_single_wheel_loops(filters: tuple) -> None:
+    """The pair runs both wheels in one set of (N, 2) operations; each column must give
+    exactly what a loop of its own wheel gives, with or without (or with one) speed filter."""
+    from dataclasses import replace
+
+    from nodes.control.wheels import WheelPair
+
+    base = WheelControlConfig()
+    cfg = WheelControlConfig(
+        left=replace(base.left, measurement_filter_s=filters[0]),
+        right=replace(base.right, measurement_filter_s=filters[1]),
+    )
+    rng = np.random.default_rng(3)
+    pair = WheelPair(cfg, 3)
+    left, right = WheelController(cfg.left, 3), WheelController(cfg.right, 3)
+    for step in range(200):
+        setpoints = rng.uniform(-6.0, 6.0, (3, 2)) * (rng.uniform(size=(3, 2)) > 0.1)
+        measured = rng.uniform(-6.0, 6.0, (3, 2))
+        dt = float(rng.uniform(0.01, 0.03))
+        if step % 50 == 49:
+            restart = np.array([True, False, True])
+            pair.reset(restart)
+            left.reset(restart)
+            right.reset(restart)
+        got = pair.compute_pwm(setpoints, measured, dt)
+        assert got[:, 0].tolist() == left.compute_pwm(setpoints[:, 0], measured[:, 0], dt).tolist()
+        assert got[:, 1].tolist() == right.compute_pwm(setpoints[:, 1], measured[:, 1], dt).tolist()

@@ -9,7 +9,7 @@ clamped to the output limits. ``dt_s`` is explicit; nothing reads a clock.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Union
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -21,7 +21,7 @@ BoolArray = npt.NDArray[np.bool_]
 ArrayLike = Union[float, FloatArray]
 
 
-def clamp(values: ArrayLike, low: float, high: float) -> FloatArray:
+def clamp(values: ArrayLike, low: ArrayLike, high: ArrayLike) -> FloatArray:
     """``values`` limited to [low, high], NaN kept: np.clip's result (for non-zero bounds, where
     no signed zero can differ) at a fraction of its call overhead on small arrays."""
     result: FloatArray = np.minimum(np.maximum(values, low), high)
@@ -43,13 +43,29 @@ class PIDConfig:
 
 
 class PID:
-    """N independent PID loops sharing one configuration."""
+    """N independent PID loops; with a sequence of K configurations, N x K loops (column j
+    runs configuration j), state of shape (N, K): one numpy operation serves every column,
+    which for small N costs a fraction of K separate loops."""
 
-    def __init__(self, config: PIDConfig, n: int) -> None:
-        self.config = config
-        self.integral = np.zeros(n)
-        self.last_measurement = np.zeros(n)
-        self.has_last = np.zeros(n, dtype=bool)
+    def __init__(self, config: Union[PIDConfig, Sequence[PIDConfig]], n: int) -> None:
+        if isinstance(config, PIDConfig):
+            shape: Tuple[int, ...] = (n,)
+            self.kp: ArrayLike = config.kp
+            self.ki: ArrayLike = config.ki
+            self.kd: ArrayLike = config.kd
+            self.low: ArrayLike = config.output_min
+            self.high: ArrayLike = config.output_max
+        else:
+            configs = list(config)
+            shape = (n, len(configs))
+            self.kp = np.array([c.kp for c in configs])
+            self.ki = np.array([c.ki for c in configs])
+            self.kd = np.array([c.kd for c in configs])
+            self.low = np.array([c.output_min for c in configs])
+            self.high = np.array([c.output_max for c in configs])
+        self.integral = np.zeros(shape)
+        self.last_measurement = np.zeros(shape)
+        self.has_last = np.zeros(shape, dtype=bool)
 
     def take(self, index: np.ndarray) -> None:
         """Keep only the robots at ``index`` (in that order)."""
@@ -58,7 +74,8 @@ class PID:
         self.has_last = self.has_last[index]
 
     def reset(self, mask: Optional[BoolArray] = None) -> None:
-        """Forget the integral and the last measurement (of the robots in ``mask``)."""
+        """Forget the integral and the last measurement (of the robots in ``mask``, (N,), or
+        of single loops, a mask of the state's shape)."""
         where = np.ones_like(self.has_last) if mask is None else mask
         self.integral[where] = 0.0
         self.has_last[where] = False
@@ -78,15 +95,14 @@ class PID:
         """
         if not dt_s > 0:
             raise ValueError(f"dt_s must be positive, got {dt_s!r}")
-        cfg = self.config
-        lo, hi = cfg.output_min, cfg.output_max
+        lo, hi = self.low, self.high
         error = setpoint - measurement
         d_meas = np.where(self.has_last, measurement - self.last_measurement, 0.0)
-        gained = cfg.ki * error * dt_s
+        gained = self.ki * error * dt_s
         if integrate is not None:
             gained = np.where(integrate, gained, 0.0)
         integral = clamp(self.integral + gained, lo, hi)
-        output = clamp(cfg.kp * error + integral - cfg.kd * d_meas / dt_s, lo, hi)
+        output = clamp(self.kp * error + integral - self.kd * d_meas / dt_s, lo, hi)
         if active is None:
             self.integral = integral
             self.last_measurement = np.array(measurement, dtype=float)

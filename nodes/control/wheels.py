@@ -9,11 +9,12 @@ and resets that wheel's PID.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Sequence, Tuple, Union
 
 import numpy as np
 
 from nodes.config import require, require_non_negative, require_positive
-from nodes.control.pid import PID, FloatArray, PIDConfig, clamp
+from nodes.control.pid import PID, ArrayLike, FloatArray, PIDConfig, clamp
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ class WheelControlConfig:
     right: WheelConfig = field(default_factory=_right_default)
 
 
-def apply_min_speed(setpoint_rad_s: FloatArray, min_speed_rad_s: float) -> FloatArray:
+def apply_min_speed(setpoint_rad_s: FloatArray, min_speed_rad_s: ArrayLike) -> FloatArray:
     """Raise non-zero setpoints below ``min_speed_rad_s`` in magnitude to it (keeps the sign)."""
     small = (setpoint_rad_s != 0.0) & (np.abs(setpoint_rad_s) < min_speed_rad_s)
     result: FloatArray = np.where(small, np.sign(setpoint_rad_s) * min_speed_rad_s, setpoint_rad_s)
@@ -73,14 +74,36 @@ def apply_min_speed(setpoint_rad_s: FloatArray, min_speed_rad_s: float) -> Float
 
 
 class WheelController:
-    """Speed loop of one wheel for N robots."""
+    """Speed loop of one wheel for N robots (arrays (N,)); given a sequence of K wheel
+    configurations, of K wheels per robot (arrays (N, K), column j running configuration j)
+    in the same numpy operations."""
 
-    def __init__(self, config: WheelConfig, n: int) -> None:
-        self.config = config
-        self.pid = PID(config.pid, n)
-        self.filtered = np.full(n, np.nan)
+    def __init__(self, config: Union[WheelConfig, Sequence[WheelConfig]], n: int) -> None:
+        if isinstance(config, WheelConfig):
+            self.pid = PID(config.pid, n)
+            shape: Tuple[int, ...] = (n,)
+            self.dead_zone_offset_pwm: ArrayLike = config.dead_zone_offset_pwm
+            self.min_speed_rad_s: ArrayLike = config.min_speed_rad_s
+            self.pwm_limit: ArrayLike = config.pwm_limit
+            self.filter_s: ArrayLike = config.measurement_filter_s
+        else:
+            configs = list(config)
+            self.pid = PID([c.pid for c in configs], n)
+            shape = (n, len(configs))
+            self.dead_zone_offset_pwm = np.array([c.dead_zone_offset_pwm for c in configs])
+            self.min_speed_rad_s = np.array([c.min_speed_rad_s for c in configs])
+            self.pwm_limit = np.array([c.pwm_limit for c in configs])
+            self.filter_s = np.array([c.measurement_filter_s for c in configs])
+        self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
+        self._any_filter, self._all_filter = (
+            bool(self._filtering.any()),
+            bool(self._filtering.all()),
+        )
+        self.filtered = np.full(shape, np.nan)
 
     def reset(self, mask: np.ndarray) -> None:
+        """Start the robots in ``mask`` (N,), or the single wheels in a mask of the state's
+        shape, afresh: PID and speed filter."""
         self.pid.reset(mask)
         self.filtered[mask] = np.nan
 
@@ -89,28 +112,31 @@ class WheelController:
         self.filtered = self.filtered[index]
 
     def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
-        tau = self.config.measurement_filter_s
-        if tau <= 0:
+        if not self._any_filter:
             return measured_rad_s
+        tau = self.filter_s
         alpha = dt_s / (tau + dt_s)
         prev = np.where(np.isfinite(self.filtered), self.filtered, measured_rad_s)
         self.filtered = prev + alpha * (measured_rad_s - prev)
-        return self.filtered
+        if self._all_filter:
+            return self.filtered
+        result: FloatArray = np.where(self._filtering, self.filtered, measured_rad_s)
+        return result
 
     def compute_pwm(
         self, setpoint_rad_s: FloatArray, measured_rad_s: FloatArray, dt_s: float
     ) -> FloatArray:
-        """PWM command for this step (N,)."""
-        cfg = self.config
+        """PWM command for this step, of the setpoints' shape."""
         moving = setpoint_rad_s != 0.0
         # a wheel told to stand starts afresh: PID and speed filter, as at a trial's start
         self.reset(~moving)
-        target = apply_min_speed(setpoint_rad_s, cfg.min_speed_rad_s)
+        target = apply_min_speed(setpoint_rad_s, self.min_speed_rad_s)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         direction = np.sign(target)
         out = np.where(out * direction > 0.0, out, 0.0)
-        out = np.where(out != 0.0, out + direction * cfg.dead_zone_offset_pwm, 0.0)
-        result: FloatArray = clamp(out, -cfg.pwm_limit, cfg.pwm_limit)
+        out = np.where(out != 0.0, out + direction * self.dead_zone_offset_pwm, 0.0)
+        limit = self.pwm_limit
+        result: FloatArray = clamp(out, -limit, limit)
         return result
 
 
@@ -118,19 +144,14 @@ class WheelPair:
     """Left and right wheel loops; ``compute_pwm`` returns (left, right)."""
 
     def __init__(self, config: WheelControlConfig, n: int) -> None:
-        self.left = WheelController(config.left, n)
-        self.right = WheelController(config.right, n)
+        self.loops = WheelController((config.left, config.right), n)
 
     def take(self, index: np.ndarray) -> None:
-        self.left.take(index)
-        self.right.take(index)
+        self.loops.take(index)
 
     def reset(self, mask: np.ndarray) -> None:
-        self.left.reset(mask)
-        self.right.reset(mask)
+        self.loops.reset(mask)
 
     def compute_pwm(self, setpoints: FloatArray, measured: FloatArray, dt_s: float) -> FloatArray:
         """``setpoints`` and ``measured`` are (N, 2) [left, right] rad/s; returns (N, 2) PWM."""
-        left = self.left.compute_pwm(setpoints[:, 0], measured[:, 0], dt_s)
-        right = self.right.compute_pwm(setpoints[:, 1], measured[:, 1], dt_s)
-        return np.stack([left, right], axis=1)
+        return self.loops.compute_pwm(setpoints, measured, dt_s)
