@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Tuple
+from typing import Dict, Tuple
 
 import numpy as np
 
 from nodes.config import require, require_non_negative, require_positive
-from nodes.control.geometry import SideSensorLayout, get_angle, get_distance_from_wall
+from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
 
 
@@ -237,6 +237,12 @@ class DockingController:
         self.correction = np.zeros((n, 3))
         self.last_angle_sp = np.full(n, np.nan)
         self.targets = DockingTargets(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n))
+        # time limit of each phase (indexed by phase value; none for the others)
+        self._phase_limits_s = np.full(len(Phase), np.inf)
+        self._phase_limits_s[_APPROACH] = config.approach_timeout_s
+        self._phase_limits_s[_ALIGN] = config.align_timeout_s
+        self._phase_limits_s[_FINAL] = config.final_timeout_s
+        self._gains: Dict[float, FloatArray] = {}  # estimator gains per step length
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
         """Begin docking for the robots in ``mask`` with ``targets``."""
@@ -288,7 +294,7 @@ class DockingController:
         return self._active
 
     def _enter(self, phase: int, mask: BoolArray) -> None:
-        if not mask.any():
+        if not np.count_nonzero(mask):  # (ndarray.any costs several times more on few robots)
             return
         self.phase = np.where(mask, phase, self.phase)
         self.phase_time_s = np.where(mask, 0.0, self.phase_time_s)
@@ -308,7 +314,7 @@ class DockingController:
         front, rear = side_mm[:, 0], side_mm[:, 1]
         valid = np.isfinite(front) & np.isfinite(rear)
         angle = get_angle(rear - front, cfg.layout.spacing_mm)
-        distance = get_distance_from_wall(front, rear, cfg.layout)
+        distance = distance_at_angle(front, angle, cfg.layout)
         front_distance = self._front_reading(forward_mm, angle)
         speed = self._axle_speed(wheel_rad_s)
         if cfg.estimator_time_s > 0:
@@ -354,15 +360,18 @@ class DockingController:
         """
         cfg = self.config
         est = self.estimate
-        start = ~np.isfinite(est) & valid
-        est[start] = measured[start]
+        np.copyto(est, measured, where=~np.isfinite(est) & valid)
         lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
-        times = np.array(
-            [cfg.estimator_time_s, cfg.distance_estimator_time_s, cfg.front_estimator_time_s]
-        )
-        gain = np.minimum(dt_s / times, 1.0)
+        gain = self._gains.get(dt_s)
+        if gain is None:
+            times = np.array(
+                [cfg.estimator_time_s, cfg.distance_estimator_time_s, cfg.front_estimator_time_s]
+            )
+            if len(self._gains) > 64:  # event-driven steps vary in length: keep a few
+                self._gains.clear()
+            gain = self._gains[dt_s] = np.minimum(dt_s / times, 1.0)
         ok = valid & np.isfinite(est)
         delta = np.where(ok, gain * (measured - past), 0.0)
         est += delta
@@ -498,15 +507,5 @@ class DockingController:
         self._check_timeouts()
 
     def _check_timeouts(self) -> None:
-        cfg = self.config
-        phase = self.phase
-        limits = np.where(
-            phase == _APPROACH,
-            cfg.approach_timeout_s,
-            np.where(
-                phase == _ALIGN,
-                cfg.align_timeout_s,
-                np.where(phase == _FINAL, cfg.final_timeout_s, np.inf),
-            ),
-        )
+        limits = self._phase_limits_s[self.phase]
         self._enter(Phase.TIMEOUT, self.active & (self.phase_time_s > limits))

@@ -49,7 +49,15 @@ def get_distance_from_wall(
     """Axle-centre distance from the wall [mm] from the front and rear side readings [mm]."""
     front = np.asarray(front_mm, dtype=float)
     angle = get_angle(np.asarray(rear_mm, dtype=float) - front, layout.spacing_mm)
+    return distance_at_angle(front, angle, layout)
+
+
+def distance_at_angle(
+    front_mm: FloatArray, angle_rad: FloatArray, layout: SideSensorLayout = DEFAULT_LAYOUT
+) -> FloatArray:
+    """``get_distance_from_wall`` for an angle already computed with ``get_angle``."""
+    cos = np.cos(angle_rad)
     result: FloatArray = (
-        front * np.cos(angle) + layout.lateral_mm * np.cos(angle) - layout.behind_mm * np.sin(angle)
+        front_mm * cos + layout.lateral_mm * cos - layout.behind_mm * np.sin(angle_rad)
     )
     return result
