@@ -12,7 +12,8 @@ Publishes
   /docking/telemetry  std_msgs/Float64MultiArray  nodes.topics.TELEMETRY_FIELDS, every step
   /docking/predicted_distance  std_msgs/Float64MultiArray  latched, with ~model_path only
 Services
-  ~start   std_srvs/Trigger  begin a docking with the params as they are now
+  ~start   std_srvs/Trigger  begin a docking with the params as they are now, at the next
+           control step once each Range topic has delivered a reading (refused after 2 s)
   ~cancel  std_srvs/Trigger  stop (phase cancelled, setpoints 0)
 Params (read at start; units in the names)
   ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)  ~sensor (pololu|tfmini)
@@ -32,6 +33,8 @@ Params (read at start; units in the names)
       it false on a robot, whose joint-state seq means something else
   ~queue_size (int, 0): 0 publishes synchronously (lowest latency); N > 0 uses rospy's
       queued publishing with N-message queues (a slow subscriber can then not hold it up)
+  ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" leaves it to the OS
+      (docking.launch: 1)
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
 """
 
@@ -105,8 +108,10 @@ class DockingNode:
             PREDICTED, Float64MultiArray, self.settings.queue_size, latch=True
         )
         self.prediction = self._prediction(self.settings)
-        for i, topic in enumerate(topics.range_topics(self.settings.sensor)):
+        self.range_subs = [
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
+            for i, topic in enumerate(topics.range_topics(self.settings.sensor))
+        ]
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
         rospy.Service("~start", Trigger, self._on_start)
         rospy.Service("~cancel", Trigger, self._on_cancel)
@@ -217,10 +222,14 @@ class DockingNode:
             with self.lock:
                 if self.pending_start is request:
                     self.pending_start = None
-            return TriggerResponse(
-                success=False,
-                message=f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?",
-            )
+                silent = self._silent_topics()
+            if silent:
+                message = f"no reading yet from {', '.join(silent)} within {START_WAIT_S:.0f} s"
+            else:
+                message = (
+                    f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
+                )
+            return TriggerResponse(success=False, message=message)
         if request.refusal is not None:
             return TriggerResponse(success=False, message=request.refusal)
         return TriggerResponse(success=True, message="docking started")
@@ -245,6 +254,12 @@ class DockingNode:
             self.filter.push_one(channel, float(value) if np.isfinite(value) else None)
         self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
         request.done.set()
+
+    def _silent_topics(self) -> List[str]:
+        """The Range topics that have not delivered a reading yet (a subscription the
+        master has not connected yet, or a sensor that is not publishing)."""
+        subs = zip(self.range_subs, self.range_time)
+        return [sub.resolved_name for sub, stamp in subs if stamp is None]
 
     def _on_cancel(self, _req: object) -> TriggerResponse:
         with self.lock:
@@ -280,7 +295,9 @@ class DockingNode:
             if self.stopped:
                 return
             request, self.pending_start = self.pending_start, None
-            if request is not None:
+            if request is not None and self._silent_topics():
+                self.pending_start = request  # a start waits for each channel's first reading
+            elif request is not None:
                 self._begin(request, now)
             readings = self._readings(now)
             if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():

@@ -212,6 +212,25 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     assert abs(speed) < 0.005
 
 
+def test_start_waits_for_every_range_topic_and_names_a_silent_one(
+    ros: RosMaster, tmp_path: Path
+) -> None:
+    """A docking never starts on a channel that has not delivered a reading yet (at a
+    campaign's start the master may not have connected every subscription): the start waits
+    for it and, after 2 s, is refused with the topic's name."""
+    assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
+    ros.start(["rosrun", "agv_docking", "sim_node.py"], tmp_path / "sim.log")
+    ros.start(
+        ["rosrun", "agv_docking", "docking_node.py", "/mega_driver/pololu/scan_2:=/nowhere"],
+        tmp_path / "docking.log",
+    )
+    assert echo_once(ros, topics.PHASE) is not None
+    answer = ros.run(["rosservice", "call", "/docking_node/start"], timeout_s=30).stdout
+    assert "success: False" in answer and "no reading yet from /nowhere within 2 s" in answer, (
+        answer
+    )
+
+
 def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
     ros: RosMaster, tmp_path: Path
 ) -> None:
