@@ -32,6 +32,8 @@ Params
                                  step trigger), the other kind after it, off the loop's path
   ~queue_size (int, 0)           0: publish synchronously (lowest latency); N > 0: rospy's
                                  queued publishing with N-message queues
+  ~cpus (str, "")                CPUs this node runs on ("0", "0,2", "1-3"); "" leaves it to
+                                 the OS (docking.launch: 0)
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
   ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
 """
@@ -85,8 +87,15 @@ class SimNode:
         cfg = self.settings.config.sim
         self.cfg = cfg if self.settings.noise else cfg.without_noise()
         self.lock = threading.Lock()
-        self.answered = threading.Condition()
+        self.answered = threading.Lock()  # guards the PWM pair and the step it answers
         self.fresh_pwm = [False, False]
+        self.emitted_step = 0  # counts the steps published
+        self.emitted_at = time.monotonic()  # wall time of the last one
+        self.stepping = threading.Lock()  # one thread at a time carries the loop on
+        self.was_collided = False
+        self.failure: Optional[Exception] = None  # raised in a PWM thread carrying the loop
+        self.period_s = self.cfg.dt_s / self.settings.real_time_factor
+        self.next_wall = time.monotonic()  # when the next step is due
         self.pwm = np.zeros((1, 2))
         self.publishers = {}
         for topic in (*topics.range_topics("pololu"), *topics.range_topics("tfmini")):
@@ -119,23 +128,35 @@ class SimNode:
         with self.answered:
             self.pwm[0, wheel] = float(np.clip(msg.data, -1000.0, 1000.0))
             self.fresh_pwm[wheel] = True
-            self.answered.notify_all()
+            if not (self.settings.lockstep and all(self.fresh_pwm)):
+                return
+            step = self.emitted_step
+        # lockstep: this step is answered, so the loop goes on here, in this subscriber's
+        # thread; handing it to another thread would cost a wake-up on every step
+        try:
+            self._continue(step)
+        except Exception as err:  # noqa: BLE001 - ends the node from its main thread (spin)
+            self.failure = err
 
-    def _await_pwm(self) -> None:
-        """Lockstep: wait (up to ~lockstep_timeout_s wall time) for both PWM commands that
-        answer this step's readings, so the loop delay does not depend on the host's load."""
-        with self.answered:
-            answered = self.answered.wait_for(
-                lambda: all(self.fresh_pwm), self.settings.lockstep_timeout_s
-            )
-            self.fresh_pwm = [False, False]
-        if not answered:
-            self.unanswered += 1
-            rospy.logwarn_throttle(
-                10.0,
-                f"sim_node: lockstep: no PWM pair within {self.settings.lockstep_timeout_s:.3f} s "
-                f"(wall); stepped on with the last one ({self.unanswered} steps so far)",
-            )
+    def _continue(self, step: int) -> None:
+        """Advance the physics past step ``step`` and publish the next one, unless that was
+        done already (by the other wheel's thread or by the watchdog in ``spin``)."""
+        with self.stepping:
+            with self.answered:
+                if self.emitted_step != step or rospy.is_shutdown():
+                    return
+            self.advance()
+            self._pace()
+            self.emit()
+
+    def _pace(self) -> None:
+        """Hold the loop to ~real_time_factor: sleep until the next step is due."""
+        self.next_wall += self.period_s
+        delay = self.next_wall - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        else:
+            self.next_wall = time.monotonic()
 
     def _reset(self, pose: TrialPose) -> None:
         start = np.array([[0.0, -pose.distance_mm, pose.angle_rad]])
@@ -189,9 +210,17 @@ class SimNode:
         return topics.STEP_RANGE_BITS[kind]
 
     def step(self) -> None:
+        """One whole step without lockstep: publish it, then advance the physics."""
+        self.emit()
+        self.advance()
+
+    def emit(self) -> None:
+        """Publish the current step's clock, readings, joint states, odometry and scan."""
         cfg = self.cfg
         with self.answered:
             self.fresh_pwm = [False, False]
+            self.emitted_step += 1
+            self.emitted_at = time.monotonic()
         with self.lock:
             stamp = m.stamp_ns(self.sim_time_s)
             if self.pending_reset is not None:  # resets happen between steps
@@ -228,30 +257,47 @@ class SimNode:
             if idx != self.last["laser"]:
                 self.last["laser"] = idx
                 self._publish(m.laser_message(stamp, self.sim.scan(idx)[0], cfg.laser))
-            was_collided = bool(self.sim.collided[0])
-        if self.settings.lockstep:
-            self._await_pwm()
+            self.was_collided = bool(self.sim.collided[0])
+
+    def advance(self) -> None:
+        """Advance the physics by one step with the PWM commands as they are now."""
+        cfg = self.cfg
         with self.lock:
             self.sim_time_s += cfg.dt_s
             if self.holding and not self.pwm.any():
                 return  # the trial's clock (sample indices, noise counters) starts on the move
             self.holding = False
             self.sim.step(self.pwm.copy(), cfg.dt_s)
-            if self.sim.collided[0] and not was_collided:
+            if self.sim.collided[0] and not self.was_collided:
                 self.collision_pub.publish(Bool(data=True))
             self.local_step += 1
 
     def spin(self) -> None:
-        period = self.cfg.dt_s / self.settings.real_time_factor
-        next_wall = time.monotonic()
+        if not self.settings.lockstep:
+            while not rospy.is_shutdown():
+                self.step()
+                self._pace()
+            return
+        # lockstep: the thread of each step's second PWM command carries the loop on
+        # (_on_pwm); this one only starts it and steps on when a step stays unanswered
+        with self.stepping:
+            self.emit()
+        timeout = self.settings.lockstep_timeout_s
         while not rospy.is_shutdown():
-            self.step()
-            next_wall += period
-            delay = next_wall - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            else:
-                next_wall = time.monotonic()
+            time.sleep(timeout / 4)
+            if self.failure is not None:
+                raise self.failure
+            with self.answered:
+                step, since = self.emitted_step, self.emitted_at
+                late = not all(self.fresh_pwm) and time.monotonic() - since > timeout
+            if late:
+                self.unanswered += 1
+                rospy.logwarn_throttle(
+                    10.0,
+                    f"sim_node: lockstep: no PWM pair within {timeout:.3f} s (wall); stepped "
+                    f"on with the last one ({self.unanswered} steps so far)",
+                )
+                self._continue(step)
 
 
 def main() -> int:
