@@ -9,6 +9,11 @@
   <arg name="config" default=""/>
   <arg name="real_time_factor" default="4.0"/>
   <arg name="noise" default="true"/>
+  <!-- CPUs of the nodes (see docking.launch); the recorder shares the docking node's -->
+  <arg name="sim_cpus" default="0"/>
+  <arg name="wheel_cpus" default="0"/>
+  <arg name="docking_cpus" default="1"/>
+  <arg name="runner_cpus" default="1"/>
 
   <include file="$(find agv_docking)/launch/docking.launch">
     <arg name="autostart" value="false"/>
@@ -16,6 +21,9 @@
     <arg name="controller" value="$(arg controller)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="noise" value="$(arg noise)"/>
+    <arg name="sim_cpus" value="$(arg sim_cpus)"/>
+    <arg name="wheel_cpus" value="$(arg wheel_cpus)"/>
+    <arg name="docking_cpus" value="$(arg docking_cpus)"/>
   </include>
 
   <node pkg="agv_docking" type="trial_runner_node.py" name="trial_runner" output="screen"
@@ -27,5 +35,6 @@
     <param name="controller" value="$(arg controller)"/>
     <param name="config" value="$(arg config)"/>
     <param name="noise" value="$(arg noise)"/>
+    <param name="cpus" value="$(arg runner_cpus)"/>
   </node>
 </launch>

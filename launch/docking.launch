@@ -12,6 +12,11 @@
   <arg name="noise" default="true"/>
   <arg name="model_path" default=""/>
   <arg name="max_docking_distance_mm" default="20000"/>
+  <!-- CPUs of the loop's nodes ("" leaves a node where the OS puts it): the simulator and
+       the wheel loop share one, the docking controller runs on another (README: ~cpus) -->
+  <arg name="sim_cpus" default="0"/>
+  <arg name="wheel_cpus" default="0"/>
+  <arg name="docking_cpus" default="1"/>
   <param name="/use_sim_time" value="true"/>
 
   <node pkg="agv_docking" type="sim_node.py" name="sim_node" output="screen" required="true">
@@ -22,6 +27,7 @@
     <param name="range_units" value="$(arg range_units)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="controller_sensor" value="$(arg sensor)"/>
+    <param name="cpus" value="$(arg sim_cpus)"/>
   </node>
 
   <node pkg="agv_docking" type="wheel_controller_node.py" name="wheel_controller_node"
@@ -29,6 +35,7 @@
     <param name="config" value="$(arg config)"/>
     <param name="controller" value="$(arg controller)"/>
     <param name="lockstep" value="true"/>
+    <param name="cpus" value="$(arg wheel_cpus)"/>
   </node>
 
   <node pkg="agv_docking" type="docking_node.py" name="docking_node" output="screen"
@@ -43,5 +50,6 @@
     <param name="lockstep" value="true"/>
     <param name="model_path" value="$(arg model_path)"/>
     <param name="max_docking_distance_mm" value="$(arg max_docking_distance_mm)"/>
+    <param name="cpus" value="$(arg docking_cpus)"/>
   </node>
 </launch>

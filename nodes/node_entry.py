@@ -23,8 +23,10 @@ def run(build: Callable[[], Any]) -> int:
     import rospy
 
     from nodes.errors import DockingError
+    from nodes.rosio.params import cpu_set
 
     try:
+        _pin(cpu_set(private_getter()))
         node = build()
     except (DockingError, ValueError) as err:
         rospy.logfatal(f"{rospy.get_name()}: {err}")
@@ -32,6 +34,45 @@ def run(build: Callable[[], Any]) -> int:
     with contextlib.suppress(rospy.ROSInterruptException):
         node.spin()
     return 0
+
+
+def _pin(cpus: Any) -> None:
+    """Apply ``~cpus`` (None: leave the threads where the OS puts them)."""
+    import rospy
+
+    if cpus is None:
+        return
+    used = pin_to_cpus(cpus)
+    if used is None:
+        rospy.logwarn(
+            f"{rospy.get_name()}: ~cpus {sorted(cpus)}: none of them is available to this "
+            f"process (it may use {sorted(os.sched_getaffinity(0))}); left unpinned"
+        )
+    else:
+        rospy.logdebug(f"{rospy.get_name()}: running on CPUs {sorted(used)}")
+
+
+def _threads() -> list:
+    """The ids of this process's threads (Linux)."""
+    return [int(tid) for tid in os.listdir("/proc/self/task")]
+
+
+def pin_to_cpus(cpus: Any) -> Any:
+    """Restrict every thread of this process (and so every thread they start later) to the
+    CPUs in ``cpus`` this process may use. In a simulated campaign the nodes hand each step
+    on to each other; pinned, the scheduler no longer moves them between CPUs, with the
+    cold caches and cross-CPU wake-ups that costs (measured: real-time factor +20 % on two
+    CPUs, see the README). Returns the set applied, or None where none of ``cpus`` is
+    available or the OS has no affinity call (nothing changed then)."""
+    if not hasattr(os, "sched_setaffinity") or not os.path.isdir("/proc/self/task"):
+        return None
+    usable = set(cpus) & set(os.sched_getaffinity(0))
+    if not usable:
+        return None
+    for tid in _threads():
+        with contextlib.suppress(OSError):  # a thread that has just ended
+            os.sched_setaffinity(tid, usable)
+    return usable
 
 
 def publisher(topic: str, msg_class: Any, queue_size: Any, latch: bool = False) -> Any:
@@ -67,9 +108,9 @@ def idle_priority() -> bool:
     policy = getattr(os, "SCHED_IDLE", None)
     if policy is None or not os.path.isdir("/proc/self/task"):
         return False
-    for tid in os.listdir("/proc/self/task"):
+    for tid in _threads():
         with contextlib.suppress(OSError):  # a thread that has just ended
-            os.sched_setscheduler(int(tid), policy, os.sched_param(0))
+            os.sched_setscheduler(tid, policy, os.sched_param(0))
     return True
 
 

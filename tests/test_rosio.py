@@ -11,6 +11,7 @@ import pytest
 from nodes.errors import ConfigError
 from nodes.rosio.params import (
     campaign_settings,
+    cpu_set,
     docking_settings,
     sim_settings,
     trial_pose,
@@ -84,6 +85,38 @@ def test_idle_priority_covers_the_threads_started_later() -> None:
         "t = threading.Thread(target=lambda: seen.append(os.sched_getscheduler(0)))\n"
         "t.start(); t.join()\n"
         "print(os.sched_getscheduler(0) == os.SCHED_IDLE, seen == [os.SCHED_IDLE])\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60
+    )
+    assert done.stdout.split() == ["True", "True"], done.stderr
+
+
+def test_cpus_param_forms_and_errors() -> None:
+    assert cpu_set(getter({})) is None and cpu_set(getter({"cpus": ""})) is None
+    assert cpu_set(getter({"cpus": 1})) == {1}  # roslaunch types "1" as an integer
+    assert cpu_set(getter({"cpus": "0, 2-4"})) == {0, 2, 3, 4}
+    assert cpu_set(getter({"cpus": [3, 1]})) == {1, 3}
+    for bad in ("one", "3-1", "1-", True, 2.0, "-1"):
+        with pytest.raises(ConfigError, match="~cpus"):
+            cpu_set(getter({"cpus": bad}))
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="Linux CPU affinity")
+def test_pin_to_cpus_covers_later_threads_and_ignores_missing_cpus() -> None:
+    """In a child process: the main thread and a thread it starts later run on the pinned
+    CPU; CPUs this process may not use are dropped, and with none left nothing changes."""
+    code = (
+        "import os, threading\n"
+        "from nodes.node_entry import pin_to_cpus\n"
+        "first = min(os.sched_getaffinity(0))\n"
+        "before = os.sched_getaffinity(0)\n"
+        "assert pin_to_cpus({10**6}) is None and os.sched_getaffinity(0) == before\n"
+        "assert pin_to_cpus({first, 10**6}) == {first}\n"
+        "seen = []\n"
+        "t = threading.Thread(target=lambda: seen.append(os.sched_getaffinity(0)))\n"
+        "t.start(); t.join()\n"
+        "print(os.sched_getaffinity(0) == {first}, seen == [{first}])\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60

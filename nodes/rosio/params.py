@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, FrozenSet, Optional, Set
 
 from nodes.errors import ConfigError
 from nodes.settings import AgvConfig, load_config
@@ -70,6 +70,30 @@ def _lockstep(get: Getter, default: bool) -> Dict[str, Any]:
         "lockstep": _flag(get, "lockstep", default),
         "lockstep_timeout_s": _number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
     }
+
+
+def cpu_set(get: Getter) -> Optional[FrozenSet[int]]:
+    """``~cpus``: the CPUs a node's threads may run on: "0", "0,2", "1-3" (or an integer, or
+    a list of them); None for "" (the default): wherever the OS puts them."""
+    value = get("cpus", "")
+    if isinstance(value, bool):
+        raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
+    if isinstance(value, int):
+        value = str(value)
+    elif isinstance(value, (list, tuple)):
+        value = ",".join(str(v) for v in value)
+    if not isinstance(value, str):
+        raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
+    cpus: Set[int] = set()
+    for part in value.replace(" ", "").split(","):
+        if not part:
+            continue
+        low, dash, high = part.partition("-")
+        high = high if dash else low
+        if not (low.isdigit() and high.isdigit() and int(low) <= int(high)):
+            raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
+        cpus.update(range(int(low), int(high) + 1))
+    return frozenset(cpus) if cpus else None
 
 
 def _config(get: Getter) -> AgvConfig:
