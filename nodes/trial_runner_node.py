@@ -49,6 +49,7 @@ from nodes.rosio.convert import ROSPY_TYPES
 from nodes.rosio.params import CampaignSettings, campaign_settings
 from nodes.sim.bagfile import PART_SUFFIX
 from nodes.sim.recording import bag_name, trial_metadata
+from nodes.sim.ros1wire import read_odometry
 from nodes.sim.summary import summarise
 
 FINAL = {p.outcome for p in Phase if p >= Phase.DOCKED}
@@ -110,7 +111,7 @@ class TrialRunner:
         if topic == topics.PHASE:
             self.phase = cls().deserialize(buff).data
         elif topic == topics.GROUND_TRUTH and self.bag is not None:
-            self.odom.append(cls().deserialize(buff))
+            self.odom.append(read_odometry(buff))
         with self.lock:
             if self.bag is None:
                 return
@@ -194,7 +195,7 @@ class TrialRunner:
             outcome = "collision"
         if not done or self.collided:
             self.cancel()
-        self._wait(self._at_rest, s.config.sim.rest_time_s)
+        self._settle(ended, s.config.sim.rest_time_s)
         result = self._result(trials, i, outcome, (ended - started).to_sec(), reset_at)
         with self.lock:
             text = json.dumps(result)
@@ -205,27 +206,40 @@ class TrialRunner:
         self.result_pub.publish(String(data=text))
         return result
 
-    def _at_rest(self) -> bool:
-        if not self.odom:
+    def _at_rest(self, since: rospy.Time) -> bool:
+        """The latest ground truth, stamped ``since`` or later, shows the robot at rest."""
+        if not self.odom or self.odom[-1].stamp_ns < since.to_nsec():
             return False
-        twist = self.odom[-1].twist.twist
-        return abs(twist.linear.x) < 0.002 and abs(twist.angular.z) < 0.01
+        last = self.odom[-1]
+        return abs(last.v_m_s) < 0.002 and abs(last.w_rad_s) < 0.01
+
+    def _settle(self, ended: rospy.Time, rest_s: float, timeout_s: float = 30.0) -> None:
+        """Wait until the ground truth from ``ended`` on shows the robot at rest, or covers
+        ``rest_s`` more of sim time. Judged on the ground truth's own stamps, not on this
+        node's clock: at idle priority its subscriber threads can lag the loop by many steps,
+        and the trial's path must include every step up to the rest. ``timeout_s`` (wall)
+        ends the wait if the ground truth stops."""
+        limit = ended + rospy.Duration.from_sec(rest_s)
+        deadline = time.monotonic() + timeout_s
+        while not rospy.is_shutdown() and time.monotonic() < deadline:
+            if self._at_rest(ended) or (self.odom and self.odom[-1].stamp_ns >= limit.to_nsec()):
+                return
+            time.sleep(0.005)
+        rospy.logwarn("trial_runner: no ground truth for %.0f s (wall) after the trial", timeout_s)
 
     def _result(
         self, trials: Any, i: int, outcome: str, time_s: float, since: rospy.Time
     ) -> Dict[str, Any]:
         # only ground truth stamped from the reset on: earlier messages still show the pose
         # from before it, and that jump is no part of the docking's path
-        odom = [o for o in self.odom if o.header.stamp >= since]
+        odom = [o for o in self.odom if o.stamp_ns >= since.to_nsec()]
         path = 0.0
         for a, b in zip(odom, odom[1:]):
-            pa, pb = a.pose.pose.position, b.pose.pose.position
-            path += math.hypot(pb.x - pa.x, pb.y - pa.y) * 1000.0
-        last = odom[-1].pose.pose if odom else None
+            path += math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) * 1000.0
         pose = (0.0, -float(trials.distance_mm[i]), float(trials.angle_rad[i]))
-        if last is not None:
-            yaw = 2.0 * math.atan2(last.orientation.z, last.orientation.w)
-            pose = (last.position.x * 1000.0, last.position.y * 1000.0, yaw)
+        if odom:
+            last = odom[-1]
+            pose = (last.x_m * 1000.0, last.y_m * 1000.0, 2.0 * math.atan2(last.qz, last.qw))
         return result_dict(
             self.settings.config, trials, i, outcome, time_s, path, pose, self.collided
         )

@@ -153,6 +153,23 @@ def test_every_kind_packs_the_bytes_rosbags_serialises() -> None:
         ros1wire.serialize(topics.Message("/x", stamp, "pose", {}))
 
 
+def test_odometry_reads_back_from_its_bytes() -> None:
+    """The trial runner reads ground truth in place (ros1wire.read_odometry): the same
+    stamp, pose and twist as rosbags' full deserialisation of those bytes."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    msg = m.odometry_message(1_234_567_890_123, [1234.5, -678.25, -0.3], 130.0, 0.02)
+    raw = ros1wire.serialize(msg)
+    got = ros1wire.read_odometry(raw)
+    full = store.deserialize_ros1(raw, "nav_msgs/msg/Odometry")
+    assert got.stamp_ns == full.header.stamp.sec * 10**9 + full.header.stamp.nanosec
+    pose, twist = full.pose.pose, full.twist.twist
+    assert (got.x_m, got.y_m) == (pose.position.x, pose.position.y) == (1.2345, -0.67825)
+    assert (got.qz, got.qw) == (pose.orientation.z, pose.orientation.w)
+    assert (got.v_m_s, got.w_rad_s) == (twist.linear.x, twist.angular.z) == (0.13, 0.02)
+
+
 def test_lighter_bags_keep_every_kth_step_and_the_full_path(tmp_path: Path) -> None:
     out = tmp_path / "lean"
     args = ["run", "--wall", "straight", "--trials", "1", "--seed", "3", "--json", "--out"]

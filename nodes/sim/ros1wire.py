@@ -8,7 +8,7 @@ directly (tests compare them with rosbags' ``serialize_ros1`` for every kind).
 from __future__ import annotations
 
 import struct
-from typing import Any, Callable, Dict, Sequence
+from typing import Any, Callable, Dict, NamedTuple, Sequence
 
 import numpy as np
 
@@ -77,6 +77,36 @@ def _odometry(msg: Message) -> bytes:
     twist = _TWIST.pack(f["v"], 0.0, 0.0, 0.0, 0.0, f["w"])
     head = _header(msg.stamp_ns, f["frame_id"]) + _string(f["child_frame_id"])
     return head + pose + _ZEROS_36 + twist + _ZEROS_36
+
+
+class OdometryFields(NamedTuple):
+    """What a trial's result needs of a serialized nav_msgs/Odometry (SI units)."""
+
+    stamp_ns: int
+    x_m: float
+    y_m: float
+    qz: float
+    qw: float
+    v_m_s: float
+    w_rad_s: float
+
+
+_POSITION_XY = struct.Struct("<2d")
+_QUATERNION_ZW = struct.Struct("<2d")
+
+
+def read_odometry(buff: bytes) -> OdometryFields:
+    """Stamp, planar pose and twist of a serialized nav_msgs/Odometry, read in place (a
+    recorder at idle priority keeps up with every step: no message object is built)."""
+    _, sec, nsec = _HEADER.unpack_from(buff, 0)
+    at = 12 + 4 + _U32.unpack_from(buff, 12)[0]  # past the frame_id
+    at += 4 + _U32.unpack_from(buff, at)[0]  # past the child_frame_id
+    x, y = _POSITION_XY.unpack_from(buff, at)
+    qz, qw = _QUATERNION_ZW.unpack_from(buff, at + 40)
+    twist = at + 56 + 36 * 8
+    v = _F64.unpack_from(buff, twist)[0]
+    w = _F64.unpack_from(buff, twist + 40)[0]
+    return OdometryFields(sec * 1_000_000_000 + nsec, x, y, qz, qw, v, w)
 
 
 def _float64_array(msg: Message) -> bytes:
