@@ -63,6 +63,29 @@ def test_collision_detection() -> None:
     assert polygon_hits_walls(square, segments).tolist() == [True, False]
 
 
+def test_polygon_contact_screen_gives_the_edge_test_s_answer() -> None:
+    """polygon_hits_walls answers polygons clearly off every wall's line without the
+    edge-by-edge test; on footprints all around both worlds (many touching, some with a
+    corner exactly on a wall's line) it must give exactly that test's answer."""
+    from nodes.sim.robot import to_world
+    from nodes.sim.world import segments_intersect
+
+    footprint = RobotConfig().footprint()
+    rng = np.random.default_rng(5)
+    n = 4000
+    pose = np.column_stack(
+        [rng.uniform(-1600, 4200, n), rng.uniform(-600, 100, n), rng.uniform(-np.pi, np.pi, n)]
+    )
+    pose[:50, 1], pose[:50, 2] = -150.0, 0.0  # long sides exactly on the side wall's line
+    corners = to_world(pose, footprint)
+    following = np.concatenate([corners[:, 1:], corners[:, :1]], axis=1)
+    for wall in ("straight", "L"):
+        segments = build_segments(WorldConfig(), wall)
+        exact = segments_intersect(corners, following, segments).any(axis=-1)
+        assert 500 < exact.sum() < n - 500
+        assert polygon_hits_walls(corners, segments).tolist() == exact.tolist()
+
+
 def test_range_noise_quantisation_and_dropouts() -> None:
     cfg = RangeSensorConfig(noise_sigma_mm=3.0, dropout_probability=0.1, spike_probability=0.0)
     noise = CounterNoise(np.arange(2000))

@@ -123,10 +123,24 @@ def arc_step(pose: FloatArray, v_mm_s: FloatArray, w_rad_s: FloatArray, dt_s: fl
     th = pose[:, 2]
     dth = w_rad_s * dt_s
     mid = th + 0.5 * dth
-    chord = v_mm_s * dt_s * np.sinc(dth / (2 * np.pi))
-    return np.stack(
-        [pose[:, 0] + chord * np.cos(mid), pose[:, 1] + chord * np.sin(mid), th + dth], axis=1
-    )
+    chord = v_mm_s * dt_s * _sinc(dth / (2 * np.pi))
+    out = np.empty((len(pose), 3))
+    out[:, 0] = pose[:, 0] + chord * np.cos(mid)
+    out[:, 1] = pose[:, 1] + chord * np.sin(mid)
+    out[:, 2] = th + dth
+    return out
+
+
+def _sinc(x: FloatArray) -> FloatArray:
+    """sin(pi x) / (pi x), 1 at 0: np.sinc's operations without its argument handling (a
+    third of its cost on a few robots)."""
+    y = np.pi * x
+    y = np.where(y != 0.0, y, _EPS)
+    result: FloatArray = np.sin(y) / y
+    return result
+
+
+_EPS = float(np.finfo(np.float64).eps)
 
 
 class Drive:

@@ -92,10 +92,26 @@ def segments_intersect(a0: FloatArray, a1: FloatArray, segments: FloatArray) -> 
 
 
 def polygon_hits_walls(corners: FloatArray, segments: FloatArray) -> BoolArray:
-    """Whether a closed polygon (N, K, 2) touches any wall; result (N,)."""
-    following = np.concatenate([corners[:, 1:], corners[:, :1]], axis=1)  # the next corner
-    edges_hit = segments_intersect(corners, following, segments)
-    return np.asarray(edges_hit.any(axis=-1))
+    """Whether a closed polygon (N, K, 2) touches any wall; result (N,).
+
+    A polygon with all its corners on one side of every wall's line cannot touch a wall,
+    and is answered without the edge-by-edge test. The side is the same cross product that
+    test starts from, kept away from 0 so that their products cannot underflow: the result
+    is the edge test's, for a fraction of its cost on a few robots near a wall.
+    """
+    start = segments[:, 0]
+    side = _cross(segments[:, 1] - start, corners[..., None, :] - start)  # (N, K, W)
+    clear = (side > _SIDE_MARGIN).all(axis=1) | (side < -_SIDE_MARGIN).all(axis=1)
+    maybe = ~clear.all(axis=-1)
+    hit = np.zeros(len(corners), dtype=bool)
+    if np.count_nonzero(maybe):
+        near = corners[maybe]
+        following = np.concatenate([near[:, 1:], near[:, :1]], axis=1)  # the next corner
+        hit[maybe] = segments_intersect(near, following, segments).any(axis=-1)
+    return hit
+
+
+_SIDE_MARGIN = 1e-9  # [mm^2]: a corner this close to a wall's line gets the exact test
 
 
 def distance_to_segments(points: FloatArray, segments: FloatArray) -> FloatArray:
