@@ -12,7 +12,7 @@
   <arg name="noise" default="true"/>
   <arg name="model_path" default=""/>
   <arg name="max_docking_distance_mm" default="20000"/>
-  <!-- CPUs of the loop's nodes ("" leaves a node where the OS puts it): the simulator and
+  <!-- CPUs of the loop's nodes ("any" leaves a node where the OS puts it): the simulator and
        the wheel loop share one, the docking controller runs on another (README: ~cpus) -->
   <arg name="sim_cpus" default="0"/>
   <arg name="wheel_cpus" default="0"/>

@@ -33,8 +33,8 @@ Params (read at start; units in the names)
       it false on a robot, whose joint-state seq means something else
   ~queue_size (int, 0): 0 publishes synchronously (lowest latency); N > 0 uses rospy's
       queued publishing with N-message queues (a slow subscriber can then not hold it up)
-  ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" leaves it to the OS
-      (docking.launch: 1)
+  ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" or "any" leaves it to
+      the OS (docking.launch: 1)
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
 """
 

@@ -32,8 +32,8 @@ Params
                                  step trigger), the other kind after it, off the loop's path
   ~queue_size (int, 0)           0: publish synchronously (lowest latency); N > 0: rospy's
                                  queued publishing with N-message queues
-  ~cpus (str, "")                CPUs this node runs on ("0", "0,2", "1-3"); "" leaves it to
-                                 the OS (docking.launch: 0)
+  ~cpus (str, "")                CPUs this node runs on ("0", "0,2", "1-3"); "" or "any"
+                                 leaves it to the OS (docking.launch: 0)
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
   ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
 """

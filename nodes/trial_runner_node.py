@@ -16,8 +16,8 @@ Params
   ~trial_timeout_s (float, 120)  ~noise (bool, true; recorded in the metadata)
   ~idle_priority (bool, true): record at Linux SCHED_IDLE priority, so that recording only
       uses CPU time the simulator and controllers leave and never delays their loop
-  ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" leaves it to the OS
-      (campaign.launch: 1, beside the docking node)
+  ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" or "any" leaves it to
+      the OS (campaign.launch: 1, beside the docking node)
 Uses /sim_node/reset, /docking_node/start, /docking_node/cancel; reads every trial topic.
 """
 

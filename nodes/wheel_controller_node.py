@@ -19,8 +19,8 @@ Params
                                ~lockstep_timeout_s wall seconds, 0.1); false on a robot
   ~queue_size (int, 0)         0: publish synchronously (lowest latency); N > 0: rospy's
                                queued publishing with N-message queues
-  ~cpus (str, "")              CPUs this node runs on ("0", "0,2", "1-3"); "" leaves it to the
-                               OS (docking.launch: 0)
+  ~cpus (str, "")              CPUs this node runs on ("0", "0,2", "1-3"); "" or "any"
+                               leaves it to the OS (docking.launch: 0)
 """
 
 import sys

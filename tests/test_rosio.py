@@ -94,6 +94,7 @@ def test_idle_priority_covers_the_threads_started_later() -> None:
 
 def test_cpus_param_forms_and_errors() -> None:
     assert cpu_set(getter({})) is None and cpu_set(getter({"cpus": ""})) is None
+    assert cpu_set(getter({"cpus": "any"})) is None
     assert cpu_set(getter({"cpus": 1})) == {1}  # roslaunch types "1" as an integer
     assert cpu_set(getter({"cpus": "0, 2-4"})) == {0, 2, 3, 4}
     assert cpu_set(getter({"cpus": [3, 1]})) == {1, 3}

@@ -74,8 +74,11 @@ def _lockstep(get: Getter, default: bool) -> Dict[str, Any]:
 
 def cpu_set(get: Getter) -> Optional[FrozenSet[int]]:
     """``~cpus``: the CPUs a node's threads may run on: "0", "0,2", "1-3" (or an integer, or
-    a list of them); None for "" (the default): wherever the OS puts them."""
+    a list of them); None for "" (the default) or "any": wherever the OS puts them
+    (roslaunch drops an empty ``arg:=`` from the command line, so launch files take "any")."""
     value = get("cpus", "")
+    if value == "any":
+        return None
     if isinstance(value, bool):
         raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
     if isinstance(value, int):
