@@ -212,6 +212,51 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     assert abs(speed) < 0.005
 
 
+LEGACY_STYLE = """
+import rospy
+from sensor_msgs.msg import JointState, Range
+from std_msgs.msg import Float64
+rospy.init_node("legacy_style_controller")
+seen = {}
+rospy.Subscriber("/mega_driver/pololu/scan_2", Range, lambda m: seen.update(side=m.range))
+rospy.Subscriber("/joint_states", JointState, lambda m: seen.update(speed=m.velocity[0]))
+left = rospy.Publisher("left_velocity/command", Float64, queue_size=1)
+right = rospy.Publisher("right_velocity/command", Float64, queue_size=1)
+rate = rospy.Rate(10)  # its own loop in ROS time, not one command per /joint_states
+while not rospy.is_shutdown():
+    if "side" in seen and "speed" in seen:
+        print("side", seen["side"], "speed", seen["speed"], flush=True)
+        left.publish(Float64(700.0))
+        right.publish(Float64(700.0))
+    rate.sleep()
+"""
+
+
+def test_a_legacy_style_controller_drives_the_sim(ros: RosMaster, tmp_path: Path) -> None:
+    """A controller of the original robot's kind (side Range in mm and /joint_states in, PWM
+    out, at its own 10 Hz loop) drives sim_node unchanged; with ~lockstep false the simulator
+    keeps its own pace instead of waiting for a PWM pair per step."""
+    import sys
+
+    assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
+    ros.start(
+        ["rosrun", "agv_docking", "sim_node.py", "_lockstep:=false", "_real_time_factor:=2"],
+        tmp_path / "sim.log",
+    )
+    ros.start([sys.executable, "-c", LEGACY_STYLE], tmp_path / "legacy.log")
+    deadline = time.monotonic() + 60
+    x_m = 0.0
+    while time.monotonic() < deadline and x_m < 0.2:
+        odom = echo_once(ros, topics.GROUND_TRUTH) or ""
+        if "position:" in odom:
+            x_m = float(odom.split("position:")[1].split("x:")[1].split()[0])
+        time.sleep(0.5)
+    assert x_m >= 0.2, (tmp_path / "legacy.log").read_text()[-1000:]
+    side_mm = float((tmp_path / "legacy.log").read_text().split("side")[1].split()[0])
+    # the default start: axle 500 mm from the wall, the side sensor 150 mm nearer; in mm
+    assert 300.0 < side_mm < 400.0
+
+
 def test_start_waits_for_every_range_topic_and_names_a_silent_one(
     ros: RosMaster, tmp_path: Path
 ) -> None:
