@@ -284,13 +284,14 @@ class SimNode:
             self.emit()
         timeout = self.settings.lockstep_timeout_s
         while not rospy.is_shutdown():
-            time.sleep(timeout / 4)
             if self.failure is not None:
                 raise self.failure
             with self.answered:
-                step, since = self.emitted_step, self.emitted_at
-                late = not all(self.fresh_pwm) and time.monotonic() - since > timeout
-            if late:
+                step, since, answered = self.emitted_step, self.emitted_at, all(self.fresh_pwm)
+            wait = since + timeout - time.monotonic()
+            if answered or wait > 0:  # on its way (or pacing), or not late yet
+                time.sleep(timeout / 4 if answered else wait)
+            else:
                 self.unanswered += 1
                 rospy.logwarn_throttle(
                     10.0,
