@@ -171,7 +171,10 @@ class DockingNode:
 
     def _on_joints(self, msg: JointState) -> None:
         speeds = wheel_speeds(msg)
-        if speeds is None:
+        if speeds is None or rospy.get_rostime().is_zero():
+            # under sim time a subscription to /joint_states can connect before /clock's: no
+            # control step on a clock at 0, which jumps by the whole sim time when it comes
+            # (the fault watchdog would see joint states that many seconds old)
             return
         with self.lock:
             if self.settings.lockstep and msg.header.seq & self.step_bit:

@@ -94,6 +94,9 @@ class SimNode:
         self.stepping = threading.Lock()  # one thread at a time carries the loop on
         self.was_collided = False
         self.failure: Optional[Exception] = None  # raised in a PWM thread carrying the loop
+        self.last_pwm_at = 0.0  # wall time of the last PWM command
+        self.reset_due: Optional[int] = None  # a step to continue after a drain (a reset)
+        self.wake = threading.Event()  # wakes the main thread for it
         self.period_s = self.cfg.dt_s / self.settings.real_time_factor
         self.next_wall = time.monotonic()  # when the next step is due
         self.pwm = np.zeros((1, 2))
@@ -128,6 +131,7 @@ class SimNode:
         with self.answered:
             self.pwm[0, wheel] = float(np.clip(msg.data, -1000.0, 1000.0))
             self.fresh_pwm[wheel] = True
+            self.last_pwm_at = time.monotonic()
             if not (self.settings.lockstep and all(self.fresh_pwm)):
                 return
             step = self.emitted_step
@@ -138,16 +142,36 @@ class SimNode:
         except Exception as err:  # noqa: BLE001 - ends the node from its main thread (spin)
             self.failure = err
 
-    def _continue(self, step: int) -> None:
+    def _continue(self, step: int, drained: bool = False) -> None:
         """Advance the physics past step ``step`` and publish the next one, unless that was
-        done already (by the other wheel's thread or by the watchdog in ``spin``)."""
+        done already (by the other wheel's thread or by the watchdog in ``spin``). A step
+        that applies a reset is left to the main thread, which first drains the loop."""
         with self.stepping:
             with self.answered:
                 if self.emitted_step != step or rospy.is_shutdown():
                     return
+            if self.pending_reset is not None and not drained:
+                self.reset_due = step
+                self.wake.set()
+                return
             self.advance()
             self._pace()
             self.emit()
+
+    def _drain(self, quiet_s: float = 0.03, limit_s: float = 1.0) -> None:
+        """Before a reset: wait until no PWM command has come for ``quiet_s`` (wall; at most
+        ``limit_s``). A command that answers an earlier step after the loop stepped on
+        without it (a stalled node, or nodes coming up) or one sent unasked (the wheel
+        node's PWM 0 on stale inputs) would count as the answer to the next step, and the
+        loop would run one step out of phase with the headless engine; so every trial
+        starts from a loop with nothing in flight."""
+        deadline = time.monotonic() + limit_s
+        while True:
+            with self.answered:
+                quiet_for = time.monotonic() - self.last_pwm_at
+            if quiet_for >= quiet_s or time.monotonic() >= deadline:
+                return
+            time.sleep(quiet_s - quiet_for)
 
     def _pace(self) -> None:
         """Hold the loop to ~real_time_factor: sleep until the next step is due."""
@@ -286,11 +310,17 @@ class SimNode:
         while not rospy.is_shutdown():
             if self.failure is not None:
                 raise self.failure
+            self.wake.clear()
+            due, self.reset_due = self.reset_due, None
+            if due is not None:
+                self._drain()
+                self._continue(due, drained=True)
+                continue
             with self.answered:
                 step, since, answered = self.emitted_step, self.emitted_at, all(self.fresh_pwm)
             wait = since + timeout - time.monotonic()
             if answered or wait > 0:  # on its way (or pacing), or not late yet
-                time.sleep(timeout / 4 if answered else wait)
+                self.wake.wait(timeout / 4 if answered else wait)
             else:
                 self.unanswered += 1
                 rospy.logwarn_throttle(

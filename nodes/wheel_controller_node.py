@@ -77,6 +77,8 @@ class WheelControllerNode:
         rospy.on_shutdown(self.stop)
 
     def _on_setpoint(self, msg: Float64, wheel: int) -> None:
+        if rospy.get_rostime().is_zero():
+            return  # under sim time, before the first /clock (see docking_node._on_joints)
         with self.lock:
             self.setpoint[0, wheel] = msg.data if np.isfinite(msg.data) else 0.0
             now = latest_time(self.measured_time)
