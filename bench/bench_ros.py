@@ -52,8 +52,10 @@ def ros_campaign(
             *extra,
         ]
         done = master.run(argv, timeout_s=3600)
-        if done.returncode != 0:
-            raise RuntimeError(done.stdout[-2000:])
+        if done.returncode != 0 or not (out / "summary.json").is_file():
+            raise RuntimeError(
+                f"the campaign failed (exit {done.returncode}):\n{done.stdout[-3000:]}"
+            )
     finally:
         master.close()
     summary: Dict[str, Any] = json.loads((out / "summary.json").read_text())

@@ -185,7 +185,7 @@ class TrialRunner:
             self.bag.write(topics.METADATA, String(data=text), rospy.get_rostime())
         self.metadata_pub.publish(String(data=text))
         started = rospy.get_rostime()
-        reply = self.start()
+        reply = self._start()
         if not reply.success:
             raise RuntimeError(f"/docking_node/start failed: {reply.message}")
         done = self._wait(lambda: self.phase in FINAL or self.collided, s.trial_timeout_s)
@@ -205,6 +205,18 @@ class TrialRunner:
         part.replace(path)
         self.result_pub.publish(String(data=text))
         return result
+
+    def _start(self, patience_s: float = 30.0) -> Any:
+        """Call /docking_node/start; while it is refused because a Range topic has not
+        delivered a reading yet (at a campaign's start the master may still be connecting
+        the docking node's subscriptions), call again, for ``patience_s`` of wall time."""
+        deadline = time.monotonic() + patience_s
+        while True:
+            reply = self.start()
+            waiting = not reply.success and reply.message.startswith("no reading yet")
+            if not waiting or time.monotonic() > deadline or rospy.is_shutdown():
+                return reply
+            rospy.logwarn("trial_runner: docking start refused (%s); retrying", reply.message)
 
     def _at_rest(self, since: rospy.Time) -> bool:
         """The latest ground truth, stamped ``since`` or later, shows the robot at rest."""
