@@ -108,6 +108,11 @@ class DockingNode:
             PREDICTED, Float64MultiArray, self.settings.queue_size, latch=True
         )
         self.prediction = self._prediction(self.settings)
+        self.stopped = False  # shutdown began: only zero setpoints go out from now on
+        rospy.on_shutdown(self._shutdown)
+        self.published_phase = -1
+        self.pending_autostart = self.settings.autostart
+        # last: a message may arrive at once, and its callback needs all of the above
         self.range_subs = [
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
             for i, topic in enumerate(topics.range_topics(self.settings.sensor))
@@ -115,10 +120,6 @@ class DockingNode:
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
         rospy.Service("~start", Trigger, self._on_start)
         rospy.Service("~cancel", Trigger, self._on_cancel)
-        self.stopped = False  # shutdown began: only zero setpoints go out from now on
-        rospy.on_shutdown(self._shutdown)
-        self.published_phase = -1
-        self.pending_autostart = self.settings.autostart
 
     def _prediction(self, settings: DockingSettings) -> DockingPrediction:
         try:

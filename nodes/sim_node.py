@@ -113,8 +113,6 @@ class SimNode:
         ):
             self.publishers[topic] = publisher(topic, ROSPY_TYPES[kind], self.settings.queue_size)
         self.collision_pub = publisher("/sim/collision", Bool, self.settings.queue_size, latch=True)
-        rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
-        rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
         self.unanswered = 0  # lockstep steps that went on without a fresh PWM pair
@@ -126,15 +124,18 @@ class SimNode:
         self.reset_stamp = 0
         self._reset(trial_pose(get))
         rospy.Service("~reset", Trigger, self._on_reset)
+        # last: a command may arrive at once, and its thread may carry the loop on
+        rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
+        rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
 
     def _on_pwm(self, msg: Float64, wheel: int) -> None:
         with self.answered:
             self.pwm[0, wheel] = float(np.clip(msg.data, -1000.0, 1000.0))
             self.fresh_pwm[wheel] = True
             self.last_pwm_at = time.monotonic()
-            if not (self.settings.lockstep and all(self.fresh_pwm)):
-                return
             step = self.emitted_step
+            if not (self.settings.lockstep and all(self.fresh_pwm)) or step == 0:
+                return  # (step 0: a command that came before the loop's first step)
         # lockstep: this step is answered, so the loop goes on here, in this subscriber's
         # thread; handing it to another thread would cost a wake-up on every step
         try:
