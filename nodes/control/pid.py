@@ -9,7 +9,7 @@ clamped to the output limits. ``dt_s`` is explicit; nothing reads a clock.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple, Union
+from typing import Any, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -42,27 +42,29 @@ class PIDConfig:
         require(self.output_min < self.output_max, "output_min", "must be below output_max")
 
 
+def per_loop(
+    config: Any, single: type, n: int, *names: str
+) -> Tuple[Tuple[int, ...], List[ArrayLike]]:
+    """The state shape and the values of the fields ``names`` of a batch of loops: for one
+    ``single`` configuration, (n,) and its plain numbers; for a sequence of K of them,
+    (n, K) and one array (K,) per field, which broadcasts over the state's columns."""
+    if isinstance(config, single):
+        return (n,), [getattr(config, name) for name in names]
+    configs = list(config)
+    values: List[ArrayLike] = [
+        np.array([getattr(c, name) for c in configs], dtype=np.float64) for name in names
+    ]
+    return (n, len(configs)), values
+
+
 class PID:
     """N independent PID loops; with a sequence of K configurations, N x K loops (column j
     runs configuration j), state of shape (N, K): one numpy operation serves every column,
     which for small N costs a fraction of K separate loops."""
 
     def __init__(self, config: Union[PIDConfig, Sequence[PIDConfig]], n: int) -> None:
-        if isinstance(config, PIDConfig):
-            shape: Tuple[int, ...] = (n,)
-            self.kp: ArrayLike = config.kp
-            self.ki: ArrayLike = config.ki
-            self.kd: ArrayLike = config.kd
-            self.low: ArrayLike = config.output_min
-            self.high: ArrayLike = config.output_max
-        else:
-            configs = list(config)
-            shape = (n, len(configs))
-            self.kp = np.array([c.kp for c in configs])
-            self.ki = np.array([c.ki for c in configs])
-            self.kd = np.array([c.kd for c in configs])
-            self.low = np.array([c.output_min for c in configs])
-            self.high = np.array([c.output_max for c in configs])
+        shape, values = per_loop(config, PIDConfig, n, "kp", "ki", "kd", "output_min", "output_max")
+        self.kp, self.ki, self.kd, self.low, self.high = values
         self.integral = np.zeros(shape)
         self.last_measurement = np.zeros(shape)
         self.has_last = np.zeros(shape, dtype=bool)

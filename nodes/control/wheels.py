@@ -9,12 +9,12 @@ and resets that wheel's PID.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Sequence, Tuple, Union
+from typing import Sequence, Union
 
 import numpy as np
 
 from nodes.config import require, require_non_negative, require_positive
-from nodes.control.pid import PID, ArrayLike, FloatArray, PIDConfig, clamp
+from nodes.control.pid import PID, ArrayLike, FloatArray, PIDConfig, clamp, per_loop
 
 
 @dataclass(frozen=True)
@@ -81,19 +81,11 @@ class WheelController:
     def __init__(self, config: Union[WheelConfig, Sequence[WheelConfig]], n: int) -> None:
         if isinstance(config, WheelConfig):
             self.pid = PID(config.pid, n)
-            shape: Tuple[int, ...] = (n,)
-            self.dead_zone_offset_pwm: ArrayLike = config.dead_zone_offset_pwm
-            self.min_speed_rad_s: ArrayLike = config.min_speed_rad_s
-            self.pwm_limit: ArrayLike = config.pwm_limit
-            self.filter_s: ArrayLike = config.measurement_filter_s
         else:
-            configs = list(config)
-            self.pid = PID([c.pid for c in configs], n)
-            shape = (n, len(configs))
-            self.dead_zone_offset_pwm = np.array([c.dead_zone_offset_pwm for c in configs])
-            self.min_speed_rad_s = np.array([c.min_speed_rad_s for c in configs])
-            self.pwm_limit = np.array([c.pwm_limit for c in configs])
-            self.filter_s = np.array([c.measurement_filter_s for c in configs])
+            self.pid = PID([c.pid for c in config], n)
+        fields = ("dead_zone_offset_pwm", "min_speed_rad_s", "pwm_limit", "measurement_filter_s")
+        shape, values = per_loop(config, WheelConfig, n, *fields)
+        self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
             bool(self._filtering.any()),
