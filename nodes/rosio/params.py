@@ -79,14 +79,13 @@ def cpu_set(get: Getter) -> Optional[FrozenSet[int]]:
     value = get("cpus", "")
     if value == "any":
         return None
-    if isinstance(value, bool):
-        raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
-    if isinstance(value, int):
+    bad = ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
+    if isinstance(value, int) and not isinstance(value, bool):
         value = str(value)
     elif isinstance(value, (list, tuple)):
         value = ",".join(str(v) for v in value)
     if not isinstance(value, str):
-        raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
+        raise bad
     cpus: Set[int] = set()
     for part in value.replace(" ", "").split(","):
         if not part:
@@ -94,7 +93,7 @@ def cpu_set(get: Getter) -> Optional[FrozenSet[int]]:
         low, dash, high = part.partition("-")
         high = high if dash else low
         if not (low.isdigit() and high.isdigit() and int(low) <= int(high)):
-            raise ConfigError(f"~cpus: must be CPU numbers like 0, 0,2 or 1-3, got {value!r}")
+            raise bad
         cpus.update(range(int(low), int(high) + 1))
     return frozenset(cpus) if cpus else None
 
