@@ -228,7 +228,8 @@ class DockingNode:
                     self.pending_start = None
                 silent = self._silent_topics()
             if silent:
-                message = f"no reading yet from {', '.join(silent)} within {START_WAIT_S:.0f} s"
+                names = ", ".join(silent)
+                message = f"{topics.START_NOT_READY} {names} within {START_WAIT_S:.0f} s"
             else:
                 message = (
                     f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
@@ -299,10 +300,11 @@ class DockingNode:
             if self.stopped:
                 return
             request, self.pending_start = self.pending_start, None
-            if request is not None and self._silent_topics():
-                self.pending_start = request  # a start waits for each channel's first reading
-            elif request is not None:
-                self._begin(request, now)
+            if request is not None:
+                if self._silent_topics():  # a start waits for each channel's first reading
+                    self.pending_start = request
+                else:
+                    self._begin(request, now)
             readings = self._readings(now)
             if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():
                 self.pending_autostart = False

@@ -32,6 +32,9 @@ JOINT_NAMES = ("left_wheel_joint", "right_wheel_joint")
 # processed after the joint states; the docking node in lockstep waits for the flagged ones
 # before its control step, which keeps a ROS trial the headless engine's step for step.
 STEP_RANGE_BITS = {"pololu": 1, "tfmini": 2}
+# How /docking_node/start's refusal begins while a Range topic has not delivered a reading
+# yet; the trial runner retries such a start (subscriptions may still be connecting).
+START_NOT_READY = "no reading yet from"
 RANGE_FRAMES = ("front_left", "front_right", "side_front", "side_rear")
 
 # Order of the values in a /docking/telemetry Float64MultiArray (its layout label holds them).

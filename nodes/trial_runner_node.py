@@ -213,7 +213,7 @@ class TrialRunner:
         deadline = time.monotonic() + patience_s
         while True:
             reply = self.start()
-            waiting = not reply.success and reply.message.startswith("no reading yet")
+            waiting = not reply.success and reply.message.startswith(topics.START_NOT_READY)
             if not waiting or time.monotonic() > deadline or rospy.is_shutdown():
                 return reply
             rospy.logwarn("trial_runner: docking start refused (%s); retrying", reply.message)
