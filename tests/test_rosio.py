@@ -73,22 +73,27 @@ def test_loop_params_publishing_and_sensor_order() -> None:
             settings(getter(values))
 
 
+def _main_and_later_thread(setup: str, probe: str, expected: str) -> subprocess.CompletedProcess:
+    """In a child process: run ``setup``, then print whether ``probe`` equals ``expected``
+    in the main thread and in a thread started after it."""
+    code = (
+        f"import os, threading\n{setup}"
+        "seen = []\n"
+        f"t = threading.Thread(target=lambda: seen.append({probe}))\n"
+        "t.start(); t.join()\n"
+        f"print({probe} == {expected}, seen == [{expected}])\n"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60
+    )
+
+
 @pytest.mark.skipif(not hasattr(os, "SCHED_IDLE"), reason="Linux scheduling classes")
 def test_idle_priority_covers_the_threads_started_later() -> None:
     """In a child process: after idle_priority() the main thread and a thread it starts later
     are both SCHED_IDLE (the trial runner's subscriber threads start after it)."""
-    code = (
-        "import os, threading\n"
-        "from nodes.node_entry import idle_priority\n"
-        "assert idle_priority()\n"
-        "seen = []\n"
-        "t = threading.Thread(target=lambda: seen.append(os.sched_getscheduler(0)))\n"
-        "t.start(); t.join()\n"
-        "print(os.sched_getscheduler(0) == os.SCHED_IDLE, seen == [os.SCHED_IDLE])\n"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60
-    )
+    setup = "from nodes.node_entry import idle_priority\nassert idle_priority()\n"
+    done = _main_and_later_thread(setup, "os.sched_getscheduler(0)", "os.SCHED_IDLE")
     assert done.stdout.split() == ["True", "True"], done.stderr
 
 
@@ -107,21 +112,14 @@ def test_cpus_param_forms_and_errors() -> None:
 def test_pin_to_cpus_covers_later_threads_and_ignores_missing_cpus() -> None:
     """In a child process: the main thread and a thread it starts later run on the pinned
     CPU; CPUs this process may not use are dropped, and with none left nothing changes."""
-    code = (
-        "import os, threading\n"
+    setup = (
         "from nodes.node_entry import pin_to_cpus\n"
         "first = min(os.sched_getaffinity(0))\n"
         "before = os.sched_getaffinity(0)\n"
         "assert pin_to_cpus({10**6}) is None and os.sched_getaffinity(0) == before\n"
         "assert pin_to_cpus({first, 10**6}) == {first}\n"
-        "seen = []\n"
-        "t = threading.Thread(target=lambda: seen.append(os.sched_getaffinity(0)))\n"
-        "t.start(); t.join()\n"
-        "print(os.sched_getaffinity(0) == {first}, seen == [{first}])\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60
-    )
+    done = _main_and_later_thread(setup, "os.sched_getaffinity(0)", "{first}")
     assert done.stdout.split() == ["True", "True"], done.stderr
 
 
