@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Dict, Tuple
+from typing import Tuple
 
 import numpy as np
 
@@ -242,7 +242,7 @@ class DockingController:
         self._phase_limits_s[_APPROACH] = config.approach_timeout_s
         self._phase_limits_s[_ALIGN] = config.align_timeout_s
         self._phase_limits_s[_FINAL] = config.final_timeout_s
-        self._gains: Dict[float, FloatArray] = {}  # estimator gains per step length
+        self._gain: Tuple[float, FloatArray] = (np.nan, np.zeros(3))  # (step length, gains)
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
         """Begin docking for the robots in ``mask`` with ``targets``."""
@@ -364,14 +364,12 @@ class DockingController:
         lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
-        gain = self._gains.get(dt_s)
-        if gain is None:
+        if self._gain[0] != dt_s:  # steps of one length in a run: compute the gains once
             times = np.array(
                 [cfg.estimator_time_s, cfg.distance_estimator_time_s, cfg.front_estimator_time_s]
             )
-            if len(self._gains) > 64:  # event-driven steps vary in length: keep a few
-                self._gains.clear()
-            gain = self._gains[dt_s] = np.minimum(dt_s / times, 1.0)
+            self._gain = (dt_s, np.minimum(dt_s / times, 1.0))
+        gain = self._gain[1]
         ok = valid & np.isfinite(est)
         delta = np.where(ok, gain * (measured - past), 0.0)
         est += delta
