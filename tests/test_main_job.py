@@ -116,14 +116,17 @@ def test_ctrl_c_stops_every_process_and_keeps_finished_steps(tmp_path: Path) -> 
     proc = subprocess.Popen(
         argv, stderr=log.open("w"), stdout=subprocess.DEVNULL, start_new_session=True
     )
+    bags = tmp_path / "bags" / "runs" / "stop" / "campaign"
+    # Wait on state (a finished trial's bag on disk), not on one progress line: the progress
+    # printer may skip a count (a fresh clone printed 0/6, then 2/6).
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and "campaign: 1/6" not in log.read_text():
-        time.sleep(0.5)
-    assert "campaign: 1/6" in log.read_text(), log.read_text()[-2000:]
+    while time.monotonic() < deadline and not list(bags.glob("*.bag")):
+        assert proc.poll() is None, log.read_text()[-2000:]
+        time.sleep(0.2)
+    assert list(bags.glob("*.bag")), log.read_text()[-2000:]
     os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends
     assert proc.wait(timeout=90) == 130
     assert "interrupted" in log.read_text()
     time.sleep(1.0)
     assert _ours(str(tmp_path)) == []
-    bags = tmp_path / "bags" / "runs" / "stop" / "campaign"
     assert list(bags.glob("*.bag")) and not list(bags.glob("*.part"))
