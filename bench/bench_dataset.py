@@ -23,8 +23,8 @@ from typing import Any, Dict, List
 
 from dataset.build import BuildConfig, build
 from dataset.profiles import AGV
-from nodes.sim.bagfile import typestore
-from nodes.sim.cli import main as agv_sim
+from nodes.bags.bagfile import typestore
+from nodes.simrun.cli import main as agv_sim
 
 
 def raw_loop(bags: List[Path]) -> int:

@@ -23,7 +23,7 @@ from pathlib import Path
 from dataset.cli import main as agv_dataset
 from model.cli import main as agv_model
 from model.predictor import Predictor
-from nodes.sim.cli import main as agv_sim
+from nodes.simrun.cli import main as agv_sim
 
 
 def make_dataset(work: Path, trials: int) -> Path:

@@ -26,10 +26,10 @@ from typing import Any, Dict, Sequence
 
 import numpy as np
 
-from nodes.rosio.launcher import HAVE_ROS, RosMaster
-from nodes.settings import AgvConfig
-from nodes.sim.cli import main as agv_sim
-from nodes.sim.sweep import run_sweep, sample_sweep
+from nodes.sim.settings import AgvConfig
+from nodes.simrun.cli import main as agv_sim
+from nodes.simrun.sweep import run_sweep, sample_sweep
+from pipeline.launcher import HAVE_ROS, RosMaster
 
 UNPINNED = ["sim_cpus:=any", "wheel_cpus:=any", "docking_cpus:=any", "runner_cpus:=any"]
 
@@ -84,7 +84,7 @@ def ros_trials(bags: Path) -> Dict[str, Dict[int, Dict[str, Any]]]:
     """The same from the campaign's /trial/result messages."""
     from rosbags.highlevel import AnyReader
 
-    from nodes import topics
+    from nodes.common import topics
 
     found: Dict[str, Dict[int, Dict[str, Any]]] = {"straight": {}, "L": {}}
     for path in sorted(bags.glob("*.bag")):

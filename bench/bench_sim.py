@@ -18,10 +18,10 @@ from typing import Any, Dict, Sequence
 
 import numpy as np
 
-from nodes.settings import AgvConfig
 from nodes.sim.engine import Engine
+from nodes.sim.settings import AgvConfig
 from nodes.sim.summary import summarise
-from nodes.sim.sweep import run_sweep, sample_sweep
+from nodes.simrun.sweep import run_sweep, sample_sweep
 
 
 def compare(config: AgvConfig, trials: int, seed: int) -> Dict[str, Any]:

@@ -18,7 +18,7 @@ import numpy as np
 from dataset import features as ft
 from dataset.errors import SkipSource
 from dataset.profiles import TopicProfile
-from nodes import topics
+from nodes.common import topics
 from nodes.control.docking import Phase
 
 NS = 1e-9

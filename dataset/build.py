@@ -15,8 +15,8 @@ from dataset import tables
 from dataset.bagread import TrialData, read_trial_bag
 from dataset.errors import DatasetError, SkipSource
 from dataset.profiles import get_profile
-from nodes.provenance import git_commit, versions
-from nodes.sim.bagfile import typestore
+from nodes.bags.bagfile import typestore
+from nodes.common.provenance import git_commit, versions
 
 Progress = Callable[[int, int], None]
 Warn = Callable[[str], None]

@@ -18,8 +18,8 @@ from typing import Any, List, Optional
 from dataset.build import BuildConfig, build, read_source
 from dataset.errors import DatasetError
 from dataset.profiles import PROFILES
-from nodes.cli_common import OneLineParser, guarded, positive
-from nodes.progress import ProgressBar
+from nodes.common.cli import OneLineParser, guarded, positive
+from nodes.common.progress import ProgressBar
 
 
 def _add_build_options(cmd: argparse.ArgumentParser) -> None:

@@ -8,17 +8,16 @@ from typing import Any, Dict, Tuple
 
 import numpy as np
 
+from nodes.common.names import CONTROLLERS
 from nodes.control.docking import DockingConfig
-from nodes.settings import AgvConfig
+from nodes.sim.settings import AgvConfig
 
 
 def tolerance_bands(trial: Dict[str, Any]) -> Tuple[float, float, str]:
     """(distance band [mm], angle band [rad], label) of the stop rule the trial ran under."""
     config = AgvConfig()
     preset = str(trial.get("controller", "default"))
-    docking: DockingConfig = config.controller(
-        preset if preset in ("default", "legacy") else "legacy"
-    )
+    docking: DockingConfig = config.controller(preset if preset in CONTROLLERS else "legacy")
     if trial.get("driver") == "legacy-robot" or docking.stop_rule == "legacy":
         band = docking.legacy_band_fraction * float(trial["distance_setpoint"])
         angle = math.atan(docking.legacy_side_difference_mm / docking.layout.spacing_mm)

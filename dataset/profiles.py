@@ -1,6 +1,6 @@
 """Topic-mapping profiles: where a bag keeps the signals a trial row and steps table need.
 
-``agv`` is this project's bag layout (both drivers, nodes.topics). ``legacy-vc200`` maps the
+``agv`` is this project's bag layout (both drivers, nodes.common.topics). ``legacy-vc200`` maps the
 legacy robot's full recordings (``/robot_driver/laser_ruler/scan_0..7`` in metres, joint
 names ``vc200/*``); those bags hold no trial metadata, result or ground truth, so the profile
 says what the legacy campaign used (straight wall, 500 mm setpoint) and the docking distance
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
 from dataset.errors import DatasetError
-from nodes import topics
+from nodes.common import topics
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 
 from dataset.bagread import TrialData
 from dataset.errors import DatasetError
-from nodes import topics
+from nodes.common import topics
 
 SCHEMA_VERSION = 1
 TRIALS_FILE, STEPS_FILE, MANIFEST_FILE = "trials.parquet", "steps.parquet", "dataset.json"

@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 from model.errors import ModelError
-from nodes.cli_common import OneLineParser, guarded, positive
+from nodes.common.cli import OneLineParser, guarded, positive
+from nodes.common.names import CONTROLLERS, WALL_CHOICES, WALL_TYPES
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -55,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--rotation-angle", type=float, required=True, metavar="RAD")
     cmd.add_argument("--distance-setpoint", type=float, required=True, metavar="MM")
     cmd.add_argument("--base-speed", type=float, required=True, metavar="RAD_S")
-    cmd.add_argument("--wall", choices=("straight", "L"), default="straight")
+    cmd.add_argument("--wall", choices=WALL_TYPES, default="straight")
     cmd.add_argument(
         "--front-setpoint", type=float, default=250.0, metavar="MM", help="L only (250)"
     )
@@ -65,8 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--conditions", type=positive, default=200)
     cmd.add_argument("--repeats", type=positive, default=10)
     cmd.add_argument("--seed", type=int, default=1)
-    cmd.add_argument("--wall", choices=("straight", "L", "both"), default="both")
-    cmd.add_argument("--controller", choices=("default", "legacy"), default="default")
+    cmd.add_argument("--wall", choices=WALL_CHOICES, default="both")
+    cmd.add_argument("--controller", choices=CONTROLLERS, default="default")
     return parser
 
 
@@ -86,7 +87,7 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
     from model.evaluate import read_data
     from model.features import UNITS
     from model.train import TrainConfig, train
-    from nodes.provenance import git_commit, versions
+    from nodes.common.provenance import git_commit, versions
 
     _prepare(args.out, args.force)
     config = TrainConfig(
@@ -201,7 +202,7 @@ def run_predict(args: argparse.Namespace) -> int:
 def run_noise_floor(args: argparse.Namespace) -> int:
     from model.noise_floor import noise_floor
 
-    walls = ("straight", "L") if args.wall == "both" else (args.wall,)
+    walls = WALL_TYPES if args.wall == "both" else (args.wall,)
     result = noise_floor(walls, args.conditions, args.repeats, args.seed, args.controller)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")

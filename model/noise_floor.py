@@ -14,8 +14,8 @@ from typing import Any, Dict, Optional, Sequence
 import numpy as np
 
 from model.errors import ModelError
-from nodes.settings import AgvConfig
 from nodes.sim.engine import Engine
+from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import sample_trials
 
 

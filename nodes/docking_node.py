@@ -9,7 +9,7 @@ Publishes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
                       wall_lost, collision, cancelled, unaligned, fault
-  /docking/telemetry  std_msgs/Float64MultiArray  nodes.topics.TELEMETRY_FIELDS, every step
+  /docking/telemetry  std_msgs/Float64MultiArray  nodes.common.topics.TELEMETRY_FIELDS, every step
   /docking/predicted_distance  std_msgs/Float64MultiArray  latched, with ~model_path only
 Services
   ~start   std_srvs/Trigger  begin a docking with the params as they are now, at the next
@@ -29,7 +29,7 @@ Params (read at start; units in the names)
       refused when the upper bound exceeds ~max_docking_distance_mm (float, 20000)
   ~lockstep (bool, false; docking.launch: true) in simulation, before a control step wait
       (at most ~lockstep_timeout_s wall seconds, 0.1) for this step's Range readings that
-      the simulator flags in /joint_states header.seq (nodes.topics.STEP_RANGE_BITS); leave
+      the simulator flags in /joint_states header.seq (nodes.common.topics.STEP_RANGE_BITS); leave
       it false on a robot, whose joint-state seq means something else
   ~queue_size (int, 0): 0 publishes synchronously (lowest latency); N > 0 uses rospy's
       queued publishing with N-message queues (a slow subscriber can then not hold it up)
@@ -54,7 +54,8 @@ from sensor_msgs.msg import JointState, Range
 from std_msgs.msg import Float64, Float64MultiArray, String
 from std_srvs.srv import Trigger, TriggerResponse
 
-from nodes import topics
+from nodes.bags import messages as m
+from nodes.common import topics
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
 from nodes.node_entry import (
@@ -69,7 +70,6 @@ from nodes.node_entry import (
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import range_mm, to_wire, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
-from nodes.sim import messages as m
 
 PREDICTED = "/docking/predicted_distance"
 

@@ -9,8 +9,8 @@ from typing import Any, Callable
 
 
 def fix_path(script: str) -> None:
-    """Drop the script's own folder (nodes/) from sys.path so that nodes/config.py and the
-    like can never shadow a top-level module; the package itself comes from the venv."""
+    """Drop the script's own folder (nodes/) from sys.path so that a module there can never
+    shadow a top-level module; the package itself comes from the venv."""
     here = os.path.dirname(os.path.abspath(script))
     sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != here]
     root = os.path.dirname(here)
@@ -22,7 +22,7 @@ def run(build: Callable[[], Any]) -> int:
     """Build and spin a node; a bad parameter is one fatal log line and exit status 2."""
     import rospy
 
-    from nodes.errors import DockingError
+    from nodes.common.errors import DockingError
     from nodes.rosio.params import cpu_set
 
     try:

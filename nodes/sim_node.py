@@ -5,7 +5,8 @@ Publishes
   /mega_driver/pololu/scan_{0..3}, /mega_driver/tfmini/scan_{0..3}  sensor_msgs/Range
       (mm by default, ~range_units m for metres; 0/1 forward left/right, 2/3 side front/rear)
   /joint_states        sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]; header.seq
-                       flags the range kinds sent in the same step (nodes.topics.STEP_RANGE_BITS)
+                       flags the range kinds sent in the same step
+                       (nodes.common.topics.STEP_RANGE_BITS)
   /scan                sensor_msgs/LaserScan   360 beams [m]
   /ground_truth/odom   nav_msgs/Odometry       true pose in the world frame [m]
   /sim/collision       std_msgs/Bool           latched; true once the footprint hit a wall
@@ -53,11 +54,12 @@ import rospy
 from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger, TriggerResponse
 
-from nodes import topics
+from nodes.bags import messages as m
+from nodes.common import topics
+from nodes.common.names import SENSOR_KINDS
 from nodes.node_entry import private_getter, publisher, run
 from nodes.rosio.convert import ROSPY_TYPES, to_wire
-from nodes.rosio.params import TrialPose, sim_settings, trial_pose
-from nodes.sim import messages as m
+from nodes.rosio.sim_params import TrialPose, sim_settings, trial_pose
 from nodes.sim.simulator import Simulator, sample_index
 
 LOOKAHEAD = 128  # noise samples drawn at once (one vectorised call instead of 128)
@@ -116,7 +118,7 @@ class SimNode:
         self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
         self.unanswered = 0  # lockstep steps that went on without a fresh PWM pair
-        both = ("pololu", "tfmini")
+        both = SENSOR_KINDS
         early = self.settings.controller_sensor
         self.early = both if early == "both" else (early,)
         self.late = tuple(kind for kind in both if kind not in self.early)

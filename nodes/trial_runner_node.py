@@ -40,17 +40,17 @@ import rospy
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 
-from nodes import topics
-from nodes.config import config_hash
+from nodes.bags.bagfile import PART_SUFFIX
+from nodes.bags.ros1wire import read_odometry
+from nodes.common import topics
+from nodes.common.config import config_hash
 from nodes.control.docking import Phase
 from nodes.node_entry import idle_priority, private_getter, run
 from nodes.rosio.campaign import plan, remaining, result_dict, results_from_dicts
 from nodes.rosio.convert import ROSPY_TYPES
-from nodes.rosio.params import CampaignSettings, campaign_settings
-from nodes.sim.bagfile import PART_SUFFIX
-from nodes.sim.recording import bag_name, trial_metadata
-from nodes.sim.ros1wire import read_odometry
+from nodes.rosio.sim_params import CampaignSettings, campaign_settings
 from nodes.sim.summary import summarise
+from nodes.simrun.recording import bag_name, trial_metadata
 
 FINAL = {p.outcome for p in Phase if p >= Phase.DOCKED}
 RECORDED = {  # topic -> message kind (everything but metadata/result, which the runner writes)

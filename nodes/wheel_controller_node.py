@@ -38,7 +38,7 @@ import rospy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from nodes import topics
+from nodes.common import topics
 from nodes.control.wheels import WheelPair
 from nodes.node_entry import (
     every,

@@ -28,8 +28,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
-from nodes.cli_common import OneLineParser, positive
-from nodes.provenance import REPO, git_commit
+from nodes.common.cli import OneLineParser, positive
+from nodes.common.provenance import REPO, git_commit
 
 STEPS = ("campaign", "sweep", "datasets", "model", "reports")
 
@@ -90,7 +90,7 @@ class State:
 
 def run_campaign(config: JobConfig) -> Dict[str, Any]:
     """Both wall types through sim_node, wheel_controller_node, docking_node, trial_runner."""
-    from nodes.rosio.launcher import RosMaster
+    from pipeline.launcher import RosMaster
 
     out = config.bags / "campaign"
     home = config.work / "ros_home"
@@ -127,7 +127,7 @@ def run_campaign(config: JobConfig) -> Dict[str, Any]:
 
 
 def run_sweep(config: JobConfig) -> Dict[str, Any]:
-    from nodes.sim.cli import main as agv_sim
+    from nodes.simrun.cli import main as agv_sim
 
     out = config.bags / "sweep"
     shutil.rmtree(out, ignore_errors=True)

@@ -10,7 +10,7 @@ from typing import Any, Dict, List
 import numpy as np
 
 from model.evaluate import fmt
-from nodes.provenance import git_commit
+from nodes.common.provenance import git_commit
 
 SECTIONS = {
     "sweep": "Headless sweep",

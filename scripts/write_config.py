@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from nodes.settings import AgvConfig, config_as_yaml_mapping
+from nodes.sim.settings import AgvConfig, config_as_yaml_mapping
 
 HEADER = """\
 # Every number of the docking stack, with its default: simulated robot, world and sensors

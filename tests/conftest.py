@@ -5,7 +5,7 @@ from typing import Iterator
 
 import pytest
 
-from nodes.rosio.launcher import HAVE_ROS, RosMaster
+from pipeline.launcher import HAVE_ROS, RosMaster
 
 
 @pytest.fixture()

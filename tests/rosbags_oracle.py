@@ -1,4 +1,4 @@
-"""The test oracle for ``nodes.sim.ros1wire``: the same driver-neutral messages built as
+"""The test oracle for ``nodes.bags.ros1wire``: the same driver-neutral messages built as
 rosbags message objects and serialised by rosbags' own ROS 1 serialiser."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from nodes.sim.bagfile import typestore
-from nodes.topics import MSGTYPES, Message
+from nodes.bags.bagfile import typestore
+from nodes.common.topics import MSGTYPES, Message
 
 
 class RosbagsEncoder:

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from nodes import topics
-from nodes.settings import AgvConfig
-from nodes.sim import messages as m
-from nodes.sim import recording, ros1wire
-from nodes.sim.cli import main
-from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep
+from nodes.bags import messages as m
+from nodes.bags import ros1wire
+from nodes.common import topics
+from nodes.sim.settings import AgvConfig
+from nodes.simrun import recording
+from nodes.simrun.cli import main
+from nodes.simrun.sweep import RecordOptions, run_sweep, sample_sweep
 from tests.rosbags_oracle import RosbagsEncoder
 
 CONFIG = AgvConfig()

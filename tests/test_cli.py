@@ -3,8 +3,8 @@ from pathlib import Path
 
 import pytest
 
-from nodes.settings import AgvConfig, config_as_yaml_mapping, load_config
-from nodes.sim.cli import main
+from nodes.sim.settings import AgvConfig, config_as_yaml_mapping, load_config
+from nodes.simrun.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

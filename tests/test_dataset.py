@@ -13,11 +13,11 @@ import pytest
 from dataset import tables
 from dataset.cli import main
 from dataset.legacy import RIDES_500_2_HEADER, read_ride
-from nodes import topics
+from nodes.bags import messages as m
+from nodes.bags.bagfile import TrialBagWriter
+from nodes.common import topics
+from nodes.common.topics import Message
 from nodes.control.geometry import get_angle, get_distance_from_wall
-from nodes.sim import messages as m
-from nodes.sim.bagfile import TrialBagWriter
-from nodes.topics import Message
 
 LEGACY = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot"
 S = 1_000_000_000
@@ -240,7 +240,7 @@ def test_two_jobs_give_the_same_tables(golden: Path, tmp_path: Path) -> None:
 
 
 def test_headless_bags_give_the_sweep_results(tmp_path: Path) -> None:
-    from nodes.sim.cli import main as sim
+    from nodes.simrun.cli import main as sim
 
     bags = tmp_path / "sweep"
     assert sim(["run", "--trials", "2", "--seed", "4", "--out", str(bags), "--json"]) == 0

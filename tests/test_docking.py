@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
+from nodes.common.errors import ConfigError
 from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase
-from nodes.errors import ConfigError
 
 
 def _controller(n: int = 1, **overrides: object) -> DockingController:

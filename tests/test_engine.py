@@ -3,9 +3,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from nodes.settings import AgvConfig
 from nodes.sim.engine import Engine
-from nodes.sim.sweep import run_sweep, sample_sweep
+from nodes.sim.settings import AgvConfig
+from nodes.simrun.sweep import run_sweep, sample_sweep
 
 CONFIG = AgvConfig()
 

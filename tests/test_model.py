@@ -21,7 +21,7 @@ from model.noise_floor import noise_floor
 from model.predictor import Predictor
 from model.split import split_trials
 from model.train import TrainConfig, predict, train
-from nodes.settings import AgvConfig
+from nodes.sim.settings import AgvConfig
 
 TINY = TrainConfig(hidden=(16, 16), max_epochs=30, patience=30, batch_size=32)
 

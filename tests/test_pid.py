@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 from simple_pid import PID as OraclePID
 
-from nodes.config import from_mapping
+from nodes.common.config import from_mapping
+from nodes.common.errors import ConfigError
 from nodes.control.pid import PID, PIDConfig
-from nodes.errors import ConfigError
 
 
 @pytest.mark.parametrize("seed", range(5))

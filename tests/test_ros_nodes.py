@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from rosbags.highlevel import AnyReader
 
-from nodes import topics
-from nodes.rosio.launcher import RosMaster, echo_once
+from nodes.common import topics
+from pipeline.launcher import RosMaster, echo_once
 
 pytestmark = pytest.mark.ros
 
@@ -115,8 +115,8 @@ def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: b
     the same steps, so per trial the docking distance agrees within 5 mm and the final errors
     within 3 mm (measured: 0.2 mm, rarely 1.6 mm; a one-step-stale reading in the ROS loop
     changes a noisy straight docking by hundreds of mm)."""
-    from nodes.settings import AgvConfig
-    from nodes.sim.sweep import run_sweep, sample_sweep
+    from nodes.sim.settings import AgvConfig
+    from nodes.simrun.sweep import run_sweep, sample_sweep
 
     out = tmp_path / "parity"
     argv = [

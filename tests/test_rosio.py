@@ -8,15 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from nodes.errors import ConfigError
-from nodes.rosio.params import (
-    campaign_settings,
-    cpu_set,
-    docking_settings,
-    sim_settings,
-    trial_pose,
-    wheel_settings,
-)
+from nodes.common.errors import ConfigError
+from nodes.rosio.params import cpu_set, docking_settings, wheel_settings
+from nodes.rosio.sim_params import campaign_settings, sim_settings, trial_pose
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -155,9 +149,9 @@ def test_wire_messages_read_back_in_rospy() -> None:
     pytest.importorskip("sensor_msgs.msg")
     import numpy as np
 
+    from nodes.bags import messages as m
     from nodes.rosio.convert import ROSPY_TYPES, to_wire
-    from nodes.settings import AgvConfig
-    from nodes.sim import messages as m
+    from nodes.sim.settings import AgvConfig
 
     sim = AgvConfig().sim
     stamp = 12_345_678_901

@@ -25,7 +25,7 @@ from typing import Tuple
 
 import numpy as np
 
-from nodes.config import require, require_non_negative, require_positive
+from nodes.common.config import require, require_non_negative, require_positive
 from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodes.config import require_positive
+from nodes.common.config import require_positive
 from nodes.control.pid import ArrayLike, FloatArray
 
 

@@ -13,7 +13,7 @@ from typing import Sequence, Union
 
 import numpy as np
 
-from nodes.config import require, require_non_negative, require_positive
+from nodes.common.config import require, require_non_negative, require_positive
 from nodes.control.pid import PID, ArrayLike, FloatArray, PIDConfig, clamp, per_loop
 
 

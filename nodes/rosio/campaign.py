@@ -12,12 +12,12 @@ from typing import Any, Dict, List, Sequence, Tuple
 import numpy as np
 
 from nodes.control.pid import FloatArray
-from nodes.settings import AgvConfig
 from nodes.sim.engine import TrialResults
-from nodes.sim.recording import bag_name
+from nodes.sim.settings import AgvConfig
 from nodes.sim.simulator import true_distance_mm, true_front_mm
-from nodes.sim.sweep import sample_sweep, walls_for
 from nodes.sim.trials import TrialSet
+from nodes.simrun.recording import bag_name
+from nodes.simrun.sweep import sample_sweep, walls_for
 
 
 def plan(config: AgvConfig, wall: str, trials: int, seed: int) -> List[TrialSet]:

@@ -11,8 +11,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan, Range
 from std_msgs.msg import Float64, Float64MultiArray, String
 
-from nodes.sim import ros1wire
-from nodes.topics import Message
+from nodes.bags import ros1wire
+from nodes.common.topics import Message
 
 ROSPY_TYPES: Dict[str, Any] = {
     "range": Range,
@@ -28,7 +28,7 @@ ROSPY_TYPES: Dict[str, Any] = {
 
 def to_wire(msg: Message) -> Any:
     """A driver-neutral message ready for any rospy Publisher of its type: its ROS 1 bytes
-    (nodes.sim.ros1wire, the bytes the headless bags hold) in a rospy.AnyMsg, which rospy
+    (nodes.bags.ros1wire, the bytes the headless bags hold) in a rospy.AnyMsg, which rospy
     writes out as they are. Header seq is the message's own (0, as in the headless bags, but
     for the simulator's /joint_states step flags), not rospy's counter."""
     out = rospy.AnyMsg()

@@ -1,5 +1,7 @@
 """Node parameters: read from a plain mapping (rospy's private params), validated (pure).
 
+Robot-side nodes (docking, wheels) load only the control part of ``~config``
+(``nodes.control.settings``); the simulator's nodes take theirs from ``nodes.rosio.sim_params``.
 Every node builds its settings through ``*_settings(get)`` where ``get(name, default)`` is
 ``rospy.get_param('~' + name, default)`` in the node and a dict lookup in the tests, so the
 parsing is testable without a ROS master. Errors name the parameter (``~name``).
@@ -12,15 +14,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, FrozenSet, Optional, Set
 
-from nodes.errors import ConfigError
-from nodes.settings import AgvConfig, load_config
-from nodes.sim.world import WALL_TYPES
+from nodes.common.errors import ConfigError
+from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_TYPES
+from nodes.control.settings import CONTROL_RATE_HZ, ControlConfig, load_control_config
 
 Getter = Callable[[str, Any], Any]
 UNIT_SCALES = {"mm": 1.0, "m": 0.001}
 
 
-def _number(
+def number_param(
     get: Getter, name: str, default: float, low: float = -math.inf, high: float = math.inf
 ) -> float:
     value = get(name, default)
@@ -31,14 +33,14 @@ def _number(
     return float(value)
 
 
-def _choice(get: Getter, name: str, default: str, choices: Any) -> str:
+def choice_param(get: Getter, name: str, default: str, choices: Any) -> str:
     value = get(name, default)
     if value not in choices:
         raise ConfigError(f"~{name}: must be one of {', '.join(choices)}, got {value!r}")
     return str(value)
 
 
-def _flag(get: Getter, name: str, default: bool) -> bool:
+def flag_param(get: Getter, name: str, default: bool) -> bool:
     value = get(name, default)
     if not isinstance(value, bool):
         raise ConfigError(f"~{name}: must be true or false, got {value!r}")
@@ -53,7 +55,7 @@ def _path(get: Getter, name: str) -> str:
     return path
 
 
-def _queue_size(get: Getter) -> Optional[int]:
+def queue_size_param(get: Getter) -> Optional[int]:
     """``~queue_size``: 0 (the default) publishes synchronously, writing each message to every
     subscriber's socket in the publishing thread (no queue thread hand-off: the lockstep loop's
     latency); N > 0 uses rospy's queued publishing with N-message queues. None means 0."""
@@ -63,12 +65,12 @@ def _queue_size(get: Getter) -> Optional[int]:
     return value or None
 
 
-def _lockstep(get: Getter, default: bool) -> Dict[str, Any]:
+def lockstep_params(get: Getter, default: bool) -> Dict[str, Any]:
     """``~lockstep`` and ``~lockstep_timeout_s`` (wall seconds a lockstep wait lasts at most),
     as keyword arguments of a node's settings."""
     return {
-        "lockstep": _flag(get, "lockstep", default),
-        "lockstep_timeout_s": _number(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
+        "lockstep": flag_param(get, "lockstep", default),
+        "lockstep_timeout_s": number_param(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
     }
 
 
@@ -98,10 +100,15 @@ def cpu_set(get: Getter) -> Optional[FrozenSet[int]]:
     return frozenset(cpus) if cpus else None
 
 
-def _config(get: Getter) -> AgvConfig:
+def config_path(get: Getter) -> Optional[Path]:
+    """``~config``: the YAML file of overrides (None when unset)."""
     path = _path(get, "config")
+    return Path(path) if path else None
+
+
+def _control_config(get: Getter) -> ControlConfig:
     try:
-        return load_config(Path(path) if path else None)
+        return load_control_config(config_path(get))
     except ConfigError as err:
         raise ConfigError(f"~config: {err}") from err
 
@@ -114,56 +121,8 @@ def _model_path(get: Getter) -> str:
 
 
 @dataclass(frozen=True)
-class SimSettings:
-    config: AgvConfig
-    real_time_factor: float
-    range_scale: float
-    noise: bool
-    lockstep: bool
-    lockstep_timeout_s: float
-    queue_size: Optional[int] = None
-    controller_sensor: str = "both"
-
-
-def sim_settings(get: Getter) -> SimSettings:
-    return SimSettings(
-        config=_config(get),
-        real_time_factor=_number(get, "real_time_factor", 1.0, 0.01, 1000.0),
-        range_scale=UNIT_SCALES[_choice(get, "range_units", "mm", UNIT_SCALES)],
-        noise=_flag(get, "noise", True),
-        **_lockstep(get, True),
-        queue_size=_queue_size(get),
-        controller_sensor=_choice(get, "controller_sensor", "both", ("pololu", "tfmini", "both")),
-    )
-
-
-@dataclass(frozen=True)
-class TrialPose:
-    """What ``~reset`` puts the simulated robot at (read at each reset call)."""
-
-    distance_mm: float
-    angle_rad: float
-    noise_seed: int
-    wall: str
-
-
-def trial_pose(get: Getter) -> TrialPose:
-    raw = get("noise_seed", 0)
-    # a 64-bit seed exceeds XML-RPC integers, so it may come as a decimal string
-    seed = int(raw) if isinstance(raw, str) and raw.isdigit() else raw
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
-        raise ConfigError(f"~noise_seed: must be an integer in [0, 2^64), got {raw!r}")
-    return TrialPose(
-        distance_mm=_number(get, "initial_distance_mm", 500.0, 1.0, 10000.0),
-        angle_rad=_number(get, "initial_angle_rad", 0.0, -1.0, 1.0),
-        noise_seed=seed,
-        wall=_choice(get, "wall", "straight", WALL_TYPES),
-    )
-
-
-@dataclass(frozen=True)
 class DockingSettings:
-    config: AgvConfig
+    config: ControlConfig
     controller: str
     wall: str
     sensor: str
@@ -184,31 +143,31 @@ class DockingSettings:
 
 
 def docking_settings(get: Getter) -> DockingSettings:
-    config = _config(get)
+    config = _control_config(get)
     return DockingSettings(
         config=config,
-        controller=_choice(get, "controller", "default", ("default", "legacy")),
-        wall=_choice(get, "wall", "straight", WALL_TYPES),
-        sensor=_choice(get, "sensor", "pololu", ("pololu", "tfmini")),
-        distance_setpoint_mm=_number(get, "distance_setpoint_mm", 500.0, 50.0, 5000.0),
-        front_setpoint_mm=_number(get, "front_setpoint_mm", 250.0, 50.0, 5000.0),
-        base_speed_rad_s=_number(get, "base_speed_rad_s", 2.5, 0.5, 20.0),
-        range_scale=UNIT_SCALES[_choice(get, "range_units", "mm", UNIT_SCALES)],
-        autostart=_flag(get, "autostart", False),
-        control_rate_hz=_number(get, "control_rate_hz", config.sim.control_rate_hz, 1.0, 1000.0),
-        stale_timeout_s=_number(get, "stale_timeout_s", 0.3, 0.01, 10.0),
-        fault_timeout_s=_number(get, "fault_timeout_s", 1.0, 0.01, 60.0),
-        trigger=_choice(get, "trigger", "joint_states", ("joint_states", "timer")),
+        controller=choice_param(get, "controller", "default", CONTROLLERS),
+        wall=choice_param(get, "wall", "straight", WALL_TYPES),
+        sensor=choice_param(get, "sensor", "pololu", SENSOR_KINDS),
+        distance_setpoint_mm=number_param(get, "distance_setpoint_mm", 500.0, 50.0, 5000.0),
+        front_setpoint_mm=number_param(get, "front_setpoint_mm", 250.0, 50.0, 5000.0),
+        base_speed_rad_s=number_param(get, "base_speed_rad_s", 2.5, 0.5, 20.0),
+        range_scale=UNIT_SCALES[choice_param(get, "range_units", "mm", UNIT_SCALES)],
+        autostart=flag_param(get, "autostart", False),
+        control_rate_hz=number_param(get, "control_rate_hz", CONTROL_RATE_HZ, 1.0, 1000.0),
+        stale_timeout_s=number_param(get, "stale_timeout_s", 0.3, 0.01, 10.0),
+        fault_timeout_s=number_param(get, "fault_timeout_s", 1.0, 0.01, 60.0),
+        trigger=choice_param(get, "trigger", "joint_states", ("joint_states", "timer")),
         model_path=_model_path(get),
-        max_docking_distance_mm=_number(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
-        queue_size=_queue_size(get),
-        **_lockstep(get, False),
+        max_docking_distance_mm=number_param(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
+        queue_size=queue_size_param(get),
+        **lockstep_params(get, False),
     )
 
 
 @dataclass(frozen=True)
 class WheelSettings:
-    config: AgvConfig
+    config: ControlConfig
     controller: str
     rate_hz: float
     stale_timeout_s: float
@@ -218,54 +177,12 @@ class WheelSettings:
 
 
 def wheel_settings(get: Getter) -> WheelSettings:
-    config = _config(get)
+    config = _control_config(get)
     return WheelSettings(
         config=config,
-        controller=_choice(get, "controller", "default", ("default", "legacy")),
-        rate_hz=_number(get, "rate_hz", config.sim.control_rate_hz, 1.0, 1000.0),
-        stale_timeout_s=_number(get, "stale_timeout_s", 0.2, 0.01, 10.0),
-        queue_size=_queue_size(get),
-        **_lockstep(get, False),
-    )
-
-
-def optional_path(get: Getter, name: str) -> Optional[Path]:
-    value = get(name, "")
-    if not isinstance(value, str):
-        raise ConfigError(f"~{name}: must be a path, got {value!r}")
-    return Path(value) if value else None
-
-
-@dataclass(frozen=True)
-class CampaignSettings:
-    config: AgvConfig
-    wall: str
-    trials: int
-    seed: int
-    out_dir: Path
-    controller: str
-    trial_timeout_s: float
-    noise: bool
-    idle_priority: bool = True
-
-
-def campaign_settings(get: Getter) -> CampaignSettings:
-    trials = get("trials", 10)
-    seed = get("seed", 0)
-    for name, value in (("trials", trials), ("seed", seed)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise ConfigError(f"~{name}: must be an integer >= 0, got {value!r}")
-    out = optional_path(get, "out_dir")
-    if out is None:
-        raise ConfigError("~out_dir: required (the folder the trial bags go to)")
-    return CampaignSettings(
-        config=_config(get),
-        wall=_choice(get, "wall", "both", (*WALL_TYPES, "both")),
-        trials=trials,
-        seed=seed,
-        out_dir=out,
-        controller=_choice(get, "controller", "default", ("default", "legacy")),
-        trial_timeout_s=_number(get, "trial_timeout_s", 120.0, 1.0, 3600.0),
-        noise=_flag(get, "noise", True),
-        idle_priority=_flag(get, "idle_priority", True),
+        controller=choice_param(get, "controller", "default", CONTROLLERS),
+        rate_hz=number_param(get, "rate_hz", CONTROL_RATE_HZ, 1.0, 1000.0),
+        stale_timeout_s=number_param(get, "stale_timeout_s", 0.2, 0.01, 10.0),
+        queue_size=queue_size_param(get),
+        **lockstep_params(get, False),
     )

@@ -15,6 +15,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from nodes.common.names import SENSOR_KINDS
 from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, Telemetry
 from nodes.control.filters import MedianFilter
 from nodes.control.pid import BoolArray, FloatArray
@@ -185,7 +186,7 @@ class _Run:
         self.ctrl = DockingController(engine.docking, slots)
         self.wheels = WheelPair(engine.wheels, slots)
         self.filt = MedianFilter(slots, 4, engine.docking.median_window)
-        self.kinds = ("pololu", "tfmini") if sensors else (engine.sensor,)
+        self.kinds = SENSOR_KINDS if sensors else (engine.sensor,)
         self.sensors = sensors
         self.scan = sensors and scan
         self.final = _Final(trials.pose())

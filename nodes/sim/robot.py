@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nodes.config import require, require_non_negative, require_positive
+from nodes.common.config import require, require_non_negative, require_positive
 from nodes.control.geometry import SideSensorLayout
 from nodes.control.pid import FloatArray
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodes.config import require, require_non_negative, require_positive, require_probability
+from nodes.common.config import require, require_non_negative, require_positive, require_probability
 from nodes.control.pid import FloatArray
 from nodes.sim.noise import CounterNoise
 from nodes.sim.robot import to_world

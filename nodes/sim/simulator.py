@@ -12,8 +12,10 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from nodes.config import require, require_positive
+from nodes.common.config import require, require_positive
+from nodes.common.names import SENSOR_KINDS
 from nodes.control.pid import BoolArray, FloatArray
+from nodes.control.settings import CONTROL_RATE_HZ
 from nodes.sim.noise import CounterNoise, LookaheadNoise
 from nodes.sim.robot import Drive, RobotConfig, to_world
 from nodes.sim.sensors import (
@@ -28,7 +30,6 @@ from nodes.sim.sensors import (
 )
 from nodes.sim.world import WorldConfig, build_segments, distance_to_segments, polygon_hits_walls
 
-SENSOR_KINDS = ("pololu", "tfmini")
 STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40}
 
 
@@ -40,7 +41,7 @@ def _tfmini() -> RangeSensorConfig:
 class SimConfig:
     """Every number of the simulated robot, world and sensors, plus the step rates."""
 
-    control_rate_hz: float = 50.0
+    control_rate_hz: float = CONTROL_RATE_HZ
     physics_substeps: int = 1
     max_time_s: float = 90.0
     rest_time_s: float = 1.0

@@ -7,7 +7,7 @@ from typing import Tuple
 
 import numpy as np
 
-from nodes.config import require, require_non_negative, require_probability, require_range
+from nodes.common.config import require, require_non_negative, require_probability, require_range
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.sim.noise import CounterNoise
 from nodes.sim.robot import RobotConfig, to_world

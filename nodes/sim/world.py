@@ -12,10 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodes.config import require, require_positive
+from nodes.common.config import require, require_positive
+from nodes.common.names import WALL_TYPES
 from nodes.control.pid import BoolArray, FloatArray
-
-WALL_TYPES = ("straight", "L")
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from typing import Any, Callable, Dict, NamedTuple, Sequence
 
 import numpy as np
 
-from nodes.topics import Message
+from nodes.common.topics import Message
 
 _U32 = struct.Struct("<I")
 _HEADER = struct.Struct("<III")

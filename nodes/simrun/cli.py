@@ -15,12 +15,13 @@ import sys
 from pathlib import Path
 from typing import List, Optional
 
-from nodes.cli_common import OneLineParser, count, positive
-from nodes.errors import DockingError
-from nodes.progress import ProgressBar
-from nodes.settings import load_config
+from nodes.common.cli import OneLineParser, count, positive
+from nodes.common.errors import DockingError
+from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES
+from nodes.common.progress import ProgressBar
+from nodes.sim.settings import load_config
 from nodes.sim.summary import format_table, summarise
-from nodes.sim.sweep import RecordOptions, run_sweep, sample_sweep, walls_for
+from nodes.simrun.sweep import RecordOptions, run_sweep, sample_sweep, walls_for
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a headless docking sweep and print its summary")
     run.add_argument(
         "--wall",
-        choices=("straight", "L", "both"),
+        choices=WALL_CHOICES,
         default="both",
         help="wall type; 'both' runs --trials of each (default: both)",
     )
@@ -40,13 +41,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--config", type=Path, help="YAML overrides of config/agv.yaml")
     run.add_argument(
         "--controller",
-        choices=("default", "legacy"),
+        choices=CONTROLLERS,
         default="default",
         help="docking controller preset (default: default)",
     )
     run.add_argument(
         "--sensor",
-        choices=("pololu", "tfmini"),
+        choices=SENSOR_KINDS,
         default="pololu",
         help="range sensors the controller uses (default: pololu ToF)",
     )

@@ -10,10 +10,11 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from nodes.config import config_hash, require
-from nodes.settings import AgvConfig
-from nodes.sim.bagfile import PART_SUFFIX
+from nodes.bags.bagfile import PART_SUFFIX
+from nodes.common.config import config_hash, require
+from nodes.common.names import WALL_TYPES
 from nodes.sim.engine import Engine, TrialResults
+from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import TrialSet, sample_trials
 from nodes.sim.world import check_wall_type
 
@@ -23,7 +24,7 @@ Progress = Callable[[int, int], None]
 def walls_for(name: str) -> Tuple[str, ...]:
     """``both`` -> straight and L; otherwise the one wall type (validated)."""
     if name == "both":
-        return ("straight", "L")
+        return WALL_TYPES
     return (check_wall_type(name),)
 
 
@@ -110,7 +111,7 @@ class _RecordJob:
     options: RecordOptions
 
     def chunk(self, trials: TrialSet) -> TrialResults:
-        from nodes.sim.recording import BagRecorder
+        from nodes.simrun.recording import BagRecorder
 
         opts = self.options
         recorder = BagRecorder(

@@ -1,20 +1,48 @@
-"""Driver-neutral messages (``nodes.topics.Message``) built from simulator values (pure).
+"""Driver-neutral messages (``nodes.common.topics.Message``) built from plain values (pure).
 
-Both the headless bag writer (rosbags) and the ROS ``sim_node`` (rospy) turn these into real
-messages, so the two drivers publish and record the same fields in the same units.
+Both the headless bag writer (rosbags) and the ROS nodes (rospy) turn these into real
+messages, so the two drivers publish and record the same fields in the same units. Sensor
+geometry comes in as any object with the named attributes (the simulator's sensor configs),
+so this module imports nothing of the simulator.
 """
 
 from __future__ import annotations
 
 import math
-from typing import List, Sequence
+from typing import List, Protocol, Sequence
 
 import numpy as np
 
-from nodes import topics
+from nodes.common import topics
+from nodes.common.topics import Message
 from nodes.control.pid import FloatArray
-from nodes.sim.sensors import LaserConfig, RangeSensorConfig
-from nodes.topics import Message
+
+
+class RangeLimits(Protocol):
+    """What a Range message needs of its sensor: the valid span [mm]."""
+
+    @property
+    def min_range_mm(self) -> float: ...
+
+    @property
+    def max_range_mm(self) -> float: ...
+
+
+class ScanGeometry(Protocol):
+    """What a LaserScan message needs of its scanner."""
+
+    @property
+    def beams(self) -> int: ...
+
+    @property
+    def rate_hz(self) -> float: ...
+
+    @property
+    def min_range_mm(self) -> float: ...
+
+    @property
+    def max_range_mm(self) -> float: ...
+
 
 BASE_STAMP_NS = 1_000_000_000  # sim time starts at 1 s (rospy treats time 0 as "unset")
 FIELD_OF_VIEW_RAD = {"pololu": 0.44, "tfmini": 0.04}
@@ -30,7 +58,7 @@ def range_messages(
     kind: str,
     stamp: int,
     readings_mm: Sequence[float],
-    config: RangeSensorConfig,
+    config: RangeLimits,
     unit_scale: float = 1.0,
 ) -> List[Message]:
     """The four Range messages of one sample; ``unit_scale`` 1 = mm (legacy), 0.001 = m."""
@@ -52,7 +80,7 @@ def joint_state_message(
     stamp: int, position_rad: Sequence[float], velocity_rad_s: Sequence[float], seq: int = 0
 ) -> Message:
     """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s. ``seq`` goes
-    into the header (the ROS simulator's step flags, nodes.topics.STEP_RANGE_BITS)."""
+    into the header (the ROS simulator's step flags, nodes.common.topics.STEP_RANGE_BITS)."""
     fields = {
         "seq": seq,
         "frame_id": "",
@@ -63,7 +91,7 @@ def joint_state_message(
     return Message(topics.JOINT_STATES, stamp, "joint_state", fields)
 
 
-def laser_message(stamp: int, ranges_mm: FloatArray, config: LaserConfig) -> Message:
+def laser_message(stamp: int, ranges_mm: FloatArray, config: ScanGeometry) -> Message:
     """/scan in metres; ``inf`` where no wall is within range."""
     step = 2 * math.pi / config.beams
     fields = {

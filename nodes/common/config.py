@@ -16,7 +16,7 @@ from typing import Any, Dict, Mapping, Type, TypeVar
 
 import yaml
 
-from nodes.errors import ConfigError
+from nodes.common.errors import ConfigError
 
 T = TypeVar("T")
 

@@ -12,9 +12,9 @@ import struct
 from pathlib import Path
 from typing import Any, Dict
 
-from nodes.errors import DockingError
-from nodes.sim import ros1wire
-from nodes.topics import MSGTYPES, Message
+from nodes.bags import ros1wire
+from nodes.common.errors import DockingError
+from nodes.common.topics import MSGTYPES, Message
 
 PART_SUFFIX = ".part"
 _MSGDATA = 2  # rosbag 1 record opcode of a message

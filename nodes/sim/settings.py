@@ -10,44 +10,48 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional
 
-from nodes.config import from_mapping, merge, read_yaml, require, to_mapping
-from nodes.control.docking import PRESETS, DockingConfig
+from nodes.common.config import from_mapping, merge, read_yaml, require, to_mapping
+from nodes.control.docking import DockingConfig
+from nodes.control.settings import ControlConfig, merge_controllers
 from nodes.control.wheels import WheelControlConfig, legacy_wheels
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSamplingConfig
 
-
-def _legacy() -> DockingConfig:
-    return PRESETS["legacy"]()
+_CONTROL = ControlConfig()
 
 
 @dataclass(frozen=True)
 class AgvConfig:
-    """Everything a docking run needs."""
+    """Everything a docking run needs: the simulator, trial sampling and the robot-side
+    :class:`~nodes.control.settings.ControlConfig` (its fields, flat, as the YAML has them)."""
 
     sim: SimConfig = field(default_factory=SimConfig)
     wheels: WheelControlConfig = field(default_factory=WheelControlConfig)
     legacy_wheels: WheelControlConfig = field(default_factory=legacy_wheels)
     trials: TrialSamplingConfig = field(default_factory=TrialSamplingConfig)
     default_controller: DockingConfig = field(default_factory=DockingConfig)
-    legacy_controller: DockingConfig = field(default_factory=_legacy)
+    legacy_controller: DockingConfig = field(default_factory=lambda: _CONTROL.legacy_controller)
+
+    @property
+    def control(self) -> ControlConfig:
+        """The robot-side part (what the docking and wheel nodes load)."""
+        return ControlConfig(
+            self.wheels, self.legacy_wheels, self.default_controller, self.legacy_controller
+        )
 
     def controller(self, name: str) -> DockingConfig:
-        require(name in PRESETS, "controller", f"must be one of {', '.join(PRESETS)}, got {name!r}")
-        result: DockingConfig = getattr(self, f"{name}_controller")
-        return result
+        return self.control.controller(name)
 
     def wheel_loops(self, name: str) -> WheelControlConfig:
         """The wheel loops that go with controller preset ``name``."""
-        self.controller(name)
-        return self.legacy_wheels if name == "legacy" else self.wheels
+        return self.control.wheel_loops(name)
 
 
 def config_from_mapping(data: Mapping[str, Any], where: str = "") -> AgvConfig:
     """Overrides (a subset of config/agv.yaml) onto the defaults."""
     prefix = f"{where}: " if where else ""
     data = dict(data)
-    controllers = data.pop("controllers", None) or {}
+    controllers = data.pop("controllers", None)
     base = to_mapping(AgvConfig())
     for key in data:
         require(
@@ -55,15 +59,7 @@ def config_from_mapping(data: Mapping[str, Any], where: str = "") -> AgvConfig:
             f"{prefix}{key}",
             f"unknown section (known: {', '.join(sorted(base))}, controllers)",
         )
-    require(isinstance(controllers, dict), f"{prefix}controllers", "must be a mapping")
-    for name in controllers:
-        require(
-            name in PRESETS,
-            f"{prefix}controllers.{name}",
-            f"unknown controller (known: {', '.join(PRESETS)})",
-        )
-        base[f"{name}_controller"] = merge(base[f"{name}_controller"], controllers[name] or {})
-    merged = merge(base, data)
+    merged = merge(merge_controllers(base, controllers, prefix), data)
     try:
         return from_mapping(AgvConfig, merged)
     except ValueError as err:

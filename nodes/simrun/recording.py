@@ -1,8 +1,8 @@
 """Record headless trials as ROS 1 bags: one bag per trial, the same layout as the ROS nodes.
 
 ``BagRecorder`` is an engine recorder: it turns each control step of every running trial into
-the messages the ROS nodes would publish (nodes.topics) and writes them with rosbags; when the
-engine is done, ``finish`` adds each trial's result and gives every bag its final name.
+the messages the ROS nodes would publish (nodes.common.topics) and writes them with rosbags;
+when the engine is done, ``finish`` adds each trial's result and gives every bag its final name.
 
 By default every control step is recorded. ``record_every=K`` keeps every K-th step of the
 per-step topics and at most one sample per K steps of each sensor (a lighter bag for large
@@ -18,10 +18,10 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from nodes import topics
+from nodes.bags import messages as m
+from nodes.bags.bagfile import TrialBagWriter, typestore
+from nodes.common import topics
 from nodes.control.docking import Phase
-from nodes.sim import messages as m
-from nodes.sim.bagfile import TrialBagWriter, typestore
 from nodes.sim.engine import StepRecord, TrialResults
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSet

@@ -1,0 +1,122 @@
+"""Parameters of the simulator-side nodes (sim_node, trial_runner), validated (pure).
+
+Same conventions as ``nodes.rosio.params`` (``get(name, default)``, errors name ``~name``);
+these load the whole config (``nodes.sim.settings.AgvConfig``), simulator sections included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from nodes.common.errors import ConfigError
+from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES, WALL_TYPES
+from nodes.rosio.params import (
+    UNIT_SCALES,
+    Getter,
+    choice_param,
+    config_path,
+    flag_param,
+    lockstep_params,
+    number_param,
+    queue_size_param,
+)
+from nodes.sim.settings import AgvConfig, load_config
+
+
+def _config(get: Getter) -> AgvConfig:
+    try:
+        return load_config(config_path(get))
+    except ConfigError as err:
+        raise ConfigError(f"~config: {err}") from err
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    config: AgvConfig
+    real_time_factor: float
+    range_scale: float
+    noise: bool
+    lockstep: bool
+    lockstep_timeout_s: float
+    queue_size: Optional[int] = None
+    controller_sensor: str = "both"
+
+
+def sim_settings(get: Getter) -> SimSettings:
+    return SimSettings(
+        config=_config(get),
+        real_time_factor=number_param(get, "real_time_factor", 1.0, 0.01, 1000.0),
+        range_scale=UNIT_SCALES[choice_param(get, "range_units", "mm", UNIT_SCALES)],
+        noise=flag_param(get, "noise", True),
+        **lockstep_params(get, True),
+        queue_size=queue_size_param(get),
+        controller_sensor=choice_param(get, "controller_sensor", "both", (*SENSOR_KINDS, "both")),
+    )
+
+
+@dataclass(frozen=True)
+class TrialPose:
+    """What ``~reset`` puts the simulated robot at (read at each reset call)."""
+
+    distance_mm: float
+    angle_rad: float
+    noise_seed: int
+    wall: str
+
+
+def trial_pose(get: Getter) -> TrialPose:
+    raw = get("noise_seed", 0)
+    # a 64-bit seed exceeds XML-RPC integers, so it may come as a decimal string
+    seed = int(raw) if isinstance(raw, str) and raw.isdigit() else raw
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise ConfigError(f"~noise_seed: must be an integer in [0, 2^64), got {raw!r}")
+    return TrialPose(
+        distance_mm=number_param(get, "initial_distance_mm", 500.0, 1.0, 10000.0),
+        angle_rad=number_param(get, "initial_angle_rad", 0.0, -1.0, 1.0),
+        noise_seed=seed,
+        wall=choice_param(get, "wall", "straight", WALL_TYPES),
+    )
+
+
+def optional_path(get: Getter, name: str) -> Optional[Path]:
+    value = get(name, "")
+    if not isinstance(value, str):
+        raise ConfigError(f"~{name}: must be a path, got {value!r}")
+    return Path(value) if value else None
+
+
+@dataclass(frozen=True)
+class CampaignSettings:
+    config: AgvConfig
+    wall: str
+    trials: int
+    seed: int
+    out_dir: Path
+    controller: str
+    trial_timeout_s: float
+    noise: bool
+    idle_priority: bool = True
+
+
+def campaign_settings(get: Getter) -> CampaignSettings:
+    trials = get("trials", 10)
+    seed = get("seed", 0)
+    for name, value in (("trials", trials), ("seed", seed)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"~{name}: must be an integer >= 0, got {value!r}")
+    out = optional_path(get, "out_dir")
+    if out is None:
+        raise ConfigError("~out_dir: required (the folder the trial bags go to)")
+    return CampaignSettings(
+        config=_config(get),
+        wall=choice_param(get, "wall", "both", WALL_CHOICES),
+        trials=trials,
+        seed=seed,
+        out_dir=out,
+        controller=choice_param(get, "controller", "default", CONTROLLERS),
+        trial_timeout_s=number_param(get, "trial_timeout_s", 120.0, 1.0, 3600.0),
+        noise=flag_param(get, "noise", True),
+        idle_priority=flag_param(get, "idle_priority", True),
+    )
