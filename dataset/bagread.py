@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import gc
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
@@ -18,6 +18,7 @@ import numpy as np
 from dataset import features as ft
 from dataset.errors import SkipSource
 from dataset.profiles import TopicProfile
+from dataset.runconfig import legacy_config
 from nodes.common import topics
 from nodes.control.docking import Phase
 
@@ -30,6 +31,9 @@ class TrialData:
 
     trial: Dict[str, Any]
     steps: Dict[str, np.ndarray]
+    # the whole resolved config the trial ran with (config/agv.yaml layout); its hash is the
+    # row's config_hash
+    config: Dict[str, Any] = field(default_factory=dict)
 
 
 Series = Dict[str, Tuple[List[int], List[Any]]]
@@ -160,7 +164,14 @@ def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
     steps = _agv_steps(series, profile, t, tel, joints, truth)
     distance_mm, source = _docking_distance(profile, joints, truth)
     row = _metadata_columns(meta)
+    config = meta.get("config")
+    if not isinstance(config, dict) or not isinstance(meta.get("config_hash"), str):
+        raise SkipSource(
+            f"{topics.METADATA}: no resolved config (recorded before configs travelled with "
+            "the data); re-record the trial"
+        )
     row.update(
+        config_hash=meta["config_hash"],
         distance_from_wall=distance,
         rotation_angle=angle,
         outcome=str(result.get("outcome", "unknown")),
@@ -172,7 +183,7 @@ def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
         front_error_mm=_number(result.get("front_error_mm")),
         steps=len(t),
     )
-    return TrialData(row, steps)
+    return TrialData(row, steps, config)
 
 
 def _number(value: Any) -> float:
@@ -294,4 +305,6 @@ def _legacy_trial(series: Series, profile: TopicProfile) -> TrialData:
         "front_error_mm": np.nan,
         "steps": n,
     }
-    return TrialData(row, steps)
+    digest, config = legacy_config()
+    row["config_hash"] = digest
+    return TrialData(row, steps, config)

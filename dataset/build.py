@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
-from dataset import tables
+from dataset import runconfig, tables
 from dataset.bagread import TrialData, read_trial_bag
 from dataset.errors import DatasetError, SkipSource
 from dataset.profiles import get_profile
@@ -130,7 +130,7 @@ def build(
     if not paths:
         raise DatasetError("no sources found: " + ", ".join(str(s) for s in config.sources))
     kept: List[TrialData] = []
-    used: List[Dict[str, str]] = []
+    used: List[Dict[str, Any]] = []
     skipped: List[Dict[str, str]] = []
     for path, digest, data, reason in read_all(paths, config, progress):
         if data is None:
@@ -140,19 +140,33 @@ def build(
                 raise DatasetError(f"{path}: {reason} (--strict)")
             continue
         kept.append(data)
-        used.append({"path": path, "sha256": digest, "trial": str(data.trial["trial"])})
+        used.append(
+            {
+                "path": path,
+                "sha256": digest,
+                "trial": str(data.trial["trial"]),
+                "config_hash": str(data.trial["config_hash"]),
+            }
+        )
         if config.kind == "legacy":
             used += _companions(Path(path))
     if not kept:
         raise DatasetError(f"nothing usable read: all {len(paths)} sources were skipped")
+    configs = runconfig.pool(
+        (str(t.trial["source"]), str(t.trial["config_hash"]), t.config, str(t.trial["controller"]))
+        for t in kept
+    )
     trials = tables.trials_frame([t.trial for t in kept])
     steps = tables.steps_frame(kept)
     manifest = _manifest(config, trials, used, skipped)
+    manifest["configs"] = configs
+    if config.kind == "legacy" or set(trials["driver"]) == {"legacy-robot"}:
+        manifest["config_note"] = runconfig.LEGACY_NOTE
     tables.write_dataset(config.out, trials, steps, manifest)
     return manifest
 
 
-def _companions(csv_path: Path) -> List[Dict[str, str]]:
+def _companions(csv_path: Path) -> List[Dict[str, Any]]:
     """The LaserScan bag recorded beside a rides_500_2 log, listed with its hash."""
     bag = csv_path.with_suffix(".bag")
     if not bag.is_file():
@@ -161,7 +175,7 @@ def _companions(csv_path: Path) -> List[Dict[str, str]]:
 
 
 def _manifest(
-    config: BuildConfig, trials: Any, used: List[Dict[str, str]], skipped: List[Dict[str, str]]
+    config: BuildConfig, trials: Any, used: List[Dict[str, Any]], skipped: List[Dict[str, str]]
 ) -> Dict[str, Any]:
     counts: Dict[str, Dict[str, int]] = {}
     for (wall, outcome), n in Counter(zip(trials["wall_type"], trials["outcome"])).items():

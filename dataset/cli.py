@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any, List, Optional
 
+from dataset import runconfig
 from dataset.build import BuildConfig, build, read_source
 from dataset.errors import DatasetError
 from dataset.profiles import PROFILES
@@ -95,7 +96,8 @@ def run_plot(args: argparse.Namespace) -> int:
     if data is None:
         raise DatasetError(f"{path}: {reason}")
     steps: Any = pd.DataFrame({k: v for k, v in data.steps.items()})
-    plot_trial(data.trial, steps, args.out)
+    config = runconfig.config_of(data.config, f"{path} (its recorded config)")
+    plot_trial(data.trial, steps, args.out, config)
     print(f"wrote {args.out}")
     return 0
 

@@ -25,6 +25,7 @@ import numpy as np
 from dataset import features as ft
 from dataset.bagread import TrialData
 from dataset.errors import SkipSource
+from dataset.runconfig import legacy_config
 
 KEY_ROWS = {
     "Full Time": "full_time_s",
@@ -165,7 +166,9 @@ def read_ride(path: Path) -> TrialData:
         "front_error_mm": math.nan,
         "steps": len(time),
     }
-    return TrialData(row, steps)
+    digest, config = legacy_config()
+    row["config_hash"] = digest
+    return TrialData(row, steps, config)
 
 
 def _ride_number(path: Path) -> int:

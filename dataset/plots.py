@@ -13,9 +13,9 @@ from nodes.control.docking import DockingConfig
 from nodes.sim.settings import AgvConfig
 
 
-def tolerance_bands(trial: Dict[str, Any]) -> Tuple[float, float, str]:
-    """(distance band [mm], angle band [rad], label) of the stop rule the trial ran under."""
-    config = AgvConfig()
+def tolerance_bands(trial: Dict[str, Any], config: AgvConfig) -> Tuple[float, float, str]:
+    """(distance band [mm], angle band [rad], label) of the stop rule the trial ran under
+    (``config``: the one it ran with, from its bag or dataset)."""
     preset = str(trial.get("controller", "default"))
     docking: DockingConfig = config.controller(preset if preset in CONTROLLERS else "legacy")
     if trial.get("driver") == "legacy-robot" or docking.stop_rule == "legacy":
@@ -25,14 +25,15 @@ def tolerance_bands(trial: Dict[str, Any]) -> Tuple[float, float, str]:
     return docking.distance_tolerance_mm, docking.angle_tolerance_rad, "stop tolerance"
 
 
-def plot_trial(trial: Dict[str, Any], steps: Any, out: Path) -> Path:
-    """Two panels over time: distance from the wall, and angle, each with setpoint and band."""
+def plot_trial(trial: Dict[str, Any], steps: Any, out: Path, config: AgvConfig) -> Path:
+    """Two panels over time: distance from the wall, and angle, each with setpoint and band
+    (the tolerances of ``config``, the one the trial ran with)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    band_mm, band_rad, band_label = tolerance_bands(trial)
+    band_mm, band_rad, band_label = tolerance_bands(trial, config)
     t = steps["time_s"].to_numpy()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
     setpoint = float(trial["distance_setpoint"])

@@ -28,6 +28,7 @@ TRIAL_COLUMNS = (
     "wall_type",
     "sensor",
     "controller",
+    "config_hash",
     "noise_seed",
     "base_speed",
     "distance_from_wall",

@@ -19,6 +19,7 @@ from typing import Any, Dict, List, Optional
 
 from model.errors import ModelError
 from nodes.common.cli import OneLineParser, guarded, positive
+from nodes.common.errors import ConfigError
 from nodes.common.names import CONTROLLERS, WALL_CHOICES, WALL_TYPES
 
 
@@ -68,6 +69,13 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--seed", type=int, default=1)
     cmd.add_argument("--wall", choices=WALL_CHOICES, default="both")
     cmd.add_argument("--controller", choices=CONTROLLERS, default="default")
+    which = cmd.add_mutually_exclusive_group()
+    which.add_argument(
+        "--config", type=Path, help="YAML overrides of config/agv.yaml (default: the defaults)"
+    )
+    which.add_argument(
+        "--data", type=Path, help="a dataset folder: use the config its trials ran with"
+    )
     return parser
 
 
@@ -116,6 +124,7 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
             "dataset": str(args.data),
             "dataset_trials_sha256": sha256(args.data / TRIALS_FILE),
             "dataset_git_commit": data["manifest"].get("git_commit"),
+            "dataset_config_hashes": sorted(data["manifest"]["configs"]),
             "git_commit": git_commit(),
             "command": ["agv-model", *argv],
             "versions": versions(("agv-docking", "torch", "numpy", "pandas", "scikit-learn")),
@@ -200,10 +209,13 @@ def run_predict(args: argparse.Namespace) -> int:
 
 
 def run_noise_floor(args: argparse.Namespace) -> int:
+    from model.evaluate import read_data
     from model.noise_floor import noise_floor
+    from nodes.sim.settings import load_config
 
     walls = WALL_TYPES if args.wall == "both" else (args.wall,)
-    result = noise_floor(walls, args.conditions, args.repeats, args.seed, args.controller)
+    config = read_data(args.data)["config"] if args.data else load_config(args.config)
+    result = noise_floor(walls, args.conditions, args.repeats, args.seed, args.controller, config)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     for wall in walls:
@@ -220,7 +232,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         "predict": lambda: run_predict(args),
         "noise-floor": lambda: run_noise_floor(args),
     }
-    return guarded("agv-model", handlers[args.command], (ModelError,))
+    return guarded("agv-model", handlers[args.command], (ModelError, ConfigError))
 
 
 def entry() -> None:

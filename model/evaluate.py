@@ -20,6 +20,7 @@ from model.features import TARGET, WALL, check_columns, design, usable
 from model.metrics import grouped
 from model.noise_floor import noise_floor
 from model.train import predict
+from nodes.common.config import config_hash
 
 Log = Callable[[str], None]
 SIMULATED = ("agv-sim", "ros")
@@ -38,14 +39,34 @@ class EvalConfig:
 
 
 def read_data(folder: Path) -> Dict[str, Any]:
-    """A dataset folder's tables and manifest; a missing or unreadable one is a ModelError."""
+    """A dataset folder's tables, manifest and the config its trials ran with (``config``);
+    a missing or unreadable one is a ModelError."""
     from dataset.errors import DatasetError
+    from dataset.runconfig import dataset_config
     from dataset.tables import read_dataset
 
     try:
-        return read_dataset(folder)
+        data = read_dataset(folder)
+        data["config"] = dataset_config(data["manifest"], str(folder))
     except (DatasetError, OSError, ValueError) as err:  # pyarrow's errors subclass these
         raise ModelError(str(err)) from err
+    return data
+
+
+def run_config_summary(data: Dict[str, Any], frame: Any) -> Dict[str, Any]:
+    """What the report says of the config the evaluated trials ran with."""
+    from dataset.plots import tolerance_bands
+
+    controller = str(frame["controller"].mode()[0])
+    band_mm, band_rad, label = tolerance_bands(frame.iloc[0].to_dict(), data["config"])
+    return {
+        "config_hashes": sorted(data["manifest"]["configs"]),
+        "controller": controller,
+        "stop_rule": label,
+        "distance_tolerance_mm": band_mm,
+        "angle_tolerance_rad": band_rad,
+        "note": data["manifest"].get("config_note"),
+    }
 
 
 def select_rows(frame: Any, split: Dict[str, List[str]]) -> Any:
@@ -75,6 +96,7 @@ def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
         if set(frame["trial"]) <= set(meta["split"]["test"])
         else "all usable trials",
         "network": grouped(q[:, 1], actual, frame, q[:, [0, 2]]),
+        "run_config": run_config_summary(data, frame),
     }
     log(f"network: MAE {result['network']['overall']['mae_mm']:.2f} mm on {len(frame)} trials")
     train = meta["train_data"]
@@ -87,7 +109,7 @@ def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
         meta["train_config"]["seed"],
     )
     result["baselines"] = {name: grouped(pred, actual, frame) for name, pred in base.items()}
-    result["noise_floor"] = _floor(config, frame, log)
+    result["noise_floor"] = _floor(config, frame, data["config"], log)
     result["comparison"] = compare(result)
     _figures(config, data, frame, q, result)
     write_report(config, result)
@@ -95,12 +117,21 @@ def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
     return result
 
 
-def _floor(config: EvalConfig, frame: Any, log: Log) -> Optional[Dict[str, Any]]:
+def _floor(config: EvalConfig, frame: Any, run_config: Any, log: Log) -> Optional[Dict[str, Any]]:
+    """The noise floor of the evaluated trials, under the config they ran with."""
     if config.noise_floor is not None:
         try:
-            return dict(json.loads(Path(config.noise_floor).read_text()))
+            floor = dict(json.loads(Path(config.noise_floor).read_text()))
         except (OSError, ValueError) as err:
             raise ModelError(f"--noise-floor {config.noise_floor}: {err}") from err
+        made_with = floor.get("config_hash")
+        if made_with is not None and made_with != config_hash(run_config):
+            raise ModelError(
+                f"--noise-floor {config.noise_floor}: computed with config {made_with}, but the "
+                f"trials of {config.data} ran with {config_hash(run_config)} "
+                "(agv-model noise-floor --data DATASET computes it with theirs)"
+            )
+        return floor
     if not frame["driver"].isin(SIMULATED).all():
         return None  # real-robot data: no simulator to repeat its trials in
     controller = str(frame["controller"].mode()[0])
@@ -109,7 +140,13 @@ def _floor(config: EvalConfig, frame: Any, log: Log) -> Optional[Dict[str, Any]]
         f"noise floor: {config.floor_conditions} conditions x {config.floor_repeats} "
         "noise seeds per wall type"
     )
-    return noise_floor(walls, config.floor_conditions, config.floor_repeats, controller=controller)
+    return noise_floor(
+        walls,
+        config.floor_conditions,
+        config.floor_repeats,
+        controller=controller,
+        config=run_config,
+    )
 
 
 def compare(result: Dict[str, Any]) -> Dict[str, Any]:
@@ -160,7 +197,7 @@ def _figures(
         trial = _closest(frame, speed)
         rows = steps[steps["trial"] == trial["trial"]]
         name = f"procedure_{speed:.1f}"
-        made[name] = plot_trial(trial.to_dict(), rows, out / f"{name}.png")
+        made[name] = plot_trial(trial.to_dict(), rows, out / f"{name}.png", data["config"])
     result["figures"] = {k: Path(v).name for k, v in made.items()}
 
 
@@ -190,6 +227,7 @@ def write_report(config: EvalConfig, result: Dict[str, Any]) -> Path:
     lines += [
         f"- model: `{result['model']}`",
         f"- data: `{result['data']}` ({result['evaluated']}, {result['trials_evaluated']} trials)",
+        *run_config_lines(result["run_config"]),
         "",
     ]
     lines += [
@@ -219,6 +257,19 @@ def write_report(config: EvalConfig, result: Dict[str, Any]) -> Path:
     path = config.out / "report.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def run_config_lines(run: Dict[str, Any]) -> List[str]:
+    """The report's lines on the config the trials ran with (from the dataset, not defaults)."""
+    lines = [
+        f"- ran with: controller `{run['controller']}`, config "
+        + ", ".join(f"`{h}`" for h in run["config_hashes"])
+        + f" ({run['stop_rule']}: distance ±{run['distance_tolerance_mm']:g} mm, "
+        f"angle ±{run['angle_tolerance_rad']:g} rad)",
+    ]
+    if run.get("note"):
+        lines.append(f"- config {run['note']}")
+    return lines
 
 
 def fmt(value: Optional[float]) -> str:

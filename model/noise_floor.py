@@ -14,6 +14,7 @@ from typing import Any, Dict, Optional, Sequence
 import numpy as np
 
 from model.errors import ModelError
+from nodes.common.config import config_hash
 from nodes.sim.engine import Engine
 from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import sample_trials
@@ -38,6 +39,7 @@ def noise_floor(
         "repeats": repeats,
         "seed": seed,
         "controller": controller,
+        "config_hash": config_hash(config),
     }
     for wall in walls:
         start = time.perf_counter()

@@ -60,6 +60,7 @@ from nodes.common.names import SENSOR_KINDS
 from nodes.node_entry import private_getter, publisher, run
 from nodes.rosio.convert import ROSPY_TYPES, to_wire
 from nodes.rosio.sim_params import TrialPose, sim_settings, trial_pose
+from nodes.sim.settings import resolve_noise
 from nodes.sim.simulator import Simulator, sample_index
 
 LOOKAHEAD = 128  # noise samples drawn at once (one vectorised call instead of 128)
@@ -86,8 +87,7 @@ class SimNode:
         get = private_getter()
         self.settings = sim_settings(get)
         self.get = get
-        cfg = self.settings.config.sim
-        self.cfg = cfg if self.settings.noise else cfg.without_noise()
+        self.cfg = resolve_noise(self.settings.config, self.settings.noise).sim
         self.lock = threading.Lock()
         self.answered = threading.Lock()  # guards the PWM pair and the step it answers
         self.fresh_pwm = [False, False]

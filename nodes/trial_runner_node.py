@@ -43,14 +43,14 @@ from std_srvs.srv import Trigger
 from nodes.bags.bagfile import PART_SUFFIX
 from nodes.bags.ros1wire import read_odometry
 from nodes.common import topics
-from nodes.common.config import config_hash
 from nodes.control.docking import Phase
 from nodes.node_entry import idle_priority, private_getter, run
 from nodes.rosio.campaign import plan, remaining, result_dict, results_from_dicts
 from nodes.rosio.convert import ROSPY_TYPES
 from nodes.rosio.sim_params import CampaignSettings, campaign_settings
+from nodes.sim.settings import resolve_noise
 from nodes.sim.summary import summarise
-from nodes.simrun.recording import bag_name, trial_metadata
+from nodes.simrun.recording import bag_name, run_metadata, trial_metadata
 
 FINAL = {p.outcome for p in Phase if p >= Phase.DOCKED}
 RECORDED = {  # topic -> message kind (everything but metadata/result, which the runner writes)
@@ -167,14 +167,10 @@ class TrialRunner:
         meta = trial_metadata(
             trials,
             i,
-            {
-                "controller": s.controller,
-                "sensor": "pololu",
-                "driver": "ros",
-                "config_hash": config_hash(s.config),
-                "campaign_seed": s.seed,
-                "noise": s.noise,
-            },
+            dict(
+                run_metadata(resolve_noise(s.config, s.noise), s.controller, "pololu", "ros"),
+                campaign_seed=s.seed,
+            ),
         )
         part = path.with_name(path.name + PART_SUFFIX)
         with self.lock:

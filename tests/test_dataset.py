@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Dict, List
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -18,6 +19,8 @@ from nodes.bags.bagfile import TrialBagWriter
 from nodes.common import topics
 from nodes.common.topics import Message
 from nodes.control.geometry import get_angle, get_distance_from_wall
+from nodes.sim.settings import AgvConfig
+from nodes.simrun.recording import run_metadata
 
 LEGACY = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot"
 S = 1_000_000_000
@@ -32,9 +35,7 @@ META = {
     "distance_setpoint_mm": 500.0,
     "front_setpoint_mm": 250.0,
     "base_speed_rad_s": 2.5,
-    "driver": "agv-sim",
-    "sensor": "pololu",
-    "controller": "default",
+    **run_metadata(AgvConfig(), "default", "pololu", "agv-sim"),
 }
 RESULT = {
     "outcome": "docked",
@@ -103,6 +104,7 @@ def test_golden_bag_gives_exactly_the_expected_tables(golden: Path, tmp_path: Pa
         "wall_type": "L",
         "sensor": "pololu",
         "controller": "default",
+        "config_hash": META["config_hash"],
         "noise_seed": "123",
         "base_speed": 2.5,
         "distance_from_wall": float(get_distance_from_wall(310.0, 320.0)),
@@ -285,6 +287,62 @@ def test_headless_bags_give_the_sweep_results(tmp_path: Path) -> None:
         full, lean = trials.loc[f"sweep/{name}"], trials.loc[f"lean/{name}"]
         assert lean["docking_distance"] == pytest.approx(full["docking_distance"], abs=0.5)
         assert lean["distance_from_wall"] == full["distance_from_wall"]
+
+
+NOISE_OFF = """
+sim:
+  noise: false
+trials:
+  distance_mm: [600.0, 600.0]
+  angle_rad: [0.1, 0.1]
+  wide_angle_share: 0.0
+  base_speed_rad_s: [2.65, 2.65]
+  distance_setpoint_mm: [500.0, 500.0]
+  front_setpoint_mm: [250.0, 250.0]
+controllers:
+  default:
+    distance_tolerance_mm: 3.0
+"""
+
+
+def test_a_run_s_config_travels_into_its_dataset(tmp_path: Path) -> None:
+    from nodes.simrun.cli import main as sim
+
+    config = tmp_path / "noise-off.yaml"
+    config.write_text(NOISE_OFF)
+    for seed in ("1", "2"):
+        argv = ["run", "--config", str(config), "--wall", "straight", "--trials", "2"]
+        assert sim([*argv, "--seed", seed, "--out", str(tmp_path / f"s{seed}"), "--quiet"]) == 0
+    assert build([str(tmp_path / "s1"), str(tmp_path / "s2"), "-o", str(tmp_path / "ds")]) == 0
+    data = tables.read_dataset(tmp_path / "ds")
+    # sim.noise false and zero-width ranges: every seed docks the same trial
+    distances = data["trials"]["docking_distance"].to_numpy()
+    assert len(distances) == 4 and np.ptp(distances) == 0.0
+    configs = data["manifest"]["configs"]
+    assert len(configs) == 1 and set(data["trials"]["config_hash"]) == set(configs)
+    (recorded,) = configs.values()
+    assert recorded["sim"]["noise"] is False and recorded["sim"]["pololu"]["noise_sigma_mm"] == 0
+    assert recorded["controllers"]["default"]["distance_tolerance_mm"] == 3.0
+    assert recorded["trials"]["distance_mm"] == [600.0, 600.0]
+    assert {s["config_hash"] for s in data["manifest"]["sources"]} == set(configs)
+
+
+def test_sources_run_with_different_configs_are_not_pooled(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from nodes.simrun.cli import main as sim
+
+    config = tmp_path / "custom.yaml"
+    config.write_text("controllers:\n  default:\n    distance_tolerance_mm: 3.0\n")
+    run = ["run", "--wall", "straight", "--trials", "1", "--quiet", "--out"]
+    assert sim([*run, str(tmp_path / "custom"), "--config", str(config)]) == 0
+    assert sim([*run, str(tmp_path / "plain")]) == 0
+    out = tmp_path / "ds"
+    assert build([str(tmp_path / "custom"), str(tmp_path / "plain"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "ran with different configs (controllers.default.distance_tolerance_mm: " in err
+    assert "3.0 != 2.0" in err or "2.0 != 3.0" in err
+    assert not out.exists()
 
 
 # --- legacy logs -------------------------------------------------------------------------

@@ -172,7 +172,10 @@ def test_a_clean_tree_passes(tmp_path: Path) -> None:
             "nodes.docking_node: nodes.sim",
         ),
         ({"dataset/read.py": "import rospy\n"}, "dataset.read: rospy"),
-        ({"dataset/read.py": "from nodes import docking_node\n"}, "dataset.read: nodes.docking_node"),
+        (
+            {"dataset/read.py": "from nodes import docking_node\n"},
+            "dataset.read: nodes.docking_node",
+        ),
     ],
 )
 def test_a_forbidden_import_is_named(tmp_path: Path, files: Dict[str, str], culprit: str) -> None:

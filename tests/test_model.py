@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Any, Dict
+from typing import Any, Dict, Optional
 
 import numpy as np
 import pandas as pd
@@ -13,6 +13,7 @@ import pytest
 import torch
 
 from dataset import tables
+from dataset.runconfig import legacy_config
 from model import checkpoint
 from model.cli import main
 from model.errors import ModelError
@@ -21,8 +22,10 @@ from model.noise_floor import noise_floor
 from model.predictor import Predictor
 from model.split import split_trials
 from model.train import TrainConfig, predict, train
-from nodes.sim.settings import AgvConfig
+from nodes.common.config import config_hash
+from nodes.sim.settings import AgvConfig, config_from_mapping
 
+DIGEST, CONFIG = legacy_config()
 TINY = TrainConfig(hidden=(16, 16), max_epochs=30, patience=30, batch_size=32)
 
 
@@ -51,6 +54,7 @@ def synthetic_trials(
                 "wall_type": wall[i],
                 "sensor": "pololu",
                 "controller": "default",
+                "config_hash": DIGEST,
                 "noise_seed": str(i),
                 "base_speed": speed[i],
                 "distance_from_wall": d0[i],
@@ -70,7 +74,10 @@ def synthetic_trials(
     return tables.trials_frame(rows)
 
 
-def write_synthetic(folder: Path, trials: pd.DataFrame) -> Path:
+def write_synthetic(
+    folder: Path, trials: pd.DataFrame, config: Optional[Dict[str, Any]] = None
+) -> Path:
+    """A dataset folder of ``trials`` whose manifest records ``config`` (default: defaults)."""
     from dataset.bagread import TrialData
 
     data = []
@@ -83,7 +90,11 @@ def write_synthetic(folder: Path, trials: pd.DataFrame) -> Path:
             "angle_setpoint_rad": 0 * t,
         }
         data.append(TrialData(row.to_dict(), steps))
-    manifest = {"schema_version": tables.SCHEMA_VERSION, "trials": len(trials)}
+    manifest = {
+        "schema_version": tables.SCHEMA_VERSION,
+        "trials": len(trials),
+        "configs": {DIGEST: config or CONFIG},
+    }
     tables.write_dataset(folder, trials, tables.steps_frame(data), manifest)
     return folder
 
@@ -199,6 +210,40 @@ def test_evaluate_writes_metrics_figures_and_report(
     )
 
 
+def test_evaluation_uses_the_config_the_trials_ran_with(
+    trained_dir: Dict[str, Path], tmp_path: Path
+) -> None:
+    custom = dict(CONFIG, controllers={**CONFIG["controllers"]})
+    custom["controllers"]["default"] = dict(
+        CONFIG["controllers"]["default"], distance_tolerance_mm=7.5, angle_tolerance_rad=0.0125
+    )
+    for name, config, text in (
+        ("custom", custom, "distance ±7.5 mm, angle ±0.0125 rad"),
+        ("default", CONFIG, "distance ±2 mm, angle ±0.005 rad"),
+    ):
+        trials = synthetic_trials(40, seed=9, driver="agv-sim", prefix=name)
+        data = write_synthetic(tmp_path / name, trials, config)
+        out = tmp_path / f"report-{name}"
+        small_floor = ["--conditions", "2", "--repeats", "2"]
+        assert (
+            main(["evaluate", str(trained_dir["model"]), str(data), "-o", str(out), *small_floor])
+            == 0
+        )
+        metrics = json.loads((out / "metrics.json").read_text())
+        assert text in (out / "report.md").read_text()
+        assert metrics["noise_floor"]["config_hash"] == config_hash(config_from_mapping(config))
+
+
+def test_a_dataset_without_its_config_is_refused(
+    trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = write_synthetic(tmp_path / "old", synthetic_trials(20, seed=3, prefix="o"))
+    manifest = data / tables.MANIFEST_FILE
+    manifest.write_text(json.dumps({"schema_version": 1, "trials": 20}))
+    assert main(["evaluate", str(trained_dir["model"]), str(data), "-o", str(tmp_path / "r")]) == 2
+    assert "dataset.json records no config" in capsys.readouterr().err
+
+
 def test_bad_inputs_give_one_error_line(
     trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -217,7 +262,8 @@ def test_bad_inputs_give_one_error_line(
     assert "none: no model checkpoint (model.pt) there" in capsys.readouterr().err
     wrong = synthetic_trials(20).drop(columns=["base_speed"]).assign(battery_v=12.0)
     write_synthetic_frame = tmp_path / "wrong"
-    tables.write_dataset(write_synthetic_frame, wrong, pd.DataFrame({"trial": []}), {})
+    manifest = {"configs": {DIGEST: CONFIG}}
+    tables.write_dataset(write_synthetic_frame, wrong, pd.DataFrame({"trial": []}), manifest)
     assert (
         main(
             [
@@ -233,7 +279,9 @@ def test_bad_inputs_give_one_error_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "missing base_speed; extra battery_v" in err[0]
     empty = tmp_path / "empty"
-    tables.write_dataset(empty, synthetic_trials(4).iloc[0:0], pd.DataFrame({"trial": []}), {})
+    tables.write_dataset(
+        empty, synthetic_trials(4).iloc[0:0], pd.DataFrame({"trial": []}), manifest
+    )
     assert main(["train", str(empty), "-o", str(tmp_path / "m")]) == 2
     assert "the dataset has no trials" in capsys.readouterr().err
     assert main(["train", str(tmp_path / "nowhere"), "-o", str(tmp_path / "m")]) == 2

@@ -6,7 +6,7 @@ overrides (any subset of that file) onto the defaults, and names the field at fa
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional
 
@@ -64,6 +64,15 @@ def config_from_mapping(data: Mapping[str, Any], where: str = "") -> AgvConfig:
         return from_mapping(AgvConfig, merged)
     except ValueError as err:
         raise type(err)(f"{prefix}{err}") from err
+
+
+def resolve_noise(config: AgvConfig, noise: bool = True) -> AgvConfig:
+    """The config a run really uses: every random error (noise, spikes, dropouts) off when the
+    run asks for no noise (``--no-noise``, ``~noise false``) or the config says
+    ``sim.noise: false``; otherwise ``config`` itself."""
+    if noise and config.sim.noise:
+        return config
+    return replace(config, sim=config.sim.without_noise())
 
 
 def load_config(path: Optional[Path] = None) -> AgvConfig:

@@ -98,7 +98,9 @@ class Simulator:
         lookahead: int = 0,
     ) -> None:
         """``lookahead`` > 0 (one robot only): draw noise that many samples ahead at once
-        (LookaheadNoise; the same values, less per-step overhead for the ROS simulator)."""
+        (LookaheadNoise; the same values, less per-step overhead for the ROS simulator).
+        A config with ``noise: false`` runs with every random error off."""
+        config = config if config.noise else config.without_noise()
         self.config = config
         self.wall = wall
         self.segments = build_segments(config.world, wall)

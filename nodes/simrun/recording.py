@@ -21,14 +21,30 @@ import numpy as np
 from nodes.bags import messages as m
 from nodes.bags.bagfile import TrialBagWriter, typestore
 from nodes.common import topics
+from nodes.common.config import config_hash
 from nodes.control.docking import Phase
 from nodes.sim.engine import StepRecord, TrialResults
+from nodes.sim.settings import AgvConfig, config_as_yaml_mapping
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSet
 
 
 def bag_name(wall: str, trial_id: int) -> str:
     return f"{wall}_{int(trial_id):05d}.bag"
+
+
+def run_metadata(config: AgvConfig, controller: str, sensor: str, driver: str) -> Dict[str, Any]:
+    """What every trial of a run records about how it was made: the resolved config it ran
+    with (the whole thing, in config/agv.yaml's layout) beside its hash, the controller preset,
+    the sensor kind and the driver. Readers use this config, never today's defaults."""
+    return {
+        "controller": controller,
+        "sensor": sensor,
+        "driver": driver,
+        "config_hash": config_hash(config),
+        "config": config_as_yaml_mapping(config),
+        "noise": config.sim.noise,
+    }
 
 
 def trial_metadata(trials: TrialSet, i: int, extra: Dict[str, Any]) -> Dict[str, Any]:

@@ -11,12 +11,13 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from nodes.bags.bagfile import PART_SUFFIX
-from nodes.common.config import config_hash, require
+from nodes.common.config import require
 from nodes.common.names import WALL_TYPES
 from nodes.sim.engine import Engine, TrialResults
-from nodes.sim.settings import AgvConfig
+from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.sim.trials import TrialSet, sample_trials
 from nodes.sim.world import check_wall_type
+from nodes.simrun.recording import run_metadata
 
 Progress = Callable[[int, int], None]
 
@@ -56,22 +57,15 @@ def run_sweep(
     """
     require(batch >= 1, "batch", f"must be >= 1, got {batch}")
     recording = recording or RecordOptions()
-    sim_config = config.sim if noise else config.sim.without_noise()
+    config = resolve_noise(config, noise)
     engine = Engine(
-        sim_config, config.controller(controller), config.wheel_loops(controller), sensor
+        config.sim, config.controller(controller), config.wheel_loops(controller), sensor
     )
     total = sum(len(s) for s in sets)
     done = 0
     results: List[TrialResults] = []
     start = time.perf_counter()
-    extra = dict(
-        metadata or {},
-        controller=controller,
-        sensor=sensor,
-        driver="agv-sim",
-        config_hash=config_hash(config),
-        noise=noise,
-    )
+    extra = dict(metadata or {}, **run_metadata(config, controller, sensor, "agv-sim"))
     for trial_set in sets:
 
         def report(finished: int, n: int, offset: int = done) -> None:
