@@ -18,8 +18,10 @@ import numpy as np
 from dataset import features as ft
 from dataset.errors import SkipSource
 from dataset.profiles import TopicProfile
+from dataset.records import TrialRow
 from dataset.runconfig import legacy_config
 from nodes.common import topics
+from nodes.common.records import TrialResult
 from nodes.control.docking import Phase
 
 NS = 1e-9
@@ -29,7 +31,7 @@ NS = 1e-9
 class TrialData:
     """A trials-table row and the steps-table columns of one trial."""
 
-    trial: Dict[str, Any]
+    trial: TrialRow
     steps: Dict[str, np.ndarray]
     # the whole resolved config the trial ran with (config/agv.yaml layout); its hash is the
     # row's config_hash
@@ -148,7 +150,10 @@ def trial_rows(tel: Dict[str, np.ndarray]) -> np.ndarray:
 
 def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
     meta = _json(series, str(profile.metadata))
-    result = _json(series, str(profile.result))
+    try:
+        result = TrialResult.from_json(_json(series, str(profile.result)))
+    except ValueError as err:
+        raise SkipSource(f"{profile.result}: {err}") from err
     t, tel = _telemetry(series, profile)
     rows = trial_rows(tel)
     t, tel = t[rows], {k: v[rows] for k, v in tel.items()}
@@ -163,24 +168,24 @@ def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
     truth = _ground_truth(series, profile)
     steps = _agv_steps(series, profile, t, tel, joints, truth)
     distance_mm, source = _docking_distance(profile, joints, truth)
-    row = _metadata_columns(meta)
     config = meta.get("config")
     if not isinstance(config, dict) or not isinstance(meta.get("config_hash"), str):
         raise SkipSource(
             f"{topics.METADATA}: no resolved config (recorded before configs travelled with "
             "the data); re-record the trial"
         )
-    row.update(
+    row = TrialRow(
+        **_metadata_columns(meta),
         config_hash=meta["config_hash"],
         distance_from_wall=distance,
         rotation_angle=angle,
-        outcome=str(result.get("outcome", "unknown")),
-        docking_time=_number(result.get("docking_time_s")),
+        outcome=result.outcome,
+        docking_time=_number(result.docking_time_s),
         docking_distance=distance_mm,
         distance_source=source,
-        distance_error_mm=_number(result.get("distance_error_mm")),
-        angle_error_rad=_number(result.get("angle_error_rad")),
-        front_error_mm=_number(result.get("front_error_mm")),
+        distance_error_mm=_number(result.distance_error_mm),
+        angle_error_rad=_number(result.angle_error_rad),
+        front_error_mm=_number(result.front_error_mm),
         steps=len(t),
     )
     return TrialData(row, steps, config)
@@ -284,27 +289,27 @@ def _legacy_trial(series: Series, profile: TopicProfile) -> TrialData:
         "left_speed_rad_s": ft.asof(js, vel[:, 0], t),
         "right_speed_rad_s": ft.asof(js, vel[:, 1], t),
     }
-    row = {
-        "trial_id": 0,
-        "driver": "legacy-robot",
-        "wall_type": profile.wall_type,
-        "sensor": "legacy",
-        "controller": "legacy",
-        "noise_seed": "",
-        "base_speed": float(np.median(np.abs(vel[moving]).mean(axis=1))),
-        "distance_setpoint": profile.distance_setpoint_mm,
-        "front_setpoint": np.nan,
-        "distance_from_wall": distance,
-        "rotation_angle": angle,
-        "outcome": "unknown",
-        "docking_time": (end - start) * NS,
-        "docking_distance": ft.wheel_path_mm(pos[:, 0], pos[:, 1], profile.wheel_radius_mm),
-        "distance_source": "wheel_odometry",
-        "distance_error_mm": np.nan,
-        "angle_error_rad": np.nan,
-        "front_error_mm": np.nan,
-        "steps": n,
-    }
     digest, config = legacy_config()
-    row["config_hash"] = digest
+    row = TrialRow(
+        trial_id=0,
+        driver="legacy-robot",
+        wall_type=profile.wall_type,
+        sensor="legacy",
+        controller="legacy",
+        config_hash=digest,
+        noise_seed="",
+        base_speed=float(np.median(np.abs(vel[moving]).mean(axis=1))),
+        distance_setpoint=profile.distance_setpoint_mm,
+        front_setpoint=np.nan,
+        distance_from_wall=distance,
+        rotation_angle=angle,
+        outcome="unknown",
+        docking_time=(end - start) * NS,
+        docking_distance=ft.wheel_path_mm(pos[:, 0], pos[:, 1], profile.wheel_radius_mm),
+        distance_source="wheel_odometry",
+        distance_error_mm=np.nan,
+        angle_error_rad=np.nan,
+        front_error_mm=np.nan,
+        steps=n,
+    )
     return TrialData(row, steps, config)

@@ -7,7 +7,7 @@ import hashlib
 import multiprocessing
 import sys
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
@@ -92,10 +92,10 @@ def read_source(task: Tuple[str, str, str]) -> Tuple[str, str, Optional[TrialDat
             data = read_trial_bag(path, get_profile(profile), _STORE)
     except SkipSource as err:
         return path_text, digest, None, str(err)
-    data.trial["trial"] = f"{path.parent.name}/{path.stem}"
-    data.trial["source"] = path_text
-    data.trial["sha256"] = digest
-    return path_text, digest, data, ""
+    named = replace(
+        data.trial, trial=f"{path.parent.name}/{path.stem}", source=path_text, sha256=digest
+    )
+    return path_text, digest, replace(data, trial=named), ""
 
 
 def read_all(
@@ -144,8 +144,8 @@ def build(
             {
                 "path": path,
                 "sha256": digest,
-                "trial": str(data.trial["trial"]),
-                "config_hash": str(data.trial["config_hash"]),
+                "trial": data.trial.trial,
+                "config_hash": data.trial.config_hash,
             }
         )
         if config.kind == "legacy":
@@ -153,8 +153,7 @@ def build(
     if not kept:
         raise DatasetError(f"nothing usable read: all {len(paths)} sources were skipped")
     configs = runconfig.pool(
-        (str(t.trial["source"]), str(t.trial["config_hash"]), t.config, str(t.trial["controller"]))
-        for t in kept
+        (t.trial.source, t.trial.config_hash, t.config, t.trial.controller) for t in kept
     )
     trials = tables.trials_frame([t.trial for t in kept])
     steps = tables.steps_frame(kept)

@@ -97,7 +97,7 @@ def run_plot(args: argparse.Namespace) -> int:
         raise DatasetError(f"{path}: {reason}")
     steps: Any = pd.DataFrame({k: v for k, v in data.steps.items()})
     config = runconfig.config_of(data.config, f"{path} (its recorded config)")
-    plot_trial(data.trial, steps, args.out, config)
+    plot_trial(data.trial.as_dict(), steps, args.out, config)
     print(f"wrote {args.out}")
     return 0
 

@@ -25,6 +25,7 @@ import numpy as np
 from dataset import features as ft
 from dataset.bagread import TrialData
 from dataset.errors import SkipSource
+from dataset.records import TrialRow
 from dataset.runconfig import legacy_config
 
 KEY_ROWS = {
@@ -145,29 +146,29 @@ def read_ride(path: Path) -> TrialData:
     time = cols["time_s"]
     steps = dict(cols)
     steps["time_s"] = time - time[first]
-    row = {
-        "trial_id": _ride_number(path),
-        "driver": "legacy-robot",
-        "wall_type": "straight",
-        "sensor": "pololu",
-        "controller": "legacy",
-        "noise_seed": "",
-        "base_speed": _base_speed(path, keys),
-        "distance_setpoint": _setpoint(cols, first),
-        "front_setpoint": math.nan,
-        "distance_from_wall": distance,
-        "rotation_angle": angle,
-        "outcome": "docked",
-        "docking_time": keys["full_time_s"],
-        "docking_distance": keys["full_distance_mm"],
-        "distance_source": "measured",
-        "distance_error_mm": math.nan,
-        "angle_error_rad": math.nan,
-        "front_error_mm": math.nan,
-        "steps": len(time),
-    }
     digest, config = legacy_config()
-    row["config_hash"] = digest
+    row = TrialRow(
+        trial_id=_ride_number(path),
+        driver="legacy-robot",
+        wall_type="straight",
+        sensor="pololu",
+        controller="legacy",
+        config_hash=digest,
+        noise_seed="",
+        base_speed=_base_speed(path, keys),
+        distance_setpoint=_setpoint(cols, first),
+        front_setpoint=math.nan,
+        distance_from_wall=distance,
+        rotation_angle=angle,
+        outcome="docked",
+        docking_time=keys["full_time_s"],
+        docking_distance=keys["full_distance_mm"],
+        distance_source="measured",
+        distance_error_mm=math.nan,
+        angle_error_rad=math.nan,
+        front_error_mm=math.nan,
+        steps=len(time),
+    )
     return TrialData(row, steps, config)
 
 

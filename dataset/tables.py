@@ -7,43 +7,19 @@ import json
 import os
 import shutil
 from pathlib import Path
-from typing import Any, Dict, Iterator, List, Sequence
+from typing import Any, Dict, Iterator, List, Sequence, Union
 
 import numpy as np
 
 from dataset.bagread import TrialData
 from dataset.errors import DatasetError
+from dataset.records import TRIAL_COLUMNS, TrialRow
 from nodes.common import topics
 
 SCHEMA_VERSION = 1
 TRIALS_FILE, STEPS_FILE, MANIFEST_FILE = "trials.parquet", "steps.parquet", "dataset.json"
 
-# One row per trial (units: mm, rad, rad/s, s; README "Dataset" defines each).
-TRIAL_COLUMNS = (
-    "trial",
-    "trial_id",
-    "source",
-    "sha256",
-    "driver",
-    "wall_type",
-    "sensor",
-    "controller",
-    "config_hash",
-    "noise_seed",
-    "base_speed",
-    "distance_from_wall",
-    "rotation_angle",
-    "distance_setpoint",
-    "front_setpoint",
-    "outcome",
-    "docking_time",
-    "docking_distance",
-    "distance_source",
-    "distance_error_mm",
-    "angle_error_rad",
-    "front_error_mm",
-    "steps",
-)
+# One row per trial: the fields of dataset.records.TrialRow, in order.
 
 # One row per recorded control step.
 STEP_COLUMNS = (
@@ -63,10 +39,12 @@ STEP_COLUMNS = (
 )
 
 
-def trials_frame(rows: Sequence[Dict[str, Any]]) -> Any:
+def trials_frame(rows: Sequence[Union[TrialRow, Dict[str, Any]]]) -> Any:
+    """The trials table of ``rows`` (TrialRow records, or mappings of its fields)."""
     import pandas as pd
 
-    frame = pd.DataFrame(list(rows), columns=list(TRIAL_COLUMNS))
+    plain = [r.as_dict() if isinstance(r, TrialRow) else r for r in rows]
+    frame = pd.DataFrame(plain, columns=list(TRIAL_COLUMNS))
     return frame.astype({"trial_id": "int64", "steps": "int64"})
 
 
@@ -75,7 +53,7 @@ def steps_frame(trials: Sequence[TrialData]) -> Any:
 
     columns: Dict[str, Any] = {}
     sizes = [len(t.steps["time_s"]) for t in trials]
-    columns["trial"] = np.repeat([t.trial["trial"] for t in trials], sizes).astype(object)
+    columns["trial"] = np.repeat([t.trial.trial for t in trials], sizes).astype(object)
     for name in STEP_COLUMNS[1:]:
         parts = [_column(t, name, n) for t, n in zip(trials, sizes)]
         columns[name] = np.concatenate(parts) if parts else np.zeros(0)

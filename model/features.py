@@ -6,7 +6,7 @@ from typing import Any, Sequence, Tuple
 
 import numpy as np
 
-from dataset.tables import TRIAL_COLUMNS
+from dataset.records import TRIAL_COLUMNS
 from model.errors import ModelError
 
 FEATURES = (

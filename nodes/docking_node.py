@@ -71,9 +71,6 @@ from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import range_mm, to_wire, wheel_speeds
 from nodes.rosio.params import DockingSettings, docking_settings
 
-PREDICTED = "/docking/predicted_distance"
-
-
 START_WAIT_S = 2.0  # wall seconds a start call waits for the control step that begins it
 
 
@@ -105,7 +102,7 @@ class DockingNode:
         self.phase_pub = publisher(topics.PHASE, String, self.settings.queue_size, latch=True)
         self.telemetry = publisher(topics.TELEMETRY, Float64MultiArray, self.settings.queue_size)
         self.predicted = publisher(
-            PREDICTED, Float64MultiArray, self.settings.queue_size, latch=True
+            topics.PREDICTED_DISTANCE, Float64MultiArray, self.settings.queue_size, latch=True
         )
         self.prediction = self._prediction(self.settings)
         self.stopped = False  # shutdown began: only zero setpoints go out from now on
@@ -325,29 +322,14 @@ class DockingNode:
             wheels = self.wheels if self.wheels is not None else np.zeros((1, 2))
             speeds, telem = self.controller.step(readings[:, 2:4], readings[:, 0:2], wheels, dt)
             phase = int(self.controller.phase[0])
-            values = [getattr(telem, name, None) for name in topics.TELEMETRY_FIELDS]
+            row = telem.rows(self.controller.targets, self.controller.phase)[0]
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
-        telemetry = self._telemetry_values(values, phase)
-        self.telemetry.publish(to_wire(m.telemetry_message(0, telemetry)))
+        self.telemetry.publish(to_wire(m.telemetry_message(0, row)))
         if phase != self.published_phase:
             self.published_phase = phase
             self.phase_pub.publish(String(data=Phase(phase).outcome))
             rospy.loginfo("docking_node: phase %s", Phase(phase).outcome)
-
-    def _telemetry_values(self, values: list, phase: int) -> list:
-        s = self.settings
-        out = []
-        for name, value in zip(topics.TELEMETRY_FIELDS, values):
-            if name == "distance_setpoint_mm":
-                out.append(s.distance_setpoint_mm)
-            elif name == "front_setpoint_mm":
-                out.append(s.front_setpoint_mm if s.wall == "L" else float("nan"))
-            elif name == "phase_code":
-                out.append(float(phase))
-            else:
-                out.append(float(value[0]) if value is not None else float("nan"))
-        return out
 
     def _watch_joint_states(self) -> None:
         """Control steps run on /joint_states; when they stop, step here so that the

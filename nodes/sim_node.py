@@ -57,6 +57,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 from nodes.bags import messages as m
 from nodes.common import topics
 from nodes.common.names import SENSOR_KINDS
+from nodes.control.kinematics import body_twist
 from nodes.node_entry import private_getter, publisher, run
 from nodes.rosio.convert import ROSPY_TYPES, to_wire
 from nodes.rosio.sim_params import TrialPose, sim_settings, trial_pose
@@ -114,7 +115,7 @@ class SimNode:
             (topics.CLOCK, "clock"),
         ):
             self.publishers[topic] = publisher(topic, ROSPY_TYPES[kind], self.settings.queue_size)
-        self.collision_pub = publisher("/sim/collision", Bool, self.settings.queue_size, latch=True)
+        self.collision_pub = publisher(topics.COLLISION, Bool, self.settings.queue_size, latch=True)
         self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
         self.unanswered = 0  # lockstep steps that went on without a fresh PWM pair
@@ -270,16 +271,11 @@ class SimNode:
             # what no controller reads goes out last, while the controllers work on this step
             for kind in self.late:
                 self._publish_ranges(kind, t, stamp)
-            wheels = self.sim.drive.wheel_rad_s[0]
-            r, track = cfg.robot.wheel_radius_mm, cfg.robot.track_width_mm
-            self._publish(
-                m.odometry_message(
-                    stamp,
-                    self.sim.drive.pose[0],
-                    r * wheels.mean(),
-                    r * (wheels[1] - wheels[0]) / track,
-                )
+            robot = cfg.robot
+            v, w = body_twist(
+                self.sim.drive.wheel_rad_s[0], robot.wheel_radius_mm, robot.track_width_mm
             )
+            self._publish(m.odometry_message(stamp, self.sim.drive.pose[0], v, w))
             idx = sample_index(t, cfg.laser.rate_hz)
             if idx != self.last["laser"]:
                 self.last["laser"] = idx

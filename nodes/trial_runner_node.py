@@ -28,7 +28,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, List, Optional
 
 if __name__ == "__main__":
     from node_entry import fix_path  # type: ignore[import-not-found]
@@ -43,11 +43,14 @@ from std_srvs.srv import Trigger
 from nodes.bags.bagfile import PART_SUFFIX
 from nodes.bags.ros1wire import read_odometry
 from nodes.common import topics
+from nodes.common.records import TrialResult
 from nodes.control.docking import Phase
+from nodes.control.kinematics import at_rest, wheel_speeds
 from nodes.node_entry import idle_priority, private_getter, run
-from nodes.rosio.campaign import plan, remaining, result_dict, results_from_dicts
+from nodes.rosio.campaign import observed_result, plan, remaining
 from nodes.rosio.convert import ROSPY_TYPES
 from nodes.rosio.sim_params import CampaignSettings, campaign_settings
+from nodes.sim.engine import TrialResults
 from nodes.sim.settings import resolve_noise
 from nodes.sim.summary import summarise
 from nodes.simrun.recording import bag_name, run_metadata, trial_metadata
@@ -93,15 +96,15 @@ class TrialRunner:
         for topic, kind in RECORDED.items():
             msg_type = ROSPY_TYPES[kind] if topic == topics.CLOCK else rospy.AnyMsg
             rospy.Subscriber(topic, msg_type, self._record, callback_args=(topic, kind))
-        rospy.Subscriber("/sim/collision", Bool, self._on_collision)
+        rospy.Subscriber(topics.COLLISION, Bool, self._on_collision)
         self.metadata_pub = rospy.Publisher(topics.METADATA, String, queue_size=1, latch=True)
         self.result_pub = rospy.Publisher(topics.RESULT, String, queue_size=1, latch=True)
         rospy.on_shutdown(self._abort)
-        for name in ("/sim_node/reset", "/docking_node/start", "/docking_node/cancel"):
+        for name in (topics.SIM_RESET, topics.DOCKING_START, topics.DOCKING_CANCEL):
             rospy.wait_for_service(name, timeout=60.0)
-        self.reset = rospy.ServiceProxy("/sim_node/reset", Trigger)
-        self.start = rospy.ServiceProxy("/docking_node/start", Trigger)
-        self.cancel = rospy.ServiceProxy("/docking_node/cancel", Trigger)
+        self.reset = rospy.ServiceProxy(topics.SIM_RESET, Trigger)
+        self.start = rospy.ServiceProxy(topics.DOCKING_START, Trigger)
+        self.cancel = rospy.ServiceProxy(topics.DOCKING_CANCEL, Trigger)
 
     def _record(self, msg: Any, where: Any) -> None:
         topic, kind = where
@@ -154,7 +157,7 @@ class TrialRunner:
         if trials.wall == "L":
             rospy.set_param("/docking_node/front_setpoint_mm", float(trials.front_setpoint_mm[i]))
 
-    def run_trial(self, trials: Any, i: int) -> Dict[str, Any]:
+    def run_trial(self, trials: Any, i: int) -> TrialResult:
         s = self.settings
         path = s.out_dir / bag_name(trials.wall, int(trials.trial_id[i]))
         self._configure(trials, i)
@@ -194,7 +197,7 @@ class TrialRunner:
         self._settle(ended, s.config.sim.rest_time_s)
         result = self._result(trials, i, outcome, (ended - started).to_sec(), reset_at)
         with self.lock:
-            text = json.dumps(result)
+            text = json.dumps(result.to_json())
             self.bag.write(topics.RESULT, String(data=text), rospy.get_rostime())
             self.bag.close()
             self.bag = None
@@ -218,8 +221,11 @@ class TrialRunner:
         """The latest ground truth, stamped ``since`` or later, shows the robot at rest."""
         if not self.odom or self.odom[-1].stamp_ns < since.to_nsec():
             return False
-        last = self.odom[-1]
-        return abs(last.v_m_s) < 0.002 and abs(last.w_rad_s) < 0.01
+        last, robot = self.odom[-1], self.settings.config.sim.robot
+        wheels = wheel_speeds(
+            last.v_m_s * 1000.0, last.w_rad_s, robot.wheel_radius_mm, robot.track_width_mm
+        )
+        return bool(at_rest(wheels))
 
     def _settle(self, ended: rospy.Time, rest_s: float, timeout_s: float = 30.0) -> None:
         """Wait until the ground truth from ``ended`` on shows the robot at rest, or covers
@@ -237,7 +243,7 @@ class TrialRunner:
 
     def _result(
         self, trials: Any, i: int, outcome: str, time_s: float, since: rospy.Time
-    ) -> Dict[str, Any]:
+    ) -> TrialResult:
         # only ground truth stamped from the reset on: earlier messages still show the pose
         # from before it, and that jump is no part of the docking's path
         odom = [o for o in self.odom if o.stamp_ns >= since.to_nsec()]
@@ -248,7 +254,7 @@ class TrialRunner:
         if odom:
             last = odom[-1]
             pose = (last.x_m * 1000.0, last.y_m * 1000.0, 2.0 * math.atan2(last.qz, last.qw))
-        return result_dict(
+        return observed_result(
             self.settings.config, trials, i, outcome, time_s, path, pose, self.collided
         )
 
@@ -283,7 +289,7 @@ class TrialRunner:
         sim_started = rospy.get_rostime()
         for trials in sets:
             todo = set(remaining(trials, s.out_dir))
-            dicts = []
+            records = []
             for i in range(len(trials)):
                 name = bag_name(trials.wall, int(trials.trial_id[i]))
                 result = self.run_trial(trials, i) if i in todo else read_result(s.out_dir / name)
@@ -293,13 +299,13 @@ class TrialRunner:
                     done,
                     total,
                     name,
-                    result["outcome"],
-                    result["docking_time_s"] or float("nan"),
+                    result.outcome,
+                    result.docking_time_s or float("nan"),
                 )
-                dicts.append(result)
+                records.append(result)
                 if rospy.is_shutdown():
                     return
-            all_results.append(results_from_dicts(trials, dicts))
+            all_results.append(TrialResults.from_records(trials, records))
         wall = time.monotonic() - started
         summary = summarise(all_results, wall)
         sim_seconds = (rospy.get_rostime() - sim_started).to_sec()
@@ -316,12 +322,11 @@ class TrialRunner:
         rospy.loginfo("trial_runner: campaign done, summary in %s", s.out_dir / "summary.json")
 
 
-def read_result(path: Path) -> Dict[str, Any]:
+def read_result(path: Path) -> TrialResult:
     """The /trial/result of a finished trial bag."""
     with rosbag.Bag(str(path)) as bag:
         for _, msg, _ in bag.read_messages(topics=[topics.RESULT]):
-            result: Dict[str, Any] = json.loads(msg.data)
-            return result
+            return TrialResult.from_json(json.loads(msg.data))
     raise RuntimeError(f"{path}: no {topics.RESULT} message")
 
 

@@ -378,7 +378,7 @@ def test_legacy_forms_are_read_with_their_key_rows(tmp_path: Path) -> None:
     new = tmp_path / "ride_9_base_speed_2.8_without_rosbag.csv"
     new.write_text(RIDE_NEW)
     for path in (old, damaged):
-        row, steps = read_ride(path).trial, read_ride(path).steps
+        row, steps = read_ride(path).trial.as_dict(), read_ride(path).steps
         assert row["docking_distance"] == 420.0 and row["docking_time"] == 3.5
         assert row["base_speed"] == 2.5 and row["distance_setpoint"] == 500.0
         assert row["rotation_angle"] == pytest.approx(float(get_angle(10.0)))
@@ -387,7 +387,7 @@ def test_legacy_forms_are_read_with_their_key_rows(tmp_path: Path) -> None:
         )
         assert steps["time_s"].tolist() == pytest.approx([0.0, 0.1])
         assert steps["left_speed_rad_s"].tolist() == [0.0, 2.4]
-    row = read_ride(new).trial
+    row = read_ride(new).trial.as_dict()
     assert row["trial_id"] == 9 and row["base_speed"] == 2.8 and row["docking_distance"] == 333.0
     assert row["distance_from_wall"] == pytest.approx(float(get_distance_from_wall(250.0, 260.0)))
 

@@ -79,6 +79,7 @@ def write_synthetic(
 ) -> Path:
     """A dataset folder of ``trials`` whose manifest records ``config`` (default: defaults)."""
     from dataset.bagread import TrialData
+    from dataset.records import TrialRow
 
     data = []
     for _, row in trials.iterrows():
@@ -89,7 +90,7 @@ def write_synthetic(
             "angle_rad": row["rotation_angle"] * (1 - t),
             "angle_setpoint_rad": 0 * t,
         }
-        data.append(TrialData(row.to_dict(), steps))
+        data.append(TrialData(TrialRow(**row.to_dict()), steps))
     manifest = {
         "schema_version": tables.SCHEMA_VERSION,
         "trials": len(trials),

@@ -140,7 +140,7 @@ def telemetry_message(stamp: int, values: Sequence[float]) -> Message:
 def prediction_message(stamp: int, values: Sequence[float]) -> Message:
     """/docking/predicted_distance: low, median, high docking distance [mm]."""
     fields = {"label": "low_mm,median_mm,high_mm", "data": [float(v) for v in values]}
-    return Message("/docking/predicted_distance", stamp, "float64_array", fields)
+    return Message(topics.PREDICTED_DISTANCE, stamp, "float64_array", fields)
 
 
 def clock_message(stamp: int) -> Message:

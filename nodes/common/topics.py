@@ -21,9 +21,15 @@ LEFT_SETPOINT = "/docking/left_wheel_setpoint"
 RIGHT_SETPOINT = "/docking/right_wheel_setpoint"
 PHASE = "/docking/phase"
 TELEMETRY = "/docking/telemetry"
+PREDICTED_DISTANCE = "/docking/predicted_distance"  # low, median, high docking distance [mm]
+COLLISION = "/sim/collision"  # std_msgs/Bool, latched: the simulated robot touched a wall
 METADATA = "/trial/metadata"
 RESULT = "/trial/result"
 CLOCK = "/clock"
+# Services: the simulator's reset and the docking node's start/cancel (std_srvs/Trigger)
+SIM_RESET = "/sim_node/reset"
+DOCKING_START = "/docking_node/start"
+DOCKING_CANCEL = "/docking_node/cancel"
 
 JOINT_NAMES = ("left_wheel_joint", "right_wheel_joint")
 # The ROS simulator's /joint_states header.seq: a bit per range kind whose four readings it

@@ -26,7 +26,9 @@ from typing import Tuple
 import numpy as np
 
 from nodes.common.config import require, require_non_negative, require_positive
+from nodes.common.topics import TELEMETRY_FIELDS
 from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
+from nodes.control.kinematics import body_twist, wheel_difference
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
 
 
@@ -207,6 +209,26 @@ class Telemetry:
     front_distance_mm: FloatArray
     align_output_rad_s: FloatArray
 
+    def rows(self, targets: DockingTargets, phase: np.ndarray) -> FloatArray:
+        """The /docking/telemetry rows (N, len(TELEMETRY_FIELDS)) in the layout's field order:
+        this step's values with the goals it worked toward and the phase after it. The one
+        definition of a telemetry row (the ROS node and the headless recorder both use it)."""
+        columns = {
+            "front_mm": self.front_mm,
+            "rear_mm": self.rear_mm,
+            "angle_rad": self.angle_rad,
+            "distance_mm": self.distance_mm,
+            "angle_setpoint_rad": self.angle_setpoint_rad,
+            "distance_setpoint_mm": targets.distance_setpoint_mm,
+            "distance_error_mm": self.distance_error_mm,
+            "front_distance_mm": self.front_distance_mm,
+            "front_setpoint_mm": np.where(targets.is_l, targets.front_setpoint_mm, np.nan),
+            "align_output_rad_s": self.align_output_rad_s,
+            "phase_code": phase.astype(float),
+        }
+        result: FloatArray = np.stack([columns[name] for name in TELEMETRY_FIELDS], axis=1)
+        return result
+
 
 def _columns(*columns: np.ndarray) -> np.ndarray:
     """The 1-D arrays side by side, (N, len(columns)): np.stack(columns, axis=1), cheaper."""
@@ -375,9 +397,7 @@ class DockingController:
         est += delta
         self.correction += delta
         result = est.copy()
-        r = cfg.wheel_radius_mm
-        yaw_rate = r * (wheel_rad_s[:, 1] - wheel_rad_s[:, 0]) / cfg.track_width_mm
-        speed = r * 0.5 * (wheel_rad_s[:, 0] + wheel_rad_s[:, 1])
+        speed, yaw_rate = body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)
         est[:, 0] += yaw_rate * dt_s
         est[:, 1] -= speed * np.sin(est[:, 0]) * dt_s
         est[:, 2] -= speed * np.cos(est[:, 0]) * dt_s
@@ -397,7 +417,7 @@ class DockingController:
         limit = cfg.max_feedforward_rate_rad_s
         rate = clamp(rate, -limit, limit)
         self.last_angle_sp = np.where(run, angle_sp, np.nan)
-        wheel_diff = rate * cfg.track_width_mm / cfg.wheel_radius_mm
+        wheel_diff = wheel_difference(rate, cfg.wheel_radius_mm, cfg.track_width_mm)
         result: FloatArray = np.where(run, 0.5 * wheel_diff, 0.0)
         return result
 
@@ -418,11 +438,8 @@ class DockingController:
         return angle_sp
 
     def _axle_speed(self, wheel_rad_s: FloatArray) -> FloatArray:
-        # the mean of the two wheels, written out (ndarray.mean costs more than the sum here)
-        result: FloatArray = self.config.wheel_radius_mm * (
-            (wheel_rad_s[:, 0] + wheel_rad_s[:, 1]) / 2.0
-        )
-        return result
+        cfg = self.config
+        return body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)[0]
 
     def _allocate(self, base: FloatArray, u: FloatArray) -> FloatArray:
         left, right = base - u, base + u
@@ -447,8 +464,8 @@ class DockingController:
     def _coast_turn(self, wheel_rad_s: FloatArray) -> FloatArray:
         """Yaw change while the wheels coast to rest after a stop (stop_time_s lag each)."""
         cfg = self.config
-        diff = wheel_rad_s[:, 1] - wheel_rad_s[:, 0]
-        result: FloatArray = cfg.wheel_radius_mm * diff * cfg.stop_time_s / cfg.track_width_mm
+        yaw_rate = body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)[1]
+        result: FloatArray = yaw_rate * cfg.stop_time_s
         return result
 
     def _in_band(self, error: FloatArray, angle: FloatArray) -> BoolArray:

@@ -11,13 +11,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Callable, Dict, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from nodes.common.names import SENSOR_KINDS
+from nodes.common.records import TrialResult
 from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, Telemetry
 from nodes.control.filters import MedianFilter
+from nodes.control.kinematics import at_rest
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.control.wheels import WheelControlConfig, WheelPair
 from nodes.sim.sensors import valid_or_nan
@@ -28,8 +30,6 @@ from nodes.sim.simulator import (
     true_front_mm,
 )
 from nodes.sim.trials import TrialSet
-
-REST_SPEED_RAD_S = 0.05
 
 
 @dataclass
@@ -71,6 +71,37 @@ class TrialResults:
     @property
     def docked(self) -> BoolArray:
         return np.array([o == "docked" for o in self.outcome], dtype=bool)
+
+    def result(self, i: int) -> TrialResult:
+        """The record of trial ``i`` (what its bag's /trial/result holds)."""
+        return TrialResult.of(
+            self.outcome[i],
+            bool(self.collided[i]),
+            docking_time_s=self.docking_time_s[i],
+            docking_distance_mm=self.docking_distance_mm[i],
+            distance_error_mm=self.distance_error_mm[i],
+            angle_error_rad=self.angle_error_rad[i],
+            front_error_mm=self.front_error_mm[i],
+        )
+
+    @classmethod
+    def from_records(cls, trials: TrialSet, records: Sequence[TrialResult]) -> TrialResults:
+        """Results of a whole trial set from one record per trial (in order)."""
+
+        def column(key: str) -> FloatArray:
+            values = [getattr(r, key) for r in records]
+            return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+        return cls(
+            trials=trials,
+            outcome=[r.outcome for r in records],
+            docking_time_s=column("docking_time_s"),
+            docking_distance_mm=column("docking_distance_mm"),
+            distance_error_mm=column("distance_error_mm"),
+            angle_error_rad=column("angle_error_rad"),
+            front_error_mm=column("front_error_mm"),
+            collided=np.array([r.collided for r in records], dtype=bool),
+        )
 
 
 class Engine:
@@ -313,7 +344,7 @@ class _Run:
         sim.step(pwm, dt)
         ctrl.stop(Phase.COLLISION, sim.collided)
         self.end_time = np.where(sim.collided & np.isnan(self.end_time), t + dt, self.end_time)
-        resting = ~ctrl.active & (np.abs(sim.drive.wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S)
+        resting = ~ctrl.active & at_rest(sim.drive.wheel_rad_s)
         self.rest = np.where(~ctrl.active, self.rest + dt, 0.0)
         self.local += 1
         out_of_time = self.local >= max_steps

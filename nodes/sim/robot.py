@@ -12,6 +12,7 @@ import numpy as np
 
 from nodes.common.config import require, require_non_negative, require_positive
 from nodes.control.geometry import SideSensorLayout
+from nodes.control.kinematics import body_twist
 from nodes.control.pid import FloatArray
 
 
@@ -172,9 +173,7 @@ class Drive:
         start = self.wheel_rad_s
         end = target + (start - target) * decay
         mean = target + (start - target) * (1.0 - decay) * tau / dt_s
-        r = cfg.wheel_radius_mm
-        v = r * 0.5 * (mean[:, 0] + mean[:, 1])
-        w = r * (mean[:, 1] - mean[:, 0]) / cfg.track_width_mm
+        v, w = body_twist(mean, cfg.wheel_radius_mm, cfg.track_width_mm)
         self.pose = arc_step(self.pose, v, w, dt_s)
         self.path_mm = self.path_mm + np.abs(v) * dt_s
         self.wheel_rad_s = end

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from nodes.bags.bagfile import TrialBagWriter, typestore
 from nodes.common import topics
 from nodes.common.config import config_hash
 from nodes.control.docking import Phase
+from nodes.control.kinematics import body_twist
 from nodes.sim.engine import StepRecord, TrialResults
 from nodes.sim.settings import AgvConfig, config_as_yaml_mapping
 from nodes.sim.simulator import SimConfig
@@ -65,23 +66,6 @@ def trial_metadata(trials: TrialSet, i: int, extra: Dict[str, Any]) -> Dict[str,
         "front_setpoint_mm": None if trials.wall != "L" else float(trials.front_setpoint_mm[i]),
         "base_speed_rad_s": float(trials.base_speed_rad_s[i]),
         **extra,
-    }
-
-
-def trial_result(results: TrialResults, i: int) -> Dict[str, Any]:
-    """The /trial/result object of trial ``i``."""
-
-    def num(value: float) -> Optional[float]:
-        return float(value) if np.isfinite(value) else None
-
-    return {
-        "outcome": results.outcome[i],
-        "docking_time_s": num(results.docking_time_s[i]),
-        "docking_distance_mm": num(results.docking_distance_mm[i]),
-        "distance_error_mm": num(results.distance_error_mm[i]),
-        "angle_error_rad": num(results.angle_error_rad[i]),
-        "front_error_mm": num(results.front_error_mm[i]),
-        "collided": bool(results.collided[i]),
     }
 
 
@@ -130,9 +114,8 @@ class BagRecorder:
                 self.writers[i].write(m.text_message(topics.METADATA, stamp, json.dumps(meta)))
             self.started = True
         self.position += rec.encoders * self.cfg.dt_s
-        r, track = self.cfg.robot.wheel_radius_mm, self.cfg.robot.track_width_mm
-        v = r * rec.wheel_rad_s.mean(axis=1)
-        w = r * (rec.wheel_rad_s[:, 1] - rec.wheel_rad_s[:, 0]) / track
+        robot = self.cfg.robot
+        v, w = body_twist(rec.wheel_rad_s, robot.wheel_radius_mm, robot.track_width_mm)
         self.last_stamp[rec.running] = stamp
         tick = rec.step % self.every == 0
         due = self._sensors_due(rec)
@@ -176,22 +159,7 @@ class BagRecorder:
         return out
 
     def _telemetry(self, rec: StepRecord) -> np.ndarray:
-        t, tgt = rec.telemetry, rec.controller.targets
-        front_sp = np.where(tgt.is_l, tgt.front_setpoint_mm, np.nan)
-        columns = {
-            "front_mm": t.front_mm,
-            "rear_mm": t.rear_mm,
-            "angle_rad": t.angle_rad,
-            "distance_mm": t.distance_mm,
-            "angle_setpoint_rad": t.angle_setpoint_rad,
-            "distance_setpoint_mm": tgt.distance_setpoint_mm,
-            "distance_error_mm": t.distance_error_mm,
-            "front_distance_mm": t.front_distance_mm,
-            "front_setpoint_mm": front_sp,
-            "align_output_rad_s": t.align_output_rad_s,
-            "phase_code": rec.controller.phase.astype(float),
-        }
-        return np.stack([columns[name] for name in topics.TELEMETRY_FIELDS], axis=1)
+        return rec.telemetry.rows(rec.controller.targets, rec.controller.phase)
 
     def _step_messages(
         self, rec: StepRecord, i: int, stamp: int, v: float, w: float, telem: np.ndarray
@@ -218,7 +186,7 @@ class BagRecorder:
             if self.started and end > self.odom_stamp[i]:
                 x, y, yaw, v, w = self.last_motion[i]
                 writer.write(m.odometry_message(end, (x, y, yaw), v, w))
-            text = json.dumps(trial_result(results, i))
+            text = json.dumps(results.result(i).to_json())
             writer.write(m.text_message(topics.RESULT, end, text))
             paths.append(writer.close())
         return paths
