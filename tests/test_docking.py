@@ -57,3 +57,39 @@ def test_bad_controller_values_are_rejected() -> None:
         DockingConfig(stop_rule="sometimes")
     with pytest.raises(ConfigError, match="front_estimator_time_s"):
         DockingConfig(front_estimator_time_s=0.0)
+
+
+def _run_estimator(lag_s: float, steps: int) -> np.ndarray:
+    """A turning robot whose side readings step at step 5: the estimate compares each
+    reading with its own value ``lag_s`` ago."""
+    ctrl = _controller(measurement_lag_s=lag_s)
+    wheels = np.array([[2.4, 2.8]])
+    out = []
+    for k in range(steps):
+        side = np.full((1, 2), 350.0 if k < 5 else 360.0)
+        _, telem = ctrl.step(side, np.full((1, 2), np.nan), wheels, 0.02)
+        out.append(telem.angle_rad[0])
+    return np.array(out)
+
+
+def test_a_long_measurement_lag_is_honoured_not_capped() -> None:
+    # 0.6 s at 50 Hz is 30 steps: more than the history first holds (HISTORY_STEPS = 16);
+    # a silent cap would make it behave exactly like a lag of 15 steps
+    long, capped = _run_estimator(0.6, 60), _run_estimator(0.3, 60)
+    assert not np.allclose(long, capped)
+    ctrl = _controller(measurement_lag_s=0.6)
+    ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    assert len(ctrl.history) == 31
+
+
+def test_growing_the_history_keeps_its_order() -> None:
+    ctrl = _controller()
+    size = len(ctrl.history)
+    for k in range(size + 3):  # wrap the ring
+        ctrl.history_pos = (ctrl.history_pos + 1) % size
+        ctrl.history[ctrl.history_pos] = k
+    ctrl._hold_history(size + 10)
+    newest = ctrl.history[ctrl.history_pos, 0, 0]
+    lag3 = ctrl.history[(ctrl.history_pos - 3) % len(ctrl.history), 0, 0]
+    assert (newest, lag3) == (size + 2, size - 1)
+    assert np.isnan(ctrl.history[(ctrl.history_pos - size) % len(ctrl.history)]).all()

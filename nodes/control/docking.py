@@ -238,6 +238,9 @@ def _columns(*columns: np.ndarray) -> np.ndarray:
     return out
 
 
+HISTORY_STEPS = 16  # first size of the estimate history (0.32 s at 50 Hz); grown on demand
+
+
 class DockingController:
     """N docking controllers in lockstep."""
 
@@ -253,8 +256,8 @@ class DockingController:
         self.settled_s = np.zeros(n)
         self.invalid_s = np.zeros(n)
         self.estimate = np.full((n, 3), np.nan)  # [angle_rad, distance_mm, front_mm]
-        lag_steps = 16
-        self.history = np.full((lag_steps, n, 3), np.nan)
+        # estimates of the last steps, a ring (grown when measurement_lag_s needs more steps)
+        self.history = np.full((HISTORY_STEPS, n, 3), np.nan)
         self.history_pos = 0
         self.correction = np.zeros((n, 3))
         self.last_angle_sp = np.full(n, np.nan)
@@ -370,6 +373,17 @@ class DockingController:
         telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
         return speeds, telemetry
 
+    def _hold_history(self, lag: int) -> None:
+        """Grow the estimate history to reach ``lag`` steps back (a long measurement lag or
+        a slow loop); the older entries it never held are unknown (NaN)."""
+        size = len(self.history)
+        if lag < size:
+            return
+        oldest_first = np.roll(self.history, -(self.history_pos + 1), axis=0)
+        grown = np.full((lag + 1, *self.history.shape[1:]), np.nan)
+        grown[-size:] = oldest_first
+        self.history, self.history_pos = grown, lag
+
     def _estimate(
         self, measured: FloatArray, valid: BoolArray, wheel_rad_s: FloatArray, dt_s: float
     ) -> FloatArray:
@@ -383,7 +397,8 @@ class DockingController:
         cfg = self.config
         est = self.estimate
         np.copyto(est, measured, where=~np.isfinite(est) & valid)
-        lag = min(int(round(cfg.measurement_lag_s / dt_s)), len(self.history) - 1)
+        lag = int(round(cfg.measurement_lag_s / dt_s))
+        self._hold_history(lag)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
         if self._gain[0] != dt_s:  # steps of one length in a run: compute the gains once
