@@ -10,3 +10,10 @@ autostart: false
 control_rate_hz: 50.0
 stale_timeout_s: 0.3
 fault_timeout_s: 1.0
+trigger: joint_states
+model_path: ""
+max_docking_distance_mm: 20000.0
+lockstep: false
+lockstep_timeout_s: 0.1
+queue_size: 0
+cpus: any

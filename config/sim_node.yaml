@@ -6,3 +6,8 @@ noise: true
 initial_distance_mm: 600.0
 initial_angle_rad: 0.1
 noise_seed: 0
+controller_sensor: both
+lockstep: true
+lockstep_timeout_s: 0.1
+queue_size: 0
+cpus: any

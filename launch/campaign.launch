@@ -28,6 +28,7 @@
 
   <node pkg="agv_docking" type="trial_runner_node.py" name="trial_runner" output="screen"
         required="true">
+    <rosparam command="load" file="$(find agv_docking)/config/trial_runner.yaml"/>
     <param name="out_dir" value="$(arg out_dir)"/>
     <param name="trials" value="$(arg trials)"/>
     <param name="seed" value="$(arg seed)"/>

@@ -32,6 +32,7 @@
 
   <node pkg="agv_docking" type="wheel_controller_node.py" name="wheel_controller_node"
         output="screen" required="true">
+    <rosparam command="load" file="$(find agv_docking)/config/wheel_controller_node.yaml"/>
     <param name="config" value="$(arg config)"/>
     <param name="controller" value="$(arg controller)"/>
     <param name="lockstep" value="true"/>
