@@ -63,6 +63,7 @@ sim:
     max_range_mm: 12000.0
     noise_sigma_mm: 10.0
     mount_x_mm: 0.0
+    angle_min_rad: -3.12413936106985
   encoders:
     noise_sigma_rad_s: 0.03
     resolution_rad_s: 0.04

@@ -11,3 +11,7 @@ lockstep: true
 lockstep_timeout_s: 0.1
 queue_size: 0
 cpus: any
+reset_id: 0
+# the legacy robot's recorded names (shared/data/legacy-robot/README.md)
+joint_names: [vc200/left_wheel_joint, vc200/right_wheel_joint]
+laser_frame: vc200/lidar_link

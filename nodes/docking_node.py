@@ -4,13 +4,18 @@
 Subscribes
   /mega_driver/<~sensor>/scan_{0..3}  sensor_msgs/Range  (mm, or m with ~range_units m);
       0/1 forward left/right (L corner), 2/3 side front/rear
-  /joint_states  sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
+  /joint_states  sensor_msgs/JointState  the wheels' speeds [rad/s], by ~joint_names (a
+      message without names: velocity[0] left, [1] right)
+  /sim/step_ranges  std_msgs/Int64MultiArray  with ~lockstep only (the simulator's step
+      announcements, nodes.common.topics.STEP_RANGES_FIELDS)
 Publishes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
                       wall_lost, collision, cancelled, unaligned, fault
   /docking/telemetry  std_msgs/Float64MultiArray  nodes.common.topics.TELEMETRY_FIELDS, every step
   /docking/predicted_distance  std_msgs/Float64MultiArray  latched, with ~model_path only
+  /docking/sensors_ready  std_msgs/Bool  latched: every Range topic has delivered a reading
+      (a start before that waits, then is refused)
 Services
   ~start   std_srvs/Trigger  begin a docking with the params as they are now, at the next
            control step once each Range topic has delivered a reading (refused after 2 s)
@@ -28,9 +33,9 @@ Params (read at start; units in the names)
       /docking/predicted_distance (Float64MultiArray low_mm, median_mm, high_mm); a start is
       refused when the upper bound exceeds ~max_docking_distance_mm (float, 20000)
   ~lockstep (bool, false; docking.launch: true) in simulation, before a control step wait
-      (at most ~lockstep_timeout_s wall seconds, 0.1) for this step's Range readings that
-      the simulator flags in /joint_states header.seq (nodes.common.topics.STEP_RANGE_BITS); leave
-      it false on a robot, whose joint-state seq means something else
+      (at most ~lockstep_timeout_s wall seconds, 0.1) for the simulator's announcement of
+      this step (/sim/step_ranges) and for the Range readings it announces; false on a robot
+  ~joint_names ([str, str], [vc200/left_wheel_joint, vc200/right_wheel_joint]): left, right
   ~queue_size (int, 0): 0 publishes synchronously (lowest latency); N > 0 uses rospy's
       queued publishing with N-message queues (a slow subscriber can then not hold it up)
   ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" or "any" leaves it to
@@ -51,11 +56,13 @@ if __name__ == "__main__":
 import numpy as np
 import rospy
 from sensor_msgs.msg import JointState, Range
-from std_msgs.msg import Float64, Float64MultiArray, String
+from std_msgs.msg import Bool, Float64, Float64MultiArray, Int64MultiArray, String
 from std_srvs.srv import Trigger, TriggerResponse
 
 from nodes.bags import messages as m
 from nodes.common import topics
+from nodes.common.topics import FORWARD_CHANNELS as FORWARD
+from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
 from nodes.node_entry import (
@@ -68,8 +75,8 @@ from nodes.node_entry import (
     step_dt,
 )
 from nodes.prediction import DockingPrediction, PredictionUnavailable
-from nodes.rosio.convert import range_mm, to_wire, wheel_speeds
-from nodes.rosio.params import DockingSettings, docking_settings
+from nodes.rosio.convert import labelled_values, range_mm, to_wire, wheel_speeds
+from nodes.rosio.params import DockingSettings, Getter, docking_settings
 
 START_WAIT_S = 2.0  # wall seconds a start call waits for the control step that begins it
 
@@ -84,16 +91,22 @@ class StartRequest:
 
 
 class DockingNode:
-    def __init__(self) -> None:
-        self.get = private_getter()
-        self.settings = docking_settings(self.get)
+    """The node around one DockingController; ``settings`` are the parsed params, ``get``
+    reads them afresh at each ~start."""
+
+    def __init__(self, settings: DockingSettings, get: Getter) -> None:
+        self.get = get
+        self.settings = settings
         self.lock = threading.Lock()
         self.latest = np.full((1, 4), np.nan)  # the last single reading of each channel
         self.range_time: List[Optional[rospy.Time]] = [None] * 4  # arrival of each one
         self.pending_start: Optional[StartRequest] = None
         self.range_stamp_ns = [-1] * 4  # header stamp of each channel's last reading
         self.ranges_in = threading.Condition(self.lock)
-        self.step_bit = topics.STEP_RANGE_BITS[self.settings.sensor]
+        # lockstep: the last step the simulator announced, and whether our sensor's four
+        # readings go out in it
+        self.announced_ns = -1
+        self.announced_ranges = False
         self._build(self.settings)
         self.wheels: Optional[np.ndarray] = None
         self.wheels_time: Optional[rospy.Time] = None
@@ -105,6 +118,8 @@ class DockingNode:
             topics.PREDICTED_DISTANCE, Float64MultiArray, self.settings.queue_size, latch=True
         )
         self.prediction = self._prediction(self.settings)
+        self.ready_pub = publisher(topics.SENSORS_READY, Bool, None, latch=True)
+        self.ready_pub.publish(Bool(data=False))
         self.stopped = False  # shutdown began: only zero setpoints go out from now on
         rospy.on_shutdown(self._shutdown)
         self.published_phase = -1
@@ -114,6 +129,8 @@ class DockingNode:
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
             for i, topic in enumerate(topics.range_topics(self.settings.sensor))
         ]
+        if self.settings.lockstep:
+            rospy.Subscriber(topics.STEP_RANGES, Int64MultiArray, self._on_step_announced)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
         rospy.Service("~start", Trigger, self._on_start)
         rospy.Service("~cancel", Trigger, self._on_cancel)
@@ -135,7 +152,7 @@ class DockingNode:
         """Predict and publish the docking distance; the reason to refuse the start, if any."""
         if not self.prediction.enabled:
             return None
-        side = (float(readings[0, 2]), float(readings[0, 3]))
+        side = (float(readings[0, SIDE][0]), float(readings[0, SIDE][1]))
         result = self.prediction.predict(
             settings.wall,
             side,
@@ -165,17 +182,31 @@ class DockingNode:
             self.latest[0, channel] = np.nan if value is None else value
             self.range_stamp_ns[channel] = msg.header.stamp.to_nsec()
             self.ranges_in.notify_all()
+            first = self.range_time[channel] is None
             self.range_time[channel] = rospy.get_rostime()
+            ready = first and not self._silent_topics()
+        if ready:
+            self.ready_pub.publish(Bool(data=True))
+
+    def _on_step_announced(self, msg: Int64MultiArray) -> None:
+        step = labelled_values(msg, topics.STEP_RANGES_FIELDS)
+        if step is None:
+            rospy.logwarn_throttle(10.0, f"docking_node: {topics.STEP_RANGES}: bad layout")
+            return
+        with self.lock:
+            self.announced_ns = step["stamp_ns"]
+            self.announced_ranges = bool(step[self.settings.sensor])
+            self.ranges_in.notify_all()
 
     def _on_joints(self, msg: JointState) -> None:
-        speeds = wheel_speeds(msg)
+        speeds = wheel_speeds(msg, self.settings.joint_names)
         if speeds is None or rospy.get_rostime().is_zero():
             # under sim time a subscription to /joint_states can connect before /clock's: no
             # control step on a clock at 0, which jumps by the whole sim time when it comes
             # (the fault watchdog would see joint states that many seconds old)
             return
         with self.lock:
-            if self.settings.lockstep and msg.header.seq & self.step_bit:
+            if self.settings.lockstep:
                 self._await_step_ranges(msg.header.stamp.to_nsec())
             self.wheels = np.array([speeds])
             now = latest_time(msg.header.stamp)
@@ -184,12 +215,16 @@ class DockingNode:
             self.control_step(step_dt(previous, now, self.settings.control_rate_hz))
 
     def _await_step_ranges(self, stamp_ns: int) -> None:
-        """Lockstep (called with the lock held): the simulator flagged that this step's four
-        readings of our sensor went out before these joint states; wait (at most
-        ~lockstep_timeout_s wall time) until each channel has one stamped with this step."""
-        arrived = self.ranges_in.wait_for(
-            lambda: min(self.range_stamp_ns) >= stamp_ns, self.settings.lockstep_timeout_s
-        )
+        """Lockstep (called with the lock held): wait (at most ~lockstep_timeout_s wall time)
+        for the simulator's announcement of this step and, when it announced our sensor's
+        four readings, until each channel has one stamped with this step."""
+
+        def complete() -> bool:
+            if self.announced_ns < stamp_ns:
+                return False
+            return not self.announced_ranges or min(self.range_stamp_ns) >= stamp_ns
+
+        arrived = self.ranges_in.wait_for(complete, self.settings.lockstep_timeout_s)
         if not arrived:
             rospy.logwarn_throttle(
                 10.0,
@@ -226,7 +261,7 @@ class DockingNode:
                 silent = self._silent_topics()
             if silent:
                 names = ", ".join(silent)
-                message = f"{topics.START_NOT_READY} {names} within {START_WAIT_S:.0f} s"
+                message = f"no reading yet from {names} within {START_WAIT_S:.0f} s"
             else:
                 message = (
                     f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
@@ -292,39 +327,58 @@ class DockingNode:
         return values
 
     def control_step(self, dt: float) -> None:
+        """One step: a pending start, the inputs, the joint-state watchdog, the controller,
+        then what it publishes."""
         now = latest_time(self.wheels_time)
         with self.lock:
             if self.stopped:
                 return
-            request, self.pending_start = self.pending_start, None
-            if request is not None:
-                if self._silent_topics():  # a start waits for each channel's first reading
-                    self.pending_start = request
-                else:
-                    self._begin(request, now)
+            self._take_pending_start(now)
             readings = self._readings(now)
-            if self.pending_autostart and np.isfinite(readings[0, 2:4]).all():
-                self.pending_autostart = False
-                refusal = self._check_prediction(self.settings, readings)
-                if refusal is None:
-                    self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
-                else:
-                    rospy.logwarn("docking_node: autostart refused: %s", refusal)
-            fault = self.wheels_time is None or (
-                now - self.wheels_time > rospy.Duration.from_sec(self.settings.fault_timeout_s)
-            )
-            if fault and self.controller.active[0] and self.wheels_time is not None:
-                self.controller.stop(Phase.FAULT, np.ones(1, dtype=bool))
-                rospy.logerr(
-                    "docking_node: no joint states for %.1f s: fault, wheels stopped",
-                    self.settings.fault_timeout_s,
-                )
+            self._autostart(readings)
+            self._check_joint_states(now)
             wheels = self.wheels if self.wheels is not None else np.zeros((1, 2))
-            speeds, telem = self.controller.step(readings[:, 2:4], readings[:, 0:2], wheels, dt)
-            phase = int(self.controller.phase[0])
+            speeds, telem = self.controller.step(
+                readings[:, SIDE], readings[:, FORWARD], wheels, dt
+            )
             row = telem.rows(self.controller.targets, self.controller.phase)[0]
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
+        self._publish_state(row, int(self.controller.phase[0]))
+
+    def _take_pending_start(self, now: rospy.Time) -> None:
+        """A ~start call waiting for this step begins now, once every channel has read."""
+        request, self.pending_start = self.pending_start, None
+        if request is None:
+            return
+        if self._silent_topics():  # a start waits for each channel's first reading
+            self.pending_start = request
+        else:
+            self._begin(request, now)
+
+    def _autostart(self, readings: np.ndarray) -> None:
+        """~autostart: the first step with both side readings valid starts the docking."""
+        if not (self.pending_autostart and np.isfinite(readings[0, SIDE]).all()):
+            return
+        self.pending_autostart = False
+        refusal = self._check_prediction(self.settings, readings)
+        if refusal is None:
+            self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
+        else:
+            rospy.logwarn("docking_node: autostart refused: %s", refusal)
+
+    def _check_joint_states(self, now: rospy.Time) -> None:
+        """No joint states for ~fault_timeout_s while docking: phase fault, wheels stopped."""
+        if self.wheels_time is None or not self.controller.active[0]:
+            return
+        if now - self.wheels_time > rospy.Duration.from_sec(self.settings.fault_timeout_s):
+            self.controller.stop(Phase.FAULT, np.ones(1, dtype=bool))
+            rospy.logerr(
+                "docking_node: no joint states for %.1f s: fault, wheels stopped",
+                self.settings.fault_timeout_s,
+            )
+
+    def _publish_state(self, row: np.ndarray, phase: int) -> None:
         self.telemetry.publish(to_wire(m.telemetry_message(0, row)))
         if phase != self.published_phase:
             self.published_phase = phase
@@ -353,7 +407,8 @@ class DockingNode:
 
 def main() -> int:
     rospy.init_node("docking_node")
-    return run(DockingNode)
+    get = private_getter()
+    return run(lambda: DockingNode(docking_settings(get), get))
 
 
 if __name__ == "__main__":

@@ -4,18 +4,24 @@
 Publishes
   /mega_driver/pololu/scan_{0..3}, /mega_driver/tfmini/scan_{0..3}  sensor_msgs/Range
       (mm by default, ~range_units m for metres; 0/1 forward left/right, 2/3 side front/rear)
-  /joint_states        sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]; header.seq
-                       flags the range kinds sent in the same step
-                       (nodes.common.topics.STEP_RANGE_BITS)
-  /scan                sensor_msgs/LaserScan   360 beams [m]
+  /joint_states        sensor_msgs/JointState  velocity[0] left, [1] right [rad/s], joints
+                       named ~joint_names
+  /scan                sensor_msgs/LaserScan   360 beams [m], frame ~laser_frame
   /ground_truth/odom   nav_msgs/Odometry       true pose in the world frame [m]
   /sim/collision       std_msgs/Bool           latched; true once the footprint hit a wall
+  /sim/step_ranges     std_msgs/Int64MultiArray  with ~lockstep, before each step's readings:
+                       stamp_ns, then 1/0 per range kind (pololu, tfmini) whose four readings
+                       go out in this step (nodes.common.topics.STEP_RANGES_FIELDS)
+  /sim/reset_done      std_msgs/Int64MultiArray  latched, at each ~reset: reset_id (the
+                       ~reset_id param at the call), stamp_ns from which every message shows
+                       the robot after the reset
   /clock               rosgraph_msgs/Clock     sim time at ~real_time_factor
+Headers count seq per topic; they carry sim time (1 s + elapsed) under /use_sim_time, wall
+time otherwise (as the robot's drivers stamp).
 Subscribes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000
 Services
-  ~reset  std_srvs/Trigger  (its message starts with the sim time of the reset in ns) puts
-          the robot at rest at x = 0, ~initial_distance_mm from the
+  ~reset  std_srvs/Trigger  puts the robot at rest at x = 0, ~initial_distance_mm from the
           wall, yaw ~initial_angle_rad, in world ~wall, with noise seed ~noise_seed (all read
           at each call)
 Params
@@ -36,7 +42,10 @@ Params
   ~cpus (str, "")                CPUs this node runs on ("0", "0,2", "1-3"); "" or "any"
                                  leaves it to the OS (docking.launch: 0)
   ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
-  ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers)
+  ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers), ~reset_id
+  (int, 0): read at each ~reset
+  ~joint_names ([str, str], legacy robot's: [vc200/left_wheel_joint, vc200/right_wheel_joint])
+  ~laser_frame (str, vc200/lidar_link)
 """
 
 import sys
@@ -51,7 +60,7 @@ if __name__ == "__main__":
 
 import numpy as np
 import rospy
-from std_msgs.msg import Bool, Float64
+from std_msgs.msg import Bool, Float64, Int64MultiArray
 from std_srvs.srv import Trigger, TriggerResponse
 
 from nodes.bags import messages as m
@@ -59,8 +68,9 @@ from nodes.common import topics
 from nodes.common.names import SENSOR_KINDS
 from nodes.control.kinematics import body_twist
 from nodes.node_entry import private_getter, publisher, run
-from nodes.rosio.convert import ROSPY_TYPES, to_wire
-from nodes.rosio.sim_params import TrialPose, sim_settings, trial_pose
+from nodes.rosio.convert import ROSPY_TYPES, SeqCounter, labelled_layout, to_wire
+from nodes.rosio.params import Getter
+from nodes.rosio.sim_params import SimSettings, TrialPose, sim_settings, trial_pose
 from nodes.sim.settings import resolve_noise
 from nodes.sim.simulator import Simulator, sample_index
 
@@ -84,9 +94,11 @@ def stop_listening_to_own_clock() -> bool:
 
 
 class SimNode:
-    def __init__(self) -> None:
-        get = private_getter()
-        self.settings = sim_settings(get)
+    """The simulator of one robot; ``settings`` are the parsed params, ``get`` reads the
+    trial pose params afresh at each ~reset."""
+
+    def __init__(self, settings: SimSettings, get: Getter) -> None:
+        self.settings = settings
         self.get = get
         self.cfg = resolve_noise(self.settings.config, self.settings.noise).sim
         self.lock = threading.Lock()
@@ -116,6 +128,11 @@ class SimNode:
         ):
             self.publishers[topic] = publisher(topic, ROSPY_TYPES[kind], self.settings.queue_size)
         self.collision_pub = publisher(topics.COLLISION, Bool, self.settings.queue_size, latch=True)
+        self.step_pub = publisher(topics.STEP_RANGES, Int64MultiArray, self.settings.queue_size)
+        self.reset_pub = publisher(topics.RESET_DONE, Int64MultiArray, None, latch=True)
+        self.seq = SeqCounter()
+        # under sim time every header carries sim time; otherwise wall time, as on the robot
+        self.wall_stamps = not rospy.get_param("/use_sim_time", False)
         self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
         self.unanswered = 0  # lockstep steps that went on without a fresh PWM pair
@@ -124,7 +141,8 @@ class SimNode:
         self.early = both if early == "both" else (early,)
         self.late = tuple(kind for kind in both if kind not in self.early)
         self.pending_reset: Optional[Tuple[TrialPose, threading.Event]] = None
-        self.reset_stamp = 0
+        self.step_layout = labelled_layout(topics.STEP_RANGES_FIELDS)
+        self.reset_layout = labelled_layout(topics.RESET_FIELDS)
         self._reset(trial_pose(get))
         rospy.Service("~reset", Trigger, self._on_reset)
         # last: a command may arrive at once, and its thread may carry the loop on
@@ -212,8 +230,7 @@ class SimNode:
         while not done.wait(timeout=0.05):
             if rospy.is_shutdown() or time.monotonic() > deadline:
                 return TriggerResponse(success=False, message="the simulation loop is not running")
-        # the stamp first: every message stamped from then on shows the robot after the reset
-        return TriggerResponse(success=True, message=f"{self.reset_stamp} ns: robot at {pose}")
+        return TriggerResponse(success=True, message=f"robot at {pose}")
 
     def _tick(self, stamp: int) -> None:
         """Publish this step's /clock; set this process's own ROS time to it directly."""
@@ -222,20 +239,27 @@ class SimNode:
             rospy.rostime._set_rostime(rospy.Time(nsecs=stamp))
 
     def _publish(self, msg: topics.Message) -> None:
-        self.publishers[msg.topic].publish(to_wire(msg))
+        self.publishers[msg.topic].publish(to_wire(msg, self.seq(msg.topic)))
 
-    def _publish_ranges(self, kind: str, t: float, stamp: int) -> int:
-        """The four readings of ``kind`` when a new sample of it is due at sim time ``t``;
-        its bit of topics.STEP_RANGE_BITS when they went out, else 0."""
+    def _range_due(self, kind: str, t: float) -> bool:
+        """A new sample of ``kind`` is due at trial time ``t``."""
+        return sample_index(t, self.cfg.sensor(kind).rate_hz) != self.last[kind]
+
+    def _publish_ranges(self, kind: str, t: float, stamp: int) -> None:
+        """The four readings of ``kind`` when a new sample of it is due at trial time ``t``."""
         cfg = self.cfg.sensor(kind)
         idx = sample_index(t, cfg.rate_hz)
         if idx == self.last[kind]:
-            return 0
+            return
         self.last[kind] = idx
         readings = self.sim.ranges(kind, idx)[0]
         for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale):
             self._publish(msg)
-        return topics.STEP_RANGE_BITS[kind]
+
+    def _announce(self, stamp: int, due: Tuple[str, ...]) -> None:
+        """Lockstep: which range kinds' readings this step sends (topics.STEP_RANGES)."""
+        flags = [int(kind in due) for kind in topics.STEP_RANGES_FIELDS[1:]]
+        self.step_pub.publish(Int64MultiArray(layout=self.step_layout, data=[stamp, *flags]))
 
     def step(self) -> None:
         """One whole step without lockstep: publish it, then advance the physics."""
@@ -250,24 +274,28 @@ class SimNode:
             self.emitted_step += 1
             self.emitted_at = time.monotonic()
         with self.lock:
-            stamp = m.stamp_ns(self.sim_time_s)
+            sim_stamp = m.stamp_ns(self.sim_time_s)
+            stamp = time.time_ns() if self.wall_stamps else sim_stamp
             if self.pending_reset is not None:  # resets happen between steps
                 pose, done = self.pending_reset
                 self._reset(pose)
                 self.pending_reset = None
-                self.reset_stamp = stamp
+                done_msg = Int64MultiArray(layout=self.reset_layout, data=[pose.reset_id, stamp])
+                self.reset_pub.publish(done_msg)
                 done.set()
-            self._tick(stamp)
+            self._tick(sim_stamp)
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
                 self.last["pololu"] = self.last["tfmini"] = -1
-            sent = 0
+            if self.settings.lockstep:
+                self._announce(stamp, tuple(k for k in self.early if self._range_due(k, t)))
             for kind in self.early:
-                sent |= self._publish_ranges(kind, t, stamp)
+                self._publish_ranges(kind, t, stamp)
             enc = self.sim.encoders(self.local_step)[0]
             if not self.holding:
                 self.joint_position += enc * cfg.dt_s
-            self._publish(m.joint_state_message(stamp, self.joint_position, enc, seq=sent))
+            names = self.settings.joint_names
+            self._publish(m.joint_state_message(stamp, self.joint_position, enc, names))
             # what no controller reads goes out last, while the controllers work on this step
             for kind in self.late:
                 self._publish_ranges(kind, t, stamp)
@@ -279,7 +307,8 @@ class SimNode:
             idx = sample_index(t, cfg.laser.rate_hz)
             if idx != self.last["laser"]:
                 self.last["laser"] = idx
-                self._publish(m.laser_message(stamp, self.sim.scan(idx)[0], cfg.laser))
+                scan = self.sim.scan(idx)[0]
+                self._publish(m.laser_message(stamp, scan, cfg.laser, self.settings.laser_frame))
             self.was_collided = bool(self.sim.collided[0])
 
     def advance(self) -> None:
@@ -332,7 +361,8 @@ class SimNode:
 
 def main() -> int:
     rospy.init_node("sim_node")
-    return run(SimNode)
+    get = private_getter()
+    return run(lambda: SimNode(sim_settings(get), get))
 
 
 if __name__ == "__main__":

@@ -23,12 +23,13 @@ Uses /sim_node/reset, /docking_node/start, /docking_node/cancel; reads every tri
 
 import json
 import math
+import os
 import struct
 import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any, List, Optional
+from typing import Any, Dict, List, Optional
 
 if __name__ == "__main__":
     from node_entry import fix_path  # type: ignore[import-not-found]
@@ -37,7 +38,7 @@ if __name__ == "__main__":
 
 import rosbag
 import rospy
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool, Int64MultiArray, String
 from std_srvs.srv import Trigger
 
 from nodes.bags.bagfile import PART_SUFFIX
@@ -48,7 +49,7 @@ from nodes.control.docking import Phase
 from nodes.control.kinematics import at_rest, wheel_speeds
 from nodes.node_entry import idle_priority, private_getter, run
 from nodes.rosio.campaign import observed_result, plan, remaining
-from nodes.rosio.convert import ROSPY_TYPES
+from nodes.rosio.convert import ROSPY_TYPES, labelled_values
 from nodes.rosio.sim_params import CampaignSettings, campaign_settings
 from nodes.sim.engine import TrialResults
 from nodes.sim.settings import resolve_noise
@@ -81,8 +82,10 @@ def header_stamp_ns(buff: bytes) -> int:
 
 
 class TrialRunner:
-    def __init__(self) -> None:
-        self.settings: CampaignSettings = campaign_settings(private_getter())
+    """Runs a campaign's trials through the simulator and docking node, one bag each."""
+
+    def __init__(self, settings: CampaignSettings) -> None:
+        self.settings = settings
         if self.settings.idle_priority and not idle_priority():
             rospy.logwarn("trial_runner: no SCHED_IDLE on this OS; recording at normal priority")
         self.lock = threading.Lock()
@@ -97,6 +100,11 @@ class TrialRunner:
             msg_type = ROSPY_TYPES[kind] if topic == topics.CLOCK else rospy.AnyMsg
             rospy.Subscriber(topic, msg_type, self._record, callback_args=(topic, kind))
         rospy.Subscriber(topics.COLLISION, Bool, self._on_collision)
+        self.resets: Dict[int, int] = {}  # reset_id -> the stamp its reset took effect at
+        self.sensors_ready = False
+        rospy.Subscriber(topics.RESET_DONE, Int64MultiArray, self._on_reset_done)
+        rospy.Subscriber(topics.SENSORS_READY, Bool, self._on_sensors_ready)
+        self.reset_count = 0
         self.metadata_pub = rospy.Publisher(topics.METADATA, String, queue_size=1, latch=True)
         self.result_pub = rospy.Publisher(topics.RESULT, String, queue_size=1, latch=True)
         rospy.on_shutdown(self._abort)
@@ -128,6 +136,31 @@ class TrialRunner:
 
     def _on_collision(self, msg: Bool) -> None:
         self.collided = bool(msg.data)
+
+    def _on_reset_done(self, msg: Int64MultiArray) -> None:
+        done = labelled_values(msg, topics.RESET_FIELDS)
+        if done is not None:
+            self.resets[done["reset_id"]] = done["stamp_ns"]
+
+    def _on_sensors_ready(self, msg: Bool) -> None:
+        self.sensors_ready = bool(msg.data)
+
+    def _reset_sim(self, timeout_s: float = 30.0) -> rospy.Time:
+        """Reset the simulator; the stamp from which its messages show the robot after it
+        (announced on /sim/reset_done under the id this call set)."""
+        self.reset_count += 1
+        # unique to this runner and call, within XML-RPC's 32-bit integers
+        reset_id = (os.getpid() * 100_000 + self.reset_count) % (2**31 - 1)
+        rospy.set_param("/sim_node/reset_id", reset_id)
+        reply = self.reset()
+        if not reply.success:
+            raise RuntimeError(f"{topics.SIM_RESET} failed: {reply.message}")
+        deadline = time.monotonic() + timeout_s
+        while reset_id not in self.resets:
+            if time.monotonic() > deadline or rospy.is_shutdown():
+                raise RuntimeError(f"no {topics.RESET_DONE} for reset {reset_id}")
+            time.sleep(0.002)
+        return rospy.Time(nsecs=self.resets.pop(reset_id))
 
     def _abort(self) -> None:
         with self.lock:
@@ -161,10 +194,7 @@ class TrialRunner:
         s = self.settings
         path = s.out_dir / bag_name(trials.wall, int(trials.trial_id[i]))
         self._configure(trials, i)
-        reply = self.reset()
-        if not reply.success:
-            raise RuntimeError(f"/sim_node/reset failed: {reply.message}")
-        reset_at = rospy.Time(nsecs=int(reply.message.split()[0]))
+        reset_at = self._reset_sim()
         self.since_ns = reset_at.to_nsec()
         self.collided = False
         meta = trial_metadata(
@@ -206,16 +236,16 @@ class TrialRunner:
         return result
 
     def _start(self, patience_s: float = 30.0) -> Any:
-        """Call /docking_node/start; while it is refused because a Range topic has not
-        delivered a reading yet (at a campaign's start the master may still be connecting
-        the docking node's subscriptions), call again, for ``patience_s`` of wall time."""
+        """Call /docking_node/start once the docking node says that every Range topic has
+        delivered a reading (/docking/sensors_ready; at a campaign's start the master may
+        still be connecting its subscriptions), waiting for that ``patience_s`` (wall)."""
         deadline = time.monotonic() + patience_s
-        while True:
-            reply = self.start()
-            waiting = not reply.success and reply.message.startswith(topics.START_NOT_READY)
-            if not waiting or time.monotonic() > deadline or rospy.is_shutdown():
-                return reply
-            rospy.logwarn("trial_runner: docking start refused (%s); retrying", reply.message)
+        while not self.sensors_ready and not rospy.is_shutdown():
+            if time.monotonic() > deadline:
+                rospy.logwarn("trial_runner: %s still false; starting anyway", topics.SENSORS_READY)
+                break
+            time.sleep(0.005)
+        return self.start()
 
     def _at_rest(self, since: rospy.Time) -> bool:
         """The latest ground truth, stamped ``since`` or later, shows the robot at rest."""
@@ -332,7 +362,7 @@ def read_result(path: Path) -> TrialResult:
 
 def main() -> int:
     rospy.init_node("trial_runner")
-    return run(TrialRunner)
+    return run(lambda: TrialRunner(campaign_settings(private_getter())))
 
 
 if __name__ == "__main__":

@@ -3,7 +3,8 @@
 
 Subscribes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
-  /joint_states  sensor_msgs/JointState  velocity[0] left, [1] right [rad/s]
+  /joint_states  sensor_msgs/JointState  the wheels' speeds [rad/s], by ~joint_names (a
+      message without names: velocity[0] left, [1] right)
 Publishes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000, computed as
   each pair of setpoints arrives; PWM 0 (at ~rate_hz) while setpoints or joint states are
@@ -21,6 +22,7 @@ Params
                                queued publishing with N-message queues
   ~cpus (str, "")              CPUs this node runs on ("0", "0,2", "1-3"); "" or "any"
                                leaves it to the OS (docking.launch: 0)
+  ~joint_names ([str, str], [vc200/left_wheel_joint, vc200/right_wheel_joint]): left, right
 """
 
 import sys
@@ -50,12 +52,14 @@ from nodes.node_entry import (
     step_dt,
 )
 from nodes.rosio.convert import wheel_speeds
-from nodes.rosio.params import wheel_settings
+from nodes.rosio.params import WheelSettings, wheel_settings
 
 
 class WheelControllerNode:
-    def __init__(self) -> None:
-        self.settings = wheel_settings(private_getter())
+    """The wheel loops of one robot, built from the parsed params."""
+
+    def __init__(self, settings: WheelSettings) -> None:
+        self.settings = settings
         loops = self.settings.config.wheel_loops(self.settings.controller)
         self.wheels = WheelPair(loops, 1)
         self.lock = threading.Lock()
@@ -124,7 +128,7 @@ class WheelControllerNode:
         self.right.publish(Float64(float(pwm[1])))
 
     def _on_joints(self, msg: JointState) -> None:
-        speeds = wheel_speeds(msg)
+        speeds = wheel_speeds(msg, self.settings.joint_names)
         if speeds is None:
             return
         with self.lock:
@@ -159,7 +163,7 @@ class WheelControllerNode:
 
 def main() -> int:
     rospy.init_node("wheel_controller_node")
-    return run(WheelControllerNode)
+    return run(lambda: WheelControllerNode(wheel_settings(private_getter())))
 
 
 if __name__ == "__main__":

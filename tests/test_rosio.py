@@ -138,9 +138,50 @@ def test_range_conversion_units_and_validity() -> None:
     for bad in (math.nan, math.inf, 0.0, 2.0, 3.0):
         msg.range = bad
         assert range_mm(msg, 0.001) is None
-    joints = rospy_msgs.JointState(velocity=[1.5, 2.5])
-    assert wheel_speeds(joints) == (1.5, 2.5)
-    assert wheel_speeds(rospy_msgs.JointState(velocity=[1.0])) is None
+    names = ("vc200/left_wheel_joint", "vc200/right_wheel_joint")
+    joints = rospy_msgs.JointState(velocity=[1.5, 2.5])  # no names: legacy order
+    assert wheel_speeds(joints, names) == (1.5, 2.5)
+    assert wheel_speeds(rospy_msgs.JointState(velocity=[1.0]), names) is None
+    # by name, whatever the order; other joints are not wheels
+    named = rospy_msgs.JointState(name=["arm", names[1], names[0]], velocity=[9.0, 2.5, 1.5])
+    assert wheel_speeds(named, names) == (1.5, 2.5)
+    other = rospy_msgs.JointState(name=["left_wheel_joint", "right_wheel_joint"], velocity=[1, 2])
+    assert wheel_speeds(other, names) is None
+    assert wheel_speeds(other, ("left_wheel_joint", "right_wheel_joint")) == (1.0, 2.0)
+    assert wheel_speeds(rospy_msgs.JointState(velocity=[math.nan, 1.0]), names) is None
+
+
+def test_joint_names_and_frames_are_params_with_the_legacy_robot_s_defaults() -> None:
+    assert docking_settings(getter({})).joint_names == (
+        "vc200/left_wheel_joint",
+        "vc200/right_wheel_joint",
+    )
+    assert wheel_settings(getter({"joint_names": ["l", "r"]})).joint_names == ("l", "r")
+    sim = sim_settings(getter({}))
+    assert sim.laser_frame == "vc200/lidar_link" and sim.joint_names[0] == "vc200/left_wheel_joint"
+    for bad in (["only_one"], "l,r", ["l", ""], [1, 2]):
+        with pytest.raises(ConfigError, match="~joint_names"):
+            docking_settings(getter({"joint_names": bad}))
+    with pytest.raises(ConfigError, match="~laser_frame"):
+        sim_settings(getter({"laser_frame": ""}))
+
+
+def test_labelled_arrays_name_their_values() -> None:
+    pytest.importorskip("std_msgs.msg")
+    from std_msgs.msg import Int64MultiArray
+
+    from nodes.common import topics
+    from nodes.rosio.convert import labelled_layout, labelled_values
+
+    layout = labelled_layout(topics.STEP_RANGES_FIELDS)
+    msg = Int64MultiArray(layout=layout, data=[2_000_000_000, 1, 0])
+    assert labelled_values(msg, topics.STEP_RANGES_FIELDS) == {
+        "stamp_ns": 2_000_000_000,
+        "pololu": 1,
+        "tfmini": 0,
+    }
+    assert labelled_values(msg, topics.RESET_FIELDS) is None  # another layout
+    assert labelled_values(Int64MultiArray(data=[1, 2]), topics.RESET_FIELDS) is None
 
 
 def test_wire_messages_read_back_in_rospy() -> None:
@@ -158,21 +199,20 @@ def test_wire_messages_read_back_in_rospy() -> None:
     ranges = m.range_messages("pololu", stamp, np.array([412.0, 0.0, 655.0, 2000.0]), sim.pololu, 1)
     built = [
         *ranges,
-        m.joint_state_message(stamp, np.array([0.5, -0.25]), np.array([2.5, 2.75]), seq=3),
+        m.joint_state_message(stamp, np.array([0.5, -0.25]), np.array([2.5, 2.75])),
         m.laser_message(stamp, np.full(sim.laser.beams, 1500.0), sim.laser),
         m.odometry_message(stamp, [100.0, -500.0, 0.1], 120.0, 0.05),
         m.telemetry_message(stamp, [1.0, 2.5, float("nan")]),
         m.clock_message(stamp),
     ]
-    for msg in built:
-        back = ROSPY_TYPES[msg.kind]().deserialize(to_wire(msg)._buff)
+    for seq, msg in enumerate(built):
+        back = ROSPY_TYPES[msg.kind]().deserialize(to_wire(msg, seq)._buff)
         if msg.kind == "clock":
             assert back.clock.to_nsec() == stamp
         elif msg.kind == "float64_array":
             np.testing.assert_array_equal(back.data, msg.fields["data"])
             assert back.layout.dim[0].label == msg.fields["label"]
-        else:
-            seq = 3 if msg.kind == "joint_state" else 0  # the simulator's step flags
+        else:  # the header counts the publisher's messages
             assert back.header.stamp.to_nsec() == stamp and back.header.seq == seq
     assert [ROSPY_TYPES["range"]().deserialize(to_wire(r)._buff).range for r in ranges] == [
         pytest.approx(r.fields["range"]) for r in ranges
@@ -184,3 +224,8 @@ def test_wire_messages_read_back_in_rospy() -> None:
     assert odom.twist.twist.angular.z == 0.05
     scan = ROSPY_TYPES["laser_scan"]().deserialize(to_wire(built[5])._buff)
     assert len(scan.ranges) == sim.laser.beams and scan.ranges[0] == pytest.approx(1.5)
+    # the legacy robot's scan geometry and frame (rides_500_2 bags)
+    assert scan.header.frame_id == "vc200/lidar_link"
+    assert scan.angle_min == pytest.approx(-3.1241391, abs=1e-6)
+    assert scan.angle_max == pytest.approx(math.pi, abs=1e-6)
+    assert list(joints.name) == ["vc200/left_wheel_joint", "vc200/right_wheel_joint"]

@@ -35,6 +35,9 @@ class ScanGeometry(Protocol):
     def beams(self) -> int: ...
 
     @property
+    def angle_min_rad(self) -> float: ...
+
+    @property
     def rate_hz(self) -> float: ...
 
     @property
@@ -77,27 +80,31 @@ def range_messages(
 
 
 def joint_state_message(
-    stamp: int, position_rad: Sequence[float], velocity_rad_s: Sequence[float], seq: int = 0
+    stamp: int,
+    position_rad: Sequence[float],
+    velocity_rad_s: Sequence[float],
+    joint_names: Sequence[str] = topics.JOINT_NAMES,
 ) -> Message:
-    """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s. ``seq`` goes
-    into the header (the ROS simulator's step flags, nodes.common.topics.STEP_RANGE_BITS)."""
+    """/joint_states: velocity[0] left, velocity[1] right (legacy order), rad/s, under the
+    legacy robot's joint names unless ``joint_names`` (left, right) says otherwise."""
     fields = {
-        "seq": seq,
         "frame_id": "",
-        "name": list(topics.JOINT_NAMES),
+        "name": list(joint_names),
         "position": [float(p) for p in position_rad],
         "velocity": [float(v) for v in velocity_rad_s],
     }
     return Message(topics.JOINT_STATES, stamp, "joint_state", fields)
 
 
-def laser_message(stamp: int, ranges_mm: FloatArray, config: ScanGeometry) -> Message:
+def laser_message(
+    stamp: int, ranges_mm: FloatArray, config: ScanGeometry, frame_id: str = topics.LASER_FRAME
+) -> Message:
     """/scan in metres; ``inf`` where no wall is within range."""
     step = 2 * math.pi / config.beams
     fields = {
-        "frame_id": "laser",
-        "angle_min": -math.pi,
-        "angle_max": -math.pi + step * (config.beams - 1),
+        "frame_id": frame_id,
+        "angle_min": config.angle_min_rad,
+        "angle_max": config.angle_min_rad + step * (config.beams - 1),
         "angle_increment": step,
         "scan_time": 1.0 / config.rate_hz,
         "range_min": config.min_range_mm / 1000.0,
@@ -111,8 +118,8 @@ def odometry_message(stamp: int, pose: Sequence[float], v_mm_s: float, w_rad_s: 
     """Ground-truth pose in the world frame [m]; the side wall lies on y = 0."""
     x, y, yaw = (float(p) for p in pose)
     fields = {
-        "frame_id": "world",
-        "child_frame_id": "base_link",
+        "frame_id": topics.WORLD_FRAME,
+        "child_frame_id": topics.BASE_FRAME,
         "x": x / 1000.0,
         "y": y / 1000.0,
         "yaw": yaw,

@@ -40,22 +40,22 @@ def _f64_array(values: Sequence[float]) -> bytes:
     return _U32.pack(len(data)) + data.tobytes()
 
 
-def _range(msg: Message) -> bytes:
+def _range(msg: Message, seq: int) -> bytes:
     f = msg.fields
     body = _RANGE.pack(
         f["radiation_type"], f["field_of_view"], f["min_range"], f["max_range"], f["range"]
     )
-    return _header(msg.stamp_ns, f["frame_id"]) + body
+    return _header(msg.stamp_ns, f["frame_id"], seq) + body
 
 
-def _joint_state(msg: Message) -> bytes:
+def _joint_state(msg: Message, seq: int) -> bytes:
     f = msg.fields
     names = _U32.pack(len(f["name"])) + b"".join(_string(n) for n in f["name"])
     arrays = _f64_array(f["position"]) + _f64_array(f["velocity"]) + _U32.pack(0)
-    return _header(msg.stamp_ns, f["frame_id"], f.get("seq", 0)) + names + arrays
+    return _header(msg.stamp_ns, f["frame_id"], seq) + names + arrays
 
 
-def _laser_scan(msg: Message) -> bytes:
+def _laser_scan(msg: Message, seq: int) -> bytes:
     f = msg.fields
     ranges = np.asarray(f["ranges"], dtype="<f4")
     head = _LASER.pack(
@@ -68,14 +68,14 @@ def _laser_scan(msg: Message) -> bytes:
         f["range_max"],
     )
     body = head + _U32.pack(len(ranges)) + ranges.tobytes() + _U32.pack(0)
-    return _header(msg.stamp_ns, f["frame_id"]) + body
+    return _header(msg.stamp_ns, f["frame_id"], seq) + body
 
 
-def _odometry(msg: Message) -> bytes:
+def _odometry(msg: Message, seq: int) -> bytes:
     f = msg.fields
     pose = _ODOM_POSE.pack(f["x"], f["y"], 0.0, 0.0, 0.0, f["qz"], f["qw"])
     twist = _TWIST.pack(f["v"], 0.0, 0.0, 0.0, 0.0, f["w"])
-    head = _header(msg.stamp_ns, f["frame_id"]) + _string(f["child_frame_id"])
+    head = _header(msg.stamp_ns, f["frame_id"], seq) + _string(f["child_frame_id"])
     return head + pose + _ZEROS_36 + twist + _ZEROS_36
 
 
@@ -109,36 +109,38 @@ def read_odometry(buff: bytes) -> OdometryFields:
     return OdometryFields(sec * 1_000_000_000 + nsec, x, y, qz, qw, v, w)
 
 
-def _float64_array(msg: Message) -> bytes:
+def _float64_array(msg: Message, seq: int) -> bytes:
     f = msg.fields
     data = f["data"]
     dim = _string(f["label"]) + _CLOCK.pack(len(data), len(data))
     return _U32.pack(1) + dim + _U32.pack(0) + _f64_array(data)
 
 
-def _clock(msg: Message) -> bytes:
+def _clock(msg: Message, seq: int) -> bytes:
     return _CLOCK.pack(*divmod(msg.stamp_ns, 1_000_000_000))
 
 
-_PACKERS: Dict[str, Callable[[Message], bytes]] = {
+# Each packer takes the message and the header's seq (ignored by kinds without a header).
+_PACKERS: Dict[str, Callable[[Message, int], bytes]] = {
     "range": _range,
     "joint_state": _joint_state,
     "laser_scan": _laser_scan,
     "odometry": _odometry,
-    "float64": lambda msg: _F64.pack(msg.fields["data"]),
-    "string": lambda msg: _string(msg.fields["data"]),
+    "float64": lambda msg, seq: _F64.pack(msg.fields["data"]),
+    "string": lambda msg, seq: _string(msg.fields["data"]),
     "float64_array": _float64_array,
     "clock": _clock,
 }
 
 
-def serialize(msg: Message) -> bytes:
-    """The ROS 1 serialized bytes of ``msg``."""
+def serialize(msg: Message, seq: int = 0) -> bytes:
+    """The ROS 1 serialized bytes of ``msg``; ``seq`` goes into its header (if it has one):
+    a publisher's message count, as rospy's own publishers fill it in; 0 in bags."""
     try:
         packer = _PACKERS[msg.kind]
     except KeyError:
         raise ValueError(f"unknown message kind {msg.kind!r} on {msg.topic}") from None
-    return packer(msg)
+    return packer(msg, seq)
 
 
 def kinds() -> Any:

@@ -31,17 +31,31 @@ SIM_RESET = "/sim_node/reset"
 DOCKING_START = "/docking_node/start"
 DOCKING_CANCEL = "/docking_node/cancel"
 
-JOINT_NAMES = ("left_wheel_joint", "right_wheel_joint")
-# The ROS simulator's /joint_states header.seq: a bit per range kind whose four readings it
-# sent in the same step, before the joint states and with their stamp. Each Range topic has
-# its own connection (and thread) in a subscriber, so a reading sent first may still be
-# processed after the joint states; the docking node in lockstep waits for the flagged ones
-# before its control step, which keeps a ROS trial the headless engine's step for step.
-STEP_RANGE_BITS = {"pololu": 1, "tfmini": 2}
-# How /docking_node/start's refusal begins while a Range topic has not delivered a reading
-# yet; the trial runner retries such a start (subscriptions may still be connecting).
-START_NOT_READY = "no reading yet from"
+# Frame ids and joint names default to the legacy robot's recorded ones
+# (shared/data/legacy-robot/README.md); the nodes take them as params.
+JOINT_NAMES = ("vc200/left_wheel_joint", "vc200/right_wheel_joint")  # left, right
+LASER_FRAME = "vc200/lidar_link"
+WORLD_FRAME, BASE_FRAME = "world", "base_link"  # ground truth: parent, child
 RANGE_FRAMES = ("front_left", "front_right", "side_front", "side_rear")
+# The four channels of a range kind (scan_0..3), as column slices of a (N, 4) reading array
+FORWARD_CHANNELS = slice(0, 2)  # forward left, forward right (the L corner's end wall)
+SIDE_CHANNELS = slice(2, 4)  # side front, side rear (the side wall)
+# Lockstep (simulation only): before each step's readings the ROS simulator publishes on
+# STEP_RANGES which range kinds' four readings go out in that step (std_msgs/Int64MultiArray,
+# STEP_RANGES_FIELDS). Each Range topic has its own connection (and thread) in a subscriber,
+# so a reading sent before the joint states may still be processed after them; the docking
+# node in lockstep waits for the announced ones before its control step, which keeps a ROS
+# trial the headless engine's step for step.
+STEP_RANGES = "/sim/step_ranges"
+STEP_RANGES_FIELDS = ("stamp_ns", "pololu", "tfmini")
+# Latched std_msgs/Bool of the docking node: every Range topic it reads has delivered a
+# reading (a start before that is refused; the trial runner waits for it).
+SENSORS_READY = "/docking/sensors_ready"
+# std_msgs/Int64MultiArray the simulator publishes (latched) at each ~reset: RESET_FIELDS.
+# reset_id is the ~reset_id param the caller set before the call, stamp_ns the stamp from
+# which every message shows the robot after the reset.
+RESET_DONE = "/sim/reset_done"
+RESET_FIELDS = ("reset_id", "stamp_ns")
 
 # Order of the values in a /docking/telemetry Float64MultiArray (its layout label holds them).
 TELEMETRY_FIELDS = (

@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 import rospy
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan, Range
-from std_msgs.msg import Float64, Float64MultiArray, String
+from std_msgs.msg import (
+    Float64,
+    Float64MultiArray,
+    MultiArrayDimension,
+    MultiArrayLayout,
+    String,
+)
 
 from nodes.bags import ros1wire
 from nodes.common.topics import Message
@@ -26,14 +32,40 @@ ROSPY_TYPES: Dict[str, Any] = {
 }
 
 
-def to_wire(msg: Message) -> Any:
+def to_wire(msg: Message, seq: int = 0) -> Any:
     """A driver-neutral message ready for any rospy Publisher of its type: its ROS 1 bytes
     (nodes.bags.ros1wire, the bytes the headless bags hold) in a rospy.AnyMsg, which rospy
-    writes out as they are. Header seq is the message's own (0, as in the headless bags, but
-    for the simulator's /joint_states step flags), not rospy's counter."""
+    writes out as they are; rospy does not count a raw message, so its header gets ``seq``
+    (the publisher's count, nodes.rosio.convert.SeqCounter)."""
     out = rospy.AnyMsg()
-    out._buff = ros1wire.serialize(msg)
+    out._buff = ros1wire.serialize(msg, seq)
     return out
+
+
+def labelled_layout(fields: Sequence[str]) -> Any:
+    """A MultiArrayLayout naming each value of a 1-D array (one dimension per field)."""
+    dims = [MultiArrayDimension(label=name, size=1, stride=1) for name in fields]
+    return MultiArrayLayout(dim=dims, data_offset=0)
+
+
+def labelled_values(msg: Any, fields: Sequence[str]) -> Optional[Dict[str, int]]:
+    """``{field: value}`` of a labelled 1-D array, None when its labels are not ``fields``."""
+    labels = tuple(d.label for d in msg.layout.dim)
+    if labels != tuple(fields) or len(msg.data) != len(fields):
+        return None
+    return dict(zip(fields, (int(v) for v in msg.data)))
+
+
+class SeqCounter:
+    """Header seq per topic, counted as rospy counts its own publishers' messages."""
+
+    def __init__(self) -> None:
+        self.counts: Dict[str, int] = {}
+
+    def __call__(self, topic: str) -> int:
+        seq = self.counts.get(topic, 0)
+        self.counts[topic] = seq + 1
+        return seq
 
 
 def range_mm(msg: Any, scale: float) -> Optional[float]:
@@ -44,11 +76,20 @@ def range_mm(msg: Any, scale: float) -> Optional[float]:
     return float(value) / scale
 
 
-def wheel_speeds(msg: Any) -> Optional[Tuple[float, float]]:
-    """(left, right) rad/s from /joint_states: velocity[0] left, [1] right (legacy)."""
-    if len(msg.velocity) < 2:
+def wheel_speeds(msg: Any, joint_names: Sequence[str]) -> Optional[Tuple[float, float]]:
+    """(left, right) rad/s from /joint_states, read by ``joint_names`` (left, right); a
+    message without names is read in the legacy order (velocity[0] left, [1] right). None
+    when the message does not name both wheels or has no finite speeds for them."""
+    names = list(msg.name)
+    if names:
+        if joint_names[0] not in names or joint_names[1] not in names:
+            return None
+        at = (names.index(joint_names[0]), names.index(joint_names[1]))
+    else:
+        at = (0, 1)
+    if len(msg.velocity) <= max(at):
         return None
-    left, right = float(msg.velocity[0]), float(msg.velocity[1])
+    left, right = float(msg.velocity[at[0]]), float(msg.velocity[at[1]])
     if not (math.isfinite(left) and math.isfinite(right)):
         return None
     return left, right

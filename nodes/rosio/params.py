@@ -12,8 +12,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, FrozenSet, Optional, Set
+from typing import Any, Callable, Dict, FrozenSet, Optional, Set, Tuple
 
+from nodes.common import topics
 from nodes.common.errors import ConfigError
 from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_TYPES
 from nodes.control.settings import CONTROL_RATE_HZ, ControlConfig, load_control_config
@@ -72,6 +73,24 @@ def lockstep_params(get: Getter, default: bool) -> Dict[str, Any]:
         "lockstep": flag_param(get, "lockstep", default),
         "lockstep_timeout_s": number_param(get, "lockstep_timeout_s", 0.1, 0.001, 10.0),
     }
+
+
+def joint_names_param(get: Getter) -> Tuple[str, str]:
+    """``~joint_names``: the wheels' joint names in /joint_states, [left, right] (default:
+    the legacy robot's, nodes.common.topics.JOINT_NAMES)."""
+    value = get("joint_names", list(topics.JOINT_NAMES))
+    ok = isinstance(value, (list, tuple)) and len(value) == 2
+    if not ok or not all(isinstance(v, str) and v for v in value):
+        raise ConfigError(f"~joint_names: must be [left, right] joint names, got {value!r}")
+    return str(value[0]), str(value[1])
+
+
+def text_param(get: Getter, name: str, default: str) -> str:
+    """A non-empty string param (a frame id, say)."""
+    value = get(name, default)
+    if not isinstance(value, str) or not value:
+        raise ConfigError(f"~{name}: must be a non-empty string, got {value!r}")
+    return value
 
 
 def cpu_set(get: Getter) -> Optional[FrozenSet[int]]:
@@ -140,6 +159,7 @@ class DockingSettings:
     queue_size: Optional[int] = None
     lockstep: bool = False
     lockstep_timeout_s: float = 0.1
+    joint_names: Tuple[str, str] = topics.JOINT_NAMES
 
 
 def docking_settings(get: Getter) -> DockingSettings:
@@ -162,6 +182,7 @@ def docking_settings(get: Getter) -> DockingSettings:
         max_docking_distance_mm=number_param(get, "max_docking_distance_mm", 20000.0, 1.0, 1e7),
         queue_size=queue_size_param(get),
         **lockstep_params(get, False),
+        joint_names=joint_names_param(get),
     )
 
 
@@ -174,6 +195,7 @@ class WheelSettings:
     queue_size: Optional[int] = None
     lockstep: bool = False
     lockstep_timeout_s: float = 0.1
+    joint_names: Tuple[str, str] = topics.JOINT_NAMES
 
 
 def wheel_settings(get: Getter) -> WheelSettings:
@@ -185,4 +207,5 @@ def wheel_settings(get: Getter) -> WheelSettings:
         stale_timeout_s=number_param(get, "stale_timeout_s", 0.2, 0.01, 10.0),
         queue_size=queue_size_param(get),
         **lockstep_params(get, False),
+        joint_names=joint_names_param(get),
     )

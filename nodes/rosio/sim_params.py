@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Tuple
 
+from nodes.common import topics
 from nodes.common.errors import ConfigError
 from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES, WALL_TYPES
 from nodes.rosio.params import (
@@ -18,9 +19,11 @@ from nodes.rosio.params import (
     choice_param,
     config_path,
     flag_param,
+    joint_names_param,
     lockstep_params,
     number_param,
     queue_size_param,
+    text_param,
 )
 from nodes.sim.settings import AgvConfig, load_config
 
@@ -42,6 +45,8 @@ class SimSettings:
     lockstep_timeout_s: float
     queue_size: Optional[int] = None
     controller_sensor: str = "both"
+    joint_names: Tuple[str, str] = topics.JOINT_NAMES
+    laser_frame: str = topics.LASER_FRAME
 
 
 def sim_settings(get: Getter) -> SimSettings:
@@ -53,6 +58,8 @@ def sim_settings(get: Getter) -> SimSettings:
         **lockstep_params(get, True),
         queue_size=queue_size_param(get),
         controller_sensor=choice_param(get, "controller_sensor", "both", (*SENSOR_KINDS, "both")),
+        joint_names=joint_names_param(get),
+        laser_frame=text_param(get, "laser_frame", topics.LASER_FRAME),
     )
 
 
@@ -64,6 +71,7 @@ class TrialPose:
     angle_rad: float
     noise_seed: int
     wall: str
+    reset_id: int = 0  # echoed on /sim/reset_done, so the caller knows its own reset
 
 
 def trial_pose(get: Getter) -> TrialPose:
@@ -77,7 +85,15 @@ def trial_pose(get: Getter) -> TrialPose:
         angle_rad=number_param(get, "initial_angle_rad", 0.0, -1.0, 1.0),
         noise_seed=seed,
         wall=choice_param(get, "wall", "straight", WALL_TYPES),
+        reset_id=_reset_id(get),
     )
+
+
+def _reset_id(get: Getter) -> int:
+    value = get("reset_id", 0)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"~reset_id: must be an integer, got {value!r}")
+    return value
 
 
 def optional_path(get: Getter, name: str) -> Optional[Path]:

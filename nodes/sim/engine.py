@@ -17,6 +17,8 @@ import numpy as np
 
 from nodes.common.names import SENSOR_KINDS
 from nodes.common.records import TrialResult
+from nodes.common.topics import FORWARD_CHANNELS as FORWARD
+from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, Telemetry
 from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import at_rest
@@ -321,7 +323,7 @@ class _Run:
         enc = sim.encoders(self.local)
         filtered = filt.value()
         was_active = ctrl.active
-        setpoints, telem = ctrl.step(filtered[:, 2:4], filtered[:, 0:2], enc, dt)
+        setpoints, telem = ctrl.step(filtered[:, SIDE], filtered[:, FORWARD], enc, dt)
         self.end_time = np.where(was_active & ~ctrl.active, t + dt, self.end_time)
         pwm = self.wheels.compute_pwm(setpoints, enc, dt)
         record = None

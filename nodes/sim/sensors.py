@@ -76,16 +76,24 @@ class LaserConfig:
     max_range_mm: float = 12000.0
     noise_sigma_mm: float = 10.0
     mount_x_mm: float = 0.0
+    # the first beam's angle; the beams go round the full circle in 360° / beams steps
+    # (legacy robot, rides_500_2 bags: -3.1241 rad = -180° + 1°, up to +180°)
+    angle_min_rad: float = -math.pi + math.radians(1.0)
 
     def __post_init__(self) -> None:
         require(self.beams >= 1, "beams", "must be >= 1")
+        require(
+            -2 * math.pi <= self.angle_min_rad <= 2 * math.pi,
+            "angle_min_rad",
+            f"must be in [-2 pi, 2 pi], got {self.angle_min_rad!r}",
+        )
         require_positive(self.rate_hz, "rate_hz")
         require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
         require_non_negative(self.noise_sigma_mm, "noise_sigma_mm")
 
     def angles_rad(self) -> FloatArray:
         step = 2 * math.pi / self.beams
-        result: FloatArray = -math.pi + step * np.arange(self.beams, dtype=np.float64)
+        result: FloatArray = self.angle_min_rad + step * np.arange(self.beams, dtype=np.float64)
         return result
 
 
