@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import warnings
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Dict, Tuple
 
@@ -47,12 +46,10 @@ def load(folder: Path) -> Tuple[DockingDistanceNet, Dict[str, Any]]:
         raise ModelError(f"{path}: not a readable checkpoint ({err})") from err
     if payload.get("format") != FORMAT:
         raise ModelError(f"{path}: checkpoint format {payload.get('format')!r}, expected {FORMAT}")
-    cfg = payload["train_config"]
-    net = DockingDistanceNet(payload["features"], payload["walls"], cfg["hidden"], cfg["quantiles"])
+    shape = payload["train_config"]["network"]
+    net = DockingDistanceNet(
+        payload["features"], payload["walls"], shape["hidden"], shape["quantiles"]
+    )
     net.load_state_dict(payload["state_dict"])
     net.eval()
     return net, payload
-
-
-def config_dict(config: Any) -> Dict[str, Any]:
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(config).items()}

@@ -17,7 +17,9 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
+from model.config import TrainConfig
 from model.errors import ModelError
+from model.noise_floor import NoiseFloorConfig
 from nodes.common.cli import OneLineParser, guarded, positive
 from nodes.common.errors import ConfigError
 from nodes.common.names import CONTROLLERS, WALL_CHOICES, WALL_TYPES
@@ -29,14 +31,33 @@ def build_parser() -> argparse.ArgumentParser:
     cmd = sub.add_parser("train", help="train on a dataset folder (agv-dataset build)")
     cmd.add_argument("data", type=Path, help="dataset folder")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="model folder to write")
-    cmd.add_argument("--seed", type=int, default=0, help="split and initialisation seed (0)")
-    cmd.add_argument("--epochs", type=positive, default=400, help="maximum epochs per head (400)")
-    cmd.add_argument("--patience", type=positive, default=40, help="early-stopping patience (40)")
+    t = TrainConfig().trainer
+    shape = TrainConfig().network
     cmd.add_argument(
-        "--hidden", type=positive, nargs="+", default=[64, 64], help="hidden widths (64 64)"
+        "--seed", type=int, default=t.seed, help=f"split and initialisation seed ({t.seed})"
     )
-    cmd.add_argument("--batch-size", type=positive, default=128, help="mini-batch size (128)")
-    cmd.add_argument("--learning-rate", type=float, default=3e-3, help="Adam learning rate (3e-3)")
+    cmd.add_argument(
+        "--epochs", type=positive, default=t.max_epochs, help=f"maximum epochs ({t.max_epochs})"
+    )
+    cmd.add_argument(
+        "--patience", type=positive, default=t.patience, help=f"early stopping ({t.patience})"
+    )
+    cmd.add_argument(
+        "--hidden",
+        type=positive,
+        nargs="+",
+        default=list(shape.hidden),
+        help=f"hidden widths ({' '.join(map(str, shape.hidden))})",
+    )
+    cmd.add_argument(
+        "--batch-size", type=positive, default=t.batch_size, help=f"batch size ({t.batch_size})"
+    )
+    cmd.add_argument(
+        "--learning-rate",
+        type=float,
+        default=t.learning_rate,
+        help=f"Adam learning rate ({t.learning_rate:g})",
+    )
     cmd.add_argument("--force", action="store_true", help="replace an existing model folder")
     cmd.add_argument("--quiet", action="store_true", help="no per-epoch lines")
     cmd = sub.add_parser("evaluate", help="metrics, baselines, noise floor, figures, report.md")
@@ -46,10 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument(
         "--noise-floor", type=Path, help="JSON from agv-model noise-floor (else computed)"
     )
-    cmd.add_argument(
-        "--conditions", type=positive, default=200, help="noise floor conditions (200)"
-    )
-    cmd.add_argument("--repeats", type=positive, default=10, help="noise seeds per condition (10)")
+    _floor_arguments(cmd, with_seed=False)
     cmd.add_argument("--title", default="", help="report title")
     cmd = sub.add_parser("predict", help="predicted docking distance with its 90 %% interval")
     cmd.add_argument("model", type=Path, help="model folder or its model.ts")
@@ -64,9 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--json", action="store_true", help="print one JSON object")
     cmd = sub.add_parser("noise-floor", help="estimate the noise floor with the headless simulator")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="JSON file to write")
-    cmd.add_argument("--conditions", type=positive, default=200)
-    cmd.add_argument("--repeats", type=positive, default=10)
-    cmd.add_argument("--seed", type=int, default=1)
+    _floor_arguments(cmd, with_seed=True)
     cmd.add_argument("--wall", choices=WALL_CHOICES, default="both")
     cmd.add_argument("--controller", choices=CONTROLLERS, default="default")
     which = cmd.add_mutually_exclusive_group()
@@ -77,6 +93,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--data", type=Path, help="a dataset folder: use the config its trials ran with"
     )
     return parser
+
+
+def _floor_arguments(cmd: argparse.ArgumentParser, with_seed: bool) -> None:
+    f = NoiseFloorConfig()
+    cmd.add_argument(
+        "--conditions", type=positive, default=f.conditions, help=f"conditions ({f.conditions})"
+    )
+    cmd.add_argument(
+        "--repeats", type=positive, default=f.repeats, help=f"noise seeds each ({f.repeats})"
+    )
+    if with_seed:
+        cmd.add_argument("--seed", type=int, default=f.seed, help=f"seed ({f.seed})")
+
+
+def _floor(args: argparse.Namespace) -> NoiseFloorConfig:
+    seed = getattr(args, "seed", NoiseFloorConfig().seed)
+    return NoiseFloorConfig(args.conditions, args.repeats, seed)
 
 
 def _log(line: str) -> None:
@@ -94,11 +127,11 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
     from model import checkpoint
     from model.evaluate import read_data
     from model.features import UNITS
-    from model.train import TrainConfig, train
+    from model.train import train
     from nodes.common.provenance import git_commit, versions
 
     _prepare(args.out, args.force)
-    config = TrainConfig(
+    config = TrainConfig.of(
         hidden=tuple(args.hidden),
         learning_rate=args.learning_rate,
         batch_size=args.batch_size,
@@ -113,7 +146,7 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
         "features": list(trained.net.feature_names),
         "walls": list(trained.net.wall_names),
         "units": UNITS,
-        "train_config": checkpoint.config_dict(config),
+        "train_config": config.as_dict(),
         "split": trained.split,
         "best_epochs": trained.epochs,
         "history": trained.history,
@@ -158,9 +191,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from model.evaluate import EvalConfig, evaluate
 
     args.out.mkdir(parents=True, exist_ok=True)
-    config = EvalConfig(
-        args.model, args.data, args.out, args.noise_floor, args.conditions, args.repeats, args.title
-    )
+    config = EvalConfig(args.model, args.data, args.out, args.noise_floor, _floor(args), args.title)
     result = evaluate(config, log=_log)
     for wall, row in result["comparison"].items():
         floor = row.get("mae_over_noise_floor")
@@ -215,7 +246,7 @@ def run_noise_floor(args: argparse.Namespace) -> int:
 
     walls = WALL_TYPES if args.wall == "both" else (args.wall,)
     config = read_data(args.data)["config"] if args.data else load_config(args.config)
-    result = noise_floor(walls, args.conditions, args.repeats, args.seed, args.controller, config)
+    result = noise_floor(walls, _floor(args), args.controller, config)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     for wall in walls:

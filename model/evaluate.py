@@ -8,7 +8,7 @@ trained from, only its test split is evaluated; on any other dataset every usabl
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
@@ -18,7 +18,7 @@ from model import baselines, checkpoint, figures
 from model.errors import ModelError
 from model.features import TARGET, WALL, check_columns, design, usable
 from model.metrics import grouped
-from model.noise_floor import noise_floor
+from model.noise_floor import NoiseFloorConfig, noise_floor
 from model.train import predict
 from nodes.common.config import config_hash
 
@@ -33,8 +33,7 @@ class EvalConfig:
     data: Path
     out: Path
     noise_floor: Optional[Path] = None  # JSON from `agv-model noise-floor`; computed when None
-    floor_conditions: int = 200
-    floor_repeats: int = 10
+    floor: NoiseFloorConfig = field(default_factory=NoiseFloorConfig)
     title: str = ""
 
 
@@ -106,7 +105,7 @@ def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
         train["y"].numpy(),
         x,
         wall,
-        meta["train_config"]["seed"],
+        meta["train_config"]["trainer"]["seed"],
     )
     result["baselines"] = {name: grouped(pred, actual, frame) for name, pred in base.items()}
     result["noise_floor"] = _floor(config, frame, data["config"], log)
@@ -137,16 +136,10 @@ def _floor(config: EvalConfig, frame: Any, run_config: Any, log: Log) -> Optiona
     controller = str(frame["controller"].mode()[0])
     walls = sorted(set(frame[WALL]))
     log(
-        f"noise floor: {config.floor_conditions} conditions x {config.floor_repeats} "
+        f"noise floor: {config.floor.conditions} conditions x {config.floor.repeats} "
         "noise seeds per wall type"
     )
-    return noise_floor(
-        walls,
-        config.floor_conditions,
-        config.floor_repeats,
-        controller=controller,
-        config=run_config,
-    )
+    return noise_floor(walls, config.floor, controller=controller, config=run_config)
 
 
 def compare(result: Dict[str, Any]) -> Dict[str, Any]:

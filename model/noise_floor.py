@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import dataclass
 from typing import Any, Dict, Optional, Sequence
 
 import numpy as np
@@ -20,18 +21,30 @@ from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import sample_trials
 
 
+@dataclass(frozen=True)
+class NoiseFloorConfig:
+    """How the noise floor is estimated (the one declaration of its defaults)."""
+
+    conditions: int = 200  # initial conditions, drawn like a sweep's trials
+    repeats: int = 10  # noise seeds per condition
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if self.conditions < 2 or self.repeats < 2:
+            raise ModelError(
+                f"noise floor needs >= 2 conditions and repeats, got {self.conditions}, "
+                f"{self.repeats}"
+            )
+
+
 def noise_floor(
     walls: Sequence[str],
-    conditions: int = 200,
-    repeats: int = 10,
-    seed: int = 1,
+    floor: NoiseFloorConfig,
     controller: str = "default",
     config: Optional[AgvConfig] = None,
 ) -> Dict[str, Any]:
-    if conditions < 2 or repeats < 2:
-        raise ModelError(
-            f"noise floor needs >= 2 conditions and repeats, got {conditions}, {repeats}"
-        )
+    """The floor per wall type under ``config`` (the data's; default: the defaults)."""
+    conditions, repeats, seed = floor.conditions, floor.repeats, floor.seed
     config = config or AgvConfig()
     engine = Engine(config.sim, config.controller(controller), config.wheel_loops(controller))
     out: Dict[str, Any] = {
@@ -60,9 +73,9 @@ def noise_floor(
         for row, ok in zip(distance, docked):
             if ok.sum() >= 2:
                 deviations.append(np.abs(row[ok] - row[ok].mean()))
-        floor = float(np.concatenate(deviations).mean()) if deviations else float("nan")
+        floor_mm = float(np.concatenate(deviations).mean()) if deviations else float("nan")
         out[wall] = {
-            "floor_mm": floor,
+            "floor_mm": floor_mm,
             "docked_share": float(docked.mean()),
             "conditions_used": len(deviations),
             "seconds": time.perf_counter() - start,

@@ -8,50 +8,19 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 import torch
 
+from model.config import TrainConfig
 from model.errors import ModelError
-from model.features import FEATURES, TARGET, WALL, design, usable
+from model.features import TARGET, WALL, design, usable
 from model.network import DockingDistanceNet, WallHead, pinball
 from model.split import split_trials
 
 Log = Callable[[str], None]
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    hidden: Tuple[int, ...] = (64, 64)
-    quantiles: Tuple[float, float, float] = (0.05, 0.5, 0.95)
-    interval: float = 0.9  # nominal coverage of [low, high] after calibration
-    learning_rate: float = 3e-3
-    batch_size: int = 128
-    max_epochs: int = 400
-    patience: int = 40
-    split: Tuple[float, float, float] = (0.7, 0.15, 0.15)
-    seed: int = 0
-    outcomes: Tuple[str, ...] = ("docked",)
-    threads: int = 1
-    features: Tuple[str, ...] = FEATURES
-
-    def __post_init__(self) -> None:
-        checks = {
-            "hidden": all(h >= 1 for h in self.hidden) and len(self.hidden) >= 1,
-            "learning_rate": self.learning_rate > 0,
-            "batch_size": self.batch_size >= 1,
-            "max_epochs": self.max_epochs >= 1,
-            "patience": self.patience >= 1,
-            "interval": 0 < self.interval < 1,
-            "quantiles": list(self.quantiles) == sorted(self.quantiles)
-            and len(self.quantiles) == 3,
-            "threads": self.threads >= 1,
-        }
-        bad = [name for name, ok in checks.items() if not ok]
-        if bad:
-            raise ModelError(f"bad training config: {', '.join(bad)} ({asdict(self)})")
 
 
 @dataclass
@@ -67,14 +36,15 @@ class Trained:
 def train(frame: Any, config: TrainConfig, log: Optional[Log] = None) -> Trained:
     """Train on the usable trials of a trials table (split by trial, seeded)."""
     start = time.perf_counter()
-    torch.manual_seed(config.seed)
-    torch.set_num_threads(config.threads)
+    shape, fit = config.network, config.trainer
+    torch.manual_seed(fit.seed)
+    torch.set_num_threads(fit.threads)
     torch.use_deterministic_algorithms(True)
-    frame = usable(frame, config.outcomes, "training data")
+    frame = usable(frame, fit.outcomes, "training data")
     walls = sorted(set(frame[WALL]), key=lambda w: (w != "straight", w))
-    split = split_trials(list(frame["trial"]), list(frame[WALL]), config.split, config.seed)
-    net = DockingDistanceNet(config.features, walls, config.hidden, config.quantiles)
-    x, wall = design(frame, config.features, walls)
+    split = split_trials(list(frame["trial"]), list(frame[WALL]), fit.split, fit.seed)
+    net = DockingDistanceNet(shape.features, walls, shape.hidden, shape.quantiles)
+    x, wall = design(frame, shape.features, walls)
     y = frame[TARGET].to_numpy(dtype=np.float32)
     member = {name: frame["trial"].isin(keys).to_numpy() for name, keys in split.items()}
     history: Dict[str, List[Dict[str, float]]] = {}
@@ -85,7 +55,7 @@ def train(frame: Any, config: TrainConfig, log: Optional[Log] = None) -> Trained
             raise ModelError(f"too few {name} trials to train ({len(frame)} usable in all)")
         assert isinstance(head, WallHead)
         history[name], epochs[name] = _fit_head(head, x, y, rows, config, name, log)
-        _calibrate(head, x[rows["val"]], y[rows["val"]], config.interval)
+        _calibrate(head, x[rows["val"]], y[rows["val"]], fit.interval)
     train_rows = member["train"]
     data = {
         "x": torch.from_numpy(x[train_rows]),
@@ -108,15 +78,16 @@ def _fit_head(
     xv, yv = torch.from_numpy(x[rows["val"]]), torch.from_numpy(y[rows["val"]])
     head.fit_scaling(xt, yt)
     target = (yt - head.y_mean) / head.y_std
-    q = torch.tensor(config.quantiles)
-    optimiser = torch.optim.Adam(head.mlp.parameters(), lr=config.learning_rate)
-    generator = torch.Generator().manual_seed(config.seed)
+    fit = config.trainer
+    q = torch.tensor(config.network.quantiles)
+    optimiser = torch.optim.Adam(head.mlp.parameters(), lr=fit.learning_rate)
+    generator = torch.Generator().manual_seed(fit.seed)
     best, best_state, best_epoch, history = math.inf, None, 0, []
-    for epoch in range(1, config.max_epochs + 1):
+    for epoch in range(1, fit.max_epochs + 1):
         order = torch.randperm(len(xt), generator=generator)
         total = 0.0
-        for first in range(0, len(xt), config.batch_size):
-            batch = order[first : first + config.batch_size]
+        for first in range(0, len(xt), fit.batch_size):
+            batch = order[first : first + fit.batch_size]
             loss = pinball(head.normalised(xt[batch]), target[batch], q)
             optimiser.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
@@ -134,7 +105,7 @@ def _fit_head(
                 f"{name} epoch {epoch:3d}  train loss {total / len(xt):.4f}  "
                 f"val MAE {val_mae:8.2f} mm{mark}"
             )
-        if epoch - best_epoch >= config.patience:
+        if epoch - best_epoch >= fit.patience:
             if log is not None:
                 log(
                     f"{name}: early stop at epoch {epoch}; best epoch {best_epoch} "

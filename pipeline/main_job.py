@@ -28,6 +28,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
+from model.config import TrainerConfig
+from model.noise_floor import NoiseFloorConfig
 from nodes.common.cli import OneLineParser, positive
 from nodes.common.provenance import REPO, git_commit
 
@@ -44,9 +46,9 @@ class JobConfig:
     seed: int = 0
     record_hz: float = 5.0
     jobs: int = 2
-    epochs: int = 400
-    floor_conditions: int = 200
-    floor_repeats: int = 10
+    epochs: int = TrainerConfig().max_epochs
+    floor_conditions: int = NoiseFloorConfig().conditions
+    floor_repeats: int = NoiseFloorConfig().repeats
     legacy: Optional[Path] = REPO.parent / "shared" / "data" / "legacy-robot"
     redo: bool = False
 

@@ -16,17 +16,18 @@ from dataset import tables
 from dataset.runconfig import legacy_config
 from model import checkpoint
 from model.cli import main
+from model.config import TrainConfig
 from model.errors import ModelError
 from model.features import FEATURES, design
-from model.noise_floor import noise_floor
+from model.noise_floor import NoiseFloorConfig, noise_floor
 from model.predictor import Predictor
 from model.split import split_trials
-from model.train import TrainConfig, predict, train
+from model.train import predict, train
 from nodes.common.config import config_hash
 from nodes.sim.settings import AgvConfig, config_from_mapping
 
 DIGEST, CONFIG = legacy_config()
-TINY = TrainConfig(hidden=(16, 16), max_epochs=30, patience=30, batch_size=32)
+TINY = TrainConfig.of(hidden=(16, 16), max_epochs=30, patience=30, batch_size=32)
 
 
 def synthetic_trials(
@@ -121,7 +122,8 @@ def test_training_is_deterministic_for_a_seed() -> None:
     one, two = train(synthetic_trials(120), TINY), train(synthetic_trials(120), TINY)
     for a, b in zip(one.net.state_dict().values(), two.net.state_dict().values()):
         assert torch.equal(a, b)
-    other = train(synthetic_trials(120), dataclasses.replace(TINY, seed=1))
+    reseeded = dataclasses.replace(TINY, trainer=dataclasses.replace(TINY.trainer, seed=1))
+    other = train(synthetic_trials(120), reseeded)
     assert other.split != one.split
 
 
@@ -312,9 +314,9 @@ def test_bad_inputs_give_one_error_line(
 def test_noise_floor_is_zero_without_noise_and_positive_with_it() -> None:
     config = AgvConfig()
     quiet = dataclasses.replace(config, sim=config.sim.without_noise())
-    silent: Any = noise_floor(["L"], conditions=3, repeats=2, config=quiet)
+    silent: Any = noise_floor(["L"], NoiseFloorConfig(3, 2), config=quiet)
     assert silent["L"]["floor_mm"] == pytest.approx(0.0, abs=1e-9)
-    noisy: Any = noise_floor(["L"], conditions=3, repeats=2, config=config)
+    noisy: Any = noise_floor(["L"], NoiseFloorConfig(3, 2), config=config)
     assert noisy["L"]["floor_mm"] > 0 and noisy["L"]["docked_share"] == 1.0
     with pytest.raises(ModelError, match=">= 2 conditions"):
-        noise_floor(["L"], conditions=1, repeats=2)
+        NoiseFloorConfig(1, 2)

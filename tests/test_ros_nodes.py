@@ -311,10 +311,11 @@ def test_docking_node_predicts_and_refuses_a_too_long_docking(
     """With ~model_path the start predicts the docking distance, publishes it, and is refused
     while the upper bound exceeds ~max_docking_distance_mm."""
     from model import checkpoint
-    from model.train import TrainConfig, train
+    from model.config import TrainConfig
+    from model.train import train
     from tests.test_model import synthetic_trials
 
-    trained = train(synthetic_trials(120), TrainConfig(hidden=(8,), max_epochs=5, patience=5))
+    trained = train(synthetic_trials(120), TrainConfig.of(hidden=(8,), max_epochs=5, patience=5))
     checkpoint.save(tmp_path / "model", trained.net, {"features": trained.net.feature_names})
     model_ts = tmp_path / "model" / checkpoint.TORCHSCRIPT
     launch = _launch_single(

@@ -12,7 +12,7 @@ import json
 import math
 import typing
 from pathlib import Path
-from typing import Any, Dict, Mapping, Type, TypeVar
+from typing import Any, Callable, Dict, Mapping, Type, TypeVar
 
 import yaml
 
@@ -45,6 +45,62 @@ def require_range(low: float, high: float, field: str) -> None:
         field,
         f"must be [low, high] with low <= high, got [{low!r}, {high!r}]",
     )
+
+
+# Declarative field rules: a field declared ``x: float = positive(1.0)`` is checked by
+# ``check_fields(self)`` (in the dataclass's __post_init__), with the error naming the field.
+def _span(value: Any, name: str) -> None:
+    require_range(value[0], value[1], name)
+
+
+def _at_least_one(value: Any, name: str) -> None:
+    require(value >= 1, name, f"must be >= 1, got {value!r}")
+
+
+_RULES: Dict[str, Callable[[Any, str], None]] = {
+    "positive": require_positive,
+    "non_negative": require_non_negative,
+    "probability": require_probability,
+    "span": _span,
+    "at_least_one": _at_least_one,
+}
+
+
+def _ruled(rule: str, default: Any) -> Any:
+    return dataclasses.field(default=default, metadata={"rule": rule})
+
+
+def positive(default: float) -> Any:
+    """A field that must be a finite number > 0."""
+    return _ruled("positive", default)
+
+
+def non_negative(default: float) -> Any:
+    """A field that must be a finite number >= 0."""
+    return _ruled("non_negative", default)
+
+
+def probability(default: float) -> Any:
+    """A field that must lie in [0, 1]."""
+    return _ruled("probability", default)
+
+
+def span(default: Any) -> Any:
+    """A (low, high) field with low <= high, both finite."""
+    return _ruled("span", default)
+
+
+def at_least_one(default: int) -> Any:
+    """An integer field that must be >= 1."""
+    return _ruled("at_least_one", default)
+
+
+def check_fields(config: Any) -> None:
+    """Apply every declared field rule of a config dataclass (ConfigError names the field)."""
+    for f in dataclasses.fields(config):
+        rule = f.metadata.get("rule")
+        if rule is not None:
+            _RULES[rule](getattr(config, f.name), f.name)
 
 
 def _convert_scalar(value: Any, kind: type, field: str) -> Any:

@@ -25,7 +25,7 @@ from typing import Tuple
 
 import numpy as np
 
-from nodes.common.config import require, require_non_negative, require_positive
+from nodes.common.config import at_least_one, check_fields, non_negative, positive, require
 from nodes.common.topics import TELEMETRY_FIELDS
 from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
 from nodes.control.kinematics import body_twist, wheel_difference
@@ -73,57 +73,57 @@ class DockingConfig:
     distance_pid: PIDConfig = field(default_factory=_distance_pid)
     align_pid: PIDConfig = field(default_factory=_align_pid)
     layout: SideSensorLayout = field(default_factory=SideSensorLayout)
-    wheel_radius_mm: float = 47.3
-    track_width_mm: float = 300.0
-    median_window: int = 5
+    wheel_radius_mm: float = positive(47.3)
+    track_width_mm: float = positive(300.0)
+    median_window: int = at_least_one(5)
     # State estimate: angle, distance (and, for L, front distance) predicted from wheel
     # odometry each step and pulled toward the median-filtered measurement with time constants
     # estimator_time_s (angle) and distance_estimator_time_s; the measurement is compared
     # with the estimate measurement_lag_s ago (0.17 s: the 5-sample median's delay of 2
     # samples plus half a sample period at 15 Hz).
     # 0 disables the estimator (the controller then uses the measurement directly, as legacy).
-    estimator_time_s: float = 3.5
-    distance_estimator_time_s: float = 2.5
-    measurement_lag_s: float = 0.17
+    estimator_time_s: float = non_negative(3.5)
+    distance_estimator_time_s: float = positive(2.5)
+    measurement_lag_s: float = non_negative(0.17)
     # Feed-forward of the angle setpoint's rate of change into the wheel speed difference
     # (the turn rate the setpoint asks for, converted with wheel radius and track width).
     setpoint_feedforward: bool = True
-    max_feedforward_rate_rad_s: float = 0.5
+    max_feedforward_rate_rad_s: float = positive(0.5)
     # Integrate the distance PID only inside the capture band (ALIGN and FINAL phases), so the
     # long approach at the angle limit cannot wind it up; False integrates always (legacy).
     conditional_integration: bool = True
     # Stop rule: "precise" (tolerances below, held for settle_time_s) or "legacy"
     # (|error| < legacy_band_fraction * setpoint and |rear - front| < legacy_side_difference_mm).
     stop_rule: str = "precise"
-    distance_tolerance_mm: float = 2.0
-    angle_tolerance_rad: float = 0.005
-    settle_time_s: float = 0.2
-    legacy_band_fraction: float = 0.1
-    legacy_side_difference_mm: float = 10.0
+    distance_tolerance_mm: float = positive(2.0)
+    angle_tolerance_rad: float = positive(0.005)
+    settle_time_s: float = non_negative(0.2)
+    legacy_band_fraction: float = positive(0.1)
+    legacy_side_difference_mm: float = positive(10.0)
     # Angle setpoint shaping while approaching: the distance PID output is replaced by the
     # heading that would land the robot on the setpoint line if it turned parallel now
     # (capture_time_s = time constant of that turn), whichever is steeper, within its limits.
-    capture_time_s: float = 1.0
-    capture_band_mm: float = 20.0
+    capture_time_s: float = non_negative(1.0)
+    capture_band_mm: float = positive(20.0)
     zero_angle_in_band: bool = False
     # Wheel allocation: "shift" keeps the commanded speed difference when the slower wheel
     # would fall below min_wheel_speed_rad_s; "clamp" (legacy) lets the wheel controller raise it.
     allocation: str = "shift"
-    min_wheel_speed_rad_s: float = 2.5
+    min_wheel_speed_rad_s: float = non_negative(2.5)
     # L corner: stop when the front distance is within the coasting distance (measured axle
     # speed * stop_time_s) of the front setpoint. With the estimator on, the front distance is
     # its third channel (front_estimator_time_s); without it the median-filtered reading less
     # the distance driven in front_lag_s.
-    front_tolerance_mm: float = 3.0
-    front_estimator_time_s: float = 0.3
-    front_lag_s: float = 0.15
-    stop_time_s: float = 0.08
-    front_agreement_mm: float = 40.0
+    front_tolerance_mm: float = positive(3.0)
+    front_estimator_time_s: float = positive(0.3)
+    front_lag_s: float = non_negative(0.15)
+    stop_time_s: float = non_negative(0.08)
+    front_agreement_mm: float = positive(40.0)
     # Failures.
-    wall_lost_time_s: float = 0.5
-    approach_timeout_s: float = 60.0
-    align_timeout_s: float = 30.0
-    final_timeout_s: float = 60.0
+    wall_lost_time_s: float = positive(0.5)
+    approach_timeout_s: float = positive(60.0)
+    align_timeout_s: float = positive(30.0)
+    final_timeout_s: float = positive(60.0)
 
     def __post_init__(self) -> None:
         require(
@@ -136,36 +136,7 @@ class DockingConfig:
             "allocation",
             f"must be 'shift' or 'clamp', got {self.allocation!r}",
         )
-        require(self.median_window >= 1, "median_window", "must be >= 1")
-        for name in (
-            "wheel_radius_mm",
-            "distance_tolerance_mm",
-            "angle_tolerance_rad",
-            "front_tolerance_mm",
-            "wall_lost_time_s",
-            "approach_timeout_s",
-            "align_timeout_s",
-            "final_timeout_s",
-            "legacy_band_fraction",
-            "legacy_side_difference_mm",
-            "capture_band_mm",
-            "front_agreement_mm",
-        ):
-            require_positive(getattr(self, name), name)
-        require_positive(self.track_width_mm, "track_width_mm")
-        require_positive(self.max_feedforward_rate_rad_s, "max_feedforward_rate_rad_s")
-        require_positive(self.front_estimator_time_s, "front_estimator_time_s")
-        require_positive(self.distance_estimator_time_s, "distance_estimator_time_s")
-        for name in (
-            "settle_time_s",
-            "capture_time_s",
-            "estimator_time_s",
-            "measurement_lag_s",
-            "front_lag_s",
-            "stop_time_s",
-            "min_wheel_speed_rad_s",
-        ):
-            require_non_negative(getattr(self, name), name)
+        check_fields(self)
 
 
 def legacy_preset() -> DockingConfig:

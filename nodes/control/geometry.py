@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodes.common.config import require_positive
+from nodes.common.config import check_fields, positive
 from nodes.control.pid import ArrayLike, FloatArray
 
 
@@ -24,13 +24,14 @@ from nodes.control.pid import ArrayLike, FloatArray
 class SideSensorLayout:
     """Where the two side sensors sit, relative to the axle centre [mm]."""
 
-    spacing_mm: float = 195.0  # D: front side sensor to rear side sensor, along the heading
-    lateral_mm: float = 150.0  # X0: axle centre to the sensors, toward the wall
+    spacing_mm: float = positive(
+        195.0
+    )  # D: front side sensor to rear side sensor, along the heading
+    lateral_mm: float = positive(150.0)  # X0: axle centre to the sensors, toward the wall
     behind_mm: float = 87.0  # Y0: axle centre to the front side sensor, backwards
 
     def __post_init__(self) -> None:
-        require_positive(self.spacing_mm, "spacing_mm")
-        require_positive(self.lateral_mm, "lateral_mm")
+        check_fields(self)
 
 
 DEFAULT_LAYOUT = SideSensorLayout()

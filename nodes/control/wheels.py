@@ -13,7 +13,7 @@ from typing import Sequence, Union
 
 import numpy as np
 
-from nodes.common.config import require, require_non_negative, require_positive
+from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.pid import PID, ArrayLike, FloatArray, PIDConfig, clamp, per_loop
 
 
@@ -22,18 +22,15 @@ class WheelConfig:
     """One wheel's speed loop."""
 
     pid: PIDConfig = field(default_factory=PIDConfig)
-    dead_zone_offset_pwm: float = 450.0
-    min_speed_rad_s: float = 2.5
-    pwm_limit: float = 1000.0
+    dead_zone_offset_pwm: float = non_negative(450.0)
+    min_speed_rad_s: float = non_negative(2.5)
+    pwm_limit: float = positive(1000.0)
     # First-order low-pass of the measured speed before the PID (0: none, the legacy loop).
     # The derivative term on quantised encoder speeds otherwise turns their noise into PWM.
-    measurement_filter_s: float = 0.0
+    measurement_filter_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
-        require_non_negative(self.dead_zone_offset_pwm, "dead_zone_offset_pwm")
-        require_non_negative(self.measurement_filter_s, "measurement_filter_s")
-        require_non_negative(self.min_speed_rad_s, "min_speed_rad_s")
-        require_positive(self.pwm_limit, "pwm_limit")
+        check_fields(self)
         require(
             self.dead_zone_offset_pwm < self.pwm_limit,
             "dead_zone_offset_pwm",

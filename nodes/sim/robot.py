@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nodes.common.config import require, require_non_negative, require_positive
+from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.geometry import SideSensorLayout
 from nodes.control.kinematics import body_twist
 from nodes.control.pid import FloatArray
@@ -23,16 +23,13 @@ class MotorConfig:
     Steady speed = ``gain * (|pwm| - dead_zone)`` in the direction of the PWM sign.
     """
 
-    dead_zone_pwm: float = 450.0
-    gain_rad_s_per_pwm: float = 0.5
-    time_constant_s: float = 0.08
-    max_speed_rad_s: float = 20.0
+    dead_zone_pwm: float = non_negative(450.0)
+    gain_rad_s_per_pwm: float = positive(0.5)
+    time_constant_s: float = positive(0.08)
+    max_speed_rad_s: float = positive(20.0)
 
     def __post_init__(self) -> None:
-        require_non_negative(self.dead_zone_pwm, "dead_zone_pwm")
-        require_positive(self.gain_rad_s_per_pwm, "gain_rad_s_per_pwm")
-        require_positive(self.time_constant_s, "time_constant_s")
-        require_positive(self.max_speed_rad_s, "max_speed_rad_s")
+        check_fields(self)
 
 
 def _left_motor() -> MotorConfig:
@@ -43,27 +40,19 @@ def _left_motor() -> MotorConfig:
 class RobotConfig:
     """Every number of the robot body (legacy robot where known; see the README)."""
 
-    wheel_radius_mm: float = 47.3
-    track_width_mm: float = 300.0
-    footprint_front_mm: float = 120.0
-    footprint_rear_mm: float = 300.0
-    footprint_half_width_mm: float = 150.0
+    wheel_radius_mm: float = positive(47.3)
+    track_width_mm: float = positive(300.0)
+    footprint_front_mm: float = positive(120.0)
+    footprint_rear_mm: float = positive(300.0)
+    footprint_half_width_mm: float = positive(150.0)
     side_sensors: SideSensorLayout = field(default_factory=SideSensorLayout)
     forward_sensor_x_mm: float = 120.0
-    forward_sensor_y_mm: float = 100.0
+    forward_sensor_y_mm: float = positive(100.0)
     left_motor: MotorConfig = field(default_factory=_left_motor)
     right_motor: MotorConfig = field(default_factory=MotorConfig)
 
     def __post_init__(self) -> None:
-        for name in (
-            "wheel_radius_mm",
-            "track_width_mm",
-            "footprint_front_mm",
-            "footprint_rear_mm",
-            "footprint_half_width_mm",
-            "forward_sensor_y_mm",
-        ):
-            require_positive(getattr(self, name), name)
+        check_fields(self)
         rear_sensor = self.side_sensors.behind_mm + self.side_sensors.spacing_mm
         require(
             self.footprint_rear_mm >= rear_sensor,

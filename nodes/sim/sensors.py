@@ -13,7 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodes.common.config import require, require_non_negative, require_positive, require_probability
+from nodes.common.config import (
+    at_least_one,
+    check_fields,
+    non_negative,
+    positive,
+    probability,
+    require,
+)
 from nodes.control.pid import FloatArray
 from nodes.sim.noise import CounterNoise
 from nodes.sim.robot import to_world
@@ -24,26 +31,21 @@ from nodes.sim.world import raycast
 class RangeSensorConfig:
     """Noise model of one kind of range sensor (four of them, legacy layout)."""
 
-    rate_hz: float = 15.0
+    rate_hz: float = positive(15.0)
     # 3.6 mm raw leaves sigma 1.95 mm after the 5-sample median at 15 Hz (DESIGN: ~2 mm in
     # the legacy logs, >= 3 mm raw); measured by tests/test_sim.py.
-    noise_sigma_mm: float = 3.6
-    resolution_mm: float = 1.0
-    min_range_mm: float = 10.0
+    noise_sigma_mm: float = non_negative(3.6)
+    resolution_mm: float = positive(1.0)
+    min_range_mm: float = non_negative(10.0)
     max_range_mm: float = 2000.0
-    dropout_probability: float = 0.01
-    spike_probability: float = 0.03
+    dropout_probability: float = probability(0.01)
+    spike_probability: float = probability(0.03)
     spike_min_mm: float = 5.0
     spike_max_mm: float = 10.0
 
     def __post_init__(self) -> None:
-        require_positive(self.rate_hz, "rate_hz")
-        require_non_negative(self.noise_sigma_mm, "noise_sigma_mm")
-        require_positive(self.resolution_mm, "resolution_mm")
-        require_non_negative(self.min_range_mm, "min_range_mm")
+        check_fields(self)
         require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
-        require_probability(self.dropout_probability, "dropout_probability")
-        require_probability(self.spike_probability, "spike_probability")
         require(
             0 <= self.spike_min_mm <= self.spike_max_mm,
             "spike_min_mm",
@@ -70,26 +72,24 @@ TFMINI_DEFAULT = _tfmini()
 class LaserConfig:
     """The 2D laser scanner (legacy robot: 360 beams, 0.15-12 m)."""
 
-    beams: int = 360
-    rate_hz: float = 10.0
+    beams: int = at_least_one(360)
+    rate_hz: float = positive(10.0)
     min_range_mm: float = 150.0
     max_range_mm: float = 12000.0
-    noise_sigma_mm: float = 10.0
+    noise_sigma_mm: float = non_negative(10.0)
     mount_x_mm: float = 0.0
     # the first beam's angle; the beams go round the full circle in 360° / beams steps
     # (legacy robot, rides_500_2 bags: -3.1241 rad = -180° + 1°, up to +180°)
     angle_min_rad: float = -math.pi + math.radians(1.0)
 
     def __post_init__(self) -> None:
-        require(self.beams >= 1, "beams", "must be >= 1")
+        check_fields(self)
         require(
             -2 * math.pi <= self.angle_min_rad <= 2 * math.pi,
             "angle_min_rad",
             f"must be in [-2 pi, 2 pi], got {self.angle_min_rad!r}",
         )
-        require_positive(self.rate_hz, "rate_hz")
         require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
-        require_non_negative(self.noise_sigma_mm, "noise_sigma_mm")
 
     def angles_rad(self) -> FloatArray:
         step = 2 * math.pi / self.beams
@@ -101,12 +101,11 @@ class LaserConfig:
 class EncoderConfig:
     """Wheel speed measurement as published in /joint_states."""
 
-    noise_sigma_rad_s: float = 0.03
-    resolution_rad_s: float = 0.04
+    noise_sigma_rad_s: float = non_negative(0.03)
+    resolution_rad_s: float = non_negative(0.04)
 
     def __post_init__(self) -> None:
-        require_non_negative(self.noise_sigma_rad_s, "noise_sigma_rad_s")
-        require_non_negative(self.resolution_rad_s, "resolution_rad_s")
+        check_fields(self)
 
 
 def quantise(values: FloatArray, step: float) -> FloatArray:

@@ -12,7 +12,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from nodes.common.config import require, require_positive
+from nodes.common.config import at_least_one, check_fields, positive, require
 from nodes.common.names import SENSOR_KINDS
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.control.settings import CONTROL_RATE_HZ
@@ -41,10 +41,10 @@ def _tfmini() -> RangeSensorConfig:
 class SimConfig:
     """Every number of the simulated robot, world and sensors, plus the step rates."""
 
-    control_rate_hz: float = CONTROL_RATE_HZ
-    physics_substeps: int = 1
-    max_time_s: float = 90.0
-    rest_time_s: float = 1.0
+    control_rate_hz: float = positive(CONTROL_RATE_HZ)
+    physics_substeps: int = at_least_one(1)
+    max_time_s: float = positive(90.0)
+    rest_time_s: float = positive(1.0)
     noise: bool = True
     robot: RobotConfig = field(default_factory=RobotConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -54,10 +54,7 @@ class SimConfig:
     encoders: EncoderConfig = field(default_factory=EncoderConfig)
 
     def __post_init__(self) -> None:
-        require_positive(self.control_rate_hz, "control_rate_hz")
-        require(self.physics_substeps >= 1, "physics_substeps", "must be >= 1")
-        require_positive(self.max_time_s, "max_time_s")
-        require_positive(self.rest_time_s, "rest_time_s")
+        check_fields(self)
 
     @property
     def dt_s(self) -> float:

@@ -7,7 +7,7 @@ from typing import Tuple
 
 import numpy as np
 
-from nodes.common.config import require, require_non_negative, require_probability, require_range
+from nodes.common.config import check_fields, non_negative, probability, require, span
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.sim.noise import CounterNoise
 from nodes.sim.robot import RobotConfig, to_world
@@ -18,28 +18,17 @@ from nodes.sim.world import WorldConfig, build_segments, check_wall_type, polygo
 class TrialSamplingConfig:
     """Ranges that trials are drawn from (uniformly)."""
 
-    distance_mm: Tuple[float, float] = (250.0, 850.0)
-    angle_rad: Tuple[float, float] = (-0.3, 0.3)
-    wide_angle_share: float = 0.1
-    wide_angle_rad: Tuple[float, float] = (-0.45, 0.45)
-    base_speed_rad_s: Tuple[float, float] = (2.5, 2.8)
-    distance_setpoint_mm: Tuple[float, float] = (300.0, 700.0)
-    front_setpoint_mm: Tuple[float, float] = (150.0, 400.0)
-    min_clearance_mm: float = 30.0
+    distance_mm: Tuple[float, float] = span((250.0, 850.0))
+    angle_rad: Tuple[float, float] = span((-0.3, 0.3))
+    wide_angle_share: float = probability(0.1)
+    wide_angle_rad: Tuple[float, float] = span((-0.45, 0.45))
+    base_speed_rad_s: Tuple[float, float] = span((2.5, 2.8))
+    distance_setpoint_mm: Tuple[float, float] = span((300.0, 700.0))
+    front_setpoint_mm: Tuple[float, float] = span((150.0, 400.0))
+    min_clearance_mm: float = non_negative(30.0)
 
     def __post_init__(self) -> None:
-        for name in (
-            "distance_mm",
-            "angle_rad",
-            "wide_angle_rad",
-            "base_speed_rad_s",
-            "distance_setpoint_mm",
-            "front_setpoint_mm",
-        ):
-            low, high = getattr(self, name)
-            require_range(low, high, name)
-        require_probability(self.wide_angle_share, "wide_angle_share")
-        require_non_negative(self.min_clearance_mm, "min_clearance_mm")
+        check_fields(self)
         require(self.distance_mm[0] > 0, "distance_mm", "must be positive")
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nodes.common.config import require, require_positive
+from nodes.common.config import check_fields, positive, require
 from nodes.common.names import WALL_TYPES
 from nodes.control.pid import BoolArray, FloatArray
 
@@ -22,9 +22,9 @@ class WorldConfig:
     """Geometry of the docking station (both wall types)."""
 
     side_wall_start_x_mm: float = -1500.0
-    straight_wall_end_x_mm: float = 9000.0
-    end_wall_x_mm: float = 4000.0
-    end_wall_length_mm: float = 3000.0
+    straight_wall_end_x_mm: float = positive(9000.0)
+    end_wall_x_mm: float = positive(4000.0)
+    end_wall_length_mm: float = positive(3000.0)
 
     def __post_init__(self) -> None:
         require(
@@ -32,9 +32,7 @@ class WorldConfig:
             "side_wall_start_x_mm",
             "must be < 0 (the wall must start behind the robot's start)",
         )
-        require_positive(self.straight_wall_end_x_mm, "straight_wall_end_x_mm")
-        require_positive(self.end_wall_x_mm, "end_wall_x_mm")
-        require_positive(self.end_wall_length_mm, "end_wall_length_mm")
+        check_fields(self)
 
 
 def check_wall_type(wall: str) -> str:
