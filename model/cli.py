@@ -15,7 +15,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import List, Optional
 
 from model.config import TrainConfig
 from model.errors import ModelError
@@ -116,21 +116,9 @@ def _log(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
-def _prepare(out: Path, force: bool) -> None:
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
-        raise ModelError(f"-o {out}: already exists (use --force to replace)")
-
-
 def run_train(args: argparse.Namespace, argv: List[str]) -> int:
-    from dataset.build import sha256
-    from dataset.tables import TRIALS_FILE, staged_folder
-    from model import checkpoint
-    from model.evaluate import read_data
-    from model.features import UNITS
-    from model.train import train
-    from nodes.common.provenance import git_commit, versions
+    from model.fit import fit_model
 
-    _prepare(args.out, args.force)
     config = TrainConfig.of(
         hidden=tuple(args.hidden),
         learning_rate=args.learning_rate,
@@ -139,52 +127,12 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
         patience=args.patience,
         seed=args.seed,
     )
-    data = read_data(args.data)
-    trained = train(data["trials"], config, log=None if args.quiet else _log)
-    metrics = _split_metrics(trained, data["trials"])
-    meta: Dict[str, Any] = {
-        "features": list(trained.net.feature_names),
-        "walls": list(trained.net.wall_names),
-        "units": UNITS,
-        "train_config": config.as_dict(),
-        "split": trained.split,
-        "best_epochs": trained.epochs,
-        "history": trained.history,
-        "metrics": metrics,
-        "train_seconds": trained.seconds,
-        "train_data": trained.train_data,
-        "provenance": {
-            "dataset": str(args.data),
-            "dataset_trials_sha256": sha256(args.data / TRIALS_FILE),
-            "dataset_git_commit": data["manifest"].get("git_commit"),
-            "dataset_config_hashes": sorted(data["manifest"]["configs"]),
-            "git_commit": git_commit(),
-            "command": ["agv-model", *argv],
-            "versions": versions(("agv-docking", "torch", "numpy", "pandas", "scikit-learn")),
-        },
-    }
-    with staged_folder(args.out) as tmp:
-        checkpoint.save(tmp, trained.net, meta)
+    log = None if args.quiet else _log
+    meta = fit_model(args.data, args.out, config, ["agv-model", *argv], args.force, log)
+    metrics = meta["metrics"]
     summary = ", ".join(f"{w} val MAE {m['val']['mae_mm']:.2f} mm" for w, m in metrics.items())
-    print(f"wrote {args.out} in {trained.seconds:.1f} s: {summary}")
+    print(f"wrote {args.out} in {meta['train_seconds']:.1f} s: {summary}")
     return 0
-
-
-def _split_metrics(trained: Any, frame: Any) -> Dict[str, Any]:
-    """Validation MAE per wall type (test metrics come from agv-model evaluate)."""
-    from model.features import design, usable
-    from model.metrics import errors
-    from model.train import predict
-
-    frame = usable(frame, ("docked",), "training data")
-    out: Dict[str, Any] = {}
-    for wall in trained.net.wall_names:
-        rows = frame[(frame["wall_type"] == wall) & frame["trial"].isin(set(trained.split["val"]))]
-        x, w = design(rows, trained.net.feature_names, trained.net.wall_names)
-        q = predict(trained.net, x, w)
-        actual = rows["docking_distance"].to_numpy(dtype=float)
-        out[wall] = {"val": errors(q[:, 1], actual, q[:, [0, 2]])}
-    return out
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
@@ -241,14 +189,12 @@ def run_predict(args: argparse.Namespace) -> int:
 
 def run_noise_floor(args: argparse.Namespace) -> int:
     from model.evaluate import read_data
-    from model.noise_floor import noise_floor
+    from model.noise_floor import write_noise_floor
     from nodes.sim.settings import load_config
 
     walls = WALL_TYPES if args.wall == "both" else (args.wall,)
     config = read_data(args.data)["config"] if args.data else load_config(args.config)
-    result = noise_floor(walls, _floor(args), args.controller, config)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    result = write_noise_floor(args.out, walls, _floor(args), args.controller, config)
     for wall in walls:
         print(f"{wall}: noise floor {result[wall]['floor_mm']:.2f} mm")
     return 0

@@ -8,8 +8,10 @@ of the docking distance from each condition's own mean (docked runs only), per w
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Dict, Optional, Sequence
 
 import numpy as np
@@ -81,3 +83,19 @@ def noise_floor(
             "seconds": time.perf_counter() - start,
         }
     return out
+
+
+def write_noise_floor(
+    out: Path,
+    walls: Sequence[str],
+    floor: NoiseFloorConfig,
+    controller: str = "default",
+    config: Optional[AgvConfig] = None,
+) -> Dict[str, Any]:
+    """The noise floor, also written as JSON to ``out`` (atomically)."""
+    result = noise_floor(walls, floor, controller, config)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.partial")
+    tmp.write_text(json.dumps(result, indent=2) + "\n")
+    tmp.replace(out)
+    return result

@@ -28,9 +28,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
+from dataset.errors import DatasetError
 from model.config import TrainerConfig
+from model.errors import ModelError
 from model.noise_floor import NoiseFloorConfig
 from nodes.common.cli import OneLineParser, positive
+from nodes.common.errors import DockingError
 from nodes.common.provenance import REPO, git_commit
 
 STEPS = ("campaign", "sweep", "datasets", "model", "reports")
@@ -161,72 +164,71 @@ def run_sweep(config: JobConfig) -> Dict[str, Any]:
 
 
 def run_datasets(config: JobConfig) -> Dict[str, Any]:
-    from dataset.cli import main as agv_dataset
+    from dataset.build import BuildConfig, build
+    from nodes.common.progress import ProgressBar
 
     data = config.work / "data"
-    jobs = ["--jobs", str(config.jobs), "--force"]
-    builds = {
-        "sweep": ["build", str(config.bags / "sweep"), "-o", str(data / "sweep"), *jobs],
-        "campaign": ["build", str(config.bags / "campaign"), "-o", str(data / "campaign"), *jobs],
+    sources = {
+        "sweep": ("bags", config.bags / "sweep"),
+        "campaign": ("bags", config.bags / "campaign"),
     }
     if config.legacy is not None and config.legacy.is_dir():
-        builds["legacy"] = ["import-legacy", str(config.legacy), "-o", str(data / "legacy"), *jobs]
+        sources["legacy"] = ("legacy", config.legacy)
     else:
         say(f"datasets: no legacy robot data at {config.legacy}; skipping its import")
         shutil.rmtree(data / "legacy", ignore_errors=True)
     made = {}
-    for name, argv in builds.items():
-        say(f"datasets: agv-dataset {' '.join(argv)}")
-        if agv_dataset(argv) != 0:
-            raise RuntimeError(f"agv-dataset {argv[0]} for {name} failed")
-        made[name] = json.loads((data / name / "dataset.json").read_text())["trials"]
+    for name, (kind, source) in sources.items():
+        say(f"datasets: {name}: {kind} from {source}")
+        manifest = build(
+            BuildConfig(
+                sources=(source,),
+                out=data / name,
+                kind=kind,
+                jobs=config.jobs,
+                force=True,
+                command=("agv-main", "datasets", name),
+            ),
+            progress=ProgressBar(unit="sources", label=f"main: datasets: {name}"),
+            warn=lambda line: say(f"datasets: {line}"),
+        )
+        made[name] = manifest["trials"]
     return {"trials": made}
 
 
 def run_model(config: JobConfig) -> Dict[str, Any]:
-    from model.cli import main as agv_model
+    from model.config import TrainConfig
+    from model.fit import fit_model
 
-    argv = [
-        "train",
-        str(config.work / "data" / "sweep"),
-        "-o",
-        str(config.work / "model"),
-        "--epochs",
-        str(config.epochs),
-        "--seed",
-        str(config.seed),
-        "--force",
-        "--quiet",
-    ]
-    say(f"model: agv-model {' '.join(argv)}")
-    if agv_model(argv) != 0:
-        raise RuntimeError("agv-model train failed")
-    meta = json.loads((config.work / "model" / "config.json").read_text())
+    train = TrainConfig.of(max_epochs=config.epochs, seed=config.seed)
+    say(f"model: training on {config.work / 'data' / 'sweep'}")
+    meta = fit_model(
+        config.work / "data" / "sweep",
+        config.work / "model",
+        train,
+        command=("agv-main", "model"),
+        force=True,
+    )
     return {"train_seconds": meta["train_seconds"]}
 
 
 def run_reports(config: JobConfig) -> Dict[str, Any]:
-    from model.cli import main as agv_model
+    from model.evaluate import EvalConfig, evaluate, read_data
+    from model.noise_floor import NoiseFloorConfig, write_noise_floor
+    from nodes.common.names import WALL_TYPES
     from pipeline.report import write_index
 
     out = config.reports
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir(parents=True)
     floor = out / "noise_floor.json"
+    floor_config = NoiseFloorConfig(config.floor_conditions, config.floor_repeats)
     say(
-        f"reports: noise floor, {config.floor_conditions} conditions x {config.floor_repeats} seeds"
+        f"reports: noise floor, {floor_config.conditions} conditions x {floor_config.repeats} seeds"
     )
-    argv = [
-        "noise-floor",
-        "-o",
-        str(floor),
-        "--conditions",
-        str(config.floor_conditions),
-        "--repeats",
-        str(config.floor_repeats),
-    ]
-    if agv_model(argv) != 0:
-        raise RuntimeError("agv-model noise-floor failed")
+    # under the config the sweep ran with (the campaign's is the same; evaluate checks it)
+    run_config = read_data(config.work / "data" / "sweep")["config"]
+    write_noise_floor(floor, WALL_TYPES, floor_config, config=run_config)
     model = config.work / "model"
     titles = {
         "sweep": "Headless sweep, test split",
@@ -237,12 +239,18 @@ def run_reports(config: JobConfig) -> Dict[str, Any]:
         data = config.work / "data" / name
         if not data.is_dir():
             continue
-        argv = ["evaluate", str(model), str(data), "-o", str(out / name), "--title", title]
-        if name != "legacy":
-            argv += ["--noise-floor", str(floor)]
-        say(f"reports: agv-model {' '.join(argv)}")
-        if agv_model(argv) != 0:
-            raise RuntimeError(f"agv-model evaluate on {name} failed")
+        say(f"reports: evaluating {model} on {data}")
+        evaluate(
+            EvalConfig(
+                model,
+                data,
+                out / name,
+                noise_floor=None if name == "legacy" else floor,
+                floor=floor_config,
+                title=title,
+            ),
+            log=lambda line: say(f"reports: {line}"),
+        )
     index = write_index(config, out)
     return {"report": str(index)}
 
@@ -344,7 +352,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             "run the same command to continue"
         )
         return 130
-    except RuntimeError as err:
+    except (RuntimeError, DockingError, DatasetError, ModelError) as err:
         say(f"error: {err}")
         return 1
     print(report)
