@@ -18,8 +18,6 @@ Every process started is stopped, also on Ctrl-C (exit status 130, finished step
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import shutil
 import sys
@@ -132,33 +130,21 @@ def run_campaign(config: JobConfig) -> Dict[str, Any]:
 
 
 def run_sweep(config: JobConfig) -> Dict[str, Any]:
-    from nodes.simrun.cli import main as agv_sim
+    from nodes.common.progress import ProgressBar
+    from nodes.simrun.job import SweepJob, run_job
 
     out = config.bags / "sweep"
     shutil.rmtree(out, ignore_errors=True)
-    argv = [
-        "run",
-        "--wall",
-        "both",
-        "--trials",
-        str(config.sweep_trials),
-        "--seed",
-        str(config.seed),
-        "--out",
-        str(out),
-        "--record-hz",
-        f"{config.record_hz:g}",
-        "--no-scan",
-        "--jobs",
-        str(config.jobs),
-        "--json",
-    ]
-    say(f"sweep: agv-sim {' '.join(argv)}")
-    with contextlib.redirect_stdout(io.StringIO()):
-        code = agv_sim(argv)
-    if code != 0:
-        raise RuntimeError(f"agv-sim run failed (exit {code})")
-    summary = json.loads((out / "summary.json").read_text())
+    job = SweepJob(
+        trials=config.sweep_trials,
+        seed=config.seed,
+        out=out,
+        record_hz=config.record_hz,
+        scan=False,
+        jobs=config.jobs,
+    )
+    say(f"sweep: {job.trials} trials per wall type, seed {job.seed}, into {out}")
+    summary = run_job(job, ProgressBar(label="main: sweep"))
     say(f"sweep: {summary['docked']}/{summary['trials']} docked in {summary['wall_seconds']:.0f} s")
     return {"docked": summary["docked"], "trials": summary["trials"]}
 

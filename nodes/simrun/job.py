@@ -1,0 +1,83 @@
+"""One ``agv-sim run``: what it was asked (``SweepJob``, the CLI's flags as one object) and
+running it (``run_job``); the CLI and the main job both call this."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, Optional
+
+from nodes.common.errors import DockingError
+from nodes.sim.settings import AgvConfig
+from nodes.sim.summary import summarise
+from nodes.simrun.sweep import Progress, RecordOptions, run_sweep, sample_sweep, walls_for
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """A headless sweep; with ``out`` every trial is also written as a bag there."""
+
+    config: AgvConfig = field(default_factory=AgvConfig)
+    wall: str = "both"
+    trials: int = 200  # per wall type
+    seed: int = 0
+    controller: str = "default"
+    sensor: str = "pololu"
+    batch: int = 1000
+    noise: bool = True
+    out: Optional[Path] = None
+    force: bool = False
+    record_hz: Optional[float] = None  # None: every control step
+    scan: bool = True
+    jobs: int = 1
+
+    def recording(self) -> RecordOptions:
+        """--record-hz / --no-scan / --jobs as RecordOptions (the rate must divide the
+        control rate)."""
+        every = 1
+        if self.record_hz is not None:
+            rate = self.config.sim.control_rate_hz
+            ratio = rate / self.record_hz if self.record_hz > 0 else 0.0
+            every = int(round(ratio))
+            if every < 1 or abs(ratio - every) > 1e-6:
+                raise DockingError(
+                    f"--record-hz {self.record_hz:g}: must divide the control rate "
+                    f"{rate:g} Hz (e.g. {rate / 5:g})"
+                )
+        return RecordOptions(every=every, scan=self.scan, jobs=self.jobs)
+
+
+def prepare_out(out: Optional[Path], force: bool) -> None:
+    if out is None:
+        return
+    if out.exists() and not out.is_dir():
+        raise DockingError(f"--out {out}: exists and is not a folder")
+    if out.is_dir() and any(out.glob("*.bag")) and not force:
+        raise DockingError(f"--out {out}: already holds bags (use a new folder or --force)")
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def run_job(job: SweepJob, progress: Optional[Progress] = None) -> Dict[str, Any]:
+    """Run the sweep; its summary (also written to ``out/summary.json`` with ``out``)."""
+    sets = sample_sweep(job.config, walls_for(job.wall), job.trials, job.seed)
+    recording = job.recording()
+    prepare_out(job.out, job.force)
+    results, seconds = run_sweep(
+        job.config,
+        sets,
+        job.controller,
+        job.sensor,
+        job.batch,
+        noise=job.noise,
+        progress=progress,
+        out_dir=job.out,
+        metadata={"campaign_seed": job.seed},
+        recording=recording,
+    )
+    summary = summarise(results, seconds)
+    summary.update(controller=job.controller, sensor=job.sensor, seed=job.seed)
+    if job.out is not None:
+        summary["out"] = str(job.out)
+        (job.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
