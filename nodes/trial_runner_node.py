@@ -81,6 +81,10 @@ def header_stamp_ns(buff: bytes) -> int:
     return sec * 1_000_000_000 + nsec
 
 
+class TrialAborted(Exception):
+    """The node shut down before this trial's bag was complete (it was removed)."""
+
+
 class TrialRunner:
     """Runs a campaign's trials through the simulator and docking node, one bag each."""
 
@@ -90,6 +94,7 @@ class TrialRunner:
             rospy.logwarn("trial_runner: no SCHED_IDLE on this OS; recording at normal priority")
         self.lock = threading.Lock()
         self.bag: Optional[rosbag.Bag] = None
+        self.aborted = False  # shutdown began
         self.phase = ""
         self.collided = False
         self.odom: List[Any] = []
@@ -163,7 +168,9 @@ class TrialRunner:
         return rospy.Time(nsecs=self.resets.pop(reset_id))
 
     def _abort(self) -> None:
+        """Shutdown hook: the unfinished trial's bag is removed, and no new one is begun."""
         with self.lock:
+            self.aborted = True
             if self.bag is not None:
                 part = Path(self.bag.filename)
                 self.bag.close()
@@ -207,6 +214,8 @@ class TrialRunner:
         )
         part = path.with_name(path.name + PART_SUFFIX)
         with self.lock:
+            if self.aborted:  # shut down between trials: begin no bag that nobody finishes
+                raise TrialAborted(path.name)
             self.odom = []
             self.bag = rosbag.Bag(str(part), "w")
             self.phase = ""
@@ -227,6 +236,8 @@ class TrialRunner:
         self._settle(ended, s.config.sim.rest_time_s)
         result = self._result(trials, i, outcome, (ended - started).to_sec(), reset_at)
         with self.lock:
+            if self.bag is None:  # shut down during the trial: its bag is gone
+                raise TrialAborted(path.name)
             text = json.dumps(result.to_json())
             self.bag.write(topics.RESULT, String(data=text), rospy.get_rostime())
             self.bag.close()
@@ -322,7 +333,13 @@ class TrialRunner:
             records = []
             for i in range(len(trials)):
                 name = bag_name(trials.wall, int(trials.trial_id[i]))
-                result = self.run_trial(trials, i) if i in todo else read_result(s.out_dir / name)
+                try:
+                    result = (
+                        self.run_trial(trials, i) if i in todo else read_result(s.out_dir / name)
+                    )
+                except TrialAborted:
+                    rospy.loginfo("trial_runner: shut down during %s; its bag is removed", name)
+                    return
                 done += 1
                 rospy.loginfo(
                     "trial_runner: [%d/%d] %s: %s in %.1f s",
