@@ -11,6 +11,7 @@ from rosbags.highlevel import AnyReader
 
 from nodes.bags import messages as m
 from nodes.bags import ros1wire
+from nodes.bags.bagfile import TrialBagWriter, typestore
 from nodes.common import topics
 from nodes.sim.settings import AgvConfig
 from nodes.simrun import recording
@@ -152,6 +153,38 @@ def test_every_kind_packs_the_bytes_rosbags_serialises() -> None:
         assert ros1wire.serialize(msg) == encoder.serialize(msg), msg.kind
     with pytest.raises(ValueError, match="unknown message kind 'pose'"):
         ros1wire.serialize(topics.Message("/x", stamp, "pose", {}))
+
+
+def test_the_fast_writer_writes_the_bag_rosbags_public_writer_writes(tmp_path: Path) -> None:
+    """TrialBagWriter appends to rosbags' open chunk directly (nodes/bags/bagfile.py, for
+    speed); rosbags is pinned in pyproject.toml, and this test pins what the fast path relies
+    on: its bag is byte for byte the one rosbags' public Writer.write makes of the same
+    messages (with chunks split, so chunk bookkeeping is covered too)."""
+    from rosbags.rosbag1 import Writer
+
+    stamp = 1_000_000_000
+    sensor = CONFIG.sim.sensor("pololu")
+    messages = []
+    for k in range(400):  # > one chunk (rosbags' threshold is 1 MiB)
+        t = stamp + k * 20_000_000
+        messages += m.range_messages("pololu", t, [100.0 + k, 200.0, 300.0, 400.0], sensor)
+        messages.append(m.laser_message(t, np.linspace(150.0, 12000.0, 360), CONFIG.sim.laser))
+        messages.append(m.text_message(topics.PHASE, t, "approach"))
+    fast = TrialBagWriter(tmp_path / "fast.bag")
+    for msg in messages:
+        fast.write(msg)
+    fast.close()
+    store = typestore()
+    with Writer(tmp_path / "public.bag") as writer:
+        connections = {}
+        for msg in messages:
+            if msg.topic not in connections:
+                latching = 1 if msg.kind == "string" else None
+                connections[msg.topic] = writer.add_connection(
+                    msg.topic, topics.MSGTYPES[msg.kind], typestore=store, latching=latching
+                )
+            writer.write(connections[msg.topic], msg.stamp_ns, ros1wire.serialize(msg))
+    assert (tmp_path / "fast.bag").read_bytes() == (tmp_path / "public.bag").read_bytes()
 
 
 def test_odometry_reads_back_from_its_bytes() -> None:

@@ -4,6 +4,10 @@ A bag is written to ``NAME.bag.part`` and renamed to ``NAME.bag`` only when it i
 so an interrupted run never leaves a half-written bag that looks finished. Messages are packed
 by ``ros1wire`` and appended to rosbags' open chunk directly (``_append``): rosbags' own
 ``Writer.write`` searches its connection list per message, which dominated a sweep's time.
+That relies on rosbags' Writer internals (``chunks``, a chunk's ``connections``, ``data``,
+``start``, ``end``, ``chunk_threshold``, ``write_chunk``), so rosbags is pinned in
+pyproject.toml and tests/test_bags.py checks that this writer's bag is byte for byte the one
+the public ``Writer.write`` makes of the same messages.
 """
 
 from __future__ import annotations
