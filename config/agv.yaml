@@ -154,33 +154,38 @@ controllers:
       behind_mm: 87.0
     wheel_radius_mm: 47.3
     track_width_mm: 300.0
-    median_window: 5
-    estimator_time_s: 3.5
-    distance_estimator_time_s: 2.5
-    measurement_lag_s: 0.17
-    setpoint_feedforward: true
-    max_feedforward_rate_rad_s: 0.5
-    conditional_integration: true
-    stop_rule: precise
-    distance_tolerance_mm: 2.0
-    angle_tolerance_rad: 0.005
-    settle_time_s: 0.2
-    legacy_band_fraction: 0.1
-    legacy_side_difference_mm: 10.0
-    capture_time_s: 1.0
-    capture_band_mm: 20.0
-    zero_angle_in_band: false
-    allocation: shift
-    min_wheel_speed_rad_s: 2.5
-    front_tolerance_mm: 3.0
-    front_estimator_time_s: 0.3
-    front_lag_s: 0.15
-    stop_time_s: 0.08
-    front_agreement_mm: 40.0
-    wall_lost_time_s: 0.5
-    approach_timeout_s: 60.0
-    align_timeout_s: 30.0
-    final_timeout_s: 60.0
+    estimator:
+      median_window: 5
+      estimator_time_s: 3.5
+      distance_estimator_time_s: 2.5
+      front_estimator_time_s: 0.3
+      measurement_lag_s: 0.17
+      front_lag_s: 0.15
+    steering:
+      setpoint_feedforward: true
+      max_feedforward_rate_rad_s: 0.5
+      conditional_integration: true
+      capture_time_s: 1.0
+      capture_band_mm: 20.0
+      zero_angle_in_band: false
+      allocation: shift
+      min_wheel_speed_rad_s: 2.5
+    stop:
+      stop_rule: precise
+      distance_tolerance_mm: 2.0
+      angle_tolerance_rad: 0.005
+      settle_time_s: 0.2
+      legacy_band_fraction: 0.1
+      legacy_side_difference_mm: 10.0
+      stop_time_s: 0.08
+    corner:
+      front_tolerance_mm: 3.0
+      front_agreement_mm: 40.0
+    failure:
+      wall_lost_time_s: 0.5
+      approach_timeout_s: 60.0
+      align_timeout_s: 30.0
+      final_timeout_s: 60.0
   legacy:
     distance_pid:
       kp: 0.001
@@ -200,30 +205,35 @@ controllers:
       behind_mm: 87.0
     wheel_radius_mm: 47.3
     track_width_mm: 300.0
-    median_window: 5
-    estimator_time_s: 0.0
-    distance_estimator_time_s: 2.5
-    measurement_lag_s: 0.17
-    setpoint_feedforward: false
-    max_feedforward_rate_rad_s: 0.5
-    conditional_integration: false
-    stop_rule: legacy
-    distance_tolerance_mm: 2.0
-    angle_tolerance_rad: 0.005
-    settle_time_s: 0.0
-    legacy_band_fraction: 0.1
-    legacy_side_difference_mm: 10.0
-    capture_time_s: 0.0
-    capture_band_mm: 20.0
-    zero_angle_in_band: true
-    allocation: clamp
-    min_wheel_speed_rad_s: 2.5
-    front_tolerance_mm: 3.0
-    front_estimator_time_s: 0.3
-    front_lag_s: 0.15
-    stop_time_s: 0.08
-    front_agreement_mm: 40.0
-    wall_lost_time_s: 0.5
-    approach_timeout_s: 60.0
-    align_timeout_s: 30.0
-    final_timeout_s: 60.0
+    estimator:
+      median_window: 5
+      estimator_time_s: 0.0
+      distance_estimator_time_s: 2.5
+      front_estimator_time_s: 0.3
+      measurement_lag_s: 0.17
+      front_lag_s: 0.15
+    steering:
+      setpoint_feedforward: false
+      max_feedforward_rate_rad_s: 0.5
+      conditional_integration: false
+      capture_time_s: 0.0
+      capture_band_mm: 20.0
+      zero_angle_in_band: true
+      allocation: clamp
+      min_wheel_speed_rad_s: 2.5
+    stop:
+      stop_rule: legacy
+      distance_tolerance_mm: 2.0
+      angle_tolerance_rad: 0.005
+      settle_time_s: 0.0
+      legacy_band_fraction: 0.1
+      legacy_side_difference_mm: 10.0
+      stop_time_s: 0.08
+    corner:
+      front_tolerance_mm: 3.0
+      front_agreement_mm: 40.0
+    failure:
+      wall_lost_time_s: 0.5
+      approach_timeout_s: 60.0
+      align_timeout_s: 30.0
+      final_timeout_s: 60.0

@@ -18,11 +18,12 @@ def tolerance_bands(trial: Dict[str, Any], config: AgvConfig) -> Tuple[float, fl
     (``config``: the one it ran with, from its bag or dataset)."""
     preset = str(trial.get("controller", "default"))
     docking: DockingConfig = config.controller(preset if preset in CONTROLLERS else "legacy")
-    if trial.get("driver") == "legacy-robot" or docking.stop_rule == "legacy":
-        band = docking.legacy_band_fraction * float(trial["distance_setpoint"])
-        angle = math.atan(docking.legacy_side_difference_mm / docking.layout.spacing_mm)
+    stop = docking.stop
+    if trial.get("driver") == "legacy-robot" or stop.stop_rule == "legacy":
+        band = stop.legacy_band_fraction * float(trial["distance_setpoint"])
+        angle = math.atan(stop.legacy_side_difference_mm / docking.layout.spacing_mm)
         return band, angle, "legacy stop rule"
-    return docking.distance_tolerance_mm, docking.angle_tolerance_rad, "stop tolerance"
+    return stop.distance_tolerance_mm, stop.angle_tolerance_rad, "stop tolerance"
 
 
 def plot_trial(trial: Dict[str, Any], steps: Any, out: Path, config: AgvConfig) -> Path:

@@ -172,7 +172,7 @@ class DockingNode:
 
     def _build(self, settings: DockingSettings) -> None:
         self.controller = DockingController(settings.config.controller(settings.controller), 1)
-        window = self.controller.config.median_window
+        window = self.controller.config.estimator.median_window
         self.filter = MedianFilter(1, 4, window)
 
     def _on_range(self, msg: Range, channel: int) -> None:

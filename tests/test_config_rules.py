@@ -50,8 +50,8 @@ def test_fields_without_a_rule_take_anything_and_defaults_pass() -> None:
         (lambda: RobotConfig(wheel_radius_mm=0.0), "wheel_radius_mm"),
         (lambda: RangeSensorConfig(dropout_probability=2.0), "dropout_probability"),
         (lambda: TrialSamplingConfig(base_speed_rad_s=(2.8, 2.5)), "base_speed_rad_s"),
-        (lambda: DockingConfig(median_window=0), "median_window"),
-        (lambda: DockingConfig(settle_time_s=-1.0), "settle_time_s"),
+        (lambda: DockingConfig().with_values(median_window=0), "median_window"),
+        (lambda: DockingConfig().with_values(settle_time_s=-1.0), "settle_time_s"),
     ],
 )
 def test_the_config_classes_declare_their_rules(build: object, field: str) -> None:

@@ -301,7 +301,8 @@ trials:
   front_setpoint_mm: [250.0, 250.0]
 controllers:
   default:
-    distance_tolerance_mm: 3.0
+    stop:
+      distance_tolerance_mm: 3.0
 """
 
 
@@ -322,7 +323,7 @@ def test_a_run_s_config_travels_into_its_dataset(tmp_path: Path) -> None:
     assert len(configs) == 1 and set(data["trials"]["config_hash"]) == set(configs)
     (recorded,) = configs.values()
     assert recorded["sim"]["noise"] is False and recorded["sim"]["pololu"]["noise_sigma_mm"] == 0
-    assert recorded["controllers"]["default"]["distance_tolerance_mm"] == 3.0
+    assert recorded["controllers"]["default"]["stop"]["distance_tolerance_mm"] == 3.0
     assert recorded["trials"]["distance_mm"] == [600.0, 600.0]
     assert {s["config_hash"] for s in data["manifest"]["sources"]} == set(configs)
 
@@ -333,14 +334,14 @@ def test_sources_run_with_different_configs_are_not_pooled(
     from nodes.simrun.cli import main as sim
 
     config = tmp_path / "custom.yaml"
-    config.write_text("controllers:\n  default:\n    distance_tolerance_mm: 3.0\n")
+    config.write_text("controllers:\n  default:\n    stop:\n      distance_tolerance_mm: 3.0\n")
     run = ["run", "--wall", "straight", "--trials", "1", "--quiet", "--out"]
     assert sim([*run, str(tmp_path / "custom"), "--config", str(config)]) == 0
     assert sim([*run, str(tmp_path / "plain")]) == 0
     out = tmp_path / "ds"
     assert build([str(tmp_path / "custom"), str(tmp_path / "plain"), "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "ran with different configs (controllers.default.distance_tolerance_mm: " in err
+    assert "ran with different configs (controllers.default.stop.distance_tolerance_mm: " in err
     assert "3.0 != 2.0" in err or "2.0 != 3.0" in err
     assert not out.exists()
 

@@ -6,9 +6,8 @@ from nodes.control.docking import DockingConfig, DockingController, DockingTarge
 
 
 def _controller(n: int = 1, **overrides: object) -> DockingController:
-    import dataclasses
 
-    ctrl = DockingController(dataclasses.replace(DockingConfig(), **overrides), n)
+    ctrl = DockingController(DockingConfig().with_values(**overrides), n)
     targets = DockingTargets(
         np.full(n, 500.0), np.full(n, 2.6), np.ones(n, bool), np.full(n, 300.0)
     )
@@ -54,9 +53,11 @@ def test_cancel_stops_only_active_robots() -> None:
 
 def test_bad_controller_values_are_rejected() -> None:
     with pytest.raises(ConfigError, match="stop_rule"):
-        DockingConfig(stop_rule="sometimes")
+        DockingConfig().with_values(stop_rule="sometimes")
     with pytest.raises(ConfigError, match="front_estimator_time_s"):
-        DockingConfig(front_estimator_time_s=0.0)
+        DockingConfig().with_values(front_estimator_time_s=0.0)
+    with pytest.raises(ConfigError, match="unknown fields \\['speed'\\]"):
+        DockingConfig().with_values(speed=1.0)
 
 
 def _run_estimator(lag_s: float, steps: int) -> np.ndarray:
@@ -93,3 +94,18 @@ def test_growing_the_history_keeps_its_order() -> None:
     lag3 = ctrl.history[(ctrl.history_pos - 3) % len(ctrl.history), 0, 0]
     assert (newest, lag3) == (size + 2, size - 1)
     assert np.isnan(ctrl.history[(ctrl.history_pos - size) % len(ctrl.history)]).all()
+
+
+def test_the_controller_config_is_split_by_concern() -> None:
+    from nodes.control.docking import legacy_preset
+    from nodes.sim.settings import config_from_mapping
+
+    config = config_from_mapping({"controllers": {"default": {"stop": {"settle_time_s": 0.5}}}})
+    assert config.default_controller.stop.settle_time_s == 0.5
+    assert config.default_controller.estimator == DockingConfig().estimator
+    legacy = legacy_preset()
+    assert (legacy.stop.stop_rule, legacy.steering.allocation) == ("legacy", "clamp")
+    assert legacy.estimator.estimator_time_s == 0.0 and legacy.distance_pid.kp == 0.001
+    # a flat key of the old layout is refused, with the section names it may go in
+    with pytest.raises(ConfigError, match="default_controller.settle_time_s: unknown field"):
+        config_from_mapping({"controllers": {"default": {"settle_time_s": 0.5}}})

@@ -217,9 +217,9 @@ def test_evaluation_uses_the_config_the_trials_ran_with(
     trained_dir: Dict[str, Path], tmp_path: Path
 ) -> None:
     custom = dict(CONFIG, controllers={**CONFIG["controllers"]})
-    custom["controllers"]["default"] = dict(
-        CONFIG["controllers"]["default"], distance_tolerance_mm=7.5, angle_tolerance_rad=0.0125
-    )
+    default = CONFIG["controllers"]["default"]
+    stop = dict(default["stop"], distance_tolerance_mm=7.5, angle_tolerance_rad=0.0125)
+    custom["controllers"]["default"] = dict(default, stop=stop)
     for name, config, text in (
         ("custom", custom, "distance ±7.5 mm, angle ±0.0125 rad"),
         ("default", CONFIG, "distance ±2 mm, angle ±0.005 rad"),

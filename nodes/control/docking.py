@@ -19,9 +19,10 @@ driver, e.g. the ROS node when wheel speeds stop arriving).
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from dataclasses import dataclass, field
-from typing import Tuple
+from typing import Any, Dict, Tuple
 
 import numpy as np
 
@@ -67,24 +68,30 @@ def _align_pid() -> PIDConfig:
 
 
 @dataclass(frozen=True)
-class DockingConfig:
-    """Every number of the docking controller; ``legacy_preset`` gives the original robot's."""
+class EstimatorConfig:
+    """The state estimate: angle, distance (and, for L, front distance) predicted from wheel
+    odometry each step and pulled toward the median-filtered measurement with time constants
+    estimator_time_s (angle), distance_estimator_time_s and front_estimator_time_s; the
+    measurement is compared with the estimate measurement_lag_s ago (0.17 s: the 5-sample
+    median's delay of 2 samples plus half a sample period at 15 Hz). estimator_time_s 0
+    disables it (the controller then uses the measurement directly, as legacy; the front
+    distance is then the median-filtered reading less the distance driven in front_lag_s)."""
 
-    distance_pid: PIDConfig = field(default_factory=_distance_pid)
-    align_pid: PIDConfig = field(default_factory=_align_pid)
-    layout: SideSensorLayout = field(default_factory=SideSensorLayout)
-    wheel_radius_mm: float = positive(47.3)
-    track_width_mm: float = positive(300.0)
     median_window: int = at_least_one(5)
-    # State estimate: angle, distance (and, for L, front distance) predicted from wheel
-    # odometry each step and pulled toward the median-filtered measurement with time constants
-    # estimator_time_s (angle) and distance_estimator_time_s; the measurement is compared
-    # with the estimate measurement_lag_s ago (0.17 s: the 5-sample median's delay of 2
-    # samples plus half a sample period at 15 Hz).
-    # 0 disables the estimator (the controller then uses the measurement directly, as legacy).
     estimator_time_s: float = non_negative(3.5)
     distance_estimator_time_s: float = positive(2.5)
+    front_estimator_time_s: float = positive(0.3)
     measurement_lag_s: float = non_negative(0.17)
+    front_lag_s: float = non_negative(0.15)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class SteeringConfig:
+    """How the cascade's outputs are shaped on the way in."""
+
     # Feed-forward of the angle setpoint's rate of change into the wheel speed difference
     # (the turn rate the setpoint asks for, converted with wheel radius and track width).
     setpoint_feedforward: bool = True
@@ -92,14 +99,6 @@ class DockingConfig:
     # Integrate the distance PID only inside the capture band (ALIGN and FINAL phases), so the
     # long approach at the angle limit cannot wind it up; False integrates always (legacy).
     conditional_integration: bool = True
-    # Stop rule: "precise" (tolerances below, held for settle_time_s) or "legacy"
-    # (|error| < legacy_band_fraction * setpoint and |rear - front| < legacy_side_difference_mm).
-    stop_rule: str = "precise"
-    distance_tolerance_mm: float = positive(2.0)
-    angle_tolerance_rad: float = positive(0.005)
-    settle_time_s: float = non_negative(0.2)
-    legacy_band_fraction: float = positive(0.1)
-    legacy_side_difference_mm: float = positive(10.0)
     # Angle setpoint shaping while approaching: the distance PID output is replaced by the
     # heading that would land the robot on the setpoint line if it turned parallel now
     # (capture_time_s = time constant of that turn), whichever is steeper, within its limits.
@@ -110,27 +109,8 @@ class DockingConfig:
     # would fall below min_wheel_speed_rad_s; "clamp" (legacy) lets the wheel controller raise it.
     allocation: str = "shift"
     min_wheel_speed_rad_s: float = non_negative(2.5)
-    # L corner: stop when the front distance is within the coasting distance (measured axle
-    # speed * stop_time_s) of the front setpoint. With the estimator on, the front distance is
-    # its third channel (front_estimator_time_s); without it the median-filtered reading less
-    # the distance driven in front_lag_s.
-    front_tolerance_mm: float = positive(3.0)
-    front_estimator_time_s: float = positive(0.3)
-    front_lag_s: float = non_negative(0.15)
-    stop_time_s: float = non_negative(0.08)
-    front_agreement_mm: float = positive(40.0)
-    # Failures.
-    wall_lost_time_s: float = positive(0.5)
-    approach_timeout_s: float = positive(60.0)
-    align_timeout_s: float = positive(30.0)
-    final_timeout_s: float = positive(60.0)
 
     def __post_init__(self) -> None:
-        require(
-            self.stop_rule in ("precise", "legacy"),
-            "stop_rule",
-            f"must be 'precise' or 'legacy', got {self.stop_rule!r}",
-        )
         require(
             self.allocation in ("shift", "clamp"),
             "allocation",
@@ -139,9 +119,106 @@ class DockingConfig:
         check_fields(self)
 
 
+@dataclass(frozen=True)
+class StopRuleConfig:
+    """When a docking is done: "precise" (the tolerances, held for settle_time_s) or
+    "legacy" (|error| < legacy_band_fraction * setpoint and |rear - front| <
+    legacy_side_difference_mm). stop_time_s: how long the wheels coast after a stop (the
+    yaw and distance they still add count)."""
+
+    stop_rule: str = "precise"
+    distance_tolerance_mm: float = positive(2.0)
+    angle_tolerance_rad: float = positive(0.005)
+    settle_time_s: float = non_negative(0.2)
+    legacy_band_fraction: float = positive(0.1)
+    legacy_side_difference_mm: float = positive(10.0)
+    stop_time_s: float = non_negative(0.08)
+
+    def __post_init__(self) -> None:
+        require(
+            self.stop_rule in ("precise", "legacy"),
+            "stop_rule",
+            f"must be 'precise' or 'legacy', got {self.stop_rule!r}",
+        )
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class CornerConfig:
+    """The L corner's end wall: stop when the front distance is within the coasting
+    distance (measured axle speed * stop.stop_time_s) of the front setpoint; a front
+    reading counts only where both forward sensors agree within front_agreement_mm."""
+
+    front_tolerance_mm: float = positive(3.0)
+    front_agreement_mm: float = positive(40.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class FailureConfig:
+    """When a docking gives up: no valid side reading for wall_lost_time_s, or a phase that
+    lasts longer than its timeout."""
+
+    wall_lost_time_s: float = positive(0.5)
+    approach_timeout_s: float = positive(60.0)
+    align_timeout_s: float = positive(30.0)
+    final_timeout_s: float = positive(60.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+_PARTS: Dict[str, Any] = {
+    "estimator": EstimatorConfig,
+    "steering": SteeringConfig,
+    "stop": StopRuleConfig,
+    "corner": CornerConfig,
+    "failure": FailureConfig,
+}
+
+
+@dataclass(frozen=True)
+class DockingConfig:
+    """Every number of the docking controller, by concern; ``legacy_preset`` gives the
+    original robot's."""
+
+    distance_pid: PIDConfig = field(default_factory=_distance_pid)
+    align_pid: PIDConfig = field(default_factory=_align_pid)
+    layout: SideSensorLayout = field(default_factory=SideSensorLayout)
+    wheel_radius_mm: float = positive(47.3)
+    track_width_mm: float = positive(300.0)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    steering: SteeringConfig = field(default_factory=SteeringConfig)
+    stop: StopRuleConfig = field(default_factory=StopRuleConfig)
+    corner: CornerConfig = field(default_factory=CornerConfig)
+    failure: FailureConfig = field(default_factory=FailureConfig)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def with_values(self, **values: Any) -> DockingConfig:
+        """This config with fields replaced by name, wherever they live
+        (``with_values(settle_time_s=0.0, distance_pid=...)``)."""
+        top = {k: v for k, v in values.items() if k in _TOP_FIELDS}
+        parts = {}
+        for part, cls in _PARTS.items():
+            mine = {k: v for k, v in values.items() if k in cls.__dataclass_fields__}
+            if mine:
+                parts[part] = dataclasses.replace(getattr(self, part), **mine)
+        known = set(top) | {k for part in parts.values() for k in values if hasattr(part, k)}
+        unknown = sorted(set(values) - known)
+        require(not unknown, "controller", f"unknown fields {unknown}")
+        return dataclasses.replace(self, **top, **parts)
+
+
+_TOP_FIELDS = {f for f in DockingConfig.__dataclass_fields__ if f not in _PARTS}
+
+
 def legacy_preset() -> DockingConfig:
     """The original controller: distance PID as its code ran it (0.001/0/0), stop at +-10 %."""
-    return DockingConfig(
+    return DockingConfig().with_values(
         distance_pid=PIDConfig(0.001, 0.0, 0.0, -0.3, 0.3),
         stop_rule="legacy",
         zero_angle_in_band=True,
@@ -235,9 +312,9 @@ class DockingController:
         self.targets = DockingTargets(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n))
         # time limit of each phase (indexed by phase value; none for the others)
         self._phase_limits_s = np.full(len(Phase), np.inf)
-        self._phase_limits_s[_APPROACH] = config.approach_timeout_s
-        self._phase_limits_s[_ALIGN] = config.align_timeout_s
-        self._phase_limits_s[_FINAL] = config.final_timeout_s
+        self._phase_limits_s[_APPROACH] = config.failure.approach_timeout_s
+        self._phase_limits_s[_ALIGN] = config.failure.align_timeout_s
+        self._phase_limits_s[_FINAL] = config.failure.final_timeout_s
         self._gain: Tuple[float, FloatArray] = (np.nan, np.zeros(3))  # (step length, gains)
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
@@ -313,18 +390,18 @@ class DockingController:
         distance = distance_at_angle(front, angle, cfg.layout)
         front_distance = self._front_reading(forward_mm, angle)
         speed = self._axle_speed(wheel_rad_s)
-        if cfg.estimator_time_s > 0:
+        if cfg.estimator.estimator_time_s > 0:
             measured = _columns(angle, distance, front_distance)
             ok = _columns(valid, valid, np.isfinite(front_distance))
             est = self._estimate(measured, ok, wheel_rad_s, dt_s)
             angle, distance, front_distance = est[:, 0], est[:, 1], est[:, 2]
         else:
-            front_distance = front_distance - speed * cfg.front_lag_s
+            front_distance = front_distance - speed * cfg.estimator.front_lag_s
         error = distance - tgt.distance_setpoint_mm
         run = active & valid
 
         integrate = None
-        if cfg.conditional_integration:
+        if cfg.steering.conditional_integration:
             integrate = (self.phase == _ALIGN) | (self.phase == _FINAL)
         angle_sp = self.distance_pid(
             -tgt.distance_setpoint_mm,
@@ -368,13 +445,18 @@ class DockingController:
         cfg = self.config
         est = self.estimate
         np.copyto(est, measured, where=~np.isfinite(est) & valid)
-        lag = int(round(cfg.measurement_lag_s / dt_s))
+        lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
         self._hold_history(lag)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
+        rates = cfg.estimator
         if self._gain[0] != dt_s:  # steps of one length in a run: compute the gains once
             times = np.array(
-                [cfg.estimator_time_s, cfg.distance_estimator_time_s, cfg.front_estimator_time_s]
+                [
+                    rates.estimator_time_s,
+                    rates.distance_estimator_time_s,
+                    rates.front_estimator_time_s,
+                ]
             )
             self._gain = (dt_s, np.minimum(dt_s / times, 1.0))
         gain = self._gain[1]
@@ -395,12 +477,12 @@ class DockingController:
 
     def _feedforward(self, angle_sp: FloatArray, run: BoolArray, dt_s: float) -> FloatArray:
         cfg = self.config
-        if not cfg.setpoint_feedforward:
+        if not cfg.steering.setpoint_feedforward:
             return np.zeros_like(angle_sp)
         rate = np.where(
             np.isfinite(self.last_angle_sp), (angle_sp - self.last_angle_sp) / dt_s, 0.0
         )
-        limit = cfg.max_feedforward_rate_rad_s
+        limit = cfg.steering.max_feedforward_rate_rad_s
         rate = clamp(rate, -limit, limit)
         self.last_angle_sp = np.where(run, angle_sp, np.nan)
         wheel_diff = wheel_difference(rate, cfg.wheel_radius_mm, cfg.track_width_mm)
@@ -411,12 +493,12 @@ class DockingController:
         self, angle_sp: FloatArray, error: FloatArray, speed_mm_s: FloatArray, run: BoolArray
     ) -> FloatArray:
         cfg = self.config
-        if cfg.zero_angle_in_band:
+        if cfg.steering.zero_angle_in_band:
             in_band = self._in_band(error, np.zeros_like(error))
             angle_sp = np.where(in_band, 0.0, angle_sp)
-        if cfg.capture_time_s > 0:
+        if cfg.steering.capture_time_s > 0:
             speed = np.maximum(speed_mm_s, 1.0)
-            capture = np.arctan(error / (speed * cfg.capture_time_s))
+            capture = np.arctan(error / (speed * cfg.steering.capture_time_s))
             limit = cfg.distance_pid.output_max
             capture = clamp(capture, -limit, limit)
             steeper = np.abs(capture) > np.abs(angle_sp)
@@ -429,8 +511,10 @@ class DockingController:
 
     def _allocate(self, base: FloatArray, u: FloatArray) -> FloatArray:
         left, right = base - u, base + u
-        if self.config.allocation == "shift":
-            lift = np.maximum(self.config.min_wheel_speed_rad_s - np.minimum(left, right), 0.0)
+        if self.config.steering.allocation == "shift":
+            lift = np.maximum(
+                self.config.steering.min_wheel_speed_rad_s - np.minimum(left, right), 0.0
+            )
             left, right = left + lift, right + lift
         return _columns(left, right)
 
@@ -442,7 +526,7 @@ class DockingController:
         """
         cfg = self.config
         left, right = forward_mm[:, 0], forward_mm[:, 1]
-        agree = np.abs(left - right) <= cfg.front_agreement_mm  # False where either is NaN
+        agree = np.abs(left - right) <= cfg.corner.front_agreement_mm  # False where either is NaN
         raw = np.where(agree, 0.5 * (left + right), np.nan)
         result: FloatArray = raw * np.cos(np.where(np.isfinite(angle), angle, 0.0))
         return result
@@ -451,19 +535,19 @@ class DockingController:
         """Yaw change while the wheels coast to rest after a stop (stop_time_s lag each)."""
         cfg = self.config
         yaw_rate = body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)[1]
-        result: FloatArray = yaw_rate * cfg.stop_time_s
+        result: FloatArray = yaw_rate * cfg.stop.stop_time_s
         return result
 
     def _in_band(self, error: FloatArray, angle: FloatArray) -> BoolArray:
         cfg, tgt = self.config, self.targets
-        if cfg.stop_rule == "legacy":
+        if cfg.stop.stop_rule == "legacy":
             side_diff = cfg.layout.spacing_mm * np.tan(angle)
             result: BoolArray = (
-                np.abs(error) < cfg.legacy_band_fraction * tgt.distance_setpoint_mm
-            ) & (np.abs(side_diff) < cfg.legacy_side_difference_mm)
+                np.abs(error) < cfg.stop.legacy_band_fraction * tgt.distance_setpoint_mm
+            ) & (np.abs(side_diff) < cfg.stop.legacy_side_difference_mm)
             return result
-        within: BoolArray = (np.abs(error) <= cfg.distance_tolerance_mm) & (
-            np.abs(angle) <= cfg.angle_tolerance_rad
+        within: BoolArray = (np.abs(error) <= cfg.stop.distance_tolerance_mm) & (
+            np.abs(angle) <= cfg.stop.angle_tolerance_rad
         )
         return within
 
@@ -481,26 +565,26 @@ class DockingController:
         cfg, tgt = self.config, self.targets
         self.phase_time_s = np.where(active, self.phase_time_s + dt_s, self.phase_time_s)
         self.invalid_s = np.where(active & ~valid, self.invalid_s + dt_s, 0.0)
-        self._enter(Phase.WALL_LOST, active & (self.invalid_s >= cfg.wall_lost_time_s))
+        self._enter(Phase.WALL_LOST, active & (self.invalid_s >= cfg.failure.wall_lost_time_s))
         ok = self.active & valid
         in_tol = ok & self._in_band(error, angle + self._coast_turn(wheel_rad_s))
         self.settled_s = np.where(in_tol, self.settled_s + dt_s, 0.0)
-        settled = in_tol & (self.settled_s >= cfg.settle_time_s - 1e-9)
+        settled = in_tol & (self.settled_s >= cfg.stop.settle_time_s - 1e-9)
 
         phase = self.phase
         approach = ok & (phase == _APPROACH)
-        self._enter(_ALIGN, approach & (np.abs(error) <= cfg.capture_band_mm))
+        self._enter(_ALIGN, approach & (np.abs(error) <= cfg.steering.capture_band_mm))
         phase = self.phase
         done_side = settled & ((phase == _ALIGN) | (phase == _APPROACH))
         self._enter(_DOCKED, done_side & ~tgt.is_l)
         self._enter(_FINAL, done_side & tgt.is_l)
 
-        coast = speed_mm_s * cfg.stop_time_s
+        coast = speed_mm_s * cfg.stop.stop_time_s
         at_front = (
             ok
             & tgt.is_l
             & np.isfinite(front)
-            & (front - tgt.front_setpoint_mm <= coast + 0.5 * cfg.front_tolerance_mm)
+            & (front - tgt.front_setpoint_mm <= coast + 0.5 * cfg.corner.front_tolerance_mm)
         )
         phase = self.phase
         self._enter(_DOCKED, at_front & (phase == _FINAL))

@@ -218,7 +218,7 @@ class _Run:
         self.sim = Simulator(cfg, trials.wall, part.pose(), part.seed)
         self.ctrl = DockingController(engine.docking, slots)
         self.wheels = WheelPair(engine.wheels, slots)
-        self.filt = MedianFilter(slots, 4, engine.docking.median_window)
+        self.filt = MedianFilter(slots, 4, engine.docking.estimator.median_window)
         self.kinds = SENSOR_KINDS if sensors else (engine.sensor,)
         self.sensors = sensors
         self.scan = sensors and scan
