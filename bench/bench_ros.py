@@ -26,6 +26,7 @@ from typing import Any, Dict, Sequence
 
 import numpy as np
 
+from nodes.common.names import WALL_TYPES
 from nodes.sim.settings import AgvConfig
 from nodes.simrun.cli import main as agv_sim
 from nodes.simrun.sweep import run_sweep, sample_sweep
@@ -66,7 +67,7 @@ def ros_campaign(
 def headless(trials: int, seed: int) -> Dict[str, Dict[int, Dict[str, Any]]]:
     """Outcome, docking distance and time of each trial, per wall type and trial index."""
     config = AgvConfig()
-    results, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], trials, seed))
+    results, _ = run_sweep(config, sample_sweep(config, WALL_TYPES, trials, seed))
     return {
         r.trials.wall: {
             i: {

@@ -18,6 +18,7 @@ from typing import Any, Dict, Sequence
 
 import numpy as np
 
+from nodes.common.names import CONTROLLERS, WALL_TYPES
 from nodes.sim.engine import Engine
 from nodes.sim.settings import AgvConfig
 from nodes.sim.summary import summarise
@@ -26,10 +27,10 @@ from nodes.simrun.sweep import run_sweep, sample_sweep
 
 def compare(config: AgvConfig, trials: int, seed: int) -> Dict[str, Any]:
     table: Dict[str, Any] = {}
-    for wall in ("straight", "L"):
+    for wall in WALL_TYPES:
         sets = sample_sweep(config, [wall], trials, seed)
         row = {}
-        for name in ("default", "legacy"):
+        for name in CONTROLLERS:
             results, seconds = run_sweep(config, sets, name)
             row[name] = summarise(results, seconds)
         row["time_ratio_default_over_legacy"] = (
@@ -118,9 +119,9 @@ def main() -> None:
     ]
     c = report["controllers"]
     for label, cell in rows:
-        cells = [cell(c[w][k]) for w in ("straight", "L") for k in ("default", "legacy")]
+        cells = [cell(c[w][k]) for w in WALL_TYPES for k in CONTROLLERS]
         print(f"{label:28s}{cells[0]:>18s}{cells[1]:>18s}{cells[2]:>14s}{cells[3]:>14s}")
-    for w in ("straight", "L"):
+    for w in WALL_TYPES:
         print(
             f"median docking time default / legacy ({w}): "
             f"{c[w]['time_ratio_default_over_legacy']:.3f}"

@@ -22,6 +22,7 @@ from nodes.bags import messages as m
 from nodes.bags.bagfile import TrialBagWriter, typestore
 from nodes.common import topics
 from nodes.common.config import config_hash
+from nodes.common.names import SENSOR_KINDS
 from nodes.control.docking import Phase
 from nodes.control.kinematics import body_twist
 from nodes.sim.engine import StepRecord, TrialResults
@@ -135,7 +136,7 @@ class BagRecorder:
 
     def _sensors_due(self, rec: StepRecord) -> List[str]:
         """Sensor kinds with a fresh sample to record at this step."""
-        kinds = ["pololu", "tfmini"] + (["laser"] if self.scan else [])
+        kinds = [*SENSOR_KINDS, *(["laser"] if self.scan else [])]
         due = []
         for kind in kinds:
             fresh = rec.fresh.get(kind) and kind in rec.readings
