@@ -8,6 +8,7 @@ trained from, only its test split is evaluated; on any other dataset every usabl
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
@@ -157,8 +158,11 @@ def compare(result: Dict[str, Any]) -> Dict[str, Any]:
             "interval_coverage": net.get("interval_coverage"),
         }
         if isinstance(floor.get(wall), dict):
-            row["noise_floor_mm"] = floor[wall]["floor_mm"]
-            row["mae_over_noise_floor"] = net["mae_mm"] / floor[wall]["floor_mm"]
+            floor_mm = float(floor[wall]["floor_mm"])
+            row["noise_floor_mm"] = floor_mm
+            # no ratio to a floor of 0 (noise switched off) or one that could not be measured
+            usable = math.isfinite(floor_mm) and floor_mm > 0
+            row["mae_over_noise_floor"] = net["mae_mm"] / floor_mm if usable else None
         out[wall] = row
     return out
 

@@ -320,3 +320,19 @@ def test_noise_floor_is_zero_without_noise_and_positive_with_it() -> None:
     assert noisy["L"]["floor_mm"] > 0 and noisy["L"]["docked_share"] == 1.0
     with pytest.raises(ModelError, match=">= 2 conditions"):
         NoiseFloorConfig(1, 2)
+
+
+def test_a_zero_noise_floor_gives_no_ratio() -> None:
+    """Noise switched off (sim.noise false in the data's config): the floor is 0, and the
+    report says n/a instead of dividing by it."""
+    from model.evaluate import compare
+
+    result = {
+        "network": {"by_wall_type": {"L": {"mae_mm": 1.5, "interval_coverage": 0.9}}},
+        "baselines": {"mean": {"by_wall_type": {"L": {"mae_mm": 3.0}}}},
+        "noise_floor": {"L": {"floor_mm": 0.0}},
+    }
+    row = compare(result)["L"]
+    assert row["noise_floor_mm"] == 0.0 and row["mae_over_noise_floor"] is None
+    result["noise_floor"] = {"L": {"floor_mm": 0.5}}
+    assert compare(result)["L"]["mae_over_noise_floor"] == 3.0
