@@ -1,9 +1,12 @@
-# trial_runner private params (see the node's docstring); out_dir has no default
-trials: 10
-seed: 0
-wall: both
+# trial_runner private params (see the node's docstring): every one it reads, loaded by the launch
+# files, so that none is left to what an earlier rosrun set on the master. Robot and sensor
+# numbers live in agv.yaml. Regenerate with: .venv/bin/python scripts/write_config.py
+config: ''
 controller: default
-trial_timeout_s: 120.0
-noise: true
+cpus: ''
 idle_priority: true
-cpus: any
+noise: true
+seed: 0
+trial_timeout_s: 120.0
+trials: 10
+wall: both

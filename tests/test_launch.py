@@ -10,34 +10,22 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Set
+from typing import Any, List, Set
 
 import pytest
+import yaml
 
-from nodes.rosio.params import cpu_set, docking_settings, wheel_settings
-from nodes.rosio.sim_params import campaign_settings, sim_settings, trial_pose
+from nodes.rosio.param_files import PARSERS, defaults, param_file
 
 roslaunch_config = pytest.importorskip("roslaunch.config")
 
 ROOT = Path(__file__).resolve().parents[1]
-PARSERS: Dict[str, List[Callable[[Any], Any]]] = {
-    "sim_node.py": [sim_settings, trial_pose],
-    "docking_node.py": [docking_settings],
-    "wheel_controller_node.py": [wheel_settings],
-    "trial_runner_node.py": [campaign_settings],
-}
 
 
 def params_read(node_type: str) -> Set[str]:
-    names: Set[str] = set()
-
-    def get(name: str, default: Any) -> Any:
-        names.add(name)
-        return "/tmp/out" if name == "out_dir" else default
-
-    for parse in [*PARSERS[node_type], cpu_set]:
-        parse(get)
-    return names
+    """The params the node of executable ``node_type`` reads (its parsers' requests)."""
+    node = node_type.replace(".py", "").replace("trial_runner_node", "trial_runner")
+    return set(defaults(node)) | ({"out_dir"} if node == "trial_runner" else set())
 
 
 def launched(path: Path, args: List[str]) -> Any:
@@ -68,6 +56,12 @@ def test_every_param_a_node_reads_is_set(launch: str, args: List[str]) -> None:
         given = {k[len(prefix) :] for k in config.params if k.startswith(prefix)}
         missing = params_read(node.type) - given
         assert not missing, f"{launch}: {node.name} relies on unset ~{sorted(missing)}"
+
+
+@pytest.mark.parametrize("node", sorted(PARSERS))
+def test_shipped_param_files_are_the_declared_defaults(node: str) -> None:
+    shipped = yaml.safe_load((ROOT / "config" / f"{node}.yaml").read_text())
+    assert shipped == param_file(node), "regenerate: .venv/bin/python scripts/write_config.py"
 
 
 def test_the_check_notices_an_unset_param(tmp_path: Path) -> None:
