@@ -15,6 +15,11 @@ lockstep_timeout_s: 0.1
 noise: true
 noise_seed: 0
 queue_size: 0
+range_frames:
+- front_left
+- front_right
+- side_front
+- side_rear
 range_units: mm
 real_time_factor: 1.0
 reset_id: 0

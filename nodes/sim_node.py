@@ -46,6 +46,8 @@ Params
   (int, 0): read at each ~reset
   ~joint_names ([str, str], legacy robot's: [vc200/left_wheel_joint, vc200/right_wheel_joint])
   ~laser_frame (str, vc200/lidar_link)
+  ~range_frames ([str] x 4, [front_left, front_right, side_front, side_rear]): Range frame
+      ids are <kind>_<name> (the legacy recordings hold no frames of these topics)
 """
 
 import sys
@@ -253,7 +255,8 @@ class SimNode:
             return
         self.last[kind] = idx
         readings = self.sim.ranges(kind, idx)[0]
-        for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale):
+        frames = self.settings.range_frames
+        for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale, frames):
             self._publish(msg)
 
     def _announce(self, stamp: int, due: Tuple[str, ...]) -> None:

@@ -164,6 +164,9 @@ def test_joint_names_and_frames_are_params_with_the_legacy_robot_s_defaults() ->
             docking_settings(getter({"joint_names": bad}))
     with pytest.raises(ConfigError, match="~laser_frame"):
         sim_settings(getter({"laser_frame": ""}))
+    assert sim.range_frames == ("front_left", "front_right", "side_front", "side_rear")
+    with pytest.raises(ConfigError, match="~range_frames: must be a list of 4"):
+        sim_settings(getter({"range_frames": ["a", "b"]}))
 
 
 def test_labelled_arrays_name_their_values() -> None:

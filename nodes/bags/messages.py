@@ -63,10 +63,12 @@ def range_messages(
     readings_mm: Sequence[float],
     config: RangeLimits,
     unit_scale: float = 1.0,
+    frames: Sequence[str] = topics.RANGE_FRAMES,
 ) -> List[Message]:
-    """The four Range messages of one sample; ``unit_scale`` 1 = mm (legacy), 0.001 = m."""
+    """The four Range messages of one sample; ``unit_scale`` 1 = mm (legacy), 0.001 = m;
+    frame ids ``<kind>_<frame>`` of ``frames`` (channels 0..3)."""
     out = []
-    for topic, frame, value in zip(topics.range_topics(kind), topics.RANGE_FRAMES, readings_mm):
+    for topic, frame, value in zip(topics.range_topics(kind), frames, readings_mm):
         fields = {
             "frame_id": f"{kind}_{frame}",
             "radiation_type": INFRARED,

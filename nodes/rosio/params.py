@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, FrozenSet, Optional, Set, Tuple
+from typing import Any, Callable, Dict, FrozenSet, Optional, Sequence, Set, Tuple
 
 from nodes.common import topics
 from nodes.common.errors import ConfigError
@@ -83,6 +83,17 @@ def joint_names_param(get: Getter) -> Tuple[str, str]:
     if not ok or not all(isinstance(v, str) and v for v in value):
         raise ConfigError(f"~joint_names: must be [left, right] joint names, got {value!r}")
     return str(value[0]), str(value[1])
+
+
+def names_param(get: Getter, name: str, default: Sequence[str]) -> Tuple[str, ...]:
+    """A list of non-empty strings as long as ``default`` (frame ids, say)."""
+    value = get(name, list(default))
+    ok = isinstance(value, (list, tuple)) and len(value) == len(default)
+    if not ok or not all(isinstance(v, str) and v for v in value):
+        raise ConfigError(
+            f"~{name}: must be a list of {len(default)} non-empty names, got {value!r}"
+        )
+    return tuple(str(v) for v in value)
 
 
 def text_param(get: Getter, name: str, default: str) -> str:

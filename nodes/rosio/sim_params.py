@@ -21,6 +21,7 @@ from nodes.rosio.params import (
     flag_param,
     joint_names_param,
     lockstep_params,
+    names_param,
     number_param,
     queue_size_param,
     text_param,
@@ -47,6 +48,7 @@ class SimSettings:
     controller_sensor: str = "both"
     joint_names: Tuple[str, str] = topics.JOINT_NAMES
     laser_frame: str = topics.LASER_FRAME
+    range_frames: Tuple[str, ...] = topics.RANGE_FRAMES
 
 
 def sim_settings(get: Getter) -> SimSettings:
@@ -60,6 +62,7 @@ def sim_settings(get: Getter) -> SimSettings:
         controller_sensor=choice_param(get, "controller_sensor", "both", (*SENSOR_KINDS, "both")),
         joint_names=joint_names_param(get),
         laser_frame=text_param(get, "laser_frame", topics.LASER_FRAME),
+        range_frames=names_param(get, "range_frames", topics.RANGE_FRAMES),
     )
 
 
