@@ -30,11 +30,14 @@ def test_batch_equals_single_runs(wall: str) -> None:
             assert getattr(single, name)[0] == getattr(batch, name)[i], name
 
 
-def test_small_batch_refilled_from_the_queue_equals_one_batch() -> None:
+@pytest.mark.parametrize("batch", [1, 2, 3, 6])
+def test_small_batch_refilled_from_the_queue_equals_one_batch(batch: int) -> None:
+    # batch 1 once ended the run when its one slot finished between two refill steps: the
+    # other trials were reported as timeouts without being simulated
     trials = sample_sweep(CONFIG, ["straight"], 7, seed=4)[0]
     whole = _engine().run(trials)
-    slots = _engine().run(trials, batch=2)
-    assert slots.outcome == whole.outcome
+    slots = _engine().run(trials, batch=batch)
+    assert slots.outcome == whole.outcome == ["docked"] * 7
     for name in ("docking_time_s", "docking_distance_mm", "distance_error_mm", "angle_error_rad"):
         assert np.array_equal(getattr(slots, name), getattr(whole, name)), name
 

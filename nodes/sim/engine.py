@@ -146,7 +146,9 @@ class Engine:
         max_steps = int(round(self.sim_config.max_time_s / self.sim_config.dt_s))
         period = run.sensor_period_steps()
         step = 0
-        while run.running.any():
+        # on while a trial runs or waits: when every slot is free between two refill steps
+        # (a batch of 1, say), the empty steps carry on to the next refill
+        while run.running.any() or run.next < n:
             if recorder is None and step % period == 0:
                 run.refill_or_compact()
             record = run.step(max_steps, recorder is not None)
