@@ -30,7 +30,7 @@ from dataset.errors import DatasetError
 from model.config import TrainerConfig
 from model.errors import ModelError
 from model.noise_floor import NoiseFloorConfig
-from nodes.common.cli import OneLineParser, positive
+from nodes.common.cli import OneLineParser, positive, run_name
 from nodes.common.errors import DockingError
 from nodes.common.provenance import REPO, git_commit
 
@@ -52,6 +52,14 @@ class JobConfig:
     floor_repeats: int = NoiseFloorConfig().repeats
     legacy: Optional[Path] = REPO.parent / "shared" / "data" / "legacy-robot"
     redo: bool = False
+
+    def __post_init__(self) -> None:
+        # outputs are named by the run: a name with a separator or "." / ".." would put (and
+        # replace) them outside root/bags/runs, root/runs and root/reports
+        try:
+            run_name(self.run)
+        except argparse.ArgumentTypeError as err:
+            raise ValueError(f"run: {err}") from err
 
     @property
     def bags(self) -> Path:
@@ -286,7 +294,9 @@ def run_job(config: JobConfig) -> Path:
 def build_parser() -> argparse.ArgumentParser:
     d = JobConfig()
     parser = OneLineParser(prog="agv-main", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--run", default=d.run, help=f"run name (default {d.run})")
+    parser.add_argument(
+        "--run", type=run_name, default=d.run, help=f"run name, a plain name (default {d.run})"
+    )
     parser.add_argument("--root", type=Path, default=d.root, help="output root (default: repo)")
     parser.add_argument(
         "--campaign-trials",

@@ -92,3 +92,23 @@ def test_shipped_yaml_equals_the_defaults() -> None:
     shipped = yaml.safe_load((ROOT / "config" / "agv.yaml").read_text())
     assert shipped == config_as_yaml_mapping(AgvConfig())
     assert load_config(ROOT / "config" / "agv.yaml") == AgvConfig()
+
+
+@pytest.mark.parametrize("bad", ["..", ".", "a/b", "../x", "", "/abs", "x" * 65, "-x"])
+def test_a_run_name_must_be_a_plain_name(
+    bad: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """agv-main --run names folders it replaces: '..' once deleted the whole --root."""
+    from pipeline.main_job import JobConfig
+    from pipeline.main_job import main as agv_main
+
+    keep = tmp_path / "keep.txt"
+    keep.write_text("mine")
+    with pytest.raises(SystemExit) as stop:
+        agv_main(["--root", str(tmp_path), f"--run={bad}"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--run: must be a plain name" in err[0]
+    assert keep.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
+    with pytest.raises(ValueError, match="run: must be a plain name"):
+        JobConfig(run=bad, root=tmp_path)

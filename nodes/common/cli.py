@@ -4,6 +4,7 @@ types, and the guard that turns a known error into one ``prog: error: ...`` line
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from typing import Callable, NoReturn, Tuple, Type
 
@@ -32,6 +33,20 @@ def positive(text: str) -> int:
     if value == 0:
         raise argparse.ArgumentTypeError("must be >= 1, got 0")
     return value
+
+
+_RUN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+
+
+def run_name(text: str) -> str:
+    """argparse type: a run name that is one plain folder name (letters, digits, ``.``, ``_``,
+    ``-``; not ``.`` or ``..``, no separator), so outputs named by it stay inside their root."""
+    if not _RUN_NAME.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f"must be a plain name (letters, digits, '.', '_', '-', starting with a letter or "
+            f"digit, at most 64), got {text!r}"
+        )
+    return text
 
 
 def guarded(prog: str, run: Callable[[], int], known: Tuple[Type[BaseException], ...]) -> int:
