@@ -20,7 +20,7 @@ from typing import List, Optional
 from model.config import TrainConfig
 from model.errors import ModelError
 from model.noise_floor import NoiseFloorConfig
-from nodes.common.cli import OneLineParser, guarded, positive
+from nodes.common.cli import OneLineParser, guarded, positive, seed
 from nodes.common.errors import ConfigError
 from nodes.common.names import CONTROLLERS, WALL_CHOICES, WALL_TYPES
 
@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     t = TrainConfig().trainer
     shape = TrainConfig().network
     cmd.add_argument(
-        "--seed", type=int, default=t.seed, help=f"split and initialisation seed ({t.seed})"
+        "--seed", type=seed, default=t.seed, help=f"split and initialisation seed ({t.seed})"
     )
     cmd.add_argument(
         "--epochs", type=positive, default=t.max_epochs, help=f"maximum epochs ({t.max_epochs})"
@@ -104,7 +104,7 @@ def _floor_arguments(cmd: argparse.ArgumentParser, with_seed: bool) -> None:
         "--repeats", type=positive, default=f.repeats, help=f"noise seeds each ({f.repeats})"
     )
     if with_seed:
-        cmd.add_argument("--seed", type=int, default=f.seed, help=f"seed ({f.seed})")
+        cmd.add_argument("--seed", type=seed, default=f.seed, help=f"seed ({f.seed})")
 
 
 def _floor(args: argparse.Namespace) -> NoiseFloorConfig:

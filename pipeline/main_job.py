@@ -30,7 +30,7 @@ from dataset.errors import DatasetError
 from model.config import TrainerConfig
 from model.errors import ModelError
 from model.noise_floor import NoiseFloorConfig
-from nodes.common.cli import OneLineParser, positive, run_name
+from nodes.common.cli import OneLineParser, positive, run_name, seed
 from nodes.common.errors import DockingError
 from nodes.common.provenance import REPO, git_commit
 
@@ -310,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=d.sweep_trials,
         help=f"headless trials per wall type (default {d.sweep_trials})",
     )
-    parser.add_argument("--seed", type=int, default=d.seed, help="campaign/sweep/model seed")
+    parser.add_argument("--seed", type=seed, default=d.seed, help="campaign/sweep/model seed")
     parser.add_argument("--epochs", type=positive, default=d.epochs, help="max training epochs")
     parser.add_argument("--floor-conditions", type=positive, default=d.floor_conditions)
     parser.add_argument("--floor-repeats", type=positive, default=d.floor_repeats)

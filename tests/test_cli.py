@@ -112,3 +112,22 @@ def test_a_run_name_must_be_a_plain_name(
     assert keep.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
     with pytest.raises(ValueError, match="run: must be a plain name"):
         JobConfig(run=bad, root=tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--trials", "0"], "argument --trials: must be >= 1, got 0"),
+        (["--trials", "x"], "argument --trials: must be an integer"),
+        (["--seed", "99999999999999999999999"], "argument --seed: must be below 2^63"),
+        (["--seed", "-5"], "argument --seed: must be >= 0, got -5"),
+    ],
+)
+def test_bad_numbers_are_one_line_naming_the_flag(
+    argv: list, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["run", *argv, "--quiet"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err

@@ -35,6 +35,17 @@ def positive(text: str) -> int:
     return value
 
 
+SEED_LIMIT = 2**63  # numpy's seeds, and the trials' noise seeds drawn from them
+
+
+def seed(text: str) -> int:
+    """argparse type: a seed, an integer in [0, 2^63)."""
+    value = count(text)
+    if value >= SEED_LIMIT:
+        raise argparse.ArgumentTypeError(f"must be below 2^63, got {value}")
+    return value
+
+
 _RUN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
 
 

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import List, Optional
 
-from nodes.common.cli import OneLineParser, count, positive
+from nodes.common.cli import OneLineParser, positive, seed
 from nodes.common.errors import DockingError
 from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES
 from nodes.common.progress import ProgressBar
@@ -36,9 +36,14 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"wall type; 'both' runs --trials of each (default: {d.wall})",
     )
     run.add_argument(
-        "--trials", type=count, default=d.trials, help=f"trials per wall type (default: {d.trials})"
+        "--trials",
+        type=positive,
+        default=d.trials,
+        help=f"trials per wall type, >= 1 (default: {d.trials})",
     )
-    run.add_argument("--seed", type=int, default=d.seed, help=f"campaign seed (default: {d.seed})")
+    run.add_argument(
+        "--seed", type=seed, default=d.seed, help=f"campaign seed, 0 to 2^63-1 (default: {d.seed})"
+    )
     run.add_argument("--config", type=Path, help="YAML overrides of config/agv.yaml")
     run.add_argument(
         "--controller",
