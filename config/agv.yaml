@@ -186,6 +186,9 @@ controllers:
       approach_timeout_s: 60.0
       align_timeout_s: 30.0
       final_timeout_s: 60.0
+    safety:
+      min_distance_setpoint_mm: 180.0
+      max_base_speed_rad_s: 20.0
   legacy:
     distance_pid:
       kp: 0.001
@@ -237,3 +240,6 @@ controllers:
       approach_timeout_s: 60.0
       align_timeout_s: 30.0
       final_timeout_s: 60.0
+    safety:
+      min_distance_setpoint_mm: 180.0
+      max_base_speed_rad_s: 20.0

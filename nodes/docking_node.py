@@ -19,6 +19,8 @@ Publishes
 Services
   ~start   std_srvs/Trigger  begin a docking with the params as they are now, at the next
            control step once each Range topic has delivered a reading (refused after 2 s)
+           a goal the preset's safety limits refuse (controllers.<preset>.safety: a
+           distance setpoint below 180 mm, a base speed outside (0, 20] rad/s) is refused
   ~cancel  std_srvs/Trigger  stop (phase cancelled, setpoints 0)
 Params (read at start; units in the names)
   ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)  ~sensor (pololu|tfmini)
@@ -246,6 +248,10 @@ class DockingNode:
             settings = docking_settings(self.get)
         except ValueError as err:
             return TriggerResponse(success=False, message=str(err))
+        problem = self._goal_problem(settings)
+        if problem is not None:
+            rospy.logwarn("docking_node: start refused: %s", problem)
+            return TriggerResponse(success=False, message=f"goal refused: {problem}")
         if settings.model_path != self.settings.model_path:
             try:
                 self.prediction = self._prediction(settings)
@@ -270,6 +276,12 @@ class DockingNode:
         if request.refusal is not None:
             return TriggerResponse(success=False, message=request.refusal)
         return TriggerResponse(success=True, message="docking started")
+
+    @staticmethod
+    def _goal_problem(settings: DockingSettings) -> Optional[str]:
+        """Why the goal in ``settings`` is unsafe (the preset's safety limits), or None."""
+        safety = settings.config.controller(settings.controller).safety
+        return safety.goal_problem(settings.distance_setpoint_mm, settings.base_speed_rad_s)
 
     def _begin(self, request: StartRequest, now: rospy.Time) -> None:
         """A start at a step boundary (called with the lock held, before the step reads its
@@ -361,7 +373,9 @@ class DockingNode:
         if not (self.pending_autostart and np.isfinite(readings[0, SIDE]).all()):
             return
         self.pending_autostart = False
-        refusal = self._check_prediction(self.settings, readings)
+        refusal = self._goal_problem(self.settings) or self._check_prediction(
+            self.settings, readings
+        )
         if refusal is None:
             self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
         else:

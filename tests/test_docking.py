@@ -109,3 +109,28 @@ def test_the_controller_config_is_split_by_concern() -> None:
     # a flat key of the old layout is refused, with the section names it may go in
     with pytest.raises(ConfigError, match="default_controller.settle_time_s: unknown field"):
         config_from_mapping({"controllers": {"default": {"settle_time_s": 0.5}}})
+
+
+def test_unsafe_goals_are_refused_with_the_limit() -> None:
+    safety = DockingConfig().safety
+    assert safety.goal_problem(500.0, 2.5) is None
+    assert "below the safe minimum 180 mm" in str(safety.goal_problem(100.0, 2.5))
+    for speed in (0.0, -1.0, 50.0):
+        assert "outside (0, 20] rad/s" in str(safety.goal_problem(500.0, speed))
+    assert "finite" in str(safety.goal_problem(float("nan"), 2.5))
+
+
+@pytest.mark.parametrize(
+    ("trials", "message"),
+    [
+        ({"distance_setpoint_mm": [100.0, 700.0]}, "below the safe minimum"),
+        ({"base_speed_rad_s": [0.0, 2.8]}, "outside \\(0, 20\\] rad/s"),
+        ({"base_speed_rad_s": [2.5, 50.0]}, "outside \\(0, 20\\] rad/s"),
+        ({"distance_mm": [150.0, 850.0]}, "trials.distance_mm: must start >= 180 mm"),
+    ],
+)
+def test_sampled_trials_must_be_safe_for_the_robot(trials: dict, message: str) -> None:
+    from nodes.sim.settings import config_from_mapping
+
+    with pytest.raises(ConfigError, match=message):
+        config_from_mapping({"trials": trials})

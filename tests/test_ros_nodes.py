@@ -274,6 +274,12 @@ def test_start_waits_for_every_range_topic_and_names_a_silent_one(
     assert "success: False" in answer and "no reading yet from /nowhere within 2 s" in answer, (
         answer
     )
+    # an unsafe goal is refused at once, naming the limit (the body would reach the wall)
+    assert ros.run(["rosparam", "set", "/docking_node/distance_setpoint_mm", "100"]).returncode == 0
+    answer = ros.run(["rosservice", "call", "/docking_node/start"], timeout_s=30).stdout
+    assert "success: False" in answer and "below the safe minimum 180 mm" in answer, answer
+    phase = echo_once(ros, topics.PHASE) or ""
+    assert "idle" in phase, phase
 
 
 def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 from dataclasses import dataclass, field
-from typing import Any, Dict, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -170,12 +171,43 @@ class FailureConfig:
         check_fields(self)
 
 
+@dataclass(frozen=True)
+class SafetyConfig:
+    """The goals a docking accepts. A distance setpoint below the robot's half-width plus a
+    margin would drive its body into the wall (legacy robot: 150 mm + 30 mm); a base speed
+    must be one the motors can run (they top out at 20 rad/s) and above 0 (the minimum
+    wheel speed would silently replace it)."""
+
+    min_distance_setpoint_mm: float = positive(180.0)
+    max_base_speed_rad_s: float = positive(20.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def goal_problem(self, distance_setpoint_mm: float, base_speed_rad_s: float) -> Optional[str]:
+        """Why a goal is refused (naming the value and the limit), or None."""
+        if not (math.isfinite(distance_setpoint_mm) and math.isfinite(base_speed_rad_s)):
+            return "distance setpoint and base speed must be finite numbers"
+        if distance_setpoint_mm < self.min_distance_setpoint_mm:
+            return (
+                f"distance setpoint {distance_setpoint_mm:g} mm is below the safe minimum "
+                f"{self.min_distance_setpoint_mm:g} mm (half-width plus margin)"
+            )
+        if not 0.0 < base_speed_rad_s <= self.max_base_speed_rad_s:
+            return (
+                f"base speed {base_speed_rad_s:g} rad/s is outside (0, "
+                f"{self.max_base_speed_rad_s:g}] rad/s"
+            )
+        return None
+
+
 _PARTS: Dict[str, Any] = {
     "estimator": EstimatorConfig,
     "steering": SteeringConfig,
     "stop": StopRuleConfig,
     "corner": CornerConfig,
     "failure": FailureConfig,
+    "safety": SafetyConfig,
 }
 
 
@@ -194,6 +226,7 @@ class DockingConfig:
     stop: StopRuleConfig = field(default_factory=StopRuleConfig)
     corner: CornerConfig = field(default_factory=CornerConfig)
     failure: FailureConfig = field(default_factory=FailureConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)

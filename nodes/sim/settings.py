@@ -32,6 +32,30 @@ class AgvConfig:
     default_controller: DockingConfig = field(default_factory=DockingConfig)
     legacy_controller: DockingConfig = field(default_factory=lambda: _CONTROL.legacy_controller)
 
+    def __post_init__(self) -> None:
+        self._check_trials()
+
+    def _check_trials(self) -> None:
+        """Sampled trials must be ones the robot can run safely: each preset's safety limits
+        for the setpoint and speed, and a start clear of the wall."""
+        t, robot = self.trials, self.sim.robot
+        clear = robot.footprint_half_width_mm + t.min_clearance_mm
+        require(
+            t.distance_mm[0] >= clear,
+            "trials.distance_mm",
+            f"must start >= {clear:g} mm from the wall (half-width "
+            f"{robot.footprint_half_width_mm:g} + min_clearance_mm {t.min_clearance_mm:g}), "
+            f"got {t.distance_mm[0]:g}",
+        )
+        for name in ("default", "legacy"):
+            safety = getattr(self, f"{name}_controller").safety
+            for value, speed in (
+                (t.distance_setpoint_mm[0], t.base_speed_rad_s[0]),
+                (t.distance_setpoint_mm[1], t.base_speed_rad_s[1]),
+            ):
+                problem = safety.goal_problem(value, speed)
+                require(problem is None, "trials", f"{problem} (controllers.{name}.safety)")
+
     @property
     def control(self) -> ControlConfig:
         """The robot-side part (what the docking and wheel nodes load)."""
