@@ -116,6 +116,34 @@ def test_out_folder_with_bags_needs_force(
     assert "--force" in capsys.readouterr().err
 
 
+def test_force_replaces_the_old_run_and_keeps_other_files(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "--trials", "2", "--out", str(out), "--quiet", "--no-scan"]) == 0
+    (out / "notes.txt").write_text("mine")
+    (out / "L_00007.bag.part").write_bytes(b"half")
+    argv = ["run", "--trials", "1", "--out", str(out), "--quiet", "--no-scan", "--force"]
+    assert main(argv) == 0
+    # the folder holds one run only: fewer trials leave no bag of the old run behind
+    assert sorted(p.name for p in out.glob("*.bag*")) == ["L_00000.bag", "straight_00000.bag"]
+    assert (out / "notes.txt").read_text() == "mine" and not (out / ".agv-sim.lock").exists()
+
+
+def test_a_second_writer_into_one_folder_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import os
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / ".agv-sim.lock").write_text(str(os.getppid()))  # a live process holds it
+    assert main(["run", "--trials", "1", "--out", str(out), "--quiet"]) == 2
+    assert f"another agv-sim (pid {os.getppid()}) is writing into it" in capsys.readouterr().err
+    assert not list(out.glob("*.bag"))
+    (out / ".agv-sim.lock").write_text("999999999")  # no such process: a stale lock
+    assert main(["run", "--trials", "1", "--out", str(out), "--quiet", "--no-scan"]) == 0
+    assert len(list(out.glob("*.bag"))) == 2 and not (out / ".agv-sim.lock").exists()
+
+
 def _messages(path: Path, topic: str) -> list:
     with AnyReader([path]) as reader:
         conns = [c for c in reader.connections if c.topic == topic]

@@ -3,10 +3,12 @@ running it (``run_job``); the CLI and the main job both call this."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Iterator, Optional
 
 from nodes.common.errors import DockingError
 from nodes.sim.settings import AgvConfig
@@ -48,21 +50,85 @@ class SweepJob:
         return RecordOptions(every=every, scan=self.scan, jobs=self.jobs)
 
 
+LOCK_NAME = ".agv-sim.lock"
+
+
 def prepare_out(out: Optional[Path], force: bool) -> None:
+    """``out`` ready for a new run's bags: a folder (made if missing) that holds none, or,
+    with ``force``, whose old run (its bags, unfinished bags and summary.json, nothing else)
+    is removed first, so one folder never mixes two runs."""
     if out is None:
         return
     if out.exists() and not out.is_dir():
         raise DockingError(f"--out {out}: exists and is not a folder")
-    if out.is_dir() and any(out.glob("*.bag")) and not force:
+    old = sorted(out.glob("*.bag")) + sorted(out.glob("*.bag.part")) if out.is_dir() else []
+    if old and not force:
         raise DockingError(f"--out {out}: already holds bags (use a new folder or --force)")
     out.mkdir(parents=True, exist_ok=True)
+    for path in [*old, out / "summary.json"]:
+        path.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def locked(out: Optional[Path]) -> Iterator[None]:
+    """Hold ``out/.agv-sim.lock`` while writing: a second agv-sim into the same folder is
+    refused (naming the process holding it); a lock left by a process that is gone is
+    taken over."""
+    if out is None:
+        yield
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    lock = out / LOCK_NAME
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            break
+        except FileExistsError:
+            holder = _holder(lock)
+            if holder is not None and _alive(holder):
+                raise DockingError(
+                    f"--out {out}: another agv-sim (pid {holder}) is writing into it"
+                ) from None
+            lock.unlink(missing_ok=True)  # left behind by a process that is gone
+    else:
+        raise DockingError(f"--out {out}: cannot take its lock {lock}")
+    try:
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _holder(lock: Path) -> Optional[int]:
+    try:
+        return int(lock.read_text().strip() or "0") or None
+    except (OSError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def run_job(job: SweepJob, progress: Optional[Progress] = None) -> Dict[str, Any]:
     """Run the sweep; its summary (also written to ``out/summary.json`` with ``out``)."""
     sets = sample_sweep(job.config, walls_for(job.wall), job.trials, job.seed)
     recording = job.recording()
-    prepare_out(job.out, job.force)
+    with locked(job.out):
+        prepare_out(job.out, job.force)
+        return _run_locked(job, sets, recording, progress)
+
+
+def _run_locked(
+    job: SweepJob, sets: Any, recording: RecordOptions, progress: Optional[Progress]
+) -> Dict[str, Any]:
     results, seconds = run_sweep(
         job.config,
         sets,
