@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 from model.config import TrainConfig
 from model.errors import ModelError
@@ -153,6 +154,29 @@ def run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+# What a prediction's inputs may be (units in the names of the features): a start the
+# robot can be at, a goal it can dock to (nodes.control.docking.SafetyConfig's limits).
+INPUT_RANGES = {
+    "distance_from_wall": (0.0, 20000.0),
+    "rotation_angle": (-1.0, 1.0),
+    "distance_setpoint": (180.0, 20000.0),
+    "base_speed": (0.0, 20.0),
+    "front_setpoint": (0.0, 20000.0),
+}
+
+
+def check_inputs(values: Dict[str, float]) -> None:
+    """Refuse a non-finite or out-of-range input, naming it and its range."""
+    for name, value in values.items():
+        low, high = INPUT_RANGES[name]
+        strict = low == 0.0  # a distance or a speed: above 0
+        inside = low < value <= high if strict else low <= value <= high
+        if not (math.isfinite(value) and inside):
+            flag = "--" + name.replace("_", "-")
+            span = f"({low:g}, {high:g}]" if strict else f"[{low:g}, {high:g}]"
+            raise ModelError(f"{flag}: must be a finite number in {span}, got {value!r}")
+
+
 def run_predict(args: argparse.Namespace) -> int:
     from model.predictor import Predictor, PredictorError
 
@@ -167,8 +191,13 @@ def run_predict(args: argparse.Namespace) -> int:
         "front_setpoint": args.front_setpoint,
     }
     try:
+        check_inputs(values)
         low, median, high = Predictor(str(path)).predict(args.wall, values)
-    except PredictorError as err:
+        if not all(math.isfinite(v) for v in (low, median, high)):
+            raise ModelError("the model gave a non-finite docking distance for these inputs")
+    except (PredictorError, ModelError) as err:
+        if args.json:  # a caller parsing --json gets JSON, also for a refusal
+            print(json.dumps({"error": str(err)}))
         raise ModelError(str(err)) from err
     if args.json:
         print(

@@ -185,6 +185,35 @@ def test_predict_cli_prints_the_interval(
     assert out["low_mm"] <= out["docking_distance_mm"] <= out["high_mm"] and out["wall"] == "L"
 
 
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [
+        ("--distance-from-wall", "nan"),
+        ("--distance-from-wall", "-5"),
+        ("--rotation-angle", "inf"),
+        ("--distance-setpoint", "100"),
+        ("--base-speed", "0"),
+        ("--base-speed", "50"),
+    ],
+)
+def test_predict_refuses_inputs_outside_their_range(
+    trained_dir: Dict[str, Path], capsys: pytest.CaptureFixture[str], flag: str, value: str
+) -> None:
+    good = {
+        "--distance-from-wall": "400",
+        "--rotation-angle": "0.1",
+        "--distance-setpoint": "500",
+        "--base-speed": "2.6",
+    }
+    argv = ["predict", str(trained_dir["model"]), "--json"]
+    for name, v in {**good, flag: value}.items():
+        argv += [name, v]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert f"{flag}: must be a finite number in" in json.loads(captured.out)["error"]
+    assert captured.err.count("\n") == 1 and "NaN" not in captured.out
+
+
 def test_evaluate_writes_metrics_figures_and_report(
     trained_dir: Dict[str, Path], tmp_path: Path
 ) -> None:
