@@ -150,6 +150,14 @@ class TrialRunner:
     def _on_sensors_ready(self, msg: Bool) -> None:
         self.sensors_ready = bool(msg.data)
 
+    def _finished(self, path: Path) -> Optional[TrialResult]:
+        """A finished trial's result from its bag; a damaged bag is removed (it is this
+        campaign's own, in its folder) so that the trial is redone."""
+        result = _readable_result(path)
+        if result is None:
+            path.unlink(missing_ok=True)
+        return result
+
     def _reset_sim(self, timeout_s: float = 30.0) -> rospy.Time:
         """Reset the simulator; the stamp from which its messages show the robot after it
         (announced on /sim/reset_done under the id this call set)."""
@@ -334,9 +342,9 @@ class TrialRunner:
             for i in range(len(trials)):
                 name = bag_name(trials.wall, int(trials.trial_id[i]))
                 try:
-                    result = (
-                        self.run_trial(trials, i) if i in todo else read_result(s.out_dir / name)
-                    )
+                    result = self._finished(s.out_dir / name) if i not in todo else None
+                    if result is None:
+                        result = self.run_trial(trials, i)
                 except TrialAborted:
                     rospy.loginfo("trial_runner: shut down during %s; its bag is removed", name)
                     return
@@ -367,6 +375,16 @@ class TrialRunner:
         (s.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         print(json.dumps(summary, indent=2))
         rospy.loginfo("trial_runner: campaign done, summary in %s", s.out_dir / "summary.json")
+
+
+def _readable_result(path: Path) -> Optional[TrialResult]:
+    """The result of a finished trial's bag, None when the bag is damaged (empty,
+    truncated, not a bag, or without a result)."""
+    try:
+        return read_result(path)
+    except Exception as err:  # noqa: BLE001 - rosbag raises many kinds on a damaged file
+        rospy.logwarn("trial_runner: %s is damaged (%s): the trial is redone", path.name, err)
+        return None
 
 
 def read_result(path: Path) -> TrialResult:

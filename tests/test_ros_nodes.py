@@ -309,6 +309,29 @@ def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
     for name in bags:
         with AnyReader([out / name]) as reader:
             assert any(c.topic == topics.RESULT for c in reader.connections), name
+    # a damaged "finished" bag (0 bytes, as a full disk leaves) is redone on the rerun
+    (out / "straight_00001.bag").write_bytes(b"")
+    rerun = ros.start(
+        [
+            "roslaunch",
+            "agv_docking",
+            "campaign.launch",
+            f"out_dir:={out}",
+            "trials:=2",
+            "wall:=straight",
+            "real_time_factor:=4",
+        ],
+        tmp_path / "rerun.log",
+    )
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and not (out / "summary.json").exists():
+        time.sleep(0.2)
+    ros.stop(rerun)
+    assert json.loads((out / "summary.json").read_text())["trials"] == 2
+    for name in ("straight_00000.bag", "straight_00001.bag"):
+        with AnyReader([out / name]) as reader:
+            assert any(c.topic == topics.RESULT for c in reader.connections), name
+    assert "straight_00001.bag is damaged" in (tmp_path / "rerun.log").read_text()
 
 
 def test_docking_node_predicts_and_refuses_a_too_long_docking(
