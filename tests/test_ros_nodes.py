@@ -5,6 +5,7 @@ import os
 import signal
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from rosbags.highlevel import AnyReader
@@ -286,18 +287,13 @@ def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
     ros: RosMaster, tmp_path: Path
 ) -> None:
     out = tmp_path / "cut"
-    launch = ros.start(
-        [
-            "roslaunch",
-            "agv_docking",
-            "campaign.launch",
-            f"out_dir:={out}",
-            "trials:=3",
-            "wall:=straight",
-            "real_time_factor:=4",
-        ],
-        tmp_path / "campaign.log",
-    )
+
+    def campaign(trials: int, log: str) -> Any:
+        argv = ["roslaunch", "agv_docking", "campaign.launch", f"out_dir:={out}"]
+        argv += [f"trials:={trials}", "wall:=straight", "real_time_factor:=4"]
+        return ros.start(argv, tmp_path / log)
+
+    launch = campaign(3, "campaign.log")
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (out / "straight_00000.bag").exists():
         time.sleep(0.2)
@@ -311,18 +307,7 @@ def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
             assert any(c.topic == topics.RESULT for c in reader.connections), name
     # a damaged "finished" bag (0 bytes, as a full disk leaves) is redone on the rerun
     (out / "straight_00001.bag").write_bytes(b"")
-    rerun = ros.start(
-        [
-            "roslaunch",
-            "agv_docking",
-            "campaign.launch",
-            f"out_dir:={out}",
-            "trials:=2",
-            "wall:=straight",
-            "real_time_factor:=4",
-        ],
-        tmp_path / "rerun.log",
-    )
+    rerun = campaign(2, "rerun.log")
     deadline = time.monotonic() + 180
     while time.monotonic() < deadline and not (out / "summary.json").exists():
         time.sleep(0.2)
