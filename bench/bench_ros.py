@@ -135,7 +135,8 @@ LIGHT = ["--record-hz", "5", "--no-scan", "--jobs", "2"]
 
 def bag_rate(trials: int, work: Path, extra: Sequence[str] = ()) -> Dict[str, float]:
     out = work / ("headless-bags" + "-".join(extra))
-    argv = ["run", "--wall", "both", "--trials", str(trials // 2), "--out", str(out), "--json"]
+    per_wall = max(1, trials // 2)  # --bag-trials counts both wall types
+    argv = ["run", "--wall", "both", "--trials", str(per_wall), "--out", str(out), "--json"]
     start = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
         code = agv_sim([*argv, *extra])
