@@ -99,7 +99,28 @@ def parse_ride_csv(path: Path) -> Dict[str, object]:
         raise SkipSource(f"not a readable ride log ({err})") from err
     if header is None:
         raise SkipSource("no header row: not a legacy ride log")
+    if len(rows) >= 2 and len(rows[-1]) < max(len(r) for r in rows[:-1]):
+        raise SkipSource(
+            f"truncated: its last row has {len(rows[-1])} of {max(len(r) for r in rows)} fields"
+        )
     return {"keys": keys, "columns": _columns(header, rows)}
+
+
+# A ride's rows start after the script's start pause (about 2.2 s in rides_500_2, waiting on
+# its first network prediction) and end at the stop, so they cover Full Time less that pause;
+# rows covering much less than that are what is left of a cut log.
+MISSING_TIME_S = 3.0
+MISSING_SHARE = 0.2
+
+
+def check_coverage(time_s: np.ndarray, full_time_s: float) -> None:
+    """Refuse a log whose rows cover far less than its Full Time (a truncated file)."""
+    finite = time_s[np.isfinite(time_s)]
+    span = float(finite[-1] - finite[0]) if len(finite) else 0.0
+    if full_time_s - span > MISSING_TIME_S + MISSING_SHARE * full_time_s:
+        raise SkipSource(
+            f"truncated: its rows cover {span:.2f} s of its Full Time {full_time_s:.2f} s"
+        )
 
 
 def repair_header(header: List[str]) -> List[str]:
@@ -139,6 +160,7 @@ def read_ride(path: Path) -> TrialData:
             raise SkipSource(f"no {label!r} row")
     if keys["full_distance_mm"] <= 0:
         raise SkipSource("Full Distance is 0: the robot never moved")
+    check_coverage(cols["time_s"], keys["full_time_s"])
     first = ft.first_valid(cols["front_mm"], cols["rear_mm"])
     if first is None:
         raise SkipSource("no row with valid front and rear readings")

@@ -13,6 +13,7 @@ import pytest
 
 from dataset import tables
 from dataset.cli import main
+from dataset.errors import SkipSource
 from dataset.legacy import RIDES_500_2_HEADER, read_ride
 from nodes.bags import messages as m
 from nodes.bags.bagfile import TrialBagWriter
@@ -409,6 +410,25 @@ def test_legacy_rides_that_never_moved_are_skipped(
         "ride_5.csv": "Full Distance is 0: the robot never moved",
     }
     assert "skipped " in capsys.readouterr().err
+
+
+def test_truncated_legacy_logs_are_skipped_with_the_reason(tmp_path: Path) -> None:
+    """A cut log once imported as a one-step ride with a wrong start, without a warning."""
+    from dataset.legacy import read_ride
+
+    ride = next(iter(sorted((LEGACY / "rides_500_2").glob("ride_1*.csv"))), None)
+    if ride is None:
+        pytest.skip("no shared legacy data")
+    lines = ride.read_text().splitlines(keepends=True)
+    cut_mid_row = tmp_path / "ride_1.csv"
+    cut_mid_row.write_text("".join(lines[:40]) + lines[40][: len(lines[40]) // 3])
+    with pytest.raises(SkipSource, match="truncated: its last row has"):
+        read_ride(cut_mid_row)
+    cut_at_row = tmp_path / "ride_2.csv"
+    cut_at_row.write_text("".join(lines[:12]))
+    with pytest.raises(SkipSource, match=r"truncated: its rows cover 0\.\d+ s of its Full Time"):
+        read_ride(cut_at_row)
+    assert read_ride(ride).trial.steps > 100  # the whole log still imports
 
 
 def write_vc200_bag(path: Path, moving: bool) -> None:
