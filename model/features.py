@@ -8,6 +8,7 @@ import numpy as np
 
 from dataset.records import TRIAL_COLUMNS
 from model.errors import ModelError
+from nodes.common.names import WALL_TYPES
 
 FEATURES = (
     "distance_from_wall",
@@ -45,6 +46,40 @@ def check_columns(frame: Any, features: Sequence[str], origin: str) -> None:
         raise ModelError(
             f"{origin}: columns do not match the model's features ({'; '.join(parts)})"
         )
+
+
+def check_training_data(frame: Any, features: Sequence[str], origin: str) -> None:
+    """What training needs of a trials table, each problem named in one line: the feature,
+    target, wall and key columns present, numbers where numbers belong, known wall types."""
+    need = (*features, TARGET, WALL, "trial", "outcome")
+    missing = [c for c in need if c not in frame.columns]
+    if missing:
+        raise ModelError(f"{origin}: missing columns {', '.join(missing)} (renamed or dropped?)")
+    for column in (*features, TARGET):
+        values = frame[column]
+        numbers = np.array([_as_number(v) for v in values], dtype=object)
+        bad = [i for i, v in enumerate(numbers) if v is None]
+        if bad:
+            trial, value = frame["trial"].iloc[bad[0]], values.iloc[bad[0]]
+            raise ModelError(
+                f"{origin}: column {column}: {len(bad)} of its values are not numbers "
+                f"(e.g. {value!r} in trial {trial})"
+            )
+    unknown = sorted(set(map(str, frame[WALL])) - set(WALL_TYPES))
+    if unknown:
+        raise ModelError(
+            f"{origin}: unknown wall types {', '.join(unknown)} (known: {', '.join(WALL_TYPES)})"
+        )
+
+
+def _as_number(value: Any) -> Any:
+    """``value`` as a float, None when it is not a number (NaN counts as a number)."""
+    if isinstance(value, bool):
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return None
 
 
 def design(

@@ -32,12 +32,13 @@ def fit_model(
     from dataset.tables import TRIALS_FILE, staged_folder
     from model import checkpoint
     from model.evaluate import read_data
-    from model.features import UNITS
+    from model.features import UNITS, check_training_data
     from model.train import train
     from nodes.common.provenance import git_commit, versions
 
     prepare_output(out, force)
     data = read_data(data_dir)
+    check_training_data(data["trials"], config.network.features, str(data_dir))
     trained = train(data["trials"], config, log=log)
     meta: Dict[str, Any] = {
         "features": list(trained.net.feature_names),

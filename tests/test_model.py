@@ -276,6 +276,36 @@ def test_a_dataset_without_its_config_is_refused(
     assert "dataset.json records no config" in capsys.readouterr().err
 
 
+def _text_speed(frame: pd.DataFrame) -> pd.DataFrame:
+    frame = frame.assign(base_speed=frame["base_speed"].astype(str))
+    frame.loc[3, "base_speed"] = "fast"
+    return frame
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda f: f.drop(columns=["base_speed"]), "missing columns base_speed (renamed"),
+        (
+            lambda f: f.rename(columns={"docking_distance": "distance"}),
+            "missing columns docking_distance",
+        ),
+        (_text_speed, "column base_speed: 1 of its values are not numbers (e.g. 'fast' in"),
+        (lambda f: f.assign(wall_type="U"), "unknown wall types U (known: straight, L)"),
+    ],
+)
+def test_train_names_a_bad_column_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], change: Any, message: str
+) -> None:
+    data = tmp_path / "data"
+    frame = change(synthetic_trials(30))
+    tables.write_dataset(data, frame, pd.DataFrame({"trial": []}), {"configs": {DIGEST: CONFIG}})
+    assert main(["train", str(data), "-o", str(tmp_path / "m"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "m").exists()
+
+
 def test_bad_inputs_give_one_error_line(
     trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
