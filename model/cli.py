@@ -70,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _floor_arguments(cmd, with_seed=False)
     cmd.add_argument("--title", default="", help="report title")
+    cmd.add_argument("--force", action="store_true", help="replace an existing report folder")
     cmd = sub.add_parser("predict", help="predicted docking distance with its 90 %% interval")
     cmd.add_argument("model", type=Path, help="model folder or its model.ts")
     cmd.add_argument("--distance-from-wall", type=float, required=True, metavar="MM")
@@ -137,11 +138,10 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    from model.evaluate import EvalConfig, evaluate
+    from model.evaluate import EvalConfig, write_evaluation
 
-    args.out.mkdir(parents=True, exist_ok=True)
     config = EvalConfig(args.model, args.data, args.out, args.noise_floor, _floor(args), args.title)
-    result = evaluate(config, log=_log)
+    result = write_evaluation(config, args.force, log=_log)
     for wall, row in result["comparison"].items():
         floor = row.get("mae_over_noise_floor")
         floor_text = "" if floor is None else f", {floor:.2f} x noise floor"

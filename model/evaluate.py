@@ -7,6 +7,7 @@ trained from, only its test split is evaluated; on any other dataset every usabl
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
@@ -115,6 +116,17 @@ def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
     write_report(config, result)
     (config.out / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
+
+
+def write_evaluation(config: EvalConfig, force: bool = False, log: Log = print) -> Dict[str, Any]:
+    """``evaluate`` into ``config.out`` whole or not at all: an existing report folder is
+    replaced only with ``force``, and a failure leaves nothing behind (not even a folder)."""
+    from dataset.tables import staged_folder
+    from model.fit import prepare_output
+
+    prepare_output(config.out, force)
+    with staged_folder(config.out) as tmp:
+        return evaluate(dataclasses.replace(config, out=tmp), log)
 
 
 def _floor(config: EvalConfig, frame: Any, run_config: Any, log: Log) -> Optional[Dict[str, Any]]:

@@ -207,7 +207,7 @@ def run_model(config: JobConfig) -> Dict[str, Any]:
 
 
 def run_reports(config: JobConfig) -> Dict[str, Any]:
-    from model.evaluate import EvalConfig, evaluate, read_data
+    from model.evaluate import EvalConfig, read_data, write_evaluation
     from model.noise_floor import NoiseFloorConfig, write_noise_floor
     from nodes.common.names import WALL_TYPES
     from pipeline.report import write_index
@@ -234,7 +234,7 @@ def run_reports(config: JobConfig) -> Dict[str, Any]:
         if not data.is_dir():
             continue
         say(f"reports: evaluating {model} on {data}")
-        evaluate(
+        write_evaluation(
             EvalConfig(
                 model,
                 data,
@@ -243,6 +243,7 @@ def run_reports(config: JobConfig) -> Dict[str, Any]:
                 floor=floor_config,
                 title=title,
             ),
+            force=True,
             log=lambda line: say(f"reports: {line}"),
         )
     index = write_index(config, out)

@@ -306,6 +306,27 @@ def test_train_names_a_bad_column_in_one_line(
     assert not (tmp_path / "m").exists()
 
 
+def test_evaluate_keeps_an_existing_report_and_leaves_nothing_on_error(
+    trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    other = write_synthetic(tmp_path / "other", synthetic_trials(30, seed=6, prefix="o"))
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    argv = ["evaluate", str(trained_dir["model"]), str(other), "-o", str(out)]
+    assert main(argv) == 2
+    assert "already exists (use --force" in capsys.readouterr().err
+    assert (out / "mine.txt").read_text() == "keep"
+    assert main([*argv, "--force"]) == 0 and (out / "report.md").is_file()
+    assert not (out / "mine.txt").exists()
+    bad = tmp_path / "bad"
+    frame = synthetic_trials(20).drop(columns=["base_speed"])
+    tables.write_dataset(bad, frame, pd.DataFrame({"trial": []}), {"configs": {DIGEST: CONFIG}})
+    failed = tmp_path / "failed"
+    assert main(["evaluate", str(trained_dir["model"]), str(bad), "-o", str(failed)]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad", "other", "report"]
+
+
 def test_bad_inputs_give_one_error_line(
     trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
