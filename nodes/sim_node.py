@@ -243,19 +243,16 @@ class SimNode:
     def _publish(self, msg: topics.Message) -> None:
         self.publishers[msg.topic].publish(to_wire(msg, self.seq(msg.topic)))
 
-    def _range_due(self, kind: str, t: float) -> bool:
-        """A new sample of ``kind`` is due at trial time ``t``."""
-        return sample_index(t, self.cfg.sensor(kind).rate_hz) != self.last[kind]
+    def _due_sample(self, kind: str, t: float) -> Optional[int]:
+        """The index of a new sample of ``kind`` due at trial time ``t``, else None."""
+        idx = sample_index(t, self.cfg.sensor(kind).rate_hz)
+        return None if idx == self.last[kind] else idx
 
-    def _publish_ranges(self, kind: str, t: float, stamp: int) -> None:
-        """The four readings of ``kind`` when a new sample of it is due at trial time ``t``."""
-        cfg = self.cfg.sensor(kind)
-        idx = sample_index(t, cfg.rate_hz)
-        if idx == self.last[kind]:
-            return
+    def _publish_ranges(self, kind: str, idx: int, stamp: int) -> None:
+        """The four readings of sample ``idx`` of ``kind``."""
         self.last[kind] = idx
         readings = self.sim.ranges(kind, idx)[0]
-        frames = self.settings.range_frames
+        cfg, frames = self.cfg.sensor(kind), self.settings.range_frames
         for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale, frames):
             self._publish(msg)
 
@@ -290,10 +287,12 @@ class SimNode:
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
                 self.last["pololu"] = self.last["tfmini"] = -1
+            due = {kind: self._due_sample(kind, t) for kind in self.early}
             if self.settings.lockstep:
-                self._announce(stamp, tuple(k for k in self.early if self._range_due(k, t)))
-            for kind in self.early:
-                self._publish_ranges(kind, t, stamp)
+                self._announce(stamp, tuple(k for k, idx in due.items() if idx is not None))
+            for kind, idx in due.items():
+                if idx is not None:
+                    self._publish_ranges(kind, idx, stamp)
             enc = self.sim.encoders(self.local_step)[0]
             if not self.holding:
                 self.joint_position += enc * cfg.dt_s
@@ -301,7 +300,9 @@ class SimNode:
             self._publish(m.joint_state_message(stamp, self.joint_position, enc, names))
             # what no controller reads goes out last, while the controllers work on this step
             for kind in self.late:
-                self._publish_ranges(kind, t, stamp)
+                late = self._due_sample(kind, t)
+                if late is not None:
+                    self._publish_ranges(kind, late, stamp)
             robot = cfg.robot
             v, w = body_twist(
                 self.sim.drive.wheel_rad_s[0], robot.wheel_radius_mm, robot.track_width_mm
