@@ -24,6 +24,7 @@ from model.noise_floor import NoiseFloorConfig
 from nodes.common.cli import OneLineParser, guarded, positive, seed
 from nodes.common.errors import ConfigError
 from nodes.common.names import CONTROLLERS, WALL_CHOICES, WALL_TYPES
+from nodes.control.docking import SafetyConfig
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -156,11 +157,12 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 # What a prediction's inputs may be (units in the names of the features): a start the
 # robot can be at, a goal it can dock to (nodes.control.docking.SafetyConfig's limits).
+_SAFE = SafetyConfig()
 INPUT_RANGES = {
     "distance_from_wall": (0.0, 20000.0),
     "rotation_angle": (-1.0, 1.0),
-    "distance_setpoint": (180.0, 20000.0),
-    "base_speed": (0.0, 20.0),
+    "distance_setpoint": (_SAFE.min_distance_setpoint_mm, 20000.0),
+    "base_speed": (0.0, _SAFE.max_base_speed_rad_s),
     "front_setpoint": (0.0, 20000.0),
 }
 
@@ -217,12 +219,12 @@ def run_predict(args: argparse.Namespace) -> int:
 
 
 def run_noise_floor(args: argparse.Namespace) -> int:
-    from model.evaluate import read_data
+    from model.evaluate import read_run_config
     from model.noise_floor import write_noise_floor
     from nodes.sim.settings import load_config
 
     walls = WALL_TYPES if args.wall == "both" else (args.wall,)
-    config = read_data(args.data)["config"] if args.data else load_config(args.config)
+    config = read_run_config(args.data) if args.data else load_config(args.config)
     result = write_noise_floor(args.out, walls, _floor(args), args.controller, config)
     for wall in walls:
         print(f"{wall}: noise floor {result[wall]['floor_mm']:.2f} mm")

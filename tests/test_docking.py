@@ -89,7 +89,7 @@ def test_growing_the_history_keeps_its_order() -> None:
     for k in range(size + 3):  # wrap the ring
         ctrl.history_pos = (ctrl.history_pos + 1) % size
         ctrl.history[ctrl.history_pos] = k
-    ctrl._hold_history(size + 10)
+    ctrl._grow_history(size + 10)
     newest = ctrl.history[ctrl.history_pos, 0, 0]
     lag3 = ctrl.history[(ctrl.history_pos - 3) % len(ctrl.history), 0, 0]
     assert (newest, lag3) == (size + 2, size - 1)

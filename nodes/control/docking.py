@@ -234,19 +234,19 @@ class DockingConfig:
     def with_values(self, **values: Any) -> DockingConfig:
         """This config with fields replaced by name, wherever they live
         (``with_values(settle_time_s=0.0, distance_pid=...)``)."""
-        top = {k: v for k, v in values.items() if k in _TOP_FIELDS}
-        parts = {}
+        changes = {k: v for k, v in values.items() if k in _TOP_FIELDS}
         for part, cls in _PARTS.items():
             mine = {k: v for k, v in values.items() if k in cls.__dataclass_fields__}
             if mine:
-                parts[part] = dataclasses.replace(getattr(self, part), **mine)
-        known = set(top) | {k for part in parts.values() for k in values if hasattr(part, k)}
-        unknown = sorted(set(values) - known)
+                changes[part] = dataclasses.replace(getattr(self, part), **mine)
+        unknown = sorted(set(values) - _FIELD_NAMES)
         require(not unknown, "controller", f"unknown fields {unknown}")
-        return dataclasses.replace(self, **top, **parts)
+        return dataclasses.replace(self, **changes)
 
 
 _TOP_FIELDS = {f for f in DockingConfig.__dataclass_fields__ if f not in _PARTS}
+# every name with_values can set: the top-level fields and those of each part
+_FIELD_NAMES = _TOP_FIELDS | {f for cls in _PARTS.values() for f in cls.__dataclass_fields__}
 
 
 def legacy_preset() -> DockingConfig:
@@ -454,12 +454,10 @@ class DockingController:
         telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
         return speeds, telemetry
 
-    def _hold_history(self, lag: int) -> None:
+    def _grow_history(self, lag: int) -> None:
         """Grow the estimate history to reach ``lag`` steps back (a long measurement lag or
         a slow loop); the older entries it never held are unknown (NaN)."""
         size = len(self.history)
-        if lag < size:
-            return
         oldest_first = np.roll(self.history, -(self.history_pos + 1), axis=0)
         grown = np.full((lag + 1, *self.history.shape[1:]), np.nan)
         grown[-size:] = oldest_first
@@ -479,7 +477,8 @@ class DockingController:
         est = self.estimate
         np.copyto(est, measured, where=~np.isfinite(est) & valid)
         lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
-        self._hold_history(lag)
+        if lag >= len(self.history):
+            self._grow_history(lag)
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
         rates = cfg.estimator

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, Dict, Mapping, Optional
 
 from nodes.common.config import from_mapping, merge, read_yaml, require, to_mapping
+from nodes.common.names import CONTROLLERS
 from nodes.control.docking import DockingConfig
 from nodes.control.settings import ControlConfig, merge_controllers
 from nodes.control.wheels import WheelControlConfig, legacy_wheels
@@ -47,7 +48,7 @@ class AgvConfig:
             f"{robot.footprint_half_width_mm:g} + min_clearance_mm {t.min_clearance_mm:g}), "
             f"got {t.distance_mm[0]:g}",
         )
-        for name in ("default", "legacy"):
+        for name in CONTROLLERS:
             safety = getattr(self, f"{name}_controller").safety
             for value, speed in (
                 (t.distance_setpoint_mm[0], t.base_speed_rad_s[0]),
