@@ -153,10 +153,12 @@ class TrialRunner:
     def _finished(self, path: Path) -> Optional[TrialResult]:
         """A finished trial's result from its bag; a damaged bag is removed (it is this
         campaign's own, in its folder) so that the trial is redone."""
-        result = _readable_result(path)
-        if result is None:
+        try:
+            return read_result(path)
+        except Exception as err:  # noqa: BLE001 - rosbag raises many kinds on a damaged file
+            rospy.logwarn("trial_runner: %s is damaged (%s): the trial is redone", path.name, err)
             path.unlink(missing_ok=True)
-        return result
+            return None
 
     def _reset_sim(self, timeout_s: float = 30.0) -> rospy.Time:
         """Reset the simulator; the stamp from which its messages show the robot after it
@@ -375,16 +377,6 @@ class TrialRunner:
         (s.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         print(json.dumps(summary, indent=2))
         rospy.loginfo("trial_runner: campaign done, summary in %s", s.out_dir / "summary.json")
-
-
-def _readable_result(path: Path) -> Optional[TrialResult]:
-    """The result of a finished trial's bag, None when the bag is damaged (empty,
-    truncated, not a bag, or without a result)."""
-    try:
-        return read_result(path)
-    except Exception as err:  # noqa: BLE001 - rosbag raises many kinds on a damaged file
-        rospy.logwarn("trial_runner: %s is damaged (%s): the trial is redone", path.name, err)
-        return None
 
 
 def read_result(path: Path) -> TrialResult:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, FrozenSet, Optional, Sequence, Set, Tuple
+from typing import Any, Callable, Dict, FrozenSet, Optional, Sequence, Set, Tuple, TypeVar
 
 from nodes.common import topics
 from nodes.common.errors import ConfigError
@@ -20,6 +20,7 @@ from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_TYPES
 from nodes.control.settings import CONTROL_RATE_HZ, ControlConfig, load_control_config
 
 Getter = Callable[[str, Any], Any]
+T = TypeVar("T")
 UNIT_SCALES = {"mm": 1.0, "m": 0.001}
 
 
@@ -78,11 +79,8 @@ def lockstep_params(get: Getter, default: bool) -> Dict[str, Any]:
 def joint_names_param(get: Getter) -> Tuple[str, str]:
     """``~joint_names``: the wheels' joint names in /joint_states, [left, right] (default:
     the legacy robot's, nodes.common.topics.JOINT_NAMES)."""
-    value = get("joint_names", list(topics.JOINT_NAMES))
-    ok = isinstance(value, (list, tuple)) and len(value) == 2
-    if not ok or not all(isinstance(v, str) and v for v in value):
-        raise ConfigError(f"~joint_names: must be [left, right] joint names, got {value!r}")
-    return str(value[0]), str(value[1])
+    left, right = names_param(get, "joint_names", topics.JOINT_NAMES)
+    return left, right
 
 
 def names_param(get: Getter, name: str, default: Sequence[str]) -> Tuple[str, ...]:
@@ -136,9 +134,11 @@ def config_path(get: Getter) -> Optional[Path]:
     return Path(path) if path else None
 
 
-def _control_config(get: Getter) -> ControlConfig:
+def config_param(get: Getter, load: Callable[[Optional[Path]], T]) -> T:
+    """``~config`` loaded with ``load`` (the robot side's or the simulator's loader); an
+    error in the file is named as the param's."""
     try:
-        return load_control_config(config_path(get))
+        return load(config_path(get))
     except ConfigError as err:
         raise ConfigError(f"~config: {err}") from err
 
@@ -174,7 +174,7 @@ class DockingSettings:
 
 
 def docking_settings(get: Getter) -> DockingSettings:
-    config = _control_config(get)
+    config = config_param(get, load_control_config)
     return DockingSettings(
         config=config,
         controller=choice_param(get, "controller", "default", CONTROLLERS),
@@ -210,7 +210,7 @@ class WheelSettings:
 
 
 def wheel_settings(get: Getter) -> WheelSettings:
-    config = _control_config(get)
+    config = config_param(get, load_control_config)
     return WheelSettings(
         config=config,
         controller=choice_param(get, "controller", "default", CONTROLLERS),

@@ -17,7 +17,7 @@ from nodes.rosio.params import (
     UNIT_SCALES,
     Getter,
     choice_param,
-    config_path,
+    config_param,
     flag_param,
     joint_names_param,
     lockstep_params,
@@ -27,13 +27,6 @@ from nodes.rosio.params import (
     text_param,
 )
 from nodes.sim.settings import AgvConfig, load_config
-
-
-def _config(get: Getter) -> AgvConfig:
-    try:
-        return load_config(config_path(get))
-    except ConfigError as err:
-        raise ConfigError(f"~config: {err}") from err
 
 
 @dataclass(frozen=True)
@@ -53,7 +46,7 @@ class SimSettings:
 
 def sim_settings(get: Getter) -> SimSettings:
     return SimSettings(
-        config=_config(get),
+        config=config_param(get, load_config),
         real_time_factor=number_param(get, "real_time_factor", 1.0, 0.01, 1000.0),
         range_scale=UNIT_SCALES[choice_param(get, "range_units", "mm", UNIT_SCALES)],
         noise=flag_param(get, "noise", True),
@@ -129,7 +122,7 @@ def campaign_settings(get: Getter) -> CampaignSettings:
     if out is None:
         raise ConfigError("~out_dir: required (the folder the trial bags go to)")
     return CampaignSettings(
-        config=_config(get),
+        config=config_param(get, load_config),
         wall=choice_param(get, "wall", "both", WALL_CHOICES),
         trials=trials,
         seed=seed,
