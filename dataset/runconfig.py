@@ -57,7 +57,11 @@ def pool(entries: Iterable[Tuple[str, str, Dict[str, Any], str]]) -> Dict[str, D
     matters."""
     configs: Dict[str, Dict[str, Any]] = {}
     first: Optional[Tuple[str, Dict[str, Any]]] = None
+    compared = set()  # (hash, preset) pairs already checked: one comparison each
     for path, digest, config, controller in entries:
+        if (digest, controller) in compared:
+            continue
+        compared.add((digest, controller))
         part = shaping_part(config, controller)
         if first is None:
             first = (path, part)

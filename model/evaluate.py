@@ -54,6 +54,23 @@ def read_data(folder: Path) -> Dict[str, Any]:
     return data
 
 
+def read_run_config(folder: Path) -> Any:
+    """Only the config a dataset's trials ran with (its dataset.json; no tables read)."""
+    from dataset.errors import DatasetError
+    from dataset.runconfig import dataset_config
+    from dataset.tables import MANIFEST_FILE
+
+    path = Path(folder) / MANIFEST_FILE
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise ModelError(f"{folder}: not a dataset folder (no readable {MANIFEST_FILE})") from err
+    try:
+        return dataset_config(manifest, str(folder))
+    except DatasetError as err:
+        raise ModelError(str(err)) from err
+
+
 def run_config_summary(data: Dict[str, Any], frame: Any) -> Dict[str, Any]:
     """What the report says of the config the evaluated trials ran with."""
     from dataset.plots import tolerance_bands

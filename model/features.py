@@ -57,8 +57,9 @@ def check_training_data(frame: Any, features: Sequence[str], origin: str) -> Non
         raise ModelError(f"{origin}: missing columns {', '.join(missing)} (renamed or dropped?)")
     for column in (*features, TARGET):
         values = frame[column]
-        numbers = np.array([_as_number(v) for v in values], dtype=object)
-        bad = [i for i, v in enumerate(numbers) if v is None]
+        if values.dtype.kind in "fiu":  # a numeric column: nothing to look at
+            continue
+        bad = [i for i, v in enumerate(values) if _as_number(v) is None]
         if bad:
             trial, value = frame["trial"].iloc[bad[0]], values.iloc[bad[0]]
             raise ModelError(

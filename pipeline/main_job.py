@@ -207,7 +207,7 @@ def run_model(config: JobConfig) -> Dict[str, Any]:
 
 
 def run_reports(config: JobConfig) -> Dict[str, Any]:
-    from model.evaluate import EvalConfig, read_data, write_evaluation
+    from model.evaluate import EvalConfig, read_run_config, write_evaluation
     from model.noise_floor import NoiseFloorConfig, write_noise_floor
     from nodes.common.names import WALL_TYPES
     from pipeline.report import write_index
@@ -221,7 +221,7 @@ def run_reports(config: JobConfig) -> Dict[str, Any]:
         f"reports: noise floor, {floor_config.conditions} conditions x {floor_config.repeats} seeds"
     )
     # under the config the sweep ran with (the campaign's is the same; evaluate checks it)
-    run_config = read_data(config.work / "data" / "sweep")["config"]
+    run_config = read_run_config(config.work / "data" / "sweep")
     write_noise_floor(floor, WALL_TYPES, floor_config, config=run_config)
     model = config.work / "model"
     titles = {
