@@ -9,6 +9,8 @@ sim:
   max_time_s: 90.0
   rest_time_s: 1.0
   noise: true
+  pwm_timeout_s: 0.2
+  faults: []
   robot:
     wheel_radius_mm: 47.3
     track_width_mm: 300.0
@@ -189,6 +191,22 @@ controllers:
     safety:
       min_distance_setpoint_mm: 180.0
       max_base_speed_rad_s: 20.0
+    monitor:
+      enabled: true
+      stale_reading_s: 0.12
+      max_invalid_readings: 2
+      sensor_fault_s: 0.5
+      consistency_window_s: 1.0
+      consistency_tolerance_mm: 25.0
+      consistency_steps: 10
+      consistency_tolerance_per_rad_mm: 100.0
+      forward_check_max_angle_rad: 0.1
+      tracking_error_rad_s: 1.5
+      tracking_time_s: 0.1
+      tracking_response_s: 0.15
+      output_stale_s: 0.1
+      frozen_output_steps: 5
+      saturation_pwm: 1000.0
   legacy:
     distance_pid:
       kp: 0.001
@@ -243,3 +261,19 @@ controllers:
     safety:
       min_distance_setpoint_mm: 180.0
       max_base_speed_rad_s: 20.0
+    monitor:
+      enabled: true
+      stale_reading_s: 0.12
+      max_invalid_readings: 2
+      sensor_fault_s: 0.5
+      consistency_window_s: 1.0
+      consistency_tolerance_mm: 25.0
+      consistency_steps: 10
+      consistency_tolerance_per_rad_mm: 100.0
+      forward_check_max_angle_rad: 0.1
+      tracking_error_rad_s: 1.5
+      tracking_time_s: 0.1
+      tracking_response_s: 0.15
+      output_stale_s: 0.1
+      frozen_output_steps: 5
+      saturation_pwm: 1000.0

@@ -8,17 +8,23 @@ Subscribes
       message without names: velocity[0] left, [1] right)
   /sim/step_ranges  std_msgs/Int64MultiArray  with ~lockstep only (the simulator's step
       announcements, nodes.common.topics.STEP_RANGES_FIELDS)
+  left_velocity/command, right_velocity/command  std_msgs/Float64  the wheel node's PWM: the
+      fault monitor (nodes.control.monitor) watches that it keeps coming and answering
 Publishes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
-                      wall_lost, collision, cancelled, unaligned, fault
+                      wall_lost, collision, cancelled, unaligned, fault, sensor_fault,
+                      tracking_fault (the reason goes to the log)
+  /docking/motor_stop std_msgs/Bool  latched: true on a tracking fault or fault (the motor
+                      driver should cut the motors), false at each start
   /docking/telemetry  std_msgs/Float64MultiArray  nodes.common.topics.TELEMETRY_FIELDS, every step
   /docking/predicted_distance  std_msgs/Float64MultiArray  latched, with ~model_path only
   /docking/sensors_ready  std_msgs/Bool  latched: every Range topic has delivered a reading
       (a start before that waits, then is refused)
 Services
   ~start   std_srvs/Trigger  begin a docking with the params as they are now, at the next
-           control step once each Range topic has delivered a reading (refused after 2 s)
+           control step once each Range topic has delivered a reading (refused after 2 s);
+           refused while a docking runs (call ~cancel first) or another start is pending
            a goal the preset's safety limits refuse (controllers.<preset>.safety: a
            distance setpoint below 180 mm, a base speed outside (0, 20] rad/s) is refused
   ~cancel  std_srvs/Trigger  stop (phase cancelled, setpoints 0)
@@ -67,6 +73,7 @@ from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
+from nodes.control.monitor import MonitorInputs
 from nodes.node_entry import (
     every,
     latest_time,
@@ -102,6 +109,9 @@ class DockingNode:
         self.lock = threading.Lock()
         self.latest = np.full((1, 4), np.nan)  # the last single reading of each channel
         self.range_time: List[Optional[rospy.Time]] = [None] * 4  # arrival of each one
+        self.arrivals = np.zeros((1, 4), dtype=bool)  # a reading came since the last step
+        self.pwm = np.zeros((1, 2))  # the wheel node's last PWM
+        self.pwm_arrived = False  # since the last step
         self.pending_start: Optional[StartRequest] = None
         self.range_stamp_ns = [-1] * 4  # header stamp of each channel's last reading
         self.ranges_in = threading.Condition(self.lock)
@@ -121,6 +131,9 @@ class DockingNode:
         )
         self.prediction = self._prediction(self.settings)
         self.ready_pub = publisher(topics.SENSORS_READY, Bool, None, latch=True)
+        self.motor_stop_pub = publisher(topics.MOTOR_STOP, Bool, None, latch=True)
+        self.motor_stop_pub.publish(Bool(data=False))
+        self.motor_stopped = False
         self.ready_pub.publish(Bool(data=False))
         self.stopped = False  # shutdown began: only zero setpoints go out from now on
         rospy.on_shutdown(self._shutdown)
@@ -134,6 +147,8 @@ class DockingNode:
         if self.settings.lockstep:
             rospy.Subscriber(topics.STEP_RANGES, Int64MultiArray, self._on_step_announced)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
+        rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
+        rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         rospy.Service("~start", Trigger, self._on_start)
         rospy.Service("~cancel", Trigger, self._on_cancel)
 
@@ -181,6 +196,7 @@ class DockingNode:
         value = range_mm(msg, self.settings.range_scale)
         with self.lock:
             self.filter.push_one(channel, value)
+            self.arrivals[0, channel] = True
             self.latest[0, channel] = np.nan if value is None else value
             self.range_stamp_ns[channel] = msg.header.stamp.to_nsec()
             self.ranges_in.notify_all()
@@ -189,6 +205,11 @@ class DockingNode:
             ready = first and not self._silent_topics()
         if ready:
             self.ready_pub.publish(Bool(data=True))
+
+    def _on_pwm(self, msg: Float64, wheel: int) -> None:
+        with self.lock:
+            self.pwm[0, wheel] = msg.data
+            self.pwm_arrived = True
 
     def _on_step_announced(self, msg: Int64MultiArray) -> None:
         step = labelled_values(msg, topics.STEP_RANGES_FIELDS)
@@ -259,7 +280,12 @@ class DockingNode:
                 return TriggerResponse(success=False, message=str(err))
         request = StartRequest(settings)
         with self.lock:
-            self.pending_start = request
+            busy = self._busy()
+            if busy is None:
+                self.pending_start = request
+        if busy is not None:
+            rospy.logwarn("docking_node: start refused: %s", busy)
+            return TriggerResponse(success=False, message=f"start refused: {busy}")
         if not request.done.wait(timeout=START_WAIT_S):
             with self.lock:
                 if self.pending_start is request:
@@ -276,6 +302,16 @@ class DockingNode:
         if request.refusal is not None:
             return TriggerResponse(success=False, message=request.refusal)
         return TriggerResponse(success=True, message="docking started")
+
+    def _busy(self) -> Optional[str]:
+        """Why a start cannot begin now (called with the lock held), or None: a docking that
+        runs, or another start waiting for its step (of two concurrent starts one wins)."""
+        if self.controller.active[0]:
+            phase = Phase(int(self.controller.phase[0])).outcome
+            return f"already docking (phase {phase}); call ~cancel first"
+        if self.pending_start is not None:
+            return "another start is pending"
+        return None
 
     @staticmethod
     def _goal_problem(settings: DockingSettings) -> Optional[str]:
@@ -302,6 +338,7 @@ class DockingNode:
         for channel, value in enumerate(self.latest[0]):
             self.filter.push_one(channel, float(value) if np.isfinite(value) else None)
         self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
+        self._set_motor_stop(False)
         request.done.set()
 
     def _silent_topics(self) -> List[str]:
@@ -350,9 +387,20 @@ class DockingNode:
             self._autostart(readings)
             self._check_joint_states(now)
             wheels = self.wheels if self.wheels is not None else np.zeros((1, 2))
-            speeds, telem = self.controller.step(
-                readings[:, SIDE], readings[:, FORWARD], wheels, dt
+            inputs = MonitorInputs(
+                self.arrivals.copy(),
+                self.filter.misses.copy(),
+                self.pwm.copy(),
+                np.array([self.pwm_arrived]),
             )
+            self.arrivals[:] = False
+            self.pwm_arrived = False
+            was_active = bool(self.controller.active[0])
+            speeds, telem = self.controller.step(
+                readings[:, SIDE], readings[:, FORWARD], wheels, dt, inputs
+            )
+            if was_active and not self.controller.active[0]:
+                self._report_end()
             row = telem.rows(self.controller.targets, self.controller.phase)[0]
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
@@ -378,8 +426,23 @@ class DockingNode:
         )
         if refusal is None:
             self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
+            self._set_motor_stop(False)
         else:
             rospy.logwarn("docking_node: autostart refused: %s", refusal)
+
+    def _report_end(self) -> None:
+        """A docking just ended (lock held): a fault's reason to the log, the motor stop."""
+        phase = Phase(int(self.controller.phase[0]))
+        reason = self.controller.monitor.describe(0)
+        if reason is not None and phase in (Phase.SENSOR_FAULT, Phase.TRACKING_FAULT):
+            rospy.logerr("docking_node: %s: %s; wheels stopped", phase.outcome, reason)
+        if self.controller.motor_stop[0]:
+            self._set_motor_stop(True)
+
+    def _set_motor_stop(self, on: bool) -> None:
+        if on != self.motor_stopped:
+            self.motor_stopped = on
+            self.motor_stop_pub.publish(Bool(data=on))
 
     def _check_joint_states(self, now: rospy.Time) -> None:
         """No joint states for ~fault_timeout_s while docking: phase fault, wheels stopped."""
@@ -387,6 +450,7 @@ class DockingNode:
             return
         if now - self.wheels_time > rospy.Duration.from_sec(self.settings.fault_timeout_s):
             self.controller.stop(Phase.FAULT, np.ones(1, dtype=bool))
+            self._set_motor_stop(True)
             rospy.logerr(
                 "docking_node: no joint states for %.1f s: fault, wheels stopped",
                 self.settings.fault_timeout_s,

@@ -19,7 +19,11 @@ Publishes
 Headers count seq per topic; they carry sim time (1 s + elapsed) under /use_sim_time, wall
 time otherwise (as the robot's drivers stamp).
 Subscribes
-  left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000
+  left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000; like a
+      motor driver, the motors stop when none came for sim.pwm_timeout_s (0.2 s)
+  /docking/motor_stop  std_msgs/Bool  true: the motors get PWM 0 (the driver's stop input)
+Faults: sim.faults in ~config (README "Faults") act here on the readings, joint states and
+motors as in agv-sim run; the wheel-loop faults are the wheel node's (kill it, or stop it).
 Services
   ~reset  std_srvs/Trigger  puts the robot at rest at x = 0, ~initial_distance_mm from the
           wall, yaw ~initial_angle_rad, in world ~wall, with noise seed ~noise_seed (all read
@@ -117,6 +121,7 @@ class SimNode:
         self.period_s = self.cfg.dt_s / self.settings.real_time_factor
         self.next_wall = time.monotonic()  # when the next step is due
         self.pwm = np.zeros((1, 2))
+        self.motor_stop = False
         self.publishers = {}
         for topic in (*topics.range_topics("pololu"), *topics.range_topics("tfmini")):
             self.publishers[topic] = publisher(
@@ -148,8 +153,13 @@ class SimNode:
         self._reset(trial_pose(get))
         rospy.Service("~reset", Trigger, self._on_reset)
         # last: a command may arrive at once, and its thread may carry the loop on
+        rospy.Subscriber(topics.MOTOR_STOP, Bool, self._on_motor_stop)
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
+
+    def _on_motor_stop(self, msg: Bool) -> None:
+        with self.lock:
+            self.motor_stop = bool(msg.data)
 
     def _on_pwm(self, msg: Float64, wheel: int) -> None:
         with self.answered:
@@ -251,10 +261,19 @@ class SimNode:
     def _publish_ranges(self, kind: str, idx: int, stamp: int) -> None:
         """The four readings of sample ``idx`` of ``kind``."""
         self.last[kind] = idx
-        readings = self.sim.ranges(kind, idx)[0]
+        readings = self.sim.ranges(kind, idx)
         cfg, frames = self.cfg.sensor(kind), self.settings.range_frames
-        for msg in m.range_messages(kind, stamp, readings, cfg, self.settings.range_scale, frames):
-            self._publish(msg)
+        published = np.ones(4, dtype=bool)
+        if self.sim.faults.any and kind in self.early:  # faults act on the controllers' kind
+            t = np.array([self.local_step * self.cfg.dt_s])
+            faulty, sent = self.sim.faults.ranges(readings, np.ones(1, bool), t, cfg.max_range_mm)
+            readings, published = faulty, sent[0]
+        messages = m.range_messages(
+            kind, stamp, readings[0], cfg, self.settings.range_scale, frames
+        )
+        for channel, msg in enumerate(messages):
+            if published[channel]:
+                self._publish(msg)
 
     def _announce(self, stamp: int, due: Tuple[str, ...]) -> None:
         """Lockstep: which range kinds' readings this step sends (topics.STEP_RANGES)."""
@@ -293,7 +312,8 @@ class SimNode:
             for kind, idx in due.items():
                 if idx is not None:
                     self._publish_ranges(kind, idx, stamp)
-            enc = self.sim.encoders(self.local_step)[0]
+            t_now = np.array([t])
+            enc = self.sim.faults.encoders(self.sim.encoders(self.local_step), t_now)[0]
             if not self.holding:
                 self.joint_position += enc * cfg.dt_s
             names = self.settings.joint_names
@@ -323,7 +343,13 @@ class SimNode:
             if self.holding and not self.pwm.any():
                 return  # the trial's clock (sample indices, noise counters) starts on the move
             self.holding = False
-            self.sim.step(self.pwm.copy(), cfg.dt_s)
+            # (read without self.answered: a PWM thread holds it while it waits for self.lock)
+            delivered = np.array([any(self.fresh_pwm)])
+            t = np.array([self.local_step * cfg.dt_s])
+            # the motor driver's command timeout (sim.pwm_timeout_s) and the motor faults
+            # are the simulator's own; the docking node's faults set its stop input
+            self.sim.motor_stop[0] = self.motor_stop
+            self.sim.step(self.pwm.copy(), cfg.dt_s, delivered, t, np.array([self.local_step]))
             if self.sim.collided[0] and not self.was_collided:
                 self.collision_pub.publish(Bool(data=True))
             self.local_step += 1

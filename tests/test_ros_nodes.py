@@ -3,6 +3,7 @@
 import json
 import os
 import signal
+import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -99,6 +100,30 @@ def test_sigint_leaves_pwm_zero(ros: RosMaster, tmp_path: Path, victim: str) -> 
     assert log.count("docking-distance prediction off (no ~model_path)") == 1
 
 
+def _wait_phase(ros: RosMaster, wanted: str, timeout_s: float) -> str:
+    deadline = time.monotonic() + timeout_s
+    phase = ""
+    while time.monotonic() < deadline:
+        try:
+            phase = echo_once(ros, topics.PHASE, timeout_s=5) or ""
+        except subprocess.TimeoutExpired:  # not published yet
+            continue
+        if wanted in phase:
+            break
+        time.sleep(0.2)
+    return phase
+
+
+def test_start_while_docking_is_refused(ros: RosMaster, tmp_path: Path) -> None:
+    """A second ~start during a docking is refused with a message naming the phase."""
+    launch = _launch_single(ros, tmp_path)
+    assert "approach" in _wait_phase(ros, "approach", 30)
+    answer = ros.run(["rosservice", "call", topics.DOCKING_START]).stdout
+    assert "success: False" in answer
+    assert "already docking (phase approach)" in answer
+    ros.stop(launch)
+
+
 def test_bad_param_is_fatal_and_named(ros: RosMaster, tmp_path: Path) -> None:
     done = ros.run(
         ["rosrun", "agv_docking", "docking_node.py", "_wall:=U", "__name:=bad_docking"],
@@ -170,7 +195,7 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     ros: RosMaster, tmp_path: Path
 ) -> None:
     """The docking node reads side sensor 2 through a remapped topic fed by a relay; when the
-    relay stops, the docking ends with wall_lost and the robot comes to rest."""
+    relay stops, the docking ends with sensor_fault and the robot comes to rest."""
     import sys
 
     assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
@@ -201,10 +226,10 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     phase = ""
     while time.monotonic() < deadline:
         phase = echo_once(ros, topics.PHASE, timeout_s=10) or ""
-        if "wall_lost" in phase:
+        if "sensor_fault" in phase:
             break
         time.sleep(0.5)
-    assert "wall_lost" in phase, (tmp_path / "docking.log").read_text()[-2000:]
+    assert "sensor_fault" in phase, (tmp_path / "docking.log").read_text()[-2000:]
     log = (tmp_path / "docking.log").read_text()
     assert "phase approach" in log  # it did dock on the remapped topic before the loss
     time.sleep(2.0)

@@ -20,6 +20,9 @@ RIGHT_PWM = "right_velocity/command"
 LEFT_SETPOINT = "/docking/left_wheel_setpoint"
 RIGHT_SETPOINT = "/docking/right_wheel_setpoint"
 PHASE = "/docking/phase"
+# std_msgs/Bool, latched: the docking node asks the motor driver to cut the motors (a tracking
+# fault: the wheel loop cannot be trusted to stop them); false again at the next start
+MOTOR_STOP = "/docking/motor_stop"
 TELEMETRY = "/docking/telemetry"
 PREDICTED_DISTANCE = "/docking/predicted_distance"  # low, median, high docking distance [mm]
 COLLISION = "/sim/collision"  # std_msgs/Bool, latched: the simulated robot touched a wall

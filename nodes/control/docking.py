@@ -14,7 +14,10 @@ driving on to the front setpoint measured by the forward sensors), ``DOCKED``; f
 ``TIMEOUT`` (per phase), ``WALL_LOST`` (no valid side reading for too long), ``COLLISION``
 (reported by the world), ``CANCELLED``, ``UNALIGNED`` (L: the end wall came before the robot
 was parallel at the distance setpoint, so it had to stop short of docking), ``FAULT`` (set by a
-driver, e.g. the ROS node when wheel speeds stop arriving).
+driver, e.g. the ROS node when wheel speeds stop arriving), ``SENSOR_FAULT`` (a range sensor
+silent, or its readings disagree with the wheel odometry) and ``TRACKING_FAULT`` (the wheels do
+not follow their setpoints, or the wheel loop's output stopped or froze): see
+``nodes.control.monitor``. While a watched reading is late or invalid the wheels are held at 0.
 """
 
 from __future__ import annotations
@@ -28,9 +31,12 @@ from typing import Any, Dict, Optional, Tuple
 import numpy as np
 
 from nodes.common.config import at_least_one, check_fields, non_negative, positive, require
+from nodes.common.topics import FORWARD_CHANNELS as FORWARD
+from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.common.topics import TELEMETRY_FIELDS
 from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
 from nodes.control.kinematics import body_twist, wheel_difference
+from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
 
 
@@ -48,6 +54,8 @@ class Phase(enum.IntEnum):
     CANCELLED = 8
     UNALIGNED = 9
     FAULT = 10
+    SENSOR_FAULT = 11
+    TRACKING_FAULT = 12
 
     @property
     def outcome(self) -> str:
@@ -208,6 +216,7 @@ _PARTS: Dict[str, Any] = {
     "corner": CornerConfig,
     "failure": FailureConfig,
     "safety": SafetyConfig,
+    "monitor": MonitorConfig,
 }
 
 
@@ -227,6 +236,7 @@ class DockingConfig:
     corner: CornerConfig = field(default_factory=CornerConfig)
     failure: FailureConfig = field(default_factory=FailureConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    monitor: MonitorConfig = field(default_factory=MonitorConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -349,6 +359,16 @@ class DockingController:
         self._phase_limits_s[_ALIGN] = config.failure.align_timeout_s
         self._phase_limits_s[_FINAL] = config.failure.final_timeout_s
         self._gain: Tuple[float, FloatArray] = (np.nan, np.zeros(3))  # (step length, gains)
+        self.monitor = FaultMonitor(
+            config.monitor,
+            n,
+            config.layout,
+            config.wheel_radius_mm,
+            config.track_width_mm,
+            config.steering.min_wheel_speed_rad_s,
+            config.estimator.measurement_lag_s,
+        )
+        self.last_setpoints = np.zeros((n, 2))  # sent last step (the monitor's reference)
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
         """Begin docking for the robots in ``mask`` with ``targets``."""
@@ -362,6 +382,8 @@ class DockingController:
         self.history[:, mask] = np.nan
         self.correction[mask] = 0.0
         self.last_angle_sp[mask] = np.nan
+        self.monitor.reset(mask)
+        self.last_setpoints[mask] = 0.0
 
     def take(self, index: np.ndarray) -> None:
         """Keep only the robots at ``index`` (in that order); used to drop finished trials."""
@@ -378,6 +400,8 @@ class DockingController:
             setattr(self, name, getattr(self, name)[index])
         self.history = self.history[:, index]
         self.correction = self.correction[index]
+        self.monitor.take(index)
+        self.last_setpoints = self.last_setpoints[index]
         t = self.targets
         self.targets = DockingTargets(
             t.distance_setpoint_mm[index],
@@ -399,6 +423,13 @@ class DockingController:
             self._active_for = self.phase
         return self._active
 
+    @property
+    def motor_stop(self) -> BoolArray:
+        """Robots whose wheel loop cannot be trusted to stop them (a tracking fault or a
+        driver's fault): the motor driver's stop input should be set."""
+        result: BoolArray = (self.phase == Phase.TRACKING_FAULT) | (self.phase == Phase.FAULT)
+        return result
+
     def _enter(self, phase: int, mask: BoolArray) -> None:
         if not np.count_nonzero(mask):  # (ndarray.any costs several times more on few robots)
             return
@@ -407,10 +438,16 @@ class DockingController:
         self.settled_s = np.where(mask, 0.0, self.settled_s)
 
     def step(
-        self, side_mm: FloatArray, forward_mm: FloatArray, wheel_rad_s: FloatArray, dt_s: float
+        self,
+        side_mm: FloatArray,
+        forward_mm: FloatArray,
+        wheel_rad_s: FloatArray,
+        dt_s: float,
+        inputs: Optional[MonitorInputs] = None,
     ) -> Tuple[FloatArray, Telemetry]:
         """One control step: (N, 2) side [front, rear] and forward [left, right] readings in mm
-        (NaN = no valid reading), (N, 2) measured wheel speeds [left, right] rad/s.
+        (NaN = no valid reading), (N, 2) measured wheel speeds [left, right] rad/s; with
+        ``inputs`` (what arrived, the wheel loop's output) the fault monitor runs too.
 
         Returns the (N, 2) wheel speed setpoints [left, right] rad/s and the telemetry.
         """
@@ -431,7 +468,9 @@ class DockingController:
         else:
             front_distance = front_distance - speed * cfg.estimator.front_lag_s
         error = distance - tgt.distance_setpoint_mm
-        run = active & valid
+        hold = self._check_faults(inputs, side_mm, forward_mm, wheel_rad_s, angle, dt_s)
+        active = self.active
+        run = active & valid & ~hold
 
         integrate = None
         if cfg.steering.conditional_integration:
@@ -449,10 +488,41 @@ class DockingController:
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
         self._advance(active, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
-        moving = self.active & valid
+        moving = self.active & valid & ~hold
         speeds = np.where(moving[:, None], speeds, 0.0)
+        self.last_setpoints = speeds
         telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
         return speeds, telemetry
+
+    def _check_faults(
+        self,
+        inputs: Optional[MonitorInputs],
+        side_mm: FloatArray,
+        forward_mm: FloatArray,
+        wheel_rad_s: FloatArray,
+        angle: FloatArray,
+        dt_s: float,
+    ) -> BoolArray:
+        """Run the fault monitor (with ``inputs``): failed robots enter their fault phase;
+        returns the robots to hold still this step."""
+        if inputs is None:
+            return np.zeros(self.n, dtype=bool)
+        readings = np.empty((self.n, 4))
+        readings[:, FORWARD] = forward_mm
+        readings[:, SIDE] = side_mm
+        hold, sensor, tracking = self.monitor.step(
+            inputs,
+            readings,
+            wheel_rad_s,
+            self.last_setpoints,
+            self.active,
+            self.targets.is_l,
+            angle,
+            dt_s,
+        )
+        self._enter(Phase.SENSOR_FAULT, sensor & self.active)
+        self._enter(Phase.TRACKING_FAULT, tracking & self.active)
+        return hold
 
     def _grow_history(self, lag: int) -> None:
         """Grow the estimate history to reach ``lag`` steps back (a long measurement lag or

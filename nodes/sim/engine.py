@@ -22,6 +22,7 @@ from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, Telemetry
 from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import at_rest
+from nodes.control.monitor import MonitorInputs
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.control.wheels import WheelControlConfig, WheelPair
 from nodes.sim.sensors import valid_or_nan
@@ -69,6 +70,11 @@ class TrialResults:
     angle_error_rad: FloatArray
     front_error_mm: FloatArray
     collided: BoolArray
+    # injected faults (NaN without): onset, the controller's first stop command at or after
+    # it (wheels 0: a hold or a failure), and the path driven from the onset to the end
+    fault_onset_s: Optional[FloatArray] = None
+    detection_latency_s: Optional[FloatArray] = None
+    travel_after_fault_mm: Optional[FloatArray] = None
 
     @property
     def docked(self) -> BoolArray:
@@ -174,6 +180,9 @@ class Engine:
             angle_error_rad=final.pose[:, 2].copy(),
             front_error_mm=np.where(trials.is_l, front - trials.front_setpoint_mm, np.nan),
             collided=final.collided,
+            fault_onset_s=final.onset_s,
+            detection_latency_s=final.stop_s - final.onset_s,
+            travel_after_fault_mm=final.path_mm - final.onset_path_mm,
         )
 
 
@@ -187,6 +196,9 @@ class _Final:
         self.time_s = np.full(n, np.nan)
         self.phase = np.zeros(n, dtype=np.int64)
         self.collided = np.zeros(n, dtype=bool)
+        self.onset_s = np.full(n, np.nan)  # the first injected fault's onset
+        self.onset_path_mm = np.full(n, np.nan)  # path driven at the onset
+        self.stop_s = np.full(n, np.nan)  # the first stop command at or after it
 
     def record(
         self,
@@ -204,6 +216,25 @@ class _Final:
         self.time_s[where] = end_time[mask]
         self.phase[where] = ctrl.phase[mask]
         self.collided[where] = sim.collided[mask]
+
+    def record_fault(
+        self,
+        alive: np.ndarray,
+        onset_s: FloatArray,
+        t: FloatArray,
+        path_mm: FloatArray,
+        stopped: BoolArray,
+        running: BoolArray,
+    ) -> None:
+        """Per step: the path at each fault's onset, the first stop command after it."""
+        began = running & (t >= onset_s)
+        first = began & np.isnan(self.onset_path_mm[alive])
+        if first.any():
+            self.onset_s[alive[first]] = onset_s[first]
+            self.onset_path_mm[alive[first]] = path_mm[first]
+        stop = began & stopped & np.isnan(self.stop_s[alive])
+        if stop.any():
+            self.stop_s[alive[stop]] = t[stop]
 
 
 class _Run:
@@ -233,6 +264,8 @@ class _Run:
         self.end_time = np.full(slots, np.nan)
         self.rest = np.zeros(slots)
         self.running = np.ones(slots, dtype=bool)
+        self.pwm = np.zeros((slots, 2))  # the wheel loop's last published PWM
+        self.pwm_arrived = np.ones(slots, dtype=bool)
         self._start(np.ones(slots, dtype=bool))
 
     def sensor_period_steps(self, cap: int = 50) -> int:
@@ -271,6 +304,8 @@ class _Run:
         self.end_time[mask] = np.nan
         self.rest[mask] = 0.0
         self.running[mask] = True
+        self.pwm[mask] = 0.0
+        self.pwm_arrived[mask] = True
 
     def refill_or_compact(self) -> None:
         free = ~self.running
@@ -294,6 +329,7 @@ class _Run:
             self.alive, self.local = self.alive[keep], self.local[keep]
             self.end_time, self.rest = self.end_time[keep], self.rest[keep]
             self.running = self.running[keep]
+            self.pwm, self.pwm_arrived = self.pwm[keep], self.pwm_arrived[keep]
             self.last = {k: v[keep] for k, v in self.last.items()}
 
     def _sample(self, kind: str, rate_hz: float, t: FloatArray) -> Tuple[np.ndarray, BoolArray]:
@@ -314,20 +350,36 @@ class _Run:
             if fresh[kind].any():
                 readings[kind] = sim.ranges(kind, idx)
         own = fresh[self.engine.sensor]
+        arrived = np.zeros((sim.n, 4), dtype=bool)
         if own.any():
             src = cfg.sensor(self.engine.sensor)
-            valid = valid_or_nan(readings[self.engine.sensor], src.min_range_mm, src.max_range_mm)
-            filt.push(valid, np.isfinite(valid) & own[:, None], own[:, None])
+            raw = readings[self.engine.sensor]
+            if sim.faults.any:
+                raw, arrived = sim.faults.ranges(raw, own, t, src.max_range_mm)
+                readings[self.engine.sensor] = raw
+            else:
+                arrived[:] = own[:, None]
+            valid = valid_or_nan(raw, src.min_range_mm, src.max_range_mm)
+            filt.push(valid, np.isfinite(valid) & arrived, arrived)
         if self.scan:
             idx, fresh["laser"] = self._sample("laser", cfg.laser.rate_hz, t)
             if fresh["laser"].any():
                 readings["laser"] = sim.scan(idx)
-        enc = sim.encoders(self.local)
+        enc = sim.faults.encoders(sim.encoders(self.local), t)
         filtered = filt.value()
         was_active = ctrl.active
-        setpoints, telem = ctrl.step(filtered[:, SIDE], filtered[:, FORWARD], enc, dt)
+        inputs = MonitorInputs(arrived, filt.misses, self.pwm, self.pwm_arrived)
+        setpoints, telem = ctrl.step(filtered[:, SIDE], filtered[:, FORWARD], enc, dt, inputs)
         self.end_time = np.where(was_active & ~ctrl.active, t + dt, self.end_time)
-        pwm = self.wheels.compute_pwm(setpoints, enc, dt)
+        loop_pwm = self.wheels.compute_pwm(setpoints, enc, dt)
+        pwm, delivered = sim.faults.published_pwm(loop_pwm, t)
+        self.pwm = np.where(delivered[:, None], pwm, self.pwm)
+        self.pwm_arrived = delivered
+        sim.motor_stop = ctrl.motor_stop
+        if sim.faults.any:
+            stopped = (setpoints == 0.0).all(axis=1)
+            onset = sim.faults.first_onset_s()
+            self.final.record_fault(self.alive, onset, t, sim.drive.path_mm, stopped, self.running)
         record = None
         if keep_record:
             record = StepRecord(
@@ -345,7 +397,7 @@ class _Run:
                 sim.drive.pose.copy(),
                 sim.drive.wheel_rad_s.copy(),
             )
-        sim.step(pwm, dt)
+        sim.step(pwm, dt, delivered, t, self.local)
         ctrl.stop(Phase.COLLISION, sim.collided)
         self.end_time = np.where(sim.collided & np.isnan(self.end_time), t + dt, self.end_time)
         resting = ~ctrl.active & at_rest(sim.drive.wheel_rad_s)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -148,8 +149,9 @@ class Drive:
         self._max_speed = np.array([m.max_speed_rad_s for m in motors])
         self._tau = np.array([m.time_constant_s for m in motors])
 
-    def step(self, pwm: FloatArray, dt_s: float) -> None:
-        """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant.
+    def step(self, pwm: FloatArray, dt_s: float, ground_scale: Optional[FloatArray] = None) -> None:
+        """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant;
+        ``ground_scale`` (N, 2): ground speed / turning speed of each wheel (slip; 1 default).
 
         Each wheel follows its first-order lag exactly; the pose follows the exact arc of the
         mean wheel speeds over the step (the exact average of the exponential response).
@@ -162,7 +164,8 @@ class Drive:
         start = self.wheel_rad_s
         end = target + (start - target) * decay
         mean = target + (start - target) * (1.0 - decay) * tau / dt_s
-        v, w = body_twist(mean, cfg.wheel_radius_mm, cfg.track_width_mm)
+        ground = mean if ground_scale is None else mean * ground_scale
+        v, w = body_twist(ground, cfg.wheel_radius_mm, cfg.track_width_mm)
         self.pose = arc_step(self.pose, v, w, dt_s)
         self.path_mm = self.path_mm + np.abs(v) * dt_s
         self.wheel_rad_s = end

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Dict, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional, Sequence
 
 from nodes.common.config import from_mapping, merge, read_yaml, require, to_mapping
 from nodes.common.names import CONTROLLERS
 from nodes.control.docking import DockingConfig
 from nodes.control.settings import ControlConfig, merge_controllers
 from nodes.control.wheels import WheelControlConfig, legacy_wheels
+from nodes.sim.faults import FaultConfig
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSamplingConfig
 
@@ -98,6 +99,16 @@ def resolve_noise(config: AgvConfig, noise: bool = True) -> AgvConfig:
     if noise and config.sim.noise:
         return config
     return replace(config, sim=config.sim.without_noise())
+
+
+def with_faults(config: AgvConfig, names: Sequence[str]) -> AgvConfig:
+    """``config`` with the faults ``names`` injected (``--fault``): a fault the config already
+    lists keeps its settings, the others get their defaults."""
+    have = {f.name for f in config.sim.faults}
+    added = tuple(FaultConfig(n) for n in dict.fromkeys(names) if n not in have)
+    if not added:
+        return config
+    return replace(config, sim=replace(config.sim, faults=config.sim.faults + added))
 
 
 def load_config(path: Optional[Path] = None) -> AgvConfig:

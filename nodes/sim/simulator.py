@@ -12,10 +12,11 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from nodes.common.config import at_least_one, check_fields, positive, require
+from nodes.common.config import at_least_one, check_fields, non_negative, positive, require
 from nodes.common.names import SENSOR_KINDS
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.control.settings import CONTROL_RATE_HZ
+from nodes.sim.faults import FaultConfig, FaultState, check_faults
 from nodes.sim.noise import CounterNoise, LookaheadNoise
 from nodes.sim.robot import Drive, RobotConfig, to_world
 from nodes.sim.sensors import (
@@ -46,6 +47,10 @@ class SimConfig:
     max_time_s: float = positive(90.0)
     rest_time_s: float = positive(1.0)
     noise: bool = True
+    # the motor driver stops the motors when no PWM command came for this long (0: never),
+    # as the legacy robot's mega_driver would need to; see README "Faults"
+    pwm_timeout_s: float = non_negative(0.2)
+    faults: Tuple[FaultConfig, ...] = ()
     robot: RobotConfig = field(default_factory=RobotConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
     pololu: RangeSensorConfig = field(default_factory=RangeSensorConfig)
@@ -55,6 +60,7 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        check_faults(self.faults)
 
     @property
     def dt_s(self) -> float:
@@ -113,6 +119,11 @@ class Simulator:
         self._steps_to_recheck = 0
         self._near = np.ones(len(pose), dtype=bool)
         self.collided = self.touching()
+        self.faults = FaultState(config.faults, self.noise, config.dt_s)
+        n = len(pose)
+        self.command = np.zeros((n, 2))  # the PWM the motor driver holds
+        self.command_age_s = np.zeros(n)  # since its last PWM command
+        self.motor_stop = np.zeros(n, dtype=bool)  # the driver's stop input (docking faults)
 
     def place(self, mask: BoolArray, pose: FloatArray, seeds: np.ndarray) -> None:
         """Start new trials in the slots of ``mask``: pose (k, 3) at rest, new noise seeds."""
@@ -121,6 +132,10 @@ class Simulator:
         d.wheel_rad_s[mask] = 0.0
         d.path_mm[mask] = 0.0
         self.noise.replace(mask, seeds)
+        self.faults.draw(mask, self.noise)
+        self.command[mask] = 0.0
+        self.command_age_s[mask] = 0.0
+        self.motor_stop[mask] = False
         self._steps_to_recheck = 0
         self.collided[mask] = self.touching()[mask]
 
@@ -131,6 +146,9 @@ class Simulator:
         self.collided = self.collided[index]
         self._steps_to_recheck = 0
         self.noise.take(index)
+        self.faults.take(index)
+        self.command, self.command_age_s = self.command[index], self.command_age_s[index]
+        self.motor_stop = self.motor_stop[index]
 
     @property
     def n(self) -> int:
@@ -159,13 +177,38 @@ class Simulator:
         self._steps_to_recheck -= 1
         return self._near
 
-    def step(self, pwm: FloatArray, dt_s: float) -> None:
-        """Advance the physics by one control step; robots that collided stay put."""
+    def step(
+        self,
+        pwm: FloatArray,
+        dt_s: float,
+        delivered: Optional[BoolArray] = None,
+        time_s: Optional[FloatArray] = None,
+        step: Optional[np.ndarray] = None,
+    ) -> None:
+        """Advance the physics by one control step; robots that collided stay put.
+
+        ``pwm`` (N, 2) is the command of the robots where ``delivered`` (default: all); the
+        motor driver keeps the last one and stops the motors once none came for
+        ``pwm_timeout_s``, or while ``motor_stop`` is set. ``time_s`` and ``step`` (each
+        robot's trial time and step count) time the injected faults."""
+        n = self.n
+        got = np.ones(n, dtype=bool) if delivered is None else delivered
+        self.command = np.where(got[:, None], pwm, self.command)
+        self.command_age_s = np.where(got, 0.0, self.command_age_s + dt_s)
+        timeout = self.config.pwm_timeout_s
+        held = (self.command_age_s > timeout + 1e-9) if timeout > 0 else np.zeros(n, bool)
+        motors = np.where((held | self.motor_stop)[:, None], 0.0, self.command)
+        scale = None
+        if self.faults.any:
+            t = np.zeros(n) if time_s is None else time_s
+            k = np.zeros(n, dtype=np.int64) if step is None else step
+            motors = self.faults.motor_pwm(motors, t, k, self.noise)
+            scale = self.faults.ground_scale(t)
         sub = dt_s / self.config.physics_substeps
         frozen = self.collided.copy()
         before = self.drive.pose.copy()
         for _ in range(self.config.physics_substeps):
-            self.drive.step(pwm, sub)
+            self.drive.step(motors, sub, scale)
         self.drive.pose[frozen] = before[frozen]
         self.drive.wheel_rad_s[frozen] = 0.0
         self.collided |= self.touching()

@@ -22,7 +22,11 @@ def _quantiles(values: FloatArray, keys: Sequence[str]) -> Dict[str, Any]:
 def _concat(results: List[TrialResults], name: str) -> FloatArray:
     if not results:
         return np.zeros(0)
-    return np.concatenate([np.asarray(getattr(r, name), dtype=float) for r in results])
+    parts = []
+    for r in results:
+        value = getattr(r, name)
+        parts.append(np.full(len(r.outcome), np.nan) if value is None else np.asarray(value, float))
+    return np.concatenate(parts)
 
 
 def summarise(results: List[TrialResults], wall_seconds: float) -> Dict[str, Any]:
@@ -58,7 +62,32 @@ def summarise(results: List[TrialResults], wall_seconds: float) -> Dict[str, Any
     }
     if l_mask.any():
         summary["front_error_mm"] = over_docked("front_error_mm", ("p50", "p95", "max"), l_mask)
+    summary.update(fault_summary(results, docked))
     return summary
+
+
+def fault_summary(results: List[TrialResults], docked: np.ndarray) -> Dict[str, Any]:
+    """How the injected faults ended: over the trials whose first fault began while the
+    controller was still docking (``fault_trials``), those that still docked, and over the
+    others (they ended in a failure state) the time from the onset to the controller's
+    first stop command and the path driven from the onset to the end."""
+    keys = ("p50", "p95", "max")
+    onset = _concat(results, "fault_onset_s")
+    end = _concat(results, "docking_time_s")
+    if len(onset) != len(docked):  # results without fault columns
+        onset = np.full(len(docked), np.nan)
+    hit = np.isfinite(onset) & (onset < end)
+    failed = hit & ~docked
+    return {
+        "fault_trials": int(hit.sum()),
+        "docked_after_fault": int((hit & docked).sum()),
+        "detection_latency_s": _quantiles(_concat(results, "detection_latency_s")[failed], keys)
+        if failed.any()
+        else {k: None for k in keys},
+        "travel_after_fault_mm": _quantiles(_concat(results, "travel_after_fault_mm")[failed], keys)
+        if failed.any()
+        else {k: None for k in keys},
+    }
 
 
 def format_table(summary: Dict[str, Any]) -> str:
@@ -80,6 +109,13 @@ def format_table(summary: Dict[str, Any]) -> str:
     ]
     if "front_error_mm" in summary:
         lines.append(f"|front error| (L) {fmt(summary['front_error_mm'], 'mm', 2)}")
+    if summary.get("fault_trials"):
+        lines += [
+            f"fault trials      {summary['fault_trials']} "
+            f"({summary['docked_after_fault']} docked anyway)",
+            f"detection latency {fmt(summary['detection_latency_s'], 's', 3)}",
+            f"travel after fault {fmt(summary['travel_after_fault_mm'], 'mm', 1)}",
+        ]
     lines += [
         f"docking time      {fmt(summary['docking_time_s'], 's', 2)}",
         f"docking distance  {fmt(summary['docking_distance_mm'], 'mm', 0)}",

@@ -19,7 +19,8 @@ from nodes.common.cli import OneLineParser, positive, seed
 from nodes.common.errors import DockingError
 from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES
 from nodes.common.progress import ProgressBar
-from nodes.sim.settings import load_config
+from nodes.sim.faults import FAULT_NAMES
+from nodes.sim.settings import load_config, with_faults
 from nodes.sim.summary import format_table
 from nodes.simrun.job import SweepJob, run_job
 
@@ -66,6 +67,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--no-noise", action="store_true", help="switch off every sensor and encoder error"
     )
+    run.add_argument(
+        "--fault",
+        action="append",
+        choices=FAULT_NAMES,
+        default=[],
+        metavar="NAME",
+        help="inject this fault into every trial (repeatable; onset and parameters from "
+        "sim.faults in --config, else the defaults; README 'Faults'): " + ", ".join(FAULT_NAMES),
+    )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--quiet", action="store_true", help="no progress on stderr")
     run.add_argument(
@@ -93,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
 def job_of(args: argparse.Namespace) -> SweepJob:
     """The command line as a SweepJob (flags merged into the one config object)."""
     return SweepJob(
-        config=load_config(args.config),
+        config=with_faults(load_config(args.config), args.fault),
         wall=args.wall,
         trials=args.trials,
         seed=args.seed,

@@ -168,4 +168,7 @@ def concat_results(trials: TrialSet, parts: List[TrialResults]) -> TrialResults:
         angle_error_rad=cat("angle_error_rad"),
         front_error_mm=cat("front_error_mm"),
         collided=cat("collided").astype(bool),
+        fault_onset_s=cat("fault_onset_s"),
+        detection_latency_s=cat("detection_latency_s"),
+        travel_after_fault_mm=cat("travel_after_fault_mm"),
     )
