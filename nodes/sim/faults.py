@@ -19,7 +19,7 @@ from typing import Dict, Sequence, Tuple
 
 import numpy as np
 
-from nodes.common.config import check_fields, non_negative, positive, probability, require, span
+from nodes.common.config import check_fields, non_negative, positive, require, span
 from nodes.common.topics import FORWARD_CHANNELS, SIDE_CHANNELS
 from nodes.control.pid import BoolArray, FloatArray
 from nodes.sim.noise import CounterNoise
@@ -59,7 +59,6 @@ class FaultConfig:
     jitter_s: float = non_negative(0.04)  # loop-latency
     burst_s: Tuple[float, float] = span((0.1, 0.6))  # side-dropout-burst: burst length
     burst_every_s: Tuple[float, float] = span((1.0, 3.0))  # side-dropout-burst: period
-    burst_probability: float = probability(1.0)  # side-dropout-burst: share of periods hit
 
     def __post_init__(self) -> None:
         require(
@@ -78,8 +77,10 @@ def check_faults(faults: Sequence[FaultConfig]) -> None:
     require(not twice, "faults", f"each fault at most once, got {twice} twice")
 
 
-def _draw(noise: CounterNoise, index: int, channels: int) -> FloatArray:
-    return noise.uniform(FAULT_STREAM + index, 0, channels)
+def _within(bounds: Tuple[float, float], u: FloatArray) -> FloatArray:
+    """Uniforms ``u`` in [0, 1) mapped onto [low, high)."""
+    result: FloatArray = bounds[0] + (bounds[1] - bounds[0]) * u
+    return result
 
 
 class FaultState:
@@ -92,7 +93,7 @@ class FaultState:
         self.dt_s = dt_s
         n = len(noise.seeds)
         self.onset_s = np.full((n, len(faults)), np.inf)
-        self.params = np.zeros((n, 3))  # per trial: burst length, burst period, burst phase
+        self.params = np.zeros((n, 2))  # per trial: burst length, burst period
         f = self.faults.get("loop-latency")
         delay = 0 if f is None else int(np.ceil((f.latency_s + f.jitter_s) / dt_s)) + 1
         self.line = np.zeros((n, delay + 1, 2))  # loop-latency: the last PWM commands
@@ -110,13 +111,11 @@ class FaultState:
         """New trials in the slots of ``mask``: onsets from their seeds, memories cleared."""
         for i, name in enumerate(self.order):
             f = self.faults[name]
-            u = _draw(noise, i, 4)[mask]
-            lo, hi = f.onset_s
-            self.onset_s[mask, i] = lo + (hi - lo) * u[:, 0]
+            u = noise.uniform(FAULT_STREAM + i, 0, 3)[mask]
+            self.onset_s[mask, i] = _within(f.onset_s, u[:, 0])
             if name == "side-dropout-burst":
-                self.params[mask, 0] = f.burst_s[0] + (f.burst_s[1] - f.burst_s[0]) * u[:, 1]
-                every = f.burst_every_s
-                self.params[mask, 1] = every[0] + (every[1] - every[0]) * u[:, 2]
+                self.params[mask, 0] = _within(f.burst_s, u[:, 1])
+                self.params[mask, 1] = _within(f.burst_every_s, u[:, 2])
         for name in ("frozen_ranges", "frozen_encoders", "frozen_pwm"):
             getattr(self, name)[mask] = np.nan
         self.last_pwm[mask] = 0.0
@@ -202,6 +201,8 @@ class FaultState:
     def published_pwm(self, pwm: FloatArray, t: FloatArray) -> Tuple[FloatArray, BoolArray]:
         """The PWM (N, 2) the wheel loop publishes this step, and whether it publishes."""
         published = np.ones(len(pwm), dtype=bool)
+        if not self.order:
+            return pwm, published
         out = pwm
         if "wheel-loop-dead" in self.faults:
             on = self._on("wheel-loop-dead", t)

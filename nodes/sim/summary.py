@@ -78,16 +78,13 @@ def fault_summary(results: List[TrialResults], docked: np.ndarray) -> Dict[str, 
         onset = np.full(len(docked), np.nan)
     hit = np.isfinite(onset) & (onset < end)
     failed = hit & ~docked
-    return {
+    summary: Dict[str, Any] = {
         "fault_trials": int(hit.sum()),
         "docked_after_fault": int((hit & docked).sum()),
-        "detection_latency_s": _quantiles(_concat(results, "detection_latency_s")[failed], keys)
-        if failed.any()
-        else {k: None for k in keys},
-        "travel_after_fault_mm": _quantiles(_concat(results, "travel_after_fault_mm")[failed], keys)
-        if failed.any()
-        else {k: None for k in keys},
     }
+    for name in ("detection_latency_s", "travel_after_fault_mm"):  # None where none failed
+        summary[name] = _quantiles(_concat(results, name)[failed], keys)
+    return summary
 
 
 def format_table(summary: Dict[str, Any]) -> str:
