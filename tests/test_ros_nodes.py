@@ -190,6 +190,65 @@ while time.monotonic() < end and not rospy.is_shutdown():
     time.sleep(0.05)
 """
 
+FREEZER = """
+import os, sys, rospy
+from sensor_msgs.msg import Range
+rospy.init_node("freezer")
+pub = rospy.Publisher("/relay/scan_2", Range, queue_size=10)
+frozen = []
+def relay(msg):
+    if not frozen and os.path.exists(sys.argv[1]):
+        frozen.append(msg.range)
+        print("frozen at", msg.range, flush=True)
+    if frozen:
+        msg.range = frozen[0]  # the driver's stamps and rate go on; its value is stuck
+    pub.publish(msg)
+rospy.Subscriber("/mega_driver/pololu/scan_2", Range, relay)
+rospy.spin()
+"""
+
+
+def _start_loop(ros: RosMaster, tmp_path: Path, *docking_args: str) -> Any:
+    """The three loop nodes started one by one (not docking.launch, whose nodes are
+    ``required``: one that dies ends them all), in lockstep under sim time; the docking node
+    autostarts at 300 mm. Returns the wheel node's process."""
+    assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
+    sim_args = ["_real_time_factor:=2", "_initial_distance_mm:=700"]
+    ros.start(["rosrun", "agv_docking", "sim_node.py", *sim_args], tmp_path / "sim.log")
+    wheels = ros.start(
+        ["rosrun", "agv_docking", "wheel_controller_node.py", "_lockstep:=true"],
+        tmp_path / "wheels.log",
+    )
+    dock_args = ["_autostart:=true", "_lockstep:=true", "_distance_setpoint_mm:=300"]
+    ros.start(
+        ["rosrun", "agv_docking", "docking_node.py", *dock_args, *docking_args],
+        tmp_path / "docking.log",
+    )
+    return wheels
+
+
+def _fault_time_s(log: Path, phase: str) -> float:
+    """Sim time of the docking node's log line that names ``phase`` as the fault."""
+    for line in log.read_text().splitlines():
+        if f"docking_node: {phase}:" in line:
+            return float(line.split("]")[1].split(",")[1])  # [ERROR] [wall, sim]: ...
+    raise AssertionError(f"no {phase} in {log}:\n{log.read_text()[-2000:]}")
+
+
+def _pwm_log(path: Path) -> list:
+    """(sim receipt time [s], PWM) rows of a ``rostopic echo -p`` log."""
+    rows = []
+    for line in path.read_text().splitlines():
+        if line and line[0].isdigit():
+            stamp, value = line.split(",")[:2]
+            rows.append((int(stamp) / 1e9, float(value)))
+    return rows
+
+
+def _speed_m_s(ros: RosMaster) -> float:
+    odom = echo_once(ros, topics.GROUND_TRUTH) or ""
+    return float(odom.split("linear:")[1].split("x:")[1].split()[0])
+
 
 def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     ros: RosMaster, tmp_path: Path
@@ -198,44 +257,60 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     relay stops, the docking ends with sensor_fault and the robot comes to rest."""
     import sys
 
-    assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
-    ros.start(
-        [
-            "rosrun",
-            "agv_docking",
-            "sim_node.py",
-            "_real_time_factor:=2",
-            "_initial_distance_mm:=700",
-        ],
-        tmp_path / "sim.log",
-    )
-    ros.start(["rosrun", "agv_docking", "wheel_controller_node.py"], tmp_path / "wheels.log")
     ros.start([sys.executable, "-c", RELAY, "6.0"], tmp_path / "relay.log")
-    ros.start(
-        [
-            "rosrun",
-            "agv_docking",
-            "docking_node.py",
-            "_autostart:=true",
-            "_distance_setpoint_mm:=300",
-            "/mega_driver/pololu/scan_2:=/relay/scan_2",
-        ],
-        tmp_path / "docking.log",
+    _start_loop(ros, tmp_path, "/mega_driver/pololu/scan_2:=/relay/scan_2")
+    assert "sensor_fault" in _wait_phase(ros, "sensor_fault", 60), (
+        (tmp_path / "docking.log").read_text()[-2000:]
     )
-    deadline = time.monotonic() + 60
-    phase = ""
-    while time.monotonic() < deadline:
-        phase = echo_once(ros, topics.PHASE, timeout_s=10) or ""
-        if "sensor_fault" in phase:
-            break
-        time.sleep(0.5)
-    assert "sensor_fault" in phase, (tmp_path / "docking.log").read_text()[-2000:]
     log = (tmp_path / "docking.log").read_text()
     assert "phase approach" in log  # it did dock on the remapped topic before the loss
     time.sleep(2.0)
-    odom = echo_once(ros, topics.GROUND_TRUTH) or ""
-    speed = float(odom.split("linear:")[1].split("x:")[1].split()[0])
-    assert abs(speed) < 0.005
+    assert abs(_speed_m_s(ros)) < 0.005
+
+
+def test_kill_9_of_the_wheel_node_ends_in_tracking_fault(ros: RosMaster, tmp_path: Path) -> None:
+    """kill -9 of the wheel node mid-docking: its PWM stops; the docking node's monitor ends
+    the docking in tracking_fault within 0.3 s (sim) of the last PWM, latches motor_stop, and
+    the simulator's motor driver (command timeout) brings the robot to rest."""
+    wheels = _start_loop(ros, tmp_path)
+    pwm = ros.start(["rostopic", "echo", "-p", topics.LEFT_PWM], tmp_path / "pwm.log")
+    assert "approach" in _wait_phase(ros, "approach", 60)
+    time.sleep(1.0)
+    os.killpg(wheels.pid, signal.SIGKILL)
+    assert "tracking_fault" in _wait_phase(ros, "tracking_fault", 30)
+    fault_s = _fault_time_s(tmp_path / "docking.log", "tracking_fault")
+    ros.stop(pwm)
+    last_pwm_s = _pwm_log(tmp_path / "pwm.log")[-1][0]
+    assert 0.0 <= fault_s - last_pwm_s <= 0.3, (last_pwm_s, fault_s)
+    assert "data: True" in (echo_once(ros, topics.MOTOR_STOP) or "")
+    time.sleep(2.0)
+    assert abs(_speed_m_s(ros)) < 0.005
+
+
+def test_frozen_side_topic_ends_in_sensor_fault_with_pwm_0(ros: RosMaster, tmp_path: Path) -> None:
+    """A side sensor that keeps publishing its last value (a frozen driver, fresh stamps)
+    while the robot drives toward the wall: the readings-vs-odometry check ends the docking
+    in sensor_fault, and the wheel node's PWM is 0 within 0.3 s (sim) of it and stays 0."""
+    import sys
+
+    freeze = tmp_path / "freeze"
+    ros.start([sys.executable, "-c", FREEZER, str(freeze)], tmp_path / "relay.log")
+    _start_loop(ros, tmp_path, "/mega_driver/pololu/scan_2:=/relay/scan_2")
+    pwm = ros.start(["rostopic", "echo", "-p", topics.LEFT_PWM], tmp_path / "pwm.log")
+    assert "approach" in _wait_phase(ros, "approach", 60)
+    freeze.touch()
+    assert "sensor_fault" in _wait_phase(ros, "sensor_fault", 60), (
+        (tmp_path / "docking.log").read_text()[-2000:]
+    )
+    fault_s = _fault_time_s(tmp_path / "docking.log", "sensor_fault")
+    time.sleep(1.0)
+    ros.stop(pwm)
+    after = [(t, v) for t, v in _pwm_log(tmp_path / "pwm.log") if t >= fault_s]
+    assert after, "no PWM after the fault"
+    first_zero = next(t for t, v in after if v == 0.0)
+    assert first_zero - fault_s <= 0.3
+    assert all(v == 0.0 for t, v in after if t >= first_zero)
+    assert "frozen at" in (tmp_path / "relay.log").read_text()
 
 
 LEGACY_STYLE = """
