@@ -193,19 +193,22 @@ controllers:
       max_base_speed_rad_s: 20.0
     monitor:
       enabled: true
-      stale_reading_s: 0.12
+      stale_reading_s: 0.09
       max_invalid_readings: 2
+      fast_speed_mm_s: 150.0
       sensor_fault_s: 0.5
       consistency_window_s: 1.0
       consistency_tolerance_mm: 25.0
+      consistency_noise_sigmas: 4.0
       consistency_steps: 10
       consistency_tolerance_per_rad_mm: 100.0
       forward_check_max_angle_rad: 0.1
-      tracking_error_rad_s: 1.5
+      tracking_error_rad_s: 1.2
       tracking_time_s: 0.1
+      tracking_fraction: 0.6
       tracking_response_s: 0.15
-      output_stale_s: 0.1
-      frozen_output_steps: 5
+      output_stale_s: 0.04
+      frozen_output_steps: 3
       saturation_pwm: 1000.0
   legacy:
     distance_pid:
@@ -263,17 +266,20 @@ controllers:
       max_base_speed_rad_s: 20.0
     monitor:
       enabled: true
-      stale_reading_s: 0.12
+      stale_reading_s: 0.09
       max_invalid_readings: 2
+      fast_speed_mm_s: 150.0
       sensor_fault_s: 0.5
       consistency_window_s: 1.0
       consistency_tolerance_mm: 25.0
+      consistency_noise_sigmas: 4.0
       consistency_steps: 10
       consistency_tolerance_per_rad_mm: 100.0
       forward_check_max_angle_rad: 0.1
-      tracking_error_rad_s: 1.5
+      tracking_error_rad_s: 1.2
       tracking_time_s: 0.1
+      tracking_fraction: 0.6
       tracking_response_s: 0.15
-      output_stale_s: 0.1
-      frozen_output_steps: 5
+      output_stale_s: 0.04
+      frozen_output_steps: 3
       saturation_pwm: 1000.0

@@ -188,7 +188,10 @@ class DockingNode:
         return self.prediction.refusal(result, settings.max_docking_distance_mm)
 
     def _build(self, settings: DockingSettings) -> None:
-        self.controller = DockingController(settings.config.controller(settings.controller), 1)
+        sigma = settings.config.sim.sensor(settings.sensor).noise_sigma_mm  # the sensor's spec
+        self.controller = DockingController(
+            settings.config.controller(settings.controller), 1, sigma
+        )
         window = self.controller.config.estimator.median_window
         self.filter = MedianFilter(1, 4, window)
 

@@ -42,13 +42,24 @@ def test_fault_ends_in_its_named_state_without_collision(
     assert summary["outcomes"].get(outcome, 0) >= summary["fault_trials"] // 2
     if latency_s is not None:
         assert summary["detection_latency_s"]["max"] <= latency_s
-        assert summary["travel_after_fault_mm"]["max"] <= 60.0
+        assert summary["travel_after_fault_mm"]["p95"] <= 30.0
 
 
 @pytest.mark.parametrize("wall", ["straight", "L"])
 def test_no_false_fault_on_nominal_trials(wall: str) -> None:
     results = _run(AgvConfig(), wall, 40, seed=11)
     assert results.outcome == ["docked"] * 40
+
+
+def test_no_false_fault_with_the_noisier_tfmini() -> None:
+    """The readings-vs-odometry tolerance grows with the sensor's noise (tfmini: 20 mm)."""
+    config = AgvConfig()
+    trials = sample_sweep(config, ["straight"], 60, seed=3)[0]
+    engine = Engine(
+        config.sim, config.controller("default"), config.wheel_loops("default"), "tfmini"
+    )
+    outcomes = engine.run(trials).outcome
+    assert not {"sensor_fault", "tracking_fault"} & set(outcomes), outcomes
 
 
 def test_faulty_results_do_not_depend_on_the_batch() -> None:
@@ -72,3 +83,62 @@ def test_faults_come_from_config_and_are_checked() -> None:
     with pytest.raises(ConfigError, match="onset_s"):
         config_from_mapping({"sim": {"faults": [{"name": "side-nan", "onset_s": [3, 2]}]}})
     assert len(FAULT_NAMES) == len(set(FAULT_NAMES)) >= 12
+
+
+def _monitor(n: int):
+    from nodes.control.geometry import SideSensorLayout
+    from nodes.control.monitor import FaultMonitor, MonitorConfig
+
+    return FaultMonitor(MonitorConfig(), n, SideSensorLayout(), 47.3, 300.0, 2.5, 0.0)
+
+
+def _step(monitor, wheels, setpoints, misses=0, pwm=None):
+    from nodes.control.monitor import MonitorInputs
+
+    n = len(wheels)
+    miss = np.zeros((n, 4), dtype=np.int64)
+    miss[:, 2] = misses
+    inputs = MonitorInputs(
+        np.ones((n, 4), bool),
+        miss,
+        np.full((n, 2), 500.0) if pwm is None else pwm,
+        np.ones(n, bool),
+    )
+    readings = np.full((n, 4), 300.0)
+    on = np.ones(n, bool)
+    return monitor.step(
+        inputs,
+        readings,
+        np.asarray(wheels, float),
+        np.asarray(setpoints, float),
+        on,
+        ~on,
+        np.zeros(n),
+        0.02,
+    )
+
+
+def test_one_invalid_side_reading_holds_only_a_fast_robot() -> None:
+    """At 4 rad/s (189 mm/s, above fast_speed_mm_s) one invalid reading holds at once; at
+    2 rad/s (95 mm/s) it takes max_invalid_readings (2) in a row."""
+    monitor = _monitor(2)
+    wheels = [[4.0, 4.0], [2.0, 2.0]]
+    hold, sensor, tracking = _step(monitor, wheels, wheels, misses=1)
+    assert hold.tolist() == [True, False] and not sensor.any() and not tracking.any()
+    hold, _, _ = _step(monitor, wheels, wheels, misses=2)
+    assert hold.tolist() == [True, True]
+
+
+def test_tracking_tells_a_slow_wheel_from_a_stalled_one() -> None:
+    """Setpoint 6 rad/s: a wheel that follows at 4.6 (the wheel loops' integrators take a
+    while above the dead zone) is healthy; one at 0 (a dead motor, a collision) is a
+    tracking fault within tracking_time_s of the reference running ahead."""
+    monitor = _monitor(2)
+    first = None
+    for k in range(40):
+        pwm = np.full((2, 2), 480.0 + k)  # a live, changing output
+        _, _, tracking = _step(monitor, [[4.6, 4.6], [0.0, 0.0]], [[6.0, 6.0]] * 2, pwm=pwm)
+        assert not tracking[0]
+        if tracking[1] and first is None:
+            first = k * 0.02
+    assert first is not None and first <= 0.3

@@ -260,8 +260,8 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     ros.start([sys.executable, "-c", RELAY, "6.0"], tmp_path / "relay.log")
     _start_loop(ros, tmp_path, "/mega_driver/pololu/scan_2:=/relay/scan_2")
     assert "sensor_fault" in _wait_phase(ros, "sensor_fault", 60), (
-        (tmp_path / "docking.log").read_text()[-2000:]
-    )
+        tmp_path / "docking.log"
+    ).read_text()[-2000:]
     log = (tmp_path / "docking.log").read_text()
     assert "phase approach" in log  # it did dock on the remapped topic before the loss
     time.sleep(2.0)
@@ -300,8 +300,8 @@ def test_frozen_side_topic_ends_in_sensor_fault_with_pwm_0(ros: RosMaster, tmp_p
     assert "approach" in _wait_phase(ros, "approach", 60)
     freeze.touch()
     assert "sensor_fault" in _wait_phase(ros, "sensor_fault", 60), (
-        (tmp_path / "docking.log").read_text()[-2000:]
-    )
+        tmp_path / "docking.log"
+    ).read_text()[-2000:]
     fault_s = _fault_time_s(tmp_path / "docking.log", "sensor_fault")
     time.sleep(1.0)
     ros.stop(pwm)

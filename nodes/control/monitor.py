@@ -4,18 +4,21 @@ telling the truth, and do the wheels do what they are told?
 Per control step, for each robot docking:
 
 - **watchdog**: a range channel that delivered nothing for ``stale_reading_s``, or a side
-  channel whose last ``max_invalid_readings`` readings were all invalid, holds the wheels at 0
-  at once (the docking resumes when good readings come back); silent for ``sensor_fault_s``:
-  ``sensor_fault``.
+  channel whose last ``max_invalid_readings`` readings were all invalid (one, while the robot
+  is faster than ``fast_speed_mm_s``), holds the wheels at 0 at once (the docking resumes
+  when good readings come back); silent for ``sensor_fault_s``: ``sensor_fault``.
 - **readings against odometry**: each side reading, and the forward readings while the robot
   is nearly parallel, must change as the wheel odometry says over the last
   ``consistency_window_s`` (the wall line seen then, moved by the odometry to now, predicts
-  each reading); off by more than ``consistency_tolerance_mm`` for ``consistency_steps``
+  each reading); off by more than ``consistency_tolerance_mm`` (at least
+  ``consistency_noise_sigmas`` times the sensor's noise sigma) for ``consistency_steps``
   steps: ``sensor_fault`` (a frozen sensor, a frozen or slipping encoder).
 - **wheel tracking**: a wheel whose measured speed stays ``tracking_error_rad_s`` below a
   reference (its setpoint through a first-order lag of ``tracking_response_s``, a healthy
-  wheel loop's response) for ``tracking_time_s`` (a dead or stalled motor, a collision nobody
-  reported; a wheel faster than asked, as the wheel loops overshoot at a start, is not one),
+  wheel loop's response) and below ``tracking_fraction`` of its setpoint for
+  ``tracking_time_s`` (a dead or stalled motor, a collision nobody reported; a wheel faster
+  than asked, as the wheel loops overshoot at a start, or slower while its setpoint drops, is
+  not one),
   a wheel loop whose PWM stops arriving for ``output_stale_s`` or stays bit-identical for
   ``frozen_output_steps`` steps while its input changes (a dead or hung wheel loop):
   ``tracking_fault``. A frozen encoder shows as odometry that disagrees with the readings.
@@ -62,21 +65,30 @@ class MonitorConfig:
     """Thresholds of the fault checks (see the module docstring)."""
 
     enabled: bool = True
-    stale_reading_s: float = positive(0.12)
+    stale_reading_s: float = positive(0.09)
     max_invalid_readings: int = at_least_one(2)
+    # faster than this (body speed), one invalid side reading holds already: by the second
+    # the robot would have gone too far to stop within the travel budget (README "Faults")
+    fast_speed_mm_s: float = non_negative(150.0)
     sensor_fault_s: float = positive(0.5)
     consistency_window_s: float = positive(1.0)
     consistency_tolerance_mm: float = positive(25.0)
+    # ... at least this many times the range sensor's noise sigma (its spec, sim.<kind>.
+    # noise_sigma_mm: 25 mm suits the pololu's 3.6 mm, not the tfmini's 20 mm)
+    consistency_noise_sigmas: float = non_negative(4.0)
     consistency_steps: int = at_least_one(10)
     # turning widens the tolerance (the median filter's lag varies with the sample phase, and
     # a turn moves the readings fastest): this much more per radian turned in the window
     consistency_tolerance_per_rad_mm: float = non_negative(100.0)
     forward_check_max_angle_rad: float = positive(0.1)
-    tracking_error_rad_s: float = positive(1.5)
+    tracking_error_rad_s: float = positive(1.2)
     tracking_time_s: float = positive(0.1)
+    # ... and below this fraction of its target: a wheel that follows a big setpoint step
+    # slowly (the wheel loops' integrators take a while above the dead zone) is not stalled
+    tracking_fraction: float = non_negative(0.6)
     tracking_response_s: float = positive(0.15)
-    output_stale_s: float = positive(0.1)
-    frozen_output_steps: int = at_least_one(5)
+    output_stale_s: float = positive(0.04)
+    frozen_output_steps: int = at_least_one(3)
     saturation_pwm: float = positive(1000.0)
 
     def __post_init__(self) -> None:
@@ -113,8 +125,12 @@ class FaultMonitor:
         track_width_mm: float,
         min_wheel_speed_rad_s: float,
         measurement_lag_s: float,
+        reading_sigma_mm: float = 0.0,
     ) -> None:
         self.config = config
+        self.tolerance_mm = max(
+            config.consistency_tolerance_mm, config.consistency_noise_sigmas * reading_sigma_mm
+        )
         self.layout = layout
         self.wheel = (wheel_radius_mm, track_width_mm)
         self.min_wheel = min_wheel_speed_rad_s
@@ -201,7 +217,9 @@ class FaultMonitor:
         watched = self.seen.copy()
         watched[:, FORWARD_CHANNELS] &= is_l[:, None]
         stale = watched & (self.since_arrival > cfg.stale_reading_s + 1e-9)
-        invalid = inputs.misses[:, SIDE_CHANNELS] >= cfg.max_invalid_readings
+        speed_mm_s = np.abs(body_twist(wheel_rad_s, *self.wheel)[0])
+        limit = np.where(speed_mm_s > cfg.fast_speed_mm_s, 1, cfg.max_invalid_readings)
+        invalid = inputs.misses[:, SIDE_CHANNELS] >= limit[:, None]
         hold = active & (stale.any(axis=1) | invalid.any(axis=1))
         silent = active & (watched & (self.since_arrival > cfg.sensor_fault_s)).any(axis=1)
         side_bad, forward_bad = self._consistency(is_l, angle_rad, dt_s)
@@ -256,9 +274,7 @@ class FaultMonitor:
         dx, dy = c * dxw + s * dyw, -s * dxw + c * dyw  # motion in the robot frame of then
         dyaw = now_p[:, 2] - yaw0
         side = self._side_residual(then_r, now_r, dx, dy, dyaw)
-        tolerance = cfg.consistency_tolerance_mm + cfg.consistency_tolerance_per_rad_mm * np.abs(
-            dyaw
-        )
+        tolerance = self.tolerance_mm + cfg.consistency_tolerance_per_rad_mm * np.abs(dyaw)
         side_off = np.abs(side) > tolerance[:, None]
         side_off = np.where(np.isfinite(side), side_off, False).any(axis=1)
         fwd = FORWARD_CHANNELS
@@ -269,7 +285,7 @@ class FaultMonitor:
         )
         forward = now_r[:, fwd] - (then_r[:, fwd] - dx[:, None])
         fwd_off = parallel & np.where(
-            np.isfinite(forward), np.abs(forward) > cfg.consistency_tolerance_mm, False
+            np.isfinite(forward), np.abs(forward) > self.tolerance_mm, False
         ).all(axis=1)
         self.inconsistent[:, 0] = np.where(side_off, self.inconsistent[:, 0] + 1, 0)
         self.inconsistent[:, 1] = np.where(fwd_off, self.inconsistent[:, 1] + 1, 0)
@@ -320,8 +336,12 @@ class FaultMonitor:
         gain = min(dt_s / cfg.tracking_response_s, 1.0)
         ref = np.where(driving, self.reference + gain * (target - self.reference), wheel_rad_s)
         self.reference = ref
-        shortfall = np.sign(target) * (ref - wheel_rad_s)
-        off = driving & (shortfall > cfg.tracking_error_rad_s)
+        # short of the lagged reference and of the target itself: a wheel that slowed down
+        # faster than the lag when its setpoint dropped is doing what it is told
+        sign = np.sign(target)
+        shortfall = np.minimum(sign * (ref - wheel_rad_s), sign * (target - wheel_rad_s))
+        slow = sign * wheel_rad_s < cfg.tracking_fraction * sign * target
+        off = driving & (shortfall > cfg.tracking_error_rad_s) & slow
         self.off_track_s = np.where(off, self.off_track_s + dt_s, 0.0)
         off_track: BoolArray = np.asarray(
             (self.off_track_s >= cfg.tracking_time_s - 1e-9).any(axis=1)
