@@ -200,6 +200,8 @@ controllers:
       consistency_window_s: 1.0
       consistency_tolerance_mm: 25.0
       consistency_noise_sigmas: 4.0
+      pololu_noise_sigma_mm: 3.6
+      tfmini_noise_sigma_mm: 20.0
       consistency_steps: 10
       consistency_tolerance_per_rad_mm: 100.0
       forward_check_max_angle_rad: 0.1
@@ -273,6 +275,8 @@ controllers:
       consistency_window_s: 1.0
       consistency_tolerance_mm: 25.0
       consistency_noise_sigmas: 4.0
+      pololu_noise_sigma_mm: 3.6
+      tfmini_noise_sigma_mm: 20.0
       consistency_steps: 10
       consistency_tolerance_per_rad_mm: 100.0
       forward_check_max_angle_rad: 0.1

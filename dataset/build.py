@@ -47,13 +47,15 @@ class BuildConfig:
 
 
 def discover(sources: Sequence[Path], pattern: str) -> List[Path]:
-    """Files named by ``sources``: files as given, folders searched recursively (sorted)."""
+    """Files named by ``sources``: files as given, folders searched recursively (sorted),
+    except inside hidden folders (an unfinished run's staging, ``.agv-sim.partial``)."""
     found: Dict[Path, None] = {}
     for source in sources:
         path = Path(source)
         if path.is_dir():
             for hit in sorted(path.rglob(pattern)):
-                found.setdefault(hit, None)
+                if not any(part.startswith(".") for part in hit.relative_to(path).parts[:-1]):
+                    found.setdefault(hit, None)
         elif path.exists():
             found.setdefault(path, None)
         else:

@@ -20,6 +20,7 @@ from dataset.build import BuildConfig, build, read_source
 from dataset.errors import DatasetError
 from dataset.profiles import PROFILES
 from nodes.common.cli import OneLineParser, guarded, positive
+from nodes.common.outputs import refuse_existing, staged_file
 from nodes.common.progress import ProgressBar
 
 
@@ -53,6 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("source", type=Path, help="a trial bag or a legacy ride CSV")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="PNG file to write")
     cmd.add_argument("--profile", choices=sorted(PROFILES), default="agv", help="for a bag")
+    cmd.add_argument("--force", action="store_true", help="replace an existing PNG file")
     return parser
 
 
@@ -90,6 +92,7 @@ def run_plot(args: argparse.Namespace) -> int:
     from dataset.plots import plot_trial
 
     kind = "legacy" if args.source.suffix == ".csv" else "bags"
+    refuse_existing(args.out, args.force)
     if not args.source.is_file():
         raise DatasetError(f"{args.source}: no such file")
     path, _, data, reason = read_source((str(args.source), kind, args.profile))
@@ -97,7 +100,8 @@ def run_plot(args: argparse.Namespace) -> int:
         raise DatasetError(f"{path}: {reason}")
     steps: Any = pd.DataFrame({k: v for k, v in data.steps.items()})
     config = runconfig.config_of(data.config, f"{path} (its recorded config)")
-    plot_trial(data.trial.as_dict(), steps, args.out, config)
+    with staged_file(args.out) as tmp:
+        plot_trial(data.trial.as_dict(), steps, tmp, config)
     print(f"wrote {args.out}")
     return 0
 

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import shutil
 from pathlib import Path
-from typing import Any, Dict, Iterator, List, Sequence, Union
+from typing import Any, Dict, List, Sequence, Union
 
 import numpy as np
 
@@ -15,6 +12,7 @@ from dataset.bagread import TrialData
 from dataset.errors import DatasetError
 from dataset.records import TRIAL_COLUMNS, TrialRow
 from nodes.common import topics
+from nodes.common.outputs import staged_folder
 
 SCHEMA_VERSION = 1
 TRIALS_FILE, STEPS_FILE, MANIFEST_FILE = "trials.parquet", "steps.parquet", "dataset.json"
@@ -82,30 +80,6 @@ def write_dataset(out: Path, trials: Any, steps: Any, manifest: Dict[str, Any]) 
         trials.to_parquet(tmp / TRIALS_FILE, index=False)
         steps.to_parquet(tmp / STEPS_FILE, index=False)
         (tmp / MANIFEST_FILE).write_text(json.dumps(manifest, indent=2) + "\n")
-
-
-@contextlib.contextmanager
-def staged_folder(out: Path) -> Iterator[Path]:
-    """A hidden empty sibling of ``out`` to write into; it replaces ``out`` when the block
-    ends normally and is removed when it raises, so a failed write leaves nothing behind."""
-    tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    try:
-        yield tmp
-        replace_folder(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def replace_folder(new: Path, out: Path) -> None:
-    """Move ``new`` to ``out``; an existing ``out`` is removed only after the move."""
-    old = out.with_name(f".{out.name}.old-{os.getpid()}")
-    if out.exists():
-        out.rename(old)
-    new.rename(out)
-    shutil.rmtree(old, ignore_errors=True)
 
 
 def read_dataset(folder: Path) -> Dict[str, Any]:

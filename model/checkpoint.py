@@ -7,6 +7,7 @@ training split's features and targets (so baselines can be refitted on the same 
 
 from __future__ import annotations
 
+import io
 import json
 import warnings
 from pathlib import Path
@@ -24,14 +25,20 @@ CHECKPOINT, TORCHSCRIPT, CONFIG = "model.pt", "model.ts", "config.json"
 def save(out: Path, net: DockingDistanceNet, meta: Dict[str, Any]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "state_dict": net.state_dict(), **meta}
-    torch.save(payload, out / CHECKPOINT)
+    # serialised in memory and written by Python: a failed write (a full disk) is an OSError
+    # naming the file, not torch's "iostream error"
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    (out / CHECKPOINT).write_bytes(buffer.getvalue())
     with warnings.catch_warnings():  # TorchScript is deprecated in torch 2.13 but still the
         warnings.simplefilter("ignore", DeprecationWarning)  # one format robots load without
         scripted = torch.jit.script(ExportNet(net).eval())  # project code (see README)
         frozen = torch.jit.optimize_for_inference(
             torch.jit.freeze(scripted, preserved_attrs=["feature_names", "wall_names"])
         )
-        frozen.save(str(out / TORCHSCRIPT))
+        buffer = io.BytesIO()
+        torch.jit.save(frozen, buffer)
+    (out / TORCHSCRIPT).write_bytes(buffer.getvalue())
     readable = {k: v for k, v in meta.items() if k not in ("train_data",)}
     (out / CONFIG).write_text(json.dumps(readable, indent=2, default=str) + "\n")
 

@@ -85,6 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--json", action="store_true", help="print one JSON object")
     cmd = sub.add_parser("noise-floor", help="estimate the noise floor with the headless simulator")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="JSON file to write")
+    cmd.add_argument("--force", action="store_true", help="replace an existing JSON file")
     _floor_arguments(cmd, with_seed=True)
     cmd.add_argument("--wall", choices=WALL_CHOICES, default="both")
     cmd.add_argument("--controller", choices=CONTROLLERS, default="default")
@@ -221,8 +222,10 @@ def run_predict(args: argparse.Namespace) -> int:
 def run_noise_floor(args: argparse.Namespace) -> int:
     from model.evaluate import read_run_config
     from model.noise_floor import write_noise_floor
+    from nodes.common.outputs import refuse_existing
     from nodes.sim.settings import load_config
 
+    refuse_existing(args.out, args.force)
     walls = WALL_TYPES if args.wall == "both" else (args.wall,)
     config = read_run_config(args.data) if args.data else load_config(args.config)
     result = write_noise_floor(args.out, walls, _floor(args), args.controller, config)

@@ -138,8 +138,8 @@ def evaluate(config: EvalConfig, log: Log = print) -> Dict[str, Any]:
 def write_evaluation(config: EvalConfig, force: bool = False, log: Log = print) -> Dict[str, Any]:
     """``evaluate`` into ``config.out`` whole or not at all: an existing report folder is
     replaced only with ``force``, and a failure leaves nothing behind (not even a folder)."""
-    from dataset.tables import staged_folder
     from model.fit import prepare_output
+    from nodes.common.outputs import staged_folder
 
     prepare_output(config.out, force)
     with staged_folder(config.out) as tmp:

@@ -29,11 +29,12 @@ def fit_model(
     """Train on the dataset at ``data_dir``; write ``out`` whole or not at all. Returns the
     checkpoint's metadata (without the training data)."""
     from dataset.build import sha256
-    from dataset.tables import TRIALS_FILE, staged_folder
+    from dataset.tables import TRIALS_FILE
     from model import checkpoint
     from model.evaluate import read_data
     from model.features import UNITS, check_training_data
     from model.train import train
+    from nodes.common.outputs import staged_folder
     from nodes.common.provenance import git_commit, versions
 
     prepare_output(out, force)

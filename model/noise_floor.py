@@ -93,9 +93,8 @@ def write_noise_floor(
     config: Optional[AgvConfig] = None,
 ) -> Dict[str, Any]:
     """The noise floor, also written as JSON to ``out`` (atomically)."""
+    from nodes.common.outputs import write_text
+
     result = noise_floor(walls, floor, controller, config)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.partial")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    tmp.replace(out)
+    write_text(out, json.dumps(result, indent=2) + "\n")
     return result

@@ -188,9 +188,8 @@ class DockingNode:
         return self.prediction.refusal(result, settings.max_docking_distance_mm)
 
     def _build(self, settings: DockingSettings) -> None:
-        sigma = settings.config.sim.sensor(settings.sensor).noise_sigma_mm  # the sensor's spec
         self.controller = DockingController(
-            settings.config.controller(settings.controller), 1, sigma
+            settings.config.controller(settings.controller), 1, settings.sensor
         )
         window = self.controller.config.estimator.median_window
         self.filter = MedianFilter(1, 4, window)

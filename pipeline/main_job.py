@@ -32,6 +32,7 @@ from model.errors import ModelError
 from model.noise_floor import NoiseFloorConfig
 from nodes.common.cli import OneLineParser, positive, run_name, seed
 from nodes.common.errors import DockingError
+from nodes.common.outputs import write_text
 from nodes.common.provenance import REPO, git_commit
 
 STEPS = ("campaign", "sweep", "datasets", "model", "reports")
@@ -90,8 +91,7 @@ class State:
 
     def finish(self, step: str, options: Dict[str, Any], seconds: float, **facts: Any) -> None:
         self.done[step] = {"options": options, "seconds": round(seconds, 1), **facts}
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.path.write_text(json.dumps(self.done, indent=2, default=str) + "\n")
+        write_text(self.path, json.dumps(self.done, indent=2, default=str) + "\n")
 
     def forget_from(self, step: str) -> None:
         """A redone step makes every later step stale."""
@@ -349,8 +349,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             "run the same command to continue"
         )
         return 130
-    except (RuntimeError, DockingError, DatasetError, ModelError) as err:
-        say(f"error: {err}")
+    except (RuntimeError, DockingError, DatasetError, ModelError, OSError) as err:
+        say(f"error: {err} (finished steps are kept; the same command redoes the failed one)")
         return 1
     print(report)
     return 0

@@ -10,6 +10,7 @@ from typing import Any, Dict, List
 import numpy as np
 
 from model.evaluate import fmt
+from nodes.common.outputs import write_text
 from nodes.common.provenance import git_commit
 
 SECTIONS = {
@@ -110,5 +111,5 @@ def write_index(config: Any, out: Path) -> Path:
         "",
     ]
     path = out / "report.md"
-    path.write_text("\n".join(lines))
+    write_text(path, "\n".join(lines))
     return path

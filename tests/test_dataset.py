@@ -214,7 +214,7 @@ def test_existing_output_needs_force(
 
 
 def test_failed_build_leaves_no_partial_tables(
-    golden: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    golden: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
     out = tmp_path / "ds"
     original = pd.DataFrame.to_parquet
@@ -227,8 +227,8 @@ def test_failed_build_leaves_no_partial_tables(
         return original(self, *args, **kwargs)
 
     monkeypatch.setattr(pd.DataFrame, "to_parquet", fail_second)
-    with pytest.raises(OSError, match="disk full"):
-        build([str(golden), "-o", str(out)])
+    assert build([str(golden), "-o", str(out)]) == 1
+    assert "agv-dataset: error: disk full; nothing written" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == [golden]
 
 

@@ -61,12 +61,21 @@ def run_name(text: str) -> str:
 
 
 def guarded(prog: str, run: Callable[[], int], known: Tuple[Type[BaseException], ...]) -> int:
-    """``run()``; a known error is one line on stderr and status 2, Ctrl-C status 130."""
+    """``run()``; a known error is one line on stderr and status 2; a failed read or write
+    (a full disk, a missing permission) one line and status 1; Ctrl-C status 130. The tools
+    write their outputs whole or not at all (nodes.common.outputs), so each line can say
+    that nothing was written."""
+    from nodes.common.outputs import OutputError
+
+    expected: Tuple[Type[BaseException], ...] = (*known, OutputError)
     try:
         return run()
-    except known as err:
+    except expected as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:
+        print(f"{prog}: error: {err}; nothing written", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"{prog}: interrupted; nothing written", file=sys.stderr)
         return 130

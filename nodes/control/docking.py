@@ -335,9 +335,9 @@ HISTORY_STEPS = 16  # first size of the estimate history (0.32 s at 50 Hz); grow
 class DockingController:
     """N docking controllers in lockstep."""
 
-    def __init__(self, config: DockingConfig, n: int, reading_sigma_mm: float = 0.0) -> None:
-        """``reading_sigma_mm``: the noise sigma of the range sensor the controller reads (its
-        spec; the fault monitor's consistency tolerance grows with it)."""
+    def __init__(self, config: DockingConfig, n: int, sensor: str = "pololu") -> None:
+        """``sensor``: the range sensor kind the controller reads (the fault monitor's
+        tolerance grows with its noise)."""
         self.config = config
         self.n = n
         self.distance_pid = PID(config.distance_pid, n)
@@ -369,7 +369,7 @@ class DockingController:
             config.track_width_mm,
             config.steering.min_wheel_speed_rad_s,
             config.estimator.measurement_lag_s,
-            reading_sigma_mm,
+            sensor,
         )
         self.last_setpoints = np.zeros((n, 2))  # sent last step (the monitor's reference)
 

@@ -73,9 +73,11 @@ class MonitorConfig:
     sensor_fault_s: float = positive(0.5)
     consistency_window_s: float = positive(1.0)
     consistency_tolerance_mm: float = positive(25.0)
-    # ... at least this many times the range sensor's noise sigma (its spec, sim.<kind>.
-    # noise_sigma_mm: 25 mm suits the pololu's 3.6 mm, not the tfmini's 20 mm)
+    # ... at least this many times the noise sigma of the range sensor read (25 mm suits the
+    # pololu's 3.6 mm, not the tfmini's 20 mm); the sigmas are the sensors' specs
     consistency_noise_sigmas: float = non_negative(4.0)
+    pololu_noise_sigma_mm: float = non_negative(3.6)
+    tfmini_noise_sigma_mm: float = non_negative(20.0)
     consistency_steps: int = at_least_one(10)
     # turning widens the tolerance (the median filter's lag varies with the sample phase, and
     # a turn moves the readings fastest): this much more per radian turned in the window
@@ -125,11 +127,12 @@ class FaultMonitor:
         track_width_mm: float,
         min_wheel_speed_rad_s: float,
         measurement_lag_s: float,
-        reading_sigma_mm: float = 0.0,
+        sensor: str = "pololu",
     ) -> None:
         self.config = config
+        sigma_mm = getattr(config, f"{sensor}_noise_sigma_mm")
         self.tolerance_mm = max(
-            config.consistency_tolerance_mm, config.consistency_noise_sigmas * reading_sigma_mm
+            config.consistency_tolerance_mm, config.consistency_noise_sigmas * sigma_mm
         )
         self.layout = layout
         self.wheel = (wheel_radius_mm, track_width_mm)

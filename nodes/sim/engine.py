@@ -249,8 +249,7 @@ class _Run:
         first = np.arange(slots)
         part = trials.subset(first)
         self.sim = Simulator(cfg, trials.wall, part.pose(), part.seed)
-        sigma = engine.sim_config.sensor(engine.sensor).noise_sigma_mm
-        self.ctrl = DockingController(engine.docking, slots, sigma)
+        self.ctrl = DockingController(engine.docking, slots, engine.sensor)
         self.wheels = WheelPair(engine.wheels, slots)
         self.filt = MedianFilter(slots, 4, engine.docking.estimator.median_window)
         self.kinds = SENSOR_KINDS if sensors else (engine.sensor,)

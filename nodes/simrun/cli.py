@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import List, Optional
 
-from nodes.common.cli import OneLineParser, positive, seed
+from nodes.common.cli import OneLineParser, guarded, positive, seed
 from nodes.common.errors import DockingError
 from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES
 from nodes.common.progress import ProgressBar
@@ -127,11 +127,7 @@ def run_command(args: argparse.Namespace) -> int:
 
 def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        return run_command(args)
-    except (DockingError, ValueError) as err:
-        print(f"agv-sim: error: {err}", file=sys.stderr)
-        return 2
+    return guarded("agv-sim", lambda: run_command(args), (DockingError, ValueError))
 
 
 def entry() -> None:

@@ -6,9 +6,10 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Iterator, Optional
+from typing import Any, Dict, Iterator, List, Optional
 
 from nodes.common.errors import DockingError
 from nodes.sim.settings import AgvConfig
@@ -51,22 +52,48 @@ class SweepJob:
 
 
 LOCK_NAME = ".agv-sim.lock"
+STAGING_NAME = ".agv-sim.partial"  # the run's bags until it is complete
+
+
+def _old_run(out: Path) -> List[Path]:
+    """What a previous run left in ``out``: its bags, unfinished bags and summary.json."""
+    found = sorted(out.glob("*.bag")) + sorted(out.glob("*.bag.part"))
+    return [*found, out / "summary.json"] if found or (out / "summary.json").exists() else []
 
 
 def prepare_out(out: Optional[Path], force: bool) -> None:
-    """``out`` ready for a new run's bags: a folder (made if missing) that holds none, or,
-    with ``force``, whose old run (its bags, unfinished bags and summary.json, nothing else)
-    is removed first, so one folder never mixes two runs."""
+    """``out`` may take a new run: a folder (made if missing) that holds no bags, or, with
+    ``force``, one whose old run is replaced once the new one is complete."""
     if out is None:
         return
     if out.exists() and not out.is_dir():
         raise DockingError(f"--out {out}: exists and is not a folder")
-    old = sorted(out.glob("*.bag")) + sorted(out.glob("*.bag.part")) if out.is_dir() else []
-    if old and not force:
+    if out.is_dir() and any(p.suffix != ".json" for p in _old_run(out)) and not force:
         raise DockingError(f"--out {out}: already holds bags (use a new folder or --force)")
     out.mkdir(parents=True, exist_ok=True)
-    for path in [*old, out / "summary.json"]:
-        path.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def staged_run(out: Path) -> Iterator[Path]:
+    """The hidden folder ``out/.agv-sim.partial`` to write the run into (the lock is held; a
+    staging folder left by a killed run is removed first). When the block ends normally
+    the old run in ``out`` is removed and the new bags, then summary.json, are moved in; when
+    it raises (Ctrl-C, a full disk) the staging folder goes and ``out`` is as it was."""
+    staging = out / STAGING_NAME
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        yield staging
+        for path in _old_run(out):
+            path.unlink(missing_ok=True)
+        summary = staging / "summary.json"
+        for path in sorted(staging.iterdir()):
+            if path != summary:
+                path.rename(out / path.name)
+        if summary.exists():
+            summary.rename(out / summary.name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 @contextlib.contextmanager
@@ -121,13 +148,26 @@ def run_job(job: SweepJob, progress: Optional[Progress] = None) -> Dict[str, Any
     """Run the sweep; its summary (also written to ``out/summary.json`` with ``out``)."""
     sets = sample_sweep(job.config, walls_for(job.wall), job.trials, job.seed)
     recording = job.recording()
-    with locked(job.out):
-        prepare_out(job.out, job.force)
-        return _run_locked(job, sets, recording, progress)
+    if job.out is None:
+        return _run_locked(job, sets, recording, progress, None)
+    made = not job.out.exists()
+    try:
+        with locked(job.out):
+            prepare_out(job.out, job.force)
+            with staged_run(job.out) as staging:
+                return _run_locked(job, sets, recording, progress, staging)
+    except BaseException:
+        if made and job.out.is_dir() and not any(job.out.iterdir()):
+            job.out.rmdir()  # a failed run leaves no trace, not even the folder it made
+        raise
 
 
 def _run_locked(
-    job: SweepJob, sets: Any, recording: RecordOptions, progress: Optional[Progress]
+    job: SweepJob,
+    sets: Any,
+    recording: RecordOptions,
+    progress: Optional[Progress],
+    staging: Optional[Path],
 ) -> Dict[str, Any]:
     results, seconds = run_sweep(
         job.config,
@@ -137,13 +177,13 @@ def _run_locked(
         job.batch,
         noise=job.noise,
         progress=progress,
-        out_dir=job.out,
+        out_dir=staging,
         metadata={"campaign_seed": job.seed},
         recording=recording,
     )
     summary = summarise(results, seconds)
     summary.update(controller=job.controller, sensor=job.sensor, seed=job.seed)
-    if job.out is not None:
+    if job.out is not None and staging is not None:
         summary["out"] = str(job.out)
-        (job.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (staging / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
