@@ -151,16 +151,14 @@ def test_existing_outputs_need_force(
 def test_staged_outputs_appear_whole_or_not_at_all(tmp_path: Path) -> None:
     out = tmp_path / "table.json"
     out.write_text("old")
-    with pytest.raises(OSError):
-        with staged_file(out) as tmp:
-            tmp.write_text("half")
-            raise OSError(28, "No space left on device")
+    with pytest.raises(OSError), staged_file(out) as tmp:
+        tmp.write_text("half")
+        raise OSError(28, "No space left on device")
     assert out.read_text() == "old" and sorted(tmp_path.iterdir()) == [out]
     folder = tmp_path / "report"
-    with pytest.raises(KeyboardInterrupt):
-        with staged_folder(folder) as tmp:
-            (tmp / "a.png").write_bytes(b"x")
-            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt), staged_folder(folder) as tmp:
+        (tmp / "a.png").write_bytes(b"x")
+        raise KeyboardInterrupt
     assert not folder.exists() and sorted(tmp_path.iterdir()) == [out]
     # what a killed run left (its process is gone) goes; a live run's stays
     dead = out.with_name(".table.partial-999999999.json")
