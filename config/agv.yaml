@@ -209,7 +209,8 @@ controllers:
       tracking_time_s: 0.1
       tracking_fraction: 0.6
       tracking_response_s: 0.15
-      output_stale_s: 0.04
+      output_hold_s: 0.04
+      output_stale_s: 0.1
       frozen_output_steps: 3
       saturation_pwm: 1000.0
   legacy:
@@ -284,6 +285,7 @@ controllers:
       tracking_time_s: 0.1
       tracking_fraction: 0.6
       tracking_response_s: 0.15
-      output_stale_s: 0.04
+      output_hold_s: 0.04
+      output_stale_s: 0.1
       frozen_output_steps: 3
       saturation_pwm: 1000.0

@@ -15,7 +15,8 @@ Publishes
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
                       wall_lost, collision, cancelled, unaligned, fault, sensor_fault,
                       tracking_fault (the reason goes to the log)
-  /docking/motor_stop std_msgs/Bool  latched: true on a tracking fault or fault (the motor
+  /docking/motor_stop std_msgs/Bool  latched: true on a tracking fault or fault, and while a
+                      docking is held on the wheel node's late PWM (the motor
                       driver should cut the motors), false at each start
   /docking/telemetry  std_msgs/Float64MultiArray  nodes.common.topics.TELEMETRY_FIELDS, every step
   /docking/predicted_distance  std_msgs/Float64MultiArray  latched, with ~model_path only
@@ -112,6 +113,8 @@ class DockingNode:
         self.arrivals = np.zeros((1, 4), dtype=bool)  # a reading came since the last step
         self.pwm = np.zeros((1, 2))  # the wheel node's last PWM
         self.pwm_arrived = False  # since the last step
+        self.pwm_seen = [False, False]  # each wheel's PWM since the last step (lockstep)
+        self.setpoints_sent = False  # lockstep: from then on every step's PWM pair is due
         self.pending_start: Optional[StartRequest] = None
         self.range_stamp_ns = [-1] * 4  # header stamp of each channel's last reading
         self.ranges_in = threading.Condition(self.lock)
@@ -212,6 +215,8 @@ class DockingNode:
         with self.lock:
             self.pwm[0, wheel] = msg.data
             self.pwm_arrived = True
+            self.pwm_seen[wheel] = True
+            self.ranges_in.notify_all()
 
     def _on_step_announced(self, msg: Int64MultiArray) -> None:
         step = labelled_values(msg, topics.STEP_RANGES_FIELDS)
@@ -242,10 +247,15 @@ class DockingNode:
     def _await_step_ranges(self, stamp_ns: int) -> None:
         """Lockstep (called with the lock held): wait (at most ~lockstep_timeout_s wall time)
         for the simulator's announcement of this step and, when it announced our sensor's
-        four readings, until each channel has one stamped with this step."""
+        four readings, until each channel has one stamped with this step; and for the wheel
+        node's PWM pair that answered the last step (it reaches the simulator and this node
+        on separate connections: the fault monitor must not take a late one for a dead wheel
+        loop; a dead one costs each step the timeout, and is found after output_stale_s)."""
 
         def complete() -> bool:
             if self.announced_ns < stamp_ns:
+                return False
+            if self.setpoints_sent and not all(self.pwm_seen):
                 return False
             return not self.announced_ranges or min(self.range_stamp_ns) >= stamp_ns
 
@@ -397,15 +407,19 @@ class DockingNode:
             )
             self.arrivals[:] = False
             self.pwm_arrived = False
+            self.pwm_seen = [False, False]
             was_active = bool(self.controller.active[0])
             speeds, telem = self.controller.step(
                 readings[:, SIDE], readings[:, FORWARD], wheels, dt, inputs
             )
             if was_active and not self.controller.active[0]:
                 self._report_end()
+            # the motor driver's stop input: a tracking fault, or a hold on late PWM
+            self._set_motor_stop(bool(self.controller.motor_stop[0]))
             row = telem.rows(self.controller.targets, self.controller.phase)[0]
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
+            self.setpoints_sent = True
         self._publish_state(row, int(self.controller.phase[0]))
 
     def _take_pending_start(self, now: rospy.Time) -> None:
@@ -433,13 +447,11 @@ class DockingNode:
             rospy.logwarn("docking_node: autostart refused: %s", refusal)
 
     def _report_end(self) -> None:
-        """A docking just ended (lock held): a fault's reason to the log, the motor stop."""
+        """A docking just ended (lock held): a fault's reason to the log."""
         phase = Phase(int(self.controller.phase[0]))
         reason = self.controller.monitor.describe(0)
         if reason is not None and phase in (Phase.SENSOR_FAULT, Phase.TRACKING_FAULT):
             rospy.logerr("docking_node: %s: %s; wheels stopped", phase.outcome, reason)
-        if self.controller.motor_stop[0]:
-            self._set_motor_stop(True)
 
     def _set_motor_stop(self, on: bool) -> None:
         if on != self.motor_stopped:

@@ -1,10 +1,14 @@
 """Injected faults end in a named state without a collision; the checks stay quiet on
 nominal trials; faulty results do not depend on the batch."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from nodes.common import topics
 from nodes.common.errors import ConfigError
+from nodes.control.monitor import MonitorInputs
 from nodes.sim.engine import Engine
 from nodes.sim.faults import FAULT_NAMES, FaultConfig
 from nodes.sim.settings import AgvConfig, config_from_mapping, with_faults
@@ -93,8 +97,6 @@ def _monitor(n: int):
 
 
 def _step(monitor, wheels, setpoints, misses=0, pwm=None):
-    from nodes.control.monitor import MonitorInputs
-
     n = len(wheels)
     miss = np.zeros((n, 4), dtype=np.int64)
     miss[:, 2] = misses
@@ -142,3 +144,63 @@ def test_tracking_tells_a_slow_wheel_from_a_stalled_one() -> None:
         if tracking[1] and first is None:
             first = k * 0.02
     assert first is not None and first <= 0.3
+
+
+@pytest.mark.parametrize(
+    "fault, silenced, kept",
+    [
+        ("side-silent", topics.range_topics("pololu")[2], topics.range_topics("pololu")[0]),
+        ("wheel-node-dead", topics.LEFT_PWM, topics.LEFT_SETPOINT),
+    ],
+)
+def test_bags_hold_only_what_was_published(
+    tmp_path: Path, fault: str, silenced: str, kept: str
+) -> None:
+    """A silenced channel's readings, a dead wheel loop's PWM: not in the bag after the onset,
+    as on the robot (the bag is what the nodes saw, not what the simulator computed)."""
+    from rosbags.highlevel import AnyReader
+
+    from nodes.simrun.cli import main
+
+    out = tmp_path / "run"
+    argv = ["run", "--wall", "straight", "--trials", "1", "--fault", fault, "--out", str(out)]
+    assert main([*argv, "--quiet", "--no-scan"]) == 0
+    with AnyReader([out / "straight_00000.bag"]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        ends = {c.topic: max(t for _, t, _ in reader.messages([c])) for c in reader.connections}
+    assert counts[silenced] > 0 and ends[silenced] < ends[kept] - 0.2e9, (counts, ends)
+
+
+def test_late_pwm_holds_with_the_motor_stop_and_a_dead_loop_faults() -> None:
+    """No PWM for 3 steps (a loaded machine): held, the motor stop set, then released; for
+    6 steps (more than output_stale_s): tracking_fault."""
+    monitor = _monitor(1)
+
+    def run(silent_steps: int) -> list:
+        states = []
+        for k in range(silent_steps + 2):
+            arrived = not (0 < k <= silent_steps)
+            inputs = MonitorInputs(
+                np.ones((1, 4), bool),
+                np.zeros((1, 4), np.int64),
+                np.array([[500.0 + k, 500.0 - k]]),
+                np.array([arrived]),
+            )
+            hold, _, tracking = monitor.step(
+                inputs,
+                np.full((1, 4), 300.0),
+                np.full((1, 2), 3.0),
+                np.full((1, 2), 3.0),
+                np.ones(1, bool),
+                np.zeros(1, bool),
+                np.zeros(1),
+                0.02,
+            )
+            states.append((bool(hold[0]), bool(monitor.output_hold[0]), bool(tracking[0])))
+        return states
+
+    late = run(3)
+    assert late[3] == (True, True, False) and late[-1] == (False, False, False)
+    assert not any(t for _, _, t in late)
+    monitor.reset(np.ones(1, bool))
+    assert any(t for _, _, t in run(6))

@@ -428,9 +428,11 @@ class DockingController:
 
     @property
     def motor_stop(self) -> BoolArray:
-        """Robots whose wheel loop cannot be trusted to stop them (a tracking fault or a
-        driver's fault): the motor driver's stop input should be set."""
-        result: BoolArray = (self.phase == Phase.TRACKING_FAULT) | (self.phase == Phase.FAULT)
+        """Robots whose wheel loop cannot be trusted to stop them (a tracking fault, a
+        driver's fault, or a docking held while the wheel loop's PWM is late): the motor
+        driver's stop input should be set."""
+        failed = (self.phase == Phase.TRACKING_FAULT) | (self.phase == Phase.FAULT)
+        result: BoolArray = failed | (self.active & self.monitor.output_hold)
         return result
 
     def _enter(self, phase: int, mask: BoolArray) -> None:

@@ -19,7 +19,9 @@ Per control step, for each robot docking:
   ``tracking_time_s`` (a dead or stalled motor, a collision nobody reported; a wheel faster
   than asked, as the wheel loops overshoot at a start, or slower while its setpoint drops, is
   not one),
-  a wheel loop whose PWM stops arriving for ``output_stale_s`` or stays bit-identical for
+  a wheel loop whose PWM stops arriving for ``output_hold_s`` holds the wheels and sets the
+  motor driver's stop input (``output_hold``; released when it comes back: a late PWM on a
+  loaded machine is not a dead loop); for ``output_stale_s``, or one that stays bit-identical for
   ``frozen_output_steps`` steps while its input changes (a dead or hung wheel loop):
   ``tracking_fault``. A frozen encoder shows as odometry that disagrees with the readings.
 
@@ -89,7 +91,8 @@ class MonitorConfig:
     # slowly (the wheel loops' integrators take a while above the dead zone) is not stalled
     tracking_fraction: float = non_negative(0.6)
     tracking_response_s: float = positive(0.15)
-    output_stale_s: float = positive(0.04)
+    output_hold_s: float = positive(0.04)
+    output_stale_s: float = positive(0.1)
     frozen_output_steps: int = at_least_one(3)
     saturation_pwm: float = positive(1000.0)
 
@@ -150,6 +153,7 @@ class FaultMonitor:
         self.off_track_s = np.zeros((n, 2))
         self.reference = np.zeros((n, 2))  # the speed a healthy wheel loop would have now
         self.output_age_s = np.zeros(n)
+        self.output_hold = np.zeros(n, dtype=bool)  # the motor driver's stop input is due
         self.frozen_steps = np.zeros(n, dtype=np.int64)
         self.last_pwm = np.full((n, 2), np.nan)
         self.last_input = np.full((n, 2), np.nan)
@@ -164,6 +168,7 @@ class FaultMonitor:
         "off_track_s",
         "reference",
         "output_age_s",
+        "output_hold",
         "frozen_steps",
         "last_pwm",
         "last_input",
@@ -182,6 +187,7 @@ class FaultMonitor:
         self.off_track_s[mask] = 0.0
         self.reference[mask] = 0.0
         self.output_age_s[mask] = 0.0
+        self.output_hold[mask] = False
         self.frozen_steps[mask] = 0
         self.last_pwm[mask] = np.nan
         self.last_input[mask] = np.nan
@@ -229,6 +235,7 @@ class FaultMonitor:
         sensor_fault = silent | (active & (side_bad | forward_bad))
         off_track, stale_out, frozen = self._tracking(inputs, wheel_rad_s, setpoints, active, dt_s)
         tracking_fault = active & ~sensor_fault & (off_track | stale_out | frozen)
+        hold = hold | self.output_hold
         for code, mask in (
             (OUTPUT_FROZEN, frozen),
             (OUTPUT_STALE, stale_out),
@@ -352,6 +359,7 @@ class FaultMonitor:
         # the wheel loop's output: still arriving, and still answering its input
         self.output_age_s = np.where(inputs.pwm_arrived | ~active, 0.0, self.output_age_s + dt_s)
         stale = self.output_age_s > cfg.output_stale_s + 1e-9
+        self.output_hold = active & (self.output_age_s > cfg.output_hold_s + 1e-9)
         error = target - wheel_rad_s
         # (an output at 0 or at its limit stays put by design)
         live = (inputs.pwm != 0.0) & (np.abs(inputs.pwm) < cfg.saturation_pwm)

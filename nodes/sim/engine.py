@@ -9,7 +9,7 @@ and the robot has come to rest; final errors come from the true pose at rest.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
@@ -52,6 +52,10 @@ class StepRecord:
     running: BoolArray
     pose: FloatArray  # (N, 3) true pose at the start of the step (``sim`` holds the end)
     wheel_rad_s: FloatArray  # (N, 2) true wheel speeds at the start of the step
+    # injected faults: the (N, 4) channels of a range kind that published (absent: all), and
+    # which robots' wheel loops published their PWM (None: all)
+    published: Dict[str, BoolArray] = field(default_factory=dict)
+    pwm_delivered: Optional[BoolArray] = None
 
 
 Recorder = Callable[[StepRecord], None]
@@ -396,6 +400,8 @@ class _Run:
                 self.running.copy(),
                 sim.drive.pose.copy(),
                 sim.drive.wheel_rad_s.copy(),
+                {self.engine.sensor: arrived} if sim.faults.any and own.any() else {},
+                delivered if sim.faults.any else None,
             )
         sim.step(pwm, dt, delivered, t, self.local)
         ctrl.stop(Phase.COLLISION, sim.collided)

@@ -154,9 +154,11 @@ class BagRecorder:
             if kind == "laser":
                 out.append(m.laser_message(stamp, rec.readings["laser"][i], self.cfg.laser))
             else:
-                out += m.range_messages(
+                messages = m.range_messages(
                     kind, stamp, rec.readings[kind][i], self.cfg.sensor(kind), self.unit_scale
                 )
+                sent = rec.published.get(kind)  # a silenced channel published nothing
+                out += [msg for c, msg in enumerate(messages) if sent is None or sent[i, c]]
         return out
 
     def _telemetry(self, rec: StepRecord) -> np.ndarray:
@@ -170,8 +172,9 @@ class BagRecorder:
         out.append(m.odometry_message(stamp, rec.pose[i], v, w))
         out.append(m.scalar_message(topics.LEFT_SETPOINT, stamp, rec.setpoints[i, 0]))
         out.append(m.scalar_message(topics.RIGHT_SETPOINT, stamp, rec.setpoints[i, 1]))
-        out.append(m.scalar_message(topics.LEFT_PWM, stamp, rec.pwm[i, 0]))
-        out.append(m.scalar_message(topics.RIGHT_PWM, stamp, rec.pwm[i, 1]))
+        if rec.pwm_delivered is None or rec.pwm_delivered[i]:  # a dead wheel loop sends none
+            out.append(m.scalar_message(topics.LEFT_PWM, stamp, rec.pwm[i, 0]))
+            out.append(m.scalar_message(topics.RIGHT_PWM, stamp, rec.pwm[i, 1]))
         out.append(m.telemetry_message(stamp, telem.tolist()))
         phase = int(rec.controller.phase[i])
         if phase != self.phase[i]:
