@@ -88,7 +88,14 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--force", action="store_true", help="replace an existing JSON file")
     _floor_arguments(cmd, with_seed=True)
     cmd.add_argument("--wall", choices=WALL_CHOICES, default="both")
-    cmd.add_argument("--controller", choices=CONTROLLERS, default="default")
+    cmd.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        nargs="+",
+        default=["default"],
+        help="preset(s): several run on the same conditions and noise seeds and print side by "
+        "side (default: default)",
+    )
     which = cmd.add_mutually_exclusive_group()
     which.add_argument(
         "--config", type=Path, help="YAML overrides of config/agv.yaml (default: the defaults)"
@@ -221,16 +228,16 @@ def run_predict(args: argparse.Namespace) -> int:
 
 def run_noise_floor(args: argparse.Namespace) -> int:
     from model.evaluate import read_run_config
-    from model.noise_floor import write_noise_floor
+    from model.noise_floor import side_by_side, write_noise_floor
     from nodes.common.outputs import refuse_existing
     from nodes.sim.settings import load_config
 
     refuse_existing(args.out, args.force)
     walls = WALL_TYPES if args.wall == "both" else (args.wall,)
     config = read_run_config(args.data) if args.data else load_config(args.config)
-    result = write_noise_floor(args.out, walls, _floor(args), args.controller, config)
-    for wall in walls:
-        print(f"{wall}: noise floor {result[wall]['floor_mm']:.2f} mm")
+    presets = list(dict.fromkeys(args.controller))  # each once, in the order given
+    result = write_noise_floor(args.out, walls, _floor(args), presets, config)
+    print(side_by_side(result, walls))
     return 0
 
 

@@ -20,7 +20,7 @@ from model import baselines, checkpoint, figures
 from model.errors import ModelError
 from model.features import TARGET, WALL, check_columns, design, usable
 from model.metrics import grouped
-from model.noise_floor import NoiseFloorConfig, noise_floor
+from model.noise_floor import NoiseFloorConfig, floor_for, noise_floor
 from model.train import predict
 from nodes.common.config import config_hash
 
@@ -153,6 +153,8 @@ def _floor(config: EvalConfig, frame: Any, run_config: Any, log: Log) -> Optiona
             floor = dict(json.loads(Path(config.noise_floor).read_text()))
         except (OSError, ValueError) as err:
             raise ModelError(f"--noise-floor {config.noise_floor}: {err}") from err
+        controller = str(frame["controller"].mode()[0])
+        floor = floor_for(floor, controller, f"--noise-floor {config.noise_floor}")
         made_with = floor.get("config_hash")
         if made_with is not None and made_with != config_hash(run_config):
             raise ModelError(

@@ -85,16 +85,71 @@ def noise_floor(
     return out
 
 
+def noise_floors(
+    walls: Sequence[str],
+    floor: NoiseFloorConfig,
+    controllers: Sequence[str] = ("default",),
+    config: Optional[AgvConfig] = None,
+) -> Dict[str, Any]:
+    """The floor of one preset (its own JSON, as ``noise_floor``) or of several on the same
+    conditions and noise seeds: ``{"presets": {name: floor}, ...}``."""
+    if len(controllers) == 1:
+        return noise_floor(walls, floor, controllers[0], config)
+    config = config or AgvConfig()
+    presets = {name: noise_floor(walls, floor, name, config) for name in controllers}
+    return {
+        "conditions": floor.conditions,
+        "repeats": floor.repeats,
+        "seed": floor.seed,
+        "config_hash": config_hash(config),
+        "presets": presets,
+    }
+
+
+def floor_for(floors: Dict[str, Any], controller: str, where: str) -> Dict[str, Any]:
+    """The floor of ``controller`` from a noise-floor JSON of one preset or of several."""
+    if "presets" in floors:
+        if controller not in floors["presets"]:
+            known = ", ".join(sorted(floors["presets"]))
+            raise ModelError(f"{where}: no noise floor of preset {controller!r} (has {known})")
+        return dict(floors["presets"][controller])
+    made_for = floors.get("controller", controller)
+    if made_for != controller:
+        raise ModelError(
+            f"{where}: computed for preset {made_for!r}, but the trials ran with {controller!r}"
+        )
+    return floors
+
+
+def side_by_side(floors: Dict[str, Any], walls: Sequence[str]) -> str:
+    """The floors as a table, one column per preset (and their ratio for two)."""
+    presets = floors.get("presets") or {floors.get("controller", "default"): floors}
+    names = list(presets)
+    head = f"{'wall':<10}" + "".join(f"{n + ' [mm]':>16}" for n in names)
+    if len(names) == 2:
+        head += f"{names[0] + ' / ' + names[1]:>22}"
+    lines = [head]
+    for wall in walls:
+        values = [presets[n][wall]["floor_mm"] for n in names]
+        line = f"{wall:<10}" + "".join(f"{v:>16.2f}" for v in values)
+        if len(names) == 2:
+            ratio = values[0] / values[1] if values[1] > 0 else float("nan")
+            line += f"{ratio:>22.2f}"
+        lines.append(line)
+    return "\n".join(lines)
+
+
 def write_noise_floor(
     out: Path,
     walls: Sequence[str],
     floor: NoiseFloorConfig,
-    controller: str = "default",
+    controllers: Sequence[str] = ("default",),
     config: Optional[AgvConfig] = None,
 ) -> Dict[str, Any]:
-    """The noise floor, also written as JSON to ``out`` (atomically)."""
+    """The noise floor of one preset or several, also written as JSON to ``out``
+    (atomically)."""
     from nodes.common.outputs import write_text
 
-    result = noise_floor(walls, floor, controller, config)
+    result = noise_floors(walls, floor, controllers, config)
     write_text(out, json.dumps(result, indent=2) + "\n")
     return result

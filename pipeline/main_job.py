@@ -209,7 +209,7 @@ def run_model(config: JobConfig) -> Dict[str, Any]:
 def run_reports(config: JobConfig) -> Dict[str, Any]:
     from model.evaluate import EvalConfig, read_run_config, write_evaluation
     from model.noise_floor import NoiseFloorConfig, write_noise_floor
-    from nodes.common.names import WALL_TYPES
+    from nodes.common.names import CONTROLLERS, WALL_TYPES
     from pipeline.report import write_index
 
     out = config.reports
@@ -222,7 +222,8 @@ def run_reports(config: JobConfig) -> Dict[str, Any]:
     )
     # under the config the sweep ran with (the campaign's is the same; evaluate checks it)
     run_config = read_run_config(config.work / "data" / "sweep")
-    write_noise_floor(floor, WALL_TYPES, floor_config, config=run_config)
+    # both presets on the same conditions (the report sets them side by side)
+    write_noise_floor(floor, WALL_TYPES, floor_config, CONTROLLERS, config=run_config)
     model = config.work / "model"
     titles = {
         "sweep": "Headless sweep, test split",

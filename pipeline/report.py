@@ -57,6 +57,31 @@ def _model_rows(name: str, metrics: Dict[str, Any]) -> List[str]:
     return rows
 
 
+def _floor_rows(path: Path) -> List[str]:
+    """The noise floor of each preset on the same conditions, side by side."""
+    if not path.is_file():
+        return []
+    floors = json.loads(path.read_text())
+    presets = floors.get("presets") or {floors.get("controller", "default"): floors}
+    names = list(presets)
+    lines = [
+        "## Noise floor per preset",
+        "",
+        f"{floors['conditions']} conditions x {floors['repeats']} noise seeds, the same for "
+        "every preset (mean absolute deviation of the docking distance from each condition's "
+        "own mean): [noise_floor.json](noise_floor.json).",
+        "",
+        "| wall | " + " | ".join(f"{n} [mm]" for n in names) + " |",
+        "|---" * (len(names) + 1) + "|",
+    ]
+    walls = [w for w in ("straight", "L") if all(w in presets[n] for n in names)]
+    for wall in walls:
+        lines.append(
+            f"| {wall} | " + " | ".join(fmt(presets[n][wall]["floor_mm"]) for n in names) + " |"
+        )
+    return [*lines, ""]
+
+
 def write_index(config: Any, out: Path) -> Path:
     import pandas as pd
 
@@ -107,8 +132,7 @@ def write_index(config: Any, out: Path) -> Path:
         "## Figures",
         *figures,
         "",
-        "Noise floor: [noise_floor.json](noise_floor.json).",
-        "",
+        *_floor_rows(out / "noise_floor.json"),
     ]
     path = out / "report.md"
     write_text(path, "\n".join(lines))

@@ -416,3 +416,33 @@ def test_a_zero_noise_floor_gives_no_ratio() -> None:
     assert row["noise_floor_mm"] == 0.0 and row["mae_over_noise_floor"] is None
     result["noise_floor"] = {"L": {"floor_mm": 0.5}}
     assert compare(result)["L"]["mae_over_noise_floor"] == 3.0
+
+
+def test_noise_floor_of_several_presets_side_by_side(
+    trained_dir: Dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--controller default legacy: one file with both presets' floors on the same
+    conditions, a side-by-side table; evaluate takes the data's preset from it and refuses a
+    floor of another preset."""
+    both = tmp_path / "both.json"
+    small = ["--conditions", "3", "--repeats", "2"]
+    argv = ["noise-floor", "-o", str(both), *small, "--controller", "default", "legacy"]
+    assert main(argv) == 0
+    table = capsys.readouterr().out
+    assert "default [mm]" in table and "legacy [mm]" in table and "default / legacy" in table
+    floors = json.loads(both.read_text())
+    assert set(floors["presets"]) == {"default", "legacy"}
+    for wall in ("straight", "L"):
+        assert floors["presets"]["legacy"][wall]["floor_mm"] >= 0.0
+    data = write_synthetic(tmp_path / "d", synthetic_trials(40, seed=9, driver="agv-sim"))
+    out = tmp_path / "report"
+    argv = ["evaluate", str(trained_dir["model"]), str(data), "-o", str(out)]
+    assert main([*argv, "--noise-floor", str(both)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["noise_floor"]["controller"] == "default"
+    legacy = tmp_path / "legacy.json"
+    assert main(["noise-floor", "-o", str(legacy), *small, "--controller", "legacy"]) == 0
+    assert main([*argv, "--force", "--noise-floor", str(legacy)]) == 2
+    assert "computed for preset 'legacy', but the trials ran with 'default'" in (
+        capsys.readouterr().err
+    )
