@@ -36,7 +36,7 @@ sim:
   world:
     side_wall_start_x_mm: -1500.0
     straight_wall_end_x_mm: 9000.0
-    end_wall_x_mm: 4000.0
+    end_wall_x_mm: 6500.0
     end_wall_length_mm: 3000.0
   pololu:
     rate_hz: 15.0
@@ -135,6 +135,9 @@ trials:
   front_setpoint_mm:
   - 150.0
   - 400.0
+  end_wall_ahead_mm:
+  - 3000.0
+  - 6000.0
   min_clearance_mm: 30.0
 controllers:
   default:

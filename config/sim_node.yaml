@@ -6,6 +6,7 @@ controller_sensor: both
 cpus: ''
 initial_angle_rad: 0.1
 initial_distance_mm: 600.0
+initial_x_mm: 0.0
 joint_names:
 - vc200/left_wheel_joint
 - vc200/right_wheel_joint

@@ -94,6 +94,24 @@ def _values(
     return np.asarray(stamps, dtype=np.int64), values
 
 
+def initial_front(series: Series, profile: TopicProfile, start_ns: int) -> float:
+    """The forward sensors' reading at the docking's start: per sensor its last message at
+    or before ``start_ns`` (else its first), valid inside the message's own (min, max) range;
+    the larger of the valid ones (a beam angled toward the side wall sees that wall, nearer
+    than what lies ahead); NaN when neither is valid or the bag has no forward sensors."""
+    found = []
+    for topic in profile.forward:
+        stamps, msgs = series.get(topic, ([], [])) if topic else ([], [])
+        if not msgs:
+            continue
+        before = [k for k, stamp in enumerate(stamps) if stamp <= start_ns]
+        msg = msgs[before[-1] if before else 0]
+        value, low, high = float(msg.range), float(msg.min_range), float(msg.max_range)
+        if np.isfinite(value) and low < value < high:
+            found.append(value * profile.forward_scale_mm)
+    return max(found) if found else float("nan")
+
+
 def _joints(series: Series, profile: TopicProfile) -> Joints:
     """Stamps, wheel angles (n, 2) and wheel speeds (n, 2), left then right (by joint name)."""
     stamps, msgs = series.get(profile.joint_states, ([], []))
@@ -187,6 +205,8 @@ def _agv_trial(series: Series, profile: TopicProfile) -> TrialData:
         angle_error_rad=_number(result.angle_error_rad),
         front_error_mm=_number(result.front_error_mm),
         steps=len(t),
+        initial_front_distance=initial_front(series, profile, int(t[0])),
+        end_wall_ahead=_number(meta.get("end_wall_ahead_mm")) if meta["wall"] == "L" else np.nan,
     )
     return TrialData(row, steps, config)
 

@@ -33,6 +33,10 @@ class TopicProfile:
     pwm: Tuple[str, str] = ("", "")
     phase: Optional[str] = None
     wall_type: str = "straight"  # used when the bag has no metadata
+    # the long-range forward sensors (left, right): their first valid readings at the start
+    # are the trial's initial_front_distance (what the robot can measure before it moves)
+    forward: Tuple[str, str] = ("", "")
+    forward_scale_mm: float = 1.0  # their Range.range value -> mm
     distance_setpoint_mm: float = 500.0  # used when the bag has no metadata
 
     def required(self) -> Tuple[str, ...]:
@@ -53,6 +57,7 @@ class TopicProfile:
             *self.setpoints,
             *self.pwm,
             self.phase,
+            *self.forward,
         ]
         if self.telemetry is None:
             names += [self.side_front, self.side_rear]
@@ -74,6 +79,7 @@ AGV = TopicProfile(
     setpoints=(topics.LEFT_SETPOINT, topics.RIGHT_SETPOINT),
     pwm=(topics.LEFT_PWM, topics.RIGHT_PWM),
     phase=topics.PHASE,
+    forward=(topics.TFMINI_TOPIC.format(0), topics.TFMINI_TOPIC.format(1)),
 )
 
 LEGACY_VC200 = TopicProfile(

@@ -28,6 +28,10 @@ class TrialRow:
     rotation_angle: float
     distance_setpoint: float
     front_setpoint: float  # NaN on a straight wall
+    # the forward sensors' first valid reading at the start (mean of the two that agree);
+    # NaN: none (a straight wall ahead of nothing, or a log without forward sensors)
+    initial_front_distance: float = float("nan")
+    end_wall_ahead: float = float("nan")  # simulated L corner: side wall ahead of the start
     outcome: str
     docking_time: float
     docking_distance: float

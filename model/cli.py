@@ -82,6 +82,13 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument(
         "--front-setpoint", type=float, default=250.0, metavar="MM", help="L only (250)"
     )
+    cmd.add_argument(
+        "--initial-front-distance",
+        type=float,
+        metavar="MM",
+        help="the forward sensors' reading at the start (default: none, as on a straight wall "
+        "with nothing ahead)",
+    )
     cmd.add_argument("--json", action="store_true", help="print one JSON object")
     cmd = sub.add_parser("noise-floor", help="estimate the noise floor with the headless simulator")
     cmd.add_argument("-o", "--out", type=Path, required=True, help="JSON file to write")
@@ -172,6 +179,7 @@ INPUT_RANGES = {
     "distance_setpoint": (_SAFE.min_distance_setpoint_mm, 20000.0),
     "base_speed": (0.0, _SAFE.max_base_speed_rad_s),
     "front_setpoint": (0.0, 20000.0),
+    "initial_front_distance": (0.0, 20000.0),
 }
 
 
@@ -200,6 +208,8 @@ def run_predict(args: argparse.Namespace) -> int:
         "base_speed": args.base_speed,
         "front_setpoint": args.front_setpoint,
     }
+    if args.initial_front_distance is not None:
+        values["initial_front_distance"] = args.initial_front_distance
     try:
         check_inputs(values)
         low, median, high = Predictor(str(path)).predict(args.wall, values)

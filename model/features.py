@@ -16,6 +16,7 @@ FEATURES = (
     "distance_setpoint",
     "base_speed",
     "front_setpoint",
+    "initial_front_distance",
 )
 UNITS = {
     "distance_from_wall": "mm",
@@ -23,9 +24,13 @@ UNITS = {
     "distance_setpoint": "mm",
     "base_speed": "rad/s",
     "front_setpoint": "mm (L corner; 0 for a straight wall)",
+    "initial_front_distance": "mm (the forward sensors' reading at the start; 0: none)",
     "wall_type": "straight | L (selects the network head)",
     "docking_distance": "mm",
 }
+# the value of initial_front_distance when the forward sensors read nothing valid at the start
+# (a straight wall with nothing ahead, a ride log without forward sensors): below any reading
+NO_FRONT_READING = 0.0
 TARGET = "docking_distance"
 WALL = "wall_type"
 # Trials-table columns that are not inputs: identity, provenance, outcome and targets.
@@ -86,7 +91,8 @@ def _as_number(value: Any) -> Any:
 def design(
     frame: Any, features: Sequence[str], walls: Sequence[str]
 ) -> Tuple[np.ndarray, np.ndarray]:
-    """(X float32 (n, F), wall index int64 (n,)); a straight wall's front setpoint is 0."""
+    """(X float32 (n, F), wall index int64 (n,)); a straight wall's front setpoint is 0, and
+    so is a missing initial front distance (no valid forward reading at the start)."""
     unknown = sorted(set(frame[WALL]) - set(walls))
     if unknown:
         names, known = ", ".join(map(str, unknown)), ", ".join(walls)
@@ -95,6 +101,9 @@ def design(
     if "front_setpoint" in features:
         col = list(features).index("front_setpoint")
         x[:, col] = np.where(frame[WALL].to_numpy() == "L", x[:, col], 0.0)
+    if "initial_front_distance" in features:
+        col = list(features).index("initial_front_distance")
+        x[:, col] = np.nan_to_num(x[:, col], nan=NO_FRONT_READING)
     bad = ~np.isfinite(x).all(axis=1)
     if bad.any():
         rows = ", ".join(map(str, frame["trial"].to_numpy()[bad][:3]))

@@ -4,6 +4,7 @@ predictor = Predictor("runs/model/model.ts")
 low, median, high = predictor.predict("straight", {"distance_from_wall": 420.0, ...})
 """
 
+import math
 import warnings
 from typing import Dict, List, Tuple
 
@@ -30,7 +31,8 @@ class Predictor:
         self._wall_index = {
             w: torch.tensor([i], dtype=torch.int64) for i, w in enumerate(self.walls)
         }
-        self._required = {f for f in self.features if f != "front_setpoint"}
+        optional = ("front_setpoint", "initial_front_distance")  # (the latter: 0 = none)
+        self._required = {f for f in self.features if f not in optional}
         self.module.eval()
 
     def predict(self, wall: str, values: Dict[str, float]) -> Tuple[float, float, float]:
@@ -42,12 +44,18 @@ class Predictor:
         if not self._required.issubset(values):
             missing = sorted(self._required.difference(values))
             raise PredictorError("missing features: " + ", ".join(missing))
-        row = [
-            float(values.get(f, 0.0)) if (f != "front_setpoint" or wall == "L") else 0.0
-            for f in self.features
-        ]
+        row = [self._value(f, wall, values) for f in self.features]
         # The export is frozen (its weights are constants), so no autograd context is needed;
         # entering one costs more than the small network's forward pass.
         x = self._torch.tensor([row], dtype=self._torch.float32)
         low, median, high = self.module.forward(x, self._wall_index[wall]).tolist()[0]
         return float(low), float(median), float(high)
+
+    @staticmethod
+    def _value(feature: str, wall: str, values: Dict[str, float]) -> float:
+        """A feature's input: a straight wall's front setpoint and a missing or NaN initial
+        front distance (no reading) are 0, as in training."""
+        if feature == "front_setpoint" and wall != "L":
+            return 0.0
+        value = float(values.get(feature, 0.0))
+        return 0.0 if feature == "initial_front_distance" and math.isnan(value) else value

@@ -4,6 +4,8 @@
 Subscribes
   /mega_driver/<~sensor>/scan_{0..3}  sensor_msgs/Range  (mm, or m with ~range_units m);
       0/1 forward left/right (L corner), 2/3 side front/rear
+  /mega_driver/tfmini/scan_{0,1}  sensor_msgs/Range  the long-range forward sensors: with
+      ~model_path, their reading at the start is the prediction's initial_front_distance
   /joint_states  sensor_msgs/JointState  the wheels' speeds [rad/s], by ~joint_names (a
       message without names: velocity[0] left, [1] right)
   /sim/step_ranges  std_msgs/Int64MultiArray  with ~lockstep only (the simulator's step
@@ -52,6 +54,7 @@ Params (read at start; units in the names)
 Invalid readings (NaN, inf, outside (min_range, max_range)) never reach the PIDs.
 """
 
+import math
 import sys
 import threading
 from typing import List, Optional
@@ -149,6 +152,11 @@ class DockingNode:
         ]
         if self.settings.lockstep:
             rospy.Subscriber(topics.STEP_RANGES, Int64MultiArray, self._on_step_announced)
+        # the long-range forward sensors' latest readings: the prediction's initial front
+        # distance (what lies ahead at the start, e.g. an L corner's end wall)
+        self.front_ahead = [math.nan, math.nan]
+        for i, topic in enumerate(topics.range_topics("tfmini")[:2]):
+            rospy.Subscriber(topic, Range, self._on_front_ahead, callback_args=i)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
@@ -179,6 +187,7 @@ class DockingNode:
             settings.distance_setpoint_mm,
             settings.base_speed_rad_s,
             settings.front_setpoint_mm,
+            self._initial_front_mm(),
         )
         if result is None:
             return "no valid side readings yet: cannot predict the docking distance"
@@ -210,6 +219,16 @@ class DockingNode:
             ready = first and not self._silent_topics()
         if ready:
             self.ready_pub.publish(Bool(data=True))
+
+    def _on_front_ahead(self, msg: Range, channel: int) -> None:
+        value = range_mm(msg, self.settings.range_scale)
+        self.front_ahead[channel] = math.nan if value is None else value
+
+    def _initial_front_mm(self) -> float:
+        """The larger valid forward reading now (as the dataset's initial_front_distance),
+        NaN when neither is valid."""
+        valid = [v for v in self.front_ahead if math.isfinite(v)]
+        return max(valid) if valid else math.nan
 
     def _on_pwm(self, msg: Float64, wheel: int) -> None:
         with self.lock:

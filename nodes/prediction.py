@@ -57,8 +57,10 @@ class DockingPrediction:
         distance_setpoint_mm: float,
         base_speed_rad_s: float,
         front_setpoint_mm: float,
+        initial_front_mm: float = math.nan,
     ) -> Optional[Prediction]:
-        """The prediction, or None when the side readings are not valid yet."""
+        """The prediction, or None when the side readings are not valid yet;
+        ``initial_front_mm``: the forward sensors' reading now (NaN: none valid)."""
         front, rear = side_mm
         if self.predictor is None or not (math.isfinite(front) and math.isfinite(rear)):
             return None
@@ -68,6 +70,7 @@ class DockingPrediction:
             "distance_setpoint": distance_setpoint_mm,
             "base_speed": base_speed_rad_s,
             "front_setpoint": front_setpoint_mm,
+            "initial_front_distance": initial_front_mm,
         }
         return Prediction(*self.predictor.predict(wall, values))
 

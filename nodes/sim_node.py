@@ -25,9 +25,10 @@ Subscribes
 Faults: sim.faults in ~config (README "Faults") act here on the readings, joint states and
 motors as in agv-sim run; the wheel-loop faults are the wheel node's (kill it, or stop it).
 Services
-  ~reset  std_srvs/Trigger  puts the robot at rest at x = 0, ~initial_distance_mm from the
-          wall, yaw ~initial_angle_rad, in world ~wall, with noise seed ~noise_seed (all read
-          at each call)
+  ~reset  std_srvs/Trigger  puts the robot at rest at x = ~initial_x_mm (0; an L corner's
+          trials start sim.world.end_wall_x_mm minus their side wall ahead), ~initial_distance_mm
+          from the wall, yaw ~initial_angle_rad, in world ~wall, with noise seed ~noise_seed
+          (all read at each call)
 Params
   ~config (str, "")              YAML overrides of config/agv.yaml (robot, sensors, world)
   ~wall (str, straight)          straight | L
@@ -45,7 +46,8 @@ Params
                                  queued publishing with N-message queues
   ~cpus (str, "")                CPUs this node runs on ("0", "0,2", "1-3"); "" or "any"
                                  leaves it to the OS (docking.launch: 0)
-  ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0), ~wall (straight|L),
+  ~initial_x_mm (float, 0), ~initial_distance_mm (float, 500), ~initial_angle_rad (float, 0),
+  ~wall (straight|L),
   ~noise_seed (int or decimal string, 0; 64-bit seeds exceed XML-RPC integers), ~reset_id
   (int, 0): read at each ~reset
   ~joint_names ([str, str], legacy robot's: [vc200/left_wheel_joint, vc200/right_wheel_joint])
@@ -217,7 +219,7 @@ class SimNode:
             self.next_wall = time.monotonic()
 
     def _reset(self, pose: TrialPose) -> None:
-        start = np.array([[0.0, -pose.distance_mm, pose.angle_rad]])
+        start = np.array([[pose.x_mm, -pose.distance_mm, pose.angle_rad]])
         seeds = np.array([pose.noise_seed], dtype=np.uint64)
         self.sim = Simulator(self.cfg, pose.wall, start, seeds, lookahead=LOOKAHEAD)
         self.local_step = 0

@@ -196,6 +196,7 @@ class TrialRunner:
         return bool(condition())
 
     def _configure(self, trials: Any, i: int) -> None:
+        rospy.set_param("/sim_node/initial_x_mm", float(trials.start_x_mm[i]))
         rospy.set_param("/sim_node/initial_distance_mm", float(trials.distance_mm[i]))
         rospy.set_param("/sim_node/initial_angle_rad", float(trials.angle_rad[i]))
         rospy.set_param("/sim_node/noise_seed", str(int(trials.seed[i])))
@@ -221,6 +222,7 @@ class TrialRunner:
                 run_metadata(resolve_noise(s.config, s.noise), s.controller, "pololu", "ros"),
                 campaign_seed=s.seed,
             ),
+            s.config.sim.world,
         )
         part = path.with_name(path.name + PART_SUFFIX)
         with self.lock:

@@ -526,3 +526,29 @@ def test_plot_trial_from_a_bag_and_a_ride_log(
     empty = write_bytes(tmp_path, "empty.bag", b"")
     assert main(["plot-trial", str(empty), "-o", str(tmp_path / "x.png")]) == 2
     assert "empty.bag: empty file" in capsys.readouterr().err
+
+
+def test_the_l_corner_varies_and_its_reading_is_in_the_table(tmp_path: Path) -> None:
+    """Each L trial starts 3-6 m before the end wall (trials.end_wall_ahead_mm); the trials
+    table records the forward lidars' reading at the start (initial_front_distance), which
+    measures it, and the truth (end_wall_ahead); a straight wall's is missing or a side-wall
+    hit, never an end wall."""
+    from nodes.simrun.cli import main as sim_main
+
+    bags = tmp_path / "bags"
+    argv = ["run", "--trials", "6", "--seed", "3", "--out", str(bags), "--quiet", "--no-scan"]
+    assert sim_main([*argv, "--record-hz", "5"]) == 0
+    assert main(["build", str(bags), "-o", str(tmp_path / "ds"), "--quiet"]) == 0
+    trials = tables.read_dataset(tmp_path / "ds")["trials"]
+    corner = trials[trials["wall_type"] == "L"]
+    ahead = corner["end_wall_ahead"].to_numpy()
+    assert ((ahead >= 3000) & (ahead <= 6000)).all() and np.ptp(ahead) > 300
+    reading = corner["initial_front_distance"].to_numpy()
+    # the beams start ahead of the axle and may be angled: close to, not equal to, the truth;
+    # a start angled toward the wall sees the side wall, nearer (the network also gets the
+    # angle and distance that tell it so)
+    close = np.abs(reading - ahead) < 0.15 * ahead
+    assert close.sum() >= len(ahead) // 2 and (reading < 1.15 * ahead).all(), (reading, ahead)
+    straight = trials[trials["wall_type"] == "straight"]
+    assert straight["end_wall_ahead"].isna().all()
+    assert (straight["initial_front_distance"].fillna(0) < 3000).all()

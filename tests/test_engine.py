@@ -3,8 +3,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from nodes.common.errors import ConfigError
 from nodes.sim.engine import Engine
-from nodes.sim.settings import AgvConfig
+from nodes.sim.settings import AgvConfig, config_from_mapping
 from nodes.simrun.sweep import run_sweep, sample_sweep
 
 CONFIG = AgvConfig()
@@ -89,3 +90,17 @@ def test_a_robot_that_loses_the_wall_stops() -> None:
     trials.distance_setpoint_mm[:] = 300.0
     r = Engine(sim, CONFIG.default_controller, CONFIG.wheels).run(trials)
     assert set(r.outcome) == {"wall_lost"}
+
+
+def test_l_starts_lie_a_sampled_distance_before_the_end_wall() -> None:
+    config = AgvConfig()
+    straight, corner = sample_sweep(config, ["straight", "L"], 200, 4)
+    assert (straight.start_x_mm == 0).all() and np.isnan(
+        straight.end_wall_ahead_mm(config.sim.world)
+    ).all()
+    ahead = corner.end_wall_ahead_mm(config.sim.world)
+    low, high = config.trials.end_wall_ahead_mm
+    assert ahead.min() >= low and ahead.max() <= high and np.ptp(ahead) > 0.8 * (high - low)
+    assert np.allclose(corner.pose()[:, 0], config.sim.world.end_wall_x_mm - ahead)
+    with pytest.raises(ConfigError, match="trials.end_wall_ahead_mm"):
+        config_from_mapping({"trials": {"end_wall_ahead_mm": [3000, 8500]}})

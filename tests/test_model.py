@@ -41,8 +41,14 @@ def synthetic_trials(
     setpoint = rng.uniform(300, 700, n)
     speed = rng.uniform(2.5, 2.8, n)
     front = np.where(wall == "L", rng.uniform(150, 400, n), np.nan)
+    ahead = np.where(wall == "L", rng.uniform(3000, 6000, n), np.nan)  # the end wall
+    # what the forward sensors read at the start: L the end wall; straight, as in the
+    # simulator, often a far hit of the side wall (their beams are not parallel to it), or none
+    far_side_wall = np.where(rng.random(n) < 0.5, rng.uniform(2000, 11000, n), np.nan)
+    initial_front = np.where(wall == "L", ahead - 120.0, far_side_wall)
     distance = 800 + 2.0 * np.abs(d0 - setpoint) - 900 * angle + 100 * speed
-    distance = np.where(wall == "L", 3600 - np.nan_to_num(front), distance) + rng.normal(0, 5, n)
+    l_distance = np.nan_to_num(ahead) - 400 - np.nan_to_num(front)
+    distance = np.where(wall == "L", l_distance, distance) + rng.normal(0, 5, n)
     rows = []
     for i in range(n):
         rows.append(
@@ -62,6 +68,8 @@ def synthetic_trials(
                 "rotation_angle": angle[i],
                 "distance_setpoint": setpoint[i],
                 "front_setpoint": front[i],
+                "initial_front_distance": initial_front[i],
+                "end_wall_ahead": ahead[i],
                 "outcome": "docked",
                 "docking_time": distance[i] / 134.0,
                 "docking_distance": distance[i],

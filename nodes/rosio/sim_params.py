@@ -68,6 +68,7 @@ class TrialPose:
     noise_seed: int
     wall: str
     reset_id: int = 0  # echoed on /sim/reset_done, so the caller knows its own reset
+    x_mm: float = 0.0  # along the wall (an L corner's start: end_wall_x_mm before the wall)
 
 
 def trial_pose(get: Getter) -> TrialPose:
@@ -82,6 +83,7 @@ def trial_pose(get: Getter) -> TrialPose:
         noise_seed=seed,
         wall=choice_param(get, "wall", "straight", WALL_TYPES),
         reset_id=_reset_id(get),
+        x_mm=number_param(get, "initial_x_mm", 0.0, -100000.0, 100000.0),
     )
 
 

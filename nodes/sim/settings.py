@@ -49,6 +49,15 @@ class AgvConfig:
             f"{robot.footprint_half_width_mm:g} + min_clearance_mm {t.min_clearance_mm:g}), "
             f"got {t.distance_mm[0]:g}",
         )
+        world = self.sim.world
+        behind = world.end_wall_x_mm - t.end_wall_ahead_mm[1] - robot.footprint_rear_mm
+        require(
+            behind > world.side_wall_start_x_mm,
+            "trials.end_wall_ahead_mm",
+            f"an L start {t.end_wall_ahead_mm[1]:g} mm before the end wall (sim.world."
+            f"end_wall_x_mm {world.end_wall_x_mm:g}) would put the robot's rear beyond the side "
+            f"wall's start ({world.side_wall_start_x_mm:g})",
+        )
         for name in CONTROLLERS:
             safety = getattr(self, f"{name}_controller").safety
             for value, speed in (

@@ -25,6 +25,9 @@ class TrialSamplingConfig:
     base_speed_rad_s: Tuple[float, float] = span((2.5, 2.8))
     distance_setpoint_mm: Tuple[float, float] = span((300.0, 700.0))
     front_setpoint_mm: Tuple[float, float] = span((150.0, 400.0))
+    # L corner: how much side wall lies ahead of the start, up to the end wall (the start's x
+    # is world.end_wall_x_mm minus it); a real corner is not always at the same place
+    end_wall_ahead_mm: Tuple[float, float] = span((3000.0, 6000.0))
     min_clearance_mm: float = non_negative(30.0)
 
     def __post_init__(self) -> None:
@@ -44,6 +47,7 @@ class TrialSet:
     base_speed_rad_s: FloatArray
     distance_setpoint_mm: FloatArray
     front_setpoint_mm: FloatArray  # NaN for the straight wall
+    start_x_mm: FloatArray  # along the wall, world frame (0 for the straight wall)
 
     def __len__(self) -> int:
         return len(self.trial_id)
@@ -53,8 +57,13 @@ class TrialSet:
         return np.full(len(self), self.wall == "L")
 
     def pose(self) -> FloatArray:
-        """Initial poses (N, 3): x = 0, the given distance from the wall and yaw."""
-        return np.stack([np.zeros(len(self)), -self.distance_mm, self.angle_rad], axis=1)
+        """Initial poses (N, 3): x, the given distance from the wall and yaw."""
+        return np.stack([self.start_x_mm, -self.distance_mm, self.angle_rad], axis=1)
+
+    def end_wall_ahead_mm(self, world: WorldConfig) -> FloatArray:
+        """Side wall ahead of each start up to the end wall (NaN for the straight wall)."""
+        ahead: FloatArray = np.where(self.is_l, world.end_wall_x_mm - self.start_x_mm, np.nan)
+        return ahead
 
     def subset(self, index: np.ndarray) -> TrialSet:
         return TrialSet(
@@ -69,6 +78,7 @@ class TrialSet:
                     "base_speed_rad_s",
                     "distance_setpoint_mm",
                     "front_setpoint_mm",
+                    "start_x_mm",
                 )
             ),
         )
@@ -86,6 +96,7 @@ def trial_seeds(seed: int, wall: str, trial_id: np.ndarray) -> np.ndarray:
 
 
 def _clear(
+    start_x: FloatArray,
     distance: FloatArray,
     angle: FloatArray,
     robot: RobotConfig,
@@ -93,7 +104,7 @@ def _clear(
     wall: str,
     clearance: float,
 ) -> BoolArray:
-    pose = np.stack([np.zeros_like(distance), -distance + clearance, angle], axis=1)
+    pose = np.stack([start_x, -distance + clearance, angle], axis=1)
     corners = to_world(pose, robot.footprint())
     hit: BoolArray = polygon_hits_walls(corners, build_segments(world, wall))
     return ~hit
@@ -115,8 +126,15 @@ def sample_trials(
     distance = rng.uniform(*c.distance_mm, n)
     wide = rng.random(n) < c.wide_angle_share
     angle = np.where(wide, rng.uniform(*c.wide_angle_rad, n), rng.uniform(*c.angle_rad, n))
+    # (a separate stream: the other draws stay those of a fixed-corner sweep of this seed)
+    ahead_rng = np.random.default_rng([seed, WALL_CODES[wall], 11])
+    start_x = (
+        world.end_wall_x_mm - ahead_rng.uniform(*c.end_wall_ahead_mm, n)
+        if wall == "L"
+        else np.zeros(n)
+    )
     for _ in range(1000):
-        bad = ~_clear(distance, angle, robot, world, wall, c.min_clearance_mm)
+        bad = ~_clear(start_x, distance, angle, robot, world, wall, c.min_clearance_mm)
         if not bad.any():
             break
         k = int(bad.sum())
@@ -126,4 +144,5 @@ def sample_trials(
     setpoint = rng.uniform(*c.distance_setpoint_mm, n)
     front = rng.uniform(*c.front_setpoint_mm, n) if wall == "L" else np.full(n, np.nan)
     ids = np.arange(n)
-    return TrialSet(wall, ids, trial_seeds(seed, wall, ids), distance, angle, base, setpoint, front)
+    seeds = trial_seeds(seed, wall, ids)
+    return TrialSet(wall, ids, seeds, distance, angle, base, setpoint, front, start_x)

@@ -23,7 +23,7 @@ class WorldConfig:
 
     side_wall_start_x_mm: float = -1500.0
     straight_wall_end_x_mm: float = positive(9000.0)
-    end_wall_x_mm: float = positive(4000.0)
+    end_wall_x_mm: float = positive(6500.0)  # L starts lie trials.end_wall_ahead_mm before it
     end_wall_length_mm: float = positive(3000.0)
 
     def __post_init__(self) -> None:

@@ -29,6 +29,7 @@ from nodes.sim.engine import StepRecord, TrialResults
 from nodes.sim.settings import AgvConfig, config_as_yaml_mapping
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSet
+from nodes.sim.world import WorldConfig
 
 
 def bag_name(wall: str, trial_id: int) -> str:
@@ -49,15 +50,18 @@ def run_metadata(config: AgvConfig, controller: str, sensor: str, driver: str) -
     }
 
 
-def trial_metadata(trials: TrialSet, i: int, extra: Dict[str, Any]) -> Dict[str, Any]:
-    """The /trial/metadata object of trial ``i``."""
+def trial_metadata(
+    trials: TrialSet, i: int, extra: Dict[str, Any], world: WorldConfig
+) -> Dict[str, Any]:
+    """The /trial/metadata object of trial ``i`` (``world``: the simulated station)."""
+    ahead = trials.end_wall_ahead_mm(world)[i]
     return {
         "schema_version": topics.SCHEMA_VERSION,
         "trial_id": int(trials.trial_id[i]),
         "noise_seed": int(trials.seed[i]),
         "wall": trials.wall,
         "initial_pose": {
-            "x_mm": 0.0,
+            "x_mm": float(trials.start_x_mm[i]),
             "y_mm": -float(trials.distance_mm[i]),
             "yaw_rad": float(trials.angle_rad[i]),
         },
@@ -65,6 +69,7 @@ def trial_metadata(trials: TrialSet, i: int, extra: Dict[str, Any]) -> Dict[str,
         "angle_rad": float(trials.angle_rad[i]),
         "distance_setpoint_mm": float(trials.distance_setpoint_mm[i]),
         "front_setpoint_mm": None if trials.wall != "L" else float(trials.front_setpoint_mm[i]),
+        "end_wall_ahead_mm": None if trials.wall != "L" else float(ahead),
         "base_speed_rad_s": float(trials.base_speed_rad_s[i]),
         **extra,
     }
@@ -111,7 +116,7 @@ class BagRecorder:
         n = len(self.writers)
         if not self.started:
             for i in range(n):
-                meta = trial_metadata(self.trials, i, self.metadata)
+                meta = trial_metadata(self.trials, i, self.metadata, self.cfg.world)
                 self.writers[i].write(m.text_message(topics.METADATA, stamp, json.dumps(meta)))
             self.started = True
         self.position += rec.encoders * self.cfg.dt_s
