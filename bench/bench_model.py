@@ -78,6 +78,7 @@ def main() -> None:
             "distance_setpoint": 500.0,
             "base_speed": 2.6,
             "front_setpoint": 250.0,
+            "initial_front_distance": 4200.0,
         }
         for _ in range(100):
             predictor.predict("straight", values)
@@ -88,7 +89,8 @@ def main() -> None:
             times.append(time.perf_counter() - start)
         import torch
 
-        x, wall = torch.tensor([[420.0, 0.1, 500.0, 2.6, 0.0]]), torch.tensor([0])
+        row = [values[f] if f != "front_setpoint" else 0.0 for f in predictor.features]
+        x, wall = torch.tensor([row]), torch.tensor([0])
         raw = []
         with torch.inference_mode():
             for _ in range(args.calls):
