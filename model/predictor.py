@@ -48,8 +48,11 @@ class Predictor:
         # The export is frozen (its weights are constants), so no autograd context is needed;
         # entering one costs more than the small network's forward pass.
         x = self._torch.tensor([row], dtype=self._torch.float32)
-        low, median, high = self.module.forward(x, self._wall_index[wall]).tolist()[0]
-        return float(low), float(median), float(high)
+        out = self.module.forward(x, self._wall_index[wall]).tolist()[0]
+        # three quantile heads can cross far from the training data; ordered, the interval
+        # still holds the median and a space check reads its true upper end
+        low, median, high = sorted(float(v) for v in out)
+        return low, median, high
 
     @staticmethod
     def _value(feature: str, wall: str, values: Dict[str, float]) -> float:

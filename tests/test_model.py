@@ -191,6 +191,35 @@ def test_predict_cli_prints_the_interval(
     assert main([*args, "--wall", "L", "--front-setpoint", "200", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["low_mm"] <= out["docking_distance_mm"] <= out["high_mm"] and out["wall"] == "L"
+    # the corner's reading moves the L prediction (the network uses it)
+    near, far = [], []
+    for reading, into in (("3200", near), ("5800", far)):
+        argv = [*args, "--wall", "L", "--front-setpoint", "200", "--json"]
+        assert main([*argv, "--initial-front-distance", reading]) == 0
+        into.append(json.loads(capsys.readouterr().out)["docking_distance_mm"])
+    assert far[0] - near[0] > 1000.0, (near, far)
+    assert main([*args, "--initial-front-distance", "-3"]) == 2
+    assert "--initial-front-distance: must be a finite number in (0, 20000]" in (
+        capsys.readouterr().err
+    )
+
+
+def test_crossing_quantile_heads_still_give_an_ordered_interval(
+    trained_dir: Dict[str, Path],
+) -> None:
+    import torch
+
+    from model.predictor import Predictor
+
+    predictor = Predictor(str(trained_dir["model"] / "model.ts"))
+
+    class Crossing(torch.nn.Module):
+        def forward(self, x: Any, wall: Any) -> Any:
+            return torch.tensor([[900.0, 400.0, 600.0]])
+
+    predictor.module = Crossing()
+    values = {"distance_from_wall": 400.0, "rotation_angle": 0.1, "distance_setpoint": 500.0}
+    assert predictor.predict("straight", {**values, "base_speed": 2.6}) == (400.0, 600.0, 900.0)
 
 
 @pytest.mark.parametrize(
