@@ -33,14 +33,28 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--wall",
         choices=WALL_CHOICES,
-        default=d.wall,
         help=f"wall type; 'both' runs --trials of each (default: {d.wall})",
     )
     run.add_argument(
         "--trials",
         type=positive,
-        default=d.trials,
         help=f"trials per wall type, >= 1 (default: {d.trials})",
+    )
+    run.add_argument(
+        "--trials-file",
+        type=Path,
+        metavar="FILE",
+        help="take each trial's start from a row of this CSV or Parquet table (a dataset's "
+        "trials.parquet as it is: wall_type, distance_from_wall, rotation_angle, base_speed, "
+        "distance_setpoint, front_setpoint, end_wall_ahead or initial_front_distance for L, "
+        "trial); instead of --wall/--trials",
+    )
+    run.add_argument(
+        "--repeats",
+        type=positive,
+        default=d.repeats,
+        help=f"with --trials-file: noise seeds per row (default: {d.repeats}); --json then "
+        "gives per_trial",
     )
     run.add_argument(
         "--seed", type=seed, default=d.seed, help=f"campaign seed, 0 to 2^63-1 (default: {d.seed})"
@@ -102,10 +116,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def job_of(args: argparse.Namespace) -> SweepJob:
     """The command line as a SweepJob (flags merged into the one config object)."""
+    d = SweepJob()
+    if args.trials_file is not None and (args.wall is not None or args.trials is not None):
+        raise DockingError("--trials-file: its rows are the trials (no --wall or --trials)")
+    if args.trials_file is None and args.repeats != d.repeats:
+        raise DockingError("--repeats: needs --trials-file")
     return SweepJob(
         config=with_faults(load_config(args.config), args.fault),
-        wall=args.wall,
-        trials=args.trials,
+        wall=args.wall or d.wall,
+        trials=args.trials or d.trials,
+        trials_file=args.trials_file,
+        repeats=args.repeats,
         seed=args.seed,
         controller=args.controller,
         sensor=args.sensor,

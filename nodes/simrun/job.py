@@ -34,6 +34,8 @@ class SweepJob:
     record_hz: Optional[float] = None  # None: every control step
     scan: bool = True
     jobs: int = 1
+    trials_file: Optional[Path] = None  # starts from a table instead of sampled ones
+    repeats: int = 1  # with trials_file: noise seeds per row
 
     def recording(self) -> RecordOptions:
         """--record-hz / --no-scan / --jobs as RecordOptions (the rate must divide the
@@ -146,16 +148,25 @@ def _alive(pid: int) -> bool:
 
 def run_job(job: SweepJob, progress: Optional[Progress] = None) -> Dict[str, Any]:
     """Run the sweep; its summary (also written to ``out/summary.json`` with ``out``)."""
-    sets = sample_sweep(job.config, walls_for(job.wall), job.trials, job.seed)
+    from_file = None
+    if job.trials_file is not None:
+        from nodes.simrun.trials_file import read_trials_file
+
+        from_file = read_trials_file(
+            job.trials_file, job.config, job.seed, job.repeats, job.controller
+        )
+        sets = from_file.sets
+    else:
+        sets = sample_sweep(job.config, walls_for(job.wall), job.trials, job.seed)
     recording = job.recording()
     if job.out is None:
-        return _run_locked(job, sets, recording, progress, None)
+        return _run_locked(job, sets, recording, progress, None, from_file)
     made = not job.out.exists()
     try:
         with locked(job.out):
             prepare_out(job.out, job.force)
             with staged_run(job.out) as staging:
-                return _run_locked(job, sets, recording, progress, staging)
+                return _run_locked(job, sets, recording, progress, staging, from_file)
     except BaseException:
         if made and job.out.is_dir() and not any(job.out.iterdir()):
             job.out.rmdir()  # a failed run leaves no trace, not even the folder it made
@@ -168,6 +179,7 @@ def _run_locked(
     recording: RecordOptions,
     progress: Optional[Progress],
     staging: Optional[Path],
+    from_file: Any = None,
 ) -> Dict[str, Any]:
     results, seconds = run_sweep(
         job.config,
@@ -183,6 +195,14 @@ def _run_locked(
     )
     summary = summarise(results, seconds)
     summary.update(controller=job.controller, sensor=job.sensor, seed=job.seed)
+    if from_file is not None:
+        from nodes.simrun.trials_file import per_trial
+
+        summary.update(
+            trials_file=str(job.trials_file),
+            repeats=job.repeats,
+            per_trial=per_trial(from_file, results),
+        )
     if job.out is not None and staging is not None:
         summary["out"] = str(job.out)
         (staging / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
