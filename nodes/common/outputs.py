@@ -43,11 +43,12 @@ def remove_stale_partials(out: Path) -> None:
     pattern = re.compile(rf"\.{re.escape(out.stem)}\.partial-(\d+){re.escape(out.suffix)}")
     for stale in out.parent.glob(f".{out.stem}.partial-*"):
         found = pattern.fullmatch(stale.name)
-        if found and not _alive(int(found.group(1))):
+        if found and not process_alive(int(found.group(1))):
             _remove(stale)
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists (one of another user counts)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

@@ -216,7 +216,7 @@ class FaultMonitor:
         controller's angle estimate. Returns (hold, sensor_fault, tracking_fault) masks."""
         cfg = self.config
         none = np.zeros(self.n, dtype=bool)
-        self._record(filtered, wheel_rad_s, dt_s)
+        speed_mm_s = np.abs(self._record(filtered, wheel_rad_s, dt_s))
         if not cfg.enabled:
             return none, none, none
         self.since_arrival = np.where(inputs.arrived, 0.0, self.since_arrival + dt_s)
@@ -226,7 +226,6 @@ class FaultMonitor:
         watched = self.seen.copy()
         watched[:, FORWARD_CHANNELS] &= is_l[:, None]
         stale = watched & (self.since_arrival > cfg.stale_reading_s + 1e-9)
-        speed_mm_s = np.abs(body_twist(wheel_rad_s, *self.wheel)[0])
         limit = np.where(speed_mm_s > cfg.fast_speed_mm_s, 1, cfg.max_invalid_readings)
         invalid = inputs.misses[:, SIDE_CHANNELS] >= limit[:, None]
         hold = active & (stale.any(axis=1) | invalid.any(axis=1))
@@ -247,7 +246,8 @@ class FaultMonitor:
             self.reason = np.where(active & mask & (self.reason == 0), code, self.reason)
         return hold, sensor_fault, tracking_fault
 
-    def _record(self, filtered: FloatArray, wheel_rad_s: FloatArray, dt_s: float) -> None:
+    def _record(self, filtered: FloatArray, wheel_rad_s: FloatArray, dt_s: float) -> FloatArray:
+        """Keep this step's readings and odometry; returns the axle speed [mm/s]."""
         v, w = body_twist(wheel_rad_s, *self.wheel)
         odo = self.odometry
         heading = odo[:, 2] + 0.5 * w * dt_s
@@ -257,6 +257,7 @@ class FaultMonitor:
         self.pos = (self.pos + 1) % HISTORY
         self.readings[self.pos] = filtered
         self.poses[self.pos] = odo
+        return v
 
     def _back(self, steps: int) -> int:
         return (self.pos - steps) % HISTORY

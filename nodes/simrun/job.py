@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterator, List, Optional
 
 from nodes.common.errors import DockingError
+from nodes.common.outputs import process_alive
 from nodes.sim.settings import AgvConfig
 from nodes.sim.summary import summarise
 from nodes.simrun.sweep import Progress, RecordOptions, run_sweep, sample_sweep, walls_for
@@ -114,7 +115,7 @@ def locked(out: Optional[Path]) -> Iterator[None]:
             break
         except FileExistsError:
             holder = _holder(lock)
-            if holder is not None and _alive(holder):
+            if holder is not None and process_alive(holder):
                 raise DockingError(
                     f"--out {out}: another agv-sim (pid {holder}) is writing into it"
                 ) from None
@@ -134,16 +135,6 @@ def _holder(lock: Path) -> Optional[int]:
         return int(lock.read_text().strip() or "0") or None
     except (OSError, ValueError):
         return None
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def run_job(job: SweepJob, progress: Optional[Progress] = None) -> Dict[str, Any]:
