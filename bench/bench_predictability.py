@@ -17,32 +17,18 @@ import time
 from pathlib import Path
 from typing import Any, Dict, Optional
 
-import numpy as np
-
 from model.noise_floor import NoiseFloorConfig, noise_floors, side_by_side
 from nodes.common.names import CONTROLLERS, WALL_TYPES
 from nodes.sim.settings import load_config
+from nodes.sim.summary import summarise
 from nodes.simrun.sweep import run_sweep, sample_sweep
 
 
 def precision(config: Any, controller: str, trials: int, seed: int) -> Dict[str, Any]:
-    """Per wall type: docked share, p95 errors and median docking time of one preset."""
+    """Per wall type, the sweep summary of one preset (success, p95 errors, median time)."""
     sets = sample_sweep(config, WALL_TYPES, trials, seed)
-    results, _ = run_sweep(config, sets, controller=controller)
-    out: Dict[str, Any] = {}
-    for res in results:
-        docked = res.docked
-        row = {
-            "docked": float(docked.mean()),
-            "collisions": int(res.collided.sum()),
-            "distance_p95_mm": float(np.percentile(np.abs(res.distance_error_mm[docked]), 95)),
-            "angle_p95_rad": float(np.percentile(np.abs(res.angle_error_rad[docked]), 95)),
-            "time_p50_s": float(np.median(res.docking_time_s[docked])),
-        }
-        if res.trials.wall == "L":
-            row["front_p95_mm"] = float(np.percentile(np.abs(res.front_error_mm[docked]), 95))
-        out[res.trials.wall] = row
-    return out
+    results, seconds = run_sweep(config, sets, controller=controller)
+    return {res.trials.wall: summarise([res], seconds) for res in results}
 
 
 def main(argv: Optional[list] = None) -> None:
@@ -68,14 +54,18 @@ def main(argv: Optional[list] = None) -> None:
     print(head + f"{'front p95':>11}{'time p50':>10}")
     for name, by_wall in rows.items():
         for wall, row in by_wall.items():
-            front = f"{row['front_p95_mm']:>9.2f}mm" if "front_p95_mm" in row else f"{'':>11}"
+            front = f"{'':>11}"
+            if "front_error_mm" in row:  # (L only)
+                front = f"{row['front_error_mm']['p95']:>9.2f}mm"
             print(
-                f"{name:<9}{wall:<10}{100 * row['docked']:>7.1f}%{row['collisions']:>7d}"
-                f"{row['distance_p95_mm']:>8.2f}mm{row['angle_p95_rad']:>9.4f}rad"
-                f"{front}{row['time_p50_s']:>9.2f}s"
+                f"{name:<9}{wall:<10}{100 * row['success_rate']:>7.1f}%{row['collisions']:>7d}"
+                f"{row['distance_error_mm']['p95']:>8.2f}mm"
+                f"{row['angle_error_rad']['p95']:>9.4f}rad"
+                f"{front}{row['docking_time_s']['p50']:>9.2f}s"
             )
     for wall in WALL_TYPES:
-        ratio = rows["default"][wall]["time_p50_s"] / rows["legacy"][wall]["time_p50_s"]
+        times = [rows[name][wall]["docking_time_s"]["p50"] for name in ("default", "legacy")]
+        ratio = times[0] / times[1]
         print(f"median docking time default / legacy, {wall}: {ratio:.2f}")
     print(f"\n({time.perf_counter() - start:.0f} s)")
 

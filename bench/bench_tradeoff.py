@@ -17,10 +17,9 @@ import time
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
-import numpy as np
-
 from model.noise_floor import NoiseFloorConfig, noise_floor
 from nodes.sim.settings import AgvConfig, config_from_mapping
+from nodes.sim.summary import summarise
 from nodes.simrun.sweep import run_sweep, sample_sweep
 
 # (label, overrides of controllers.default): the stop rule's tolerances and settle time, the
@@ -52,14 +51,13 @@ def measure(config: AgvConfig, controller: str, args: argparse.Namespace) -> Dic
         ["straight"], NoiseFloorConfig(args.conditions, args.repeats, args.seed), controller, config
     )["straight"]["floor_mm"]
     sets = sample_sweep(config, ["straight"], args.trials, args.seed)
-    (result,), _ = run_sweep(config, sets, controller=controller)
-    docked = result.docked
+    summary = summarise(*run_sweep(config, sets, controller=controller))
     return {
         "floor_mm": float(floor),
-        "docked": float(docked.mean()),
-        "distance_p95_mm": float(np.percentile(np.abs(result.distance_error_mm[docked]), 95)),
-        "angle_p95_rad": float(np.percentile(np.abs(result.angle_error_rad[docked]), 95)),
-        "time_p50_s": float(np.median(result.docking_time_s[docked])),
+        "docked": summary["success_rate"],
+        "distance_p95_mm": summary["distance_error_mm"]["p95"],
+        "angle_p95_rad": summary["angle_error_rad"]["p95"],
+        "time_p50_s": summary["docking_time_s"]["p50"],
     }
 
 
