@@ -1,10 +1,11 @@
-"""Precision against predictability across stop-rule and estimator settings (issue: precise and
+"""Precision against predictability across landing and stop-rule settings (issue: precise and
 predictable docking).
 
-For each setting of the default preset (and the legacy preset as a reference) on the same
-conditions: the straight-wall noise floor of the docking distance, the p95 final distance and
-angle errors and the median docking time of one sweep, printed as a table and drawn as a
-figure (noise floor against p95 distance error, one point per setting).
+For each setting of the default preset (the previous default and the legacy preset as
+references) on the same conditions: the straight-wall noise floor of the docking distance,
+the p95 final distance and angle errors and the median docking time of one sweep, printed as a
+table and drawn as a figure (noise floor against p95 distance error, one point per setting;
+the star is the shipped setting).
 
     .venv/bin/python bench/bench_tradeoff.py [--conditions 100] [--repeats 10] [--trials 500]
         [-o tradeoff.png]
@@ -22,27 +23,30 @@ from nodes.sim.settings import AgvConfig, config_from_mapping
 from nodes.sim.summary import summarise
 from nodes.simrun.sweep import run_sweep, sample_sweep
 
-# (label, overrides of controllers.default): the stop rule's tolerances and settle time, the
-# estimator's correction times, the approach's capture time
+# (label, overrides of controllers.default): the landing time, the stop rule's tolerances and
+# settle time, and the controller this session replaced (the previous default)
+PREVIOUS_DEFAULT: Dict[str, Any] = {
+    "align_pid": {"kp": 3.0, "ki": 0.5},
+    "estimator": {
+        "estimator_time_s": 3.5,
+        "distance_estimator_time_s": 2.5,
+        "startup_averaging": False,
+        "angle_from_distance_gain": 0.0,
+        "pair_distance": False,
+    },
+    "stop": {"landing_time_s": 0.0, "angle_tolerance_rad": 0.005},
+}
 SETTINGS: List[Tuple[str, Dict[str, Any]]] = [
-    ("shipped: ±2 mm, ±0.005 rad, settle 0.2 s", {}),
+    ("shipped: landing 6 s, ±2 mm, ±0.012 rad", {}),
+    ("no landing (first settle)", {"stop": {"landing_time_s": 0.0}}),
+    ("landing 4 s", {"stop": {"landing_time_s": 4.0}}),
+    ("landing 8 s", {"stop": {"landing_time_s": 8.0}}),
+    ("±0.005 rad", {"stop": {"angle_tolerance_rad": 0.005}}),
+    ("±0.008 rad", {"stop": {"angle_tolerance_rad": 0.008}}),
+    ("±0.016 rad", {"stop": {"angle_tolerance_rad": 0.016}}),
+    ("±4 mm", {"stop": {"distance_tolerance_mm": 4.0}}),
     ("settle 0", {"stop": {"settle_time_s": 0.0}}),
-    ("±3 mm, settle 0", {"stop": {"distance_tolerance_mm": 3.0, "settle_time_s": 0.0}}),
-    (
-        "±3 mm, ±0.008 rad, settle 0",
-        {"stop": {"distance_tolerance_mm": 3.0, "angle_tolerance_rad": 0.008, "settle_time_s": 0}},
-    ),
-    (
-        "±4 mm, ±0.01 rad, settle 0",
-        {"stop": {"distance_tolerance_mm": 4.0, "angle_tolerance_rad": 0.01, "settle_time_s": 0}},
-    ),
-    ("distance estimator 1.0 s", {"estimator": {"distance_estimator_time_s": 1.0}}),
-    (
-        "estimators 1.0 / 0.5 s",
-        {"estimator": {"estimator_time_s": 1.0, "distance_estimator_time_s": 0.5}},
-    ),
-    ("capture 0.6 s", {"steering": {"capture_time_s": 0.6}}),
-    ("capture 2.0 s", {"steering": {"capture_time_s": 2.0}}),
+    ("previous default (no landing, ±0.005 rad)", PREVIOUS_DEFAULT),
 ]
 
 
@@ -62,33 +66,54 @@ def measure(config: AgvConfig, controller: str, args: argparse.Namespace) -> Dic
 
 
 def draw(rows: List[Tuple[str, Dict[str, float]]], out: Path) -> None:
+    """Two panels (p95 distance and angle error against the noise floor), log axes, one
+    numbered point per setting with the numbers explained in the legend below."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    for label, row in rows:
-        legacy = label.startswith("legacy")
-        ax.scatter(row["distance_p95_mm"], row["floor_mm"], marker="s" if legacy else "o", zorder=3)
-        ax.annotate(
-            label,
-            (row["distance_p95_mm"], row["floor_mm"]),
-            fontsize=7,
-            xytext=(4, 3),
-            textcoords="offset points",
-        )
-    ax.axvline(5.0, color="tab:red", lw=0.8, ls="--", label="precision target p95 ≤ 5 mm")
-    ax.set_xscale("log")
     from matplotlib.ticker import FormatStrFormatter
 
-    ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
-    ax.xaxis.set_minor_formatter(FormatStrFormatter("%g"))
-    ax.set_xlabel("p95 final |distance error| [mm] (straight wall)")
-    ax.set_ylabel("noise floor of the docking distance [mm] (straight wall)")
-    ax.set_title("Precision against predictability (lower left is better)")
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 6.5))
+    panels = (
+        ("distance_p95_mm", 5.0, "p95 final |distance error| [mm]", "target ≤ 5 mm"),
+        ("angle_p95_rad", 0.01, "p95 final |angle error| [rad]", "target ≤ 0.01 rad"),
+    )
+    for ax, (key, target, xlabel, target_label) in zip(axes, panels):
+        for number, (label, row) in enumerate(rows, 1):
+            shipped, legacy = label.startswith("shipped"), label.startswith("legacy")
+            marker = "*" if shipped else "s" if legacy else "o"
+            ax.scatter(
+                row[key],
+                row["floor_mm"],
+                marker=marker,
+                s=220 if shipped else 40,
+                zorder=3,
+                label=f"{number}: {label}",
+            )
+            ax.annotate(
+                str(number),
+                (row[key], row["floor_mm"]),
+                fontsize=8,
+                xytext=(5, 3),
+                textcoords="offset points",
+            )
+        ax.axvline(target, color="tab:red", lw=0.8, ls="--")
+        ax.text(target, ax.get_ylim()[1], f" {target_label}", color="tab:red", fontsize=8, va="top")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_formatter(FormatStrFormatter("%g"))
+            # minor labels where they fit: not between the angle panel's crowded decades
+            minor = "" if axis is ax.xaxis and key == "angle_p95_rad" else "%g"
+            axis.set_minor_formatter(FormatStrFormatter(minor))
+        ax.tick_params(axis="both", which="minor", labelsize=7)
+        ax.set_xlabel(f"{xlabel} (straight wall)")
+        ax.set_ylabel("noise floor of the docking distance [mm] (straight wall)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.suptitle("Precision against predictability (lower left is better; ★ shipped)")
+    fig.tight_layout(rect=(0, 0.14, 1, 0.96))
     fig.savefig(out, dpi=120)
     plt.close(fig)
 

@@ -148,8 +148,8 @@ controllers:
       output_min: -0.3
       output_max: 0.3
     align_pid:
-      kp: 3.0
-      ki: 0.5
+      kp: 6.0
+      ki: 4.0
       kd: 0.008
       output_min: -20.0
       output_max: 20.0
@@ -161,11 +161,15 @@ controllers:
     track_width_mm: 300.0
     estimator:
       median_window: 5
-      estimator_time_s: 3.5
-      distance_estimator_time_s: 2.5
+      estimator_time_s: 8.0
+      distance_estimator_time_s: 1.0
       front_estimator_time_s: 0.3
       measurement_lag_s: 0.17
       front_lag_s: 0.15
+      startup_averaging: true
+      angle_from_distance_gain: 0.05
+      pair_distance: true
+      coupling_min_speed_mm_s: 30.0
     steering:
       setpoint_feedforward: true
       max_feedforward_rate_rad_s: 0.5
@@ -178,14 +182,20 @@ controllers:
     stop:
       stop_rule: precise
       distance_tolerance_mm: 2.0
-      angle_tolerance_rad: 0.005
+      angle_tolerance_rad: 0.012
       settle_time_s: 0.2
       legacy_band_fraction: 0.1
       legacy_side_difference_mm: 10.0
       stop_time_s: 0.08
+      landing_time_s: 6.0
     corner:
       front_tolerance_mm: 3.0
       front_agreement_mm: 40.0
+      forward_sensor_x_mm: 120.0
+      forward_sensor_y_mm: 100.0
+      side_wall_margin_mm: 50.0
+      front_stale_s: 0.5
+      reject_side_wall: true
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0
@@ -242,6 +252,10 @@ controllers:
       front_estimator_time_s: 0.3
       measurement_lag_s: 0.17
       front_lag_s: 0.15
+      startup_averaging: false
+      angle_from_distance_gain: 0.0
+      pair_distance: false
+      coupling_min_speed_mm_s: 30.0
     steering:
       setpoint_feedforward: false
       max_feedforward_rate_rad_s: 0.5
@@ -259,9 +273,15 @@ controllers:
       legacy_band_fraction: 0.1
       legacy_side_difference_mm: 10.0
       stop_time_s: 0.08
+      landing_time_s: 0.0
     corner:
       front_tolerance_mm: 3.0
       front_agreement_mm: 40.0
+      forward_sensor_x_mm: 120.0
+      forward_sensor_y_mm: 100.0
+      side_wall_margin_mm: 50.0
+      front_stale_s: 0.5
+      reject_side_wall: false
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0

@@ -258,7 +258,9 @@ class DockingNode:
             if self.settings.lockstep:
                 self._await_step_ranges(msg.header.stamp.to_nsec())
             self.wheels = np.array([speeds])
-            now = latest_time(msg.header.stamp)
+            # lockstep: the step's time is its joint states' stamp (this node's clock may
+            # already show the next step, which would make one step 0 s long and one 0.04 s)
+            now = msg.header.stamp if self.settings.lockstep else latest_time(msg.header.stamp)
             previous, self.wheels_time = self.wheels_time, now
         if self.settings.trigger == "joint_states":
             self.control_step(step_dt(previous, now, self.settings.control_rate_hz))
@@ -409,7 +411,8 @@ class DockingNode:
     def control_step(self, dt: float) -> None:
         """One step: a pending start, the inputs, the joint-state watchdog, the controller,
         then what it publishes."""
-        now = latest_time(self.wheels_time)
+        lockstep = self.settings.lockstep and self.wheels_time is not None
+        now = self.wheels_time if lockstep else latest_time(self.wheels_time)
         with self.lock:
             if self.stopped:
                 return

@@ -93,7 +93,7 @@ class WheelControllerNode:
             self.pair = [False, False]
             if self.settings.lockstep:
                 self._await_step_joints()
-                now = latest_time(self.measured_time)
+                now = self.measured_time  # the step's own stamp (see _on_joints)
             self.used_stamp_ns = self.joint_stamp_ns
             self._publish(self._compute(now))
 
@@ -133,7 +133,10 @@ class WheelControllerNode:
             return
         with self.lock:
             self.measured = np.array([speeds])
-            self.measured_time = latest_time(msg.header.stamp)
+            # lockstep: a step's time is its joint states' stamp, so that every PID step is
+            # one simulator step long (this node's clock may already show the next step)
+            stamp = msg.header.stamp
+            self.measured_time = stamp if self.settings.lockstep else latest_time(stamp)
             self.joint_stamp_ns = msg.header.stamp.to_nsec()
             self.joints_in.notify_all()
 

@@ -18,9 +18,114 @@ def _controller(n: int = 1, **overrides: object) -> DockingController:
 def test_front_reading_needs_both_forward_sensors_to_agree() -> None:
     ctrl = _controller(3)
     forward = np.array([[800.0, 805.0], [600.0, np.nan], [400.0, 900.0]])
-    front = ctrl._front_reading(forward, np.zeros(3))
+    front = ctrl._front_reading(forward, np.zeros(3), np.full(3, 500.0))
     assert front[0] == pytest.approx(802.5)
     assert np.isnan(front[1]) and np.isnan(front[2])
+
+
+def test_forward_beams_on_the_side_wall_are_not_the_end_wall() -> None:
+    # axle 500 mm from the side wall, turned 0.3 rad toward it: the left beam (100 mm nearer
+    # the wall, 120 mm ahead) meets the side wall at (500 - 100 cos a - 120 sin a) / sin a
+    angle = 0.3
+    reach = (500.0 - 100.0 * np.cos(angle) - 120.0 * np.sin(angle)) / np.sin(angle)
+    ctrl = _controller(3)
+    forward = np.array([[reach, reach + 20.0], [reach - 30.0, reach - 10.0], [900.0, 910.0]])
+    front = ctrl._front_reading(forward, np.array([angle, angle, angle]), np.full(3, 500.0))
+    assert np.isnan(front[0]) and np.isnan(front[1])  # within the margin of the side wall
+    assert front[2] == pytest.approx(905.0 * np.cos(angle))  # short of it: the end wall
+    turned_away = ctrl._front_reading(forward, np.full(3, -angle), np.full(3, 500.0))
+    assert np.isfinite(turned_away).all()
+    legacy = _controller(3, reject_side_wall=False)
+    assert np.isfinite(legacy._front_reading(forward, np.full(3, angle), np.full(3, 500.0))).all()
+
+
+def test_a_front_estimate_without_readings_is_forgotten() -> None:
+    ctrl = _controller(front_stale_s=0.1)
+    side, wheels, none = np.full((1, 2), 350.0), np.array([[2.6, 2.6]]), np.full((1, 2), np.nan)
+    ctrl.step(side, np.array([[1000.0, 1000.0]]), wheels, 0.02)
+    for _ in range(4):
+        _, tel = ctrl.step(side, none, wheels, 0.02)
+    assert np.isfinite(tel.front_distance_mm[0])  # dead-reckoned for 0.08 s
+    _, tel = ctrl.step(side, none, wheels, 0.02)
+    assert np.isnan(tel.front_distance_mm[0])  # 0.1 s unseen: unknown again
+    _, tel = ctrl.step(side, np.array([[700.0, 700.0]]), wheels, 0.02)
+    assert tel.front_distance_mm[0] == pytest.approx(700.0)  # starts afresh from a new reading
+
+
+def _angle_estimate(averaging: bool, steps: int = 60) -> float:
+    """The angle estimate of a robot at rest, parallel (true angle 0) after ``steps`` steps,
+    whose first median reading says 0.05 rad and every later one 0."""
+    ctrl = _controller(startup_averaging=averaging, angle_from_distance_gain=0.0)
+    tilted = 350.0 + 195.0 * np.tan(0.05)
+    ctrl.step(np.array([[350.0, tilted]]), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    for _ in range(steps):
+        ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    return float(ctrl.estimate[0, 0])
+
+
+def test_startup_averaging_averages_the_first_reading_away() -> None:
+    # averaging: the first reading is one of 61 (0.05 / 61); without it, it decays with the
+    # 8 s time constant (0.05 * exp(-60 * 0.02 / 8) = 0.043)
+    assert abs(_angle_estimate(True)) < 0.002
+    assert _angle_estimate(False) > 0.04
+
+
+def _landing_run(landing_s: float) -> tuple:
+    """A robot that starts on the setpoint, parallel: (step it docked at, phase)."""
+    ctrl = _controller(landing_time_s=landing_s)
+    ctrl.targets.is_l[:] = False
+    side = np.full((1, 2), 350.0)  # axle 500 mm from the wall: the setpoint
+    for k in range(1, 600):
+        ctrl.step(side, np.full((1, 2), np.nan), np.array([[2.6, 2.6]]), 0.02)
+        if ctrl.phase[0] >= Phase.DOCKED:
+            return k, Phase(ctrl.phase[0])
+    return -1, Phase(ctrl.phase[0])
+
+
+def test_the_landing_lasts_its_time_even_when_settled_early() -> None:
+    # settled from the first step: without a landing it docks after the 0.2 s settle; with
+    # one it docks when the landing time since the capture band was entered is up
+    step, phase = _landing_run(0.0)
+    assert phase is Phase.DOCKED and step <= 12
+    step, phase = _landing_run(3.0)
+    assert phase is Phase.DOCKED and step == pytest.approx(3.0 / 0.02, abs=2)
+
+
+def _moving_angle_estimate(gain: float) -> float:
+    """Angle estimate after 5 s driving parallel at 2.6 rad/s past constant readings, from a
+    first reading that said 0.03 rad (no startup averaging, so only the couplings act)."""
+    ctrl = _controller(startup_averaging=False, angle_from_distance_gain=gain)
+    tilted = 350.0 + 195.0 * np.tan(0.03)
+    wheels = np.array([[2.6, 2.6]])
+    ctrl.step(np.array([[350.0, tilted]]), np.full((1, 2), np.nan), wheels, 0.02)
+    for _ in range(250):
+        ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), wheels, 0.02)
+    return float(ctrl.estimate[0, 0])
+
+
+def test_a_distance_that_does_not_change_corrects_the_angle() -> None:
+    # an angle of 0.03 rad would move the robot 3.7 mm/s off the wall; the readings say it
+    # does not, so with the coupling the angle estimate falls faster than with its own 8 s
+    # time constant alone (0.03 exp(-5 / 8) = 0.016)
+    alone, coupled = _moving_angle_estimate(0.0), _moving_angle_estimate(0.05)
+    assert alone == pytest.approx(0.03 * np.exp(-5.0 / 8.0), rel=0.1)
+    assert abs(coupled) < 0.8 * alone
+
+
+def test_the_distance_comes_from_both_side_readings() -> None:
+    # known to be parallel (the angle estimate held at its start, 0), front 340 and rear 360
+    # (noise of opposite sign on each): the pair's mean is 350, so the axle is 500 mm from
+    # the wall; the front reading with the angle those readings make (0.10 rad) says 479 mm
+    ctrl = _controller(estimator_time_s=1e6, startup_averaging=False)
+    ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    for _ in range(20):
+        ctrl.step(np.array([[340.0, 360.0]]), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    assert ctrl.estimate[0, 1] == pytest.approx(500.0, abs=0.5)
+    front_only = _controller(estimator_time_s=1e6, startup_averaging=False, pair_distance=False)
+    front_only.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    for _ in range(20):
+        front_only.step(np.array([[340.0, 360.0]]), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+    assert front_only.estimate[0, 1] < 499.0
 
 
 def test_estimator_dead_reckons_the_front_distance_between_samples() -> None:

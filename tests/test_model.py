@@ -288,7 +288,7 @@ def test_evaluation_uses_the_config_the_trials_ran_with(
     custom["controllers"]["default"] = dict(default, stop=stop)
     for name, config, text in (
         ("custom", custom, "distance ±7.5 mm, angle ±0.0125 rad"),
-        ("default", CONFIG, "distance ±2 mm, angle ±0.005 rad"),
+        ("default", CONFIG, "distance ±2 mm, angle ±0.012 rad"),
     ):
         trials = synthetic_trials(40, seed=9, driver="agv-sim", prefix=name)
         data = write_synthetic(tmp_path / name, trials, config)

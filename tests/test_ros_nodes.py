@@ -139,7 +139,7 @@ def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: b
     (the issue's check): per trial the docking distance within 3 % and the final distance and
     front errors within 5 mm. Default noise: the lockstep nodes draw the same noise and take
     the same steps, so per trial the docking distance agrees within 5 mm and the final errors
-    within 3 mm (measured: 0.2 mm, rarely 1.6 mm; a one-step-stale reading in the ROS loop
+    within 3 mm (measured: at most 0.13 mm in 5 runs; a one-step-stale reading in the ROS loop
     changes a noisy straight docking by hundreds of mm)."""
     from nodes.sim.settings import AgvConfig
     from nodes.simrun.sweep import run_sweep, sample_sweep

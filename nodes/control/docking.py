@@ -73,6 +73,10 @@ def _distance_pid() -> PIDConfig:
 
 
 def _align_pid() -> PIDConfig:
+    return PIDConfig(6.0, 4.0, 0.008, -20.0, 20.0)
+
+
+def _legacy_align_pid() -> PIDConfig:
     return PIDConfig(3.0, 0.5, 0.008, -20.0, 20.0)
 
 
@@ -87,11 +91,24 @@ class EstimatorConfig:
     distance is then the median-filtered reading less the distance driven in front_lag_s)."""
 
     median_window: int = at_least_one(5)
-    estimator_time_s: float = non_negative(3.5)
-    distance_estimator_time_s: float = positive(2.5)
+    estimator_time_s: float = non_negative(8.0)
+    distance_estimator_time_s: float = positive(1.0)
     front_estimator_time_s: float = positive(0.3)
     measurement_lag_s: float = non_negative(0.17)
     front_lag_s: float = non_negative(0.15)
+    # Start by averaging: a channel's k-th valid correction has gain max(dt / time, 1 / k), so
+    # its first measurement's noise is averaged away instead of decaying with the time constant
+    startup_averaging: bool = True
+    # The angle learns from the distance too: driving at speed v with heading a, the distance
+    # changes at -v sin a, so a distance that keeps disagreeing with its prediction means the
+    # angle is off; each step adds -angle_from_distance_gain * dt / v times the distance
+    # innovation to the angle [1/s^2]; 0 disables it; only above coupling_min_speed_mm_s
+    angle_from_distance_gain: float = non_negative(0.05)
+    # The distance measurement from the mean of both side readings and the estimated angle
+    # (its lever is then the sensors' midpoint; the noise of the measured angle stays out),
+    # not from the front reading and the measured angle: half the noise variance or less
+    pair_distance: bool = True
+    coupling_min_speed_mm_s: float = positive(30.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -137,11 +154,15 @@ class StopRuleConfig:
 
     stop_rule: str = "precise"
     distance_tolerance_mm: float = positive(2.0)
-    angle_tolerance_rad: float = positive(0.005)
+    angle_tolerance_rad: float = positive(0.012)
     settle_time_s: float = non_negative(0.2)
     legacy_band_fraction: float = positive(0.1)
     legacy_side_difference_mm: float = positive(10.0)
     stop_time_s: float = non_negative(0.08)
+    # A landing of fixed length: the side docking ends no earlier than landing_time_s after
+    # the capture band was entered (the stop rule must hold then too), so where it ends is
+    # set by that entry, which noise hardly moves, not by when noisy readings first settle
+    landing_time_s: float = non_negative(6.0)
 
     def __post_init__(self) -> None:
         require(
@@ -160,6 +181,15 @@ class CornerConfig:
 
     front_tolerance_mm: float = positive(3.0)
     front_agreement_mm: float = positive(40.0)
+    # Where the forward sensors sit (ahead of the axle centre, and to each side of it): a
+    # robot turned toward the side wall can have both beams on that wall; a reading that
+    # reaches within side_wall_margin_mm of where a beam meets the side wall is not the end
+    # wall, and a front estimate without a valid reading for front_stale_s is forgotten
+    forward_sensor_x_mm: float = 120.0
+    forward_sensor_y_mm: float = non_negative(100.0)
+    side_wall_margin_mm: float = non_negative(50.0)
+    front_stale_s: float = positive(0.5)
+    reject_side_wall: bool = True  # False (legacy): every agreeing pair of readings counts
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -263,6 +293,14 @@ def legacy_preset() -> DockingConfig:
     """The original controller: distance PID as its code ran it (0.001/0/0), stop at +-10 %."""
     return DockingConfig().with_values(
         distance_pid=PIDConfig(0.001, 0.0, 0.0, -0.3, 0.3),
+        align_pid=_legacy_align_pid(),
+        angle_tolerance_rad=0.005,
+        landing_time_s=0.0,
+        distance_estimator_time_s=2.5,
+        startup_averaging=False,
+        angle_from_distance_gain=0.0,
+        pair_distance=False,
+        reject_side_wall=False,
         stop_rule="legacy",
         zero_angle_in_band=True,
         allocation="clamp",
@@ -353,6 +391,8 @@ class DockingController:
         self.history = np.full((HISTORY_STEPS, n, 3), np.nan)
         self.history_pos = 0
         self.correction = np.zeros((n, 3))
+        self.samples = np.zeros((n, 3))  # valid corrections of each channel since the start
+        self.front_unseen_s = np.zeros(n)  # time since the last valid front reading
         self.last_angle_sp = np.full(n, np.nan)
         self.targets = DockingTargets(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n))
         # time limit of each phase (indexed by phase value; none for the others)
@@ -361,6 +401,10 @@ class DockingController:
         self._phase_limits_s[_ALIGN] = config.failure.align_timeout_s
         self._phase_limits_s[_FINAL] = config.failure.final_timeout_s
         self._gain: Tuple[float, FloatArray] = (np.nan, np.zeros(3))  # (step length, gains)
+        # the side sensors' midpoint as a one-sensor layout (the pair's mean reading's lever)
+        self._midpoint = dataclasses.replace(
+            config.layout, behind_mm=config.layout.behind_mm + 0.5 * config.layout.spacing_mm
+        )
         self.monitor = FaultMonitor(
             config.monitor,
             n,
@@ -384,6 +428,8 @@ class DockingController:
         self.estimate[mask] = np.nan
         self.history[:, mask] = np.nan
         self.correction[mask] = 0.0
+        self.samples[mask] = 0.0
+        self.front_unseen_s[mask] = 0.0
         self.last_angle_sp[mask] = np.nan
         self.monitor.reset(mask)
         self.last_setpoints[mask] = 0.0
@@ -403,6 +449,8 @@ class DockingController:
             setattr(self, name, getattr(self, name)[index])
         self.history = self.history[:, index]
         self.correction = self.correction[index]
+        self.samples = self.samples[index]
+        self.front_unseen_s = self.front_unseen_s[index]
         self.monitor.take(index)
         self.last_setpoints = self.last_setpoints[index]
         t = self.targets
@@ -463,12 +511,13 @@ class DockingController:
         valid = np.isfinite(front) & np.isfinite(rear)
         angle = get_angle(rear - front, cfg.layout.spacing_mm)
         distance = distance_at_angle(front, angle, cfg.layout)
-        front_distance = self._front_reading(forward_mm, angle)
+        front_distance = self._front_reading(forward_mm, angle, distance)
         speed = self._axle_speed(wheel_rad_s)
         if cfg.estimator.estimator_time_s > 0:
+            self._forget_stale_front(np.isfinite(front_distance), dt_s)
             measured = _columns(angle, distance, front_distance)
             ok = _columns(valid, valid, np.isfinite(front_distance))
-            est = self._estimate(measured, ok, wheel_rad_s, dt_s)
+            est = self._estimate(measured, ok, wheel_rad_s, dt_s, side_mm)
             angle, distance, front_distance = est[:, 0], est[:, 1], est[:, 2]
         else:
             front_distance = front_distance - speed * cfg.estimator.front_lag_s
@@ -529,6 +578,14 @@ class DockingController:
         self._enter(Phase.TRACKING_FAULT, tracking & self.active)
         return hold
 
+    def _forget_stale_front(self, seen: BoolArray, dt_s: float) -> None:
+        """Without a valid front reading for corner.front_stale_s the front estimate is
+        unknown again (odometry alone would carry an old or wrong reading on for metres)."""
+        self.front_unseen_s = np.where(seen, 0.0, self.front_unseen_s + dt_s)
+        stale = self.front_unseen_s >= self.config.corner.front_stale_s
+        self.estimate[:, 2] = np.where(stale, np.nan, self.estimate[:, 2])
+        self.samples[:, 2] = np.where(stale, 0.0, self.samples[:, 2])
+
     def _grow_history(self, lag: int) -> None:
         """Grow the estimate history to reach ``lag`` steps back (a long measurement lag or
         a slow loop); the older entries it never held are unknown (NaN)."""
@@ -539,7 +596,12 @@ class DockingController:
         self.history, self.history_pos = grown, lag
 
     def _estimate(
-        self, measured: FloatArray, valid: BoolArray, wheel_rad_s: FloatArray, dt_s: float
+        self,
+        measured: FloatArray,
+        valid: BoolArray,
+        wheel_rad_s: FloatArray,
+        dt_s: float,
+        side_mm: FloatArray,
     ) -> FloatArray:
         """Odometry-aided estimate (N, 3) of [angle, distance, front distance].
 
@@ -557,6 +619,10 @@ class DockingController:
         past = self.history[(self.history_pos - lag) % len(self.history)]
         past = np.where(np.isfinite(past), past + self.correction, est)
         rates = cfg.estimator
+        if rates.pair_distance:
+            angle_then = np.where(np.isfinite(past[:, 0]), past[:, 0], measured[:, 0])
+            mean_side = 0.5 * (side_mm[:, 0] + side_mm[:, 1])
+            measured[:, 1] = distance_at_angle(mean_side, angle_then, self._midpoint)
         if self._gain[0] != dt_s:  # steps of one length in a run: compute the gains once
             times = np.array(
                 [
@@ -568,11 +634,19 @@ class DockingController:
             self._gain = (dt_s, np.minimum(dt_s / times, 1.0))
         gain = self._gain[1]
         ok = valid & np.isfinite(est)
-        delta = np.where(ok, gain * (measured - past), 0.0)
+        if rates.startup_averaging:
+            self.samples += ok
+            gain = np.maximum(gain, 1.0 / np.maximum(self.samples, 1.0))
+        innovation = np.where(ok, measured - past, 0.0)
+        delta = gain * innovation
+        speed, yaw_rate = body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)
+        if rates.angle_from_distance_gain > 0:
+            fast = speed > rates.coupling_min_speed_mm_s
+            rate = rates.angle_from_distance_gain * dt_s / np.maximum(speed, 1.0)
+            delta[:, 0] -= np.where(fast & ok[:, 0], rate * innovation[:, 1], 0.0)
         est += delta
         self.correction += delta
         result = est.copy()
-        speed, yaw_rate = body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)
         est[:, 0] += yaw_rate * dt_s
         est[:, 1] -= speed * np.sin(est[:, 0]) * dt_s
         est[:, 2] -= speed * np.cos(est[:, 0]) * dt_s
@@ -625,18 +699,41 @@ class DockingController:
             left, right = left + lift, right + lift
         return _columns(left, right)
 
-    def _front_reading(self, forward_mm: FloatArray, angle: FloatArray) -> FloatArray:
+    def _front_reading(
+        self, forward_mm: FloatArray, angle: FloatArray, distance: FloatArray
+    ) -> FloatArray:
         """Distance of the forward sensors from the end wall along the side wall.
 
-        The mean of both forward readings when they agree within ``front_agreement_mm``;
-        NaN otherwise (while the robot is angled one of them may see the side wall).
+        The mean of both forward readings when they agree within ``front_agreement_mm`` and
+        neither can be the side wall (``_side_wall_hit``); NaN otherwise.
         """
         cfg = self.config
         left, right = forward_mm[:, 0], forward_mm[:, 1]
         agree = np.abs(left - right) <= cfg.corner.front_agreement_mm  # False where either is NaN
+        angle = np.where(np.isfinite(angle), angle, 0.0)
+        if cfg.corner.reject_side_wall:
+            agree &= ~self._side_wall_hit(forward_mm, angle, distance)
         raw = np.where(agree, 0.5 * (left + right), np.nan)
-        result: FloatArray = raw * np.cos(np.where(np.isfinite(angle), angle, 0.0))
+        result: FloatArray = raw * np.cos(angle)
         return result
+
+    def _side_wall_hit(
+        self, forward_mm: FloatArray, angle: FloatArray, distance: FloatArray
+    ) -> BoolArray:
+        """Robots whose forward readings may be the side wall: turned toward it (angle > 0),
+        a beam meets it at (sensor's distance from it) / sin(angle), and a reading reaches
+        that range less the margin. Without a valid side distance any angled reading may be."""
+        corner = self.config.corner
+        sin, cos = np.sin(angle), np.cos(angle)
+        toward = sin > 1e-6
+        hit = np.zeros(len(angle), dtype=bool)
+        for column, side in ((0, 1.0), (1, -1.0)):  # left beam nearer the wall
+            ahead = corner.forward_sensor_x_mm * sin
+            gap = distance - side * corner.forward_sensor_y_mm * cos - ahead
+            reach = np.where(toward, gap / np.where(toward, sin, 1.0), np.inf)
+            reach = np.where(np.isfinite(distance), reach, 0.0)
+            hit |= toward & (forward_mm[:, column] >= reach - corner.side_wall_margin_mm)
+        return hit
 
     def _coast_turn(self, wheel_rad_s: FloatArray) -> FloatArray:
         """Yaw change while the wheels coast to rest after a stop (stop_time_s lag each)."""
@@ -676,13 +773,19 @@ class DockingController:
         ok = self.active & valid
         in_tol = ok & self._in_band(error, angle + self._coast_turn(wheel_rad_s))
         self.settled_s = np.where(in_tol, self.settled_s + dt_s, 0.0)
-        settled = in_tol & (self.settled_s >= cfg.stop.settle_time_s - 1e-9)
+        # times are sums of step lengths: compared with half a step to spare, so steps that
+        # differ in the last bits (a ROS clock's nanoseconds) end them on the same step
+        spare = 0.5 * dt_s
+        settled = in_tol & (self.settled_s >= cfg.stop.settle_time_s - spare)
 
         phase = self.phase
         approach = ok & (phase == _APPROACH)
         self._enter(_ALIGN, approach & (np.abs(error) <= cfg.steering.capture_band_mm))
         phase = self.phase
         done_side = settled & ((phase == _ALIGN) | (phase == _APPROACH))
+        if cfg.stop.landing_time_s > 0:
+            landed = (phase == _ALIGN) & (self.phase_time_s >= cfg.stop.landing_time_s - spare)
+            done_side = done_side & landed
         self._enter(_DOCKED, done_side & ~tgt.is_l)
         self._enter(_FINAL, done_side & tgt.is_l)
 
