@@ -226,8 +226,6 @@ controllers:
       output_stale_s: 0.1
       frozen_output_steps: 3
       saturation_pwm: 1000.0
-      pololu_stuck_readings: 8
-      tfmini_stuck_readings: 20
   legacy:
     distance_pid:
       kp: 0.001
@@ -314,5 +312,3 @@ controllers:
       output_stale_s: 0.1
       frozen_output_steps: 3
       saturation_pwm: 1000.0
-      pololu_stuck_readings: 8
-      tfmini_stuck_readings: 20

@@ -426,7 +426,6 @@ class DockingNode:
                 self.filter.misses.copy(),
                 self.pwm.copy(),
                 np.array([self.pwm_arrived]),
-                np.where(self.arrivals, self.latest, np.nan),
             )
             self.arrivals[:] = False
             self.pwm_arrived = False

@@ -289,9 +289,8 @@ def test_kill_9_of_the_wheel_node_ends_in_tracking_fault(ros: RosMaster, tmp_pat
 
 def test_frozen_side_topic_ends_in_sensor_fault_with_pwm_0(ros: RosMaster, tmp_path: Path) -> None:
     """A side sensor that keeps publishing its last value (a frozen driver, fresh stamps)
-    while the robot drives toward the wall: its repeated identical readings (or, had they
-    differed, the readings-vs-odometry check) end the docking in sensor_fault, and the wheel
-    node's PWM is 0 within 0.3 s (sim) of it and stays 0."""
+    while the robot drives toward the wall: the readings-vs-odometry check ends the docking
+    in sensor_fault, and the wheel node's PWM is 0 within 0.3 s (sim) of it and stays 0."""
     import sys
 
     freeze = tmp_path / "freeze"

@@ -51,7 +51,6 @@ REASONS = (
     "wheel speed does not follow its setpoint",
     "wheel loop output stopped",
     "wheel loop output frozen",
-    "range reading repeats bit for bit (sensor frozen)",
 )
 (
     SILENT,
@@ -60,8 +59,7 @@ REASONS = (
     TRACKING,
     OUTPUT_STALE,
     OUTPUT_FROZEN,
-    STUCK,
-) = range(1, 8)
+) = range(1, 7)
 
 
 @dataclass(frozen=True)
@@ -97,12 +95,6 @@ class MonitorConfig:
     output_stale_s: float = positive(0.1)
     frozen_output_steps: int = at_least_one(3)
     saturation_pwm: float = positive(1000.0)
-    # a watched channel whose valid readings repeat bit for bit this many times in a row is
-    # frozen (a live sensor's noise changes its reading: the pololu's 3.6 mm at 1 mm steps
-    # repeats one value with p = 0.08, 8 in a row with p = 2e-8; the tfmini's 20 mm at 10 mm
-    # steps with p = 0.14, 20 in a row with p = 6e-17); 0 disables the check
-    pololu_stuck_readings: int = non_negative(8)
-    tfmini_stuck_readings: int = non_negative(20)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -116,9 +108,6 @@ class MonitorInputs:
     misses: np.ndarray  # (N, 4) consecutive invalid readings per channel (MedianFilter.misses)
     pwm: FloatArray  # (N, 2) the wheel loop's last published PWM [left, right]
     pwm_arrived: BoolArray  # (N,) it published since the last step
-    # (N, 4) the reading that arrived on each channel since the last step, before the median
-    # (NaN: none, or invalid); None: not known (the frozen-reading check does not run)
-    raw: Optional[FloatArray] = None
 
 
 HISTORY = 80  # steps of readings and odometry kept (1.6 s at 50 Hz)
@@ -169,9 +158,6 @@ class FaultMonitor:
         self.last_pwm = np.full((n, 2), np.nan)
         self.last_input = np.full((n, 2), np.nan)
         self.reason = np.zeros(n, dtype=np.int64)
-        self.stuck_limit = int(getattr(config, f"{sensor}_stuck_readings"))
-        self.last_raw = np.full((n, 4), np.nan)
-        self.repeats = np.zeros((n, 4), dtype=np.int64)  # in a row, per channel
 
     _PER_ROBOT = (
         "since_arrival",
@@ -187,8 +173,6 @@ class FaultMonitor:
         "last_pwm",
         "last_input",
         "reason",
-        "last_raw",
-        "repeats",
     )
 
     def reset(self, mask: BoolArray) -> None:
@@ -208,8 +192,6 @@ class FaultMonitor:
         self.last_pwm[mask] = np.nan
         self.last_input[mask] = np.nan
         self.reason[mask] = 0
-        self.last_raw[mask] = np.nan
-        self.repeats[mask] = 0
 
     def take(self, index: np.ndarray) -> None:
         for name in self._PER_ROBOT:
@@ -249,8 +231,7 @@ class FaultMonitor:
         hold = active & (stale.any(axis=1) | invalid.any(axis=1))
         silent = active & (watched & (self.since_arrival > cfg.sensor_fault_s)).any(axis=1)
         side_bad, forward_bad = self._consistency(is_l, angle_rad, dt_s)
-        stuck = active & (watched & self._repeating(inputs.raw)).any(axis=1)
-        sensor_fault = silent | stuck | (active & (side_bad | forward_bad))
+        sensor_fault = silent | (active & (side_bad | forward_bad))
         off_track, stale_out, frozen = self._tracking(inputs, wheel_rad_s, setpoints, active, dt_s)
         tracking_fault = active & ~sensor_fault & (off_track | stale_out | frozen)
         hold = hold | self.output_hold
@@ -260,24 +241,10 @@ class FaultMonitor:
             (TRACKING, off_track),
             (FORWARD_ODOMETRY, forward_bad),
             (SIDE_ODOMETRY, side_bad),
-            (STUCK, stuck),
             (SILENT, silent),
         ):
             self.reason = np.where(active & mask & (self.reason == 0), code, self.reason)
         return hold, sensor_fault, tracking_fault
-
-    def _repeating(self, raw: Optional[FloatArray]) -> BoolArray:
-        """Channels whose last ``stuck_limit`` valid readings were bit-identical (a frozen
-        sensor, or a driver republishing its last value); a different reading starts the count
-        again, an invalid one leaves it."""
-        if raw is None or self.stuck_limit == 0:
-            return np.zeros((self.n, 4), dtype=bool)
-        came = np.isfinite(raw)
-        same = came & (raw == self.last_raw)
-        self.repeats = np.where(same, self.repeats + 1, np.where(came, 0, self.repeats))
-        self.last_raw = np.where(came, raw, self.last_raw)
-        result: BoolArray = self.repeats >= self.stuck_limit - 1
-        return result
 
     def _record(self, filtered: FloatArray, wheel_rad_s: FloatArray, dt_s: float) -> FloatArray:
         """Keep this step's readings and odometry; returns the axle speed [mm/s]."""

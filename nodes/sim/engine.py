@@ -355,7 +355,6 @@ class _Run:
                 readings[kind] = sim.ranges(kind, idx)
         own = fresh[self.engine.sensor]
         arrived = np.zeros((sim.n, 4), dtype=bool)
-        raw_in = np.full((sim.n, 4), np.nan)  # what arrived this step, before the median
         if own.any():
             src = cfg.sensor(self.engine.sensor)
             raw = readings[self.engine.sensor]
@@ -366,7 +365,6 @@ class _Run:
                 arrived[:] = own[:, None]
             valid = valid_or_nan(raw, src.min_range_mm, src.max_range_mm)
             filt.push(valid, np.isfinite(valid) & arrived, arrived)
-            raw_in = np.where(arrived, valid, np.nan)
         if self.scan:
             idx, fresh["laser"] = self._sample("laser", cfg.laser.rate_hz, t)
             if fresh["laser"].any():
@@ -374,7 +372,7 @@ class _Run:
         enc = sim.faults.encoders(sim.encoders(self.local), t)
         filtered = filt.value()
         was_active = ctrl.active
-        inputs = MonitorInputs(arrived, filt.misses, self.pwm, self.pwm_arrived, raw_in)
+        inputs = MonitorInputs(arrived, filt.misses, self.pwm, self.pwm_arrived)
         setpoints, telem = ctrl.step(filtered[:, SIDE], filtered[:, FORWARD], enc, dt, inputs)
         self.end_time = np.where(was_active & ~ctrl.active, t + dt, self.end_time)
         loop_pwm = self.wheels.compute_pwm(setpoints, enc, dt)
