@@ -4,8 +4,8 @@ predictable docking).
 For each setting of the default preset (the previous default and the legacy preset as
 references) on the same conditions: the straight-wall noise floor of the docking distance,
 the p95 final distance and angle errors and the median docking time of one sweep, printed as a
-table and drawn as a figure (noise floor against p95 distance error, one point per setting;
-the star is the shipped setting).
+table and drawn as a figure (noise floor against the p95 distance error and against the p95
+angle error, one numbered point per setting; the star is the shipped setting).
 
     .venv/bin/python bench/bench_tradeoff.py [--conditions 100] [--repeats 10] [--trials 500]
         [-o tradeoff.png]
@@ -24,7 +24,7 @@ from nodes.sim.summary import summarise
 from nodes.simrun.sweep import run_sweep, sample_sweep
 
 # (label, overrides of controllers.default): the landing time, the stop rule's tolerances and
-# settle time, and the controller this session replaced (the previous default)
+# settle time, and the controller the landing replaced (the previous default)
 PREVIOUS_DEFAULT: Dict[str, Any] = {
     "align_pid": {"kp": 3.0, "ki": 0.5},
     "estimator": {

@@ -168,8 +168,8 @@ controllers:
       front_lag_s: 0.15
       startup_averaging: true
       angle_from_distance_gain: 0.05
-      pair_distance: true
       coupling_min_speed_mm_s: 30.0
+      pair_distance: true
     steering:
       setpoint_feedforward: true
       max_feedforward_rate_rad_s: 0.5
@@ -254,8 +254,8 @@ controllers:
       front_lag_s: 0.15
       startup_averaging: false
       angle_from_distance_gain: 0.0
-      pair_distance: false
       coupling_min_speed_mm_s: 30.0
+      pair_distance: false
     steering:
       setpoint_feedforward: false
       max_feedforward_rate_rad_s: 0.5

@@ -52,15 +52,34 @@ def test_a_front_estimate_without_readings_is_forgotten() -> None:
     assert tel.front_distance_mm[0] == pytest.approx(700.0)  # starts afresh from a new reading
 
 
+def _drive(
+    ctrl: DockingController,
+    first: np.ndarray,
+    then: np.ndarray,
+    steps: int,
+    wheel_rad_s: float = 0.0,
+) -> np.ndarray:
+    """One step on side readings ``first``, ``steps`` more on ``then`` (no forward readings),
+    the wheels at ``wheel_rad_s``; returns the estimate [angle, distance, front]."""
+    wheels = np.full((1, 2), wheel_rad_s)
+    none = np.full((1, 2), np.nan)
+    ctrl.step(np.array([first]), none, wheels, 0.02)
+    for _ in range(steps):
+        ctrl.step(np.array([then]), none, wheels, 0.02)
+    estimate: np.ndarray = ctrl.estimate[0].copy()
+    return estimate
+
+
+def _tilted(angle: float) -> list:
+    """Side readings of a robot 500 mm from the wall turned by ``angle`` [front, rear]."""
+    return [350.0, 350.0 + 195.0 * np.tan(angle)]
+
+
 def _angle_estimate(averaging: bool, steps: int = 60) -> float:
     """The angle estimate of a robot at rest, parallel (true angle 0) after ``steps`` steps,
     whose first median reading says 0.05 rad and every later one 0."""
     ctrl = _controller(startup_averaging=averaging, angle_from_distance_gain=0.0)
-    tilted = 350.0 + 195.0 * np.tan(0.05)
-    ctrl.step(np.array([[350.0, tilted]]), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
-    for _ in range(steps):
-        ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
-    return float(ctrl.estimate[0, 0])
+    return float(_drive(ctrl, _tilted(0.05), _tilted(0.0), steps)[0])
 
 
 def test_startup_averaging_averages_the_first_reading_away() -> None:
@@ -95,12 +114,7 @@ def _moving_angle_estimate(gain: float) -> float:
     """Angle estimate after 5 s driving parallel at 2.6 rad/s past constant readings, from a
     first reading that said 0.03 rad (no startup averaging, so only the couplings act)."""
     ctrl = _controller(startup_averaging=False, angle_from_distance_gain=gain)
-    tilted = 350.0 + 195.0 * np.tan(0.03)
-    wheels = np.array([[2.6, 2.6]])
-    ctrl.step(np.array([[350.0, tilted]]), np.full((1, 2), np.nan), wheels, 0.02)
-    for _ in range(250):
-        ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), wheels, 0.02)
-    return float(ctrl.estimate[0, 0])
+    return float(_drive(ctrl, _tilted(0.03), _tilted(0.0), 250, wheel_rad_s=2.6)[0])
 
 
 def test_a_distance_that_does_not_change_corrects_the_angle() -> None:
@@ -116,16 +130,11 @@ def test_the_distance_comes_from_both_side_readings() -> None:
     # known to be parallel (the angle estimate held at its start, 0), front 340 and rear 360
     # (noise of opposite sign on each): the pair's mean is 350, so the axle is 500 mm from
     # the wall; the front reading with the angle those readings make (0.10 rad) says 479 mm
-    ctrl = _controller(estimator_time_s=1e6, startup_averaging=False)
-    ctrl.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
-    for _ in range(20):
-        ctrl.step(np.array([[340.0, 360.0]]), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
-    assert ctrl.estimate[0, 1] == pytest.approx(500.0, abs=0.5)
-    front_only = _controller(estimator_time_s=1e6, startup_averaging=False, pair_distance=False)
-    front_only.step(np.full((1, 2), 350.0), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
-    for _ in range(20):
-        front_only.step(np.array([[340.0, 360.0]]), np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
-    assert front_only.estimate[0, 1] < 499.0
+    held = {"estimator_time_s": 1e6, "startup_averaging": False}
+    pair = _drive(_controller(**held), _tilted(0.0), [340.0, 360.0], 20)
+    assert pair[1] == pytest.approx(500.0, abs=0.5)
+    front = _drive(_controller(**held, pair_distance=False), _tilted(0.0), [340.0, 360.0], 20)
+    assert front[1] < 499.0
 
 
 def test_estimator_dead_reckons_the_front_distance_between_samples() -> None:

@@ -104,11 +104,11 @@ class EstimatorConfig:
     # angle is off; each step adds -angle_from_distance_gain * dt / v times the distance
     # innovation to the angle [1/s^2]; 0 disables it; only above coupling_min_speed_mm_s
     angle_from_distance_gain: float = non_negative(0.05)
+    coupling_min_speed_mm_s: float = positive(30.0)
     # The distance measurement from the mean of both side readings and the estimated angle
     # (its lever is then the sensors' midpoint; the noise of the measured angle stays out),
     # not from the front reading and the measured angle: half the noise variance or less
     pair_distance: bool = True
-    coupling_min_speed_mm_s: float = positive(30.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -726,11 +726,11 @@ class DockingController:
         corner = self.config.corner
         sin, cos = np.sin(angle), np.cos(angle)
         toward = sin > 1e-6
+        ahead = distance - corner.forward_sensor_x_mm * sin  # beams start ahead of the axle
+        per_sin = 1.0 / np.where(toward, sin, 1.0)
         hit = np.zeros(len(angle), dtype=bool)
         for column, side in ((0, 1.0), (1, -1.0)):  # left beam nearer the wall
-            ahead = corner.forward_sensor_x_mm * sin
-            gap = distance - side * corner.forward_sensor_y_mm * cos - ahead
-            reach = np.where(toward, gap / np.where(toward, sin, 1.0), np.inf)
+            reach = (ahead - side * corner.forward_sensor_y_mm * cos) * per_sin
             reach = np.where(np.isfinite(distance), reach, 0.0)
             hit |= toward & (forward_mm[:, column] >= reach - corner.side_wall_margin_mm)
         return hit
