@@ -333,6 +333,9 @@ class TrialRunner:
     def spin(self) -> None:
         s = self.settings
         s.out_dir.mkdir(parents=True, exist_ok=True)
+        # a summary left by an earlier campaign describes bags this one may redo: it goes now,
+        # and a new one is written only when this campaign is complete
+        (s.out_dir / "summary.json").unlink(missing_ok=True)
         self._wait_for_loop()
         sets = plan(s.config, s.wall, s.trials, s.seed)
         total = sum(len(t) for t in sets)

@@ -1,5 +1,6 @@
 """Integration tests: the ROS nodes on a private roscore (marked ``ros``)."""
 
+import contextlib
 import json
 import os
 import signal
@@ -393,24 +394,28 @@ def test_interrupted_campaign_keeps_finished_bags_and_no_half_bag(
         argv += [f"trials:={trials}", "wall:=straight", "real_time_factor:=4"]
         return ros.start(argv, tmp_path / log)
 
-    launch = campaign(3, "campaign.log")
+    # 30 trials: however slowly roslaunch shuts its nodes down, this campaign cannot end
+    launch = campaign(30, "campaign.log")
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (out / "straight_00000.bag").exists():
         time.sleep(0.2)
     time.sleep(1.0)  # well inside the second trial
     ros.stop(launch)
     bags = sorted(p.name for p in out.glob("*.bag"))
-    assert bags and bags[0] == "straight_00000.bag"
+    assert bags and bags[0] == "straight_00000.bag" and len(bags) < 30
     assert not list(out.glob("*.part"))
+    assert not (out / "summary.json").exists()  # an interrupted campaign has no summary
     for name in bags:
         with AnyReader([out / name]) as reader:
             assert any(c.topic == topics.RESULT for c in reader.connections), name
     # a damaged "finished" bag (0 bytes, as a full disk leaves) is redone on the rerun
     (out / "straight_00001.bag").write_bytes(b"")
+    # a stale summary from an earlier campaign is never taken for this one's
+    (out / "summary.json").write_text('{"trials": 99}')
     rerun = campaign(2, "rerun.log")
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline and not (out / "summary.json").exists():
-        time.sleep(0.2)
+    # the runner is required: roslaunch ends when the campaign is done
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        rerun.wait(timeout=240)
     ros.stop(rerun)
     assert json.loads((out / "summary.json").read_text())["trials"] == 2
     for name in ("straight_00000.bag", "straight_00001.bag"):
