@@ -55,7 +55,11 @@ def load(folder: Path) -> Tuple[DockingDistanceNet, Dict[str, Any]]:
         raise ModelError(f"{path}: checkpoint format {payload.get('format')!r}, expected {FORMAT}")
     shape = payload["train_config"]["network"]
     net = DockingDistanceNet(
-        payload["features"], payload["walls"], shape["hidden"], shape["quantiles"]
+        payload["features"],
+        payload["walls"],
+        shape["hidden"],
+        shape["quantiles"],
+        shape.get("activation", "relu"),  # checkpoints before the choice: ReLU
     )
     net.load_state_dict(payload["state_dict"])
     net.eval()

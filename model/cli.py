@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from model.config import TrainConfig
+from model.config import ACTIVATIONS, SCHEDULES, TrainConfig
 from model.errors import ModelError
 from model.noise_floor import NoiseFloorConfig
 from nodes.common.cli import OneLineParser, guarded, positive, seed
@@ -42,7 +42,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--epochs", type=positive, default=t.max_epochs, help=f"maximum epochs ({t.max_epochs})"
     )
     cmd.add_argument(
-        "--patience", type=positive, default=t.patience, help=f"early stopping ({t.patience})"
+        "--schedule",
+        choices=SCHEDULES,
+        default=t.schedule,
+        help=f"learning rate: one cycle over all epochs, or constant with early stopping "
+        f"({t.schedule})",
+    )
+    cmd.add_argument(
+        "--patience",
+        type=positive,
+        default=t.patience,
+        help=f"early stopping, constant schedule only ({t.patience})",
+    )
+    cmd.add_argument(
+        "--activation",
+        choices=ACTIVATIONS,
+        default=shape.activation,
+        help=f"hidden layers' activation ({shape.activation})",
     )
     cmd.add_argument(
         "--hidden",
@@ -58,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--learning-rate",
         type=float,
         default=t.learning_rate,
-        help=f"Adam learning rate ({t.learning_rate:g})",
+        help=f"Adam learning rate, the cycle's peak ({t.learning_rate:g})",
     )
     cmd.add_argument("--force", action="store_true", help="replace an existing model folder")
     cmd.add_argument("--quiet", action="store_true", help="no per-epoch lines")
@@ -143,6 +159,8 @@ def run_train(args: argparse.Namespace, argv: List[str]) -> int:
         batch_size=args.batch_size,
         max_epochs=args.epochs,
         patience=args.patience,
+        schedule=args.schedule,
+        activation=args.activation,
         seed=args.seed,
     )
     log = None if args.quiet else _log

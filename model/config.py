@@ -19,11 +19,16 @@ def _check(checks: Dict[str, bool], config: Any) -> None:
         raise ModelError(f"bad {type(config).__name__}: {', '.join(bad)} ({asdict(config)})")
 
 
+ACTIVATIONS = ("relu", "silu")
+SCHEDULES = ("onecycle", "constant")
+
+
 @dataclass(frozen=True)
 class NetworkConfig:
-    hidden: Tuple[int, ...] = (64, 64)
+    hidden: Tuple[int, ...] = (128, 128, 128)
     quantiles: Tuple[float, float, float] = (0.05, 0.5, 0.95)
     features: Tuple[str, ...] = FEATURES
+    activation: str = "silu"  # checkpoints without it are the earlier ReLU networks
 
     def __post_init__(self) -> None:
         ordered = list(self.quantiles) == sorted(self.quantiles)
@@ -32,6 +37,7 @@ class NetworkConfig:
                 "hidden": len(self.hidden) >= 1 and all(h >= 1 for h in self.hidden),
                 "quantiles": ordered and len(self.quantiles) == 3,
                 "features": len(self.features) >= 1,
+                "activation": self.activation in ACTIVATIONS,
             },
             self,
         )
@@ -40,10 +46,11 @@ class NetworkConfig:
 @dataclass(frozen=True)
 class TrainerConfig:
     interval: float = 0.9  # nominal coverage of [low, high] after calibration
-    learning_rate: float = 3e-3
+    learning_rate: float = 3e-3  # the peak of a one-cycle schedule
     batch_size: int = 128
-    max_epochs: int = 400
-    patience: int = 40
+    max_epochs: int = 800  # one-cycle: the cycle's length, always run in full
+    patience: int = 40  # constant schedule only: early stopping
+    schedule: str = "onecycle"
     split: Tuple[float, float, float] = (0.7, 0.15, 0.15)
     seed: int = 0
     outcomes: Tuple[str, ...] = ("docked",)
@@ -58,6 +65,7 @@ class TrainerConfig:
                 "patience": self.patience >= 1,
                 "interval": 0 < self.interval < 1,
                 "threads": self.threads >= 1,
+                "schedule": self.schedule in SCHEDULES,
             },
             self,
         )

@@ -7,10 +7,12 @@ distances [mm]: the lower bound, the median and the upper bound of the predictiv
 (the interval is widened or narrowed by a margin calibrated on the validation split).
 """
 
-from typing import List, Sequence
+from typing import Dict, List, Sequence, Type
 
 import torch
 from torch import nn
+
+ACTIVATION: Dict[str, Type[nn.Module]] = {"relu": nn.ReLU, "silu": nn.SiLU}
 
 
 class WallHead(nn.Module):
@@ -20,12 +22,14 @@ class WallHead(nn.Module):
     y_std: torch.Tensor
     margin: torch.Tensor
 
-    def __init__(self, n_features: int, hidden: Sequence[int], n_quantiles: int) -> None:
+    def __init__(
+        self, n_features: int, hidden: Sequence[int], n_quantiles: int, activation: str = "relu"
+    ) -> None:
         super().__init__()
         layers: List[nn.Module] = []
         width = n_features
         for size in hidden:
-            layers += [nn.Linear(width, size), nn.ReLU()]
+            layers += [nn.Linear(width, size), ACTIVATION[activation]()]
             width = size
         layers.append(nn.Linear(width, n_quantiles))
         self.mlp = nn.Sequential(*layers)
@@ -48,13 +52,17 @@ class WallHead(nn.Module):
         return out
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        q = self.normalised(x) * self.y_std + self.y_mean
-        q, _ = torch.sort(q, dim=1)
-        low = q[:, 0:1] - self.margin
-        high = q[:, -1:] + self.margin
-        return torch.cat(
-            [torch.minimum(low, q[:, 1:2]), q[:, 1:2], torch.maximum(high, q[:, 1:2])], 1
-        )
+        return interval(self.normalised(x) * self.y_std + self.y_mean, self.margin)
+
+
+def interval(q: torch.Tensor, margin: torch.Tensor) -> torch.Tensor:
+    """(n, 3) low / median / high from raw quantiles [mm]: sorted (so crossed quantiles
+    cannot invert the interval), the margin moved out of both ends, never past the median."""
+    q, _ = torch.sort(q, dim=1)
+    median = q[:, 1:2]
+    low = torch.minimum(q[:, 0:1] - margin, median)
+    high = torch.maximum(q[:, 2:3] + margin, median)
+    return torch.cat([low, median, high], 1)
 
 
 class DockingDistanceNet(nn.Module):
@@ -64,13 +72,14 @@ class DockingDistanceNet(nn.Module):
         wall_names: Sequence[str],
         hidden: Sequence[int] = (64, 64),
         quantiles: Sequence[float] = (0.05, 0.5, 0.95),
+        activation: str = "relu",
     ) -> None:
         super().__init__()
         self.feature_names: List[str] = list(feature_names)
         self.wall_names: List[str] = list(wall_names)
         self.quantiles: List[float] = list(quantiles)
         self.heads = nn.ModuleList(
-            [WallHead(len(feature_names), hidden, len(quantiles)) for _ in wall_names]
+            [WallHead(len(feature_names), hidden, len(quantiles), activation) for _ in wall_names]
         )
 
     def forward(self, x: torch.Tensor, wall: torch.Tensor) -> torch.Tensor:
@@ -89,11 +98,12 @@ def pinball(pred: torch.Tensor, target: torch.Tensor, quantiles: torch.Tensor) -
 class ExportHead(nn.Module):
     """A WallHead for inference: normalisation folded into the first and last layers."""
 
-    offsets: torch.Tensor
+    margin: torch.Tensor
 
     def __init__(self, head: WallHead) -> None:
         super().__init__()
         linears = [m for m in head.mlp if isinstance(m, nn.Linear)]
+        activation = type(head.mlp[1])  # the head's own (ReLU or SiLU)
         layers: List[nn.Module] = []
         with torch.no_grad():
             for k, linear in enumerate(linears):
@@ -106,18 +116,14 @@ class ExportHead(nn.Module):
                     bias = bias * head.y_std + head.y_mean
                 else:
                     layers.append(_linear(weight, bias))
-                    layers.append(nn.ReLU())
+                    layers.append(activation())
                     continue
                 layers.append(_linear(weight, bias))
         self.mlp = nn.Sequential(*layers)
-        margin = float(head.margin)
-        self.register_buffer("offsets", torch.tensor([[-margin, 0.0, margin]]))
+        self.register_buffer("margin", head.margin.clone())
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Few operations (a single prediction is interpreter-bound): the interval margin is
-        added to the raw quantiles and the three values sorted, so low <= median <= high."""
-        q, _ = torch.sort(self.mlp(x) + self.offsets, dim=1)
-        return q
+        return interval(self.mlp(x), self.margin)
 
 
 def _linear(weight: torch.Tensor, bias: torch.Tensor) -> nn.Linear:

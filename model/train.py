@@ -1,5 +1,7 @@
-"""Training: per wall type, the head is fitted with Adam on the pinball loss, early-stopped on
-the validation MAE of its median, then its interval margin is calibrated on validation.
+"""Training: per wall type, the head is fitted with Adam on the pinball loss, over one cycle of
+the learning rate (warm-up, then annealing to ~0; or a constant rate with early stopping), the
+epoch with the best validation MAE of its median is kept, then its interval margin is
+calibrated on validation.
 
 The trainer knows nothing of files; ``model.cli`` reads the dataset and writes the outputs.
 """
@@ -43,7 +45,7 @@ def train(frame: Any, config: TrainConfig, log: Optional[Log] = None) -> Trained
     frame = usable(frame, fit.outcomes, "training data")
     walls = sorted(set(frame[WALL]), key=lambda w: (w != "straight", w))
     split = split_trials(list(frame["trial"]), list(frame[WALL]), fit.split, fit.seed)
-    net = DockingDistanceNet(shape.features, walls, shape.hidden, shape.quantiles)
+    net = DockingDistanceNet(shape.features, walls, shape.hidden, shape.quantiles, shape.activation)
     x, wall = design(frame, shape.features, walls)
     y = frame[TARGET].to_numpy(dtype=np.float32)
     member = {name: frame["trial"].isin(keys).to_numpy() for name, keys in split.items()}
@@ -81,6 +83,12 @@ def _fit_head(
     fit = config.trainer
     q = torch.tensor(config.network.quantiles)
     optimiser = torch.optim.Adam(head.mlp.parameters(), lr=fit.learning_rate)
+    batches = math.ceil(len(xt) / fit.batch_size)
+    cycle = None
+    if fit.schedule == "onecycle":
+        cycle = torch.optim.lr_scheduler.OneCycleLR(
+            optimiser, max_lr=fit.learning_rate, total_steps=fit.max_epochs * batches
+        )
     generator = torch.Generator().manual_seed(fit.seed)
     best, best_state, best_epoch, history = math.inf, None, 0, []
     for epoch in range(1, fit.max_epochs + 1):
@@ -92,6 +100,8 @@ def _fit_head(
             optimiser.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             optimiser.step()
+            if cycle is not None:
+                cycle.step()
             total += float(loss.detach()) * len(batch)
         with torch.no_grad():
             val_mae = float((head(xv)[:, 1] - yv).abs().mean())
@@ -105,7 +115,7 @@ def _fit_head(
                 f"{name} epoch {epoch:3d}  train loss {total / len(xt):.4f}  "
                 f"val MAE {val_mae:8.2f} mm{mark}"
             )
-        if epoch - best_epoch >= fit.patience:
+        if cycle is None and epoch - best_epoch >= fit.patience:
             if log is not None:
                 log(
                     f"{name}: early stop at epoch {epoch}; best epoch {best_epoch} "

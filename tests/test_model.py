@@ -27,7 +27,7 @@ from nodes.common.config import config_hash
 from nodes.sim.settings import AgvConfig, config_from_mapping
 
 DIGEST, CONFIG = legacy_config()
-TINY = TrainConfig.of(hidden=(16, 16), max_epochs=30, patience=30, batch_size=32)
+TINY = TrainConfig.of(hidden=(16, 16), max_epochs=30, batch_size=32, learning_rate=1e-2)
 
 
 def synthetic_trials(
@@ -114,7 +114,8 @@ def trained_dir(tmp_path_factory: pytest.TempPathFactory) -> Dict[str, Path]:
     root = tmp_path_factory.mktemp("model")
     data = write_synthetic(root / "data", synthetic_trials(300))
     out = root / "model"
-    argv = ["train", str(data), "-o", str(out), "--epochs", "40", "--hidden", "32", "32", "--quiet"]
+    argv = ["train", str(data), "-o", str(out), "--epochs", "40", "--hidden", "32", "32"]
+    argv += ["--learning-rate", "1e-2", "--quiet"]  # a short cycle needs a higher peak
     assert main(argv) == 0
     return {"data": data, "model": out}
 
