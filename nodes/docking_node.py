@@ -31,6 +31,11 @@ Services
            a goal the preset's safety limits refuse (controllers.<preset>.safety: a
            distance setpoint below 180 mm, a base speed outside (0, 20] rad/s) is refused
   ~cancel  std_srvs/Trigger  stop (phase cancelled, setpoints 0)
+Actions
+  ~dock    agv_docking/DockAction (action/Dock.action): goal, feedback, result with an error
+           code; cancel or a new goal preempts (nodes.rosio.dock_server)
+  /diagnostics  diagnostic_msgs/DiagnosticArray: Range topics, wheel loop, controller
+           (nodes.rosio.diagnostics)
 Params (read at start; units in the names)
   ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)  ~sensor (pololu|tfmini)
   ~distance_setpoint_mm (500)  ~front_setpoint_mm (250, L)  ~base_speed_rad_s (2.5)
@@ -77,6 +82,7 @@ from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
+from nodes.control.kinematics import body_twist
 from nodes.control.monitor import MonitorInputs
 from nodes.node_entry import (
     every,
@@ -89,18 +95,32 @@ from nodes.node_entry import (
 )
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import labelled_values, range_mm, to_wire, wheel_speeds
+from nodes.rosio.diagnostics import Counters, DockingDiagnostics
+from nodes.rosio.dock_goal import DockCode
+from nodes.rosio.dock_server import DockServer
 from nodes.rosio.params import DockingSettings, Getter, docking_settings
 
 START_WAIT_S = 2.0  # wall seconds a start call waits for the control step that begins it
+LIMIT_PARAM = "~max_docking_distance_mm"
 
 
 class StartRequest:
-    """A ~start call waiting for the control step that carries it out."""
+    """A start (~start or a Dock goal) waiting for the control step that carries it out;
+    ``limit_name`` names the prediction gate's limit in a refusal."""
 
-    def __init__(self, settings: DockingSettings) -> None:
+    def __init__(self, settings: DockingSettings, limit_name: str = LIMIT_PARAM) -> None:
         self.settings = settings
+        self.limit_name = limit_name
         self.done = threading.Event()
         self.refusal: Optional[str] = None
+        self.code = DockCode.NONE  # why it was refused (DockResult.error_code)
+
+
+class StartRefused(Exception):
+    def __init__(self, code: DockCode, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
 
 
 class DockingNode:
@@ -125,6 +145,7 @@ class DockingNode:
         # readings go out in it
         self.announced_ns = -1
         self.announced_ranges = False
+        self.counts = Counters()  # messages per topic, for /diagnostics
         self._build(self.settings)
         self.wheels: Optional[np.ndarray] = None
         self.wheels_time: Optional[rospy.Time] = None
@@ -145,6 +166,15 @@ class DockingNode:
         rospy.on_shutdown(self._shutdown)
         self.published_phase = -1
         self.pending_autostart = self.settings.autostart
+        # what the Dock action reports: the last docking's telemetry row, path driven and
+        # times, and whether the robot sits docked (the last docking ended docked)
+        self.docked = False
+        self.last_row: Optional[np.ndarray] = None
+        self.path_mm = 0.0
+        self.started_at: Optional[rospy.Time] = None
+        self.ended_at: Optional[rospy.Time] = None
+        self.last_prediction = [math.nan, math.nan, math.nan]
+        self.last_fault = ""
         # last: a message may arrive at once, and its callback needs all of the above
         self.range_subs = [
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
@@ -162,6 +192,8 @@ class DockingNode:
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
         rospy.Service("~start", Trigger, self._on_start)
         rospy.Service("~cancel", Trigger, self._on_cancel)
+        self.diagnostics = DockingDiagnostics(self)
+        self.dock_server = DockServer(self)
 
     def _prediction(self, settings: DockingSettings) -> DockingPrediction:
         try:
@@ -176,8 +208,11 @@ class DockingNode:
             )
         return prediction
 
-    def _check_prediction(self, settings: DockingSettings, readings: np.ndarray) -> Optional[str]:
+    def _check_prediction(
+        self, settings: DockingSettings, readings: np.ndarray, limit_name: str = LIMIT_PARAM
+    ) -> Optional[StartRefused]:
         """Predict and publish the docking distance; the reason to refuse the start, if any."""
+        self.last_prediction = [math.nan, math.nan, math.nan]
         if not self.prediction.enabled:
             return None
         side = (float(readings[0, SIDE][0]), float(readings[0, SIDE][1]))
@@ -190,14 +225,17 @@ class DockingNode:
             self._initial_front_mm(),
         )
         if result is None:
-            return "no valid side readings yet: cannot predict the docking distance"
+            message = "no valid side readings yet: cannot predict the docking distance"
+            return StartRefused(DockCode.WALL_NOT_FOUND, message)
         values = [result.low_mm, result.median_mm, result.high_mm]
+        self.last_prediction = values
         self.predicted.publish(to_wire(m.prediction_message(0, values)))
         rospy.loginfo(
             "docking_node: predicted docking distance %.0f mm (90 %% interval %.0f - %.0f mm)",
             *(values[1], values[0], values[2]),
         )
-        return self.prediction.refusal(result, settings.max_docking_distance_mm)
+        refusal = self.prediction.refusal(result, settings.max_docking_distance_mm, limit_name)
+        return None if refusal is None else StartRefused(DockCode.NOT_ENOUGH_SPACE, refusal)
 
     def _build(self, settings: DockingSettings) -> None:
         self.controller = DockingController(
@@ -208,6 +246,7 @@ class DockingNode:
 
     def _on_range(self, msg: Range, channel: int) -> None:
         value = range_mm(msg, self.settings.range_scale)
+        self.counts.ranges[channel].add()
         with self.lock:
             self.filter.push_one(channel, value)
             self.arrivals[0, channel] = True
@@ -231,6 +270,7 @@ class DockingNode:
         return max(valid) if valid else math.nan
 
     def _on_pwm(self, msg: Float64, wheel: int) -> None:
+        self.counts.pwm.add()
         with self.lock:
             self.pwm[0, wheel] = msg.data
             self.pwm_arrived = True
@@ -249,6 +289,7 @@ class DockingNode:
 
     def _on_joints(self, msg: JointState) -> None:
         speeds = wheel_speeds(msg, self.settings.joint_names)
+        self.counts.joints.add()
         if speeds is None or rospy.get_rostime().is_zero():
             # under sim time a subscription to /joint_states can connect before /clock's: no
             # control step on a clock at 0, which jumps by the whole sim time when it comes
@@ -306,19 +347,28 @@ class DockingNode:
         if problem is not None:
             rospy.logwarn("docking_node: start refused: %s", problem)
             return TriggerResponse(success=False, message=f"goal refused: {problem}")
+        try:
+            self.request_start(settings)
+        except StartRefused as refused:
+            return TriggerResponse(success=False, message=refused.message)
+        return TriggerResponse(success=True, message="docking started")
+
+    def request_start(self, settings: DockingSettings, limit_name: str = LIMIT_PARAM) -> None:
+        """Begin a docking with ``settings`` at the next control step and wait for it (at
+        most START_WAIT_S); raises StartRefused with the reason and its DockCode."""
         if settings.model_path != self.settings.model_path:
             try:
                 self.prediction = self._prediction(settings)
             except ValueError as err:
-                return TriggerResponse(success=False, message=str(err))
-        request = StartRequest(settings)
+                raise StartRefused(DockCode.INVALID_GOAL, str(err)) from err
+        request = StartRequest(settings, limit_name)
         with self.lock:
             busy = self._busy()
             if busy is None:
                 self.pending_start = request
         if busy is not None:
             rospy.logwarn("docking_node: start refused: %s", busy)
-            return TriggerResponse(success=False, message=f"start refused: {busy}")
+            raise StartRefused(DockCode.BUSY, f"start refused: {busy}")
         if not request.done.wait(timeout=START_WAIT_S):
             with self.lock:
                 if self.pending_start is request:
@@ -327,14 +377,11 @@ class DockingNode:
             if silent:
                 names = ", ".join(silent)
                 message = f"no reading yet from {names} within {START_WAIT_S:.0f} s"
-            else:
-                message = (
-                    f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
-                )
-            return TriggerResponse(success=False, message=message)
+                raise StartRefused(DockCode.WALL_NOT_FOUND, message)
+            message = f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
+            raise StartRefused(DockCode.FAULT, message)
         if request.refusal is not None:
-            return TriggerResponse(success=False, message=request.refusal)
-        return TriggerResponse(success=True, message="docking started")
+            raise StartRefused(request.code, request.refusal)
 
     def _busy(self) -> Optional[str]:
         """Why a start cannot begin now (called with the lock held), or None: a docking that
@@ -359,10 +406,11 @@ class DockingNode:
         settings = request.settings
         # the latest single readings, as the dataset's features are (the first step of a
         # docking sees one sample); the median may still hold readings from before a move
-        refusal = self._check_prediction(settings, self._fresh(self.latest.copy(), now))
+        readings = self._fresh(self.latest.copy(), now)
+        refusal = self._check_prediction(settings, readings, request.limit_name)
         if refusal is not None:
-            rospy.logwarn("docking_node: start refused: %s", refusal)
-            request.refusal = refusal
+            rospy.logwarn("docking_node: start refused: %s", refusal.message)
+            request.refusal, request.code = refusal.message, refusal.code
             request.done.set()
             return
         self.settings = settings
@@ -370,9 +418,17 @@ class DockingNode:
         # the new window starts from those readings (the robot stands)
         for channel, value in enumerate(self.latest[0]):
             self.filter.push_one(channel, float(value) if np.isfinite(value) else None)
-        self.controller.start(self._targets(settings), np.ones(1, dtype=bool))
-        self._set_motor_stop(False)
+        self._started(now)
         request.done.set()
+
+    def _started(self, now: rospy.Time) -> None:
+        """A docking begins (lock held)."""
+        self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
+        self._set_motor_stop(False)
+        self.docked = False
+        self.path_mm = 0.0
+        self.started_at, self.ended_at = now, None
+        self.last_fault = ""
 
     def _silent_topics(self) -> List[str]:
         """The Range topics that have not delivered a reading yet (a subscription the
@@ -381,11 +437,18 @@ class DockingNode:
         return [sub.resolved_name for sub, stamp in subs if stamp is None]
 
     def _on_cancel(self, _req: object) -> TriggerResponse:
+        active = self.stop_docking(Phase.CANCELLED)
+        return TriggerResponse(success=active, message="cancelled" if active else "not docking")
+
+    def stop_docking(self, phase: Phase) -> bool:
+        """End a running docking in ``phase`` with zero setpoints; whether one ran."""
         with self.lock:
             active = bool(self.controller.active[0])
-            self.controller.stop(Phase.CANCELLED, np.ones(1, dtype=bool))
+            self.controller.stop(phase, np.ones(1, dtype=bool))
+            if active:
+                self._report_end(latest_time(self.wheels_time))
         self._stop_wheels()
-        return TriggerResponse(success=active, message="cancelled" if active else "not docking")
+        return active
 
     def _shutdown(self) -> None:
         """Shutdown hook: zero wheel setpoints are the last ones this node sends."""
@@ -434,11 +497,15 @@ class DockingNode:
             speeds, telem = self.controller.step(
                 readings[:, SIDE], readings[:, FORWARD], wheels, dt, inputs
             )
+            if was_active:  # the axle centre's path, from the wheels (the Dock result)
+                speed, _ = body_twist(wheels, self.controller.config.wheel_radius_mm, 1.0)
+                self.path_mm += abs(float(speed[0])) * dt
             if was_active and not self.controller.active[0]:
-                self._report_end()
+                self._report_end(now)
             # the motor driver's stop input: a tracking fault, or a hold on late PWM
             self._set_motor_stop(bool(self.controller.motor_stop[0]))
             row = telem.rows(self.controller.targets, self.controller.phase)[0]
+            self.last_row = row
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
             self.setpoints_sent = True
@@ -459,21 +526,26 @@ class DockingNode:
         if not (self.pending_autostart and np.isfinite(readings[0, SIDE]).all()):
             return
         self.pending_autostart = False
-        refusal = self._goal_problem(self.settings) or self._check_prediction(
-            self.settings, readings
-        )
-        if refusal is None:
-            self.controller.start(self._targets(self.settings), np.ones(1, dtype=bool))
-            self._set_motor_stop(False)
+        problem = self._goal_problem(self.settings)
+        if problem is None:
+            refused = self._check_prediction(self.settings, readings)
+            problem = None if refused is None else refused.message
+        if problem is None:
+            self._started(latest_time(self.wheels_time))
         else:
-            rospy.logwarn("docking_node: autostart refused: %s", refusal)
+            rospy.logwarn("docking_node: autostart refused: %s", problem)
 
-    def _report_end(self) -> None:
-        """A docking just ended (lock held): a fault's reason to the log."""
+    def _report_end(self, now: rospy.Time) -> None:
+        """A docking just ended (lock held): a fault's reason to the log; docked or not."""
         phase = Phase(int(self.controller.phase[0]))
+        self.docked = phase == Phase.DOCKED
+        self.ended_at = now
         reason = self.controller.monitor.describe(0)
         if reason is not None and phase in (Phase.SENSOR_FAULT, Phase.TRACKING_FAULT):
+            self.last_fault = f"{phase.outcome}: {reason}"
             rospy.logerr("docking_node: %s: %s; wheels stopped", phase.outcome, reason)
+        elif phase not in (Phase.DOCKED, Phase.CANCELLED):
+            self.last_fault = phase.outcome
 
     def _set_motor_stop(self, on: bool) -> None:
         if on != self.motor_stopped:
@@ -512,6 +584,8 @@ class DockingNode:
         every(10.0, check, wall=True)
 
     def spin(self) -> None:
+        self.diagnostics.start()
+        self.dock_server.start()
         if self.settings.trigger == "joint_states":
             self._watch_joint_states()
         else:

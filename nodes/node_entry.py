@@ -16,6 +16,11 @@ def fix_path(script: str) -> None:
     root = os.path.dirname(here)
     if root not in sys.path:
         sys.path.append(root)
+    # the action messages scripts/setup.sh generates (scripts/env.sh also puts them on
+    # PYTHONPATH; a node started without it still finds them)
+    devel = os.path.join(root, "devel", "lib", "python3", "dist-packages")
+    if os.path.isdir(devel) and devel not in sys.path:
+        sys.path.append(devel)
 
 
 def run(build: Callable[[], Any]) -> int:

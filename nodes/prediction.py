@@ -75,11 +75,14 @@ class DockingPrediction:
         return Prediction(*self.predictor.predict(wall, values))
 
     @staticmethod
-    def refusal(prediction: Prediction, max_mm: float) -> Optional[str]:
-        """Why a docking with this prediction must not start (upper bound above ``max_mm``)."""
+    def refusal(
+        prediction: Prediction, max_mm: float, limit_name: str = "~max_docking_distance_mm"
+    ) -> Optional[str]:
+        """Why a docking with this prediction must not start (upper bound above ``max_mm``,
+        the limit called ``limit_name``)."""
         if prediction.high_mm > max_mm:
             return (
                 f"predicted docking distance {prediction.median_mm:.0f} mm, upper bound "
-                f"{prediction.high_mm:.0f} mm exceeds ~max_docking_distance_mm {max_mm:.0f}"
+                f"{prediction.high_mm:.0f} mm exceeds {limit_name} {max_mm:.0f}"
             )
         return None

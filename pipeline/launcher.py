@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 ROOT = Path(__file__).resolve().parents[1]
+DEVEL = ROOT / "devel"  # the generated action messages (scripts/gen_actions.py)
 HAVE_ROS = shutil.which("roscore") is not None and shutil.which("roslaunch") is not None
 
 
@@ -23,6 +24,11 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
+
+
+def _prepend(path: Path, variable: str) -> str:
+    rest = os.environ.get(variable, "")
+    return f"{path}:{rest}" if rest else str(path)
 
 
 class RosMaster:
@@ -34,7 +40,10 @@ class RosMaster:
         self.env.update(
             ROS_MASTER_URI=f"http://127.0.0.1:{self.port}",
             ROS_HOME=str(home),
-            ROS_PACKAGE_PATH=str(ROOT),
+            # as scripts/env.sh sets them: this package, then the generated messages
+            ROS_PACKAGE_PATH=f"{ROOT}:{DEVEL / 'share'}",
+            PYTHONPATH=_prepend(DEVEL / "lib" / "python3" / "dist-packages", "PYTHONPATH"),
+            CMAKE_PREFIX_PATH=_prepend(DEVEL, "CMAKE_PREFIX_PATH"),
             ROS_IP="127.0.0.1",
             PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}",
             PYTHONUNBUFFERED="1",

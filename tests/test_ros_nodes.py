@@ -209,10 +209,10 @@ rospy.spin()
 """
 
 
-def _start_loop(ros: RosMaster, tmp_path: Path, *docking_args: str) -> Any:
+def _start_loop(ros: RosMaster, tmp_path: Path, *docking_args: str, autostart: bool = True) -> Any:
     """The three loop nodes started one by one (not docking.launch, whose nodes are
     ``required``: one that dies ends them all), in lockstep under sim time; the docking node
-    autostarts at 300 mm. Returns the wheel node's process."""
+    autostarts at 300 mm (or waits for a start). Returns the wheel node's process."""
     assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
     sim_args = ["_real_time_factor:=2", "_initial_distance_mm:=700"]
     ros.start(["rosrun", "agv_docking", "sim_node.py", *sim_args], tmp_path / "sim.log")
@@ -220,7 +220,8 @@ def _start_loop(ros: RosMaster, tmp_path: Path, *docking_args: str) -> Any:
         ["rosrun", "agv_docking", "wheel_controller_node.py", "_lockstep:=true"],
         tmp_path / "wheels.log",
     )
-    dock_args = ["_autostart:=true", "_lockstep:=true", "_distance_setpoint_mm:=300"]
+    dock_args = [f"_autostart:={str(autostart).lower()}", "_lockstep:=true"]
+    dock_args.append("_distance_setpoint_mm:=300")
     ros.start(
         ["rosrun", "agv_docking", "docking_node.py", *dock_args, *docking_args],
         tmp_path / "docking.log",
