@@ -7,6 +7,6 @@ project(agv_docking)
 # messages without one (scripts/gen_actions.py, Debian's genpy, into devel/).
 find_package(catkin REQUIRED COMPONENTS
   rospy std_msgs sensor_msgs nav_msgs std_srvs actionlib_msgs message_generation)
-add_action_files(DIRECTORY action FILES Dock.action)
+add_action_files(DIRECTORY action FILES Dock.action Undock.action)
 generate_messages(DEPENDENCIES actionlib_msgs std_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs)

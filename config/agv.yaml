@@ -226,6 +226,19 @@ controllers:
       output_stale_s: 0.1
       frozen_output_steps: 3
       saturation_pwm: 1000.0
+    undock:
+      staging_offset_mm: 300.0
+      max_staging_distance_mm: 1500.0
+      reverse_speed_rad_s: 2.5
+      staging_gain_rad_per_mm: 0.004
+      max_turn_rad: 0.3
+      staging_tolerance_mm: 10.0
+      staging_angle_tolerance_rad: 0.02
+      staging_settle_s: 0.2
+      undock_timeout_s: 30.0
+      body_front_mm: 120.0
+      body_half_width_mm: 150.0
+      turn_clearance_mm: 20.0
   legacy:
     distance_pid:
       kp: 0.001
@@ -312,3 +325,16 @@ controllers:
       output_stale_s: 0.1
       frozen_output_steps: 3
       saturation_pwm: 1000.0
+    undock:
+      staging_offset_mm: 300.0
+      max_staging_distance_mm: 1500.0
+      reverse_speed_rad_s: 2.5
+      staging_gain_rad_per_mm: 0.004
+      max_turn_rad: 0.3
+      staging_tolerance_mm: 10.0
+      staging_angle_tolerance_rad: 0.02
+      staging_settle_s: 0.2
+      undock_timeout_s: 30.0
+      body_front_mm: 120.0
+      body_half_width_mm: 150.0
+      turn_clearance_mm: 20.0

@@ -34,6 +34,8 @@ Services
 Actions
   ~dock    agv_docking/DockAction (action/Dock.action): goal, feedback, result with an error
            code; cancel or a new goal preempts (nodes.rosio.dock_server)
+  ~undock  agv_docking/UndockAction (action/Undock.action): back away from the wall to a
+           staging distance (nodes.control.undock); refused unless docked
   /diagnostics  diagnostic_msgs/DiagnosticArray: Range topics, wheel loop, controller
            (nodes.rosio.diagnostics)
 Params (read at start; units in the names)
@@ -80,10 +82,11 @@ from nodes.bags import messages as m
 from nodes.common import topics
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
-from nodes.control.docking import DockingController, DockingTargets, Phase
+from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase
 from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import body_twist
 from nodes.control.monitor import MonitorInputs
+from nodes.control.undock import Undocking, UndockPhase, side_pose
 from nodes.node_entry import (
     every,
     latest_time,
@@ -96,8 +99,8 @@ from nodes.node_entry import (
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import labelled_values, range_mm, to_wire, wheel_speeds
 from nodes.rosio.diagnostics import Counters, DockingDiagnostics
-from nodes.rosio.dock_goal import DockCode
-from nodes.rosio.dock_server import DockServer
+from nodes.rosio.dock_goal import DockCode, UndockCode
+from nodes.rosio.dock_server import DockServer, UndockServer
 from nodes.rosio.params import DockingSettings, Getter, docking_settings
 
 START_WAIT_S = 2.0  # wall seconds a start call waits for the control step that begins it
@@ -165,6 +168,8 @@ class DockingNode:
         self.stopped = False  # shutdown began: only zero setpoints go out from now on
         rospy.on_shutdown(self._shutdown)
         self.published_phase = -1
+        self.published_undock = int(UndockPhase.IDLE)
+        self.undock_started_at: Optional[rospy.Time] = None
         self.pending_autostart = self.settings.autostart
         # what the Dock action reports: the last docking's telemetry row, path driven and
         # times, and whether the robot sits docked (the last docking ended docked)
@@ -194,6 +199,7 @@ class DockingNode:
         rospy.Service("~cancel", Trigger, self._on_cancel)
         self.diagnostics = DockingDiagnostics(self)
         self.dock_server = DockServer(self)
+        self.undock_server = UndockServer(self)
 
     def _prediction(self, settings: DockingSettings) -> DockingPrediction:
         try:
@@ -243,6 +249,18 @@ class DockingNode:
         )
         window = self.controller.config.estimator.median_window
         self.filter = MedianFilter(1, 4, window)
+        self.undocking = self._undocking(self.controller.config)
+
+    @staticmethod
+    def _undocking(cfg: DockingConfig) -> Undocking:
+        return Undocking(
+            cfg.undock,
+            cfg.align_pid,
+            cfg.layout,
+            1,
+            cfg.failure.wall_lost_time_s,
+            cfg.steering.min_wheel_speed_rad_s,
+        )
 
     def _on_range(self, msg: Range, channel: int) -> None:
         value = range_mm(msg, self.settings.range_scale)
@@ -430,6 +448,44 @@ class DockingNode:
         self.started_at, self.ended_at = now, None
         self.last_fault = ""
 
+    def request_undock(self, target_mm: float) -> float:
+        """Begin undocking to ``target_mm`` (0: the distance now plus the preset's staging
+        offset) at once; returns the target. Raises StartRefused (UndockResult codes)."""
+        now = latest_time(self.wheels_time)
+        with self.lock:
+            if self.controller.active[0] or self.undocking.active[0]:
+                raise StartRefused(UndockCode.NOT_DOCKED, "a docking or undocking runs")
+            if not self.docked:
+                raise StartRefused(UndockCode.NOT_DOCKED, "not docked: nothing to undock from")
+            side = self._readings(now)[:, SIDE]
+            if not np.isfinite(side).all():
+                raise StartRefused(UndockCode.WALL_LOST, "no valid side readings to undock by")
+            self.undocking = self._undocking(self.controller.config)
+            distance = float(side_pose(side, self.controller.config.layout)[0][0])
+            cfg = self.controller.config.undock
+            target = target_mm or float(self.undocking.target_for(np.array([distance]))[0])
+            if not distance + cfg.staging_tolerance_mm < target <= cfg.max_staging_distance_mm:
+                raise StartRefused(
+                    UndockCode.INVALID_GOAL,
+                    f"staging_distance_mm {target:.0f}: must lie beyond the robot's "
+                    f"{distance:.0f} mm and at most undock.max_staging_distance_mm "
+                    f"{cfg.max_staging_distance_mm:.0f}",
+                )
+            self.undocking.start(np.array([target]), np.ones(1, dtype=bool))
+            self.docked = False
+            self.undock_started_at = now
+            self._set_motor_stop(False)
+        rospy.loginfo("docking_node: undocking from %.0f mm to %.0f mm", distance, target)
+        return target
+
+    def stop_undocking(self, phase: UndockPhase) -> bool:
+        """End a running undocking in ``phase`` with zero setpoints; whether one ran."""
+        with self.lock:
+            active = bool(self.undocking.active[0])
+            self.undocking.stop(phase, np.ones(1, dtype=bool))
+        self._stop_wheels()
+        return active
+
     def _silent_topics(self) -> List[str]:
         """The Range topics that have not delivered a reading yet (a subscription the
         master has not connected yet, or a sensor that is not publishing)."""
@@ -437,7 +493,7 @@ class DockingNode:
         return [sub.resolved_name for sub, stamp in subs if stamp is None]
 
     def _on_cancel(self, _req: object) -> TriggerResponse:
-        active = self.stop_docking(Phase.CANCELLED)
+        active = self.stop_docking(Phase.CANCELLED) | self.stop_undocking(UndockPhase.CANCELLED)
         return TriggerResponse(success=active, message="cancelled" if active else "not docking")
 
     def stop_docking(self, phase: Phase) -> bool:
@@ -497,6 +553,8 @@ class DockingNode:
             speeds, telem = self.controller.step(
                 readings[:, SIDE], readings[:, FORWARD], wheels, dt, inputs
             )
+            if self.undocking.active[0]:
+                speeds = self.undocking.step(readings[:, SIDE], dt)
             if was_active:  # the axle centre's path, from the wheels (the Dock result)
                 speed, _ = body_twist(wheels, self.controller.config.wheel_radius_mm, 1.0)
                 self.path_mm += abs(float(speed[0])) * dt
@@ -510,6 +568,17 @@ class DockingNode:
             self.right.publish(Float64(float(speeds[0, 1])))
             self.setpoints_sent = True
         self._publish_state(row, int(self.controller.phase[0]))
+        self._publish_undock_phase()
+
+    def _publish_undock_phase(self) -> None:
+        """/docking/phase also tells how an undocking goes (undocking, undocked, ...)."""
+        phase = int(self.undocking.phase[0])
+        if phase != self.published_undock and phase != UndockPhase.IDLE:
+            self.published_undock = phase
+            self.phase_pub.publish(String(data=UndockPhase(phase).outcome))
+            rospy.loginfo("docking_node: undock phase %s", UndockPhase(phase).outcome)
+        if phase == UndockPhase.IDLE:
+            self.published_undock = phase
 
     def _take_pending_start(self, now: rospy.Time) -> None:
         """A ~start call waiting for this step begins now, once every channel has read."""
@@ -553,11 +622,13 @@ class DockingNode:
             self.motor_stop_pub.publish(Bool(data=on))
 
     def _check_joint_states(self, now: rospy.Time) -> None:
-        """No joint states for ~fault_timeout_s while docking: phase fault, wheels stopped."""
-        if self.wheels_time is None or not self.controller.active[0]:
+        """No joint states for ~fault_timeout_s while (un)docking: fault, wheels stopped."""
+        moving = self.controller.active[0] or self.undocking.active[0]
+        if self.wheels_time is None or not moving:
             return
         if now - self.wheels_time > rospy.Duration.from_sec(self.settings.fault_timeout_s):
             self.controller.stop(Phase.FAULT, np.ones(1, dtype=bool))
+            self.undocking.stop(UndockPhase.FAULT, np.ones(1, dtype=bool))
             self._set_motor_stop(True)
             rospy.logerr(
                 "docking_node: no joint states for %.1f s: fault, wheels stopped",
@@ -586,6 +657,7 @@ class DockingNode:
     def spin(self) -> None:
         self.diagnostics.start()
         self.dock_server.start()
+        self.undock_server.start()
         if self.settings.trigger == "joint_states":
             self._watch_joint_states()
         else:

@@ -10,7 +10,15 @@ from typing import Any
 import pytest
 
 from nodes.control.docking import Phase
-from nodes.rosio.dock_goal import DockCode, GoalRefused, phase_code, plan_goal
+from nodes.control.undock import UndockPhase
+from nodes.rosio.dock_goal import (
+    UNDOCK_CODES,
+    DockCode,
+    GoalRefused,
+    UndockCode,
+    phase_code,
+    plan_goal,
+)
 from nodes.rosio.params import docking_settings
 from pipeline.launcher import DEVEL
 from tests.test_rosio import getter
@@ -76,12 +84,25 @@ def test_every_final_phase_has_its_code() -> None:
     assert len({phase_code(p) for p in finals}) == len(finals)
 
 
+def test_every_end_of_an_undocking_has_its_code() -> None:
+    ends = [p for p in UndockPhase if p not in (UndockPhase.IDLE, UndockPhase.UNDOCKING)]
+    assert sorted(UNDOCK_CODES) == sorted(ends)
+    assert UNDOCK_CODES[UndockPhase.UNDOCKED] == UndockCode.NONE
+    assert len(set(UNDOCK_CODES.values())) == len(ends)
+
+
 def test_the_codes_are_the_generated_action_constants() -> None:
-    """scripts/setup.sh generated action/Dock.action: its constants are DockCode's."""
+    """scripts/setup.sh generated action/*.action: their constants are the enums'."""
     sys.path.insert(0, str(DEVEL / "lib" / "python3" / "dist-packages"))
-    from agv_docking.msg import DockGoal, DockResult  # type: ignore[import-not-found]
+    from agv_docking.msg import (  # type: ignore[import-not-found]
+        DockGoal,
+        DockResult,
+        UndockResult,
+    )
 
     for code in DockCode:
         assert getattr(DockResult, code.name) == code.value, code
+    for undock_code in UndockCode:
+        assert getattr(UndockResult, undock_code.name) == undock_code.value, undock_code
     fields = set(DockGoal.__slots__)
     assert {"wall_type", "max_retries", "use_prediction_gate", "free_wall_mm"} <= fields

@@ -16,7 +16,7 @@ from typing import Any, Dict, List
 import pytest
 
 from nodes.common import topics
-from nodes.rosio.dock_goal import DockCode
+from nodes.rosio.dock_goal import DockCode, UndockCode
 from pipeline.launcher import RosMaster, echo_once
 from tests.test_ros_nodes import _pwm_log, _start_loop, _wait_phase
 
@@ -30,20 +30,26 @@ CLIENT = r"""
 import json, sys, time
 import actionlib, rospy
 from actionlib_msgs.msg import GoalStatus
-from agv_docking.msg import DockAction, DockGoal
+from agv_docking.msg import DockAction, DockGoal, UndockAction, UndockGoal
 
 STATES = {v: k for k, v in vars(GoalStatus).items() if k.isupper() and isinstance(v, int)}
 rospy.init_node("dock_client", anonymous=True)
 
 
-def client():
-    c = actionlib.SimpleActionClient("/docking_node/dock", DockAction)
-    assert c.wait_for_server(rospy.Duration(60)), "no dock action server"
+ACTIONS = {"dock": (DockAction, DockGoal), "undock": (UndockAction, UndockGoal)}
+RESULT_FIELDS = ("success", "error_code", "message", "phase", "distance_error_mm",
+                 "angle_error_rad", "docking_distance_mm", "docking_time_s", "retries",
+                 "distance_mm", "angle_rad", "undock_time_s")
+
+
+def client(action="dock"):
+    c = actionlib.SimpleActionClient("/docking_node/" + action, ACTIONS[action][0])
+    assert c.wait_for_server(rospy.Duration(60)), "no action server " + action
     return c
 
 
 def goal_of(step):
-    g = DockGoal()
+    g = ACTIONS[step.get("action", "dock")][1]()
     for key, value in step.items():
         if hasattr(g, key) and not key.startswith("_"):
             setattr(g, key, value)
@@ -54,13 +60,13 @@ def report(c, phases, name):
     r = c.get_result()
     out = {"name": name, "state": STATES.get(c.get_state(), c.get_state()), "phases": phases}
     if r is not None:
-        for key in ("success", "error_code", "message", "phase", "distance_error_mm",
-                    "angle_error_rad", "docking_distance_mm", "docking_time_s", "retries"):
-            out[key] = getattr(r, key)
+        for key in RESULT_FIELDS:
+            if hasattr(r, key):
+                out[key] = getattr(r, key)
     print(json.dumps(out), flush=True)
 
 
-first = client()
+clients = {name: client(name) for name in ACTIONS}
 for step in json.loads(sys.argv[1]):
     phases = []
 
@@ -68,6 +74,7 @@ for step in json.loads(sys.argv[1]):
         if not phases or phases[-1] != fb.phase:
             phases.append(fb.phase)
 
+    first = clients[step.get("action", "dock")]
     first.send_goal(goal_of(step), feedback_cb=feedback)
     deadline = time.monotonic() + step.get("timeout", 120)
     other = None
@@ -106,20 +113,25 @@ def _in_order(seen: List[str], order: List[str]) -> bool:
     return ranks == sorted(ranks)
 
 
-def test_dock_succeeds_with_feedback_then_refuses_while_docked(
-    ros: RosMaster, tmp_path: Path
-) -> None:
+def test_dock_and_undock_with_feedback_and_their_refusals(ros: RosMaster, tmp_path: Path) -> None:
     launch = _launch(ros, tmp_path)
     steps = [
         {"name": "bad wall", "wall_type": "U"},
         {"name": "bad setpoint", "distance_setpoint_mm": 20.0},
         {"name": "retries", "max_retries": 2},
         {"name": "gate without a model", "use_prediction_gate": True},
+        {"name": "undock, not docked", "action": "undock"},
         {"name": "dock", "wall_type": "straight", "distance_setpoint_mm": 450.0},
         {"name": "again", "wall_type": "straight"},
+        {"name": "undock too near", "action": "undock", "staging_distance_mm": 455.0},
+        {"name": "undock", "action": "undock"},
+        {"name": "undock twice", "action": "undock"},
+        {"name": "dock after undocking", "distance_setpoint_mm": 450.0},
     ]
-    bad_wall, bad_setpoint, retries, gate, dock, again = _run_client(ros, tmp_path, steps)
+    results = _run_client(ros, tmp_path, steps)
     ros.stop(launch)
+    bad_wall, bad_setpoint, retries, gate, not_docked, dock, again = results[:7]
+    near, undock, twice, redock = results[7:]
     for refused, culprit in (
         (bad_wall, "wall_type 'U'"),
         (bad_setpoint, "distance_setpoint_mm 20"),
@@ -135,6 +147,14 @@ def test_dock_succeeds_with_feedback_then_refuses_while_docked(
     assert dock["phases"][0] == "approach" and "align" in dock["phases"], dock["phases"]
     assert _in_order(dock["phases"], ["approach", "align", "final", "docked"]), dock["phases"]
     assert again["state"] == "ABORTED" and again["error_code"] == DockCode.ALREADY_DOCKED
+    # undocking: refused unless docked, or to a staging distance not beyond the robot
+    for refused, code in ((not_docked, UndockCode.NOT_DOCKED), (twice, UndockCode.NOT_DOCKED)):
+        assert refused["state"] == "ABORTED" and refused["error_code"] == code, refused
+    assert near["error_code"] == UndockCode.INVALID_GOAL and "455" in near["message"], near
+    assert undock["state"] == "SUCCEEDED" and undock["success"], undock
+    assert abs(undock["distance_mm"] - 750.0) <= 15.0 and abs(undock["angle_rad"]) <= 0.03
+    assert undock["phases"] == ["undocking"], undock
+    assert redock["state"] == "SUCCEEDED" and redock["docking_distance_mm"] > 100.0, redock
 
 
 def test_cancel_and_a_new_goal_preempt_with_wheels_at_zero(ros: RosMaster, tmp_path: Path) -> None:

@@ -38,6 +38,7 @@ from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angl
 from nodes.control.kinematics import body_twist, wheel_difference
 from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
+from nodes.control.undock import UndockConfig
 
 
 class Phase(enum.IntEnum):
@@ -247,6 +248,7 @@ _PARTS: Dict[str, Any] = {
     "failure": FailureConfig,
     "safety": SafetyConfig,
     "monitor": MonitorConfig,
+    "undock": UndockConfig,
 }
 
 
@@ -267,6 +269,7 @@ class DockingConfig:
     failure: FailureConfig = field(default_factory=FailureConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
+    undock: UndockConfig = field(default_factory=UndockConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)

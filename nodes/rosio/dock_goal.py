@@ -1,6 +1,6 @@
-"""The Dock action without ROS: its error codes, a goal checked and turned into the docking
-settings it runs with, and the code each final phase reports (pure; action/Dock.action holds
-the same codes as constants, and a test keeps the two equal)."""
+"""The Dock and Undock actions without ROS: their error codes, a Dock goal checked and turned
+into the docking settings it runs with, and the code each final phase reports (pure; the
+.action files hold the same codes as constants, and a test keeps them equal)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from typing import Any, Dict
 
 from nodes.common.names import WALL_TYPES
 from nodes.control.docking import Phase
+from nodes.control.undock import UndockPhase
 from nodes.rosio.params import DockingSettings
 
 # the goal's numbers a goal may set, with the ranges the node's params accept
@@ -39,6 +40,26 @@ class DockCode(enum.IntEnum):
     FAULT = 11
     BUSY = 12
 
+
+class UndockCode(enum.IntEnum):
+    """``UndockResult.error_code``."""
+
+    NONE = 0
+    NOT_DOCKED = 1
+    INVALID_GOAL = 2
+    WALL_LOST = 3
+    TIMEOUT = 4
+    CANCELLED = 5
+    FAULT = 6
+
+
+UNDOCK_CODES: Dict[UndockPhase, UndockCode] = {
+    UndockPhase.UNDOCKED: UndockCode.NONE,
+    UndockPhase.WALL_LOST: UndockCode.WALL_LOST,
+    UndockPhase.TIMEOUT: UndockCode.TIMEOUT,
+    UndockPhase.CANCELLED: UndockCode.CANCELLED,
+    UndockPhase.FAULT: UndockCode.FAULT,
+}
 
 PHASE_CODES: Dict[Phase, DockCode] = {
     Phase.DOCKED: DockCode.NONE,

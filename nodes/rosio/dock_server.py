@@ -1,4 +1,5 @@
-"""The docking node's ``~dock`` action (actionlib, agv_docking/DockAction; Python 3.8).
+"""The docking node's ``~dock`` and ``~undock`` actions (actionlib, agv_docking/DockAction
+and UndockAction; Python 3.8).
 
 A goal is checked (nodes.rosio.dock_goal), refused when the robot sits docked, then starts a
 docking like ``~start`` does, at the next control step. While it runs the server sends
@@ -18,11 +19,26 @@ from typing import Any, Optional, Tuple
 import actionlib
 import numpy as np
 import rospy
-from agv_docking.msg import DockAction, DockFeedback, DockResult
+from agv_docking.msg import (
+    DockAction,
+    DockFeedback,
+    DockResult,
+    UndockAction,
+    UndockFeedback,
+    UndockResult,
+)
 
 from nodes.common import topics
 from nodes.control.docking import Phase
-from nodes.rosio.dock_goal import DockCode, GoalRefused, phase_code, plan_goal
+from nodes.control.undock import UndockPhase
+from nodes.rosio.dock_goal import (
+    UNDOCK_CODES,
+    DockCode,
+    GoalRefused,
+    UndockCode,
+    phase_code,
+    plan_goal,
+)
 from nodes.rosio.params import docking_settings
 
 FEEDBACK_HZ = 10.0
@@ -173,3 +189,72 @@ def _estimates(row: Optional[np.ndarray]) -> Tuple[float, float, float]:
         float(row[FIELD["angle_rad"]]),
         float(row[FIELD["front_distance_mm"]]),
     )
+
+
+class UndockServer:
+    """``~undock`` on a DockingNode: refused unless docked (or with a staging distance the
+    robot cannot reach), then the undocking of nodes.control.undock with feedback; a cancel
+    or a new goal stops it with zero setpoints (PREEMPTED)."""
+
+    def __init__(self, node: Any) -> None:
+        self.node = node
+        self.server = actionlib.SimpleActionServer(
+            "~undock", UndockAction, execute_cb=self._execute, auto_start=False
+        )
+
+    def start(self) -> None:
+        self.server.start()
+
+    def _execute(self, goal: Any) -> None:
+        node = self.node
+        staging = float(goal.staging_distance_mm)
+        if not math.isfinite(staging) or staging < 0:
+            self._end(UndockCode.INVALID_GOAL, f"staging_distance_mm {staging}: must be >= 0")
+            return
+        try:
+            target = node.request_undock(staging)
+        except Exception as err:  # StartRefused: its code and message
+            self._end(getattr(err, "code", UndockCode.FAULT), getattr(err, "message", str(err)))
+            return
+        period = 1.0 / FEEDBACK_HZ
+        while not rospy.is_shutdown():
+            if self.server.is_preempt_requested():
+                node.stop_undocking(UndockPhase.CANCELLED)
+                self._end(UndockCode.CANCELLED, "cancelled", preempted=True)
+                return
+            with node.lock:
+                phase = int(node.undocking.phase[0])
+            if phase != UndockPhase.UNDOCKING:
+                code = UNDOCK_CODES.get(UndockPhase(phase), UndockCode.FAULT)
+                name = UndockPhase(phase).outcome
+                self._end(code, name if code == UndockCode.NONE else f"undocking ended {name}")
+                return
+            distance, angle = self._pose()
+            feedback = UndockFeedback(phase="undocking", distance_mm=distance, angle_rad=angle)
+            feedback.target_mm, feedback.elapsed_s = target, self._elapsed()
+            self.server.publish_feedback(feedback)
+            time.sleep(period)
+        node.stop_undocking(UndockPhase.CANCELLED)
+        self._end(UndockCode.CANCELLED, "node shutting down")
+
+    def _pose(self) -> Tuple[float, float]:
+        with self.node.lock:
+            und = self.node.undocking
+            return float(und.distance_mm[0]), float(und.angle_rad[0])
+
+    def _elapsed(self) -> float:
+        started = self.node.undock_started_at
+        return 0.0 if started is None else (rospy.get_rostime() - started).to_sec()
+
+    def _end(self, code: int, message: str, preempted: bool = False) -> None:
+        distance, angle = self._pose()
+        result = UndockResult(success=code == UndockCode.NONE, error_code=int(code))
+        result.message, result.distance_mm, result.angle_rad = message, distance, angle
+        result.undock_time_s = self._elapsed()
+        if preempted:
+            self.server.set_preempted(result, message)
+        elif code == UndockCode.NONE:
+            self.server.set_succeeded(result, message)
+        else:
+            rospy.logwarn("docking_node: undock goal: %s", message)
+            self.server.set_aborted(result, message)

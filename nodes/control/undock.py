@@ -1,0 +1,170 @@
+"""Undocking: from a docked pose, drive backwards away from the side wall to a staging distance
+and stop there parallel to it (batched, pure; the docking node's Undock action runs it).
+
+Reversing with the heading turned toward the wall (positive angle) takes the axle away from
+it: the distance grows at ``speed * sin(angle)``. So a staging law turns the distance still
+to go into an angle setpoint, ``staging_gain * (target - distance)``, within ``max_turn_rad``
+and within what keeps the body's front corner on the wall side ``turn_clearance_mm`` off the
+wall (it swings toward the wall as the robot turns); the docking's alignment PID follows it with
+a wheel speed difference around ``-reverse_speed``, both wheels kept at or above the motors'
+minimum speed. An L corner's end wall falls behind as the robot reverses.
+
+Outcomes: ``UNDOCKED`` once the distance is within ``staging_tolerance_mm`` of the target and
+the angle within ``staging_angle_tolerance_rad`` for ``staging_settle_s``; ``WALL_LOST`` when
+the side readings stay invalid ``wall_lost_time_s``; ``TIMEOUT`` after ``undock_timeout_s``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from nodes.common.config import check_fields, non_negative, positive
+from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
+from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
+
+
+def side_pose(side_mm: FloatArray, layout: SideSensorLayout) -> Tuple[FloatArray, FloatArray]:
+    """(axle distance [mm], angle [rad]) from (N, 2) side readings; NaN where invalid."""
+    front, rear = side_mm[:, 0], side_mm[:, 1]
+    angle = get_angle(rear - front, layout.spacing_mm)
+    return distance_at_angle(front, angle, layout), angle
+
+
+class UndockPhase(enum.IntEnum):
+    IDLE = 0
+    UNDOCKING = 1
+    UNDOCKED = 2
+    WALL_LOST = 3
+    TIMEOUT = 4
+    CANCELLED = 5
+    FAULT = 6  # set by a driver (no joint states)
+
+    @property
+    def outcome(self) -> str:
+        return self.name.lower()
+
+
+@dataclass(frozen=True)
+class UndockConfig:
+    """How the robot leaves a dock (``controllers.<preset>.undock``)."""
+
+    staging_offset_mm: float = positive(300.0)  # target: the distance at the start plus this
+    max_staging_distance_mm: float = positive(1500.0)  # within the side sensors' reach
+    reverse_speed_rad_s: float = positive(2.5)  # the legacy motors' minimum speed
+    staging_gain_rad_per_mm: float = positive(0.004)  # 75 mm to go: 0.3 rad
+    max_turn_rad: float = positive(0.3)
+    staging_tolerance_mm: float = positive(10.0)
+    staging_angle_tolerance_rad: float = positive(0.02)
+    staging_settle_s: float = non_negative(0.2)
+    undock_timeout_s: float = positive(30.0)
+    # the body's front corner on the wall side (the legacy robot's footprint, sim.robot)
+    body_front_mm: float = positive(120.0)
+    body_half_width_mm: float = positive(150.0)
+    turn_clearance_mm: float = positive(20.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class Undocking:
+    """N undocking robots in lockstep."""
+
+    def __init__(
+        self,
+        config: UndockConfig,
+        align_pid: PIDConfig,
+        layout: SideSensorLayout,
+        n: int,
+        wall_lost_time_s: float,
+        min_wheel_speed_rad_s: float,
+    ) -> None:
+        self.config = config
+        self.layout = layout
+        self.n = n
+        self.wall_lost_time_s = wall_lost_time_s
+        self.min_wheel_speed_rad_s = min_wheel_speed_rad_s
+        self.align_pid = PID(align_pid, n)
+        self.phase = np.full(n, UndockPhase.IDLE, dtype=np.int64)
+        self.target_mm = np.full(n, np.nan)
+        self.elapsed_s = np.zeros(n)
+        self.invalid_s = np.zeros(n)
+        self.settled_s = np.zeros(n)
+        self.distance_mm = np.full(n, np.nan)
+        self.angle_rad = np.full(n, np.nan)
+
+    @property
+    def active(self) -> BoolArray:
+        result: BoolArray = self.phase == UndockPhase.UNDOCKING
+        return result
+
+    def target_for(self, distance_mm: FloatArray) -> FloatArray:
+        """The default staging distance from the distance at the start."""
+        result: FloatArray = distance_mm + self.config.staging_offset_mm
+        return result
+
+    def start(self, target_mm: FloatArray, mask: BoolArray) -> None:
+        self.phase = np.where(mask, UndockPhase.UNDOCKING, self.phase)
+        self.target_mm = np.where(mask, target_mm, self.target_mm)
+        for name in ("elapsed_s", "invalid_s", "settled_s"):
+            setattr(self, name, np.where(mask, 0.0, getattr(self, name)))
+        self.align_pid.reset(mask)
+
+    def stop(self, phase: UndockPhase, mask: BoolArray) -> None:
+        self.phase = np.where(mask & self.active, phase, self.phase)
+
+    def step(self, side_mm: FloatArray, dt_s: float) -> FloatArray:
+        """(N, 2) side readings [front, rear] mm (NaN: invalid) -> (N, 2) wheel speed
+        setpoints [left, right] rad/s (0 where not undocking or the readings are invalid)."""
+        cfg = self.config
+        active = self.active
+        distance, angle = side_pose(side_mm, self.layout)
+        valid = np.isfinite(distance) & np.isfinite(angle)
+        self.distance_mm = np.where(valid, distance, self.distance_mm)
+        self.angle_rad = np.where(valid, angle, self.angle_rad)
+        run = active & valid
+        to_go = self.target_mm - np.where(valid, distance, 0.0)
+        turn = clamp(cfg.staging_gain_rad_per_mm * to_go, -cfg.max_turn_rad, cfg.max_turn_rad)
+        turn = np.minimum(turn, self._safe_turn(np.where(valid, distance, 0.0)))
+        u = self.align_pid(turn, np.where(valid, angle, 0.0), dt_s, active=run)
+        speeds = self._allocate(u)
+        self._advance(active, valid, to_go, angle, dt_s)
+        moving = self.active & valid
+        result: FloatArray = np.where(moving[:, None], speeds, 0.0)
+        return result
+
+    def _safe_turn(self, distance: FloatArray) -> FloatArray:
+        """The largest angle toward the wall that keeps the front corner off it: the corner
+        is about half_width + front * sin(angle) from the axle toward the wall."""
+        cfg = self.config
+        room = (distance - cfg.body_half_width_mm - cfg.turn_clearance_mm) / cfg.body_front_mm
+        result: FloatArray = np.arcsin(clamp(room, -1.0, 1.0))
+        return result
+
+    def _allocate(self, u: FloatArray) -> FloatArray:
+        """Both wheels backwards around -reverse_speed, each at least the minimum speed."""
+        base = -self.config.reverse_speed_rad_s
+        left, right = base - u, base + u
+        deficit = np.maximum(self.min_wheel_speed_rad_s + np.maximum(left, right), 0.0)
+        return np.stack([left - deficit, right - deficit], axis=1)
+
+    def _advance(
+        self, active: BoolArray, valid: BoolArray, to_go: FloatArray, angle: FloatArray, dt: float
+    ) -> None:
+        cfg = self.config
+        self.elapsed_s = np.where(active, self.elapsed_s + dt, self.elapsed_s)
+        self.invalid_s = np.where(active & ~valid, self.invalid_s + dt, 0.0)
+        there = (
+            active
+            & valid
+            & (np.abs(to_go) <= cfg.staging_tolerance_mm)
+            & (np.abs(angle) <= cfg.staging_angle_tolerance_rad)
+        )
+        self.settled_s = np.where(there, self.settled_s + dt, 0.0)
+        spare = 0.5 * dt
+        self.stop(UndockPhase.UNDOCKED, there & (self.settled_s >= cfg.staging_settle_s - spare))
+        self.stop(UndockPhase.WALL_LOST, self.invalid_s >= self.wall_lost_time_s - spare)
+        self.stop(UndockPhase.TIMEOUT, self.elapsed_s > cfg.undock_timeout_s)
