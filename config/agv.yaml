@@ -232,13 +232,20 @@ controllers:
       reverse_speed_rad_s: 2.5
       staging_gain_rad_per_mm: 0.004
       max_turn_rad: 0.3
-      staging_tolerance_mm: 10.0
-      staging_angle_tolerance_rad: 0.02
+      staging_tolerance_mm: 15.0
+      staging_angle_tolerance_rad: 0.03
+      smoothing_s: 0.3
       staging_settle_s: 0.2
       undock_timeout_s: 30.0
       body_front_mm: 120.0
       body_half_width_mm: 150.0
       turn_clearance_mm: 20.0
+    retry:
+      retry_corridor_mm: 40.0
+      retry_corridor_rad: 0.15
+      retry_corridor_after_s: 2.0
+      retry_staging_offset_mm: 100.0
+      retry_wait_readings_s: 2.0
   legacy:
     distance_pid:
       kp: 0.001
@@ -331,10 +338,17 @@ controllers:
       reverse_speed_rad_s: 2.5
       staging_gain_rad_per_mm: 0.004
       max_turn_rad: 0.3
-      staging_tolerance_mm: 10.0
-      staging_angle_tolerance_rad: 0.02
+      staging_tolerance_mm: 15.0
+      staging_angle_tolerance_rad: 0.03
+      smoothing_s: 0.3
       staging_settle_s: 0.2
       undock_timeout_s: 30.0
       body_front_mm: 120.0
       body_half_width_mm: 150.0
       turn_clearance_mm: 20.0
+    retry:
+      retry_corridor_mm: 40.0
+      retry_corridor_rad: 0.15
+      retry_corridor_after_s: 2.0
+      retry_staging_offset_mm: 100.0
+      retry_wait_readings_s: 2.0

@@ -147,7 +147,7 @@ def _telemetry(series: Series, profile: TopicProfile) -> Tuple[np.ndarray, Dict[
     return np.asarray(stamps, dtype=np.int64), {n: data[:, i] for i, n in enumerate(names)}
 
 
-ACTIVE_CODES = [float(p) for p in Phase if Phase.IDLE < p < Phase.DOCKED]
+ACTIVE_CODES = [float(p) for p in Phase if p != Phase.IDLE and not p.final]
 
 
 def trial_rows(tel: Dict[str, np.ndarray]) -> np.ndarray:

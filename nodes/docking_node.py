@@ -353,6 +353,7 @@ class DockingNode:
             np.array([s.base_speed_rad_s]),
             np.array([s.wall == "L"]),
             np.array([s.front_setpoint_mm]),
+            np.array([s.max_retries], dtype=np.int64),
         )
 
     def _on_start(self, _req: object) -> TriggerResponse:

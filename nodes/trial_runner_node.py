@@ -56,7 +56,7 @@ from nodes.sim.settings import resolve_noise
 from nodes.sim.summary import summarise
 from nodes.simrun.recording import bag_name, run_metadata, trial_metadata
 
-FINAL = {p.outcome for p in Phase if p >= Phase.DOCKED}
+FINAL = {p.outcome for p in Phase if p.final}
 RECORDED = {  # topic -> message kind (everything but metadata/result, which the runner writes)
     **{t: "range" for t in (*topics.range_topics("pololu"), *topics.range_topics("tfmini"))},
     topics.JOINT_STATES: "joint_state",

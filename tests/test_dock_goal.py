@@ -48,6 +48,8 @@ def test_empty_fields_keep_the_params_and_the_gate_is_off_by_default() -> None:
     assert plan.settings.max_docking_distance_mm == math.inf and not plan.gated
     plan = plan_goal(BASE, goal(wall_type="L", front_setpoint_mm=300.0), have_model=False)
     assert plan.settings.wall == "L" and plan.settings.front_setpoint_mm == 300.0
+    assert plan.settings.max_retries == 0
+    assert plan_goal(BASE, goal(max_retries=3), have_model=False).settings.max_retries == 3
 
 
 def test_the_gate_uses_free_wall_or_the_param() -> None:
@@ -66,7 +68,8 @@ def test_the_gate_uses_free_wall_or_the_param() -> None:
         ({"base_speed_rad_s": float("nan")}, "base_speed_rad_s nan"),
         ({"max_time_s": -1.0}, "max_time_s -1"),
         ({"free_wall_mm": -5.0}, "free_wall_mm -5"),
-        ({"max_retries": 1}, "max_retries 1"),
+        ({"max_retries": 11}, "max_retries 11: outside [0, 10]"),
+        ({"max_retries": -1}, "max_retries -1"),
         ({"use_prediction_gate": True}, "no model loaded"),
     ],
 )
@@ -80,7 +83,7 @@ def test_every_final_phase_has_its_code() -> None:
     assert phase_code(Phase.DOCKED) == DockCode.NONE
     assert phase_code(Phase.WALL_LOST) == DockCode.WALL_NOT_FOUND
     assert phase_code(Phase.TRACKING_FAULT) == DockCode.TRACKING_FAULT
-    finals = [p for p in Phase if p >= Phase.DOCKED]
+    finals = [p for p in Phase if p.final]
     assert len({phase_code(p) for p in finals}) == len(finals)
 
 

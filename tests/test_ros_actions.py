@@ -118,10 +118,10 @@ def test_dock_and_undock_with_feedback_and_their_refusals(ros: RosMaster, tmp_pa
     steps = [
         {"name": "bad wall", "wall_type": "U"},
         {"name": "bad setpoint", "distance_setpoint_mm": 20.0},
-        {"name": "retries", "max_retries": 2},
+        {"name": "retries", "max_retries": 11},
         {"name": "gate without a model", "use_prediction_gate": True},
         {"name": "undock, not docked", "action": "undock"},
-        {"name": "dock", "wall_type": "straight", "distance_setpoint_mm": 450.0},
+        {"name": "dock", "wall_type": "straight", "distance_setpoint_mm": 450.0, "max_retries": 2},
         {"name": "again", "wall_type": "straight"},
         {"name": "undock too near", "action": "undock", "staging_distance_mm": 455.0},
         {"name": "undock", "action": "undock"},
@@ -135,13 +135,13 @@ def test_dock_and_undock_with_feedback_and_their_refusals(ros: RosMaster, tmp_pa
     for refused, culprit in (
         (bad_wall, "wall_type 'U'"),
         (bad_setpoint, "distance_setpoint_mm 20"),
-        (retries, "max_retries 2"),
+        (retries, "max_retries 11"),
         (gate, "no model loaded"),
     ):
         assert refused["state"] == "ABORTED" and refused["error_code"] == DockCode.INVALID_GOAL
         assert culprit in refused["message"], refused
     assert dock["state"] == "SUCCEEDED" and dock["success"], dock
-    assert dock["error_code"] == 0 and dock["phase"] == "docked"
+    assert dock["error_code"] == 0 and dock["phase"] == "docked" and dock["retries"] == 0
     assert abs(dock["distance_error_mm"]) < 10.0 and abs(dock["angle_error_rad"]) < 0.03
     assert dock["docking_distance_mm"] > 100.0 and dock["docking_time_s"] > 1.0
     assert dock["phases"][0] == "approach" and "align" in dock["phases"], dock["phases"]

@@ -18,6 +18,9 @@ driver, e.g. the ROS node when wheel speeds stop arriving), ``SENSOR_FAULT`` (a 
 silent, or its readings disagree with the wheel odometry) and ``TRACKING_FAULT`` (the wheels do
 not follow their setpoints, or the wheel loop's output stopped or froze): see
 ``nodes.control.monitor``. While a watched reading is late or invalid the wheels are held at 0.
+With retries (``DockingTargets.max_retries``, ``RetryConfig``) a recoverable failure or a
+corridor exit enters ``BACKOFF`` (reversing to a staging distance) instead, then ``APPROACH``
+again, or after the last failure the failure itself.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angl
 from nodes.control.kinematics import body_twist, wheel_difference
 from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
-from nodes.control.undock import UndockConfig
+from nodes.control.undock import UndockConfig, Undocking, UndockPhase
 
 
 class Phase(enum.IntEnum):
@@ -57,15 +60,36 @@ class Phase(enum.IntEnum):
     FAULT = 10
     SENSOR_FAULT = 11
     TRACKING_FAULT = 12
+    # a retry (RetryConfig): backing off to the staging distance before approaching again, or
+    # before reporting the last failure; an active phase although its value is above DOCKED
+    # (values are recorded in bags and must not move)
+    BACKOFF = 13
 
     @property
     def outcome(self) -> str:
         return self.name.lower()
 
+    @property
+    def final(self) -> bool:
+        return self >= Phase.DOCKED and self != Phase.BACKOFF
+
+
+def is_active(phase: np.ndarray) -> BoolArray:
+    """Robots whose phase is a docking's (approach, align, final, backoff)."""
+    result: BoolArray = ((phase > _IDLE) & (phase < _DOCKED)) | (phase == _BACKOFF)
+    return result
+
 
 # Plain ints of the phases used on the hot path (enum attribute access is slow in numpy code).
 _IDLE, _APPROACH, _ALIGN, _FINAL, _DOCKED = (
     int(p) for p in (Phase.IDLE, Phase.APPROACH, Phase.ALIGN, Phase.FINAL, Phase.DOCKED)
+)
+_BACKOFF = int(Phase.BACKOFF)
+_TIMEOUT = int(Phase.TIMEOUT)
+# failures a retry may recover from (a brief wall loss, a sensor fault that clears, the end
+# wall met unaligned, a phase timeout); never a collision, a tracking fault or a driver fault
+RECOVERABLE = tuple(
+    int(p) for p in (Phase.WALL_LOST, Phase.SENSOR_FAULT, Phase.UNALIGNED, Phase.TIMEOUT)
 )
 
 
@@ -240,6 +264,26 @@ class SafetyConfig:
         return None
 
 
+@dataclass(frozen=True)
+class RetryConfig:
+    """Retries (a docking's ``max_retries``, 0 by default): an attempt that fails in a
+    recoverable way (``RECOVERABLE``), or leaves the abort corridor, backs the robot off to
+    ``retry_staging_offset_mm`` beyond the farther of its distance and the setpoint (the
+    undocking law, ``nodes.control.undock``) and approaches again; after the last failure
+    the robot backs off too, then reports it. The corridor: in ALIGN, from
+    ``retry_corridor_after_s`` on, the distance error within ``retry_corridor_mm`` and the
+    angle within ``retry_corridor_rad``."""
+
+    retry_corridor_mm: float = positive(40.0)
+    retry_corridor_rad: float = positive(0.15)
+    retry_corridor_after_s: float = non_negative(2.0)
+    retry_staging_offset_mm: float = positive(100.0)
+    retry_wait_readings_s: float = positive(2.0)  # backing off, invalid readings for so long
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
 _PARTS: Dict[str, Any] = {
     "estimator": EstimatorConfig,
     "steering": SteeringConfig,
@@ -249,6 +293,7 @@ _PARTS: Dict[str, Any] = {
     "safety": SafetyConfig,
     "monitor": MonitorConfig,
     "undock": UndockConfig,
+    "retry": RetryConfig,
 }
 
 
@@ -270,6 +315,7 @@ class DockingConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     undock: UndockConfig = field(default_factory=UndockConfig)
+    retry: RetryConfig = field(default_factory=RetryConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -326,6 +372,7 @@ class DockingTargets:
     base_speed_rad_s: FloatArray
     is_l: BoolArray
     front_setpoint_mm: FloatArray  # ignored where not is_l
+    max_retries: Optional[np.ndarray] = None  # (N,) ints; None: no retries
 
 
 @dataclass
@@ -419,11 +466,34 @@ class DockingController:
             sensor,
         )
         self.last_setpoints = np.zeros((n, 2))  # sent last step (the monitor's reference)
+        # retries: allowed and used per robot, the phase to report once backed off (IDLE:
+        # approach again), and the back-off manoeuvre
+        self.max_retries = np.zeros(n, dtype=np.int64)
+        self.retries = np.zeros(n, dtype=np.int64)
+        self.pending = np.zeros(n, dtype=np.int64)
+        self.cause = np.zeros(n, dtype=np.int64)  # the failure that began the back-off
+        self.backoff = Undocking(
+            config.undock,
+            config.align_pid,
+            config.layout,
+            n,
+            config.retry.retry_wait_readings_s,
+            config.steering.min_wheel_speed_rad_s,
+        )
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
         """Begin docking for the robots in ``mask`` with ``targets``."""
         for name in ("distance_setpoint_mm", "base_speed_rad_s", "is_l", "front_setpoint_mm"):
             getattr(self.targets, name)[mask] = getattr(targets, name)[mask]
+        allowed = targets.max_retries if targets.max_retries is not None else 0
+        self.max_retries = np.where(mask, allowed, self.max_retries)
+        self.retries[mask] = 0
+        self.pending[mask] = _IDLE
+        self.cause[mask] = _IDLE
+        self._attempt(mask)
+
+    def _attempt(self, mask: BoolArray) -> None:
+        """A fresh approach for the robots in ``mask`` (the start, or a retry)."""
         self.distance_pid.reset(mask)
         self.align_pid.reset(mask)
         self._enter(_APPROACH, mask)
@@ -456,6 +526,11 @@ class DockingController:
         self.front_unseen_s = self.front_unseen_s[index]
         self.monitor.take(index)
         self.last_setpoints = self.last_setpoints[index]
+        self.max_retries = self.max_retries[index]
+        self.retries = self.retries[index]
+        self.pending = self.pending[index]
+        self.cause = self.cause[index]
+        self.backoff.take(index)
         t = self.targets
         self.targets = DockingTargets(
             t.distance_setpoint_mm[index],
@@ -467,13 +542,14 @@ class DockingController:
 
     def stop(self, phase: Phase, mask: BoolArray) -> None:
         """End docking of the still-active robots in ``mask`` with ``phase`` (e.g. CANCELLED)."""
+        self.backoff.stop(UndockPhase.CANCELLED, mask & (self.phase == _BACKOFF))
         self._enter(phase, mask & self.active)
 
     @property
     def active(self) -> BoolArray:
         """Robots still docking (read-only; cached until the phases change)."""
         if self._active_for is not self.phase:
-            self._active = (self.phase > _IDLE) & (self.phase < _DOCKED)
+            self._active = is_active(self.phase)
             self._active_for = self.phase
         return self._active
 
@@ -525,9 +601,12 @@ class DockingController:
         else:
             front_distance = front_distance - speed * cfg.estimator.front_lag_s
         error = distance - tgt.distance_setpoint_mm
+        before = self.phase
         hold = self._check_faults(inputs, side_mm, forward_mm, wheel_rad_s, angle, dt_s)
         active = self.active
-        run = active & valid & ~hold
+        backing = self.phase == _BACKOFF
+        docking = active & ~backing
+        run = docking & valid & ~hold
 
         integrate = None
         if cfg.steering.conditional_integration:
@@ -544,12 +623,73 @@ class DockingController:
         u = u + self._feedforward(angle_sp, run, dt_s)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
-        self._advance(active, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
+        self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
         moving = self.active & valid & ~hold
+        if self.max_retries.any():
+            speeds = self._retry(before, error, angle, valid, speeds, side_mm, hold, dt_s)
+            moving = self.active & ~hold & (valid | (self.phase == _BACKOFF))
         speeds = np.where(moving[:, None], speeds, 0.0)
         self.last_setpoints = speeds
         telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
         return speeds, telemetry
+
+    def _retry(
+        self,
+        before: np.ndarray,
+        error: FloatArray,
+        angle: FloatArray,
+        valid: BoolArray,
+        speeds: FloatArray,
+        side_mm: FloatArray,
+        hold: BoolArray,
+        dt_s: float,
+    ) -> FloatArray:
+        """Retries: an attempt that failed this step in a recoverable way, or left the
+        corridor, backs off (and approaches again while retries are left); robots backing
+        off get the back-off's wheel speeds; a finished back-off starts the next attempt or
+        reports the failure it was keeping. Returns the wheel speed setpoints."""
+        cfg = self.config.retry
+        left = self.retries < self.max_retries
+        allowed = self.max_retries > 0
+        was_docking = is_active(before) & (before != _BACKOFF)
+        failed = was_docking & np.isin(self.phase, RECOVERABLE) & allowed
+        corridor = (
+            (self.phase == _ALIGN)
+            & valid
+            & (self.phase_time_s >= cfg.retry_corridor_after_s)
+            & ((np.abs(error) > cfg.retry_corridor_mm) | (np.abs(angle) > cfg.retry_corridor_rad))
+            & left
+        )
+        begin = failed | corridor
+        if begin.any():
+            self.pending = np.where(begin, np.where(left, _IDLE, self.phase), self.pending)
+            self.cause = np.where(begin, np.where(failed, self.phase, _IDLE), self.cause)
+            where = np.where(np.isfinite(self.estimate[:, 1]), self.estimate[:, 1], 0.0)
+            farther = np.maximum(where, self.targets.distance_setpoint_mm)
+            self.backoff.start(farther + cfg.retry_staging_offset_mm, begin)
+            self.monitor.forgive(begin, dt_s, cfg.retry_wait_readings_s)
+            self._enter(_BACKOFF, begin)
+        backing = self.phase == _BACKOFF
+        if not backing.any():
+            return speeds
+        held = np.where(hold[:, None], np.nan, side_mm)  # no reversing on a late reading
+        reverse = self.backoff.step(np.where(backing[:, None], held, np.nan), dt_s)
+        done = backing & (self.backoff.phase != UndockPhase.UNDOCKING)
+        if done.any():
+            staged = done & (self.backoff.phase == UndockPhase.UNDOCKED)
+            again = staged & (self.pending == _IDLE)
+            self.retries = np.where(again, self.retries + 1, self.retries)
+            self._attempt(again)
+            # a back-off that failed reports what began it (a fault, not the wall it lost
+            # because of it), or, after a corridor exit, how it failed itself
+            timed_out = self.backoff.phase == UndockPhase.TIMEOUT
+            own = np.where(timed_out, _TIMEOUT, int(Phase.WALL_LOST))
+            failed_backoff = np.where(self.cause != _IDLE, self.cause, own)
+            report = np.where(staged, self.pending, failed_backoff)
+            self.phase = np.where(done & ~again, report, self.phase)
+        backing = self.phase == _BACKOFF
+        result: FloatArray = np.where(backing[:, None], reverse, speeds)
+        return result
 
     def _check_faults(
         self,

@@ -158,6 +158,9 @@ class FaultMonitor:
         self.last_pwm = np.full((n, 2), np.nan)
         self.last_input = np.full((n, 2), np.nan)
         self.reason = np.zeros(n, dtype=np.int64)
+        # how long a watched channel may be silent before sensor_fault (longer while a retry
+        # backs off: ``forgive``)
+        self.silence_limit_s = np.full(n, config.sensor_fault_s)
 
     _PER_ROBOT = (
         "since_arrival",
@@ -173,6 +176,7 @@ class FaultMonitor:
         "last_pwm",
         "last_input",
         "reason",
+        "silence_limit_s",
     )
 
     def reset(self, mask: BoolArray) -> None:
@@ -191,6 +195,23 @@ class FaultMonitor:
         self.frozen_steps[mask] = 0
         self.last_pwm[mask] = np.nan
         self.last_input[mask] = np.nan
+        self.reason[mask] = 0
+        self.silence_limit_s[mask] = self.config.sensor_fault_s
+
+    def forgive(self, mask: BoolArray, dt_s: float, silence_s: float) -> None:
+        """A retry backs off after a fault (``mask``): the fault is forgiven, not forgotten.
+        A channel still silent keeps the wheels held and fails after ``silence_s`` more; the
+        odometry checks start afresh (a spike or a slip no longer counts)."""
+        limit = self.config.stale_reading_s + dt_s
+        self.since_arrival = np.where(
+            mask[:, None], np.minimum(self.since_arrival, limit), self.since_arrival
+        )
+        self.silence_limit_s[mask] = limit + silence_s
+        self.odometry[mask] = 0.0
+        self.readings[:, mask] = np.nan
+        self.poses[:, mask] = np.nan
+        self.inconsistent[mask] = 0
+        self.off_track_s[mask] = 0.0
         self.reason[mask] = 0
 
     def take(self, index: np.ndarray) -> None:
@@ -229,7 +250,8 @@ class FaultMonitor:
         limit = np.where(speed_mm_s > cfg.fast_speed_mm_s, 1, cfg.max_invalid_readings)
         invalid = inputs.misses[:, SIDE_CHANNELS] >= limit[:, None]
         hold = active & (stale.any(axis=1) | invalid.any(axis=1))
-        silent = active & (watched & (self.since_arrival > cfg.sensor_fault_s)).any(axis=1)
+        quiet = self.since_arrival > self.silence_limit_s[:, None]
+        silent = active & (watched & quiet).any(axis=1)
         side_bad, forward_bad = self._consistency(is_l, angle_rad, dt_s)
         sensor_fault = silent | (active & (side_bad | forward_bad))
         off_track, stale_out, frozen = self._tracking(inputs, wheel_rad_s, setpoints, active, dt_s)

@@ -9,13 +9,15 @@ wall (it swings toward the wall as the robot turns); the docking's alignment PID
 a wheel speed difference around ``-reverse_speed``, both wheels kept at or above the motors'
 minimum speed. An L corner's end wall falls behind as the robot reverses.
 
-Outcomes: ``UNDOCKED`` once the distance is within ``staging_tolerance_mm`` of the target and
-the angle within ``staging_angle_tolerance_rad`` for ``staging_settle_s``; ``WALL_LOST`` when
+The side readings' distance and angle are averaged over ``smoothing_s`` (the readings are
+raw). Outcomes: ``UNDOCKED`` once the distance is within ``staging_tolerance_mm`` of the target
+and the angle within ``staging_angle_tolerance_rad`` for ``staging_settle_s``; ``WALL_LOST`` when
 the side readings stay invalid ``wall_lost_time_s``; ``TIMEOUT`` after ``undock_timeout_s``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from dataclasses import dataclass
 from typing import Tuple
@@ -57,8 +59,9 @@ class UndockConfig:
     reverse_speed_rad_s: float = positive(2.5)  # the legacy motors' minimum speed
     staging_gain_rad_per_mm: float = positive(0.004)  # 75 mm to go: 0.3 rad
     max_turn_rad: float = positive(0.3)
-    staging_tolerance_mm: float = positive(10.0)
-    staging_angle_tolerance_rad: float = positive(0.02)
+    staging_tolerance_mm: float = positive(15.0)
+    staging_angle_tolerance_rad: float = positive(0.03)
+    smoothing_s: float = non_negative(0.3)  # distance and angle averaged (readings are raw)
     staging_settle_s: float = non_negative(0.2)
     undock_timeout_s: float = positive(30.0)
     # the body's front corner on the wall side (the legacy robot's footprint, sim.robot)
@@ -87,7 +90,9 @@ class Undocking:
         self.n = n
         self.wall_lost_time_s = wall_lost_time_s
         self.min_wheel_speed_rad_s = min_wheel_speed_rad_s
-        self.align_pid = PID(align_pid, n)
+        # the docking's alignment gains without the integral: a turn from far off the
+        # setpoint would wind it up and swing the robot past it (0.3 rad setpoint, 0.7 seen)
+        self.align_pid = PID(dataclasses.replace(align_pid, ki=0.0), n)
         self.phase = np.full(n, UndockPhase.IDLE, dtype=np.int64)
         self.target_mm = np.full(n, np.nan)
         self.elapsed_s = np.zeros(n)
@@ -111,7 +116,24 @@ class Undocking:
         self.target_mm = np.where(mask, target_mm, self.target_mm)
         for name in ("elapsed_s", "invalid_s", "settled_s"):
             setattr(self, name, np.where(mask, 0.0, getattr(self, name)))
+        for name in ("distance_mm", "angle_rad"):  # the averages start at the next reading
+            setattr(self, name, np.where(mask, np.nan, getattr(self, name)))
         self.align_pid.reset(mask)
+
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order)."""
+        self.align_pid.take(index)
+        for name in (
+            "phase",
+            "target_mm",
+            "elapsed_s",
+            "invalid_s",
+            "settled_s",
+            "distance_mm",
+            "angle_rad",
+        ):
+            setattr(self, name, getattr(self, name)[index])
+        self.n = len(index)
 
     def stop(self, phase: UndockPhase, mask: BoolArray) -> None:
         self.phase = np.where(mask & self.active, phase, self.phase)
@@ -123,8 +145,13 @@ class Undocking:
         active = self.active
         distance, angle = side_pose(side_mm, self.layout)
         valid = np.isfinite(distance) & np.isfinite(angle)
-        self.distance_mm = np.where(valid, distance, self.distance_mm)
-        self.angle_rad = np.where(valid, angle, self.angle_rad)
+        gain = dt_s / (cfg.smoothing_s + dt_s)
+        first = valid & ~np.isfinite(self.distance_mm)
+        for name, value in (("distance_mm", distance), ("angle_rad", angle)):
+            old = getattr(self, name)
+            smooth = np.where(first, value, old + gain * (value - old))
+            setattr(self, name, np.where(valid, smooth, old))
+        distance, angle = self.distance_mm, self.angle_rad
         run = active & valid
         to_go = self.target_mm - np.where(valid, distance, 0.0)
         turn = clamp(cfg.staging_gain_rad_per_mm * to_go, -cfg.max_turn_rad, cfg.max_turn_rad)

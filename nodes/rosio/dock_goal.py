@@ -23,6 +23,9 @@ LIMITS = {
 }
 
 
+MAX_RETRIES = 10  # a goal's max_retries at most
+
+
 class DockCode(enum.IntEnum):
     """``DockResult.error_code``."""
 
@@ -109,10 +112,9 @@ def plan_goal(base: DockingSettings, goal: Any, have_model: bool) -> DockPlan:
     max_time_s = _number(goal, "max_time_s")
     if max_time_s < 0:
         raise _invalid(f"max_time_s {max_time_s:g}: must be >= 0 (0: no limit)")
-    if int(goal.max_retries) != 0:
-        raise _invalid(
-            f"max_retries {int(goal.max_retries)}: retries are not available yet; send 0"
-        )
+    retries = int(goal.max_retries)
+    if not 0 <= retries <= MAX_RETRIES:
+        raise _invalid(f"max_retries {retries}: outside [0, {MAX_RETRIES}]")
     free_wall = _number(goal, "free_wall_mm")
     if free_wall < 0:
         raise _invalid(f"free_wall_mm {free_wall:g}: must be >= 0 (0: ~max_docking_distance_mm)")
@@ -123,6 +125,7 @@ def plan_goal(base: DockingSettings, goal: Any, have_model: bool) -> DockPlan:
         changes["max_docking_distance_mm"] = free_wall or base.max_docking_distance_mm
     else:
         changes["max_docking_distance_mm"] = math.inf  # predicted, never refused
+    changes["max_retries"] = retries
     settings = dataclasses.replace(base, **changes)
     safety = settings.config.controller(settings.controller).safety
     problem = safety.goal_problem(settings.distance_setpoint_mm, settings.base_speed_rad_s)

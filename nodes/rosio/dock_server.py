@@ -98,7 +98,7 @@ class DockServer:
             with node.lock:
                 phase = int(node.controller.phase[0])
                 active = bool(node.controller.active[0])
-            if not active and phase >= Phase.DOCKED:
+            if not active and Phase(phase).final:
                 self._finish(phase)
                 return
             elapsed = self._elapsed()
@@ -152,7 +152,7 @@ class DockServer:
             predicted_distance_mm=median,
             predicted_low_mm=low,
             predicted_high_mm=high,
-            retries=0,
+            retries=int(self.node.controller.retries[0]),
             elapsed_s=elapsed,
         )
         feedback.distance_mm, feedback.angle_rad, feedback.front_distance_mm = _estimates(row)
@@ -176,7 +176,7 @@ class DockServer:
             front_error_mm=front - front_setpoint if is_l else math.nan,
             docking_distance_mm=node.path_mm,
             docking_time_s=self._elapsed(),
-            retries=0,
+            retries=int(node.controller.retries[0]),
         )
 
 

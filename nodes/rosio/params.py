@@ -171,6 +171,7 @@ class DockingSettings:
     lockstep: bool = False
     lockstep_timeout_s: float = 0.1
     joint_names: Tuple[str, str] = topics.JOINT_NAMES
+    max_retries: int = 0  # approaches after a failed one (controllers.<preset>.retry)
 
 
 def docking_settings(get: Getter) -> DockingSettings:

@@ -19,7 +19,14 @@ from nodes.common.names import SENSOR_KINDS
 from nodes.common.records import TrialResult
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
-from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, Telemetry
+from nodes.control.docking import (
+    DockingConfig,
+    DockingController,
+    DockingTargets,
+    Phase,
+    Telemetry,
+    is_active,
+)
 from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import at_rest
 from nodes.control.monitor import MonitorInputs
@@ -74,6 +81,7 @@ class TrialResults:
     angle_error_rad: FloatArray
     front_error_mm: FloatArray
     collided: BoolArray
+    retries: Optional[np.ndarray] = None  # approaches after a failed one, per trial
     # injected faults (NaN without): onset, the controller's first stop command at or after
     # it (wheels 0: a hold or a failure), and the path driven from the onset to the end
     fault_onset_s: Optional[FloatArray] = None
@@ -125,11 +133,13 @@ class Engine:
         docking: DockingConfig,
         wheels: WheelControlConfig,
         sensor: str = "pololu",
+        max_retries: int = 0,
     ) -> None:
         self.sim_config = sim_config
         self.docking = docking
         self.wheels = wheels
         self.sensor = sensor
+        self.max_retries = max_retries  # of every trial (RetryConfig)
         sim_config.sensor(sensor)
 
     def run(
@@ -171,7 +181,7 @@ class Engine:
 
     def _results(self, trials: TrialSet, final: _Final, horizon_s: float) -> TrialResults:
         phase = final.phase.copy()
-        phase[phase < Phase.DOCKED] = Phase.TIMEOUT
+        phase[is_active(phase) | (phase == Phase.IDLE)] = Phase.TIMEOUT
         phase[final.collided] = Phase.COLLISION
         end_time = np.where(np.isnan(final.time_s), horizon_s, final.time_s)
         front = true_front_mm(final.pose, self.sim_config)
@@ -184,6 +194,7 @@ class Engine:
             angle_error_rad=final.pose[:, 2].copy(),
             front_error_mm=np.where(trials.is_l, front - trials.front_setpoint_mm, np.nan),
             collided=final.collided,
+            retries=final.retries,
             fault_onset_s=final.onset_s,
             detection_latency_s=final.stop_s - final.onset_s,
             travel_after_fault_mm=final.path_mm - final.onset_path_mm,
@@ -200,6 +211,7 @@ class _Final:
         self.time_s = np.full(n, np.nan)
         self.phase = np.zeros(n, dtype=np.int64)
         self.collided = np.zeros(n, dtype=bool)
+        self.retries = np.zeros(n, dtype=np.int64)
         self.onset_s = np.full(n, np.nan)  # the first injected fault's onset
         self.onset_path_mm = np.full(n, np.nan)  # path driven at the onset
         self.stop_s = np.full(n, np.nan)  # the first stop command at or after it
@@ -220,6 +232,7 @@ class _Final:
         self.time_s[where] = end_time[mask]
         self.phase[where] = ctrl.phase[mask]
         self.collided[where] = sim.collided[mask]
+        self.retries[where] = ctrl.retries[mask]
 
     def record_fault(
         self,
@@ -296,6 +309,7 @@ class _Run:
             t.base_speed_rad_s[self.alive],
             t.is_l[self.alive],
             np.nan_to_num(t.front_setpoint_mm[self.alive]),
+            np.full(len(self.alive), self.engine.max_retries, dtype=np.int64),
         )
         self.ctrl.start(targets, mask)
         self.wheels.reset(mask)

@@ -29,6 +29,7 @@ FAULTS: Dict[str, str] = {
     "side-front-stuck": "the front side sensor keeps publishing its reading at the onset",
     "side-rear-stuck": "the rear side sensor keeps publishing its reading at the onset",
     "side-silent": "both side sensors stop publishing",
+    "side-silent-short": "both side sensors stop publishing for silence_s, then resume",
     "side-nan": "both side sensors publish NaN (no valid reading)",
     "side-dropout-burst": "both side sensors read invalid in bursts (burst_s every burst_every_s)",
     "forward-stuck": "both forward sensors keep publishing their first in-range reading "
@@ -41,6 +42,8 @@ FAULTS: Dict[str, str] = {
     "motor-dead-left": "the left motor ignores its PWM",
     "wheel-slip": "the left wheel's ground speed is slip_scale x its turning speed "
     "(the encoder still reads the turning)",
+    "wheel-slip-burst": "the left wheel slips (ground speed slip_scale x its turning speed) "
+    "for slip_s, then grips again",
     "loop-latency": "each PWM command reaches the motors latency_s +- jitter_s late",
 }
 FAULT_NAMES: Tuple[str, ...] = tuple(FAULTS)
@@ -59,6 +62,8 @@ class FaultConfig:
     jitter_s: float = non_negative(0.04)  # loop-latency
     burst_s: Tuple[float, float] = span((0.1, 0.6))  # side-dropout-burst: burst length
     burst_every_s: Tuple[float, float] = span((1.0, 3.0))  # side-dropout-burst: period
+    silence_s: Tuple[float, float] = span((0.6, 1.5))  # side-silent-short: its length
+    slip_s: Tuple[float, float] = span((0.5, 2.0))  # wheel-slip-burst: its length
 
     def __post_init__(self) -> None:
         require(
@@ -93,7 +98,8 @@ class FaultState:
         self.dt_s = dt_s
         n = len(noise.seeds)
         self.onset_s = np.full((n, len(faults)), np.inf)
-        self.params = np.zeros((n, 2))  # per trial: burst length, burst period
+        # per trial: burst length, burst period, silence length, slip length
+        self.params = np.zeros((n, 4))
         f = self.faults.get("loop-latency")
         delay = 0 if f is None else int(np.ceil((f.latency_s + f.jitter_s) / dt_s)) + 1
         self.line = np.zeros((n, delay + 1, 2))  # loop-latency: the last PWM commands
@@ -116,6 +122,10 @@ class FaultState:
             if name == "side-dropout-burst":
                 self.params[mask, 0] = _within(f.burst_s, u[:, 1])
                 self.params[mask, 1] = _within(f.burst_every_s, u[:, 2])
+            if name == "side-silent-short":
+                self.params[mask, 2] = _within(f.silence_s, u[:, 1])
+            if name == "wheel-slip-burst":
+                self.params[mask, 3] = _within(f.slip_s, u[:, 1])
         for name in ("frozen_ranges", "frozen_encoders", "frozen_pwm"):
             getattr(self, name)[mask] = np.nan
         self.last_pwm[mask] = 0.0
@@ -174,6 +184,10 @@ class FaultState:
             out[self._in_burst(t)[:, None] & side] = np.nan
         if "side-silent" in self.faults:
             published &= ~(self._on("side-silent", t)[:, None] & side)
+        if "side-silent-short" in self.faults:
+            since = t - self.onset_s[:, self.order.index("side-silent-short")]
+            quiet = (since >= 0) & (since < self.params[:, 2])
+            published &= ~(quiet[:, None] & side)
         return out, published
 
     def _freeze(self, out: FloatArray, on: BoolArray, channels: Sequence[int]) -> None:
@@ -240,4 +254,8 @@ class FaultState:
         if "wheel-slip" in self.faults:
             on = self._on("wheel-slip", t)
             scale[on, 0] = self.faults["wheel-slip"].slip_scale
+        if "wheel-slip-burst" in self.faults:
+            since = t - self.onset_s[:, self.order.index("wheel-slip-burst")]
+            on = (since >= 0) & (since < self.params[:, 3])
+            scale[on, 0] = self.faults["wheel-slip-burst"].slip_scale
         return scale

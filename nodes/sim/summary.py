@@ -63,6 +63,12 @@ def summarise(results: List[TrialResults], wall_seconds: float) -> Dict[str, Any
     if l_mask.any():
         summary["front_error_mm"] = over_docked("front_error_mm", ("p50", "p95", "max"), l_mask)
     summary.update(fault_summary(results, docked))
+    retries = np.nan_to_num(_concat(results, "retries")) if n else np.zeros(0)
+    summary["retries"] = {
+        "trials_retried": int((retries > 0).sum()),
+        "total": int(retries.sum()),
+        "docked_after_retry": int(((retries > 0) & docked).sum()),
+    }
     return summary
 
 
@@ -106,6 +112,12 @@ def format_table(summary: Dict[str, Any]) -> str:
     ]
     if "front_error_mm" in summary:
         lines.append(f"|front error| (L) {fmt(summary['front_error_mm'], 'mm', 2)}")
+    retries = summary.get("retries", {})
+    if retries.get("total"):
+        lines.append(
+            f"retries           {retries['total']} in {retries['trials_retried']} trials, "
+            f"{retries['docked_after_retry']} of them docked"
+        )
     if summary.get("fault_trials"):
         lines += [
             f"fault trials      {summary['fault_trials']} "

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import List, Optional
 
-from nodes.common.cli import OneLineParser, guarded, positive, seed
+from nodes.common.cli import OneLineParser, count, guarded, positive, seed
 from nodes.common.errors import DockingError
 from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES
 from nodes.common.progress import ProgressBar
@@ -90,6 +90,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="inject this fault into every trial (repeatable; onset and parameters from "
         "sim.faults in --config, else the defaults; README 'Faults'): " + ", ".join(FAULT_NAMES),
     )
+    run.add_argument(
+        "--max-retries",
+        type=count,
+        default=0,
+        metavar="N",
+        help="after a recoverable failure, or leaving the abort corridor, back off and "
+        "approach again up to N times (README 'Retries'; default 0)",
+    )
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--quiet", action="store_true", help="no progress on stderr")
     run.add_argument(
@@ -137,6 +145,7 @@ def job_of(args: argparse.Namespace) -> SweepJob:
         record_hz=args.record_hz,
         scan=not args.no_scan,
         jobs=args.jobs,
+        max_retries=args.max_retries,
     )
 
 

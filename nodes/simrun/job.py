@@ -37,6 +37,7 @@ class SweepJob:
     jobs: int = 1
     trials_file: Optional[Path] = None  # starts from a table instead of sampled ones
     repeats: int = 1  # with trials_file: noise seeds per row
+    max_retries: int = 0  # approaches after a failed one (controllers.<preset>.retry)
 
     def recording(self) -> RecordOptions:
         """--record-hz / --no-scan / --jobs as RecordOptions (the rate must divide the
@@ -183,9 +184,11 @@ def _run_locked(
         out_dir=staging,
         metadata={"campaign_seed": job.seed},
         recording=recording,
+        max_retries=job.max_retries,
     )
     summary = summarise(results, seconds)
     summary.update(controller=job.controller, sensor=job.sensor, seed=job.seed)
+    summary["max_retries"] = job.max_retries
     if from_file is not None:
         from nodes.simrun.trials_file import per_trial
 

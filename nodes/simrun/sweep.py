@@ -48,6 +48,7 @@ def run_sweep(
     record_batch: int = 250,
     metadata: Optional[Dict[str, Any]] = None,
     recording: Optional[RecordOptions] = None,
+    max_retries: int = 0,
 ) -> Tuple[List[TrialResults], float]:
     """Run every TrialSet (``batch`` trials at once); returns results and wall seconds.
 
@@ -59,13 +60,18 @@ def run_sweep(
     recording = recording or RecordOptions()
     config = resolve_noise(config, noise)
     engine = Engine(
-        config.sim, config.controller(controller), config.wheel_loops(controller), sensor
+        config.sim,
+        config.controller(controller),
+        config.wheel_loops(controller),
+        sensor,
+        max_retries,
     )
     total = sum(len(s) for s in sets)
     done = 0
     results: List[TrialResults] = []
     start = time.perf_counter()
     extra = dict(metadata or {}, **run_metadata(config, controller, sensor, "agv-sim"))
+    extra["max_retries"] = max_retries
     for trial_set in sets:
 
         def report(finished: int, n: int, offset: int = done) -> None:

@@ -1,0 +1,64 @@
+"""Retries in the pure core: a failed attempt backs the robot off and approaches again; they
+change nothing on nominal trials, recover from faults that clear, end a fault that stays in
+its named state, and never collide."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nodes.control.docking import Phase, is_active
+from nodes.sim.engine import Engine
+from nodes.sim.settings import AgvConfig, with_faults
+from nodes.sim.summary import summarise
+from nodes.simrun.sweep import sample_sweep
+
+
+def _run(config: AgvConfig, wall: str, n: int, seed: int, retries: int, batch=None):
+    trials = sample_sweep(config, [wall], n, seed=seed)[0]
+    engine = Engine(
+        config.sim, config.controller("default"), config.wheel_loops("default"), "pololu", retries
+    )
+    return engine.run(trials, batch=batch)
+
+
+@pytest.mark.parametrize("wall", ["straight", "L"])
+def test_nominal_trials_are_the_same_with_retries(wall: str) -> None:
+    none, three = (_run(AgvConfig(), wall, 30, 5, r) for r in (0, 3))
+    assert none.outcome == three.outcome == ["docked"] * 30
+    np.testing.assert_array_equal(none.docking_distance_mm, three.docking_distance_mm)
+    assert not three.retries.any()
+
+
+def test_a_short_silence_is_recovered_by_a_retry() -> None:
+    config = with_faults(AgvConfig(), ["side-silent-short"])
+    none, three = (_run(config, "straight", 40, 2, r) for r in (0, 3))
+    docked = [sum(o == "docked" for o in r.outcome) for r in (none, three)]
+    assert docked[1] >= docked[0] + 10, docked
+    assert three.retries.max() >= 1 and three.retries.max() <= 3
+    assert summarise([three], 1.0)["collisions"] == 0
+    retried = three.retries > 0
+    docked_retried = retried & three.docked
+    assert docked_retried.sum() >= 0.8 * retried.sum()
+    # a retried docking is as precise as a first-time one
+    assert np.abs(three.distance_error_mm[docked_retried]).max() <= 5.0
+
+
+def test_a_fault_that_stays_still_ends_in_its_state_at_rest() -> None:
+    config = with_faults(AgvConfig(), ["side-silent"])
+    results = _run(config, "straight", 20, 4, 3)
+    assert set(results.outcome) <= {"sensor_fault", "docked"}
+    assert "sensor_fault" in results.outcome and not results.collided.any()
+
+
+def test_retried_results_do_not_depend_on_the_batch() -> None:
+    config = with_faults(AgvConfig(), ["wheel-slip-burst"])
+    one, many = (_run(config, "L", 16, 6, 2, batch=b) for b in (16, 5))
+    assert one.outcome == many.outcome
+    np.testing.assert_array_equal(one.retries, many.retries)
+    np.testing.assert_allclose(one.docking_distance_mm, many.docking_distance_mm)
+
+
+def test_backoff_is_an_active_phase_but_not_a_final_one() -> None:
+    assert is_active(np.array([Phase.BACKOFF]))[0] and not Phase.BACKOFF.final
+    assert Phase.TIMEOUT.final and not is_active(np.array([Phase.DOCKED]))[0]
