@@ -176,9 +176,13 @@ def test_cancel_and_a_new_goal_preempt_with_wheels_at_zero(ros: RosMaster, tmp_p
         assert ended["state"] == "PREEMPTED" and not ended["success"], ended
         assert ended["error_code"] == DockCode.CANCELLED and ended["phase"] == "cancelled"
     assert new["state"] == "SUCCEEDED" and new["error_code"] == 0, new
-    # the cancel stopped the wheels: PWM 0 follows it (before the next goal's PWM)
+    # each preempt stopped the wheels: after the first docking's PWM, 0 comes back between
+    # the goals (not only at the end), and the last goal ends at 0
     values = [v for _, v in _pwm_log(tmp_path / "pwm.log")]
-    assert 0.0 in values and values[-1] == 0.0, values[-20:]
+    moving = [i for i, v in enumerate(values) if v != 0.0]
+    assert moving and values[-1] == 0.0, values[-20:]
+    stops = [i for i in range(moving[0], moving[-1]) if values[i] == 0.0]
+    assert stops, "no PWM 0 between the preempted goals and the last one"
 
 
 def test_a_dead_wheel_node_aborts_the_goal_with_tracking_fault(
