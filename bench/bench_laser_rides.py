@@ -1,0 +1,167 @@
+"""Laser against ToF on real rides: the side wall fitted to each recorded scan
+(nodes.control.laser) beside the legacy script's own ToF distance and angle, per step.
+
+For every ``ride_N.csv`` with a ``ride_N.bag`` beside it (topic ``laser_scan``): each CSV row
+gets the scan recorded with it (by order when the counts agree, else the scan whose record
+time is nearest the row's time). One scanner mount pose (x, y, yaw in the robot frame) is then
+estimated from all rides together (yaw: the median angle difference; x, y: least squares of
+the distance difference on sin/cos of the angle), and the script prints, over all rows with a
+valid fit and valid ToF readings: median and p95 of |laser - ToF| distance and angle, and the
+noise of each estimate around its smooth course (``noise``: from the second differences of
+its new values, robustly), the median over rides.
+
+    .venv/bin/python bench/bench_laser_rides.py [FOLDER ...]   # default: the shared rides
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Dict, List, Tuple
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+from dataset.legacy import parse_ride_csv
+from nodes.control.laser import LaserFitConfig, fit_side_wall
+
+DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
+
+
+def read_scans(bag: Path) -> Tuple[np.ndarray, np.ndarray]:
+    """(record times [s], ranges [mm] (M, B)) of a bag's ``laser_scan`` messages."""
+    times, ranges = [], []
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic.strip("/") == "laser_scan"]
+        for conn, stamp, raw in reader.messages(connections=connections):
+            msg = reader.deserialize(raw, conn.msgtype)
+            times.append(stamp / 1e9)
+            ranges.append(np.asarray(msg.ranges, dtype=float) * 1000.0)
+    return np.array(times), np.array(ranges)
+
+
+def match(row_times: np.ndarray, scan_times: np.ndarray) -> np.ndarray:
+    """The scan index of each CSV row: by order when the counts agree, else nearest time."""
+    if len(row_times) == len(scan_times):
+        return np.arange(len(row_times))
+    right = np.clip(np.searchsorted(scan_times, row_times), 1, len(scan_times) - 1)
+    left = right - 1
+    nearer = np.abs(scan_times[left] - row_times) <= np.abs(scan_times[right] - row_times)
+    return np.where(nearer, left, right)
+
+
+def ride_rows(csv: Path, cfg: LaserFitConfig) -> Dict[str, np.ndarray]:
+    cols = parse_ride_csv(csv)["columns"]
+    assert isinstance(cols, dict)
+    times, scans = read_scans(csv.with_suffix(".bag"))
+    fit = fit_side_wall(scans, cfg)
+    index = match(cols["time_s"], times)
+    valid_tof = (cols["front_mm"] > 0) & (cols["rear_mm"] > 0) & np.isfinite(cols["distance_mm"])
+    return {
+        "laser_distance": fit.distance_mm[index],
+        "laser_angle": fit.angle_rad[index],
+        "ok": fit.ok[index] & valid_tof,
+        "tof_distance": cols["distance_mm"],
+        "tof_angle": cols["angle_rad"],
+    }
+
+
+def noise(values: np.ndarray) -> float:
+    """Noise of a trace around its smooth course: from the second differences of its new
+    values (a smooth trend cancels in them; white noise of sigma gives sigma * sqrt(6)),
+    robustly (1.4826 x their median absolute deviation)."""
+    new = values[np.concatenate([[True], np.diff(values) != 0])]
+    if len(new) < 9:
+        return float("nan")
+    second = new[2:] - 2.0 * new[1:-1] + new[:-2]
+    mad = np.median(np.abs(second - np.median(second)))
+    return float(1.4826 * mad / np.sqrt(6.0))
+
+
+def plot_rides(
+    rides: Dict[str, Dict[str, np.ndarray]], mount: np.ndarray, yaw: float, out: Path
+) -> None:
+    """One figure per ride: distance and angle per step, laser (with the estimated mount)
+    against ToF."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    for name, r in rides.items():
+        angle = r["laser_angle"] - yaw
+        distance = r["laser_distance"] + mount[0] * np.sin(angle) + mount[1] * np.cos(angle)
+        steps = np.arange(len(angle))
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+        top.plot(steps, r["tof_distance"], lw=0.8, label="ToF (legacy script)")
+        top.plot(steps, distance, lw=0.8, label="laser fit")
+        top.set_ylabel("distance [mm]")
+        top.legend(loc="best", fontsize=8)
+        bottom.plot(steps, r["tof_angle"], lw=0.8, label="ToF")
+        bottom.plot(steps, angle, lw=0.8, label="laser fit")
+        bottom.set_ylabel("angle [rad]")
+        bottom.set_xlabel("control step (CSV row)")
+        top.set_title(f"{name}: side wall from the laser and from the ToF pair")
+        fig.tight_layout()
+        fig.savefig(out / f"{Path(name).stem}_laser.png", dpi=110)
+        plt.close(fig)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folders", nargs="*", type=Path, default=[DEFAULT])
+    parser.add_argument("--figures", type=Path, help="write one PNG per ride into this folder")
+    args = parser.parse_args()
+    csvs = sorted(
+        c for f in args.folders for c in f.glob("*.csv") if c.with_suffix(".bag").is_file()
+    )
+    if not csvs:
+        print("no ride CSV with a bag beside it in " + ", ".join(map(str, args.folders)))
+        return 1
+    base = LaserFitConfig(mount_x_mm=0.0, mount_y_mm=0.0, mount_yaw_rad=0.0)
+    rides = {c.name: ride_rows(c, base) for c in csvs}
+    ok = np.concatenate([r["ok"] for r in rides.values()])
+
+    def joined(name: str) -> np.ndarray:
+        return np.concatenate([r[name] for r in rides.values()])[ok]
+
+    ls, la, td, ta = (
+        joined(k) for k in ("laser_distance", "laser_angle", "tof_distance", "tof_angle")
+    )
+    yaw = float(np.median(la - ta))
+    angle = la - yaw
+    design = np.column_stack([np.sin(angle), np.cos(angle)])
+    (mx, my), *_ = np.linalg.lstsq(design, td - ls, rcond=None)
+    print(f"{len(csvs)} rides, {int(ok.sum())} of {len(ok)} rows with a laser fit and ToF readings")
+    print(f"mount estimated from them: x {mx:.1f} mm, y {my:.1f} mm, yaw {yaw:.4f} rad")
+    dd = np.abs(ls + design @ np.array([mx, my]) - td)
+    da = np.abs(angle - ta)
+    print(
+        f"|laser - ToF| distance: median {np.median(dd):.1f} mm, p95 {np.quantile(dd, 0.95):.1f} mm"
+    )
+    p95 = np.quantile(da, 0.95)
+    print(f"|laser - ToF| angle:    median {np.median(da):.4f} rad, p95 {p95:.4f} rad")
+    sigmas: List[Tuple[float, float, float, float]] = []
+    for r in rides.values():
+        m = r["ok"]
+        sigmas.append(
+            (
+                noise(r["laser_distance"][m]),
+                noise(r["tof_distance"][m]),
+                noise(r["laser_angle"][m]),
+                noise(r["tof_angle"][m]),
+            )
+        )
+    if args.figures is not None:
+        plot_rides(rides, np.array([mx, my]), yaw, args.figures)
+    s = np.nanmedian(np.array(sigmas), axis=0)
+    print("noise around a smoothed trace (median over rides of the robust sigma):")
+    print(f"  distance: laser {s[0]:.2f} mm, ToF {s[1]:.2f} mm")
+    print(f"  angle:    laser {s[2]:.4f} rad, ToF {s[3]:.4f} rad (laser / ToF {s[2] / s[3]:.2f})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
