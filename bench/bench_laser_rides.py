@@ -21,34 +21,12 @@ from pathlib import Path
 from typing import Dict, List, Tuple
 
 import numpy as np
-from rosbags.highlevel import AnyReader
 
+from dataset.laser_rides import match, read_scans
 from dataset.legacy import parse_ride_csv
 from nodes.control.laser import LaserFitConfig, fit_side_wall
 
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
-
-
-def read_scans(bag: Path) -> Tuple[np.ndarray, np.ndarray]:
-    """(record times [s], ranges [mm] (M, B)) of a bag's ``laser_scan`` messages."""
-    times, ranges = [], []
-    with AnyReader([bag]) as reader:
-        connections = [c for c in reader.connections if c.topic.strip("/") == "laser_scan"]
-        for conn, stamp, raw in reader.messages(connections=connections):
-            msg = reader.deserialize(raw, conn.msgtype)
-            times.append(stamp / 1e9)
-            ranges.append(np.asarray(msg.ranges, dtype=float) * 1000.0)
-    return np.array(times), np.array(ranges)
-
-
-def match(row_times: np.ndarray, scan_times: np.ndarray) -> np.ndarray:
-    """The scan index of each CSV row: by order when the counts agree, else nearest time."""
-    if len(row_times) == len(scan_times):
-        return np.arange(len(row_times))
-    right = np.clip(np.searchsorted(scan_times, row_times), 1, len(scan_times) - 1)
-    left = right - 1
-    nearer = np.abs(scan_times[left] - row_times) <= np.abs(scan_times[right] - row_times)
-    return np.where(nearer, left, right)
 
 
 def ride_rows(csv: Path, cfg: LaserFitConfig) -> Dict[str, np.ndarray]:

@@ -168,6 +168,11 @@ def read_ride(path: Path) -> TrialData:
     time = cols["time_s"]
     steps = dict(cols)
     steps["time_s"] = time - time[first]
+    bag = path.with_suffix(".bag")
+    if bag.is_file():  # the ride's laser scans: the side wall fitted to each (laser_rides)
+        from dataset.laser_rides import laser_steps
+
+        steps.update(laser_steps(bag, time))
     digest, config = legacy_config()
     row = TrialRow(
         trial_id=_ride_number(path),

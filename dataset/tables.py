@@ -14,7 +14,7 @@ from dataset.records import TRIAL_COLUMNS, TrialRow
 from nodes.common import topics
 from nodes.common.outputs import staged_folder
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the laser columns of the steps table
 TRIALS_FILE, STEPS_FILE, MANIFEST_FILE = "trials.parquet", "steps.parquet", "dataset.json"
 
 # One row per trial: the fields of dataset.records.TrialRow, in order.
@@ -34,6 +34,10 @@ STEP_COLUMNS = (
     "x_mm",
     "y_mm",
     "yaw_rad",
+    # legacy rides with their laser bag (dataset.laser_rides); NaN / False elsewhere
+    "laser_distance_mm",
+    "laser_angle_rad",
+    "laser_fit_ok",
 )
 
 
@@ -64,6 +68,8 @@ def _column(trial: TrialData, name: str, n: int) -> np.ndarray:
         return np.asarray(trial.steps[name])
     if name == "phase":
         return np.full(n, "", dtype=object)
+    if name == "laser_fit_ok":
+        return np.zeros(n, dtype=bool)
     return np.full(n, np.nan)
 
 

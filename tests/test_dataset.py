@@ -500,6 +500,14 @@ def test_every_shared_legacy_ride_imports_and_matches_its_csv(tmp_path: Path) ->
         assert row["distance_from_wall"] == pytest.approx(first["distance_mm"], abs=tol)
     names = {Path(s["path"]).name for s in manifest["sources"]}
     assert "ride_0.bag" in names  # the LaserScan bag beside a rides_500_2 log, hashed
+    # each rides_500_2 row has the side wall fitted to its scan, close to the ToF estimate;
+    # the rides without a bag have no laser values
+    with_bag = steps["trial"].astype(str).str.startswith("rides_500_2")
+    laser = steps[with_bag]
+    assert laser["laser_fit_ok"].all() and not steps[~with_bag]["laser_fit_ok"].any()
+    assert steps[~with_bag]["laser_distance_mm"].isna().all()
+    assert (laser["laser_distance_mm"] - laser["distance_mm"]).abs().median() < 15.0
+    assert (laser["laser_angle_rad"] - laser["angle_rad"]).abs().median() < 0.04
 
 
 @pytest.mark.skipif(not LEGACY.is_dir(), reason="../shared/data/legacy-robot is not present")

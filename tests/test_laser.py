@@ -12,7 +12,8 @@ from nodes.control.laser import LaserFitConfig, WallTracker, fit_end_wall, fit_s
 from nodes.sim.settings import AgvConfig
 from nodes.sim.simulator import Simulator
 
-CFG = LaserFitConfig()
+# the scanner at the axle centre, as the simulator's laser (sim.laser.mount_x_mm 0)
+CFG = LaserFitConfig(mount_x_mm=0.0, mount_y_mm=0.0, mount_yaw_rad=0.0)
 
 
 def ideal_scan(distance_mm: np.ndarray, angle_rad: np.ndarray, beams: int = 360) -> np.ndarray:
@@ -109,3 +110,13 @@ def test_the_tracker_gates_jumps_stale_scans_and_bad_fits() -> None:
     for _ in range(WallTracker.REACQUIRE - 1):
         dist, _ = tracker.update(moved, np.zeros(3))
     assert dist[1] == pytest.approx(700.0)  # the wall really moved: taken after 5 jumps
+
+
+def test_rows_get_their_scan_by_order_or_by_nearest_record_time() -> None:
+    from dataset.laser_rides import match
+
+    rows = np.array([10.0, 10.1, 10.2])
+    np.testing.assert_array_equal(match(rows, np.array([9.9, 10.05, 10.3])), [0, 1, 2])
+    scans = np.array([9.95, 10.12, 10.25, 10.5])
+    np.testing.assert_array_equal(match(rows, scans), [0, 1, 2])
+    np.testing.assert_array_equal(match(rows, np.array([10.0])), [0, 0, 0])

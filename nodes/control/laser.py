@@ -38,9 +38,11 @@ class LaserFitConfig:
     angle_increment_rad: float = positive(math.radians(1.0))
     min_range_mm: float = non_negative(150.0)
     max_range_mm: float = positive(12000.0)
-    mount_x_mm: float = 0.0
-    mount_y_mm: float = 0.0
-    mount_yaw_rad: float = 0.0
+    # the scanner's pose on the robot, estimated from the 12 shared rides_500_2 rides by
+    # bench/bench_laser_rides.py (laser against the legacy script's ToF estimates)
+    mount_x_mm: float = -198.5
+    mount_y_mm: float = -10.8
+    mount_yaw_rad: float = -0.0302
     side_sector_rad: float = positive(math.radians(40.0))  # either side of +90 deg
     max_wall_range_mm: float = positive(3000.0)
     end_sector_rad: float = positive(math.radians(35.0))  # either side of straight ahead
