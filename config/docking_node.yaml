@@ -16,6 +16,7 @@ joint_names:
 lockstep: false
 lockstep_timeout_s: 0.1
 max_docking_distance_mm: 20000.0
+max_retries: 0
 model_path: ''
 queue_size: 0
 range_units: mm

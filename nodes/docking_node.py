@@ -46,6 +46,8 @@ Params (read at start; units in the names)
       message (dt from their arrival) or on a ~control_rate_hz timer
   ~control_rate_hz (50)  ~stale_timeout_s (0.3): a Range topic silent that long is invalid
   ~fault_timeout_s (1.0): no joint states that long -> phase fault, wheels stopped
+  ~max_retries (int, 0): approaches after a failed one (nodes.control.docking.RetryConfig;
+      a Dock goal's max_retries, when not 0, replaces it)
   ~model_path (str, ""): TorchScript docking-distance model (agv-model train's model.ts);
       when set, each start predicts the docking distance and publishes it on
       /docking/predicted_distance (Float64MultiArray low_mm, median_mm, high_mm); a start is

@@ -50,6 +50,10 @@ def test_empty_fields_keep_the_params_and_the_gate_is_off_by_default() -> None:
     assert plan.settings.wall == "L" and plan.settings.front_setpoint_mm == 300.0
     assert plan.settings.max_retries == 0
     assert plan_goal(BASE, goal(max_retries=3), have_model=False).settings.max_retries == 3
+    with_param = docking_settings(getter({"max_retries": 2}))
+    assert plan_goal(with_param, goal(), have_model=False).settings.max_retries == 2
+    with pytest.raises(ValueError, match="~max_retries"):
+        docking_settings(getter({"max_retries": 11}))
 
 
 def test_the_gate_uses_free_wall_or_the_param() -> None:

@@ -13,7 +13,7 @@ from typing import Any, Dict
 from nodes.common.names import WALL_TYPES
 from nodes.control.docking import Phase
 from nodes.control.undock import UndockPhase
-from nodes.rosio.params import DockingSettings
+from nodes.rosio.params import MAX_RETRIES, DockingSettings
 
 # the goal's numbers a goal may set, with the ranges the node's params accept
 LIMITS = {
@@ -21,9 +21,6 @@ LIMITS = {
     "front_setpoint_mm": (50.0, 5000.0),
     "base_speed_rad_s": (0.5, 20.0),
 }
-
-
-MAX_RETRIES = 10  # a goal's max_retries at most
 
 
 class DockCode(enum.IntEnum):
@@ -115,6 +112,7 @@ def plan_goal(base: DockingSettings, goal: Any, have_model: bool) -> DockPlan:
     retries = int(goal.max_retries)
     if not 0 <= retries <= MAX_RETRIES:
         raise _invalid(f"max_retries {retries}: outside [0, {MAX_RETRIES}]")
+    retries = retries or base.max_retries  # 0: the node's ~max_retries
     free_wall = _number(goal, "free_wall_mm")
     if free_wall < 0:
         raise _invalid(f"free_wall_mm {free_wall:g}: must be >= 0 (0: ~max_docking_distance_mm)")

@@ -67,6 +67,17 @@ def queue_size_param(get: Getter) -> Optional[int]:
     return value or None
 
 
+MAX_RETRIES = 10  # ~max_retries and a Dock goal's max_retries at most
+
+
+def retries_param(get: Getter) -> int:
+    """``~max_retries``: approaches after a failed one (0, the default: none)."""
+    value = get("max_retries", 0)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_RETRIES:
+        raise ConfigError(f"~max_retries: must be an integer in [0, {MAX_RETRIES}], got {value!r}")
+    return value
+
+
 def lockstep_params(get: Getter, default: bool) -> Dict[str, Any]:
     """``~lockstep`` and ``~lockstep_timeout_s`` (wall seconds a lockstep wait lasts at most),
     as keyword arguments of a node's settings."""
@@ -195,6 +206,7 @@ def docking_settings(get: Getter) -> DockingSettings:
         queue_size=queue_size_param(get),
         **lockstep_params(get, False),
         joint_names=joint_names_param(get),
+        max_retries=retries_param(get),
     )
 
 
