@@ -16,7 +16,8 @@ Publishes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
                       wall_lost, collision, cancelled, unaligned, fault, sensor_fault,
-                      tracking_fault (the reason goes to the log)
+                      tracking_fault (the reason goes to the log), backoff (a retry); and
+                      undocking, undocked (or how an undocking failed)
   /docking/motor_stop std_msgs/Bool  latched: true on a tracking fault or fault, and while a
                       docking is held on the wheel node's late PWM (the motor
                       driver should cut the motors), false at each start
