@@ -15,6 +15,7 @@ from typing import List
 import pytest
 
 from pipeline.main_job import main
+from tests.interrupt import interruptible
 
 pytestmark = pytest.mark.ros
 
@@ -114,7 +115,11 @@ def test_ctrl_c_stops_every_process_and_keeps_finished_steps(tmp_path: Path) -> 
     ]
     log = tmp_path / "main.log"
     proc = subprocess.Popen(
-        argv, stderr=log.open("w"), stdout=subprocess.DEVNULL, start_new_session=True
+        argv,
+        stderr=log.open("w"),
+        stdout=subprocess.DEVNULL,
+        start_new_session=True,
+        preexec_fn=interruptible,
     )
     bags = tmp_path / "bags" / "runs" / "stop" / "campaign"
     # Wait on state (a finished trial's bag on disk), not on one progress line: the progress

@@ -18,6 +18,7 @@ from dataset.cli import main as dataset_main
 from model.cli import main as model_main
 from nodes.common.outputs import partial_name, remove_stale_partials, staged_file, staged_folder
 from nodes.simrun.cli import main as sim_main
+from tests.interrupt import interruptible
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -116,6 +117,7 @@ def test_ctrl_c_of_agv_sim_keeps_the_old_run_and_prints_one_line(
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        preexec_fn=interruptible,
     )
     staging = out / ".agv-sim.partial"
     deadline = time.monotonic() + 120
