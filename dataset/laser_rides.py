@@ -10,7 +10,7 @@ record times are both the robot's wall clock).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Dict, Tuple
+from typing import Any, Dict, Tuple
 
 import numpy as np
 
@@ -28,9 +28,9 @@ def read_scans(bag: Path) -> Tuple[np.ndarray, np.ndarray]:
     with AnyReader([bag]) as reader:
         connections = [c for c in reader.connections if c.topic.strip("/") == LASER_TOPIC]
         for conn, stamp, raw in reader.messages(connections=connections):
-            msg = reader.deserialize(raw, conn.msgtype)
+            msg: Any = reader.deserialize(raw, conn.msgtype)
             times.append(stamp / 1e9)
-            ranges.append(np.asarray(msg.ranges, dtype=float) * 1000.0)
+            ranges.append(np.asarray(msg.ranges, dtype=np.float64) * 1000.0)
     if not ranges:
         return np.zeros(0), np.zeros((0, 0))
     return np.array(times), np.array(ranges)
