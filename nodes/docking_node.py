@@ -411,6 +411,8 @@ class DockingNode:
         if self.controller.active[0]:
             phase = Phase(int(self.controller.phase[0])).outcome
             return f"already docking (phase {phase}); call ~cancel first"
+        if self.undocking.active[0]:
+            return "undocking; call ~cancel first"
         if self.pending_start is not None:
             return "another start is pending"
         return None

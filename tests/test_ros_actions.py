@@ -124,14 +124,19 @@ def test_dock_and_undock_with_feedback_and_their_refusals(ros: RosMaster, tmp_pa
         {"name": "dock", "wall_type": "straight", "distance_setpoint_mm": 450.0, "max_retries": 2},
         {"name": "again", "wall_type": "straight"},
         {"name": "undock too near", "action": "undock", "staging_distance_mm": 455.0},
-        {"name": "undock", "action": "undock"},
+        {  # a dock goal while undocking is refused (busy); the undocking goes on
+            "name": "undock",
+            "action": "undock",
+            "preempt_in": "undocking",
+            "preempt_with": {"distance_setpoint_mm": 450.0},
+        },
         {"name": "undock twice", "action": "undock"},
         {"name": "dock after undocking", "distance_setpoint_mm": 450.0},
     ]
     results = _run_client(ros, tmp_path, steps)
     ros.stop(launch)
     bad_wall, bad_setpoint, retries, gate, not_docked, dock, again = results[:7]
-    near, undock, twice, redock = results[7:]
+    near, undock, busy, twice, redock = results[7:]
     for refused, culprit in (
         (bad_wall, "wall_type 'U'"),
         (bad_setpoint, "distance_setpoint_mm 20"),
@@ -154,6 +159,8 @@ def test_dock_and_undock_with_feedback_and_their_refusals(ros: RosMaster, tmp_pa
     assert undock["state"] == "SUCCEEDED" and undock["success"], undock
     assert abs(undock["distance_mm"] - 750.0) <= 15.0 and abs(undock["angle_rad"]) <= 0.03
     assert undock["phases"] == ["undocking"], undock
+    assert busy["state"] == "ABORTED" and busy["error_code"] == DockCode.BUSY, busy
+    assert "undocking" in busy["message"], busy
     assert redock["state"] == "SUCCEEDED" and redock["docking_distance_mm"] > 100.0, redock
 
 
