@@ -81,6 +81,12 @@ def beam_points(ranges_mm: FloatArray, cfg: LaserFitConfig) -> Tuple[FloatArray,
     """(N, B, 2) beam end points in the robot frame [mm] and (N, B) validity."""
     n_beams = ranges_mm.shape[1]
     angles = cfg.angle_min_rad + cfg.angle_increment_rad * np.arange(n_beams) + cfg.mount_yaw_rad
+    return _points(ranges_mm, angles, cfg)
+
+
+def _points(
+    ranges_mm: FloatArray, angles: FloatArray, cfg: LaserFitConfig
+) -> Tuple[FloatArray, BoolArray]:
     valid = np.isfinite(ranges_mm) & (ranges_mm > cfg.min_range_mm) & (ranges_mm < cfg.max_range_mm)
     r = np.where(valid, ranges_mm, 0.0)
     points = np.stack(
@@ -92,14 +98,16 @@ def beam_points(ranges_mm: FloatArray, cfg: LaserFitConfig) -> Tuple[FloatArray,
 def sector_candidates(
     ranges_mm: FloatArray, cfg: LaserFitConfig, centre_rad: float, half_rad: float, reach: float
 ) -> Tuple[FloatArray, BoolArray]:
-    """Beam points and the mask of the valid ones within ``half_rad`` of direction
-    ``centre_rad`` (robot frame) and nearer than ``reach`` mm."""
-    points, valid = beam_points(ranges_mm, cfg)
+    """The end points of the beams within ``half_rad`` of direction ``centre_rad`` (robot
+    frame), (N, S, 2), and the mask of the valid ones nearer than ``reach`` mm; only the
+    sector's beams are kept (the fit's cost grows with them)."""
     n_beams = ranges_mm.shape[1]
     angles = cfg.angle_min_rad + cfg.angle_increment_rad * np.arange(n_beams) + cfg.mount_yaw_rad
     off = np.angle(np.exp(1j * (angles - centre_rad)))
-    in_sector = np.abs(off) <= half_rad
-    return points, valid & in_sector[None, :] & (ranges_mm < reach)
+    sector = np.flatnonzero(np.abs(off) <= half_rad)
+    ranges = ranges_mm[:, sector]
+    points, valid = _points(ranges, angles[sector], cfg)
+    return points, valid & (ranges < reach)
 
 
 def fit_side_wall(ranges_mm: FloatArray, cfg: LaserFitConfig, seed: int = 0) -> WallFit:
