@@ -24,7 +24,7 @@ import numpy as np
 
 from dataset.laser_rides import match, read_scans
 from dataset.legacy import parse_ride_csv
-from nodes.control.laser import LaserFitConfig, fit_side_wall
+from nodes.control.laser import LaserFitConfig, fit_side_wall, sector_candidates
 
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
 
@@ -36,12 +36,19 @@ def ride_rows(csv: Path, cfg: LaserFitConfig) -> Dict[str, np.ndarray]:
     fit = fit_side_wall(scans, cfg)
     index = match(cols["time_s"], times)
     valid_tof = (cols["front_mm"] > 0) & (cols["rear_mm"] > 0) & np.isfinite(cols["distance_mm"])
+    # the scanner itself: distinct scans (a scan repeats until the next one comes), the
+    # beams' scatter about the fitted wall, and the invalid share of the side sector's beams
+    distinct = np.concatenate([[True], np.any(scans[1:] != scans[:-1], axis=1)])
+    _, candidates = sector_candidates(scans, cfg, np.pi / 2, cfg.side_sector_rad, np.inf)
     return {
         "laser_distance": fit.distance_mm[index],
         "laser_angle": fit.angle_rad[index],
         "ok": fit.ok[index] & valid_tof,
         "tof_distance": cols["distance_mm"],
         "tof_angle": cols["angle_rad"],
+        "scan_rate_hz": np.array([distinct.sum() / max(times[-1] - times[0], 1e-9)]),
+        "residual_mm": fit.residual_mm[distinct],
+        "invalid_share": np.array([1.0 - candidates.mean()]),
     }
 
 
@@ -134,6 +141,13 @@ def main() -> int:
         )
     if args.figures is not None:
         plot_rides(rides, np.array([mx, my]), yaw, args.figures)
+    rate = np.median([r["scan_rate_hz"][0] for r in rides.values()])
+    residual = np.nanmedian(np.concatenate([r["residual_mm"] for r in rides.values()]))
+    invalid = np.median([r["invalid_share"][0] for r in rides.values()])
+    print(
+        f"scanner: {rate:.2f} distinct scans per second, beams {residual:.2f} mm RMS about the "
+        f"fitted side wall, {100 * invalid:.1f} % of the side sector's beams invalid (medians)"
+    )
     s = np.nanmedian(np.array(sigmas), axis=0)
     print("noise around a smoothed trace (median over rides of the robust sigma):")
     print(f"  distance: laser {s[0]:.2f} mm, ToF {s[1]:.2f} mm")
