@@ -5,6 +5,7 @@ config: ''
 controller: default
 cpus: ''
 idle_priority: true
+max_retries: 0
 noise: true
 seed: 0
 trial_timeout_s: 120.0

@@ -9,6 +9,7 @@
   <arg name="config" default=""/>
   <arg name="real_time_factor" default="4.0"/>
   <arg name="noise" default="true"/>
+  <arg name="max_retries" default="0"/>
   <!-- CPUs of the nodes (see docking.launch); the recorder shares the docking node's -->
   <arg name="sim_cpus" default="0"/>
   <arg name="wheel_cpus" default="0"/>
@@ -36,6 +37,7 @@
     <param name="controller" value="$(arg controller)"/>
     <param name="config" value="$(arg config)"/>
     <param name="noise" value="$(arg noise)"/>
+    <param name="max_retries" value="$(arg max_retries)"/>
     <param name="cpus" value="$(arg runner_cpus)"/>
   </node>
 </launch>

@@ -14,6 +14,7 @@ Params
   ~out_dir (str, required)  ~trials (int, 10, per wall type)  ~seed (int, 0)
   ~wall (straight|L|both, both)  ~controller (default|legacy)  ~config (str, "")
   ~trial_timeout_s (float, 120)  ~noise (bool, true; recorded in the metadata)
+  ~max_retries (int, 0): the docking node's ~max_retries in every trial (recorded)
   ~idle_priority (bool, true): record at Linux SCHED_IDLE priority, so that recording only
       uses CPU time the simulator and controllers leave and never delays their loop
   ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" or "any" leaves it to
@@ -203,6 +204,7 @@ class TrialRunner:
         rospy.set_param("/sim_node/wall", trials.wall)
         rospy.set_param("/docking_node/wall", trials.wall)
         rospy.set_param("/docking_node/controller", self.settings.controller)
+        rospy.set_param("/docking_node/max_retries", self.settings.max_retries)
         rospy.set_param("/docking_node/distance_setpoint_mm", float(trials.distance_setpoint_mm[i]))
         rospy.set_param("/docking_node/base_speed_rad_s", float(trials.base_speed_rad_s[i]))
         if trials.wall == "L":
@@ -221,6 +223,7 @@ class TrialRunner:
             dict(
                 run_metadata(resolve_noise(s.config, s.noise), s.controller, "pololu", "ros"),
                 campaign_seed=s.seed,
+                max_retries=s.max_retries,
             ),
             s.config.sim.world,
         )

@@ -24,6 +24,7 @@ from nodes.rosio.params import (
     names_param,
     number_param,
     queue_size_param,
+    retries_param,
     text_param,
 )
 from nodes.sim.settings import AgvConfig, load_config
@@ -112,6 +113,7 @@ class CampaignSettings:
     trial_timeout_s: float
     noise: bool
     idle_priority: bool = True
+    max_retries: int = 0  # the docking node's ~max_retries for every trial
 
 
 def campaign_settings(get: Getter) -> CampaignSettings:
@@ -133,4 +135,5 @@ def campaign_settings(get: Getter) -> CampaignSettings:
         trial_timeout_s=number_param(get, "trial_timeout_s", 120.0, 1.0, 3600.0),
         noise=flag_param(get, "noise", True),
         idle_priority=flag_param(get, "idle_priority", True),
+        max_retries=retries_param(get),
     )
