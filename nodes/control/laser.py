@@ -80,8 +80,14 @@ class WallFit:
 def beam_points(ranges_mm: FloatArray, cfg: LaserFitConfig) -> Tuple[FloatArray, BoolArray]:
     """(N, B, 2) beam end points in the robot frame [mm] and (N, B) validity."""
     n_beams = ranges_mm.shape[1]
-    angles = cfg.angle_min_rad + cfg.angle_increment_rad * np.arange(n_beams) + cfg.mount_yaw_rad
-    return _points(ranges_mm, angles, cfg)
+    return _points(ranges_mm, beam_angles(n_beams, cfg), cfg)
+
+
+def beam_angles(n_beams: int, cfg: LaserFitConfig) -> FloatArray:
+    """Each beam's direction in the robot frame [rad]."""
+    steps = np.arange(n_beams, dtype=np.float64)
+    result: FloatArray = cfg.angle_min_rad + cfg.angle_increment_rad * steps + cfg.mount_yaw_rad
+    return result
 
 
 def _points(
@@ -101,8 +107,7 @@ def sector_candidates(
     """The end points of the beams within ``half_rad`` of direction ``centre_rad`` (robot
     frame), (N, S, 2), and the mask of the valid ones nearer than ``reach`` mm; only the
     sector's beams are kept (the fit's cost grows with them)."""
-    n_beams = ranges_mm.shape[1]
-    angles = cfg.angle_min_rad + cfg.angle_increment_rad * np.arange(n_beams) + cfg.mount_yaw_rad
+    angles = beam_angles(ranges_mm.shape[1], cfg)
     off = np.angle(np.exp(1j * (angles - centre_rad)))
     sector = np.flatnonzero(np.abs(off) <= half_rad)
     ranges = ranges_mm[:, sector]
