@@ -85,7 +85,7 @@ from nodes.bags import messages as m
 from nodes.common import topics
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
-from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase
+from nodes.control.docking import DockingController, DockingTargets, Phase, undocking_for
 from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import body_twist
 from nodes.control.monitor import MonitorInputs
@@ -102,12 +102,11 @@ from nodes.node_entry import (
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import labelled_values, range_mm, to_wire, wheel_speeds
 from nodes.rosio.diagnostics import Counters, DockingDiagnostics
-from nodes.rosio.dock_goal import DockCode, UndockCode
+from nodes.rosio.dock_goal import LIMIT_PARAM, DockCode, GoalRefused, UndockCode
 from nodes.rosio.dock_server import DockServer, UndockServer
 from nodes.rosio.params import DockingSettings, Getter, docking_settings
 
 START_WAIT_S = 2.0  # wall seconds a start call waits for the control step that begins it
-LIMIT_PARAM = "~max_docking_distance_mm"
 
 
 class StartRequest:
@@ -120,13 +119,6 @@ class StartRequest:
         self.done = threading.Event()
         self.refusal: Optional[str] = None
         self.code = DockCode.NONE  # why it was refused (DockResult.error_code)
-
-
-class StartRefused(Exception):
-    def __init__(self, code: DockCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-        self.message = message
 
 
 class DockingNode:
@@ -219,7 +211,7 @@ class DockingNode:
 
     def _check_prediction(
         self, settings: DockingSettings, readings: np.ndarray, limit_name: str = LIMIT_PARAM
-    ) -> Optional[StartRefused]:
+    ) -> Optional[GoalRefused]:
         """Predict and publish the docking distance; the reason to refuse the start, if any."""
         self.last_prediction = [math.nan, math.nan, math.nan]
         if not self.prediction.enabled:
@@ -235,7 +227,7 @@ class DockingNode:
         )
         if result is None:
             message = "no valid side readings yet: cannot predict the docking distance"
-            return StartRefused(DockCode.WALL_NOT_FOUND, message)
+            return GoalRefused(DockCode.WALL_NOT_FOUND, message)
         values = [result.low_mm, result.median_mm, result.high_mm]
         self.last_prediction = values
         self.predicted.publish(to_wire(m.prediction_message(0, values)))
@@ -244,7 +236,7 @@ class DockingNode:
             *(values[1], values[0], values[2]),
         )
         refusal = self.prediction.refusal(result, settings.max_docking_distance_mm, limit_name)
-        return None if refusal is None else StartRefused(DockCode.NOT_ENOUGH_SPACE, refusal)
+        return None if refusal is None else GoalRefused(DockCode.NOT_ENOUGH_SPACE, refusal)
 
     def _build(self, settings: DockingSettings) -> None:
         self.controller = DockingController(
@@ -252,18 +244,11 @@ class DockingNode:
         )
         window = self.controller.config.estimator.median_window
         self.filter = MedianFilter(1, 4, window)
-        self.undocking = self._undocking(self.controller.config)
+        self.undocking = self._undocking()
 
-    @staticmethod
-    def _undocking(cfg: DockingConfig) -> Undocking:
-        return Undocking(
-            cfg.undock,
-            cfg.align_pid,
-            cfg.layout,
-            1,
-            cfg.failure.wall_lost_time_s,
-            cfg.steering.min_wheel_speed_rad_s,
-        )
+    def _undocking(self) -> Undocking:
+        cfg = self.controller.config
+        return undocking_for(cfg, 1, cfg.failure.wall_lost_time_s)
 
     def _on_range(self, msg: Range, channel: int) -> None:
         value = range_mm(msg, self.settings.range_scale)
@@ -371,18 +356,18 @@ class DockingNode:
             return TriggerResponse(success=False, message=f"goal refused: {problem}")
         try:
             self.request_start(settings)
-        except StartRefused as refused:
+        except GoalRefused as refused:
             return TriggerResponse(success=False, message=refused.message)
         return TriggerResponse(success=True, message="docking started")
 
     def request_start(self, settings: DockingSettings, limit_name: str = LIMIT_PARAM) -> None:
         """Begin a docking with ``settings`` at the next control step and wait for it (at
-        most START_WAIT_S); raises StartRefused with the reason and its DockCode."""
+        most START_WAIT_S); raises GoalRefused with the reason and its DockCode."""
         if settings.model_path != self.settings.model_path:
             try:
                 self.prediction = self._prediction(settings)
             except ValueError as err:
-                raise StartRefused(DockCode.INVALID_GOAL, str(err)) from err
+                raise GoalRefused(DockCode.INVALID_GOAL, str(err)) from err
         request = StartRequest(settings, limit_name)
         with self.lock:
             busy = self._busy()
@@ -390,7 +375,7 @@ class DockingNode:
                 self.pending_start = request
         if busy is not None:
             rospy.logwarn("docking_node: start refused: %s", busy)
-            raise StartRefused(DockCode.BUSY, f"start refused: {busy}")
+            raise GoalRefused(DockCode.BUSY, f"start refused: {busy}")
         if not request.done.wait(timeout=START_WAIT_S):
             with self.lock:
                 if self.pending_start is request:
@@ -399,11 +384,11 @@ class DockingNode:
             if silent:
                 names = ", ".join(silent)
                 message = f"no reading yet from {names} within {START_WAIT_S:.0f} s"
-                raise StartRefused(DockCode.WALL_NOT_FOUND, message)
+                raise GoalRefused(DockCode.WALL_NOT_FOUND, message)
             message = f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
-            raise StartRefused(DockCode.FAULT, message)
+            raise GoalRefused(DockCode.FAULT, message)
         if request.refusal is not None:
-            raise StartRefused(request.code, request.refusal)
+            raise GoalRefused(request.code, request.refusal)
 
     def _busy(self) -> Optional[str]:
         """Why a start cannot begin now (called with the lock held), or None: a docking that
@@ -456,22 +441,22 @@ class DockingNode:
 
     def request_undock(self, target_mm: float) -> float:
         """Begin undocking to ``target_mm`` (0: the distance now plus the preset's staging
-        offset) at once; returns the target. Raises StartRefused (UndockResult codes)."""
+        offset) at once; returns the target. Raises GoalRefused (UndockResult codes)."""
         now = latest_time(self.wheels_time)
         with self.lock:
             if self.controller.active[0] or self.undocking.active[0]:
-                raise StartRefused(UndockCode.NOT_DOCKED, "a docking or undocking runs")
+                raise GoalRefused(UndockCode.NOT_DOCKED, "a docking or undocking runs")
             if not self.docked:
-                raise StartRefused(UndockCode.NOT_DOCKED, "not docked: nothing to undock from")
+                raise GoalRefused(UndockCode.NOT_DOCKED, "not docked: nothing to undock from")
             side = self._readings(now)[:, SIDE]
             if not np.isfinite(side).all():
-                raise StartRefused(UndockCode.WALL_LOST, "no valid side readings to undock by")
-            self.undocking = self._undocking(self.controller.config)
+                raise GoalRefused(UndockCode.WALL_LOST, "no valid side readings to undock by")
+            self.undocking = self._undocking()
             distance = float(side_pose(side, self.controller.config.layout)[0][0])
             cfg = self.controller.config.undock
             target = target_mm or float(self.undocking.target_for(np.array([distance]))[0])
             if not distance + cfg.staging_tolerance_mm < target <= cfg.max_staging_distance_mm:
-                raise StartRefused(
+                raise GoalRefused(
                     UndockCode.INVALID_GOAL,
                     f"staging_distance_mm {target:.0f}: must lie beyond the robot's "
                     f"{distance:.0f} mm and at most undock.max_staging_distance_mm "
@@ -562,7 +547,8 @@ class DockingNode:
             if self.undocking.active[0]:
                 speeds = self.undocking.step(readings[:, SIDE], dt)
             if was_active:  # the axle centre's path, from the wheels (the Dock result)
-                speed, _ = body_twist(wheels, self.controller.config.wheel_radius_mm, 1.0)
+                cfg = self.controller.config
+                speed, _ = body_twist(wheels, cfg.wheel_radius_mm, cfg.track_width_mm)
                 self.path_mm += abs(float(speed[0])) * dt
             if was_active and not self.controller.active[0]:
                 self._report_end(now)
@@ -579,12 +565,12 @@ class DockingNode:
     def _publish_undock_phase(self) -> None:
         """/docking/phase also tells how an undocking goes (undocking, undocked, ...)."""
         phase = int(self.undocking.phase[0])
-        if phase != self.published_undock and phase != UndockPhase.IDLE:
-            self.published_undock = phase
+        if phase == self.published_undock:
+            return
+        self.published_undock = phase
+        if phase != UndockPhase.IDLE:
             self.phase_pub.publish(String(data=UndockPhase(phase).outcome))
             rospy.loginfo("docking_node: undock phase %s", UndockPhase(phase).outcome)
-        if phase == UndockPhase.IDLE:
-            self.published_undock = phase
 
     def _take_pending_start(self, now: rospy.Time) -> None:
         """A ~start call waiting for this step begins now, once every channel has read."""

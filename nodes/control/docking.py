@@ -364,6 +364,20 @@ def legacy_preset() -> DockingConfig:
 PRESETS = {"default": DockingConfig, "legacy": legacy_preset}
 
 
+def undocking_for(config: DockingConfig, n: int, wall_lost_time_s: float) -> Undocking:
+    """The undocking law of this controller config (its alignment gains, sensor layout and
+    wheels' minimum speed), for N robots; it gives up after ``wall_lost_time_s`` without
+    valid side readings."""
+    return Undocking(
+        config.undock,
+        config.align_pid,
+        config.layout,
+        n,
+        wall_lost_time_s,
+        config.steering.min_wheel_speed_rad_s,
+    )
+
+
 @dataclass
 class DockingTargets:
     """Per-robot goals of one docking (arrays of shape (N,))."""
@@ -472,14 +486,7 @@ class DockingController:
         self.retries = np.zeros(n, dtype=np.int64)
         self.pending = np.zeros(n, dtype=np.int64)
         self.cause = np.zeros(n, dtype=np.int64)  # the failure that began the back-off
-        self.backoff = Undocking(
-            config.undock,
-            config.align_pid,
-            config.layout,
-            n,
-            config.retry.retry_wait_readings_s,
-            config.steering.min_wheel_speed_rad_s,
-        )
+        self.backoff = undocking_for(config, n, config.retry.retry_wait_readings_s)
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
         """Begin docking for the robots in ``mask`` with ``targets``."""
@@ -664,8 +671,8 @@ class DockingController:
         if begin.any():
             self.pending = np.where(begin, np.where(left, _IDLE, self.phase), self.pending)
             self.cause = np.where(begin, np.where(failed, self.phase, _IDLE), self.cause)
-            where = np.where(np.isfinite(self.estimate[:, 1]), self.estimate[:, 1], 0.0)
-            farther = np.maximum(where, self.targets.distance_setpoint_mm)
+            estimated = np.where(np.isfinite(self.estimate[:, 1]), self.estimate[:, 1], 0.0)
+            farther = np.maximum(estimated, self.targets.distance_setpoint_mm)
             self.backoff.start(farther + cfg.retry_staging_offset_mm, begin)
             self.monitor.forgive(begin, dt_s, cfg.retry_wait_readings_s)
             self._enter(_BACKOFF, begin)

@@ -15,6 +15,8 @@ from nodes.control.docking import Phase
 from nodes.control.undock import UndockPhase
 from nodes.rosio.params import MAX_RETRIES, DockingSettings
 
+# the prediction gate's limit as a refusal names it, unless a goal gives free_wall_mm
+LIMIT_PARAM = "~max_docking_distance_mm"
 # the goal's numbers a goal may set, with the ranges the node's params accept
 LIMITS = {
     "distance_setpoint_mm": (50.0, 5000.0),
@@ -75,9 +77,10 @@ PHASE_CODES: Dict[Phase, DockCode] = {
 
 
 class GoalRefused(Exception):
-    """A goal that cannot run: its code and a message naming the culprit."""
+    """A goal (or a ~start) that cannot run: its code (DockCode, or UndockCode for an
+    undocking) and a message naming the culprit."""
 
-    def __init__(self, code: DockCode, message: str) -> None:
+    def __init__(self, code: int, message: str) -> None:
         super().__init__(message)
         self.code = code
         self.message = message

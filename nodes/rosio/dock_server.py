@@ -32,6 +32,7 @@ from nodes.common import topics
 from nodes.control.docking import Phase
 from nodes.control.undock import UndockPhase
 from nodes.rosio.dock_goal import (
+    LIMIT_PARAM,
     UNDOCK_CODES,
     DockCode,
     GoalRefused,
@@ -45,17 +46,25 @@ FEEDBACK_HZ = 10.0
 FIELD = {name: i for i, name in enumerate(topics.TELEMETRY_FIELDS)}
 
 
-class DockServer:
-    """``~dock`` on a DockingNode (``node``)."""
+class _ActionServer:
+    """A SimpleActionServer ``name`` of ``action`` on a DockingNode (``node``), started by
+    ``start``; each goal runs the subclass's ``_execute`` in the server's thread."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: Any, name: str, action: Any) -> None:
         self.node = node
         self.server = actionlib.SimpleActionServer(
-            "~dock", DockAction, execute_cb=self._execute, auto_start=False
+            name, action, execute_cb=self._execute, auto_start=False
         )
 
     def start(self) -> None:
         self.server.start()
+
+
+class DockServer(_ActionServer):
+    """``~dock`` on a DockingNode (``node``)."""
+
+    def __init__(self, node: Any) -> None:
+        super().__init__(node, "~dock", DockAction)
 
     def _execute(self, goal: Any) -> None:
         node = self.node
@@ -71,15 +80,11 @@ class DockServer:
         if node.docked:
             self._abort(DockCode.ALREADY_DOCKED, "already docked: undock first")
             return
-        limit = "free_wall_mm" if plan.gated and goal.free_wall_mm > 0 else None
+        limit = "free_wall_mm" if plan.gated and goal.free_wall_mm > 0 else LIMIT_PARAM
         try:
-            if limit is None:
-                node.request_start(plan.settings)
-            else:
-                node.request_start(plan.settings, limit)
-        except Exception as err:  # StartRefused: its code and message
-            code = getattr(err, "code", DockCode.FAULT)
-            self._abort(code, getattr(err, "message", str(err)))
+            node.request_start(plan.settings, limit)
+        except GoalRefused as refused:
+            self._abort(refused.code, refused.message)
             return
         rospy.loginfo("docking_node: dock goal started (%s)", plan.settings.wall)
         self._follow(plan.max_time_s)
@@ -191,19 +196,13 @@ def _estimates(row: Optional[np.ndarray]) -> Tuple[float, float, float]:
     )
 
 
-class UndockServer:
+class UndockServer(_ActionServer):
     """``~undock`` on a DockingNode: refused unless docked (or with a staging distance the
     robot cannot reach), then the undocking of nodes.control.undock with feedback; a cancel
     or a new goal stops it with zero setpoints (PREEMPTED)."""
 
     def __init__(self, node: Any) -> None:
-        self.node = node
-        self.server = actionlib.SimpleActionServer(
-            "~undock", UndockAction, execute_cb=self._execute, auto_start=False
-        )
-
-    def start(self) -> None:
-        self.server.start()
+        super().__init__(node, "~undock", UndockAction)
 
     def _execute(self, goal: Any) -> None:
         node = self.node
@@ -213,8 +212,8 @@ class UndockServer:
             return
         try:
             target = node.request_undock(staging)
-        except Exception as err:  # StartRefused: its code and message
-            self._end(getattr(err, "code", UndockCode.FAULT), getattr(err, "message", str(err)))
+        except GoalRefused as refused:
+            self._end(refused.code, refused.message)
             return
         period = 1.0 / FEEDBACK_HZ
         while not rospy.is_shutdown():

@@ -185,10 +185,15 @@ class FaultState:
         if "side-silent" in self.faults:
             published &= ~(self._on("side-silent", t)[:, None] & side)
         if "side-silent-short" in self.faults:
-            since = t - self.onset_s[:, self.order.index("side-silent-short")]
-            quiet = (since >= 0) & (since < self.params[:, 2])
-            published &= ~(quiet[:, None] & side)
+            published &= ~(self._for_a_while("side-silent-short", t, 2)[:, None] & side)
         return out, published
+
+    def _for_a_while(self, name: str, t: FloatArray, length_column: int) -> BoolArray:
+        """Robots within fault ``name``'s window: from its onset for the length drawn per
+        trial into ``params[:, length_column]``."""
+        since = t - self.onset_s[:, self.order.index(name)]
+        result: BoolArray = (since >= 0) & (since < self.params[:, length_column])
+        return result
 
     def _freeze(self, out: FloatArray, on: BoolArray, channels: Sequence[int]) -> None:
         for c in channels:
@@ -255,7 +260,6 @@ class FaultState:
             on = self._on("wheel-slip", t)
             scale[on, 0] = self.faults["wheel-slip"].slip_scale
         if "wheel-slip-burst" in self.faults:
-            since = t - self.onset_s[:, self.order.index("wheel-slip-burst")]
-            on = (since >= 0) & (since < self.params[:, 3])
+            on = self._for_a_while("wheel-slip-burst", t, 3)
             scale[on, 0] = self.faults["wheel-slip-burst"].slip_scale
         return scale
