@@ -38,6 +38,27 @@ sim:
     straight_wall_end_x_mm: 9000.0
     end_wall_x_mm: 6500.0
     end_wall_length_mm: 3000.0
+    corner_angle_deg: 90.0
+    gap_start_x_mm: 0.0
+    gap_width_mm: 0.0
+    uneven_amplitude_mm: 0.0
+    uneven_step_mm: 400.0
+    uneven_start_x_mm: -500.0
+    uneven_end_x_mm: 6500.0
+    box_start_x_mm: 0.0
+    box_length_mm: 0.0
+    box_depth_mm: 0.0
+    clutter_count: 0
+    clutter_x_mm:
+    - -1000.0
+    - 8000.0
+    clutter_y_mm:
+    - -4500.0
+    - -1800.0
+    clutter_size_mm:
+    - 200.0
+    - 700.0
+    world_seed: 1
   pololu:
     rate_hz: 15.0
     noise_sigma_mm: 3.6
@@ -60,11 +81,14 @@ sim:
     spike_max_mm: 10.0
   laser:
     beams: 360
-    rate_hz: 10.0
+    rate_hz: 7.66
     min_range_mm: 150.0
     max_range_mm: 12000.0
-    noise_sigma_mm: 10.0
-    mount_x_mm: 0.0
+    noise_sigma_mm: 1.68
+    invalid_probability: 0.004
+    mount_x_mm: -198.5
+    mount_y_mm: -10.8
+    mount_yaw_rad: -0.0302
     angle_min_rad: -3.12413936106985
   encoders:
     noise_sigma_rad_s: 0.03
@@ -170,6 +194,8 @@ controllers:
       angle_from_distance_gain: 0.05
       coupling_min_speed_mm_s: 30.0
       pair_distance: true
+      laser_measurement_lag_s: 0.0
+      laser_estimator_time_s: 2.0
     steering:
       setpoint_feedforward: true
       max_feedforward_rate_rad_s: 0.5
@@ -207,6 +233,7 @@ controllers:
     monitor:
       enabled: true
       stale_reading_s: 0.09
+      scan_stale_reading_s: 0.2
       max_invalid_readings: 2
       fast_speed_mm_s: 150.0
       sensor_fault_s: 0.5
@@ -215,6 +242,8 @@ controllers:
       consistency_noise_sigmas: 4.0
       pololu_noise_sigma_mm: 3.6
       tfmini_noise_sigma_mm: 20.0
+      laser_noise_sigma_mm: 1.0
+      fused_noise_sigma_mm: 1.0
       consistency_steps: 10
       consistency_tolerance_per_rad_mm: 100.0
       forward_check_max_angle_rad: 0.1
@@ -246,6 +275,35 @@ controllers:
       retry_corridor_after_s: 2.0
       retry_staging_offset_mm: 100.0
       retry_wait_readings_s: 2.0
+    laser:
+      angle_min_rad: -3.1241390705108643
+      angle_increment_rad: 0.017453292519943295
+      min_range_mm: 150.0
+      max_range_mm: 12000.0
+      mount_x_mm: -198.5
+      mount_y_mm: -10.8
+      mount_yaw_rad: -0.0302
+      side_sector_rad: 1.0471975511965976
+      beam_stride: 2
+      max_wall_range_mm: 3000.0
+      end_sector_rad: 0.6108652381980153
+      max_end_range_mm: 8000.0
+      hypotheses: 32
+      inlier_mm: 25.0
+      min_inliers: 12
+      max_residual_mm: 15.0
+      max_jump_mm: 60.0
+      max_jump_rad: 0.15
+      max_scan_age_s: 0.3
+      track_gate_mm: 40.0
+      lost_after_scans: 3
+    fusion:
+      tof_distance_sigma_mm: 1.5
+      tof_angle_sigma_rad: 0.012
+      laser_distance_sigma_mm: 1.0
+      laser_angle_sigma_rad: 0.003
+      gate_mm: 30.0
+      gate_rad: 0.08
   legacy:
     distance_pid:
       kp: 0.001
@@ -276,6 +334,8 @@ controllers:
       angle_from_distance_gain: 0.0
       coupling_min_speed_mm_s: 30.0
       pair_distance: false
+      laser_measurement_lag_s: 0.0
+      laser_estimator_time_s: 2.0
     steering:
       setpoint_feedforward: false
       max_feedforward_rate_rad_s: 0.5
@@ -313,6 +373,7 @@ controllers:
     monitor:
       enabled: true
       stale_reading_s: 0.09
+      scan_stale_reading_s: 0.2
       max_invalid_readings: 2
       fast_speed_mm_s: 150.0
       sensor_fault_s: 0.5
@@ -321,6 +382,8 @@ controllers:
       consistency_noise_sigmas: 4.0
       pololu_noise_sigma_mm: 3.6
       tfmini_noise_sigma_mm: 20.0
+      laser_noise_sigma_mm: 1.0
+      fused_noise_sigma_mm: 1.0
       consistency_steps: 10
       consistency_tolerance_per_rad_mm: 100.0
       forward_check_max_angle_rad: 0.1
@@ -352,3 +415,32 @@ controllers:
       retry_corridor_after_s: 2.0
       retry_staging_offset_mm: 100.0
       retry_wait_readings_s: 2.0
+    laser:
+      angle_min_rad: -3.1241390705108643
+      angle_increment_rad: 0.017453292519943295
+      min_range_mm: 150.0
+      max_range_mm: 12000.0
+      mount_x_mm: -198.5
+      mount_y_mm: -10.8
+      mount_yaw_rad: -0.0302
+      side_sector_rad: 1.0471975511965976
+      beam_stride: 2
+      max_wall_range_mm: 3000.0
+      end_sector_rad: 0.6108652381980153
+      max_end_range_mm: 8000.0
+      hypotheses: 32
+      inlier_mm: 25.0
+      min_inliers: 12
+      max_residual_mm: 15.0
+      max_jump_mm: 60.0
+      max_jump_rad: 0.15
+      max_scan_age_s: 0.3
+      track_gate_mm: 40.0
+      lost_after_scans: 3
+    fusion:
+      tof_distance_sigma_mm: 1.5
+      tof_angle_sigma_rad: 0.012
+      laser_distance_sigma_mm: 1.0
+      laser_angle_sigma_rad: 0.003
+      gate_mm: 30.0
+      gate_rad: 0.08

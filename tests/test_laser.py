@@ -3,8 +3,6 @@ beams, honest about its uncertainty, and checked on the simulator's noisy scans.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -78,10 +76,10 @@ def test_the_simulator_s_scans_give_the_true_pose(wall: str) -> None:
         [rng.uniform(0, 3000, n), -rng.uniform(300, 900, n), rng.uniform(-0.3, 0.3, n)], axis=1
     )
     sim = Simulator(config, wall, pose, np.arange(n))
-    fit = fit_side_wall(sim.scan(0), CFG)
+    fit = fit_side_wall(sim.scan(0), LaserFitConfig())  # the simulated scanner's mount
     assert fit.ok.all()
-    assert np.abs(fit.distance_mm + pose[:, 1]).max() < 10.0
-    assert np.abs(fit.angle_rad - pose[:, 2]).max() < math.radians(1.5)
+    assert np.abs(fit.distance_mm + pose[:, 1]).max() < 3.0
+    assert np.abs(fit.angle_rad - pose[:, 2]).max() < 0.006
 
 
 def test_the_end_wall_of_an_l_corner_along_the_heading() -> None:
@@ -91,11 +89,11 @@ def test_the_end_wall_of_an_l_corner_along_the_heading() -> None:
     x = rng.uniform(1000, 4500, n)
     pose = np.stack([x, -rng.uniform(300, 800, n), rng.uniform(-0.25, 0.25, n)], axis=1)
     sim = Simulator(config, "L", pose, np.arange(n))
-    fit = fit_end_wall(sim.scan(0), CFG)
+    fit = fit_end_wall(sim.scan(0), LaserFitConfig())
     along = (config.world.end_wall_x_mm - x) / np.cos(pose[:, 2])
     assert fit.ok.all()
-    assert np.abs(fit.distance_mm - along).max() < 15.0
-    assert np.abs(fit.angle_rad + pose[:, 2]).max() < math.radians(1.5)
+    assert np.abs(fit.distance_mm - along).max() < 5.0
+    assert np.abs(fit.angle_rad + pose[:, 2]).max() < 0.006
 
 
 def test_the_tracker_gates_jumps_stale_scans_and_bad_fits() -> None:

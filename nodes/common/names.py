@@ -8,5 +8,9 @@ from __future__ import annotations
 WALL_TYPES = ("straight", "L")
 # ``both`` in a CLI or a campaign means one trial set per wall type
 WALL_CHOICES = (*WALL_TYPES, "both")
-SENSOR_KINDS = ("pololu", "tfmini")
+SENSOR_KINDS = ("pololu", "tfmini")  # range sensor kinds (four channels each)
+# where the controller's readings come from: a range sensor kind, the laser scanner's wall
+# fits, or the pololu sensors and the laser fused (nodes/control/sources.py)
+SOURCES = (*SENSOR_KINDS, "laser", "fused")
+LASER_SOURCES = ("laser", "fused")
 CONTROLLERS = ("default", "legacy")

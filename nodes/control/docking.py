@@ -34,13 +34,16 @@ from typing import Any, Dict, Optional, Tuple
 import numpy as np
 
 from nodes.common.config import at_least_one, check_fields, non_negative, positive, require
+from nodes.common.names import LASER_SOURCES
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.common.topics import TELEMETRY_FIELDS
 from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
 from nodes.control.kinematics import body_twist, wheel_difference
+from nodes.control.laser import LaserFitConfig
 from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
+from nodes.control.sources import FusionConfig, ReadingSource
 from nodes.control.undock import UndockConfig, Undocking, UndockPhase
 
 
@@ -134,6 +137,13 @@ class EstimatorConfig:
     # (its lever is then the sensors' midpoint; the noise of the measured angle stays out),
     # not from the front reading and the measured angle: half the noise variance or less
     pair_distance: bool = True
+    # the laser sources (laser, fused; nodes/control/sources.py): no median, and each step
+    # the estimate is compared with the scan's own age (held until the next scan, 0 to 0.13 s
+    # at 7.66 Hz) plus this lag (the scanner's own delay: 0 for the simulated one, whose
+    # scan is taken at one instant); the angle, about five times less noisy than the ToF
+    # pair's, is followed faster
+    laser_measurement_lag_s: float = non_negative(0.0)
+    laser_estimator_time_s: float = positive(2.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -316,9 +326,38 @@ class DockingConfig:
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     undock: UndockConfig = field(default_factory=UndockConfig)
     retry: RetryConfig = field(default_factory=RetryConfig)
+    laser: LaserFitConfig = field(default_factory=LaserFitConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+    def for_source(self, source: str) -> DockingConfig:
+        """This config as a reading source runs it: the laser sources (laser, fused) with
+        their measurement lag and angle time constant, and the scan period's watchdog."""
+        if source not in LASER_SOURCES:
+            return self
+        est, monitor = self.estimator, self.monitor
+        if est.estimator_time_s > 0:
+            est = dataclasses.replace(
+                est,
+                measurement_lag_s=est.laser_measurement_lag_s,
+                estimator_time_s=est.laser_estimator_time_s,
+            )
+        monitor = dataclasses.replace(monitor, stale_reading_s=monitor.scan_stale_reading_s)
+        return dataclasses.replace(self, estimator=est, monitor=monitor)
+
+    def reading_source(self, source: str, n: int) -> ReadingSource:
+        """The four channels' source for N robots of this controller."""
+        return ReadingSource(
+            source,
+            n,
+            self.estimator.median_window,
+            self.layout,
+            (self.corner.forward_sensor_x_mm, self.corner.forward_sensor_y_mm),
+            self.laser,
+            self.fusion,
+        )
 
     def with_values(self, **values: Any) -> DockingConfig:
         """This config with fields replaced by name, wherever they live
@@ -438,9 +477,12 @@ class DockingController:
     """N docking controllers in lockstep."""
 
     def __init__(self, config: DockingConfig, n: int, sensor: str = "pololu") -> None:
-        """``sensor``: the range sensor kind the controller reads (the fault monitor's
-        tolerance grows with its noise)."""
+        """``sensor``: the reading source (``nodes.common.names.SOURCES``): the fault
+        monitor's tolerance grows with its noise; a laser source runs with its lag, angle
+        time constant and watchdog (``DockingConfig.for_source``)."""
+        config = config.for_source(sensor)
         self.config = config
+        self.source = sensor
         self.n = n
         self.distance_pid = PID(config.distance_pid, n)
         self.align_pid = PID(config.align_pid, n)
@@ -583,10 +625,13 @@ class DockingController:
         wheel_rad_s: FloatArray,
         dt_s: float,
         inputs: Optional[MonitorInputs] = None,
+        reading_age_s: Optional[FloatArray] = None,
     ) -> Tuple[FloatArray, Telemetry]:
         """One control step: (N, 2) side [front, rear] and forward [left, right] readings in mm
         (NaN = no valid reading), (N, 2) measured wheel speeds [left, right] rad/s; with
         ``inputs`` (what arrived, the wheel loop's output) the fault monitor runs too.
+        ``reading_age_s`` (N,): how old the readings are (a laser source's scan, held until
+        the next one), added to the measurement lag; None: the lag alone.
 
         Returns the (N, 2) wheel speed setpoints [left, right] rad/s and the telemetry.
         """
@@ -603,7 +648,7 @@ class DockingController:
             self._forget_stale_front(np.isfinite(front_distance), dt_s)
             measured = _columns(angle, distance, front_distance)
             ok = _columns(valid, valid, np.isfinite(front_distance))
-            est = self._estimate(measured, ok, wheel_rad_s, dt_s, side_mm)
+            est = self._estimate(measured, ok, wheel_rad_s, dt_s, side_mm, reading_age_s)
             angle, distance, front_distance = est[:, 0], est[:, 1], est[:, 2]
         else:
             front_distance = front_distance - speed * cfg.estimator.front_lag_s
@@ -752,6 +797,7 @@ class DockingController:
         wheel_rad_s: FloatArray,
         dt_s: float,
         side_mm: FloatArray,
+        age_s: Optional[FloatArray] = None,
     ) -> FloatArray:
         """Odometry-aided estimate (N, 3) of [angle, distance, front distance].
 
@@ -763,10 +809,19 @@ class DockingController:
         cfg = self.config
         est = self.estimate
         np.copyto(est, measured, where=~np.isfinite(est) & valid)
-        lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
-        if lag >= len(self.history):
-            self._grow_history(lag)
-        past = self.history[(self.history_pos - lag) % len(self.history)]
+        if age_s is None:
+            lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
+            if lag >= len(self.history):
+                self._grow_history(lag)
+            past = self.history[(self.history_pos - lag) % len(self.history)]
+        else:
+            base = int(round(cfg.estimator.measurement_lag_s / dt_s))
+            if base + HISTORY_STEPS // 2 >= len(self.history):
+                self._grow_history(base + HISTORY_STEPS // 2)
+            # a reading older than the history is stale (the monitor holds the wheels)
+            lags = np.rint((cfg.estimator.measurement_lag_s + age_s) / dt_s).astype(np.int64)
+            lags = np.minimum(lags, len(self.history) - 1)
+            past = self.history[(self.history_pos - lags) % len(self.history), np.arange(self.n)]
         past = np.where(np.isfinite(past), past + self.correction, est)
         rates = cfg.estimator
         if rates.pair_distance:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Callable, Optional, Tuple
 
 import numpy as np
 
@@ -43,7 +43,12 @@ class LaserFitConfig:
     mount_x_mm: float = -198.5
     mount_y_mm: float = -10.8
     mount_yaw_rad: float = -0.0302
-    side_sector_rad: float = positive(math.radians(40.0))  # either side of +90 deg
+    # either side of +90 deg: wide enough that the wall either side of a 0.9 m doorway stays
+    # in view of a robot beside it
+    side_sector_rad: float = positive(math.radians(60.0))
+    # the fits use every beam_stride-th beam of a sector (2: half the work of a batched
+    # sweep; a side wall at 0.5 m still gets 60 beams, 17 mm apart)
+    beam_stride: int = 2
     max_wall_range_mm: float = positive(3000.0)
     end_sector_rad: float = positive(math.radians(35.0))  # either side of straight ahead
     max_end_range_mm: float = positive(8000.0)
@@ -56,11 +61,20 @@ class LaserFitConfig:
     max_jump_mm: float = positive(60.0)
     max_jump_rad: float = positive(0.15)
     max_scan_age_s: float = positive(0.3)
+    # tracking: once a wall is accepted, the next scan's line is sought only among the beams
+    # within track_gate_mm of it (a box or a bump standing off the wall stays out; the robot
+    # moves less than that between two scans), fitted by total least squares twice (the
+    # second time on the beams within inlier_mm of the first line), without RANSAC; after
+    # lost_after_scans scans in a row without an estimate the wall is sought afresh
+    track_gate_mm: float = positive(40.0)
+    lost_after_scans: int = 3
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.hypotheses >= 1, "hypotheses", f"must be >= 1, got {self.hypotheses}")
         require(self.min_inliers >= 3, "min_inliers", f"must be >= 3, got {self.min_inliers}")
+        require(self.lost_after_scans >= 1, "lost_after_scans", "must be >= 1")
+        require(self.beam_stride >= 1, "beam_stride", f"must be >= 1, got {self.beam_stride}")
         require(self.min_range_mm < self.max_range_mm, "min_range_mm", "must be below max_range_mm")
 
 
@@ -101,17 +115,35 @@ def _points(
     return points, valid
 
 
+def sector_beams(
+    n_beams: int, cfg: LaserFitConfig, centre_rad: float, half_rad: float
+) -> np.ndarray:
+    """Indices of the beams within ``half_rad`` of direction ``centre_rad`` (robot frame)
+    that the fits use (every ``beam_stride``-th beam of the scan)."""
+    angles = beam_angles(n_beams, cfg)
+    off = np.angle(np.exp(1j * (angles - centre_rad)))
+    index = np.arange(n_beams)
+    return np.flatnonzero((np.abs(off) <= half_rad) & (index % cfg.beam_stride == 0))
+
+
+def scan_beams(cfg: LaserFitConfig, n_beams: int, corner: bool) -> np.ndarray:
+    """Indices of the beams the side-wall fit (and, at a ``corner``, the end-wall fit) look
+    at: what a simulator has to cast for them."""
+    side = sector_beams(n_beams, cfg, math.pi / 2, cfg.side_sector_rad)
+    if not corner:
+        return side
+    return np.union1d(side, sector_beams(n_beams, cfg, 0.0, cfg.end_sector_rad))
+
+
 def sector_candidates(
     ranges_mm: FloatArray, cfg: LaserFitConfig, centre_rad: float, half_rad: float, reach: float
 ) -> Tuple[FloatArray, BoolArray]:
-    """The end points of the beams within ``half_rad`` of direction ``centre_rad`` (robot
-    frame), (N, S, 2), and the mask of the valid ones nearer than ``reach`` mm; only the
-    sector's beams are kept (the fit's cost grows with them)."""
-    angles = beam_angles(ranges_mm.shape[1], cfg)
-    off = np.angle(np.exp(1j * (angles - centre_rad)))
-    sector = np.flatnonzero(np.abs(off) <= half_rad)
+    """The end points of the sector's beams (``sector_beams``), (N, S, 2), and the mask of
+    the valid ones nearer than ``reach`` mm; only those beams are kept (the fit's cost grows
+    with them)."""
+    sector = sector_beams(ranges_mm.shape[1], cfg, centre_rad, half_rad)
     ranges = ranges_mm[:, sector]
-    points, valid = _points(ranges, angles[sector], cfg)
+    points, valid = _points(ranges, beam_angles(ranges_mm.shape[1], cfg)[sector], cfg)
     return points, valid & (ranges < reach)
 
 
@@ -132,23 +164,50 @@ def fit_end_wall(
     wall ``side``, fitted here when not given); ``distance_mm`` is the axle's distance to it
     along the heading, ``angle_rad`` the robot's angle to its normal (0: facing it)."""
     ranges_mm = np.asarray(ranges_mm, dtype=float)
+    points, cand = end_candidates(ranges_mm, cfg, side)
+    return as_end_wall(_fit(points, cand, cfg, seed))
+
+
+def end_candidates(
+    ranges_mm: FloatArray, cfg: LaserFitConfig, side: Optional[WallFit] = None
+) -> Tuple[FloatArray, BoolArray]:
+    """The beams ahead that may be on the end wall: not within 2 inlier_mm of ``side``."""
     points, cand = sector_candidates(ranges_mm, cfg, 0.0, cfg.end_sector_rad, cfg.max_end_range_mm)
     side = side if side is not None else fit_side_wall(ranges_mm, cfg)
-    normal = np.stack([np.sin(side.angle_rad), np.cos(side.angle_rad)], axis=1)
-    off_side = np.abs(np.einsum("nd,nbd->nb", normal, points) - side.distance_mm[:, None])
+    normal, offset = side_line(side.distance_mm, side.angle_rad)
+    off_side = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
     cand &= ~(side.ok[:, None] & (off_side <= 2.0 * cfg.inlier_mm))
-    fit = _fit(points, cand, cfg, seed)
-    # the line n . p = c with n pointing ahead: the heading (x axis) meets it at c / n_x, and
-    # the normal's angle from the heading is atan2(n_y, n_x); _fit gave atan2(n_x, n_y)
+    return points, cand
+
+
+def as_end_wall(fit: WallFit) -> WallFit:
+    """A line fit (``distance_mm`` its offset c, ``angle_rad`` atan2(n_x, n_y)) as an end
+    wall: the heading (x axis) meets the line n . p = c at c / n_x, and the normal's angle
+    from the heading is atan2(n_y, n_x)."""
     normal_x = np.sin(fit.angle_rad)
-    along = fit.distance_mm / np.where(np.abs(normal_x) > 1e-6, normal_x, np.nan)
-    fit.distance_sigma_mm = fit.distance_sigma_mm / np.abs(
-        np.where(normal_x != 0, normal_x, np.nan)
+    safe = np.where(np.abs(normal_x) > 1e-6, normal_x, np.nan)
+    return WallFit(
+        distance_mm=fit.distance_mm / safe,
+        angle_rad=np.angle(np.exp(1j * (np.pi / 2 - fit.angle_rad))),
+        distance_sigma_mm=fit.distance_sigma_mm / np.abs(safe),
+        angle_sigma_rad=fit.angle_sigma_rad,
+        inliers=fit.inliers,
+        residual_mm=fit.residual_mm,
+        ok=fit.ok,
     )
-    fit.distance_mm = along
-    fit.angle_rad = np.pi / 2 - fit.angle_rad
-    fit.angle_rad = np.angle(np.exp(1j * fit.angle_rad))
-    return fit
+
+
+def side_line(distance_mm: FloatArray, angle_rad: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    """A side wall (or any line fit before ``as_end_wall``) as ``n . p = c`` in the robot
+    frame: (N, 2) unit normals, (N,) offsets."""
+    normal = np.stack([np.sin(angle_rad), np.cos(angle_rad)], axis=-1)
+    return normal, np.asarray(distance_mm, dtype=float)
+
+
+def end_line(distance_mm: FloatArray, angle_rad: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    """An end wall (distance along the heading, normal's angle from it) as ``n . p = c``."""
+    normal = np.stack([np.cos(angle_rad), np.sin(angle_rad)], axis=-1)
+    return normal, np.asarray(distance_mm, dtype=float) * np.cos(angle_rad)
 
 
 def _fit(points: FloatArray, cand: BoolArray, cfg: LaserFitConfig, seed: int) -> WallFit:
@@ -189,21 +248,29 @@ def _line_through(p1: FloatArray, p2: FloatArray) -> Tuple[FloatArray, FloatArra
 
 
 def _total_least_squares(points: FloatArray, mask: BoolArray, cfg: LaserFitConfig) -> WallFit:
+    """The line through the masked points of each scan that minimises the perpendicular
+    residuals: the principal axes of their 2x2 scatter matrix, in closed form."""
     w = mask.astype(float)
     k = w.sum(axis=1)
     safe = np.maximum(k, 1.0)
-    mean = np.einsum("nb,nbd->nd", w, points) / safe[:, None]
-    centred = (points - mean[:, None, :]) * w[..., None]
-    cov = np.einsum("nbi,nbj->nij", centred, points - mean[:, None, :]) / safe[:, None, None]
-    values, vectors = np.linalg.eigh(cov)  # ascending eigenvalues
-    normal = vectors[:, :, 0]
-    along = vectors[:, :, 1]
-    offset = np.einsum("nd,nd->n", normal, mean)
+    x, y = points[..., 0], points[..., 1]
+    wx, wy = w * x, w * y
+    mx, my = wx.sum(axis=1) / safe, wy.sum(axis=1) / safe
+    cxx = np.einsum("nb,nb->n", wx, x) / safe - mx * mx
+    cyy = np.einsum("nb,nb->n", wy, y) / safe - my * my
+    cxy = np.einsum("nb,nb->n", wx, y) / safe - mx * my
+    half_sum, half_diff = 0.5 * (cxx + cyy), 0.5 * (cxx - cyy)
+    root = np.sqrt(half_diff * half_diff + cxy * cxy)
+    minor, major = half_sum - root, half_sum + root
+    theta = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)  # the major axis: along the line
+    along = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    normal = np.stack([-along[:, 1], along[:, 0]], axis=1)
+    offset = normal[:, 0] * mx + normal[:, 1] * my
     flip = np.where(offset < 0, -1.0, 1.0)
     normal, offset = normal * flip[:, None], offset * flip
-    residual = np.sqrt(np.maximum(values[:, 0], 0.0))
-    spread = np.sqrt(np.maximum(values[:, 1], 0.0)) * np.sqrt(safe)  # sqrt(sum t^2)
-    foot = np.einsum("nd,nd->n", along, mean)  # the inliers' centre along the line
+    residual = np.sqrt(np.maximum(minor, 0.0))
+    spread = np.sqrt(np.maximum(major, 0.0)) * np.sqrt(safe)  # sqrt(sum t^2)
+    foot = along[:, 0] * mx + along[:, 1] * my  # the inliers' centre along the line
     angle_sigma = residual / np.maximum(spread, 1e-9)
     distance_sigma = residual * np.sqrt(1.0 / safe + (foot / np.maximum(spread, 1e-9)) ** 2)
     ok = (k >= cfg.min_inliers) & (residual <= cfg.max_residual_mm)
@@ -240,17 +307,157 @@ class WallTracker:
 
     def update(self, fit: WallFit, scan_age_s: FloatArray) -> Tuple[FloatArray, FloatArray]:
         """(distance, angle) accepted this step, NaN where gated out."""
+        fresh = np.asarray(scan_age_s) <= self.cfg.max_scan_age_s
+        return self.update_rows(fit, np.arange(len(self.last)), fresh)
+
+    def update_rows(
+        self, fit: WallFit, rows: np.ndarray, fresh: Optional[BoolArray] = None
+    ) -> Tuple[FloatArray, FloatArray]:
+        """``update`` for the robots ``rows`` only (``fit`` has one entry per row; scans
+        fresh unless ``fresh`` says otherwise)."""
         cfg = self.cfg
-        fresh = np.asarray(scan_age_s) <= cfg.max_scan_age_s
-        known = np.isfinite(self.last[:, 0])
+        ok = fit.ok if fresh is None else fit.ok & fresh
+        last = self.last[rows]
+        known = np.isfinite(last[:, 0])
         jump = known & (
-            (np.abs(fit.distance_mm - self.last[:, 0]) > cfg.max_jump_mm)
-            | (np.abs(fit.angle_rad - self.last[:, 1]) > cfg.max_jump_rad)
+            (np.abs(fit.distance_mm - last[:, 0]) > cfg.max_jump_mm)
+            | (np.abs(fit.angle_rad - last[:, 1]) > cfg.max_jump_rad)
         )
-        self.jumps = np.where(fit.ok & fresh & jump, self.jumps + 1, 0)
-        jump &= self.jumps < self.REACQUIRE
-        accept = fit.ok & fresh & ~jump
+        jumps = np.where(ok & jump, self.jumps[rows] + 1, 0)
+        self.jumps[rows] = jumps
+        jump &= jumps < self.REACQUIRE
+        accept = ok & ~jump
         value = np.stack([fit.distance_mm, fit.angle_rad], axis=1)
-        self.last = np.where(accept[:, None], value, self.last)
+        self.last[rows] = np.where(accept[:, None], value, last)
         out = np.where(accept[:, None], value, np.nan)
         return out[:, 0], out[:, 1]
+
+
+def _refit_near(
+    points: FloatArray, cand: BoolArray, normal: FloatArray, offset: FloatArray, cfg: LaserFitConfig
+) -> WallFit:
+    """Total least squares on the candidates within track_gate_mm of the line (normal,
+    offset), then again on those within inlier_mm of that fit (a line fit as ``_fit``
+    gives it)."""
+    off = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
+    first = _total_least_squares(points, cand & (off <= cfg.track_gate_mm), cfg)
+    n1, c1 = side_line(first.distance_mm, first.angle_rad)
+    near = np.abs(np.einsum("nd,nbd->nb", n1, points) - c1[:, None]) <= cfg.inlier_mm
+    return _total_least_squares(points, cand & near & np.isfinite(c1)[:, None], cfg)
+
+
+def _merge(full: WallFit, part: WallFit, where: BoolArray) -> WallFit:
+    """``full`` with the entries at ``where`` taken from ``part`` (one per True)."""
+    for name in _FIT_FIELDS:
+        getattr(full, name)[where] = getattr(part, name)
+    return full
+
+
+_FIT_FIELDS = (
+    "distance_mm",
+    "angle_rad",
+    "distance_sigma_mm",
+    "angle_sigma_rad",
+    "inliers",
+    "residual_mm",
+    "ok",
+)
+
+
+class LaserWalls:
+    """Tracked side-wall and (L) end-wall estimates of N robots from their scans.
+
+    A robot's first scan, and any after ``lost_after_scans`` scans without an estimate, gets
+    the full search (``fit_side_wall`` / ``fit_end_wall``: RANSAC, then total least squares);
+    after an accepted fit the next scan's wall is sought near where it was (``track_gate_mm``,
+    ``_refit_near``), which is cheaper and keeps a box face or a doorway's far side out.
+    ``WallTracker`` gates either way. ``side`` (N, 4) holds [distance, angle, distance sigma,
+    angle sigma] of the side wall from the robot's last scan, ``end`` (N, 2) [distance along
+    the heading, normal angle] of the end wall; NaN where that scan gave none."""
+
+    def __init__(self, cfg: LaserFitConfig, n: int) -> None:
+        self.cfg = cfg
+        self.side_tracker = WallTracker(cfg, n)
+        self.end_tracker = WallTracker(cfg, n)
+        self.side = np.full((n, 4), np.nan)
+        self.end = np.full((n, 2), np.nan)
+        self.misses = np.zeros((n, 2), dtype=np.int64)  # scans in a row without [side, end]
+
+    def reset(self, mask: BoolArray) -> None:
+        self.side_tracker.reset(mask)
+        self.end_tracker.reset(mask)
+        self.side[mask] = np.nan
+        self.end[mask] = np.nan
+        self.misses[mask] = 0
+
+    def take(self, index: np.ndarray) -> None:
+        for tracker in (self.side_tracker, self.end_tracker):
+            tracker.last, tracker.jumps = tracker.last[index], tracker.jumps[index]
+        self.side, self.end, self.misses = self.side[index], self.end[index], self.misses[index]
+
+    def update(self, ranges_mm: FloatArray, rows: np.ndarray, corner: BoolArray) -> None:
+        """New scans (k, B) of the robots ``rows`` (k indices); the end wall is sought where
+        ``corner`` (k,) is set."""
+        if len(rows) == 0:
+            return
+        cfg = self.cfg
+        points, cand = sector_candidates(
+            ranges_mm, cfg, math.pi / 2, cfg.side_sector_rad, cfg.max_wall_range_mm
+        )
+        fit = self._search(points, cand, self.side_tracker.last[rows], side_line, 0)
+        distance, angle = self.side_tracker.update_rows(fit, rows)
+        got = np.isfinite(distance)
+        self.side[rows] = np.where(
+            got[:, None],
+            np.stack([distance, angle, fit.distance_sigma_mm, fit.angle_sigma_rad], axis=1),
+            np.nan,
+        )
+        self.misses[rows, 0] = np.where(got, 0, self.misses[rows, 0] + 1)
+        if corner.any():
+            self._update_end(ranges_mm[corner], rows[corner], _pick(fit, corner))
+        self.side_tracker.reset(self.misses[:, 0] >= cfg.lost_after_scans)
+        self.end_tracker.reset(self.misses[:, 1] >= cfg.lost_after_scans)
+
+    def _update_end(self, ranges_mm: FloatArray, rows: np.ndarray, side: WallFit) -> None:
+        cfg = self.cfg
+        points, cand = end_candidates(ranges_mm, cfg, side)
+        fit = self._search(points, cand, self.end_tracker.last[rows], end_line, 1)
+        d, phi = self.end_tracker.update_rows(fit, rows)
+        self.end[rows] = np.stack([d, phi], axis=1)
+        self.misses[rows, 1] = np.where(np.isfinite(d), 0, self.misses[rows, 1] + 1)
+
+    def _search(
+        self,
+        points: FloatArray,
+        cand: BoolArray,
+        prior: FloatArray,
+        line: Callable[[FloatArray, FloatArray], Tuple[FloatArray, FloatArray]],
+        seed: int,
+    ) -> WallFit:
+        """The wall's fit per scan: near the ``prior`` (the last accepted [distance, angle]
+        as ``line`` reads them) where there is one, else the full search."""
+        cfg = self.cfg
+        convert = as_end_wall if line is end_line else (lambda fit: fit)
+        tracked = np.isfinite(prior[:, 0])
+        nan = np.full(len(prior), np.nan)
+        out = WallFit(
+            nan,
+            nan.copy(),
+            nan.copy(),
+            nan.copy(),
+            np.zeros(len(prior), np.int64),
+            nan.copy(),
+            np.zeros(len(prior), bool),
+        )
+        if not tracked.all():
+            found = _fit(points[~tracked], cand[~tracked], cfg, seed)
+            _merge(out, convert(found), ~tracked)
+        if tracked.any():
+            normal, offset = line(prior[tracked, 0], prior[tracked, 1])
+            near = _refit_near(points[tracked], cand[tracked], normal, offset, cfg)
+            _merge(out, convert(near), tracked)
+        return out
+
+
+def _pick(fit: WallFit, mask: BoolArray) -> WallFit:
+    return WallFit(*(getattr(fit, name)[mask] for name in _FIT_FIELDS))

@@ -68,6 +68,8 @@ class MonitorConfig:
 
     enabled: bool = True
     stale_reading_s: float = positive(0.09)
+    # ... for the laser sources (laser, fused): 1.5 scan periods at 7.66 Hz
+    scan_stale_reading_s: float = positive(0.2)
     max_invalid_readings: int = at_least_one(2)
     # faster than this (body speed), one invalid side reading holds already: by the second
     # the robot would have gone too far to stop within the travel budget (README "Faults")
@@ -80,6 +82,9 @@ class MonitorConfig:
     consistency_noise_sigmas: float = non_negative(4.0)
     pololu_noise_sigma_mm: float = non_negative(3.6)
     tfmini_noise_sigma_mm: float = non_negative(20.0)
+    # a laser source's readings come from a line fit to dozens of beams
+    laser_noise_sigma_mm: float = non_negative(1.0)
+    fused_noise_sigma_mm: float = non_negative(1.0)
     consistency_steps: int = at_least_one(10)
     # turning widens the tolerance (the median filter's lag varies with the sample phase, and
     # a turn moves the readings fastest): this much more per radian turned in the window

@@ -27,10 +27,11 @@ from nodes.control.docking import (
     Telemetry,
     is_active,
 )
-from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import at_rest
+from nodes.control.laser import scan_beams
 from nodes.control.monitor import MonitorInputs
 from nodes.control.pid import BoolArray, FloatArray
+from nodes.control.sources import range_kind
 from nodes.control.wheels import WheelControlConfig, WheelPair
 from nodes.sim.sensors import valid_or_nan
 from nodes.sim.simulator import (
@@ -140,7 +141,9 @@ class Engine:
         self.wheels = wheels
         self.sensor = sensor
         self.max_retries = max_retries  # of every trial (RetryConfig)
-        sim_config.sensor(sensor)
+        self.kind = range_kind(sensor)  # the range sensor kind it reads (None: laser only)
+        if self.kind is not None:
+            sim_config.sensor(self.kind)
 
     def run(
         self,
@@ -268,10 +271,17 @@ class _Run:
         self.sim = Simulator(cfg, trials.wall, part.pose(), part.seed)
         self.ctrl = DockingController(engine.docking, slots, engine.sensor)
         self.wheels = WheelPair(engine.wheels, slots)
-        self.filt = MedianFilter(slots, 4, engine.docking.estimator.median_window)
-        self.kinds = SENSOR_KINDS if sensors else (engine.sensor,)
+        self.source = engine.docking.reading_source(engine.sensor, slots)
+        kind = engine.kind
+        self.kinds = SENSOR_KINDS if sensors else (() if kind is None else (kind,))
         self.sensors = sensors
-        self.scan = sensors and scan
+        self.scan = sensors and scan  # the whole scan, for a recorder
+        # the beams the controller's wall fits use (the rest need not be cast)
+        self.beams = (
+            scan_beams(engine.docking.laser, cfg.laser.beams, trials.wall == "L")
+            if self.source.uses_laser
+            else None
+        )
         self.final = _Final(trials.pose())
         self.alive = first.copy()  # trial index of each slot
         self.next = slots
@@ -293,7 +303,7 @@ class _Run:
         """
         cfg = self.engine.sim_config
         rates = [cfg.sensor(k).rate_hz for k in self.kinds]
-        if self.scan:
+        if self.scan or self.source.uses_laser:
             rates.append(cfg.laser.rate_hz)
         period = 1
         for rate in rates:
@@ -313,7 +323,7 @@ class _Run:
         )
         self.ctrl.start(targets, mask)
         self.wheels.reset(mask)
-        self.filt.reset(mask)
+        self.source.reset(mask)
         self.ctrl.stop(Phase.COLLISION, mask & self.sim.collided)
         self.final.pose[idx] = self.sim.drive.pose[mask]
         self.local[mask] = 0
@@ -342,7 +352,7 @@ class _Run:
             self._start(mask)
         elif self.running.sum() < 0.75 * len(self.running):
             keep = np.nonzero(self.running)[0]
-            for component in (self.sim, self.ctrl, self.wheels, self.filt):
+            for component in (self.sim, self.ctrl, self.wheels, self.source):
                 component.take(keep)
             self.alive, self.local = self.alive[keep], self.local[keep]
             self.end_time, self.rest = self.end_time[keep], self.rest[keep]
@@ -356,38 +366,58 @@ class _Run:
         self.last[kind] = np.where(fresh, idx, self.last[kind])
         return idx, fresh
 
+    def _laser(
+        self, t: FloatArray, fresh: Dict[str, BoolArray], readings: Dict[str, FloatArray]
+    ) -> None:
+        """The scans due now: the whole scan for a recorder, the fits' beams for the source
+        (cast for the robots whose scan is due only: each trial keeps its own scan phase)."""
+        idx, due = self._sample("laser", self.engine.sim_config.laser.rate_hz, t)
+        if not due.any():
+            return
+        rows = np.flatnonzero(due)
+        if self.scan:
+            fresh["laser"] = due
+            readings["laser"] = self.sim.scan(idx)
+            scans = readings["laser"][rows]
+        else:
+            scans = self.sim.scan(idx, beams=self.beams, rows=rows)
+        if self.source.uses_laser:
+            self.source.push_scan(scans, rows, self.trials.is_l[self.alive[rows]])
+
     def step(self, max_steps: int, keep_record: bool) -> Optional[StepRecord]:
         cfg = self.engine.sim_config
-        sim, ctrl, filt = self.sim, self.ctrl, self.filt
+        sim, ctrl, source = self.sim, self.ctrl, self.source
         dt = cfg.dt_s
         t: FloatArray = (self.local * dt).astype(np.float64)
         fresh: Dict[str, BoolArray] = {}
         readings: Dict[str, FloatArray] = {}
-        for kind in self.kinds:
-            idx, fresh[kind] = self._sample(kind, cfg.sensor(kind).rate_hz, t)
-            if fresh[kind].any():
-                readings[kind] = sim.ranges(kind, idx)
-        own = fresh[self.engine.sensor]
+        for name in self.kinds:
+            idx, fresh[name] = self._sample(name, cfg.sensor(name).rate_hz, t)
+            if fresh[name].any():
+                readings[name] = sim.ranges(name, idx)
+        source.begin_step(dt)
+        kind = self.engine.kind
+        own = fresh[kind] if kind is not None else np.zeros(sim.n, dtype=bool)
         arrived = np.zeros((sim.n, 4), dtype=bool)
-        if own.any():
-            src = cfg.sensor(self.engine.sensor)
-            raw = readings[self.engine.sensor]
+        if kind is not None and own.any():
+            src = cfg.sensor(kind)
+            raw = readings[kind]
             if sim.faults.any:
                 raw, arrived = sim.faults.ranges(raw, own, t, src.max_range_mm)
-                readings[self.engine.sensor] = raw
+                readings[kind] = raw
             else:
                 arrived[:] = own[:, None]
             valid = valid_or_nan(raw, src.min_range_mm, src.max_range_mm)
-            filt.push(valid, np.isfinite(valid) & arrived, arrived)
-        if self.scan:
-            idx, fresh["laser"] = self._sample("laser", cfg.laser.rate_hz, t)
-            if fresh["laser"].any():
-                readings["laser"] = sim.scan(idx)
+            source.push_ranges(valid, np.isfinite(valid) & arrived, arrived)
+        if self.scan or source.uses_laser:
+            self._laser(t, fresh, readings)
         enc = sim.faults.encoders(sim.encoders(self.local), t)
-        filtered = filt.value()
+        filtered = source.value()
         was_active = ctrl.active
-        inputs = MonitorInputs(arrived, filt.misses, self.pwm, self.pwm_arrived)
-        setpoints, telem = ctrl.step(filtered[:, SIDE], filtered[:, FORWARD], enc, dt, inputs)
+        inputs = MonitorInputs(source.arrived, source.misses, self.pwm, self.pwm_arrived)
+        setpoints, telem = ctrl.step(
+            filtered[:, SIDE], filtered[:, FORWARD], enc, dt, inputs, source.reading_age_s
+        )
         self.end_time = np.where(was_active & ~ctrl.active, t + dt, self.end_time)
         loop_pwm = self.wheels.compute_pwm(setpoints, enc, dt)
         pwm, delivered = sim.faults.published_pwm(loop_pwm, t)
@@ -414,7 +444,7 @@ class _Run:
                 self.running.copy(),
                 sim.drive.pose.copy(),
                 sim.drive.wheel_rad_s.copy(),
-                {self.engine.sensor: arrived} if sim.faults.any and own.any() else {},
+                {kind: arrived} if kind is not None and sim.faults.any and own.any() else {},
                 delivered if sim.faults.any else None,
             )
         sim.step(pwm, dt, delivered, t, self.local)

@@ -40,6 +40,13 @@ class CounterNoise:
         self.seeds = self.seeds[index]
         self._streams = {k: v[index] for k, v in self._streams.items()}
 
+    def subset(self, index: npt.NDArray[np.int64]) -> CounterNoise:
+        """The noise of the trials at ``index`` alone (the same draws as theirs here)."""
+        part = CounterNoise(np.zeros(0, dtype=np.uint64))
+        part.seeds = self.seeds[index]
+        part._streams = {k: v[index] for k, v in self._streams.items()}
+        return part
+
     def replace(self, mask: npt.NDArray[np.bool_], seeds: npt.ArrayLike) -> None:
         """Give the trials in ``mask`` new seeds (a freed batch slot takes the next trial)."""
         self.seeds[mask] = _mix(np.asarray(seeds, dtype=np.uint64).reshape(-1))
@@ -54,12 +61,14 @@ class CounterNoise:
 
     def bits(self, stream: int, counter: npt.ArrayLike, channels: int) -> U64:
         """(N, channels) raw 64-bit hashes of (seed, stream, counter, channel)."""
+        return self._bits_at(stream, counter, np.arange(channels, dtype=np.uint64))
+
+    def _bits_at(self, stream: int, counter: npt.ArrayLike, chan: npt.NDArray[Any]) -> U64:
         with np.errstate(over="ignore"):
             base = self._stream(stream)
             count = np.broadcast_to(np.asarray(counter, dtype=np.uint64), base.shape)
             base = _mix(base + count * _GOLDEN)
-            chan = np.arange(channels, dtype=np.uint64)
-            return _mix(base[:, None] ^ (chan[None, :] * _M1))
+            return _mix(base[:, None] ^ (chan.astype(np.uint64)[None, :] * _M1))
 
     def uniform(
         self, stream: int, counter: npt.ArrayLike, channels: int
@@ -79,6 +88,25 @@ class CounterNoise:
         both = np.concatenate([radius * np.cos(phase), radius * np.sin(phase)], axis=1)
         result: npt.NDArray[np.float64] = both[:, :channels]
         return result
+
+    def beam_draws(
+        self, stream: int, counter: npt.ArrayLike, channels: npt.NDArray[Any]
+    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Two draws per channel from one hash each, cheap enough for hundreds of laser
+        beams per scan: (N, k) near-normal values (Irwin-Hall: the sum of four 13-bit
+        uniforms, centred and scaled to unit variance; within +-3.46) and (N, k) uniforms in
+        [0, 1) of 12-bit resolution (the hash's top bits)."""
+        bits = self._bits_at(stream, counter, np.asarray(channels))
+        mask = np.uint64(0x1FFF)
+        total = bits & mask
+        for shift in (13, 26, 39):
+            total = total + ((bits >> np.uint64(shift)) & mask)
+        normal = (total.astype(np.float64) + 2.0) * (_SQRT3 / 8192.0) - 2.0 * _SQRT3
+        uniform = (bits >> np.uint64(52)).astype(np.float64) / 4096.0
+        return normal, uniform
+
+
+_SQRT3 = float(np.sqrt(3.0))
 
 
 class LookaheadNoise(CounterNoise):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -21,10 +22,13 @@ from nodes.common.config import (
     probability,
     require,
 )
+from nodes.control.laser import LaserFitConfig
 from nodes.control.pid import FloatArray
 from nodes.sim.noise import CounterNoise
 from nodes.sim.robot import to_world
-from nodes.sim.world import raycast
+from nodes.sim.world import raycast, raycast_fan
+
+_FIT = LaserFitConfig()
 
 
 @dataclass(frozen=True)
@@ -70,14 +74,20 @@ TFMINI_DEFAULT = _tfmini()
 
 @dataclass(frozen=True)
 class LaserConfig:
-    """The 2D laser scanner (legacy robot: 360 beams, 0.15-12 m)."""
+    """The 2D laser scanner, as the legacy robot's rides_500_2 bags show it (measured by
+    bench/bench_laser_rides.py on the 12 shared rides): 360 beams of 1 degree, 0.15-12 m,
+    7.66 scans/s, beams scattered 1.68 mm RMS about a flat wall, 0.4 % of them invalid
+    (they read inf), mounted where the rides put it (the fit's LaserFitConfig defaults)."""
 
     beams: int = at_least_one(360)
-    rate_hz: float = positive(10.0)
+    rate_hz: float = positive(7.66)
     min_range_mm: float = 150.0
     max_range_mm: float = 12000.0
-    noise_sigma_mm: float = non_negative(10.0)
-    mount_x_mm: float = 0.0
+    noise_sigma_mm: float = non_negative(1.68)
+    invalid_probability: float = probability(0.004)
+    mount_x_mm: float = _FIT.mount_x_mm
+    mount_y_mm: float = _FIT.mount_y_mm
+    mount_yaw_rad: float = _FIT.mount_yaw_rad
     # the first beam's angle; the beams go round the full circle in 360° / beams steps
     # (legacy robot, rides_500_2 bags: -3.1241 rad = -180° + 1°, up to +180°)
     angle_min_rad: float = -math.pi + math.radians(1.0)
@@ -161,15 +171,26 @@ def laser_scan(
     noise: CounterNoise,
     stream: int,
     sample: np.ndarray | int,
+    beams: Optional[np.ndarray] = None,
 ) -> FloatArray:
-    """One scan [mm] (N, beams); ``inf`` where no wall is within range."""
-    mounts = np.zeros((config.beams, 3))
-    mounts[:, 0] = config.mount_x_mm
-    mounts[:, 2] = config.angles_rad()
-    true_mm = cast_from_mounts(pose, mounts, segments)
-    reading = true_mm + config.noise_sigma_mm * noise.normal(stream, sample, config.beams)
+    """One scan [mm] (N, beams); ``inf`` where no wall is within range and for an invalid
+    beam. Each beam's scatter and loss come from one hash of (trial, scan, beam)
+    (``CounterNoise.beam_draws``). With ``beams`` (indices) only those are cast, the others
+    read NaN: a fit that uses a sector need not pay for the whole circle, and the beams it
+    gets are exactly those of the whole scan."""
+    index = np.arange(config.beams) if beams is None else np.asarray(beams)
+    origin = to_world(pose, np.array([[config.mount_x_mm, config.mount_y_mm]]))[:, 0]
+    beam_rad = config.angles_rad()[index] + config.mount_yaw_rad
+    true_mm = raycast_fan(origin, pose[:, 2], beam_rad, segments)
+    scatter, lost = noise.beam_draws(stream, sample, index)
+    reading = true_mm + config.noise_sigma_mm * scatter
     ok = np.isfinite(true_mm) & (reading >= config.min_range_mm) & (reading <= config.max_range_mm)
-    result: FloatArray = np.where(ok, reading, np.inf)
+    ok &= lost >= config.invalid_probability
+    cast: FloatArray = np.where(ok, reading, np.inf)
+    if beams is None:
+        return cast
+    result: FloatArray = np.full((len(pose), config.beams), np.nan)
+    result[:, index] = cast
     return result
 
 

@@ -18,6 +18,7 @@ from nodes.control.wheels import WheelControlConfig, legacy_wheels
 from nodes.sim.faults import FaultConfig
 from nodes.sim.simulator import SimConfig
 from nodes.sim.trials import TrialSamplingConfig
+from nodes.sim.world import with_world
 
 _CONTROL = ControlConfig()
 
@@ -118,6 +119,13 @@ def with_faults(config: AgvConfig, names: Sequence[str]) -> AgvConfig:
     if not added:
         return config
     return replace(config, sim=replace(config.sim, faults=config.sim.faults + added))
+
+
+def world_config(config: AgvConfig, world: Optional[str]) -> AgvConfig:
+    """``config`` in world preset ``world`` (``--world``; None: as it is)."""
+    if world is None:
+        return config
+    return replace(config, sim=replace(config.sim, world=with_world(config.sim.world, world)))
 
 
 def load_config(path: Optional[Path] = None) -> AgvConfig:

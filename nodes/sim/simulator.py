@@ -79,7 +79,7 @@ class SimConfig:
             noise=False,
             pololu=replace(self.pololu, **quiet),
             tfmini=replace(self.tfmini, **quiet),
-            laser=replace(self.laser, noise_sigma_mm=0.0),
+            laser=replace(self.laser, noise_sigma_mm=0.0, invalid_probability=0.0),
             encoders=replace(self.encoders, noise_sigma_rad_s=0.0),
         )
 
@@ -228,10 +228,29 @@ class Simulator:
             cached = self._cast = (pose.copy(), cast_from_mounts(pose, self.mounts, self.segments))
         return cached[1]
 
-    def scan(self, sample: int | np.ndarray) -> FloatArray:
-        """One laser scan [mm] (N, beams)."""
+    def scan(
+        self,
+        sample: int | np.ndarray,
+        beams: Optional[np.ndarray] = None,
+        rows: Optional[np.ndarray] = None,
+    ) -> FloatArray:
+        """One laser scan [mm] (N, beams) per robot, or of the robots ``rows`` (k, beams);
+        with ``beams`` only those are cast (the others NaN; ``laser_scan``)."""
+        if rows is None:
+            return laser_scan(
+                self.drive.pose,
+                self.config.laser,
+                self.segments,
+                self.noise,
+                STREAMS["laser"],
+                sample,
+                beams,
+            )
+        index = np.asarray(sample)[rows] if np.ndim(sample) else sample
+        noise = self.noise.subset(rows)
+        pose = self.drive.pose[rows]
         return laser_scan(
-            self.drive.pose, self.config.laser, self.segments, self.noise, STREAMS["laser"], sample
+            pose, self.config.laser, self.segments, noise, STREAMS["laser"], index, beams
         )
 
     def encoders(self, sample: int | np.ndarray) -> FloatArray:
@@ -254,8 +273,10 @@ def true_distance_mm(pose: FloatArray) -> FloatArray:
 
 
 def true_front_mm(pose: FloatArray, config: SimConfig) -> FloatArray:
-    """Distance from the forward sensors' baseline to the end wall (L), along ``x``."""
-    x, yaw = pose[:, 0], pose[:, 2]
+    """Distance from the forward sensors' baseline to the end wall (L), along ``x`` (at the
+    baseline's height, where a corner is not square)."""
+    x, y, yaw = pose[:, 0], pose[:, 1], pose[:, 2]
     fx = config.robot.forward_sensor_x_mm
-    result: FloatArray = config.world.end_wall_x_mm - x - fx * np.cos(yaw)
+    bx, by = x + fx * np.cos(yaw), y + fx * np.sin(yaw)
+    result: FloatArray = config.world.end_wall_x_at(by) - bx
     return result

@@ -17,11 +17,12 @@ from typing import List, Optional
 
 from nodes.common.cli import OneLineParser, count, guarded, positive, seed
 from nodes.common.errors import DockingError
-from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES
+from nodes.common.names import CONTROLLERS, SOURCES, WALL_CHOICES
 from nodes.common.progress import ProgressBar
 from nodes.sim.faults import FAULT_NAMES
-from nodes.sim.settings import load_config, with_faults
+from nodes.sim.settings import load_config, with_faults, world_config
 from nodes.sim.summary import format_table
+from nodes.sim.world import WORLDS
 from nodes.simrun.job import SweepJob, run_job
 
 
@@ -68,9 +69,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--sensor",
-        choices=SENSOR_KINDS,
+        choices=SOURCES,
         default=d.sensor,
-        help=f"range sensors the controller uses (default: {d.sensor})",
+        help="where the controller's readings come from: a range sensor kind, the laser "
+        f"scanner's wall fits, or pololu and laser fused (README 'Sensor sources'; default: "
+        f"{d.sensor})",
+    )
+    run.add_argument(
+        "--world",
+        choices=tuple(WORLDS),
+        help="an imperfect world (README 'Worlds'): its fields replace those of sim.world in "
+        "--config; default: the config's world (ideal walls)",
     )
     run.add_argument(
         "--batch",
@@ -117,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs",
         type=positive,
         default=d.jobs,
-        help=f"with --out: processes writing bags (default: {d.jobs})",
+        help=f"processes running the trials (and writing bags with --out; default: {d.jobs})",
     )
     return parser
 
@@ -130,7 +139,7 @@ def job_of(args: argparse.Namespace) -> SweepJob:
     if args.trials_file is None and args.repeats != d.repeats:
         raise DockingError("--repeats: needs --trials-file")
     return SweepJob(
-        config=with_faults(load_config(args.config), args.fault),
+        config=with_faults(world_config(load_config(args.config), args.world), args.fault),
         wall=args.wall or d.wall,
         trials=args.trials or d.trials,
         trials_file=args.trials_file,

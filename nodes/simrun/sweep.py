@@ -53,8 +53,8 @@ def run_sweep(
     """Run every TrialSet (``batch`` trials at once); returns results and wall seconds.
 
     With ``out_dir`` every trial is also written as a ROS 1 bag there (``record_batch``
-    trials at once, in ``recording.jobs`` processes); an interruption removes the unfinished
-    bags.
+    trials at once); an interruption removes the unfinished bags. Either way the trials run
+    in ``recording.jobs`` processes (each trial's result is the same in any of them).
     """
     require(batch >= 1, "batch", f"must be >= 1, got {batch}")
     recording = recording or RecordOptions()
@@ -78,8 +78,12 @@ def run_sweep(
             if progress is not None:
                 progress(offset + finished, total)
 
-        if out_dir is None:
+        if out_dir is None and recording.jobs == 1:
             results.append(engine.run(trial_set, progress=report, batch=batch))
+        elif out_dir is None:
+            size = min(batch, -(-len(trial_set) // recording.jobs))
+            work = _HeadlessJob(engine, batch)
+            results.append(run_chunks(work.chunk, trial_set, size, recording.jobs, report))
         else:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
             job = _RecordJob(engine, Path(out_dir), extra, recording)
@@ -131,30 +135,59 @@ class _RecordJob:
         return result
 
     def run(self, trials: TrialSet, batch: int, progress: Progress) -> TrialResults:
-        chunks = [
-            trials.subset(np.arange(first, min(first + batch, len(trials))))
-            for first in range(0, len(trials), batch)
-        ]
-        parts: List[TrialResults] = []
-        if self.options.jobs == 1 or len(chunks) <= 1:
-            for chunk in chunks:
-                parts.append(self.chunk(chunk))
-                progress(sum(len(p.trials) for p in parts), len(trials))
-            return concat_results(trials, parts)
-        pool = multiprocessing.get_context("fork").Pool(self.options.jobs)
-        try:
-            for part in pool.imap(self.chunk, chunks):
-                parts.append(part)
-                progress(sum(len(p.trials) for p in parts), len(trials))
-        except BaseException:
-            pool.terminate()
-            pool.join()
-            for leftover in self.out_dir.glob("*" + PART_SUFFIX):
-                leftover.unlink(missing_ok=True)
-            raise
-        pool.close()
-        pool.join()
+        return run_chunks(self.chunk, trials, batch, self.options.jobs, progress, self._clean)
+
+    def _clean(self) -> None:
+        for leftover in self.out_dir.glob("*" + PART_SUFFIX):
+            leftover.unlink(missing_ok=True)
+
+
+@dataclass
+class _HeadlessJob:
+    """Runs chunks of a TrialSet without recording (in a pool's processes)."""
+
+    engine: Engine
+    batch: int
+
+    def chunk(self, trials: TrialSet) -> TrialResults:
+        return self.engine.run(trials, batch=self.batch)
+
+
+def run_chunks(
+    work: Callable[[TrialSet], TrialResults],
+    trials: TrialSet,
+    size: int,
+    jobs: int,
+    progress: Progress,
+    on_error: Optional[Callable[[], None]] = None,
+) -> TrialResults:
+    """``work`` on consecutive chunks of ``size`` trials, in ``jobs`` processes (forked);
+    progress after each chunk; on an error or an interruption the pool is ended and
+    ``on_error`` cleans up."""
+    chunks = [
+        trials.subset(np.arange(first, min(first + size, len(trials))))
+        for first in range(0, len(trials), size)
+    ]
+    parts: List[TrialResults] = []
+    if jobs == 1 or len(chunks) <= 1:
+        for chunk in chunks:
+            parts.append(work(chunk))
+            progress(sum(len(p.trials) for p in parts), len(trials))
         return concat_results(trials, parts)
+    pool = multiprocessing.get_context("fork").Pool(jobs)
+    try:
+        for part in pool.imap(work, chunks):
+            parts.append(part)
+            progress(sum(len(p.trials) for p in parts), len(trials))
+    except BaseException:
+        pool.terminate()
+        pool.join()
+        if on_error is not None:
+            on_error()
+        raise
+    pool.close()
+    pool.join()
+    return concat_results(trials, parts)
 
 
 def concat_results(trials: TrialSet, parts: List[TrialResults]) -> TrialResults:
@@ -174,6 +207,7 @@ def concat_results(trials: TrialSet, parts: List[TrialResults]) -> TrialResults:
         angle_error_rad=cat("angle_error_rad"),
         front_error_mm=cat("front_error_mm"),
         collided=cat("collided").astype(bool),
+        retries=cat("retries") if all(p.retries is not None for p in parts) else None,
         fault_onset_s=cat("fault_onset_s"),
         detection_latency_s=cat("detection_latency_s"),
         travel_after_fault_mm=cat("travel_after_fault_mm"),
