@@ -44,8 +44,8 @@ class LaserFitConfig:
     mount_y_mm: float = -10.8
     mount_yaw_rad: float = -0.0302
     # either side of +90 deg: wide enough that the wall either side of a 0.9 m doorway stays
-    # in view of a robot beside it
-    side_sector_rad: float = positive(math.radians(60.0))
+    # in view (beams 56-75 deg off the normal at 0.3 m) of a robot beside it
+    side_sector_rad: float = positive(math.radians(75.0))
     # the fits use every beam_stride-th beam of a sector (2: half the work of a batched
     # sweep; a side wall at 0.5 m still gets 60 beams, 17 mm apart)
     beam_stride: int = 2

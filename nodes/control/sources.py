@@ -50,8 +50,9 @@ class FusionConfig:
     # scatters 0.0030 rad about a smoothed trace, bench/bench_laser_rides.py)
     laser_distance_sigma_mm: float = positive(1.0)
     laser_angle_sigma_rad: float = positive(0.003)
-    gate_mm: float = positive(30.0)
-    gate_rad: float = positive(0.08)
+    # the two agree when they differ by less than about four sigmas of their difference
+    gate_mm: float = positive(8.0)
+    gate_rad: float = positive(0.05)
 
     def __post_init__(self) -> None:
         check_fields(self)

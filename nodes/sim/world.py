@@ -8,8 +8,8 @@ corner closes the side wall with an end wall from ``(end_wall_x_mm, 0)``, square
 
 Imperfect worlds (README "Worlds"; ``agv-sim run --world NAME`` picks a preset of these
 fields): a doorway in the side wall (``gap_*``), an uneven side wall (``uneven_*``: pieces of
-``uneven_step_mm`` each standing off the line by up to ``uneven_amplitude_mm``, joined by
-steps), a box standing against it (``box_*``), clutter out of the robot's way but in the
+``uneven_step_mm``, each standing off the line by up to half ``uneven_amplitude_mm`` either
+way, joined by steps of up to ``uneven_amplitude_mm``), a box standing against it (``box_*``), clutter out of the robot's way but in the
 laser's view (``clutter_count`` boxes on the far side of the robot). Their random parts come
 from ``world_seed``: every trial of a run sees the same world.
 """
@@ -38,7 +38,7 @@ class WorldConfig:
     corner_angle_deg: float = 90.0  # between the side wall and the end wall, inside
     gap_start_x_mm: float = 0.0
     gap_width_mm: float = non_negative(0.0)  # 0: no doorway
-    uneven_amplitude_mm: float = non_negative(0.0)  # 0: a flat wall
+    uneven_amplitude_mm: float = non_negative(0.0)  # peak to peak; 0: a flat wall
     uneven_step_mm: float = positive(400.0)
     uneven_start_x_mm: float = -500.0
     uneven_end_x_mm: float = 6500.0
@@ -145,7 +145,7 @@ def _side_wall(config: WorldConfig, x0: float, x1: float) -> List[Segment]:
         lo, hi = max(x0, config.uneven_start_x_mm), min(x1, config.uneven_end_x_mm)
         edges = np.arange(lo, hi, config.uneven_step_mm).tolist() + [hi]
         rng = np.random.default_rng(config.world_seed)
-        offsets = rng.uniform(-a, a, len(edges) - 1)
+        offsets = rng.uniform(-a / 2, a / 2, len(edges) - 1)
         pieces.append((x0, lo, 0.0))
         pieces += [(edges[i], edges[i + 1], float(offsets[i])) for i in range(len(edges) - 1)]
         pieces.append((hi, x1, 0.0))
