@@ -10,6 +10,8 @@
   <arg name="real_time_factor" default="4.0"/>
   <arg name="noise" default="true"/>
   <arg name="max_retries" default="0"/>
+  <arg name="sensor" default="pololu"/>
+  <arg name="world" default=""/>
   <!-- CPUs of the nodes (see docking.launch); the recorder shares the docking node's -->
   <arg name="sim_cpus" default="0"/>
   <arg name="wheel_cpus" default="0"/>
@@ -22,6 +24,8 @@
     <arg name="controller" value="$(arg controller)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="noise" value="$(arg noise)"/>
+    <arg name="sensor" value="$(arg sensor)"/>
+    <arg name="world" value="$(arg world)"/>
     <arg name="sim_cpus" value="$(arg sim_cpus)"/>
     <arg name="wheel_cpus" value="$(arg wheel_cpus)"/>
     <arg name="docking_cpus" value="$(arg docking_cpus)"/>
@@ -38,6 +42,8 @@
     <param name="config" value="$(arg config)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="max_retries" value="$(arg max_retries)"/>
+    <param name="sensor" value="$(arg sensor)"/>
+    <param name="world" value="$(arg world)"/>
     <param name="cpus" value="$(arg runner_cpus)"/>
   </node>
 </launch>

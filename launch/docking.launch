@@ -8,7 +8,9 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="autostart" default="true"/>
   <arg name="range_units" default="mm"/>
+  <!-- pololu | tfmini | laser | fused (README "Sensor sources"); world: README "Worlds" -->
   <arg name="sensor" default="pololu"/>
+  <arg name="world" default=""/>
   <arg name="noise" default="true"/>
   <arg name="model_path" default=""/>
   <arg name="max_docking_distance_mm" default="20000"/>
@@ -27,6 +29,7 @@
     <param name="range_units" value="$(arg range_units)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="controller_sensor" value="$(arg sensor)"/>
+    <param name="world" value="$(arg world)"/>
     <param name="cpus" value="$(arg sim_cpus)"/>
   </node>
 

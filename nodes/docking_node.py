@@ -40,7 +40,10 @@ Actions
   /diagnostics  diagnostic_msgs/DiagnosticArray: Range topics, wheel loop, controller
            (nodes.rosio.diagnostics)
 Params (read at start; units in the names)
-  ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)  ~sensor (pololu|tfmini)
+  ~config (str, "")  ~controller (default|legacy)  ~wall (straight|L)
+  ~sensor (pololu|tfmini|laser|fused): where the readings come from (README "Sensor
+      sources"); laser and fused read /scan (sensor_msgs/LaserScan, metres; beams, mount and
+      fit thresholds: controllers.<preset>.laser); fixed while the node runs
   ~distance_setpoint_mm (500)  ~front_setpoint_mm (250, L)  ~base_speed_rad_s (2.5)
   ~range_units (mm|m)  ~autostart (false: start when the first readings arrive, as legacy)
   ~trigger (joint_states|timer, joint_states): run a control step on each /joint_states
@@ -77,7 +80,7 @@ if __name__ == "__main__":
 
 import numpy as np
 import rospy
-from sensor_msgs.msg import JointState, Range
+from sensor_msgs.msg import JointState, LaserScan, Range
 from std_msgs.msg import Bool, Float64, Float64MultiArray, Int64MultiArray, String
 from std_srvs.srv import Trigger, TriggerResponse
 
@@ -86,9 +89,9 @@ from nodes.common import topics
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingController, DockingTargets, Phase, undocking_for
-from nodes.control.filters import MedianFilter
 from nodes.control.kinematics import body_twist
 from nodes.control.monitor import MonitorInputs
+from nodes.control.sources import range_kind
 from nodes.control.undock import Undocking, UndockPhase, side_pose
 from nodes.node_entry import (
     every,
@@ -100,7 +103,14 @@ from nodes.node_entry import (
     step_dt,
 )
 from nodes.prediction import DockingPrediction, PredictionUnavailable
-from nodes.rosio.convert import labelled_values, range_mm, to_wire, wheel_speeds
+from nodes.rosio.convert import (
+    labelled_values,
+    range_mm,
+    scan_geometry_problem,
+    scan_mm,
+    to_wire,
+    wheel_speeds,
+)
 from nodes.rosio.diagnostics import Counters, DockingDiagnostics
 from nodes.rosio.dock_goal import LIMIT_PARAM, DockCode, GoalRefused, UndockCode
 from nodes.rosio.dock_server import DockServer, UndockServer
@@ -143,6 +153,11 @@ class DockingNode:
         # readings go out in it
         self.announced_ns = -1
         self.announced_ranges = False
+        self.announced_scan = False
+        self.scan_stamp_ns = -1  # header stamp of the last scan (a laser source)
+        self.scan_time: Optional[rospy.Time] = None  # its arrival
+        self.last_scan: Optional[np.ndarray] = None  # (1, beams) mm, to seed a new start
+        self.heard: dict = {}  # topic -> delivered since the node started
         self.counts = Counters()  # messages per topic, for /diagnostics
         self._build(self.settings)
         self.wheels: Optional[np.ndarray] = None
@@ -176,10 +191,19 @@ class DockingNode:
         self.last_prediction = [math.nan, math.nan, math.nan]
         self.last_fault = ""
         # last: a message may arrive at once, and its callback needs all of the above
+        # the node's sensor source is fixed for its life (its subscriptions): a ~start
+        # with another ~sensor is refused
+        self.sensor = self.settings.sensor
+        kind = range_kind(self.sensor)
         self.range_subs = [
             rospy.Subscriber(topic, Range, self._on_range, callback_args=i)
-            for i, topic in enumerate(topics.range_topics(self.settings.sensor))
+            for i, topic in enumerate(topics.range_topics(kind) if kind is not None else ())
         ]
+        self.scan_sub = (
+            rospy.Subscriber(topics.SCAN, LaserScan, self._on_scan)
+            if self.source.uses_laser
+            else None
+        )
         if self.settings.lockstep:
             rospy.Subscriber(topics.STEP_RANGES, Int64MultiArray, self._on_step_announced)
         # the long-range forward sensors' latest readings: the prediction's initial front
@@ -242,8 +266,7 @@ class DockingNode:
         self.controller = DockingController(
             settings.config.controller(settings.controller), 1, settings.sensor
         )
-        window = self.controller.config.estimator.median_window
-        self.filter = MedianFilter(1, 4, window)
+        self.source = self.controller.config.reading_source(settings.sensor, 1)
         self.undocking = self._undocking()
 
     def _undocking(self) -> Undocking:
@@ -254,16 +277,57 @@ class DockingNode:
         value = range_mm(msg, self.settings.range_scale)
         self.counts.ranges[channel].add()
         with self.lock:
-            self.filter.push_one(channel, value)
+            self.source.push_one(channel, value)
             self.arrivals[0, channel] = True
             self.latest[0, channel] = np.nan if value is None else value
             self.range_stamp_ns[channel] = msg.header.stamp.to_nsec()
             self.ranges_in.notify_all()
-            first = self.range_time[channel] is None
             self.range_time[channel] = rospy.get_rostime()
-            ready = first and not self._silent_topics()
+            ready = self._heard(self.range_subs[channel].resolved_name)
         if ready:
             self.ready_pub.publish(Bool(data=True))
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        """A laser scan (a laser source): the wall fits' readings of all four channels."""
+        cfg = self.controller.config.laser
+        problem = scan_geometry_problem(msg, cfg.angle_min_rad, cfg.angle_increment_rad)
+        if problem is not None:
+            rospy.logwarn_throttle(30.0, f"docking_node: {topics.SCAN}: {problem}")
+        ranges = scan_mm(msg, cfg.range_resolution_mm)
+        self.counts.scans.add()
+        with self.lock:
+            self.scan_stamp_ns = msg.header.stamp.to_nsec()
+            self.scan_time = rospy.get_rostime()
+            repeat = self.last_scan is not None and np.array_equal(
+                ranges, self.last_scan, equal_nan=True
+            )
+            if repeat:
+                # the same scan again (a simulator holding its clock re-sends it): the topic
+                # is alive, but nothing new was seen and the readings' age goes on; a driver
+                # stuck on one scan is caught by the readings-against-odometry check
+                self.ranges_in.notify_all()
+                return
+            self._push_scan(ranges)
+            self.last_scan = ranges
+            self.arrivals[:] = True
+            if not self.range_subs:
+                self.latest[0] = self.source.value()[0]
+            self.ranges_in.notify_all()
+            assert self.scan_sub is not None
+            ready = self._heard(self.scan_sub.resolved_name)
+        if ready:
+            self.ready_pub.publish(Bool(data=True))
+
+    def _push_scan(self, ranges: np.ndarray) -> None:
+        corner = np.array([self.settings.wall == "L"])
+        self.source.push_scan(ranges, np.zeros(1, dtype=np.int64), corner)
+
+    def _heard(self, topic: str) -> bool:
+        """Note that ``topic`` delivered (lock held); whether every input has now, for the
+        first time."""
+        first = not self.heard.get(topic, False)
+        self.heard[topic] = True
+        return first and not self._silent_topics()
 
     def _on_front_ahead(self, msg: Range, channel: int) -> None:
         value = range_mm(msg, self.settings.range_scale)
@@ -290,7 +354,9 @@ class DockingNode:
             return
         with self.lock:
             self.announced_ns = step["stamp_ns"]
-            self.announced_ranges = bool(step[self.settings.sensor])
+            kind = range_kind(self.sensor)
+            self.announced_ranges = kind is not None and bool(step[kind])
+            self.announced_scan = self.source.uses_laser and bool(step["laser"])
             self.ranges_in.notify_all()
 
     def _on_joints(self, msg: JointState) -> None:
@@ -324,6 +390,8 @@ class DockingNode:
             if self.announced_ns < stamp_ns:
                 return False
             if self.setpoints_sent and not all(self.pwm_seen):
+                return False
+            if self.announced_scan and self.scan_stamp_ns < stamp_ns:
                 return False
             return not self.announced_ranges or min(self.range_stamp_ns) >= stamp_ns
 
@@ -368,6 +436,12 @@ class DockingNode:
                 self.prediction = self._prediction(settings)
             except ValueError as err:
                 raise GoalRefused(DockCode.INVALID_GOAL, str(err)) from err
+        if settings.sensor != self.sensor:
+            raise GoalRefused(
+                DockCode.INVALID_GOAL,
+                f"~sensor {settings.sensor}: this node reads {self.sensor} (its subscriptions "
+                "are made when it starts); restart it to change the sensor",
+            )
         request = StartRequest(settings, limit_name)
         with self.lock:
             busy = self._busy()
@@ -425,8 +499,11 @@ class DockingNode:
         self.settings = settings
         self._build(settings)
         # the new window starts from those readings (the robot stands)
-        for channel, value in enumerate(self.latest[0]):
-            self.filter.push_one(channel, float(value) if np.isfinite(value) else None)
+        if self.source.kind is not None:
+            for channel, value in enumerate(self.latest[0]):
+                self.source.push_one(channel, float(value) if np.isfinite(value) else None)
+        if self.source.uses_laser and self.last_scan is not None:
+            self._push_scan(self.last_scan)
         self._started(now)
         request.done.set()
 
@@ -480,8 +557,8 @@ class DockingNode:
     def _silent_topics(self) -> List[str]:
         """The Range topics that have not delivered a reading yet (a subscription the
         master has not connected yet, or a sensor that is not publishing)."""
-        subs = zip(self.range_subs, self.range_time)
-        return [sub.resolved_name for sub, stamp in subs if stamp is None]
+        subs = [*self.range_subs, *([self.scan_sub] if self.scan_sub is not None else [])]
+        return [sub.resolved_name for sub in subs if not self.heard.get(sub.resolved_name)]
 
     def _on_cancel(self, _req: object) -> TriggerResponse:
         active = self.stop_docking(Phase.CANCELLED) | self.stop_undocking(UndockPhase.CANCELLED)
@@ -508,13 +585,20 @@ class DockingNode:
         self.right.publish(Float64(0.0))
 
     def _readings(self, now: rospy.Time) -> np.ndarray:
-        return self._fresh(self.filter.value().copy(), now)
+        return self._fresh(self.source.value().copy(), now)
 
     def _fresh(self, values: np.ndarray, now: rospy.Time) -> np.ndarray:
-        """``values`` with the channels silent for ~stale_timeout_s set to NaN."""
+        """``values`` with the channels silent for ~stale_timeout_s set to NaN (a laser
+        source's channels: its scans)."""
         limit = rospy.Duration.from_sec(self.settings.stale_timeout_s)
+
+        def recent(stamp: Optional[rospy.Time]) -> bool:
+            return stamp is not None and now - stamp <= limit
+
+        scans = self.source.uses_laser and recent(self.scan_time)
         for i, stamp in enumerate(self.range_time):
-            if stamp is None or now - stamp > limit:
+            # fused: a channel is as fresh as its freshest source
+            if not (scans or (self.range_subs and recent(stamp))):
                 values[0, i] = np.nan
         return values
 
@@ -533,7 +617,7 @@ class DockingNode:
             wheels = self.wheels if self.wheels is not None else np.zeros((1, 2))
             inputs = MonitorInputs(
                 self.arrivals.copy(),
-                self.filter.misses.copy(),
+                self.source.misses.copy(),
                 self.pwm.copy(),
                 np.array([self.pwm_arrived]),
             )
@@ -542,8 +626,16 @@ class DockingNode:
             self.pwm_seen = [False, False]
             was_active = bool(self.controller.active[0])
             speeds, telem = self.controller.step(
-                readings[:, SIDE], readings[:, FORWARD], wheels, dt, inputs
+                readings[:, SIDE],
+                readings[:, FORWARD],
+                wheels,
+                dt,
+                inputs,
+                self.source.reading_age_s,
             )
+            # a laser source's readings are a step older at the next step, unless a scan
+            # comes (the headless engine's count: the age of a scan in control steps)
+            self.source.begin_step(dt)
             if self.undocking.active[0]:
                 speeds = self.undocking.step(readings[:, SIDE], dt)
             if was_active:  # the axle centre's path, from the wheels (the Dock result)

@@ -11,7 +11,8 @@ Publishes
   /sim/collision       std_msgs/Bool           latched; true once the footprint hit a wall
   /sim/step_ranges     std_msgs/Int64MultiArray  with ~lockstep, before each step's readings:
                        stamp_ns, then 1/0 per range kind (pololu, tfmini) whose four readings
-                       go out in this step (nodes.common.topics.STEP_RANGES_FIELDS)
+                       go out in this step, and for the laser's scan
+                       (nodes.common.topics.STEP_RANGES_FIELDS)
   /sim/reset_done      std_msgs/Int64MultiArray  latched, at each ~reset: reset_id (the
                        ~reset_id param at the call), stamp_ns from which every message shows
                        the robot after the reset
@@ -39,9 +40,12 @@ Params
                                  ~lockstep_timeout_s wall seconds, 0.1) before advancing; after
                                  a reset, hold the trial's clock (re-sending its first samples)
                                  until the first non-zero PWM
-  ~controller_sensor (str, both) pololu | tfmini | both: the range kind(s) a controller
-                                 reads; they go out before /joint_states (the docking node's
-                                 step trigger), the other kind after it, off the loop's path
+  ~controller_sensor (str, both) pololu | tfmini | laser | fused | both: what a controller
+                                 reads (both: the two range kinds); it goes out before
+                                 /joint_states (the docking node's step trigger), the rest
+                                 after it, off the loop's path
+  ~world (str, "")               an imperfect world (README "Worlds"): gap, uneven, box,
+                                 clutter, corner-85, corner-95; "" the config's world
   ~queue_size (int, 0)           0: publish synchronously (lowest latency); N > 0: rospy's
                                  queued publishing with N-message queues
   ~cpus (str, "")                CPUs this node runs on ("0", "0,2", "1-3"); "" or "any"
@@ -73,7 +77,8 @@ from std_srvs.srv import Trigger, TriggerResponse
 
 from nodes.bags import messages as m
 from nodes.common import topics
-from nodes.common.names import SENSOR_KINDS
+from nodes.common.names import LASER_SOURCES, SENSOR_KINDS
+from nodes.control.sources import range_kind
 from nodes.control.kinematics import body_twist
 from nodes.node_entry import private_getter, publisher, run
 from nodes.rosio.convert import ROSPY_TYPES, SeqCounter, labelled_layout, to_wire
@@ -145,10 +150,11 @@ class SimNode:
         self.own_clock = stop_listening_to_own_clock()
         self.sim_time_s = 0.0
         self.unanswered = 0  # lockstep steps that went on without a fresh PWM pair
-        both = SENSOR_KINDS
-        early = self.settings.controller_sensor
-        self.early = both if early == "both" else (early,)
-        self.late = tuple(kind for kind in both if kind not in self.early)
+        source = self.settings.controller_sensor
+        kind = None if source == "both" else range_kind(source)
+        self.early = SENSOR_KINDS if source == "both" else (() if kind is None else (kind,))
+        self.late = tuple(k for k in SENSOR_KINDS if k not in self.early)
+        self.laser_early = source in LASER_SOURCES  # a controller reads the scans
         self.pending_reset: Optional[Tuple[TrialPose, threading.Event]] = None
         self.step_layout = labelled_layout(topics.STEP_RANGES_FIELDS)
         self.reset_layout = labelled_layout(topics.RESET_FIELDS)
@@ -260,6 +266,18 @@ class SimNode:
         idx = sample_index(t, self.cfg.sensor(kind).rate_hz)
         return None if idx == self.last[kind] else idx
 
+    def _scan_index(self, t: float) -> Optional[int]:
+        """The index of a new laser scan due at trial time ``t``, else None."""
+        idx = sample_index(t, self.cfg.laser.rate_hz)
+        return None if idx == self.last["laser"] else idx
+
+    def _publish_scan(self, t: float, stamp: int) -> None:
+        idx = self._scan_index(t)
+        if idx is not None:
+            self.last["laser"] = idx
+            scan = self.sim.scan(idx)[0]
+            self._publish(m.laser_message(stamp, scan, self.cfg.laser, self.settings.laser_frame))
+
     def _publish_ranges(self, kind: str, idx: int, stamp: int) -> None:
         """The four readings of sample ``idx`` of ``kind``."""
         self.last[kind] = idx
@@ -307,13 +325,17 @@ class SimNode:
             self._tick(sim_stamp)
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
-                self.last["pololu"] = self.last["tfmini"] = -1
+                self.last["pololu"] = self.last["tfmini"] = self.last["laser"] = -1
             due = {kind: self._due_sample(kind, t) for kind in self.early}
+            scan_due = self.laser_early and self._scan_index(t) is not None
             if self.settings.lockstep:
-                self._announce(stamp, tuple(k for k, idx in due.items() if idx is not None))
+                kinds = [k for k, idx in due.items() if idx is not None]
+                self._announce(stamp, tuple(kinds + (["laser"] if scan_due else [])))
             for kind, idx in due.items():
                 if idx is not None:
                     self._publish_ranges(kind, idx, stamp)
+            if self.laser_early:
+                self._publish_scan(t, stamp)
             t_now = np.array([t])
             enc = self.sim.faults.encoders(self.sim.encoders(self.local_step), t_now)[0]
             if not self.holding:
@@ -330,11 +352,8 @@ class SimNode:
                 self.sim.drive.wheel_rad_s[0], robot.wheel_radius_mm, robot.track_width_mm
             )
             self._publish(m.odometry_message(stamp, self.sim.drive.pose[0], v, w))
-            idx = sample_index(t, cfg.laser.rate_hz)
-            if idx != self.last["laser"]:
-                self.last["laser"] = idx
-                scan = self.sim.scan(idx)[0]
-                self._publish(m.laser_message(stamp, scan, cfg.laser, self.settings.laser_frame))
+            if not self.laser_early:
+                self._publish_scan(t, stamp)
             self.was_collided = bool(self.sim.collided[0])
 
     def advance(self) -> None:

@@ -15,6 +15,9 @@ Params
   ~wall (straight|L|both, both)  ~controller (default|legacy)  ~config (str, "")
   ~trial_timeout_s (float, 120)  ~noise (bool, true; recorded in the metadata)
   ~max_retries (int, 0): the docking node's ~max_retries in every trial (recorded)
+  ~sensor (pololu|tfmini|laser|fused, pololu): the docking node's source (campaign.launch
+      gives both the same; recorded)  ~world (str, ""): the simulator's world preset (the
+      same; recorded in the config)
   ~idle_priority (bool, true): record at Linux SCHED_IDLE priority, so that recording only
       uses CPU time the simulator and controllers leave and never delays their loop
   ~cpus (str, ""): CPUs this node runs on ("1", "0,2", "1-3"); "" or "any" leaves it to
@@ -221,7 +224,7 @@ class TrialRunner:
             trials,
             i,
             dict(
-                run_metadata(resolve_noise(s.config, s.noise), s.controller, "pololu", "ros"),
+                run_metadata(resolve_noise(s.config, s.noise), s.controller, s.sensor, "ros"),
                 campaign_seed=s.seed,
                 max_retries=s.max_retries,
             ),
@@ -376,7 +379,7 @@ class TrialRunner:
         sim_seconds = (rospy.get_rostime() - sim_started).to_sec()
         summary.update(
             controller=s.controller,
-            sensor="pololu",
+            sensor=s.sensor,
             seed=s.seed,
             driver="ros",
             sim_seconds=sim_seconds,

@@ -462,3 +462,41 @@ def test_docking_node_predicts_and_refuses_a_too_long_docking(
     assert values[0] <= values[1] <= values[2]
     ros.stop(launch)
     assert "docking-distance prediction on" in (tmp_path / "launch.log").read_text()
+
+
+@pytest.mark.parametrize("sensor, world", [("laser", "box"), ("fused", "gap")])
+def test_laser_sources_through_ros_agree_with_headless(
+    ros: RosMaster, tmp_path: Path, sensor: str, world: str
+) -> None:
+    """A laser source through the nodes (the docking node fits /scan, the simulator
+    announces its scans in lockstep) docks as the headless engine does, trial for trial, in
+    an imperfect world; the bags and the summary record the sensor and the world."""
+    from nodes.sim.settings import AgvConfig, world_config
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    out = tmp_path / "laser"
+    summary = _campaign(ros, out, "both", (f"sensor:={sensor}", f"world:={world}"))
+    assert summary["docked"] == 2, summary["outcomes"]
+    assert summary["sensor"] == sensor
+    config = world_config(AgvConfig(), world)
+    headless, _ = run_sweep(config, sample_sweep(config, ["straight", "L"], 1, 0), sensor=sensor)
+    for res in headless:
+        with AnyReader([out / f"{res.trials.wall}_00000.bag"]) as reader:
+            found = {}
+            for topic in (topics.RESULT, topics.METADATA):
+                conn = next(c for c in reader.connections if c.topic == topic)
+                _, _, raw = next(reader.messages(connections=[conn]))
+                found[topic] = json.loads(reader.deserialize(raw, conn.msgtype).data)
+        ros_result, meta = found[topics.RESULT], found[topics.METADATA]
+        assert meta["sensor"] == sensor
+        assert meta["config"]["sim"]["world"] == config_world(config)
+        name = f"{res.trials.wall} ({sensor}, {world})"
+        assert ros_result["outcome"] == res.outcome[0] == "docked", name
+        assert abs(ros_result["docking_distance_mm"] - res.docking_distance_mm[0]) <= 5.0, name
+        assert abs(ros_result["distance_error_mm"] - res.distance_error_mm[0]) < 3.0, name
+
+
+def config_world(config: Any) -> dict:
+    from nodes.sim.settings import config_as_yaml_mapping
+
+    return config_as_yaml_mapping(config)["sim"]["world"]

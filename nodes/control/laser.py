@@ -38,6 +38,9 @@ class LaserFitConfig:
     angle_increment_rad: float = positive(math.radians(1.0))
     min_range_mm: float = non_negative(150.0)
     max_range_mm: float = positive(12000.0)
+    # the scanner reports whole millimetres: a LaserScan's float32 metres are rounded back
+    # to them (0: taken as they are)
+    range_resolution_mm: float = non_negative(1.0)
     # the scanner's pose on the robot, estimated from the 12 shared rides_500_2 rides by
     # bench/bench_laser_rides.py (laser against the legacy script's ToF estimates)
     mount_x_mm: float = -198.5

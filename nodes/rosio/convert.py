@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any, Dict, Optional, Sequence, Tuple
 
+import numpy as np
 import rospy
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
@@ -93,3 +94,25 @@ def wheel_speeds(msg: Any, joint_names: Sequence[str]) -> Optional[Tuple[float, 
     if not (math.isfinite(left) and math.isfinite(right)):
         return None
     return left, right
+
+
+def scan_mm(msg: Any, resolution_mm: float) -> Any:
+    """A LaserScan's ranges in mm (float64, (1, beams)): its float32 metres rounded back to
+    the scanner's ``resolution_mm`` (0: as they are); NaN and inf stay (invalid beams)."""
+    ranges = np.asarray(msg.ranges, dtype=np.float64)[None, :] * 1000.0
+    if resolution_mm > 0:
+        with np.errstate(invalid="ignore"):
+            ranges = np.where(
+                np.isfinite(ranges), np.round(ranges / resolution_mm) * resolution_mm, ranges
+            )
+    return ranges
+
+
+def scan_geometry_problem(msg: Any, angle_min_rad: float, increment_rad: float) -> Optional[str]:
+    """Why a LaserScan's beams are not where the fit's config puts them, or None."""
+    if abs(msg.angle_min - angle_min_rad) > 1e-4 or abs(msg.angle_increment - increment_rad) > 1e-6:
+        return (
+            f"angle_min {msg.angle_min:.5f} / angle_increment {msg.angle_increment:.6f} rad, but "
+            f"controllers.<preset>.laser says {angle_min_rad:.5f} / {increment_rad:.6f}"
+        )
+    return None

@@ -10,6 +10,7 @@
   after another failure (timeout, wall lost, unaligned, collision).
 """
 
+import math
 import threading
 import time
 from typing import Any, Optional
@@ -50,6 +51,7 @@ class Counters:
 
     def __init__(self) -> None:
         self.ranges = [Counter() for _ in range(4)]
+        self.scans = Counter()
         self.joints = Counter()
         self.pwm = Counter()
 
@@ -66,6 +68,8 @@ class DockingDiagnostics:
         self.updater.setHardwareID("agv_docking")
         for channel, sub in enumerate(node.range_subs):
             self.updater.add(f"range {sub.resolved_name}", self._range_task(channel))
+        if node.scan_sub is not None:
+            self.updater.add(f"laser {node.scan_sub.resolved_name}", self._scan)
         self.updater.add("wheel loop", self._wheel_loop)
         self.updater.add("controller", self._controller)
 
@@ -98,6 +102,23 @@ class DockingDiagnostics:
             return stat
 
         return task
+
+    def _scan(self, stat: Any) -> Any:
+        node = self.node
+        age = self._age(node.scan_time)
+        side = node.source.walls.side[0] if node.source.walls is not None else [math.nan] * 2
+        stat.add("scans per second", f"{node.counts.scans.take_rate():.1f}")
+        stat.add("age of last scan s", "never" if age is None else f"{age:.3f}")
+        stat.add("side wall distance mm, angle rad", f"{side[0]:.1f}, {side[1]:.4f}")
+        if age is None:
+            stat.summary(DiagnosticStatus.ERROR, "no scan yet")
+        elif age > node.settings.stale_timeout_s:
+            stat.summary(DiagnosticStatus.WARN, f"stale: last scan {age:.2f} s ago")
+        elif not math.isfinite(side[0]):
+            stat.summary(DiagnosticStatus.WARN, "no side wall in the last scan")
+        else:
+            stat.summary(DiagnosticStatus.OK, "wall found")
+        return stat
 
     def _wheel_loop(self, stat: Any) -> Any:
         node = self.node

@@ -16,7 +16,7 @@ from typing import Any, Callable, Dict, FrozenSet, Optional, Sequence, Set, Tupl
 
 from nodes.common import topics
 from nodes.common.errors import ConfigError
-from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_TYPES
+from nodes.common.names import CONTROLLERS, SOURCES, WALL_TYPES
 from nodes.control.settings import CONTROL_RATE_HZ, ControlConfig, load_control_config
 
 Getter = Callable[[str, Any], Any]
@@ -191,7 +191,7 @@ def docking_settings(get: Getter) -> DockingSettings:
         config=config,
         controller=choice_param(get, "controller", "default", CONTROLLERS),
         wall=choice_param(get, "wall", "straight", WALL_TYPES),
-        sensor=choice_param(get, "sensor", "pololu", SENSOR_KINDS),
+        sensor=choice_param(get, "sensor", "pololu", SOURCES),
         distance_setpoint_mm=number_param(get, "distance_setpoint_mm", 500.0, 50.0, 5000.0),
         front_setpoint_mm=number_param(get, "front_setpoint_mm", 250.0, 50.0, 5000.0),
         base_speed_rad_s=number_param(get, "base_speed_rad_s", 2.5, 0.5, 20.0),

@@ -12,7 +12,7 @@ from typing import Optional, Tuple
 
 from nodes.common import topics
 from nodes.common.errors import ConfigError
-from nodes.common.names import CONTROLLERS, SENSOR_KINDS, WALL_CHOICES, WALL_TYPES
+from nodes.common.names import CONTROLLERS, SOURCES, WALL_CHOICES, WALL_TYPES
 from nodes.rosio.params import (
     UNIT_SCALES,
     Getter,
@@ -27,7 +27,8 @@ from nodes.rosio.params import (
     retries_param,
     text_param,
 )
-from nodes.sim.settings import AgvConfig, load_config
+from nodes.sim.settings import AgvConfig, load_config, world_config
+from nodes.sim.world import WORLDS
 
 
 @dataclass(frozen=True)
@@ -45,15 +46,25 @@ class SimSettings:
     range_frames: Tuple[str, ...] = topics.RANGE_FRAMES
 
 
+def world_param(get: Getter, config: AgvConfig) -> AgvConfig:
+    """``config`` in the world preset ``~world`` ("", the default: the config's own world)."""
+    name = get("world", "")
+    if name in ("", None):
+        return config
+    if name not in WORLDS:
+        raise ConfigError(f"~world: must be one of {', '.join(WORLDS)}, got {name!r}")
+    return world_config(config, str(name))
+
+
 def sim_settings(get: Getter) -> SimSettings:
     return SimSettings(
-        config=config_param(get, load_config),
+        config=world_param(get, config_param(get, load_config)),
         real_time_factor=number_param(get, "real_time_factor", 1.0, 0.01, 1000.0),
         range_scale=UNIT_SCALES[choice_param(get, "range_units", "mm", UNIT_SCALES)],
         noise=flag_param(get, "noise", True),
         **lockstep_params(get, True),
         queue_size=queue_size_param(get),
-        controller_sensor=choice_param(get, "controller_sensor", "both", (*SENSOR_KINDS, "both")),
+        controller_sensor=choice_param(get, "controller_sensor", "both", (*SOURCES, "both")),
         joint_names=joint_names_param(get),
         laser_frame=text_param(get, "laser_frame", topics.LASER_FRAME),
         range_frames=names_param(get, "range_frames", topics.RANGE_FRAMES),
@@ -114,6 +125,7 @@ class CampaignSettings:
     noise: bool
     idle_priority: bool = True
     max_retries: int = 0  # the docking node's ~max_retries for every trial
+    sensor: str = "pololu"  # the docking node's ~sensor (recorded)
 
 
 def campaign_settings(get: Getter) -> CampaignSettings:
@@ -126,7 +138,7 @@ def campaign_settings(get: Getter) -> CampaignSettings:
     if out is None:
         raise ConfigError("~out_dir: required (the folder the trial bags go to)")
     return CampaignSettings(
-        config=config_param(get, load_config),
+        config=world_param(get, config_param(get, load_config)),
         wall=choice_param(get, "wall", "both", WALL_CHOICES),
         trials=trials,
         seed=seed,
@@ -136,4 +148,5 @@ def campaign_settings(get: Getter) -> CampaignSettings:
         noise=flag_param(get, "noise", True),
         idle_priority=flag_param(get, "idle_priority", True),
         max_retries=retries_param(get),
+        sensor=choice_param(get, "sensor", "pololu", SOURCES),
     )

@@ -76,14 +76,16 @@ TFMINI_DEFAULT = _tfmini()
 class LaserConfig:
     """The 2D laser scanner, as the legacy robot's rides_500_2 bags show it (measured by
     bench/bench_laser_rides.py on the 12 shared rides): 360 beams of 1 degree, 0.15-12 m,
-    7.66 scans/s, beams scattered 1.68 mm RMS about a flat wall, 0.4 % of them invalid
-    (they read inf), mounted where the rides put it (the fit's LaserFitConfig defaults)."""
+    7.66 scans/s, beams scattered 1.68 mm RMS about a flat wall, in whole millimetres, 0.4 %
+    of them invalid (they read inf), mounted where the rides put it (the fit's
+    LaserFitConfig defaults)."""
 
     beams: int = at_least_one(360)
     rate_hz: float = positive(7.66)
     min_range_mm: float = 150.0
     max_range_mm: float = 12000.0
     noise_sigma_mm: float = non_negative(1.68)
+    resolution_mm: float = non_negative(1.0)  # the real scans hold whole millimetres
     invalid_probability: float = probability(0.004)
     mount_x_mm: float = _FIT.mount_x_mm
     mount_y_mm: float = _FIT.mount_y_mm
@@ -183,7 +185,7 @@ def laser_scan(
     beam_rad = config.angles_rad()[index] + config.mount_yaw_rad
     true_mm = raycast_fan(origin, pose[:, 2], beam_rad, segments)
     scatter, lost = noise.beam_draws(stream, sample, index)
-    reading = true_mm + config.noise_sigma_mm * scatter
+    reading = quantise(true_mm + config.noise_sigma_mm * scatter, config.resolution_mm)
     ok = np.isfinite(true_mm) & (reading >= config.min_range_mm) & (reading <= config.max_range_mm)
     ok &= lost >= config.invalid_probability
     cast: FloatArray = np.where(ok, reading, np.inf)
