@@ -85,6 +85,7 @@ sim:
     min_range_mm: 150.0
     max_range_mm: 12000.0
     noise_sigma_mm: 1.68
+    resolution_mm: 1.0
     invalid_probability: 0.004
     mount_x_mm: -198.5
     mount_y_mm: -10.8
@@ -280,10 +281,11 @@ controllers:
       angle_increment_rad: 0.017453292519943295
       min_range_mm: 150.0
       max_range_mm: 12000.0
+      range_resolution_mm: 1.0
       mount_x_mm: -198.5
       mount_y_mm: -10.8
       mount_yaw_rad: -0.0302
-      side_sector_rad: 1.0471975511965976
+      side_sector_rad: 1.3089969389957472
       beam_stride: 2
       max_wall_range_mm: 3000.0
       end_sector_rad: 0.6108652381980153
@@ -302,8 +304,8 @@ controllers:
       tof_angle_sigma_rad: 0.012
       laser_distance_sigma_mm: 1.0
       laser_angle_sigma_rad: 0.003
-      gate_mm: 30.0
-      gate_rad: 0.08
+      gate_mm: 8.0
+      gate_rad: 0.05
   legacy:
     distance_pid:
       kp: 0.001
@@ -420,10 +422,11 @@ controllers:
       angle_increment_rad: 0.017453292519943295
       min_range_mm: 150.0
       max_range_mm: 12000.0
+      range_resolution_mm: 1.0
       mount_x_mm: -198.5
       mount_y_mm: -10.8
       mount_yaw_rad: -0.0302
-      side_sector_rad: 1.0471975511965976
+      side_sector_rad: 1.3089969389957472
       beam_stride: 2
       max_wall_range_mm: 3000.0
       end_sector_rad: 0.6108652381980153
@@ -442,5 +445,5 @@ controllers:
       tof_angle_sigma_rad: 0.012
       laser_distance_sigma_mm: 1.0
       laser_angle_sigma_rad: 0.003
-      gate_mm: 30.0
-      gate_rad: 0.08
+      gate_mm: 8.0
+      gate_rad: 0.05

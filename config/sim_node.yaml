@@ -25,3 +25,4 @@ range_units: mm
 real_time_factor: 1.0
 reset_id: 0
 wall: straight
+world: ''

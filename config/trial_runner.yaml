@@ -8,6 +8,8 @@ idle_priority: true
 max_retries: 0
 noise: true
 seed: 0
+sensor: pololu
 trial_timeout_s: 120.0
 trials: 10
 wall: both
+world: ''

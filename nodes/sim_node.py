@@ -267,8 +267,11 @@ class SimNode:
         return None if idx == self.last[kind] else idx
 
     def _scan_index(self, t: float) -> Optional[int]:
-        """The index of a new laser scan due at trial time ``t``, else None."""
+        """The index of a new laser scan that goes out at trial time ``t``, else None (none
+        due, or the scanner silenced by an injected fault)."""
         idx = sample_index(t, self.cfg.laser.rate_hz)
+        if self.sim.faults.any and not self.sim.faults.scans_published(np.array([t]))[0]:
+            return None
         return None if idx == self.last["laser"] else idx
 
     def _publish_scan(self, t: float, stamp: int) -> None:

@@ -177,11 +177,12 @@ def test_labelled_arrays_name_their_values() -> None:
     from nodes.rosio.convert import labelled_layout, labelled_values
 
     layout = labelled_layout(topics.STEP_RANGES_FIELDS)
-    msg = Int64MultiArray(layout=layout, data=[2_000_000_000, 1, 0])
+    msg = Int64MultiArray(layout=layout, data=[2_000_000_000, 1, 0, 1])
     assert labelled_values(msg, topics.STEP_RANGES_FIELDS) == {
         "stamp_ns": 2_000_000_000,
         "pololu": 1,
         "tfmini": 0,
+        "laser": 1,
     }
     assert labelled_values(msg, topics.RESET_FIELDS) is None  # another layout
     assert labelled_values(Int64MultiArray(data=[1, 2]), topics.RESET_FIELDS) is None

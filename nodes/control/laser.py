@@ -12,7 +12,7 @@ sits at (``mount_x_mm``, ``mount_y_mm``) turned by ``mount_yaw_rad``. Beams outs
 beams within ``side_sector_rad`` of the robot's left (+90 deg) and nearer than
 ``max_wall_range_mm``: RANSAC (``hypotheses`` lines through two of those points, drawn from a
 seeded generator; the one with the most points within ``inlier_mm`` wins), then total least
-squares on its inliers. A fit is ``ok`` with at least ``min_inliers`` inliers and an RMS
+squares on its inliers, refined on the points within three residuals of that line. A fit is ``ok`` with at least ``min_inliers`` inliers and an RMS
 residual at most ``max_residual_mm``; its distance and angle then come with 1-sigma
 uncertainties from that residual and the inliers' spread along the line.
 """
@@ -57,6 +57,7 @@ class LaserFitConfig:
     max_end_range_mm: float = positive(8000.0)
     hypotheses: int = 32
     inlier_mm: float = positive(25.0)
+    refine_floor_mm: float = positive(4.0)
     min_inliers: int = 12
     max_residual_mm: float = positive(15.0)
     # a tracker's gates: a fit that moved more than this since the last accepted one, or a
@@ -236,7 +237,18 @@ def _fit(points: FloatArray, cand: BoolArray, cfg: LaserFitConfig, seed: int) ->
     inlier = (dist <= cfg.inlier_mm) & cand[:, None, :]
     best = np.argmax(inlier.sum(axis=2), axis=1)
     chosen = inlier[np.arange(n), best]  # (N, B)
-    return _total_least_squares(points, chosen, cfg)
+    return _refine(points, cand, _total_least_squares(points, chosen, cfg), cfg)
+
+
+def _refine(points: FloatArray, cand: BoolArray, fit: WallFit, cfg: LaserFitConfig) -> WallFit:
+    """The fit again on the candidates within three residuals of its line (at least
+    ``refine_floor_mm``, at most inlier_mm): what lies off the wall by more than its own
+    scatter (the first centimetres of an L's end wall at the corner) stays out."""
+    normal, offset = side_line(fit.distance_mm, fit.angle_rad)
+    off = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
+    reach = np.clip(3.0 * np.nan_to_num(fit.residual_mm), cfg.refine_floor_mm, cfg.inlier_mm)
+    near = off <= reach[:, None]
+    return _total_least_squares(points, cand & near & np.isfinite(offset)[:, None], cfg)
 
 
 def _line_through(p1: FloatArray, p2: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -340,13 +352,10 @@ def _refit_near(
     points: FloatArray, cand: BoolArray, normal: FloatArray, offset: FloatArray, cfg: LaserFitConfig
 ) -> WallFit:
     """Total least squares on the candidates within track_gate_mm of the line (normal,
-    offset), then again on those within inlier_mm of that fit (a line fit as ``_fit``
-    gives it)."""
+    offset), then refined (``_refine``; a line fit as ``_fit`` gives it)."""
     off = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
     first = _total_least_squares(points, cand & (off <= cfg.track_gate_mm), cfg)
-    n1, c1 = side_line(first.distance_mm, first.angle_rad)
-    near = np.abs(np.einsum("nd,nbd->nb", n1, points) - c1[:, None]) <= cfg.inlier_mm
-    return _total_least_squares(points, cand & near & np.isfinite(c1)[:, None], cfg)
+    return _refine(points, cand, first, cfg)
 
 
 def _merge(full: WallFit, part: WallFit, where: BoolArray) -> WallFit:

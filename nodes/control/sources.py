@@ -148,6 +148,7 @@ class ReadingSource:
         scan is that much older."""
         self.arrived[:] = False
         self.scan_age_s += dt_s
+        self._value = None
 
     @property
     def reading_age_s(self) -> Optional[FloatArray]:
@@ -199,12 +200,23 @@ class ReadingSource:
         if self._value is not None:
             return self._value
         if self.tof is None:
-            self._value = self.laser_value
+            self._value = self._laser_now()
         elif self.walls is None:
             self._value = self.tof.value()
         else:
             self._value = self._fuse(self.tof.value())
         return self._value
+
+    def _fresh_scan(self) -> BoolArray:
+        """Robots whose last scan is recent enough to count (``max_scan_age_s``): a laser
+        that fell silent leaves no readings behind."""
+        assert self.walls is not None
+        result: BoolArray = self.scan_age_s <= self.walls.cfg.max_scan_age_s + 1e-9
+        return result
+
+    def _laser_now(self) -> FloatArray:
+        result: FloatArray = np.where(self._fresh_scan()[:, None], self.laser_value, np.nan)
+        return result
 
     def _fuse(self, tof: FloatArray) -> FloatArray:
         cfg, walls = self.fusion, self.walls
@@ -213,7 +225,9 @@ class ReadingSource:
         front, rear = tof[:, SIDE.start], tof[:, SIDE.start + 1]
         tof_angle = get_angle(rear - front, layout.spacing_mm)
         tof_distance = distance_at_angle(front, tof_angle, layout)
-        laser_distance, laser_angle = walls.side[:, 0], walls.side[:, 1]
+        fresh = self._fresh_scan()
+        laser_distance = np.where(fresh, walls.side[:, 0], np.nan)
+        laser_angle = walls.side[:, 1]
         var_d = np.maximum(walls.side[:, 2], cfg.laser_distance_sigma_mm) ** 2
         var_a = np.maximum(walls.side[:, 3], cfg.laser_angle_sigma_rad) ** 2
         has_tof = np.isfinite(tof_distance)
@@ -238,7 +252,7 @@ class ReadingSource:
         )
         out = tof.copy()
         out[:, SIDE] = side_readings(distance, angle, layout)
-        laser_forward = self.laser_value[:, FORWARD]
+        laser_forward = self._laser_now()[:, FORWARD]
         seen = np.isfinite(laser_forward).all(axis=1)
         out[:, FORWARD] = np.where(seen[:, None], laser_forward, tof[:, FORWARD])
         return out

@@ -372,6 +372,8 @@ class _Run:
         """The scans due now: the whole scan for a recorder, the fits' beams for the source
         (cast for the robots whose scan is due only: each trial keeps its own scan phase)."""
         idx, due = self._sample("laser", self.engine.sim_config.laser.rate_hz, t)
+        if self.sim.faults.any:
+            due &= self.sim.faults.scans_published(t)
         if not due.any():
             return
         rows = np.flatnonzero(due)

@@ -8,8 +8,9 @@ trial headless or over ROS. ``FaultState`` holds what the faults need to remembe
 the range readings before they are published, the joint states, the PWM the wheel loop
 publishes, and the PWM the motors get.
 
-Faults act on the sensor kind the controller uses (``agv-sim run --sensor``); the other
-kind, recorded in bags with ``--record-sensors``, stays healthy.
+Range faults act on the sensor kind the controller uses (``agv-sim run --sensor``; pololu for
+``fused``); the other kind, recorded in bags with ``--record-sensors``, stays healthy. The
+laser's fault acts on the scans whoever reads them.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ FAULTS: Dict[str, str] = {
     "wheel-slip-burst": "the left wheel slips (ground speed slip_scale x its turning speed) "
     "for slip_s, then grips again",
     "loop-latency": "each PWM command reaches the motors latency_s +- jitter_s late",
+    "laser-silent": "the laser scanner stops publishing (its cable, its driver)",
 }
 FAULT_NAMES: Tuple[str, ...] = tuple(FAULTS)
 FAULT_STREAM = 50  # noise stream of the onsets (per fault index) and per-step jitter
@@ -187,6 +189,13 @@ class FaultState:
         if "side-silent-short" in self.faults:
             published &= ~(self._for_a_while("side-silent-short", t, 2)[:, None] & side)
         return out, published
+
+    def scans_published(self, t: FloatArray) -> BoolArray:
+        """Which robots' laser scanners publish at trial times ``t``."""
+        if "laser-silent" not in self.faults:
+            return np.ones(len(self.onset_s), dtype=bool)
+        result: BoolArray = ~self._on("laser-silent", t)
+        return result
 
     def _for_a_while(self, name: str, t: FloatArray, length_column: int) -> BoolArray:
         """Robots within fault ``name``'s window: from its onset for the length drawn per

@@ -92,7 +92,7 @@ class LaserConfig:
     mount_yaw_rad: float = _FIT.mount_yaw_rad
     # the first beam's angle; the beams go round the full circle in 360° / beams steps
     # (legacy robot, rides_500_2 bags: -3.1241 rad = -180° + 1°, up to +180°)
-    angle_min_rad: float = -math.pi + math.radians(1.0)
+    angle_min_rad: float = _FIT.angle_min_rad
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -47,7 +47,7 @@ class WorldConfig:
     box_depth_mm: float = non_negative(0.0)
     clutter_count: int = 0
     clutter_x_mm: Tuple[float, float] = (-1000.0, 8000.0)
-    clutter_y_mm: Tuple[float, float] = (-4500.0, -1800.0)  # beyond the robots' path
+    clutter_y_mm: Tuple[float, float] = (-4500.0, -2500.0)  # beyond the robots' path
     clutter_size_mm: Tuple[float, float] = (200.0, 700.0)
     world_seed: int = at_least_one(1)
 
