@@ -54,7 +54,7 @@ sim:
     - 8000.0
     clutter_y_mm:
     - -4500.0
-    - -1800.0
+    - -2500.0
     clutter_size_mm:
     - 200.0
     - 700.0
@@ -90,7 +90,7 @@ sim:
     mount_x_mm: -198.5
     mount_y_mm: -10.8
     mount_yaw_rad: -0.0302
-    angle_min_rad: -3.12413936106985
+    angle_min_rad: -3.1241390705108643
   encoders:
     noise_sigma_rad_s: 0.03
     resolution_rad_s: 0.04
@@ -292,6 +292,7 @@ controllers:
       max_end_range_mm: 8000.0
       hypotheses: 32
       inlier_mm: 25.0
+      refine_floor_mm: 4.0
       min_inliers: 12
       max_residual_mm: 15.0
       max_jump_mm: 60.0
@@ -433,6 +434,7 @@ controllers:
       max_end_range_mm: 8000.0
       hypotheses: 32
       inlier_mm: 25.0
+      refine_floor_mm: 4.0
       min_inliers: 12
       max_residual_mm: 15.0
       max_jump_mm: 60.0

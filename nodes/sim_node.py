@@ -78,8 +78,8 @@ from std_srvs.srv import Trigger, TriggerResponse
 from nodes.bags import messages as m
 from nodes.common import topics
 from nodes.common.names import LASER_SOURCES, SENSOR_KINDS
-from nodes.control.sources import range_kind
 from nodes.control.kinematics import body_twist
+from nodes.control.sources import range_kind
 from nodes.node_entry import private_getter, publisher, run
 from nodes.rosio.convert import ROSPY_TYPES, SeqCounter, labelled_layout, to_wire
 from nodes.rosio.params import Getter

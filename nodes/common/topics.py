@@ -43,12 +43,12 @@ RANGE_FRAMES = ("front_left", "front_right", "side_front", "side_rear")
 # The four channels of a range kind (scan_0..3), as column slices of a (N, 4) reading array
 FORWARD_CHANNELS = slice(0, 2)  # forward left, forward right (the L corner's end wall)
 SIDE_CHANNELS = slice(2, 4)  # side front, side rear (the side wall)
-# Lockstep (simulation only): before each step's readings the ROS simulator publishes on
-# STEP_RANGES which range kinds' four readings, and whether a laser scan, go out in that step
-# (std_msgs/Int64MultiArray, STEP_RANGES_FIELDS). Each Range topic has its own connection (and thread) in a subscriber,
-# so a reading sent before the joint states may still be processed after them; the docking
-# node in lockstep waits for the announced ones before its control step, which keeps a ROS
-# trial the headless engine's step for step.
+# Lockstep (simulation only): before each step's readings the ROS simulator publishes on STEP_RANGES
+# which range kinds' four readings, and whether a laser scan, go out in that step
+# (std_msgs/Int64MultiArray, STEP_RANGES_FIELDS). Each Range topic has its own connection (and
+# thread) in a subscriber, so a reading sent before the joint states may still be processed after
+# them; the docking node in lockstep waits for the announced ones before its control step, which
+# keeps a ROS trial the headless engine's step for step.
 STEP_RANGES = "/sim/step_ranges"
 STEP_RANGES_FIELDS = ("stamp_ns", "pololu", "tfmini", "laser")
 # Latched std_msgs/Bool of the docking node: every Range topic it reads has delivered a

@@ -6,15 +6,16 @@ distance ``D`` is then the line ``sin(a) * x + cos(a) * y = D`` in the robot fra
 fitted line ``n . p = c`` (unit normal ``n`` toward the wall, ``c >= 0``) gives
 ``a = atan2(n_x, n_y)`` and ``D = c`` (the distance of the axle centre, the frame's origin).
 
-A beam ``i`` leaves the scanner at ``angle_min + i * increment`` (scanner frame), the scanner
-sits at (``mount_x_mm``, ``mount_y_mm``) turned by ``mount_yaw_rad``. Beams outside
+A beam ``i`` leaves the scanner at ``angle_min + i * increment`` (scanner frame), the
+scanner sits at (``mount_x_mm``, ``mount_y_mm``) turned by ``mount_yaw_rad``. Beams outside
 (min_range, max_range), or not finite, are invalid. The side wall is sought among the valid
 beams within ``side_sector_rad`` of the robot's left (+90 deg) and nearer than
-``max_wall_range_mm``: RANSAC (``hypotheses`` lines through two of those points, drawn from a
-seeded generator; the one with the most points within ``inlier_mm`` wins), then total least
-squares on its inliers, refined on the points within three residuals of that line. A fit is ``ok`` with at least ``min_inliers`` inliers and an RMS
-residual at most ``max_residual_mm``; its distance and angle then come with 1-sigma
-uncertainties from that residual and the inliers' spread along the line.
+``max_wall_range_mm``: RANSAC (``hypotheses`` lines through two of those points, drawn from
+a seeded generator; the one with the most points within ``inlier_mm`` wins), then total
+least squares on its inliers, refined on the points within three residuals of that line. A
+fit is ``ok`` with at least ``min_inliers`` inliers and an RMS residual at most
+``max_residual_mm``; its distance and angle then come with 1-sigma uncertainties from that
+residual and the inliers' spread along the line.
 """
 
 from __future__ import annotations

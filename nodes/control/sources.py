@@ -253,7 +253,7 @@ class ReadingSource:
         out = tof.copy()
         out[:, SIDE] = side_readings(distance, angle, layout)
         laser_forward = self._laser_now()[:, FORWARD]
-        seen = np.isfinite(laser_forward).all(axis=1)
+        seen: BoolArray = np.isfinite(laser_forward).all(axis=1)
         out[:, FORWARD] = np.where(seen[:, None], laser_forward, tof[:, FORWARD])
         return out
 

@@ -7,11 +7,12 @@ corner closes the side wall with an end wall from ``(end_wall_x_mm, 0)``, square
 (``corner_angle_deg`` 90) or leaning toward the robot (< 90) or away (> 90).
 
 Imperfect worlds (README "Worlds"; ``agv-sim run --world NAME`` picks a preset of these
-fields): a doorway in the side wall (``gap_*``), an uneven side wall (``uneven_*``: pieces of
-``uneven_step_mm``, each standing off the line by up to half ``uneven_amplitude_mm`` either
-way, joined by steps of up to ``uneven_amplitude_mm``), a box standing against it (``box_*``), clutter out of the robot's way but in the
-laser's view (``clutter_count`` boxes on the far side of the robot). Their random parts come
-from ``world_seed``: every trial of a run sees the same world.
+fields): a doorway in the side wall (``gap_*``), an uneven side wall (``uneven_*``: pieces
+of ``uneven_step_mm``, each standing off the line by up to half ``uneven_amplitude_mm``
+either way, joined by steps of up to ``uneven_amplitude_mm``), a box standing against it
+(``box_*``), clutter out of the robot's way but in the laser's view (``clutter_count`` boxes
+on the far side of the robot). Their random parts come from ``world_seed``: every trial of a
+run sees the same world.
 """
 
 from __future__ import annotations
