@@ -86,13 +86,15 @@ def test_the_end_wall_of_an_l_corner_along_the_heading() -> None:
     config = AgvConfig().sim
     n = 32
     rng = np.random.default_rng(7)
-    x = rng.uniform(1000, 4500, n)
+    x = rng.uniform(3200, 5500, n)  # the end wall well within max_end_range_mm (4 m)
     pose = np.stack([x, -rng.uniform(300, 800, n), rng.uniform(-0.25, 0.25, n)], axis=1)
     sim = Simulator(config, "L", pose, np.arange(n))
     fit = fit_end_wall(sim.scan(0), LaserFitConfig())
     along = (config.world.end_wall_x_mm - x) / np.cos(pose[:, 2])
     assert fit.ok.all()
     assert np.abs(fit.distance_mm - along).max() < 5.0
+    far = Simulator(config, "L", pose - [3500.0, 0.0, 0.0], np.arange(n))
+    assert not fit_end_wall(far.scan(0), LaserFitConfig()).ok.any()  # out of reach
     assert np.abs(fit.angle_rad + pose[:, 2]).max() < 0.006
 
 

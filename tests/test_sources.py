@@ -38,7 +38,7 @@ def test_a_noise_free_scan_gives_the_true_pose_and_front_distance() -> None:
     sim_cfg = dataclasses.replace(quiet, laser=dataclasses.replace(quiet.laser, resolution_mm=0.0))
     rng = np.random.default_rng(2)
     n = 40
-    x = rng.uniform(2500, 5800, n)
+    x = rng.uniform(3300, 5800, n)  # the end wall within reach (max_end_range_mm)
     pose = np.stack([x, -rng.uniform(300, 850, n), rng.uniform(-0.3, 0.3, n)], axis=1)
     sim = Simulator(sim_cfg, "L", pose, np.arange(n))
     src = source("laser", n)

@@ -20,6 +20,7 @@ residual and the inliers' spread along the line.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Callable, Optional, Tuple
@@ -55,7 +56,9 @@ class LaserFitConfig:
     beam_stride: int = 2
     max_wall_range_mm: float = positive(3000.0)
     end_sector_rad: float = positive(math.radians(35.0))  # either side of straight ahead
-    max_end_range_mm: float = positive(8000.0)
+    # the end wall is sought within this reach (twice the forward ToF sensors' 2 m: far
+    # enough to stop by, and a far corner costs no fit)
+    max_end_range_mm: float = positive(4000.0)
     hypotheses: int = 32
     inlier_mm: float = positive(25.0)
     refine_floor_mm: float = positive(4.0)
@@ -112,11 +115,19 @@ def beam_angles(n_beams: int, cfg: LaserFitConfig) -> FloatArray:
 def _points(
     ranges_mm: FloatArray, angles: FloatArray, cfg: LaserFitConfig
 ) -> Tuple[FloatArray, BoolArray]:
+    return _points_at(ranges_mm, np.cos(angles), np.sin(angles), cfg)
+
+
+def _points_at(
+    ranges_mm: FloatArray, cos: FloatArray, sin: FloatArray, cfg: LaserFitConfig
+) -> Tuple[FloatArray, BoolArray]:
     valid = np.isfinite(ranges_mm) & (ranges_mm > cfg.min_range_mm) & (ranges_mm < cfg.max_range_mm)
     r = np.where(valid, ranges_mm, 0.0)
-    points = np.stack(
-        [cfg.mount_x_mm + r * np.cos(angles), cfg.mount_y_mm + r * np.sin(angles)], axis=-1
-    )
+    points = np.empty((*r.shape, 2))
+    np.multiply(r, cos, out=points[..., 0])
+    np.multiply(r, sin, out=points[..., 1])
+    points[..., 0] += cfg.mount_x_mm
+    points[..., 1] += cfg.mount_y_mm
     return points, valid
 
 
@@ -146,10 +157,21 @@ def sector_candidates(
     """The end points of the sector's beams (``sector_beams``), (N, S, 2), and the mask of
     the valid ones nearer than ``reach`` mm; only those beams are kept (the fit's cost grows
     with them)."""
-    sector = sector_beams(ranges_mm.shape[1], cfg, centre_rad, half_rad)
+    sector, cos, sin = _sector(ranges_mm.shape[1], cfg, centre_rad, half_rad)
     ranges = ranges_mm[:, sector]
-    points, valid = _points(ranges, beam_angles(ranges_mm.shape[1], cfg)[sector], cfg)
+    points, valid = _points_at(ranges, cos, sin, cfg)
     return points, valid & (ranges < reach)
+
+
+@functools.lru_cache(maxsize=32)
+def _sector(
+    n_beams: int, cfg: LaserFitConfig, centre_rad: float, half_rad: float
+) -> Tuple[np.ndarray, FloatArray, FloatArray]:
+    """A sector's beam indices and the cosines and sines of their directions (the same for
+    every scan of one scanner: computed once)."""
+    index = sector_beams(n_beams, cfg, centre_rad, half_rad)
+    angles = beam_angles(n_beams, cfg)[index]
+    return index, np.cos(angles), np.sin(angles)
 
 
 def fit_side_wall(ranges_mm: FloatArray, cfg: LaserFitConfig, seed: int = 0) -> WallFit:
@@ -180,7 +202,7 @@ def end_candidates(
     points, cand = sector_candidates(ranges_mm, cfg, 0.0, cfg.end_sector_rad, cfg.max_end_range_mm)
     side = side if side is not None else fit_side_wall(ranges_mm, cfg)
     normal, offset = side_line(side.distance_mm, side.angle_rad)
-    off_side = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
+    off_side = np.abs(_project(points, normal) - offset[:, None])
     cand &= ~(side.ok[:, None] & (off_side <= 2.0 * cfg.inlier_mm))
     return points, cand
 
@@ -234,22 +256,26 @@ def _fit(points: FloatArray, cand: BoolArray, cfg: LaserFitConfig, seed: int) ->
     p1 = points[rows, order[rows, pick[..., 0]]]  # (N, K, 2)
     p2 = points[rows, order[rows, second]]
     normal, offset = _line_through(p1, p2)
-    dist = np.abs(np.einsum("nkd,nbd->nkb", normal, points) - offset[..., None])
+    dist = np.abs(np.matmul(normal, points.transpose(0, 2, 1)) - offset[..., None])
     inlier = (dist <= cfg.inlier_mm) & cand[:, None, :]
     best = np.argmax(inlier.sum(axis=2), axis=1)
     chosen = inlier[np.arange(n), best]  # (N, B)
-    return _refine(points, cand, _total_least_squares(points, chosen, cfg), cfg)
+    moments = _moments(points)
+    return _refine(points, cand, _total_least_squares(points, chosen, cfg, moments), cfg, moments)
 
 
-def _refine(points: FloatArray, cand: BoolArray, fit: WallFit, cfg: LaserFitConfig) -> WallFit:
+def _refine(
+    points: FloatArray, cand: BoolArray, fit: WallFit, cfg: LaserFitConfig, moments: FloatArray
+) -> WallFit:
     """The fit again on the candidates within three residuals of its line (at least
     ``refine_floor_mm``, at most inlier_mm): what lies off the wall by more than its own
     scatter (the first centimetres of an L's end wall at the corner) stays out."""
     normal, offset = side_line(fit.distance_mm, fit.angle_rad)
-    off = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
+    off = np.abs(_project(points, normal) - offset[:, None])
     reach = np.clip(3.0 * np.nan_to_num(fit.residual_mm), cfg.refine_floor_mm, cfg.inlier_mm)
     near = off <= reach[:, None]
-    return _total_least_squares(points, cand & near & np.isfinite(offset)[:, None], cfg)
+    keep = cand & near & np.isfinite(offset)[:, None]
+    return _total_least_squares(points, keep, cfg, moments)
 
 
 def _line_through(p1: FloatArray, p2: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -263,18 +289,40 @@ def _line_through(p1: FloatArray, p2: FloatArray) -> Tuple[FloatArray, FloatArra
     return normal * flip[..., None], offset * flip
 
 
-def _total_least_squares(points: FloatArray, mask: BoolArray, cfg: LaserFitConfig) -> WallFit:
+def _project(points: FloatArray, normal: FloatArray) -> FloatArray:
+    """(N, B) ``normal . point`` of each scan's points ((N, B, 2) and (N, 2)); matmul, which
+    is several times faster than the same einsum on these shapes."""
+    result: FloatArray = np.matmul(points, normal[:, :, None])[..., 0]
+    return result
+
+
+def _moments(points: FloatArray) -> FloatArray:
+    """(N, B, 6) [1, x, y, x^2, xy, y^2] of each point: the fits on one set of points share
+    it."""
+    x, y = points[..., 0], points[..., 1]
+    result: FloatArray = np.empty((*x.shape, 6))
+    result[..., 0] = 1.0
+    result[..., 1:3] = points
+    np.multiply(x, x, out=result[..., 3])
+    np.multiply(x, y, out=result[..., 4])
+    np.multiply(y, y, out=result[..., 5])
+    return result
+
+
+def _total_least_squares(
+    points: FloatArray, mask: BoolArray, cfg: LaserFitConfig, moments: Optional[FloatArray] = None
+) -> WallFit:
     """The line through the masked points of each scan that minimises the perpendicular
     residuals: the principal axes of their 2x2 scatter matrix, in closed form."""
-    w = mask.astype(float)
-    k = w.sum(axis=1)
+    # the masked sums of 1, x, y, x^2, xy, y^2 in one product (the scatter matrix's parts)
+    moments = _moments(points) if moments is None else moments
+    sums = np.matmul(mask.astype(float)[:, None, :], moments)[:, 0]
+    k = sums[:, 0]
     safe = np.maximum(k, 1.0)
-    x, y = points[..., 0], points[..., 1]
-    wx, wy = w * x, w * y
-    mx, my = wx.sum(axis=1) / safe, wy.sum(axis=1) / safe
-    cxx = np.einsum("nb,nb->n", wx, x) / safe - mx * mx
-    cyy = np.einsum("nb,nb->n", wy, y) / safe - my * my
-    cxy = np.einsum("nb,nb->n", wx, y) / safe - mx * my
+    mx, my = sums[:, 1] / safe, sums[:, 2] / safe
+    cxx = sums[:, 3] / safe - mx * mx
+    cxy = sums[:, 4] / safe - mx * my
+    cyy = sums[:, 5] / safe - my * my
     half_sum, half_diff = 0.5 * (cxx + cyy), 0.5 * (cxx - cyy)
     root = np.sqrt(half_diff * half_diff + cxy * cxy)
     minor, major = half_sum - root, half_sum + root
@@ -354,9 +402,10 @@ def _refit_near(
 ) -> WallFit:
     """Total least squares on the candidates within track_gate_mm of the line (normal,
     offset), then refined (``_refine``; a line fit as ``_fit`` gives it)."""
-    off = np.abs(np.einsum("nd,nbd->nb", normal, points) - offset[:, None])
-    first = _total_least_squares(points, cand & (off <= cfg.track_gate_mm), cfg)
-    return _refine(points, cand, first, cfg)
+    off = np.abs(_project(points, normal) - offset[:, None])
+    moments = _moments(points)
+    first = _total_least_squares(points, cand & (off <= cfg.track_gate_mm), cfg, moments)
+    return _refine(points, cand, first, cfg, moments)
 
 
 def _merge(full: WallFit, part: WallFit, where: BoolArray) -> WallFit:
@@ -451,7 +500,10 @@ class LaserWalls:
         as ``line`` reads them) where there is one, else the full search."""
         cfg = self.cfg
         convert = as_end_wall if line is end_line else (lambda fit: fit)
-        tracked = np.isfinite(prior[:, 0])
+        # a scan with too few candidate beams has no wall to find (an end wall out of reach)
+        enough = cand.sum(axis=1) >= cfg.min_inliers
+        tracked = np.isfinite(prior[:, 0]) & enough
+        search = ~np.isfinite(prior[:, 0]) & enough
         nan = np.full(len(prior), np.nan)
         out = WallFit(
             nan,
@@ -462,9 +514,9 @@ class LaserWalls:
             nan.copy(),
             np.zeros(len(prior), bool),
         )
-        if not tracked.all():
-            found = _fit(points[~tracked], cand[~tracked], cfg, seed)
-            _merge(out, convert(found), ~tracked)
+        if search.any():
+            found = _fit(points[search], cand[search], cfg, seed)
+            _merge(out, convert(found), search)
         if tracked.any():
             normal, offset = line(prior[tracked, 0], prior[tracked, 1])
             near = _refit_near(points[tracked], cand[tracked], normal, offset, cfg)

@@ -148,7 +148,8 @@ class ReadingSource:
         scan is that much older."""
         self.arrived[:] = False
         self.scan_age_s += dt_s
-        self._value = None
+        if self.uses_laser:  # a scan may have grown too old to count
+            self._value = None
 
     @property
     def reading_age_s(self) -> Optional[FloatArray]:
