@@ -87,8 +87,8 @@ sim:
     noise_sigma_mm: 1.68
     resolution_mm: 1.0
     invalid_probability: 0.004
-    mount_x_mm: -198.5
-    mount_y_mm: -10.8
+    mount_x_mm: -199.8
+    mount_y_mm: -12.8
     mount_yaw_rad: -0.0302
     angle_min_rad: -3.1241390705108643
   encoders:
@@ -282,14 +282,14 @@ controllers:
       min_range_mm: 150.0
       max_range_mm: 12000.0
       range_resolution_mm: 1.0
-      mount_x_mm: -198.5
-      mount_y_mm: -10.8
+      mount_x_mm: -199.8
+      mount_y_mm: -12.8
       mount_yaw_rad: -0.0302
       side_sector_rad: 1.3089969389957472
       beam_stride: 2
       max_wall_range_mm: 3000.0
       end_sector_rad: 0.6108652381980153
-      max_end_range_mm: 8000.0
+      max_end_range_mm: 4000.0
       hypotheses: 32
       inlier_mm: 25.0
       refine_floor_mm: 4.0
@@ -424,14 +424,14 @@ controllers:
       min_range_mm: 150.0
       max_range_mm: 12000.0
       range_resolution_mm: 1.0
-      mount_x_mm: -198.5
-      mount_y_mm: -10.8
+      mount_x_mm: -199.8
+      mount_y_mm: -12.8
       mount_yaw_rad: -0.0302
       side_sector_rad: 1.3089969389957472
       beam_stride: 2
       max_wall_range_mm: 3000.0
       end_sector_rad: 0.6108652381980153
-      max_end_range_mm: 8000.0
+      max_end_range_mm: 4000.0
       hypotheses: 32
       inlier_mm: 25.0
       refine_floor_mm: 4.0

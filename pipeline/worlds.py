@@ -24,7 +24,8 @@ def world_figure(sim: Any, wall: str, title: str, path: Path) -> Path:
     segments = build_segments(sim.world, wall)
     start_x = 0.0 if wall == "straight" else sim.world.end_wall_x_mm - 4500.0
     pose = np.array([[start_x, -550.0, 0.15]])
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    low_m = min(-1.6, float(segments[:, :, 1].min()) / 1000 - 0.3)
+    fig, ax = plt.subplots(figsize=(9, 1.2 + 1.1 * (0.6 - low_m)))
     for (x0, y0), (x1, y1) in segments:
         ax.plot([x0 / 1000, x1 / 1000], [y0 / 1000, y1 / 1000], color="black", lw=1.6)
     body = to_world(pose, sim.robot.footprint())[0]
@@ -52,7 +53,7 @@ def world_figure(sim: Any, wall: str, title: str, path: Path) -> Path:
         )
     ax.set_aspect("equal")
     ax.set_xlim(-1.6, 9.2 if wall == "straight" else sim.world.end_wall_x_mm / 1000 + 1.0)
-    ax.set_ylim(-4.8, 0.6)
+    ax.set_ylim(low_m, 0.6)
     ax.set_xlabel("x along the wall [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"world: {title} ({wall}); robot at a start, ToF beams red")

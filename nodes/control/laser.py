@@ -45,8 +45,8 @@ class LaserFitConfig:
     range_resolution_mm: float = non_negative(1.0)
     # the scanner's pose on the robot, estimated from the 12 shared rides_500_2 rides by
     # bench/bench_laser_rides.py (laser against the legacy script's ToF estimates)
-    mount_x_mm: float = -198.5
-    mount_y_mm: float = -10.8
+    mount_x_mm: float = -199.8
+    mount_y_mm: float = -12.8
     mount_yaw_rad: float = -0.0302
     # either side of +90 deg: wide enough that the wall either side of a 0.9 m doorway stays
     # in view (beams 56-75 deg off the normal at 0.3 m) of a robot beside it

@@ -24,7 +24,7 @@ in a row without a valid value, as the median filter does.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -100,7 +100,7 @@ class ReadingSource:
         n: int,
         median_window: int,
         layout: SideSensorLayout,
-        forward_sensor_mm: tuple[float, float],
+        forward_sensor_mm: Tuple[float, float],
         laser: LaserFitConfig,
         fusion: FusionConfig,
     ) -> None:
@@ -254,7 +254,7 @@ class ReadingSource:
         out = tof.copy()
         out[:, SIDE] = side_readings(distance, angle, layout)
         laser_forward = self._laser_now()[:, FORWARD]
-        seen: BoolArray = np.isfinite(laser_forward).all(axis=1)
+        seen = np.asarray(np.isfinite(laser_forward).all(axis=1))
         out[:, FORWARD] = np.where(seen[:, None], laser_forward, tof[:, FORWARD])
         return out
 
