@@ -25,9 +25,16 @@ def world_figure(sim: Any, wall: str, title: str, path: Path) -> Path:
     start_x = 0.0 if wall == "straight" else sim.world.end_wall_x_mm - 4500.0
     pose = np.array([[start_x, -550.0, 0.15]])
     low_m = min(-1.6, float(segments[:, :, 1].min()) / 1000 - 0.3)
-    fig, ax = plt.subplots(figsize=(9, 1.2 + 1.1 * (0.6 - low_m)))
-    for (x0, y0), (x1, y1) in segments:
-        ax.plot([x0 / 1000, x1 / 1000], [y0 / 1000, y1 / 1000], color="black", lw=1.6)
+    fig, (ax, zoom) = plt.subplots(
+        2, 1, figsize=(9, 2.6 + 1.1 * (0.6 - low_m)), height_ratios=[0.6 - low_m, 1.2]
+    )
+    for axis, width in ((ax, 1.6), (zoom, 1.2)):
+        for (x0, y0), (x1, y1) in segments:
+            axis.plot([x0 / 1000, x1 / 1000], [y0 / 1000, y1 / 1000], color="black", lw=width)
+    zoom.set_xlim(-0.5, 7.0)
+    zoom.set_ylim(-0.1, 0.03)
+    zoom.set_ylabel("y [m]")
+    zoom.set_xlabel("x along the wall [m]; below: the wall near the robots' path, y magnified")
     body = to_world(pose, sim.robot.footprint())[0]
     ax.fill(body[:, 0] / 1000, body[:, 1] / 1000, color="tab:blue", alpha=0.5, label="robot")
     mounts = sim.robot.range_mounts()
@@ -54,7 +61,6 @@ def world_figure(sim: Any, wall: str, title: str, path: Path) -> Path:
     ax.set_aspect("equal")
     ax.set_xlim(-1.6, 9.2 if wall == "straight" else sim.world.end_wall_x_mm / 1000 + 1.0)
     ax.set_ylim(low_m, 0.6)
-    ax.set_xlabel("x along the wall [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"world: {title} ({wall}); robot at a start, ToF beams red")
     ax.legend(loc="lower right", fontsize=8)
