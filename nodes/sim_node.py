@@ -328,7 +328,9 @@ class SimNode:
             self._tick(sim_stamp)
             t = self.local_step * cfg.dt_s
             if self.holding:  # re-send the trial's first samples until it is commanded to move
-                self.last["pololu"] = self.last["tfmini"] = self.last["laser"] = -1
+                self.last["pololu"] = self.last["tfmini"] = -1
+                if self.laser_early:  # (the scan only when a controller reads it: 360 beams)
+                    self.last["laser"] = -1
             due = {kind: self._due_sample(kind, t) for kind in self.early}
             scan_due = self.laser_early and self._scan_index(t) is not None
             if self.settings.lockstep:
