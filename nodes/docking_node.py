@@ -89,10 +89,11 @@ from nodes.common import topics
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.docking import DockingController, DockingTargets, Phase, undocking_for
+from nodes.control.geometry import side_pose
 from nodes.control.kinematics import body_twist
 from nodes.control.monitor import MonitorInputs
 from nodes.control.sources import range_kind
-from nodes.control.undock import Undocking, UndockPhase, side_pose
+from nodes.control.undock import Undocking, UndockPhase
 from nodes.node_entry import (
     every,
     latest_time,

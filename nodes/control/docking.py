@@ -482,7 +482,6 @@ class DockingController:
         time constant and watchdog (``DockingConfig.for_source``)."""
         config = config.for_source(sensor)
         self.config = config
-        self.source = sensor
         self.n = n
         self.distance_pid = PID(config.distance_pid, n)
         self.align_pid = PID(config.align_pid, n)
@@ -809,16 +808,15 @@ class DockingController:
         cfg = self.config
         est = self.estimate
         np.copyto(est, measured, where=~np.isfinite(est) & valid)
+        lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
+        # readings of a given age reach further back (half the first history's size; one
+        # older than that is stale, and the monitor holds the wheels)
+        reach = lag if age_s is None else lag + HISTORY_STEPS // 2
+        if reach >= len(self.history):
+            self._grow_history(reach)
         if age_s is None:
-            lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
-            if lag >= len(self.history):
-                self._grow_history(lag)
             past = self.history[(self.history_pos - lag) % len(self.history)]
         else:
-            base = int(round(cfg.estimator.measurement_lag_s / dt_s))
-            if base + HISTORY_STEPS // 2 >= len(self.history):
-                self._grow_history(base + HISTORY_STEPS // 2)
-            # a reading older than the history is stale (the monitor holds the wheels)
             lags = np.rint((cfg.estimator.measurement_lag_s + age_s) / dt_s).astype(np.int64)
             lags = np.minimum(lags, len(self.history) - 1)
             past = self.history[(self.history_pos - lags) % len(self.history), np.arange(self.n)]

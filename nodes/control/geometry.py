@@ -13,6 +13,7 @@ that of the axle centre, the point the robot turns about.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Tuple
 
 import numpy as np
 
@@ -62,3 +63,10 @@ def distance_at_angle(
         front_mm * cos + layout.lateral_mm * cos - layout.behind_mm * np.sin(angle_rad)
     )
     return result
+
+
+def side_pose(side_mm: FloatArray, layout: SideSensorLayout) -> Tuple[FloatArray, FloatArray]:
+    """(axle distance [mm], angle [rad]) from (N, 2) side readings; NaN where invalid."""
+    front, rear = side_mm[:, 0], side_mm[:, 1]
+    angle = get_angle(rear - front, layout.spacing_mm)
+    return distance_at_angle(front, angle, layout), angle

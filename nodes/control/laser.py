@@ -23,7 +23,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import Callable, Optional, Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -71,9 +71,9 @@ class LaserFitConfig:
     max_scan_age_s: float = positive(0.3)
     # tracking: once a wall is accepted, the next scan's line is sought only among the beams
     # within track_gate_mm of it (a box or a bump standing off the wall stays out; the robot
-    # moves less than that between two scans), fitted by total least squares twice (the
-    # second time on the beams within inlier_mm of the first line), without RANSAC; after
-    # lost_after_scans scans in a row without an estimate the wall is sought afresh
+    # moves less than that between two scans), fitted by total least squares and refined as
+    # the first fit is, without RANSAC; after lost_after_scans scans in a row without an
+    # estimate the wall is sought afresh
     track_gate_mm: float = positive(40.0)
     lost_after_scans: int = 3
 
@@ -369,6 +369,10 @@ class WallTracker:
         self.last[mask] = np.nan
         self.jumps[mask] = 0
 
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order)."""
+        self.last, self.jumps = self.last[index], self.jumps[index]
+
     def update(self, fit: WallFit, scan_age_s: FloatArray) -> Tuple[FloatArray, FloatArray]:
         """(distance, angle) accepted this step, NaN where gated out."""
         fresh = np.asarray(scan_age_s) <= self.cfg.max_scan_age_s
@@ -453,8 +457,8 @@ class LaserWalls:
         self.misses[mask] = 0
 
     def take(self, index: np.ndarray) -> None:
-        for tracker in (self.side_tracker, self.end_tracker):
-            tracker.last, tracker.jumps = tracker.last[index], tracker.jumps[index]
+        self.side_tracker.take(index)
+        self.end_tracker.take(index)
         self.side, self.end, self.misses = self.side[index], self.end[index], self.misses[index]
 
     def update(self, ranges_mm: FloatArray, rows: np.ndarray, corner: BoolArray) -> None:
@@ -466,7 +470,7 @@ class LaserWalls:
         points, cand = sector_candidates(
             ranges_mm, cfg, math.pi / 2, cfg.side_sector_rad, cfg.max_wall_range_mm
         )
-        fit = self._search(points, cand, self.side_tracker.last[rows], side_line, 0)
+        fit = self._search(points, cand, self.side_tracker.last[rows], end=False)
         distance, angle = self.side_tracker.update_rows(fit, rows)
         got = np.isfinite(distance)
         self.side[rows] = np.where(
@@ -483,7 +487,7 @@ class LaserWalls:
     def _update_end(self, ranges_mm: FloatArray, rows: np.ndarray, side: WallFit) -> None:
         cfg = self.cfg
         points, cand = end_candidates(ranges_mm, cfg, side)
-        fit = self._search(points, cand, self.end_tracker.last[rows], end_line, 1)
+        fit = self._search(points, cand, self.end_tracker.last[rows], end=True)
         d, phi = self.end_tracker.update_rows(fit, rows)
         self.end[rows] = np.stack([d, phi], axis=1)
         self.misses[rows, 1] = np.where(np.isfinite(d), 0, self.misses[rows, 1] + 1)
@@ -493,13 +497,17 @@ class LaserWalls:
         points: FloatArray,
         cand: BoolArray,
         prior: FloatArray,
-        line: Callable[[FloatArray, FloatArray], Tuple[FloatArray, FloatArray]],
-        seed: int,
+        end: bool,
     ) -> WallFit:
-        """The wall's fit per scan: near the ``prior`` (the last accepted [distance, angle]
-        as ``line`` reads them) where there is one, else the full search."""
+        """The side (or ``end``) wall's fit per scan: near the ``prior`` (the last accepted
+        [distance, angle]) where there is one, else the full search."""
         cfg = self.cfg
-        convert = as_end_wall if line is end_line else (lambda fit: fit)
+        line = end_line if end else side_line
+        seed = 1 if end else 0  # fit_side_wall's and fit_end_wall's RANSAC seeds
+
+        def convert(fit: WallFit) -> WallFit:
+            return as_end_wall(fit) if end else fit
+
         # a scan with too few candidate beams has no wall to find (an end wall out of reach)
         enough = cand.sum(axis=1) >= cfg.min_inliers
         tracked = np.isfinite(prior[:, 0]) & enough

@@ -33,7 +33,7 @@ from nodes.common.names import LASER_SOURCES, SOURCES
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.filters import MedianFilter
-from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
+from nodes.control.geometry import SideSensorLayout, side_pose
 from nodes.control.laser import LaserFitConfig, LaserWalls
 from nodes.control.pid import BoolArray, FloatArray
 
@@ -118,10 +118,6 @@ class ReadingSource:
         self.scan_age_s = np.zeros(n)  # since the last scan (the laser's readings' age)
         self._value: Optional[FloatArray] = None
 
-    @property
-    def n(self) -> int:
-        return len(self.arrived)
-
     def reset(self, mask: BoolArray) -> None:
         if self.tof is not None:
             self.tof.reset(mask)
@@ -176,9 +172,11 @@ class ReadingSource:
         assert self.walls is not None, f"source {self.source} reads no laser"
         walls = self.walls
         walls.update(ranges_mm, rows, corner)
-        side = side_readings(walls.side[rows, 0], walls.side[rows, 1], self.layout)
-        forward = forward_readings(walls.end[rows, 0], walls.end[rows, 1], *self.forward_sensor_mm)
-        value = np.concatenate([forward, side], axis=1)[:, _ORDER]
+        value = np.empty((len(rows), 4))
+        value[:, SIDE] = side_readings(walls.side[rows, 0], walls.side[rows, 1], self.layout)
+        value[:, FORWARD] = forward_readings(
+            walls.end[rows, 0], walls.end[rows, 1], *self.forward_sensor_mm
+        )
         self.laser_value[rows] = value
         ok = np.isfinite(value)
         self.laser_misses[rows] = np.where(ok, 0, self.laser_misses[rows] + 1)
@@ -223,9 +221,7 @@ class ReadingSource:
         cfg, walls = self.fusion, self.walls
         assert walls is not None
         layout = self.layout
-        front, rear = tof[:, SIDE.start], tof[:, SIDE.start + 1]
-        tof_angle = get_angle(rear - front, layout.spacing_mm)
-        tof_distance = distance_at_angle(front, tof_angle, layout)
+        tof_distance, tof_angle = side_pose(tof[:, SIDE], layout)
         fresh = self._fresh_scan()
         laser_distance = np.where(fresh, walls.side[:, 0], np.nan)
         laser_angle = walls.side[:, 1]
@@ -257,7 +253,3 @@ class ReadingSource:
         seen = np.asarray(np.isfinite(laser_forward).all(axis=1))
         out[:, FORWARD] = np.where(seen[:, None], laser_forward, tof[:, FORWARD])
         return out
-
-
-# side_readings and forward_readings concatenated [left, right, front, rear] -> channel order
-_ORDER = np.argsort(np.concatenate([np.arange(4)[FORWARD], np.arange(4)[SIDE]]))

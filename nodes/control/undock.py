@@ -20,20 +20,12 @@ from __future__ import annotations
 import dataclasses
 import enum
 from dataclasses import dataclass
-from typing import Tuple
 
 import numpy as np
 
 from nodes.common.config import check_fields, non_negative, positive
-from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
+from nodes.control.geometry import SideSensorLayout, side_pose
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
-
-
-def side_pose(side_mm: FloatArray, layout: SideSensorLayout) -> Tuple[FloatArray, FloatArray]:
-    """(axle distance [mm], angle [rad]) from (N, 2) side readings; NaN where invalid."""
-    front, rear = side_mm[:, 0], side_mm[:, 1]
-    angle = get_angle(rear - front, layout.spacing_mm)
-    return distance_at_angle(front, angle, layout), angle
 
 
 class UndockPhase(enum.IntEnum):
