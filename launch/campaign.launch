@@ -17,6 +17,7 @@
   <arg name="wheel_cpus" default="0"/>
   <arg name="docking_cpus" default="1"/>
   <arg name="runner_cpus" default="1"/>
+  <arg name="lockstep_timeout_s" default="0.1"/>
 
   <include file="$(find agv_docking)/launch/docking.launch">
     <arg name="autostart" value="false"/>
@@ -29,6 +30,7 @@
     <arg name="sim_cpus" value="$(arg sim_cpus)"/>
     <arg name="wheel_cpus" value="$(arg wheel_cpus)"/>
     <arg name="docking_cpus" value="$(arg docking_cpus)"/>
+    <arg name="lockstep_timeout_s" value="$(arg lockstep_timeout_s)"/>
   </include>
 
   <node pkg="agv_docking" type="trial_runner_node.py" name="trial_runner" output="screen"

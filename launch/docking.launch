@@ -19,6 +19,9 @@
   <arg name="sim_cpus" default="0"/>
   <arg name="wheel_cpus" default="0"/>
   <arg name="docking_cpus" default="1"/>
+  <!-- wall seconds a node waits for the others' messages of a step before it steps on
+       without them (README "Lockstep"): longer keeps a loaded machine in step -->
+  <arg name="lockstep_timeout_s" default="0.1"/>
   <param name="/use_sim_time" value="true"/>
 
   <node pkg="agv_docking" type="sim_node.py" name="sim_node" output="screen" required="true">
@@ -31,6 +34,7 @@
     <param name="controller_sensor" value="$(arg sensor)"/>
     <param name="world" value="$(arg world)"/>
     <param name="cpus" value="$(arg sim_cpus)"/>
+    <param name="lockstep_timeout_s" value="$(arg lockstep_timeout_s)"/>
   </node>
 
   <node pkg="agv_docking" type="wheel_controller_node.py" name="wheel_controller_node"
@@ -39,6 +43,7 @@
     <param name="config" value="$(arg config)"/>
     <param name="controller" value="$(arg controller)"/>
     <param name="lockstep" value="true"/>
+    <param name="lockstep_timeout_s" value="$(arg lockstep_timeout_s)"/>
     <param name="cpus" value="$(arg wheel_cpus)"/>
   </node>
 
@@ -52,6 +57,7 @@
     <param name="range_units" value="$(arg range_units)"/>
     <param name="sensor" value="$(arg sensor)"/>
     <param name="lockstep" value="true"/>
+    <param name="lockstep_timeout_s" value="$(arg lockstep_timeout_s)"/>
     <param name="model_path" value="$(arg model_path)"/>
     <param name="max_docking_distance_mm" value="$(arg max_docking_distance_mm)"/>
     <param name="cpus" value="$(arg docking_cpus)"/>

@@ -12,6 +12,8 @@ Subscribes
       announcements, nodes.common.topics.STEP_RANGES_FIELDS)
   left_velocity/command, right_velocity/command  std_msgs/Float64  the wheel node's PWM: the
       fault monitor (nodes.control.monitor) watches that it keeps coming and answering
+  /sim/step_answer  sensor_msgs/JointState  with ~lockstep only: the wheel node's stamped
+      answer to each step (nodes.common.topics.STEP_ANSWER), its PWM pair as effort
 Publishes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
@@ -105,6 +107,7 @@ from nodes.node_entry import (
 )
 from nodes.prediction import DockingPrediction, PredictionUnavailable
 from nodes.rosio.convert import (
+    joint_pair,
     labelled_values,
     range_mm,
     scan_geometry_problem,
@@ -146,6 +149,8 @@ class DockingNode:
         self.pwm = np.zeros((1, 2))  # the wheel node's last PWM
         self.pwm_arrived = False  # since the last step
         self.pwm_seen = [False, False]  # each wheel's PWM since the last step (lockstep)
+        self.answer_mode = False  # lockstep: the wheel node answers steps (STEP_ANSWER)
+        self.answered_ns = -1  # the stamp of the last step it answered
         self.setpoints_sent = False  # lockstep: from then on every step's PWM pair is due
         self.pending_start: Optional[StartRequest] = None
         self.range_stamp_ns = [-1] * 4  # header stamp of each channel's last reading
@@ -207,6 +212,7 @@ class DockingNode:
         )
         if self.settings.lockstep:
             rospy.Subscriber(topics.STEP_RANGES, Int64MultiArray, self._on_step_announced)
+            rospy.Subscriber(topics.STEP_ANSWER, JointState, self._on_answer)
         # the long-range forward sensors' latest readings: the prediction's initial front
         # distance (what lies ahead at the start, e.g. an L corner's end wall)
         self.front_ahead = [math.nan, math.nan]
@@ -348,6 +354,18 @@ class DockingNode:
             self.pwm_seen[wheel] = True
             self.ranges_in.notify_all()
 
+    def _on_answer(self, msg: JointState) -> None:
+        """Lockstep: the wheel node's answer to a step, the PWM pair the monitor sees."""
+        pwm = joint_pair(msg, self.settings.joint_names, "effort")
+        if pwm is None:
+            return
+        with self.lock:
+            self.answer_mode = True
+            self.answered_ns = max(self.answered_ns, msg.header.stamp.to_nsec())
+            self.pwm[0] = pwm
+            self.pwm_arrived = True
+            self.ranges_in.notify_all()
+
     def _on_step_announced(self, msg: Int64MultiArray) -> None:
         step = labelled_values(msg, topics.STEP_RANGES_FIELDS)
         if step is None:
@@ -387,10 +405,12 @@ class DockingNode:
         on separate connections: the fault monitor must not take a late one for a dead wheel
         loop; a dead one costs each step the timeout, and is found after output_stale_s)."""
 
+        last_ns = self.wheels_time.to_nsec() if self.wheels_time is not None else -1
+
         def complete() -> bool:
             if self.announced_ns < stamp_ns:
                 return False
-            if self.setpoints_sent and not all(self.pwm_seen):
+            if self.setpoints_sent and not self._last_step_answered(last_ns):
                 return False
             if self.announced_scan and self.scan_stamp_ns < stamp_ns:
                 return False
@@ -403,6 +423,11 @@ class DockingNode:
                 "docking_node: lockstep: this step's Range readings did not all arrive within "
                 f"{self.settings.lockstep_timeout_s:.3f} s; stepping with the ones it has",
             )
+
+    def _last_step_answered(self, last_ns: int) -> bool:
+        """Lockstep: the wheel node answered the control step stamped ``last_ns`` (lock
+        held): its stamped answer, or (a wheel node that only sends PWM) a PWM pair since."""
+        return self.answered_ns >= last_ns if self.answer_mode else all(self.pwm_seen)
 
     def _targets(self, s: DockingSettings) -> DockingTargets:
         return DockingTargets(

@@ -22,6 +22,9 @@ time otherwise (as the robot's drivers stamp).
 Subscribes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000; like a
       motor driver, the motors stop when none came for sim.pwm_timeout_s (0.2 s)
+  /sim/step_answer  sensor_msgs/JointState  with ~lockstep: the wheel node's stamped answer
+      to a step (nodes.common.topics.STEP_ANSWER); once one came, a step goes on with the
+      answer stamped with it (its PWM pair), no longer on any two PWM commands
   /docking/motor_stop  std_msgs/Bool  true: the motors get PWM 0 (the driver's stop input)
 Faults: sim.faults in ~config (README "Faults") act here on the readings, joint states and
 motors as in agv-sim run; the wheel-loop faults are the wheel node's (kill it, or stop it).
@@ -36,8 +39,9 @@ Params
   ~real_time_factor (float, 1.0) sim seconds per wall second
   ~range_units (str, mm)         mm (legacy) | m
   ~noise (bool, true)            false switches every sensor/encoder error off
-  ~lockstep (bool, true)         after publishing a step, wait for both PWM commands (at most
-                                 ~lockstep_timeout_s wall seconds, 0.1) before advancing; after
+  ~lockstep (bool, true)         after publishing a step, wait for its answer (or both PWM
+                                 commands; at most ~lockstep_timeout_s wall seconds, 0.1)
+                                 before advancing; after
                                  a reset, hold the trial's clock (re-sending its first samples)
                                  until the first non-zero PWM
   ~controller_sensor (str, both) pololu | tfmini | laser | fused | both: what a controller
@@ -72,6 +76,7 @@ if __name__ == "__main__":
 
 import numpy as np
 import rospy
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, Int64MultiArray
 from std_srvs.srv import Trigger, TriggerResponse
 
@@ -81,7 +86,7 @@ from nodes.common.names import LASER_SOURCES, SENSOR_KINDS
 from nodes.control.kinematics import body_twist
 from nodes.control.sources import range_kind
 from nodes.node_entry import private_getter, publisher, run
-from nodes.rosio.convert import ROSPY_TYPES, SeqCounter, labelled_layout, to_wire
+from nodes.rosio.convert import ROSPY_TYPES, SeqCounter, joint_pair, labelled_layout, to_wire
 from nodes.rosio.params import Getter
 from nodes.rosio.sim_params import SimSettings, TrialPose, sim_settings, trial_pose
 from nodes.sim.settings import resolve_noise
@@ -117,6 +122,11 @@ class SimNode:
         self.lock = threading.Lock()
         self.answered = threading.Lock()  # guards the PWM pair and the step it answers
         self.fresh_pwm = [False, False]
+        # lockstep answers (topics.STEP_ANSWER): once one came, only the answer stamped with
+        # the step published last carries the loop on, with its PWM pair
+        self.answer_mode = False
+        self.step_pwm: Optional[np.ndarray] = None  # the answer to the step published last
+        self.emitted_stamp_ns = -1  # that step's stamp
         self.emitted_step = 0  # counts the steps published
         self.emitted_at = time.monotonic()  # wall time of the last one
         self.stepping = threading.Lock()  # one thread at a time carries the loop on
@@ -164,6 +174,8 @@ class SimNode:
         rospy.Subscriber(topics.MOTOR_STOP, Bool, self._on_motor_stop)
         rospy.Subscriber(topics.LEFT_PWM, Float64, self._on_pwm, callback_args=0)
         rospy.Subscriber(topics.RIGHT_PWM, Float64, self._on_pwm, callback_args=1)
+        if self.settings.lockstep:
+            rospy.Subscriber(topics.STEP_ANSWER, JointState, self._on_answer)
 
     def _on_motor_stop(self, msg: Bool) -> None:
         with self.lock:
@@ -175,14 +187,40 @@ class SimNode:
             self.fresh_pwm[wheel] = True
             self.last_pwm_at = time.monotonic()
             step = self.emitted_step
-            if not (self.settings.lockstep and all(self.fresh_pwm)) or step == 0:
-                return  # (step 0: a command that came before the loop's first step)
-        # lockstep: this step is answered, so the loop goes on here, in this subscriber's
-        # thread; handing it to another thread would cost a wake-up on every step
+            if self.answer_mode or not (self.settings.lockstep and all(self.fresh_pwm)):
+                return
+        self._carry_on(step)
+
+    def _on_answer(self, msg: JointState) -> None:
+        """Lockstep: the wheel node's answer to a step; the one to the step published last
+        carries the loop on (a late one, to an earlier step, is only a PWM command)."""
+        pwm = joint_pair(msg, self.settings.joint_names, "effort")
+        if pwm is None:
+            rospy.logwarn_throttle(10.0, f"sim_node: {topics.STEP_ANSWER}: no PWM of both wheels")
+            return
+        with self.answered:
+            self.answer_mode = True
+            self.last_pwm_at = time.monotonic()
+            self.pwm[0] = np.clip(pwm, -1000.0, 1000.0)
+            if msg.header.stamp.to_nsec() != self.emitted_stamp_ns or self.step_pwm is not None:
+                return
+            self.step_pwm = self.pwm.copy()
+            step = self.emitted_step
+        self._carry_on(step)
+
+    def _carry_on(self, step: int) -> None:
+        """Step ``step`` is answered: the loop goes on here, in the subscriber's thread that
+        got the answer (handing it to another thread would cost a wake-up on every step)."""
+        if step == 0:
+            return  # a command that came before the loop's first step
         try:
             self._continue(step)
         except Exception as err:  # noqa: BLE001 - ends the node from its main thread (spin)
             self.failure = err
+
+    def _answered(self) -> bool:
+        """Whether the step published last has its answer (self.answered held)."""
+        return self.step_pwm is not None if self.answer_mode else all(self.fresh_pwm)
 
     def _continue(self, step: int, drained: bool = False) -> None:
         """Advance the physics past step ``step`` and publish the next one, unless that was
@@ -311,13 +349,15 @@ class SimNode:
     def emit(self) -> None:
         """Publish the current step's clock, readings, joint states, odometry and scan."""
         cfg = self.cfg
+        sim_stamp = m.stamp_ns(self.sim_time_s)
+        stamp = time.time_ns() if self.wall_stamps else sim_stamp
         with self.answered:
             self.fresh_pwm = [False, False]
+            self.step_pwm = None
             self.emitted_step += 1
+            self.emitted_stamp_ns = stamp
             self.emitted_at = time.monotonic()
         with self.lock:
-            sim_stamp = m.stamp_ns(self.sim_time_s)
-            stamp = time.time_ns() if self.wall_stamps else sim_stamp
             if self.pending_reset is not None:  # resets happen between steps
                 pose, done = self.pending_reset
                 self._reset(pose)
@@ -362,20 +402,22 @@ class SimNode:
             self.was_collided = bool(self.sim.collided[0])
 
     def advance(self) -> None:
-        """Advance the physics by one step with the PWM commands as they are now."""
+        """Advance the physics by one step with the step's answer, else with the PWM
+        commands as they are now (a motor driver's latest)."""
         cfg = self.cfg
+        with self.answered:
+            pwm = (self.pwm if self.step_pwm is None else self.step_pwm).copy()
+            delivered = np.array([self.step_pwm is not None or any(self.fresh_pwm)])
         with self.lock:
             self.sim_time_s += cfg.dt_s
-            if self.holding and not self.pwm.any():
+            if self.holding and not pwm.any():
                 return  # the trial's clock (sample indices, noise counters) starts on the move
             self.holding = False
-            # (read without self.answered: a PWM thread holds it while it waits for self.lock)
-            delivered = np.array([any(self.fresh_pwm)])
             t = np.array([self.local_step * cfg.dt_s])
             # the motor driver's command timeout (sim.pwm_timeout_s) and the motor faults
             # are the simulator's own; the docking node's faults set its stop input
             self.sim.motor_stop[0] = self.motor_stop
-            self.sim.step(self.pwm.copy(), cfg.dt_s, delivered, t, np.array([self.local_step]))
+            self.sim.step(pwm, cfg.dt_s, delivered, t, np.array([self.local_step]))
             if self.sim.collided[0] and not self.was_collided:
                 self.collision_pub.publish(Bool(data=True))
             self.local_step += 1
@@ -397,11 +439,12 @@ class SimNode:
             self.wake.clear()
             due, self.reset_due = self.reset_due, None
             if due is not None:
-                self._drain()
+                if not self.answer_mode:  # (answers name their step: none can be taken amiss)
+                    self._drain()
                 self._continue(due, drained=True)
                 continue
             with self.answered:
-                step, since, answered = self.emitted_step, self.emitted_at, all(self.fresh_pwm)
+                step, since, answered = self.emitted_step, self.emitted_at, self._answered()
             wait = since + timeout - time.monotonic()
             if answered or wait > 0:  # on its way (or pacing), or not late yet
                 self.wake.wait(timeout / 4 if answered else wait)

@@ -9,6 +9,8 @@ Publishes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000, computed as
   each pair of setpoints arrives; PWM 0 (at ~rate_hz) while setpoints or joint states are
   older than ~stale_timeout_s, and on shutdown.
+  /sim/step_answer  sensor_msgs/JointState  with ~lockstep only: after each computed PWM pair,
+      the stamp of the /joint_states it answers and the pair as effort (by ~joint_names)
 Params
   ~config (str, "")            YAML overrides of config/agv.yaml (wheels, legacy_wheels)
   ~controller (str, default)   default | legacy: which wheel loops (legacy: no speed filter)
@@ -38,7 +40,7 @@ if __name__ == "__main__":
 import numpy as np
 import rospy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Header
 
 from nodes.common import topics
 from nodes.control.wheels import WheelPair
@@ -75,6 +77,11 @@ class WheelControllerNode:
         self.joints_in = threading.Condition(self.lock)
         self.left = publisher(topics.LEFT_PWM, Float64, self.settings.queue_size)
         self.right = publisher(topics.RIGHT_PWM, Float64, self.settings.queue_size)
+        self.answer = (
+            publisher(topics.STEP_ANSWER, JointState, self.settings.queue_size)
+            if self.settings.lockstep
+            else None
+        )
         rospy.Subscriber(topics.LEFT_SETPOINT, Float64, self._on_setpoint, callback_args=0)
         rospy.Subscriber(topics.RIGHT_SETPOINT, Float64, self._on_setpoint, callback_args=1)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
@@ -95,7 +102,13 @@ class WheelControllerNode:
                 self._await_step_joints()
                 now = self.measured_time  # the step's own stamp (see _on_joints)
             self.used_stamp_ns = self.joint_stamp_ns
-            self._publish(self._compute(now))
+            pwm = self._compute(now)
+            self._publish(pwm)
+            if self.answer is not None and now is not None and not self.stopped:
+                names = list(self.settings.joint_names)
+                self.answer.publish(
+                    JointState(header=Header(stamp=now), name=names, effort=list(map(float, pwm)))
+                )
 
     def _await_step_joints(self) -> None:
         """Lockstep (called with the lock held): each setpoint pair answers one new

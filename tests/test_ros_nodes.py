@@ -28,6 +28,9 @@ def _campaign(ros: RosMaster, out: Path, wall: str, extra: tuple = ()) -> dict:
         f"wall:={wall}",
         "real_time_factor:=2",
         "seed:=0",
+        # a node stalled on a loaded machine holds the loop up to 1 s before it steps on
+        # without it (and leaves its headless twin)
+        "lockstep_timeout_s:=1",
         *extra,
     ]
     done = ros.run(argv, timeout_s=240)
@@ -102,17 +105,19 @@ def test_sigint_leaves_pwm_zero(ros: RosMaster, tmp_path: Path, victim: str) -> 
 
 
 def _wait_phase(ros: RosMaster, wanted: str, timeout_s: float) -> str:
+    return _wait_for(ros, topics.PHASE, wanted, timeout_s)
+
+
+def _wait_for(ros: RosMaster, topic: str, wanted: str, timeout_s: float) -> str:
+    """The first message of latched ``topic`` that contains ``wanted`` (within ``timeout_s``)."""
     deadline = time.monotonic() + timeout_s
-    phase = ""
-    while time.monotonic() < deadline:
-        try:
-            phase = echo_once(ros, topics.PHASE, timeout_s=5) or ""
-        except subprocess.TimeoutExpired:  # not published yet
-            continue
-        if wanted in phase:
-            break
+    while True:
+        text = ""
+        with contextlib.suppress(subprocess.TimeoutExpired):  # not published yet
+            text = echo_once(ros, topic, timeout_s=5) or ""
+        if wanted in text or time.monotonic() > deadline:
+            return text
         time.sleep(0.2)
-    return phase
 
 
 def test_start_while_docking_is_refused(ros: RosMaster, tmp_path: Path) -> None:
@@ -156,6 +161,7 @@ def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: b
         "real_time_factor:=20",
         "seed:=0",
         f"noise:={str(noise).lower()}",
+        "lockstep_timeout_s:=1",
     ]
     done = ros.run(argv, timeout_s=400)
     assert done.returncode == 0, done.stdout[-3000:]
@@ -209,12 +215,19 @@ rospy.spin()
 """
 
 
-def _start_loop(ros: RosMaster, tmp_path: Path, *docking_args: str, autostart: bool = True) -> Any:
+def _start_loop(
+    ros: RosMaster,
+    tmp_path: Path,
+    *docking_args: str,
+    autostart: bool = True,
+    sim_args: tuple = ("_real_time_factor:=2",),
+) -> Any:
     """The three loop nodes started one by one (not docking.launch, whose nodes are
-    ``required``: one that dies ends them all), in lockstep under sim time; the docking node
-    autostarts at 300 mm (or waits for a start). Returns the wheel node's process."""
+    ``required``: one that dies ends them all), in lockstep under sim time, the robot 700 mm
+    from the wall; the docking node autostarts at 300 mm (or waits for a start). Returns the
+    wheel node's process."""
     assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
-    sim_args = ["_real_time_factor:=2", "_initial_distance_mm:=700"]
+    sim_args = (*sim_args, "_initial_distance_mm:=700")
     ros.start(["rosrun", "agv_docking", "sim_node.py", *sim_args], tmp_path / "sim.log")
     wheels = ros.start(
         ["rosrun", "agv_docking", "wheel_controller_node.py", "_lockstep:=true"],
@@ -227,6 +240,56 @@ def _start_loop(ros: RosMaster, tmp_path: Path, *docking_args: str, autostart: b
         tmp_path / "docking.log",
     )
     return wheels
+
+
+def _telemetry(bag: Path) -> Any:
+    """A bag's /docking/telemetry rows from the first step of an approach on."""
+    import numpy as np
+
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == topics.TELEMETRY]
+        rows = np.array(
+            [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages(conns)]
+        )
+    phase = rows[:, topics.TELEMETRY_FIELDS.index("phase_code")]
+    return rows[int(np.argmax(phase == 1)) :]
+
+
+def test_a_stalled_wheel_node_leaves_the_loop_in_step(ros: RosMaster, tmp_path: Path) -> None:
+    """The wheel node stalls (SIGSTOP, 0.5 s wall) while the robot waits for its docking: the
+    simulator steps on without answers, and the PWM pairs the wheel node sends when it
+    resumes answer steps that are gone. The stamped answers (/sim/step_answer) keep the loop in
+    step all the same: the docking that follows is the headless engine's, step for step (on
+    PWM pairs alone it ran a step out of phase from then on, and a noisy straight docking
+    ended up to 27 mm elsewhere)."""
+    import numpy as np
+
+    noise_off = ("_real_time_factor:=10", "_noise:=false")
+    wheels = _start_loop(ros, tmp_path, autostart=False, sim_args=noise_off)
+    assert "True" in _wait_for(ros, topics.SENSORS_READY, "True", 60)
+    record = ros.start(
+        ["rosbag", "record", "-O", str(tmp_path / "ros.bag"), topics.TELEMETRY],
+        tmp_path / "record.log",
+    )
+    time.sleep(2.0)  # (the recorder's subscription connects)
+    os.killpg(wheels.pid, signal.SIGSTOP)
+    time.sleep(0.5)
+    os.killpg(wheels.pid, signal.SIGCONT)
+    time.sleep(0.5)
+    answer = ros.run(["rosservice", "call", topics.DOCKING_START], timeout_s=30).stdout
+    assert "success: True" in answer, answer
+    assert "docked" in _wait_phase(ros, "docked", 60)
+    ros.stop(record)
+    assert "no PWM pair within" in (tmp_path / "sim.log").read_text()  # it did step on
+    row = "wall_type,distance_from_wall,rotation_angle,base_speed,distance_setpoint,trial"
+    (tmp_path / "trial.csv").write_text(f"{row}\nstraight,700,0,2.5,300,t0\n")
+    headless = tmp_path / "headless"
+    argv = ["agv-sim", "run", "--trials-file", str(tmp_path / "trial.csv"), "--no-noise"]
+    done = ros.run([*argv, "--quiet", "--out", str(headless)], timeout_s=120)
+    assert done.returncode == 0, done.stderr
+    ours, theirs = _telemetry(tmp_path / "ros.bag"), _telemetry(next(headless.glob("*.bag")))
+    assert len(ours) >= len(theirs) > 100
+    np.testing.assert_allclose(ours[: len(theirs)], theirs, atol=1e-6, equal_nan=True)
 
 
 def _fault_time_s(log: Path, phase: str) -> float:

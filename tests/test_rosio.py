@@ -131,7 +131,7 @@ def test_campaign_needs_an_output_folder() -> None:
 
 def test_range_conversion_units_and_validity() -> None:
     rospy_msgs = pytest.importorskip("sensor_msgs.msg")
-    from nodes.rosio.convert import range_mm, wheel_speeds
+    from nodes.rosio.convert import joint_pair, range_mm, wheel_speeds
 
     msg = rospy_msgs.Range(min_range=0.01, max_range=2.0, range=0.456)
     assert range_mm(msg, 0.001) == pytest.approx(456.0)
@@ -149,6 +149,10 @@ def test_range_conversion_units_and_validity() -> None:
     assert wheel_speeds(other, names) is None
     assert wheel_speeds(other, ("left_wheel_joint", "right_wheel_joint")) == (1.0, 2.0)
     assert wheel_speeds(rospy_msgs.JointState(velocity=[math.nan, 1.0]), names) is None
+    # a lockstep answer: the PWM pair as effort, by name
+    answer = rospy_msgs.JointState(name=[names[1], names[0]], effort=[-300.0, 450.0])
+    assert joint_pair(answer, names, "effort") == (450.0, -300.0)
+    assert joint_pair(answer, names, "velocity") is None
 
 
 def test_joint_names_and_frames_are_params_with_the_legacy_robot_s_defaults() -> None:

@@ -51,6 +51,14 @@ SIDE_CHANNELS = slice(2, 4)  # side front, side rear (the side wall)
 # keeps a ROS trial the headless engine's step for step.
 STEP_RANGES = "/sim/step_ranges"
 STEP_RANGES_FIELDS = ("stamp_ns", "pololu", "tfmini", "laser")
+# Lockstep: after each PWM pair it computes, the wheel node names the step it answers
+# (sensor_msgs/JointState: header.stamp the stamp of the step's /joint_states it used, effort
+# the PWM pair by joint name). The PWM topics are plain Float64s on two connections: a late
+# pair could pass for the answer to the next step and leave the loop a step out of phase, a
+# stamped answer cannot. The simulator steps on the answer to its step, the docking node
+# waits for the answer to its last one (each once it has seen one answer: a controller that
+# only sends PWM still drives them, by PWM pairs).
+STEP_ANSWER = "/sim/step_answer"
 # Latched std_msgs/Bool of the docking node: every Range topic it reads has delivered a
 # reading (a start before that is refused; the trial runner waits for it).
 SENSORS_READY = "/docking/sensors_ready"

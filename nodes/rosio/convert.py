@@ -81,6 +81,11 @@ def wheel_speeds(msg: Any, joint_names: Sequence[str]) -> Optional[Tuple[float, 
     """(left, right) rad/s from /joint_states, read by ``joint_names`` (left, right); a
     message without names is read in the legacy order (velocity[0] left, [1] right). None
     when the message does not name both wheels or has no finite speeds for them."""
+    return joint_pair(msg, joint_names, "velocity")
+
+
+def joint_pair(msg: Any, joint_names: Sequence[str], field: str) -> Optional[Tuple[float, float]]:
+    """(left, right) of a JointState's ``field`` (velocity, effort), as ``wheel_speeds``."""
     names = list(msg.name)
     if names:
         if joint_names[0] not in names or joint_names[1] not in names:
@@ -88,9 +93,10 @@ def wheel_speeds(msg: Any, joint_names: Sequence[str]) -> Optional[Tuple[float, 
         at = (names.index(joint_names[0]), names.index(joint_names[1]))
     else:
         at = (0, 1)
-    if len(msg.velocity) <= max(at):
+    values = getattr(msg, field)
+    if len(values) <= max(at):
         return None
-    left, right = float(msg.velocity[at[0]]), float(msg.velocity[at[1]])
+    left, right = float(values[at[0]]), float(values[at[1]])
     if not (math.isfinite(left) and math.isfinite(right)):
         return None
     return left, right
