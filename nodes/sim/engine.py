@@ -88,6 +88,9 @@ class TrialResults:
     fault_onset_s: Optional[FloatArray] = None
     detection_latency_s: Optional[FloatArray] = None
     travel_after_fault_mm: Optional[FloatArray] = None
+    # how far the side distance went past its setpoint, on the far side from the start
+    # (true axle distance; <= 0: it never crossed): beyond the stop band it is an overshoot
+    overshoot_mm: Optional[FloatArray] = None
 
     @property
     def docked(self) -> BoolArray:
@@ -201,6 +204,7 @@ class Engine:
             fault_onset_s=final.onset_s,
             detection_latency_s=final.stop_s - final.onset_s,
             travel_after_fault_mm=final.path_mm - final.onset_path_mm,
+            overshoot_mm=final.overshoot_mm,
         )
 
 
@@ -218,6 +222,7 @@ class _Final:
         self.onset_s = np.full(n, np.nan)  # the first injected fault's onset
         self.onset_path_mm = np.full(n, np.nan)  # path driven at the onset
         self.stop_s = np.full(n, np.nan)  # the first stop command at or after it
+        self.overshoot_mm = np.full(n, -np.inf)  # TrialResults.overshoot_mm
 
     def record(
         self,
@@ -386,6 +391,15 @@ class _Run:
         if self.source.uses_laser:
             self.source.push_scan(scans, rows, self.trials.is_l[self.alive[rows]])
 
+    def _track_overshoot(self) -> None:
+        """The running maximum of the side distance past its setpoint, away from the start."""
+        trials, alive = self.trials, self.alive
+        setpoint = trials.distance_setpoint_mm[alive]
+        side = np.sign(trials.distance_mm[alive] - setpoint)  # +1: started beyond the setpoint
+        beyond = side * (setpoint - true_distance_mm(self.sim.drive.pose))
+        peak = self.final.overshoot_mm
+        peak[alive] = np.where(self.running, np.maximum(peak[alive], beyond), peak[alive])
+
     def step(self, max_steps: int, keep_record: bool) -> Optional[StepRecord]:
         cfg = self.engine.sim_config
         sim, ctrl, source = self.sim, self.ctrl, self.source
@@ -450,6 +464,7 @@ class _Run:
                 delivered if sim.faults.any else None,
             )
         sim.step(pwm, dt, delivered, t, self.local)
+        self._track_overshoot()
         ctrl.stop(Phase.COLLISION, sim.collided)
         self.end_time = np.where(sim.collided & np.isnan(self.end_time), t + dt, self.end_time)
         resting = ~ctrl.active & at_rest(sim.drive.wheel_rad_s)

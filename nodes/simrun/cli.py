@@ -2,6 +2,7 @@
 
     agv-sim run --wall both --trials 1000 --seed 1 [--controller legacy] [--json]
     agv-sim run --trials 2500 --out bags/runs/sweep --record-hz 10 --no-scan --jobs 2
+    agv-sim compare ../shared/data/legacy-robot/rides_500_2 --repeats 20 [--config ROBOT.yaml]
 
 Prints a short table, or one JSON object with ``--json``; progress goes to stderr (``--quiet``
 turns it off).
@@ -13,7 +14,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import List, Optional
+from typing import Any, List, Optional
 
 from nodes.common.cli import OneLineParser, count, guarded, positive, seed
 from nodes.common.errors import DockingError
@@ -128,7 +129,35 @@ def build_parser() -> argparse.ArgumentParser:
         default=d.jobs,
         help=f"processes running the trials (and writing bags with --out; default: {d.jobs})",
     )
+    _compare_parser(sub)
     return parser
+
+
+def _compare_parser(sub: Any) -> None:
+    cmp = sub.add_parser(
+        "compare",
+        help="replay real rides' starts in the simulator and score it against the rides "
+        "(docking distance and time, final distance, overshoot, interval coverage)",
+    )
+    cmp.add_argument(
+        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
+    )
+    cmp.add_argument("--config", help="YAML overrides of config/agv.yaml (a robot profile)")
+    cmp.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        default="legacy",
+        help="docking controller preset (default: legacy, what drove the legacy rides)",
+    )
+    cmp.add_argument(
+        "--repeats", type=positive, default=20, help="noise seeds per ride (default: 20)"
+    )
+    cmp.add_argument("--seed", type=seed, default=0, help="seed of the repeats (default: 0)")
+    cmp.add_argument(
+        "--jobs", type=positive, default=1, help="processes running the trials (default: 1)"
+    )
+    cmp.add_argument("--json", action="store_true", help="print one JSON object")
+    cmp.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def job_of(args: argparse.Namespace) -> SweepJob:
@@ -158,7 +187,23 @@ def job_of(args: argparse.Namespace) -> SweepJob:
     )
 
 
+def compare_command(args: argparse.Namespace) -> int:
+    from pipeline.rides import compare, format_comparison, load_rides
+
+    rides, skipped = load_rides(args.rides)
+    for reason in skipped:
+        print(f"agv-sim compare: skipped {reason}", file=sys.stderr)
+    config = load_config(args.config)
+    progress = None if args.quiet else ProgressBar()
+    summary = compare(config, rides, args.repeats, args.seed, args.controller, args.jobs, progress)
+    summary["skipped"] = skipped
+    print(json.dumps(summary, indent=2) if args.json else format_comparison(summary))
+    return 0
+
+
 def run_command(args: argparse.Namespace) -> int:
+    if args.command == "compare":
+        return compare_command(args)
     summary = run_job(job_of(args), None if args.quiet else ProgressBar())
     print(json.dumps(summary, indent=2) if args.json else format_table(summary))
     return 0

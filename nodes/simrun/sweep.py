@@ -211,4 +211,5 @@ def concat_results(trials: TrialSet, parts: List[TrialResults]) -> TrialResults:
         fault_onset_s=cat("fault_onset_s"),
         detection_latency_s=cat("detection_latency_s"),
         travel_after_fault_mm=cat("travel_after_fault_mm"),
+        overshoot_mm=cat("overshoot_mm"),
     )

@@ -1,0 +1,274 @@
+"""``agv-sim compare RIDES...``: the simulator against real rides.
+
+Each ride's start (distance from the wall and angle from its first valid readings, base speed,
+distance setpoint: the legacy log's, as ``agv-dataset import-legacy`` reads it) runs
+``repeats`` times with its own noise seeds, under a config (``--config``, e.g. a robot
+profile) and a controller preset (``legacy``: what drove the rides). The score is what a
+calibrated simulator must show (issue 14): per ride the simulated docking distance's median
+and 5-95 % range beside the real one; over the rides
+
+- docking distance: MAE of the simulated median, MAE of the mean predictor (each ride
+  predicted by the mean of the others: what the simulator must beat), their ratio, Pearson r;
+- docking time: MAE against the ride's logged motion (first valid row to the last; the
+  log's ``Full Time`` also counts the script's pause before the first row);
+- final distance: MAE (simulated: the true axle distance at the end; real: the last logged
+  distance);
+- overshoot share: rides whose side distance went past the setpoint, on the far side from
+  the start, by more than the legacy stop band (10 % of the setpoint); simulated: the share
+  of all repeats;
+- coverage: the share of rides whose real docking distance lies in the simulated 5-95 %.
+
+The docking distance of a ride is the log's ``Full Distance``: typed in by the operator, a few
+rides read 1.2-1.3 x the wheel odometry; it is what the dataset calls the docking distance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from nodes.common.errors import DockingError
+from nodes.sim.engine import Progress, TrialResults
+from nodes.sim.settings import AgvConfig
+from nodes.sim.trials import TrialSet, trial_seeds
+from nodes.simrun.sweep import RecordOptions, run_sweep
+
+
+@dataclass(frozen=True)
+class Ride:
+    """What a real ride's log says about its start and its end."""
+
+    name: str  # folder/file stem, unique across the rides given
+    distance_mm: float  # from the wall at the start (first valid readings)
+    angle_rad: float
+    base_speed_rad_s: float
+    setpoint_mm: float
+    docking_distance_mm: float  # Full Distance
+    motion_time_s: float  # first valid row to the last
+    final_distance_mm: float  # the last valid logged distance
+    overshoot_mm: float  # past the setpoint, on the far side from the start (see module doc)
+
+
+def overshoot_mm(distance_mm: np.ndarray, setpoint_mm: float, start_mm: float) -> float:
+    """How far ``distance_mm`` (a trace) went past ``setpoint_mm`` on the far side from
+    ``start_mm``; <= 0 when it never crossed."""
+    trace = distance_mm[np.isfinite(distance_mm)]
+    if not len(trace):
+        return math.nan
+    side = np.sign(start_mm - setpoint_mm)
+    return float(np.max(side * (setpoint_mm - trace)))
+
+
+def ride_files(paths: Sequence[Path]) -> List[Path]:
+    """The ride logs named: files as given, folders' ``*.csv`` (sorted)."""
+    files: List[Path] = []
+    for path in paths:
+        path = Path(path)
+        if path.is_dir():
+            found = sorted(path.glob("*.csv"))
+            if not found:
+                raise DockingError(f"{path}: no ride logs (*.csv) in this folder")
+            files += found
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise DockingError(f"{path}: no such file or folder")
+    return files
+
+
+def load_rides(paths: Sequence[Path]) -> Tuple[List[Ride], List[str]]:
+    """The rides in ``paths`` and, for each log that is no usable ride, its reason."""
+    from dataset.errors import DatasetError
+    from dataset.legacy import read_ride
+
+    rides: List[Ride] = []
+    skipped: List[str] = []
+    for path in ride_files(paths):
+        try:
+            data = read_ride(path)
+        except DatasetError as err:
+            skipped.append(f"{path}: {err}")
+            continue
+        row, steps = data.trial, data.steps
+        distance = np.asarray(steps.get("distance_mm", np.zeros(0)), dtype=float)
+        valid = distance[np.isfinite(distance)]
+        time_s = np.asarray(steps["time_s"], dtype=float)
+        rides.append(
+            Ride(
+                name=f"{path.parent.name}/{path.stem}",
+                distance_mm=float(row.distance_from_wall),
+                angle_rad=float(row.rotation_angle),
+                base_speed_rad_s=float(row.base_speed),
+                setpoint_mm=float(row.distance_setpoint),
+                docking_distance_mm=float(row.docking_distance),
+                motion_time_s=float(np.nanmax(time_s)),
+                final_distance_mm=float(valid[-1]) if len(valid) else math.nan,
+                overshoot_mm=overshoot_mm(distance, row.distance_setpoint, row.distance_from_wall),
+            )
+        )
+    names = [r.name for r in rides]
+    if len(set(names)) != len(names):
+        raise DockingError("two rides share a folder and file name; name each ride once")
+    return rides, skipped
+
+
+def ride_trials(rides: Sequence[Ride], repeats: int, seed: int) -> TrialSet:
+    """Every ride's start ``repeats`` times (ride-major), straight wall, own noise seeds."""
+    n = len(rides) * repeats
+    ids = np.arange(n)
+
+    def each(values: List[float]) -> np.ndarray:
+        return np.repeat(np.array(values, dtype=float), repeats)
+
+    return TrialSet(
+        "straight",
+        ids,
+        trial_seeds(seed, "straight", ids),
+        each([r.distance_mm for r in rides]),
+        each([r.angle_rad for r in rides]),
+        each([r.base_speed_rad_s for r in rides]),
+        each([r.setpoint_mm for r in rides]),
+        np.full(n, np.nan),
+        np.zeros(n),
+    )
+
+
+def _quantiles(values: np.ndarray) -> Dict[str, Optional[float]]:
+    finite = values[np.isfinite(values)]
+    if not len(finite):
+        return {"p05": None, "p50": None, "p95": None}
+    return {f"p{q:02d}": float(np.percentile(finite, q)) for q in (5, 50, 95)}
+
+
+def _mae(a: np.ndarray, b: np.ndarray) -> Optional[float]:
+    ok = np.isfinite(a) & np.isfinite(b)
+    return float(np.mean(np.abs(a[ok] - b[ok]))) if ok.any() else None
+
+
+def score(
+    rides: Sequence[Ride], results: TrialResults, repeats: int, band_fraction: float
+) -> Dict[str, Any]:
+    """The comparison of ``results`` (``ride_trials`` order) with ``rides`` (module doc)."""
+    n = len(rides)
+    shape = (n, repeats)
+    docked = np.asarray(results.docked).reshape(shape)
+    distance = np.where(docked, results.docking_distance_mm.reshape(shape), np.nan)
+    time_s = np.where(docked, results.docking_time_s.reshape(shape), np.nan)
+    setpoints = np.array([r.setpoint_mm for r in rides])
+    final = setpoints[:, None] + results.distance_error_mm.reshape(shape)
+    assert results.overshoot_mm is not None
+    sim_over = results.overshoot_mm.reshape(shape) > band_fraction * setpoints[:, None]
+    real = np.array([r.docking_distance_mm for r in rides])
+    real_over = np.array([r.overshoot_mm for r in rides]) > band_fraction * setpoints
+    per_ride, medians, covered = [], np.full(n, np.nan), []
+    for i, ride in enumerate(rides):
+        q = _quantiles(distance[i])
+        medians[i] = np.nan if q["p50"] is None else q["p50"]
+        low, high = q["p05"], q["p95"]
+        inside = low is not None and high is not None and low <= ride.docking_distance_mm <= high
+        covered.append(inside)
+        outcomes: Dict[str, int] = {}
+        for outcome in results.outcome[i * repeats : (i + 1) * repeats]:
+            outcomes[outcome] = outcomes.get(outcome, 0) + 1
+        per_ride.append(
+            {
+                "ride": ride.name,
+                "outcomes": outcomes,
+                "real_docking_distance_mm": ride.docking_distance_mm,
+                "docking_distance_mm": q,
+                "real_motion_time_s": ride.motion_time_s,
+                "docking_time_s": _quantiles(time_s[i]),
+                "real_overshoot": bool(real_over[i]),
+                "overshoot_share": float(sim_over[i].mean()),
+                "covered": inside,
+            }
+        )
+    mean_pred = np.array([np.delete(real, i).mean() for i in range(n)]) if n > 1 else real
+    mae_sim, mae_mean = _mae(medians, real), _mae(mean_pred, real)
+    ok = np.isfinite(medians)
+    r = (
+        float(np.corrcoef(medians[ok], real[ok])[0, 1])
+        if ok.sum() > 2 and np.std(medians[ok]) > 0
+        else None
+    )
+    motion = np.array([ride.motion_time_s for ride in rides])
+    return {
+        "rides": n,
+        "repeats": repeats,
+        "docked_share": float(docked.mean()),
+        "docking_distance": {
+            "mae_mm": mae_sim,
+            "mean_predictor_mae_mm": mae_mean,
+            "ratio": None if not (mae_sim and mae_mean) else mae_sim / mae_mean,
+            "pearson_r": r,
+        },
+        "docking_time_mae_s": _mae(np.nanmedian(time_s, axis=1), motion),
+        "final_distance_mae_mm": _mae(
+            np.nanmedian(final, axis=1), np.array([ride.final_distance_mm for ride in rides])
+        ),
+        "overshoot_share": {"real": float(real_over.mean()), "sim": float(sim_over.mean())},
+        "coverage_90": float(np.mean(covered)),
+        "per_ride": per_ride,
+    }
+
+
+def compare(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    repeats: int,
+    seed: int,
+    controller: str = "legacy",
+    jobs: int = 1,
+    progress: Optional[Progress] = None,
+) -> Dict[str, Any]:
+    """Run every ride's start ``repeats`` times and score the simulator against the rides."""
+    if not rides:
+        raise DockingError("no usable rides to compare with")
+    trials = ride_trials(rides, repeats, seed)
+    (results,), _ = run_sweep(
+        config,
+        [trials],
+        controller=controller,
+        progress=progress,
+        recording=RecordOptions(jobs=jobs),
+    )
+    band = config.controller(controller).stop.legacy_band_fraction
+    summary = score(rides, results, repeats, band)
+    summary.update(controller=controller, seed=seed)
+    return summary
+
+
+def format_comparison(summary: Dict[str, Any]) -> str:
+    """The comparison as a short table: one line per ride, then the scores."""
+
+    def num(value: Optional[float], digits: int = 0) -> str:
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    width = max([4] + [len(row["ride"]) for row in summary["per_ride"]])
+    lines = [f"{'ride':{width}s} {'real mm':>8s} {'sim p05-p50-p95 mm':>20s}  overshoot real/sim"]
+    for row in summary["per_ride"]:
+        q = row["docking_distance_mm"]
+        sim = f"{num(q['p05'])}-{num(q['p50'])}-{num(q['p95'])}"
+        over = f"{'yes' if row['real_overshoot'] else 'no'} / {row['overshoot_share']:.0%}"
+        mark = " " if row["covered"] else "*"
+        lines.append(
+            f"{row['ride']:{width}s} {row['real_docking_distance_mm']:8.0f} {sim:>20s}{mark} {over}"
+        )
+    d = summary["docking_distance"]
+    over = summary["overshoot_share"]
+    lines += [
+        f"rides {summary['rides']} x {summary['repeats']} repeats, docked "
+        f"{summary['docked_share']:.1%} (controller {summary['controller']})",
+        f"docking distance MAE {num(d['mae_mm'])} mm; mean predictor "
+        f"{num(d['mean_predictor_mae_mm'])} mm; ratio {num(d['ratio'], 2)}; "
+        f"r {num(d['pearson_r'], 2)}",
+        f"docking time MAE {num(summary['docking_time_mae_s'], 1)} s; final distance MAE "
+        f"{num(summary['final_distance_mae_mm'], 1)} mm",
+        f"overshoot share real {over['real']:.0%}, sim {over['sim']:.0%}; 90 % interval "
+        f"covers {summary['coverage_90']:.0%} of rides (* outside)",
+    ]
+    return "\n".join(lines)

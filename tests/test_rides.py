@@ -1,0 +1,80 @@
+"""agv-sim compare: real rides' starts replayed in the simulator and scored against them."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nodes.simrun.cli import main
+from pipeline.rides import compare, load_rides, overshoot_mm
+
+RIDES = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
+needs_rides = pytest.mark.skipif(not RIDES.is_dir(), reason="no shared legacy rides")
+
+
+def test_overshoot_is_measured_past_the_setpoint_away_from_the_start() -> None:
+    # from 700 down to a 500 setpoint: 430 is 70 mm past it
+    assert overshoot_mm(np.array([700, 600, 430, 480, 505.0]), 500, 700) == pytest.approx(70)
+    # from 300 up: never past 500, so the largest value is how short it stayed (negative)
+    assert overshoot_mm(np.array([300, 420, 495, np.nan]), 500, 300) == pytest.approx(-5)
+
+
+@needs_rides
+def test_compare_scores_each_ride_and_the_mean_predictor(tmp_path: Path) -> None:
+    from nodes.sim.settings import AgvConfig
+
+    rides, skipped = load_rides([RIDES / "ride_11.csv", RIDES / "ride_2.csv"])
+    assert skipped == [] and [r.name for r in rides] == [
+        "rides_500_2/ride_11",
+        "rides_500_2/ride_2",
+    ]
+    # ride 11 swings 216 mm past the setpoint (beyond the 50 mm band), ride 2 only 11 mm
+    assert rides[0].overshoot_mm > 200 and rides[1].overshoot_mm < 50
+    summary = compare(AgvConfig(), rides, repeats=3, seed=0)
+    assert [row["ride"] for row in summary["per_ride"]] == [r.name for r in rides]
+    for row in summary["per_ride"]:
+        assert sum(row["outcomes"].values()) == 3
+        q = row["docking_distance_mm"]
+        assert q["p05"] <= q["p50"] <= q["p95"]
+    # two rides: each one's mean predictor is the other ride
+    real = [r.docking_distance_mm for r in rides]
+    assert summary["docking_distance"]["mean_predictor_mae_mm"] == pytest.approx(
+        abs(real[0] - real[1])
+    )
+    sims = [row["docking_distance_mm"]["p50"] for row in summary["per_ride"]]
+    mae = np.mean(np.abs(np.array(sims) - real))
+    assert summary["docking_distance"]["mae_mm"] == pytest.approx(mae)
+    assert summary["overshoot_share"]["real"] == 0.5
+    assert 0.0 <= summary["coverage_90"] <= 1.0
+    again = compare(AgvConfig(), rides, repeats=3, seed=0)
+    assert again == summary  # seeded
+
+
+@needs_rides
+def test_compare_cli_json_and_bad_paths(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    assert main(["compare", str(RIDES / "ride_2.csv"), "--repeats", "2", "--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("docking_distance", "docking_time_mae_s", "final_distance_mae_mm", "coverage_90"):
+        assert key in out
+    assert out["controller"] == "legacy" and out["rides"] == 1
+    assert main(["compare", str(tmp_path / "nowhere")]) != 0
+    assert "nowhere: no such file or folder" in capsys.readouterr().err
+    (tmp_path / "empty.csv").write_text("")
+    assert main(["compare", str(tmp_path / "empty.csv"), "--quiet"]) != 0
+    err = capsys.readouterr().err
+    assert "skipped" in err and "empty.csv" in err and "no usable rides" in err
+
+
+def test_the_engine_reports_each_trial_s_overshoot_in_any_number_of_processes() -> None:
+    from nodes.sim.settings import AgvConfig
+    from nodes.simrun.sweep import RecordOptions, run_sweep, sample_sweep
+
+    config = AgvConfig()
+    sets = sample_sweep(config, ["straight"], 6, 3)
+    (one,), _ = run_sweep(config, sets, batch=4)
+    (two,), _ = run_sweep(config, sets, batch=4, recording=RecordOptions(jobs=2))
+    assert one.overshoot_mm is not None and np.isfinite(one.overshoot_mm).all()
+    np.testing.assert_array_equal(one.overshoot_mm, two.overshoot_mm)
+    # the default controller docks without swinging through the band (5 % of the setpoint)
+    assert (one.overshoot_mm < 0.05 * sets[0].distance_setpoint_mm).all()
