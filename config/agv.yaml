@@ -102,6 +102,7 @@ wheels:
       kd: 0.1
       output_min: -1000.0
       output_max: 1000.0
+      first_dt_s: 0.0
     dead_zone_offset_pwm: 480.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -113,6 +114,7 @@ wheels:
       kd: 0.1
       output_min: -1000.0
       output_max: 1000.0
+      first_dt_s: 0.0
     dead_zone_offset_pwm: 450.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -125,6 +127,7 @@ legacy_wheels:
       kd: 0.1
       output_min: -1000.0
       output_max: 1000.0
+      first_dt_s: 0.0
     dead_zone_offset_pwm: 480.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -136,6 +139,7 @@ legacy_wheels:
       kd: 0.1
       output_min: -1000.0
       output_max: 1000.0
+      first_dt_s: 0.0
     dead_zone_offset_pwm: 450.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -172,12 +176,14 @@ controllers:
       kd: 2.0e-05
       output_min: -0.3
       output_max: 0.3
+      first_dt_s: 0.0
     align_pid:
       kp: 6.0
       ki: 4.0
       kd: 0.008
       output_min: -20.0
       output_max: 20.0
+      first_dt_s: 0.0
     layout:
       spacing_mm: 195.0
       lateral_mm: 150.0
@@ -314,12 +320,14 @@ controllers:
       kd: 0.0
       output_min: -0.3
       output_max: 0.3
+      first_dt_s: 0.0
     align_pid:
       kp: 3.0
       ki: 0.5
       kd: 0.008
       output_min: -20.0
       output_max: 20.0
+      first_dt_s: 0.0
     layout:
       spacing_mm: 195.0
       lateral_mm: 150.0

@@ -25,7 +25,7 @@ rides read 1.2-1.3 x the wheel odometry; it is what the dataset calls the dockin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -35,7 +35,11 @@ from nodes.common.errors import DockingError
 from nodes.sim.engine import Progress, TrialResults
 from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import TrialSet, trial_seeds
-from nodes.simrun.sweep import RecordOptions, run_sweep
+from nodes.simrun.sweep import RecordOptions, concat_results, run_sweep
+
+START_WINDOW_S = 1.5  # the start's peak wheel speed: within this much of the start
+MOVING_RAD_S = 0.5  # the wheels "move" from this mean speed on
+CRUISE_S = (2.0, 6.0)  # the mean wheel speed over the base speed: in this window
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,16 @@ class Ride:
     motion_time_s: float  # first valid row to the last
     final_distance_mm: float  # the last valid logged distance
     overshoot_mm: float  # past the setpoint, on the far side from the start (see module doc)
+    # the wheels (ride_features; NaN for a log without wheel speeds)
+    start_peak_rad_s: float = math.nan
+    moving_s: float = math.nan
+    cruise_ratio: float = math.nan
+    # the script's pause before its first logged step (Full Time less the logged span)
+    start_pause_s: float = 0.0
+
+    @property
+    def campaign(self) -> str:
+        return self.name.rsplit("/", 1)[0]
 
 
 def overshoot_mm(distance_mm: np.ndarray, setpoint_mm: float, start_mm: float) -> float:
@@ -61,6 +75,23 @@ def overshoot_mm(distance_mm: np.ndarray, setpoint_mm: float, start_mm: float) -
         return math.nan
     side = np.sign(start_mm - setpoint_mm)
     return float(np.max(side * (setpoint_mm - trace)))
+
+
+def ride_features(
+    time_s: np.ndarray, left: np.ndarray, right: np.ndarray, base_speed: float
+) -> Tuple[float, float, float]:
+    """(start peak, time to move, cruise ratio) of a logged ride; NaN without wheel speeds."""
+    speed = (np.asarray(left, dtype=float) + np.asarray(right, dtype=float)) / 2.0
+    ok = np.isfinite(speed) & np.isfinite(time_s) & (time_s >= 0)
+    t, v = np.asarray(time_s)[ok], speed[ok]
+    if not len(v):
+        return math.nan, math.nan, math.nan
+    start = v[t <= START_WINDOW_S]
+    peak = float(start.max()) if len(start) else math.nan
+    moving = t[v > MOVING_RAD_S]
+    cruise = v[(t >= CRUISE_S[0]) & (t <= CRUISE_S[1])]
+    ratio = float(cruise.mean() / base_speed) if len(cruise) else math.nan
+    return peak, float(moving[0]) if len(moving) else math.nan, ratio
 
 
 def ride_files(paths: Sequence[Path]) -> List[Path]:
@@ -108,12 +139,68 @@ def load_rides(paths: Sequence[Path]) -> Tuple[List[Ride], List[str]]:
                 motion_time_s=float(np.nanmax(time_s)),
                 final_distance_mm=float(valid[-1]) if len(valid) else math.nan,
                 overshoot_mm=overshoot_mm(distance, row.distance_setpoint, row.distance_from_wall),
+                **_wheel_features(steps, float(row.base_speed)),
+                start_pause_s=max(0.0, float(row.docking_time) - float(np.nanmax(time_s))),
             )
         )
     names = [r.name for r in rides]
     if len(set(names)) != len(names):
         raise DockingError("two rides share a folder and file name; name each ride once")
     return rides, skipped
+
+
+def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str, float]:
+    if "left_speed_rad_s" not in steps or "right_speed_rad_s" not in steps:
+        return {}
+    peak, moving, cruise = ride_features(
+        steps["time_s"], steps["left_speed_rad_s"], steps["right_speed_rad_s"], base_speed
+    )
+    return {"start_peak_rad_s": peak, "moving_s": moving, "cruise_ratio": cruise}
+
+
+def replay_config(config: AgvConfig, controller: str, pause_s: float = 0.0) -> AgvConfig:
+    """``config`` as a ride replay runs it. The legacy script had no fault monitor, so the
+    legacy preset replays a ride without ours (a motor slower than the built-in one would
+    end in tracking_fault, which no ride did); and its PIDs (simple-pid) timed their first
+    step from their creation, before the script's pause (``pause_s``: the rides'), so that
+    step integrates over the pause (PIDConfig.first_dt_s of the docking and wheel PIDs)."""
+    if controller != "legacy":
+        return config
+    legacy = config.legacy_controller
+    legacy = replace(
+        legacy,
+        monitor=replace(legacy.monitor, enabled=False),
+        distance_pid=replace(legacy.distance_pid, first_dt_s=pause_s),
+        align_pid=replace(legacy.align_pid, first_dt_s=pause_s),
+    )
+    wheels = config.legacy_wheels
+    wheels = replace(
+        wheels,
+        left=replace(wheels.left, pid=replace(wheels.left.pid, first_dt_s=pause_s)),
+        right=replace(wheels.right, pid=replace(wheels.right.pid, first_dt_s=pause_s)),
+    )
+    return replace(config, legacy_controller=legacy, legacy_wheels=wheels)
+
+
+def campaigns(rides: Sequence[Ride], repeats: int) -> List[Tuple[np.ndarray, float]]:
+    """The trial indices (``ride_trials`` order) of each campaign's rides and its pause (the
+    median of its rides': one script, one pause), campaigns in the order they come."""
+    groups: Dict[str, List[int]] = {}
+    for i, ride in enumerate(rides):
+        groups.setdefault(ride.campaign, []).append(i)
+    out = []
+    for members in groups.values():
+        pause = float(np.median([rides[i].start_pause_s for i in members]))
+        index = np.concatenate([np.arange(i * repeats, (i + 1) * repeats) for i in members])
+        out.append((index, pause))
+    return out
+
+
+def in_campaign_order(rides: Sequence[Ride]) -> List[Ride]:
+    """``rides`` with each campaign's together (stable): each campaign's trials then run as
+    one consecutive chunk."""
+    order = {c: k for k, c in reversed(list(enumerate(r.campaign for r in rides)))}
+    return sorted(rides, key=lambda r: order[r.campaign])
 
 
 def ride_trials(rides: Sequence[Ride], repeats: int, seed: int) -> TrialSet:
@@ -228,14 +315,19 @@ def compare(
     """Run every ride's start ``repeats`` times and score the simulator against the rides."""
     if not rides:
         raise DockingError("no usable rides to compare with")
+    rides = in_campaign_order(rides)
     trials = ride_trials(rides, repeats, seed)
-    (results,), _ = run_sweep(
-        config,
-        [trials],
-        controller=controller,
-        progress=progress,
-        recording=RecordOptions(jobs=jobs),
-    )
+    parts = []
+    for index, pause in campaigns(rides, repeats):
+        (part,), _ = run_sweep(
+            replay_config(config, controller, pause),
+            [trials.subset(index)],
+            controller=controller,
+            progress=progress,
+            recording=RecordOptions(jobs=jobs),
+        )
+        parts.append(part)
+    results = concat_results(trials, parts)
     band = config.controller(controller).stop.legacy_band_fraction
     summary = score(rides, results, repeats, band)
     summary.update(controller=controller, seed=seed)

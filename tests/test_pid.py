@@ -32,6 +32,23 @@ def test_hand_computed_steps() -> None:
     assert pid(np.array([1.0]), np.array([0.5]), 0.1)[0] == pytest.approx(1.0 + 0.15 - 2.5)
 
 
+def test_the_first_step_after_arm_integrates_over_first_dt() -> None:
+    """simple-pid times its first step from its creation: with the legacy script's pause
+    before that step (first_dt_s), the first integral covers the whole pause."""
+    pid = PID(PIDConfig(2.0, 1.0, 0.5, -10.0, 10.0, first_dt_s=2.0), 2)
+    one, zero = np.array([1.0, 1.0]), np.zeros(2)
+    active = np.array([True, False])
+    # P 2 + I 1 * 1 * 2.0 on the first step (robot 1 inactive: it stays armed)
+    np.testing.assert_allclose(pid(one, zero, 0.1, active=active), [4.0, 0.0])
+    np.testing.assert_allclose(pid(one, zero, 0.1), [2.0 + 2.1, 2.0 + 2.0])
+    pid.reset(np.array([True, True]))  # a reset (a wheel told to stand) is no first step
+    np.testing.assert_allclose(pid(one, zero, 0.1), [2.1, 2.1])
+    pid.arm(np.array([False, True]))  # a trial starts for robot 1
+    np.testing.assert_allclose(pid(one, zero, 0.1), [2.2, 4.0])
+    with pytest.raises(ConfigError, match="first_dt_s"):
+        from_mapping(PIDConfig, {"first_dt_s": -1.0}, "pid")
+
+
 def test_integral_is_clamped_to_output_limits() -> None:
     pid = PID(PIDConfig(0.0, 10.0, 0.0, -1.0, 1.0), 1)
     for _ in range(100):

@@ -78,3 +78,58 @@ def test_the_engine_reports_each_trial_s_overshoot_in_any_number_of_processes() 
     np.testing.assert_array_equal(one.overshoot_mm, two.overshoot_mm)
     # the default controller docks without swinging through the band (5 % of the setpoint)
     assert (one.overshoot_mm < 0.05 * sets[0].distance_setpoint_mm).all()
+
+
+def test_params_map_the_unit_cube_onto_their_bounds_and_back() -> None:
+    from nodes.sim.settings import AgvConfig
+    from pipeline.calibrate import PARAMS, _encode, decode, with_params
+
+    config = AgvConfig()
+    values = decode(_encode(config))
+    motor = config.sim.robot.left_motor
+    assert values["left_gain"] == pytest.approx(motor.gain_rad_s_per_pwm)
+    assert values["left_dead_zone"] == pytest.approx(motor.dead_zone_pwm)
+    assert values["time_constant"] == pytest.approx(motor.time_constant_s)
+    for p in PARAMS:
+        assert p.value(0.0) == pytest.approx(p.low) and p.value(1.0) == pytest.approx(p.high)
+    values.update(right_gain=0.2, time_constant=0.3)
+    robot = with_params(config, values).sim.robot
+    assert robot.right_motor.gain_rad_s_per_pwm == 0.2
+    assert robot.left_motor.time_constant_s == robot.right_motor.time_constant_s == 0.3
+
+
+def test_folds_cover_every_ride_once() -> None:
+    from nodes.common.errors import DockingError
+    from pipeline.calibrate import folds_of
+
+    folds = folds_of(7, 3, seed=1)
+    assert sorted(np.concatenate(folds).tolist()) == list(range(7))
+    assert all(np.array_equal(a, b) for a, b in zip(folds, folds_of(7, 3, seed=1)))
+    with pytest.raises(DockingError, match="--folds 9"):
+        folds_of(7, 9, seed=1)
+
+
+@needs_rides
+def test_calibrate_writes_a_profile_every_config_loads(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from nodes.sim.settings import load_config
+
+    out = tmp_path / "robot.yaml"
+    argv = ["calibrate", *(str(RIDES / f"ride_{i}.csv") for i in (2, 8, 11)), "-o", str(out)]
+    small = ["--folds", "2", "--generations", "2", "--popsize", "3", "--repeats", "1"]
+    assert main([*argv, *small, "--score-repeats", "2"]) == 0
+    printed = capsys.readouterr()
+    assert "generation 2/2" in printed.err and "fold 2/2" in printed.err
+    assert "docking_distance_mae_mm" in printed.out
+    text = out.read_text()
+    assert "rides_500_2/ride_11" in text and "commit:" in text and "+-" in text
+    robot = load_config(str(out)).sim.robot  # a --config like any other
+    report = json.loads((tmp_path / "robot.report.json").read_text())
+    assert robot.left_motor.gain_rad_s_per_pwm == pytest.approx(report["values"]["left_gain"])
+    cv = report["cross_validation"]
+    assert [row["ride"] for row in cv["per_ride"]] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
+    assert len(cv["fits"]) == 2
+    # the profile is never overwritten by accident
+    assert main([*argv, *small]) != 0
+    assert "exists" in capsys.readouterr().err

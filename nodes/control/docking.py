@@ -539,6 +539,8 @@ class DockingController:
         self.pending[mask] = _IDLE
         self.cause[mask] = _IDLE
         self._attempt(mask)
+        self.distance_pid.arm(mask)  # (a retry's approach is no first step)
+        self.align_pid.arm(mask)
 
     def _attempt(self, mask: BoolArray) -> None:
         """A fresh approach for the robots in ``mask`` (the start, or a retry)."""

@@ -3,7 +3,10 @@
 Per step, for each robot: ``error = setpoint - measurement``; P on the error; the integral
 ``+= ki * error * dt`` is clamped to the output limits (anti-windup); the derivative is on the
 measurement (``-kd * d(measurement) / dt``, zero on the first call after a reset); the sum is
-clamped to the output limits. ``dt_s`` is explicit; nothing reads a clock.
+clamped to the output limits. ``dt_s`` is explicit; nothing reads a clock. simple-pid times its
+first step from its creation: ``first_dt_s`` > 0 is what the first step after ``arm`` (a
+trial's start) integrates over instead of its ``dt_s`` (the legacy script's pause before its
+first step; README "The simulator against real rides").
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from typing import Any, List, Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-from nodes.common.config import require
+from nodes.common.config import check_fields, non_negative, require
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -37,8 +40,10 @@ class PIDConfig:
     kd: float = 0.0
     output_min: float = -1.0
     output_max: float = 1.0
+    first_dt_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
+        check_fields(self)
         require(self.output_min < self.output_max, "output_min", "must be below output_max")
 
 
@@ -63,17 +68,21 @@ class PID:
     which for small N costs a fraction of K separate loops."""
 
     def __init__(self, config: Union[PIDConfig, Sequence[PIDConfig]], n: int) -> None:
-        shape, values = per_loop(config, PIDConfig, n, "kp", "ki", "kd", "output_min", "output_max")
-        self.kp, self.ki, self.kd, self.low, self.high = values
+        names = ("kp", "ki", "kd", "output_min", "output_max", "first_dt_s")
+        shape, values = per_loop(config, PIDConfig, n, *names)
+        self.kp, self.ki, self.kd, self.low, self.high, self.first_dt = values
         self.integral = np.zeros(shape)
         self.last_measurement = np.zeros(shape)
         self.has_last = np.zeros(shape, dtype=bool)
+        self.timed_first = bool(np.any(np.asarray(self.first_dt) > 0))
+        self.armed = np.ones(shape, dtype=bool)  # the next step is the first one (first_dt_s)
 
     def take(self, index: np.ndarray) -> None:
         """Keep only the robots at ``index`` (in that order)."""
         self.integral = self.integral[index]
         self.last_measurement = self.last_measurement[index]
         self.has_last = self.has_last[index]
+        self.armed = self.armed[index]
 
     def reset(self, mask: Optional[BoolArray] = None) -> None:
         """Forget the integral and the last measurement (of the robots in ``mask``, (N,), or
@@ -81,6 +90,11 @@ class PID:
         where = np.ones_like(self.has_last) if mask is None else mask
         self.integral[where] = 0.0
         self.has_last[where] = False
+
+    def arm(self, mask: BoolArray) -> None:
+        """Reset the robots in ``mask`` (N,) and time their next step as a first one."""
+        self.reset(mask)
+        self.armed[mask] = True
 
     def __call__(
         self,
@@ -100,7 +114,12 @@ class PID:
         lo, hi = self.low, self.high
         error = setpoint - measurement
         d_meas = np.where(self.has_last, measurement - self.last_measurement, 0.0)
-        gained = self.ki * error * dt_s
+        if self.timed_first:
+            step_dt: ArrayLike = np.where(self.armed & (self.first_dt > 0), self.first_dt, dt_s)
+            self.armed = self.armed & ~(np.ones_like(self.armed) if active is None else active)
+        else:
+            step_dt = dt_s
+        gained = self.ki * error * step_dt
         if integrate is not None:
             gained = np.where(integrate, gained, 0.0)
         integral = clamp(self.integral + gained, lo, hi)

@@ -96,6 +96,11 @@ class WheelController:
         self.pid.reset(mask)
         self.filtered[mask] = np.nan
 
+    def arm(self, mask: np.ndarray) -> None:
+        """``reset``, and the next step is a trial's first (PIDConfig.first_dt_s)."""
+        self.reset(mask)
+        self.pid.arm(mask)
+
     def take(self, index: np.ndarray) -> None:
         self.pid.take(index)
         self.filtered = self.filtered[index]
@@ -140,6 +145,10 @@ class WheelPair:
 
     def reset(self, mask: np.ndarray) -> None:
         self.loops.reset(mask)
+
+    def arm(self, mask: np.ndarray) -> None:
+        """A trial starts for the robots in ``mask`` (see WheelController.arm)."""
+        self.loops.arm(mask)
 
     def compute_pwm(self, setpoints: FloatArray, measured: FloatArray, dt_s: float) -> FloatArray:
         """``setpoints`` and ``measured`` are (N, 2) [left, right] rad/s; returns (N, 2) PWM."""

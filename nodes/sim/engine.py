@@ -327,7 +327,7 @@ class _Run:
             np.full(len(self.alive), self.engine.max_retries, dtype=np.int64),
         )
         self.ctrl.start(targets, mask)
-        self.wheels.reset(mask)
+        self.wheels.arm(mask)
         self.source.reset(mask)
         self.ctrl.stop(Phase.COLLISION, mask & self.sim.collided)
         self.final.pose[idx] = self.sim.drive.pose[mask]

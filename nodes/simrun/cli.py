@@ -3,6 +3,7 @@
     agv-sim run --wall both --trials 1000 --seed 1 [--controller legacy] [--json]
     agv-sim run --trials 2500 --out bags/runs/sweep --record-hz 10 --no-scan --jobs 2
     agv-sim compare ../shared/data/legacy-robot/rides_500_2 --repeats 20 [--config ROBOT.yaml]
+    agv-sim calibrate ../shared/data/legacy-robot/rides_500_2 -o config/robots/vc200.yaml --jobs 2
 
 Prints a short table, or one JSON object with ``--json``; progress goes to stderr (``--quiet``
 turns it off).
@@ -130,7 +131,37 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"processes running the trials (and writing bags with --out; default: {d.jobs})",
     )
     _compare_parser(sub)
+    _calibrate_parser(sub)
     return parser
+
+
+def _calibrate_parser(sub: Any) -> None:
+    cal = sub.add_parser(
+        "calibrate",
+        help="fit the simulator's motors to real rides (CMA-ES) and write a robot profile",
+    )
+    cal.add_argument(
+        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
+    )
+    cal.add_argument(
+        "-o", "--out", type=Path, required=True, help="the robot profile to write (YAML)"
+    )
+    cal.add_argument("--config", help="YAML overrides the fit starts from (default: built-in)")
+    cal.add_argument("--folds", type=positive, default=4, help="cross-validation folds (4)")
+    cal.add_argument("--generations", type=positive, default=12, help="CMA-ES generations (12)")
+    cal.add_argument("--popsize", type=positive, default=8, help="CMA-ES population (8)")
+    cal.add_argument(
+        "--repeats", type=positive, default=4, help="noise seeds per ride in the fit (4)"
+    )
+    cal.add_argument(
+        "--score-repeats",
+        type=positive,
+        default=20,
+        help="noise seeds per held-out ride when a fold is scored (20)",
+    )
+    cal.add_argument("--seed", type=seed, default=0, help="seed of folds, fit and noise (0)")
+    cal.add_argument("--jobs", type=positive, default=1, help="processes evaluating candidates (1)")
+    cal.add_argument("--force", action="store_true", help="replace an existing profile")
 
 
 def _compare_parser(sub: Any) -> None:
@@ -201,9 +232,34 @@ def compare_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def calibrate_command(args: argparse.Namespace) -> int:
+    from pipeline.calibrate import FitOptions, calibrate
+    from pipeline.rides import load_rides
+
+    rides, skipped = load_rides(args.rides)
+    for reason in skipped:
+        print(f"agv-sim calibrate: skipped {reason}", file=sys.stderr)
+    options = FitOptions(args.generations, args.popsize, args.repeats, args.seed, args.jobs)
+    report = calibrate(
+        load_config(args.config),
+        rides,
+        args.out,
+        options,
+        args.folds,
+        args.score_repeats,
+        args.force,
+    )
+    cv = report["cross_validation"]
+    print(f"wrote {args.out} and its report ({report['wall_s']:.0f} s)")
+    print(json.dumps({k: v for k, v in cv.items() if k not in ("per_ride", "fits")}, indent=2))
+    return 0
+
+
 def run_command(args: argparse.Namespace) -> int:
     if args.command == "compare":
         return compare_command(args)
+    if args.command == "calibrate":
+        return calibrate_command(args)
     summary = run_job(job_of(args), None if args.quiet else ProgressBar())
     print(json.dumps(summary, indent=2) if args.json else format_table(summary))
     return 0

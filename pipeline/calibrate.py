@@ -1,0 +1,454 @@
+"""``agv-sim calibrate RIDES... -o ROBOT.yaml``: the robot's motors identified from real rides.
+
+The legacy rides log the wheels' speeds beside the readings, and the legacy wheel PID (which
+the simulator runs as it ran on the robot) turns a motor's response into those speeds: how
+soon the wheels move, how far they overshoot at the start, how fast they run against the
+setpoint. The simulator's motors (per motor: gain above the dead zone, dead zone; the lag)
+are fitted with CMA-ES (``cma``) so that the rides' starts, replayed under the legacy preset,
+reproduce per ride
+
+- the wheel speeds: the peak of the mean wheel speed in the first 1.5 s, the time the wheels
+  first reach 0.5 rad/s, and the mean wheel speed from 2 s to 6 s over the base speed;
+- the outcome: the docking distance and motion time (medians over ``repeats`` noise seeds),
+  and over the rides the share that overshoots through the stop band.
+
+Each candidate runs every training ride ``repeats`` times (one batch, engine recorder);
+candidates of a generation run in ``jobs`` processes. Cross-validation by ride: the rides are
+split into ``folds``; each fold is scored (``pipeline.rides.score``) by the motors fitted on
+the other folds, its mean predictor being the mean of those folds' rides. The profile
+(``-o``) is then fitted on every ride: a config override of ``sim.robot``'s motors, with its
+provenance and the parameters' uncertainty (CMA-ES's standard deviations at the end, and the
+spread of the folds' fits) in its header; the report (``ROBOT.report.json``) holds the
+cross-validated scores, each fold's fit and every held-out ride's simulated range.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from nodes.common.errors import DockingError
+from nodes.common.provenance import git_commit
+from nodes.sim.engine import Engine, StepRecord, TrialResults
+from nodes.sim.settings import AgvConfig, resolve_noise
+from nodes.simrun.sweep import concat_results
+from pipeline.rides import (
+    CRUISE_S,
+    MOVING_RAD_S,
+    START_WINDOW_S,
+    Ride,
+    campaigns,
+    in_campaign_order,
+    replay_config,
+    ride_trials,
+    score,
+)
+
+CONTROLLER = "legacy"
+
+
+@dataclass(frozen=True)
+class Param:
+    """One fitted number: its config field (under sim.robot), bounds, log scale or not."""
+
+    name: str
+    motor: str  # left_motor | right_motor | both
+    field: str
+    low: float
+    high: float
+    log: bool
+
+    def value(self, u: float) -> float:
+        """The value at ``u`` in [0, 1]."""
+        u = min(max(u, 0.0), 1.0)
+        if self.log:
+            return float(math.exp(math.log(self.low) + u * math.log(self.high / self.low)))
+        return float(self.low + u * (self.high - self.low))
+
+
+PARAMS = (
+    Param("left_gain", "left_motor", "gain_rad_s_per_pwm", 0.01, 1.0, True),
+    Param("right_gain", "right_motor", "gain_rad_s_per_pwm", 0.01, 1.0, True),
+    Param("left_dead_zone", "left_motor", "dead_zone_pwm", 300.0, 620.0, False),
+    Param("right_dead_zone", "right_motor", "dead_zone_pwm", 300.0, 620.0, False),
+    Param("time_constant", "both", "time_constant_s", 0.02, 0.6, True),
+)
+
+
+def with_params(config: AgvConfig, values: Dict[str, float]) -> AgvConfig:
+    """``config`` with the fitted motor values (PARAMS names) in sim.robot."""
+    robot = config.sim.robot
+    motors = {"left_motor": robot.left_motor, "right_motor": robot.right_motor}
+    for p in PARAMS:
+        for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
+            motors[motor] = replace(motors[motor], **{p.field: values[p.name]})
+    robot = replace(robot, left_motor=motors["left_motor"], right_motor=motors["right_motor"])
+    return replace(config, sim=replace(config.sim, robot=robot))
+
+
+def decode(u: Sequence[float]) -> Dict[str, float]:
+    return {p.name: p.value(float(x)) for p, x in zip(PARAMS, u)}
+
+
+class WheelFeatures:
+    """Engine recorder: each trial's wheel-speed features (module doc) from its encoders."""
+
+    def __init__(self, n: int) -> None:
+        self.peak = np.zeros(n)
+        self.moving_s = np.full(n, np.nan)
+        self.cruise_sum = np.zeros(n)
+        self.cruise_n = np.zeros(n)
+
+    def __call__(self, rec: StepRecord) -> None:
+        speed = rec.encoders.mean(axis=1)
+        on = rec.running
+        t = rec.time_s
+        if t <= START_WINDOW_S:
+            self.peak = np.where(on, np.maximum(self.peak, speed), self.peak)
+        first = on & np.isnan(self.moving_s) & (speed > MOVING_RAD_S)
+        self.moving_s[first] = t
+        if CRUISE_S[0] <= t <= CRUISE_S[1]:
+            self.cruise_sum += np.where(on, speed, 0.0)
+            self.cruise_n += on
+
+    def cruise(self) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.cruise_n > 0, self.cruise_sum / self.cruise_n, np.nan)
+
+
+@dataclass(frozen=True)
+class Simulated:
+    """What ``simulate`` gives for each ride (rides x repeats arrays)."""
+
+    results: TrialResults
+    peak: np.ndarray
+    moving_s: np.ndarray
+    cruise_ratio: np.ndarray
+
+
+def simulate(config: AgvConfig, rides: Sequence[Ride], repeats: int, seed: int) -> Simulated:
+    """Every ride's start ``repeats`` times under ``config`` and the legacy preset (each
+    campaign with its pause: pipeline.rides.replay_config); ``rides`` in campaign order."""
+    if list(rides) != in_campaign_order(rides):
+        raise ValueError("simulate: rides must come in campaign order (in_campaign_order)")
+    trials = ride_trials(rides, repeats, seed)
+    parts, peak, moving, cruise = [], [], [], []
+    for index, pause in campaigns(rides, repeats):
+        cfg = resolve_noise(replay_config(config, CONTROLLER, pause), True)
+        engine = Engine(cfg.sim, cfg.controller(CONTROLLER), cfg.wheel_loops(CONTROLLER))
+        features = WheelFeatures(len(index))
+        parts.append(engine.run(trials.subset(index), recorder=features))
+        peak.append(features.peak)
+        moving.append(features.moving_s)
+        cruise.append(features.cruise())
+    shape = (len(rides), repeats)
+    speeds = np.repeat([r.base_speed_rad_s for r in rides], repeats)
+    return Simulated(
+        concat_results(trials, parts),
+        np.concatenate(peak).reshape(shape),
+        np.concatenate(moving).reshape(shape),
+        (np.concatenate(cruise) / speeds).reshape(shape),
+    )
+
+
+# how much of each term counts as one unit of loss
+SCALES = {"distance": 300.0, "time": 2.0, "peak": 1.0, "moving": 0.1, "cruise": 0.15}
+
+
+def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
+    """Mean over rides of the squared scaled misses (SCALES), plus the overshoot share's."""
+    res, repeats = sim.results, sim.peak.shape[1]
+    shape = sim.peak.shape
+    docked = np.asarray(res.docked).reshape(shape)
+    distance = np.where(docked, res.docking_distance_mm.reshape(shape), np.nan)
+    time_s = np.where(docked, res.docking_time_s.reshape(shape), np.nan)
+    terms = []
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            pairs = {
+                "distance": (
+                    np.nanmedian(distance, axis=1),
+                    [r.docking_distance_mm for r in rides],
+                ),
+                "time": (np.nanmedian(time_s, axis=1), [r.motion_time_s for r in rides]),
+                "peak": (np.nanmean(sim.peak, axis=1), [r.start_peak_rad_s for r in rides]),
+                "moving": (np.nanmean(sim.moving_s, axis=1), [r.moving_s for r in rides]),
+                "cruise": (np.nanmean(sim.cruise_ratio, axis=1), [r.cruise_ratio for r in rides]),
+            }
+    for name, (simulated, real) in pairs.items():
+        miss = (simulated - np.asarray(real, dtype=float)) / SCALES[name]
+        # a ride the simulator never docks costs as much as a miss of 3 units
+        miss = np.where(np.isnan(simulated) & np.isfinite(real), 3.0, miss)
+        terms.append(np.nanmean(miss**2) if np.isfinite(miss).any() else 0.0)
+    setpoints = np.array([r.setpoint_mm for r in rides])
+    assert res.overshoot_mm is not None
+    over_sim = (res.overshoot_mm.reshape(shape) > band_fraction * setpoints[:, None]).mean()
+    over_real = np.mean([r.overshoot_mm > band_fraction * r.setpoint_mm for r in rides])
+    terms.append(((over_sim - over_real) / 0.1) ** 2)
+    del repeats
+    return float(np.sum(terms))
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    generations: int = 12
+    popsize: int = 8
+    repeats: int = 4
+    seed: int = 0
+    jobs: int = 1
+
+
+@dataclass(frozen=True)
+class Fit:
+    values: Dict[str, float]
+    stds: Dict[str, float]  # CMA-ES's standard deviation at the end, in the values' units
+    loss: float
+    evaluations: int
+
+
+def _evaluate(args: Tuple[AgvConfig, List[Ride], List[float], int, int, float]) -> float:
+    config, rides, u, repeats, seed, band = args
+    return loss(simulate(with_params(config, decode(u)), rides, repeats, seed), rides, band)
+
+
+def fit(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    options: FitOptions,
+    say: Callable[[str], None] = lambda _: None,
+) -> Fit:
+    """CMA-ES over PARAMS (in [0, 1] each), started from ``config``'s own motors."""
+    import cma  # type: ignore[import-untyped]
+
+    band = config.controller(CONTROLLER).stop.legacy_band_fraction
+    start = _encode(config)
+    es = cma.CMAEvolutionStrategy(
+        start,
+        0.25,
+        {
+            "bounds": [0.0, 1.0],
+            "popsize": options.popsize,
+            "seed": options.seed + 1,  # (cma takes 0 for "from the clock")
+            "maxiter": options.generations,
+            "verbose": -9,
+        },
+    )
+    pool = _pool(options.jobs)
+    try:
+        evaluations = 0
+        while not es.stop():
+            candidates = es.ask()
+            work = [
+                (config, list(rides), list(c), options.repeats, options.seed, band)
+                for c in candidates
+            ]
+            losses = list(pool.map(_evaluate, work)) if pool else [_evaluate(w) for w in work]
+            es.tell(candidates, losses)
+            evaluations += len(candidates)
+            say(
+                f"calibrate: generation {es.countiter}/{options.generations}, "
+                f"best loss {es.result.fbest:.3f}"
+            )
+    finally:
+        if pool:
+            pool.close()
+            pool.join()
+    best = list(es.result.xbest)
+    values = decode(best)
+    stds = {}
+    for p, u, s in zip(PARAMS, best, es.result.stds):
+        stds[p.name] = abs(p.value(min(1.0, u + s)) - p.value(max(0.0, u - s))) / 2.0
+    return Fit(values, stds, float(es.result.fbest), evaluations)
+
+
+def _pool(jobs: int) -> Any:
+    if jobs <= 1:
+        return None
+    import multiprocessing
+
+    return multiprocessing.get_context("fork").Pool(jobs)
+
+
+def _encode(config: AgvConfig) -> List[float]:
+    """``config``'s own motor values in [0, 1] (the fit's start)."""
+    robot = config.sim.robot
+    out = []
+    for p in PARAMS:
+        motor = robot.left_motor if p.motor in ("left_motor", "both") else robot.right_motor
+        v = float(getattr(motor, p.field))
+        v = min(max(v, p.low), p.high)
+        if p.log:
+            out.append(math.log(v / p.low) / math.log(p.high / p.low))
+        else:
+            out.append((v - p.low) / (p.high - p.low))
+    return out
+
+
+def folds_of(n: int, folds: int, seed: int) -> List[np.ndarray]:
+    """Ride indices of each fold (a seeded permutation dealt round-robin)."""
+    if not 2 <= folds <= n:
+        raise DockingError(f"--folds {folds}: must be between 2 and the number of rides ({n})")
+    order = np.random.default_rng(seed).permutation(n)
+    return [np.sort(order[k::folds]) for k in range(folds)]
+
+
+def cross_validate(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    folds: int,
+    options: FitOptions,
+    score_repeats: int,
+    say: Callable[[str], None] = lambda _: None,
+) -> Dict[str, Any]:
+    """Each fold scored by the motors fitted on the others (module doc)."""
+    band = config.controller(CONTROLLER).stop.legacy_band_fraction
+    per_ride: List[Dict[str, Any]] = []
+    fits = []
+    predictions = np.full(len(rides), np.nan)
+    means = np.full(len(rides), np.nan)
+    for k, held in enumerate(folds_of(len(rides), folds, options.seed)):
+        train = [r for i, r in enumerate(rides) if i not in set(held)]
+        test = [rides[i] for i in held]
+        say(f"calibrate: fold {k + 1}/{folds}: fit on {len(train)} rides, score {len(test)}")
+        fitted = fit(config, train, options, say)
+        fits.append({"fold": k + 1, "held_out": [r.name for r in test], **fitted.values})
+        sim = simulate(with_params(config, fitted.values), test, score_repeats, options.seed)
+        scored = score(test, sim.results, score_repeats, band)
+        per_ride += scored["per_ride"]
+        mean = float(np.mean([r.docking_distance_mm for r in train]))
+        for i, row in zip(held, scored["per_ride"]):
+            p50 = row["docking_distance_mm"]["p50"]
+            predictions[i] = np.nan if p50 is None else p50
+            means[i] = mean
+    return _cv_summary(rides, per_ride, predictions, means, fits)
+
+
+def _cv_summary(
+    rides: Sequence[Ride],
+    per_ride: List[Dict[str, Any]],
+    predictions: np.ndarray,
+    means: np.ndarray,
+    fits: List[Dict[str, Any]],
+) -> Dict[str, Any]:
+    by_name = {row["ride"]: row for row in per_ride}
+    rows = [by_name[r.name] for r in rides]
+    real = np.array([r.docking_distance_mm for r in rides])
+
+    def mae(a: np.ndarray, b: np.ndarray) -> Optional[float]:
+        ok = np.isfinite(a) & np.isfinite(b)
+        return float(np.mean(np.abs(a[ok] - b[ok]))) if ok.any() else None
+
+    times = np.array([_p50(row["docking_time_s"]) for row in rows])
+    motion = np.array([r.motion_time_s for r in rides])
+    mae_sim, mae_mean = mae(predictions, real), mae(means, real)
+    return {
+        "docking_distance_mae_mm": mae_sim,
+        "mean_predictor_mae_mm": mae_mean,
+        "ratio": None if not (mae_sim and mae_mean) else mae_sim / mae_mean,
+        "docking_time_mae_s": mae(times, motion),
+        "overshoot_share": {
+            "real": float(np.mean([row["real_overshoot"] for row in rows])),
+            "sim": float(np.mean([row["overshoot_share"] for row in rows])),
+        },
+        "coverage_90": float(np.mean([row["covered"] for row in rows])),
+        "per_ride": rows,
+        "fits": fits,
+    }
+
+
+def _p50(q: Dict[str, Any]) -> float:
+    return math.nan if q["p50"] is None else float(q["p50"])
+
+
+def profile_text(fitted: Fit, provenance: Dict[str, Any], spread: Dict[str, float]) -> str:
+    """The robot profile: a --config override of sim.robot's motors, provenance on top."""
+    import yaml
+
+    header = [
+        "# Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with",
+        "# --config (agv-sim, the nodes' ~config). Provenance:",
+        *[f"#   {k}: {json.dumps(v)}" for k, v in provenance.items()],
+        "# Uncertainty of each value (CMA-ES's standard deviation at the end; spread of the",
+        "# cross-validation folds' fits):",
+        *[
+            f"#   {p.name}: {fitted.values[p.name]:.4g} +- {fitted.stds[p.name]:.2g}"
+            + (f" (folds: +- {spread[p.name]:.2g})" if p.name in spread else "")
+            for p in PARAMS
+        ],
+    ]
+    robot: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}}
+    for p in PARAMS:
+        for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
+            robot[motor][p.field] = round(fitted.values[p.name], 6)
+    body = yaml.safe_dump({"sim": {"robot": robot}}, sort_keys=True)
+    return "\n".join(header) + "\n" + body
+
+
+def calibrate(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    out: Path,
+    options: FitOptions,
+    folds: int,
+    score_repeats: int,
+    force: bool = False,
+    say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
+) -> Dict[str, Any]:
+    """Cross-validate, fit on every ride, write ``out`` and its report; the report."""
+    out = Path(out)
+    report_path = out.with_name(out.stem + ".report.json")
+    if not force and (out.exists() or report_path.exists()):
+        raise DockingError(f"-o {out}: exists (or its report); pass --force to replace it")
+    if len(rides) < 2:
+        raise DockingError("calibrate needs at least 2 usable rides")
+    rides = in_campaign_order(rides)
+    started = time.time()
+    cv = cross_validate(config, rides, folds, options, score_repeats, say)
+    say(f"calibrate: final fit on all {len(rides)} rides")
+    fitted = fit(config, rides, options, say)
+    spread = {
+        p.name: float(np.std([f[p.name] for f in cv["fits"]], ddof=1))
+        for p in PARAMS
+        if len(cv["fits"]) > 1
+    }
+    provenance = {
+        "commit": git_commit(),
+        "made": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "rides": [r.name for r in rides],
+        "controller": CONTROLLER,
+        "generations": options.generations,
+        "popsize": options.popsize,
+        "repeats": options.repeats,
+        "seed": options.seed,
+        "loss": round(fitted.loss, 4),
+    }
+    report = {
+        "profile": str(out),
+        "provenance": provenance,
+        "values": fitted.values,
+        "stds": fitted.stds,
+        "fold_spread": spread,
+        "cross_validation": cv,
+        "wall_s": round(time.time() - started, 1),
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _write(out, profile_text(fitted, provenance, spread))
+    _write(report_path, json.dumps(report, indent=2))
+    return report
+
+
+def _write(path: Path, text: str) -> None:
+    """Whole or not at all: a partial file never takes the final name."""
+    part = path.with_name(path.name + ".part")
+    part.write_text(text)
+    part.replace(path)
