@@ -231,6 +231,37 @@ def _quantiles(values: np.ndarray) -> Dict[str, Optional[float]]:
     return {f"p{q:02d}": float(np.percentile(finite, q)) for q in (5, 50, 95)}
 
 
+# starts this close (each scale one unit, a start within 1 of another) count as the same
+PAIR_SCALES = (100.0, 0.1, 0.3)  # distance mm, angle rad, base speed rad/s
+
+
+def ride_spread(rides: Sequence[Ride]) -> Dict[str, Any]:
+    """How far apart rides from nearly the same start end up: over the pairs of rides whose
+    starts lie within PAIR_SCALES of each other, the mean |difference| of their docking
+    distances, and the spread one ride's docking distance has about its start's typical one
+    (sigma = mean|d| * sqrt(pi) / 2 for two normal draws): what no start-based model, however
+    good, can predict (its MAE >= sigma * sqrt(2 / pi))."""
+    starts = np.array(
+        [[r.distance_mm, r.angle_rad, r.base_speed_rad_s] for r in rides], dtype=float
+    ) / np.array(PAIR_SCALES)
+    real = np.array([r.docking_distance_mm for r in rides])
+    gaps = [
+        abs(real[i] - real[j])
+        for i in range(len(rides))
+        for j in range(i + 1, len(rides))
+        if np.linalg.norm(starts[i] - starts[j]) < 1.0
+    ]
+    if not gaps:
+        return {"pairs": 0, "mean_abs_difference_mm": None, "sigma_mm": None, "mae_floor_mm": None}
+    sigma = float(np.mean(gaps)) * math.sqrt(math.pi) / 2.0
+    return {
+        "pairs": len(gaps),
+        "mean_abs_difference_mm": float(np.mean(gaps)),
+        "sigma_mm": sigma,
+        "mae_floor_mm": sigma * math.sqrt(2.0 / math.pi),
+    }
+
+
 def _mae(a: np.ndarray, b: np.ndarray) -> Optional[float]:
     ok = np.isfinite(a) & np.isfinite(b)
     return float(np.mean(np.abs(a[ok] - b[ok]))) if ok.any() else None
@@ -299,6 +330,7 @@ def score(
         ),
         "overshoot_share": {"real": float(real_over.mean()), "sim": float(sim_over.mean())},
         "coverage_90": float(np.mean(covered)),
+        "ride_spread": ride_spread(rides),
         "per_ride": per_ride,
     }
 
@@ -363,4 +395,12 @@ def format_comparison(summary: Dict[str, Any]) -> str:
         f"overshoot share real {over['real']:.0%}, sim {over['sim']:.0%}; 90 % interval "
         f"covers {summary['coverage_90']:.0%} of rides (* outside)",
     ]
+    spread = summary["ride_spread"]
+    if spread["pairs"]:
+        lines.append(
+            f"rides from nearly the same start ({spread['pairs']} pairs) end "
+            f"{spread['mean_abs_difference_mm']:.0f} mm apart on average: sigma "
+            f"{spread['sigma_mm']:.0f} mm about a start's typical docking distance, so no "
+            f"start-based model gets its MAE below {spread['mae_floor_mm']:.0f} mm"
+        )
     return "\n".join(lines)

@@ -133,3 +133,18 @@ def test_calibrate_writes_a_profile_every_config_loads(
     # the profile is never overwritten by accident
     assert main([*argv, *small]) != 0
     assert "exists" in capsys.readouterr().err
+
+
+def test_ride_spread_pairs_only_rides_from_nearly_the_same_start() -> None:
+    import math
+
+    from pipeline.rides import Ride, ride_spread
+
+    def ride(name: str, d: float, a: float, dist: float) -> Ride:
+        return Ride(name, d, a, 2.5, 500.0, dist, 10.0, 500.0, 0.0)
+
+    rides = [ride("a/1", 600, 0.0, 1000), ride("a/2", 650, 0.02, 1300), ride("a/3", 300, 0.3, 9)]
+    spread = ride_spread(rides)  # only 1 and 2 are near: 50 mm and 0.02 rad apart
+    assert spread["pairs"] == 1 and spread["mean_abs_difference_mm"] == 300.0
+    assert spread["sigma_mm"] == pytest.approx(300.0 * math.sqrt(math.pi) / 2)
+    assert ride_spread(rides[2:])["pairs"] == 0
