@@ -349,10 +349,6 @@ class DockingNode:
     def _on_pwm(self, msg: Float64, wheel: int) -> None:
         self.counts.pwm.add()
         with self.lock:
-            if self.answer_mode:
-                # lockstep: the stamped answers carry the pairs; a plain one, late on its own
-                # connection, could pass for the next step's
-                return
             self.pwm[0, wheel] = msg.data
             self.pwm_arrived = True
             self.pwm_seen[wheel] = True
