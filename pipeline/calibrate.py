@@ -28,9 +28,10 @@ import json
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -46,6 +47,7 @@ from pipeline.rides import (
     Ride,
     campaigns,
     in_campaign_order,
+    mae,
     replay_config,
     ride_trials,
     score,
@@ -164,27 +166,23 @@ SCALES = {"distance": 300.0, "time": 2.0, "peak": 1.0, "moving": 0.1, "cruise": 
 
 def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
     """Mean over rides of the squared scaled misses (SCALES), plus the overshoot share's."""
-    res, repeats = sim.results, sim.peak.shape[1]
-    shape = sim.peak.shape
+    res, shape = sim.results, sim.peak.shape
     docked = np.asarray(res.docked).reshape(shape)
     distance = np.where(docked, res.docking_distance_mm.reshape(shape), np.nan)
     time_s = np.where(docked, res.docking_time_s.reshape(shape), np.nan)
     terms = []
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            pairs = {
-                "distance": (
-                    np.nanmedian(distance, axis=1),
-                    [r.docking_distance_mm for r in rides],
-                ),
-                "time": (np.nanmedian(time_s, axis=1), [r.motion_time_s for r in rides]),
-                "peak": (np.nanmean(sim.peak, axis=1), [r.start_peak_rad_s for r in rides]),
-                "moving": (np.nanmean(sim.moving_s, axis=1), [r.moving_s for r in rides]),
-                "cruise": (np.nanmean(sim.cruise_ratio, axis=1), [r.cruise_ratio for r in rides]),
-            }
+    with warnings.catch_warnings():  # (a ride no repeat docked: all-NaN medians)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        pairs = {
+            "distance": (
+                np.nanmedian(distance, axis=1),
+                [r.docking_distance_mm for r in rides],
+            ),
+            "time": (np.nanmedian(time_s, axis=1), [r.motion_time_s for r in rides]),
+            "peak": (np.nanmean(sim.peak, axis=1), [r.start_peak_rad_s for r in rides]),
+            "moving": (np.nanmean(sim.moving_s, axis=1), [r.moving_s for r in rides]),
+            "cruise": (np.nanmean(sim.cruise_ratio, axis=1), [r.cruise_ratio for r in rides]),
+        }
     for name, (simulated, real) in pairs.items():
         miss = (simulated - np.asarray(real, dtype=float)) / SCALES[name]
         # a ride the simulator never docks costs as much as a miss of 3 units
@@ -195,7 +193,6 @@ def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
     over_sim = (res.overshoot_mm.reshape(shape) > band_fraction * setpoints[:, None]).mean()
     over_real = np.mean([r.overshoot_mm > band_fraction * r.setpoint_mm for r in rides])
     terms.append(((over_sim - over_real) / 0.1) ** 2)
-    del repeats
     return float(np.sum(terms))
 
 
@@ -343,10 +340,6 @@ def _cv_summary(
     by_name = {row["ride"]: row for row in per_ride}
     rows = [by_name[r.name] for r in rides]
     real = np.array([r.docking_distance_mm for r in rides])
-
-    def mae(a: np.ndarray, b: np.ndarray) -> Optional[float]:
-        ok = np.isfinite(a) & np.isfinite(b)
-        return float(np.mean(np.abs(a[ok] - b[ok]))) if ok.any() else None
 
     times = np.array([_p50(row["docking_time_s"]) for row in rows])
     motion = np.array([r.motion_time_s for r in rides])

@@ -262,7 +262,7 @@ def ride_spread(rides: Sequence[Ride]) -> Dict[str, Any]:
     }
 
 
-def _mae(a: np.ndarray, b: np.ndarray) -> Optional[float]:
+def mae(a: np.ndarray, b: np.ndarray) -> Optional[float]:
     ok = np.isfinite(a) & np.isfinite(b)
     return float(np.mean(np.abs(a[ok] - b[ok]))) if ok.any() else None
 
@@ -306,7 +306,7 @@ def score(
             }
         )
     mean_pred = np.array([np.delete(real, i).mean() for i in range(n)]) if n > 1 else real
-    mae_sim, mae_mean = _mae(medians, real), _mae(mean_pred, real)
+    mae_sim, mae_mean = mae(medians, real), mae(mean_pred, real)
     ok = np.isfinite(medians)
     r = (
         float(np.corrcoef(medians[ok], real[ok])[0, 1])
@@ -324,8 +324,8 @@ def score(
             "ratio": None if not (mae_sim and mae_mean) else mae_sim / mae_mean,
             "pearson_r": r,
         },
-        "docking_time_mae_s": _mae(np.nanmedian(time_s, axis=1), motion),
-        "final_distance_mae_mm": _mae(
+        "docking_time_mae_s": mae(np.nanmedian(time_s, axis=1), motion),
+        "final_distance_mae_mm": mae(
             np.nanmedian(final, axis=1), np.array([ride.final_distance_mm for ride in rides])
         ),
         "overshoot_share": {"real": float(real_over.mean()), "sim": float(sim_over.mean())},
