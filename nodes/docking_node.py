@@ -16,6 +16,8 @@ Subscribes
       answer to each step (nodes.common.topics.STEP_ANSWER), its PWM pair as effort
 Publishes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
+  /docking/step_setpoints  sensor_msgs/JointState  with ~lockstep only: each control step's
+      pair again, stamped with its /joint_states (nodes.common.topics.STEP_SETPOINTS)
   /docking/phase      std_msgs/String  latched: idle, approach, align, final, docked, timeout,
                       wall_lost, collision, cancelled, unaligned, fault, sensor_fault,
                       tracking_fault (the reason goes to the log), backoff (a retry); and
@@ -83,7 +85,7 @@ if __name__ == "__main__":
 import numpy as np
 import rospy
 from sensor_msgs.msg import JointState, LaserScan, Range
-from std_msgs.msg import Bool, Float64, Float64MultiArray, Int64MultiArray, String
+from std_msgs.msg import Bool, Float64, Float64MultiArray, Header, Int64MultiArray, String
 from std_srvs.srv import Trigger, TriggerResponse
 
 from nodes.bags import messages as m
@@ -170,6 +172,11 @@ class DockingNode:
         self.wheels_time: Optional[rospy.Time] = None
         self.left = publisher(topics.LEFT_SETPOINT, Float64, self.settings.queue_size)
         self.right = publisher(topics.RIGHT_SETPOINT, Float64, self.settings.queue_size)
+        self.step_setpoints = (
+            publisher(topics.STEP_SETPOINTS, JointState, self.settings.queue_size)
+            if self.settings.lockstep
+            else None
+        )
         self.phase_pub = publisher(topics.PHASE, String, self.settings.queue_size, latch=True)
         self.telemetry = publisher(topics.TELEMETRY, Float64MultiArray, self.settings.queue_size)
         self.predicted = publisher(
@@ -676,6 +683,14 @@ class DockingNode:
             self.last_row = row
             self.left.publish(Float64(float(speeds[0, 0])))
             self.right.publish(Float64(float(speeds[0, 1])))
+            if lockstep and self.step_setpoints is not None:
+                self.step_setpoints.publish(
+                    JointState(
+                        header=Header(stamp=now),
+                        name=list(self.settings.joint_names),
+                        velocity=[float(v) for v in speeds[0]],
+                    )
+                )
             self.setpoints_sent = True
         self._publish_state(row, int(self.controller.phase[0]))
         self._publish_undock_phase()

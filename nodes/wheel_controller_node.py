@@ -5,6 +5,9 @@ Subscribes
   /docking/left_wheel_setpoint, /docking/right_wheel_setpoint  std_msgs/Float64 [rad/s]
   /joint_states  sensor_msgs/JointState  the wheels' speeds [rad/s], by ~joint_names (a
       message without names: velocity[0] left, [1] right)
+  /docking/step_setpoints  sensor_msgs/JointState  with ~lockstep only: the docking node's
+      setpoints stamped with their step (nodes.common.topics.STEP_SETPOINTS); once one came,
+      each is answered from the joint states of its step, and the plain pairs are left alone
 Publishes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000, computed as
   each pair of setpoints arrives; PWM 0 (at ~rate_hz) while setpoints or joint states are
@@ -53,7 +56,7 @@ from nodes.node_entry import (
     send_last,
     step_dt,
 )
-from nodes.rosio.convert import wheel_speeds
+from nodes.rosio.convert import joint_pair, wheel_speeds
 from nodes.rosio.params import WheelSettings, wheel_settings
 
 
@@ -74,6 +77,9 @@ class WheelControllerNode:
         self.stopped = False  # shutdown began: only PWM 0 goes out from now on
         self.joint_stamp_ns = -1  # header stamp of the last joint states
         self.used_stamp_ns = -1  # ... of those the last PWM was computed from
+        # lockstep: the docking node stamps its setpoints (topics.STEP_SETPOINTS); once a
+        # stamped pair came, only those are answered (the plain ones still count as fresh)
+        self.stamped = False
         self.joints_in = threading.Condition(self.lock)
         self.left = publisher(topics.LEFT_PWM, Float64, self.settings.queue_size)
         self.right = publisher(topics.RIGHT_PWM, Float64, self.settings.queue_size)
@@ -84,6 +90,8 @@ class WheelControllerNode:
         )
         rospy.Subscriber(topics.LEFT_SETPOINT, Float64, self._on_setpoint, callback_args=0)
         rospy.Subscriber(topics.RIGHT_SETPOINT, Float64, self._on_setpoint, callback_args=1)
+        if self.settings.lockstep:
+            rospy.Subscriber(topics.STEP_SETPOINTS, JointState, self._on_step_setpoints)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
         rospy.on_shutdown(self.stop)
 
@@ -91,6 +99,8 @@ class WheelControllerNode:
         if rospy.get_rostime().is_zero():
             return  # under sim time, before the first /clock (see docking_node._on_joints)
         with self.lock:
+            if self.stamped:
+                return  # the same pair comes stamped (_on_step_setpoints)
             self.setpoint[0, wheel] = msg.data if np.isfinite(msg.data) else 0.0
             now = latest_time(self.measured_time)
             self.setpoint_time[wheel] = now
@@ -99,23 +109,55 @@ class WheelControllerNode:
                 return
             self.pair = [False, False]
             if self.settings.lockstep:
-                self._await_step_joints()
-                now = self.measured_time  # the step's own stamp (see _on_joints)
-            self.used_stamp_ns = self.joint_stamp_ns
-            pwm = self._compute(now)
-            self._publish(pwm)
-            if self.answer is not None and now is not None and not self.stopped:
-                names = list(self.settings.joint_names)
-                self.answer.publish(
-                    JointState(header=Header(stamp=now), name=names, effort=list(map(float, pwm)))
-                )
+                self._await_step_joints(self.used_stamp_ns + 1)
+                self._answer_step()
+            else:
+                self.used_stamp_ns = self.joint_stamp_ns
+                self._publish(self._compute(now))
 
-    def _await_step_joints(self) -> None:
-        """Lockstep (called with the lock held): each setpoint pair answers one new
-        /joint_states, which may still be on its way in its own thread; wait for it (at most
-        ~lockstep_timeout_s wall time) so that the PID sees the step's measured speeds."""
+    def _on_step_setpoints(self, msg: JointState) -> None:
+        """Lockstep: the setpoint pair of the docking node's step stamped ``msg``'s stamp;
+        answered from the joint states of that very step."""
+        if rospy.get_rostime().is_zero():
+            return
+        pair = joint_pair(msg, self.settings.joint_names, "velocity")
+        if pair is None:
+            rospy.logwarn_throttle(
+                10.0,
+                f"wheel_controller_node: {topics.STEP_SETPOINTS}: no finite setpoint for both "
+                "wheels; answering with 0",
+            )
+            pair = (0.0, 0.0)
+        stamp_ns = msg.header.stamp.to_nsec()
+        with self.lock:
+            self.stamped = True
+            if stamp_ns <= self.used_stamp_ns:
+                return  # a step answered already (the docking node's watchdog repeats one)
+            self._await_step_joints(stamp_ns)
+            self.setpoint[0] = pair
+            self.setpoint_time = [msg.header.stamp, msg.header.stamp]
+            self._answer_step()
+
+    def _answer_step(self) -> None:
+        """Lockstep (lock held): PWM from the latest joint states, sent and answered with
+        their stamp (the step whose PWM this is)."""
+        now = self.measured_time  # the step's own stamp (see _on_joints)
+        self.used_stamp_ns = self.joint_stamp_ns
+        pwm = self._compute(now)
+        self._publish(pwm)
+        if self.answer is not None and now is not None and not self.stopped:
+            names = list(self.settings.joint_names)
+            self.answer.publish(
+                JointState(header=Header(stamp=now), name=names, effort=list(map(float, pwm)))
+            )
+
+    def _await_step_joints(self, stamp_ns: int) -> None:
+        """Lockstep (called with the lock held): wait (at most ~lockstep_timeout_s wall time)
+        for /joint_states stamped ``stamp_ns`` or later, which may still be on its way in its
+        own thread, so that the PID sees the step's measured speeds (plain setpoints: each
+        pair answers one new /joint_states)."""
         arrived = self.joints_in.wait_for(
-            lambda: self.joint_stamp_ns > self.used_stamp_ns, self.settings.lockstep_timeout_s
+            lambda: self.joint_stamp_ns >= stamp_ns, self.settings.lockstep_timeout_s
         )
         if not arrived:
             rospy.logwarn_throttle(

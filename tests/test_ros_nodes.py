@@ -292,6 +292,83 @@ def test_a_stalled_wheel_node_leaves_the_loop_in_step(ros: RosMaster, tmp_path: 
     np.testing.assert_allclose(ours[: len(theirs)], theirs, atol=1e-6, equal_nan=True)
 
 
+STEP_DRIVER = """
+import json, sys, time, rospy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Header
+from nodes.common import topics
+rospy.init_node("step_driver")
+names = list(topics.JOINT_NAMES)
+joints = rospy.Publisher(topics.JOINT_STATES, JointState, queue_size=50)
+stamped = rospy.Publisher(topics.STEP_SETPOINTS, JointState, queue_size=50)
+plain = [rospy.Publisher(t, Float64, queue_size=50)
+         for t in (topics.LEFT_SETPOINT, topics.RIGHT_SETPOINT)]
+answers = {}
+sub = rospy.Subscriber(topics.STEP_ANSWER, JointState,
+                       lambda m: answers.setdefault(m.header.stamp.to_nsec(), list(m.effort)))
+end = time.monotonic() + 20
+while time.monotonic() < end and not (
+    sub.get_num_connections() and all(p.get_num_connections() for p in [joints, stamped, *plain])
+):
+    time.sleep(0.05)
+time.sleep(0.5)
+t0 = rospy.Time.now()
+for k, (setpoints, speeds, stray) in enumerate(json.loads(sys.argv[1])):
+    stamp = t0 + rospy.Duration.from_sec(0.02 * k)
+    for wheel, value in stray:  # a stray plain setpoint between two steps
+        plain[wheel].publish(Float64(value))
+    joints.publish(JointState(header=Header(stamp=stamp), name=names, velocity=speeds))
+    for wheel in (0, 1):
+        plain[wheel].publish(Float64(setpoints[wheel]))
+    stamped.publish(JointState(header=Header(stamp=stamp), name=names, velocity=setpoints))
+    end = time.monotonic() + 5
+    while stamp.to_nsec() not in answers and time.monotonic() < end:
+        time.sleep(0.002)
+print(json.dumps([answers.get((t0 + rospy.Duration.from_sec(0.02 * k)).to_nsec())
+                  for k in range(len(json.loads(sys.argv[1])))]))
+"""
+
+
+def test_the_wheel_node_answers_each_step_from_its_stamped_setpoints(
+    ros: RosMaster, tmp_path: Path
+) -> None:
+    """In lockstep the wheel node answers each step with the PWM of the setpoints stamped with
+    that step (/docking/step_setpoints) and the step's joint states, whatever comes on the
+    plain setpoint topics in between: a stray plain setpoint on one wheel (which, paired with
+    the next step's, used to leave the wheel node a step behind) changes none of the answers,
+    which are the wheel loops' own PWM, step for step."""
+    import sys
+
+    import numpy as np
+
+    from nodes.control.wheels import WheelPair
+    from nodes.sim.settings import AgvConfig
+
+    ros.start(
+        ["rosrun", "agv_docking", "wheel_controller_node.py", "_lockstep:=true"]
+        + ["_stale_timeout_s:=10", "_lockstep_timeout_s:=2"],
+        tmp_path / "wheels.log",
+    )
+    rng = np.random.default_rng(3)
+    steps = [
+        (
+            [round(float(v), 3) for v in rng.uniform(1.0, 4.0, 2)],
+            [round(float(v), 3) for v in rng.uniform(0.0, 3.0, 2)],
+            [[1, 0.0]] if k in (3, 5) else [[0, -3.0]] if k == 8 else [],
+        )
+        for k in range(12)
+    ]
+    done = ros.run([sys.executable, "-c", STEP_DRIVER, json.dumps(steps)], timeout_s=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    answers = json.loads(done.stdout.strip().splitlines()[-1])
+    assert all(a is not None for a in answers), answers
+    loops = WheelPair(AgvConfig().wheel_loops("default"), 1)
+    expected = [
+        loops.compute_pwm(np.array([sp]), np.array([speeds]), 0.02)[0] for sp, speeds, _ in steps
+    ]
+    np.testing.assert_allclose(np.array(answers), np.array(expected), atol=1e-9)
+
+
 def _fault_time_s(log: Path, phase: str) -> float:
     """Sim time of the docking node's log line that names ``phase`` as the fault."""
     for line in log.read_text().splitlines():

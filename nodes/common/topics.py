@@ -59,6 +59,13 @@ STEP_RANGES_FIELDS = ("stamp_ns", "pololu", "tfmini", "laser")
 # waits for the answer to its last one (each once it has seen one answer: a controller that
 # only sends PWM still drives them, by PWM pairs).
 STEP_ANSWER = "/sim/step_answer"
+# Lockstep: the docking node's setpoint pair of each control step, stamped with the step's
+# /joint_states (sensor_msgs/JointState: velocity the pair [rad/s] by joint name), beside the
+# plain Float64 setpoints. Unstamped, a wheel node that once took one extra pair (a stop sent
+# between steps, a pair that reached it before the joint states it belongs to) answers every
+# step from then on with the setpoints of the step before: a step of latency the headless
+# engine does not have. Stamped, it computes each answer from the setpoints of that step.
+STEP_SETPOINTS = "/docking/step_setpoints"
 # Latched std_msgs/Bool of the docking node: every Range topic it reads has delivered a
 # reading (a start before that is refused; the trial runner waits for it).
 SENSORS_READY = "/docking/sensors_ready"
