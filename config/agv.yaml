@@ -33,6 +33,10 @@ sim:
       gain_rad_s_per_pwm: 0.5
       time_constant_s: 0.08
       max_speed_rad_s: 20.0
+    motor_spread:
+      gain_sigma: 0.0
+      dead_zone_sigma_pwm: 0.0
+      time_constant_sigma: 0.0
   world:
     side_wall_start_x_mm: -1500.0
     straight_wall_end_x_mm: 9000.0

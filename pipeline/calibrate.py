@@ -38,6 +38,7 @@ import numpy as np
 from nodes.common.errors import DockingError
 from nodes.common.provenance import git_commit
 from nodes.sim.engine import Engine, StepRecord, TrialResults
+from nodes.sim.robot import MotorSpread
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
 from pipeline.rides import (
@@ -92,6 +93,32 @@ def with_params(config: AgvConfig, values: Dict[str, float]) -> AgvConfig:
         for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
             motors[motor] = replace(motors[motor], **{p.field: values[p.name]})
     robot = replace(robot, left_motor=motors["left_motor"], right_motor=motors["right_motor"])
+    return replace(config, sim=replace(config.sim, robot=robot))
+
+
+def motor_spread_of(fits: Sequence[Dict[str, Any]]) -> Dict[str, float]:
+    """The trial-to-trial motor spread (``MotorSpread`` fields) that the folds' fits show:
+    the standard deviation over the fits of log gain (the mean of both motors'), of the dead
+    zone (likewise) and of log time constant. Empty with fewer than two fits."""
+    if len(fits) < 2:
+        return {}
+
+    def sd(name: str, log: bool) -> float:
+        values = np.array([f[name] for f in fits], dtype=float)
+        return float(np.std(np.log(values) if log else values, ddof=1))
+
+    return {
+        "gain_sigma": round(0.5 * (sd("left_gain", True) + sd("right_gain", True)), 4),
+        "dead_zone_sigma_pwm": round(
+            0.5 * (sd("left_dead_zone", False) + sd("right_dead_zone", False)), 2
+        ),
+        "time_constant_sigma": round(sd("time_constant", True), 4),
+    }
+
+
+def with_spread(config: AgvConfig, spread: Dict[str, float]) -> AgvConfig:
+    """``config`` whose trials draw their motors with ``spread`` (MotorSpread fields)."""
+    robot = replace(config.sim.robot, motor_spread=MotorSpread(**spread))
     return replace(config, sim=replace(config.sim, robot=robot))
 
 
@@ -307,19 +334,47 @@ def cross_validate(
     score_repeats: int,
     say: Callable[[str], None] = lambda _: None,
 ) -> Dict[str, Any]:
-    """Each fold scored by the motors fitted on the others (module doc)."""
+    """Each fold scored by the motors fitted on the others (module doc): with the nominal
+    fitted motors, and again with each trial's motors drawn with the spread of the folds'
+    fits (``with_spread``; that spread is seen on every fold, so a little optimistic)."""
+    held_out = folds_of(len(rides), folds, options.seed)
+    fits = []
+    for k, held in enumerate(held_out):
+        train = [r for i, r in enumerate(rides) if i not in set(held)]
+        say(f"calibrate: fold {k + 1}/{folds}: fit on {len(train)} rides, score {len(held)}")
+        fitted = fit(config, train, options, say)
+        fits.append({"fold": k + 1, "held_out": [rides[i].name for i in held], **fitted.values})
+    spread = motor_spread_of(fits)
+    summary = _score_folds(config, rides, held_out, fits, {}, score_repeats, options.seed)
+    summary["with_spread"] = _score_folds(
+        config, rides, held_out, fits, spread, score_repeats, options.seed
+    )
+    summary["with_spread"]["motor_spread"] = spread
+    summary["fits"] = fits
+    return summary
+
+
+def _score_folds(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    held_out: Sequence[np.ndarray],
+    fits: Sequence[Dict[str, Any]],
+    spread: Dict[str, float],
+    score_repeats: int,
+    seed: int,
+) -> Dict[str, Any]:
+    """Each fold's rides scored by its fit (``spread``: drawn motors; empty: nominal)."""
     band = config.controller(CONTROLLER).stop.legacy_band_fraction
     per_ride: List[Dict[str, Any]] = []
-    fits = []
     predictions = np.full(len(rides), np.nan)
     means = np.full(len(rides), np.nan)
-    for k, held in enumerate(folds_of(len(rides), folds, options.seed)):
-        train = [r for i, r in enumerate(rides) if i not in set(held)]
+    for held, fitted in zip(held_out, fits):
         test = [rides[i] for i in held]
-        say(f"calibrate: fold {k + 1}/{folds}: fit on {len(train)} rides, score {len(test)}")
-        fitted = fit(config, train, options, say)
-        fits.append({"fold": k + 1, "held_out": [r.name for r in test], **fitted.values})
-        sim = simulate(with_params(config, fitted.values), test, score_repeats, options.seed)
+        train = [r for i, r in enumerate(rides) if i not in set(held)]
+        scoring = with_params(config, fitted)
+        if spread:
+            scoring = with_spread(scoring, spread)
+        sim = simulate(scoring, test, score_repeats, seed)
         scored = score(test, sim.results, score_repeats, band)
         per_ride += scored["per_ride"]
         mean = float(np.mean([r.docking_distance_mm for r in train]))
@@ -327,7 +382,7 @@ def cross_validate(
             p50 = row["docking_distance_mm"]["p50"]
             predictions[i] = np.nan if p50 is None else p50
             means[i] = mean
-    return _cv_summary(rides, per_ride, predictions, means, fits)
+    return _cv_summary(rides, per_ride, predictions, means)
 
 
 def _cv_summary(
@@ -335,7 +390,6 @@ def _cv_summary(
     per_ride: List[Dict[str, Any]],
     predictions: np.ndarray,
     means: np.ndarray,
-    fits: List[Dict[str, Any]],
 ) -> Dict[str, Any]:
     by_name = {row["ride"]: row for row in per_ride}
     rows = [by_name[r.name] for r in rides]
@@ -355,7 +409,6 @@ def _cv_summary(
         },
         "coverage_90": float(np.mean([row["covered"] for row in rows])),
         "per_ride": rows,
-        "fits": fits,
     }
 
 
@@ -363,8 +416,14 @@ def _p50(q: Dict[str, Any]) -> float:
     return math.nan if q["p50"] is None else float(q["p50"])
 
 
-def profile_text(fitted: Fit, provenance: Dict[str, Any], spread: Dict[str, float]) -> str:
-    """The robot profile: a --config override of sim.robot's motors, provenance on top."""
+def profile_text(
+    fitted: Fit,
+    provenance: Dict[str, Any],
+    spread: Dict[str, float],
+    motor_spread: Dict[str, float],
+) -> str:
+    """The robot profile: a --config override of sim.robot's motors and their trial-to-trial
+    spread, provenance on top."""
     import yaml
 
     header = [
@@ -378,8 +437,13 @@ def profile_text(fitted: Fit, provenance: Dict[str, Any], spread: Dict[str, floa
             + (f" (folds: +- {spread[p.name]:.2g})" if p.name in spread else "")
             for p in PARAMS
         ],
+        "# motor_spread: each trial (with noise on) draws its motors with the folds' spread",
+        "# (nodes/sim/robot.py MotorSpread): agv-sim run/compare --repeats then give each start",
+        "# a range that holds that uncertainty too.",
     ]
     robot: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}}
+    if motor_spread:
+        robot["motor_spread"] = dict(motor_spread)
     for p in PARAMS:
         for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
             robot[motor][p.field] = round(fitted.values[p.name], 6)
@@ -414,6 +478,7 @@ def calibrate(
         for p in PARAMS
         if len(cv["fits"]) > 1
     }
+    motor_spread = cv["with_spread"]["motor_spread"]
     provenance = {
         "commit": git_commit(),
         "made": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -431,11 +496,12 @@ def calibrate(
         "values": fitted.values,
         "stds": fitted.stds,
         "fold_spread": spread,
+        "motor_spread": motor_spread,
         "cross_validation": cv,
         "wall_s": round(time.time() - started, 1),
     }
     out.parent.mkdir(parents=True, exist_ok=True)
-    _write(out, profile_text(fitted, provenance, spread))
+    _write(out, profile_text(fitted, provenance, spread, motor_spread))
     _write(report_path, json.dumps(report, indent=2))
     return report
 

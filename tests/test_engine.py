@@ -43,6 +43,23 @@ def test_small_batch_refilled_from_the_queue_equals_one_batch(batch: int) -> Non
         assert np.array_equal(getattr(slots, name), getattr(whole, name)), name
 
 
+def test_drawn_motors_follow_their_trial_through_a_refilled_batch() -> None:
+    """With a motor spread (a calibrated profile's) each trial keeps the motors its seed
+    drew when slots are refilled and compacted: batch 2 and one batch give each trial's
+    result run alone, and the spread does change them."""
+    spread = config_from_mapping(
+        {"sim": {"robot": {"motor_spread": {"gain_sigma": 0.2, "dead_zone_sigma_pwm": 30}}}}
+    )
+    trials = sample_sweep(spread, ["straight"], 5, seed=4)[0]
+    engine = Engine(spread.sim, spread.controller("default"), spread.wheel_loops("default"))
+    whole, slots = engine.run(trials), engine.run(trials, batch=2)
+    alone = [engine.run(trials.subset(np.array([i]))).docking_distance_mm[0] for i in range(5)]
+    assert np.array_equal(whole.docking_distance_mm, alone)
+    assert np.array_equal(slots.docking_distance_mm, alone)
+    nominal = _engine().run(trials)
+    assert not np.allclose(nominal.docking_time_s, whole.docking_time_s)
+
+
 def test_same_seed_same_result_and_different_seed_differs() -> None:
     a = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=5)[0])
     b = _engine().run(sample_sweep(CONFIG, ["straight"], 3, seed=5)[0])

@@ -130,6 +130,12 @@ def test_calibrate_writes_a_profile_every_config_loads(
     cv = report["cross_validation"]
     assert [row["ride"] for row in cv["per_ride"]] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
     assert len(cv["fits"]) == 2
+    # the folds' spread: drawn per trial by the profile, and scored the same way
+    spread = report["motor_spread"]
+    assert cv["with_spread"]["motor_spread"] == spread
+    assert robot.motor_spread.gain_sigma == pytest.approx(spread["gain_sigma"])
+    assert robot.motor_spread.dead_zone_sigma_pwm == pytest.approx(spread["dead_zone_sigma_pwm"])
+    assert len(cv["with_spread"]["per_ride"]) == 3
     # the profile is never overwritten by accident
     assert main([*argv, *small]) != 0
     assert "exists" in capsys.readouterr().err
@@ -148,3 +154,41 @@ def test_ride_spread_pairs_only_rides_from_nearly_the_same_start() -> None:
     assert spread["pairs"] == 1 and spread["mean_abs_difference_mm"] == 300.0
     assert spread["sigma_mm"] == pytest.approx(300.0 * math.sqrt(math.pi) / 2)
     assert ride_spread(rides[2:])["pairs"] == 0
+
+
+def test_the_folds_fits_give_the_motor_spread_each_trial_draws() -> None:
+    """motor_spread_of: log gain and log time constant spread, dead zone spread, over the
+    folds' fits; a profile with that spread gives each seed its own motors (none without
+    noise), the same ones whatever the batch."""
+    import math
+    from dataclasses import replace
+
+    import numpy as np
+
+    from nodes.sim.settings import AgvConfig
+    from nodes.sim.simulator import Simulator
+    from pipeline.calibrate import motor_spread_of, with_spread
+
+    fits = [
+        dict(left_gain=0.5, right_gain=0.2, left_dead_zone=400, right_dead_zone=420,
+             time_constant=0.1),
+        dict(left_gain=0.5 * math.e, right_gain=0.2 * math.e, left_dead_zone=440,
+             right_dead_zone=440, time_constant=0.1 * math.e**2),
+    ]  # fmt: skip
+    spread = motor_spread_of(fits)
+    assert spread["gain_sigma"] == pytest.approx(1 / math.sqrt(2), abs=1e-4)
+    assert spread["dead_zone_sigma_pwm"] == pytest.approx(0.5 * (40 + 20) / math.sqrt(2), abs=0.01)
+    assert spread["time_constant_sigma"] == pytest.approx(math.sqrt(2), abs=1e-4)
+    assert motor_spread_of(fits[:1]) == {}
+
+    config = with_spread(AgvConfig(), spread).sim
+    pose = np.zeros((3, 3))
+
+    def motors(cfg: object, seeds: list) -> np.ndarray:
+        return Simulator(cfg, "straight", pose[: len(seeds)], np.array(seeds)).drive._motors
+
+    drawn = motors(config, [1, 2, 3])
+    assert not np.allclose(drawn[0], drawn[1])  # each seed its own motors
+    np.testing.assert_array_equal(motors(config, [2]), drawn[1:2])  # whatever the batch
+    nominal = motors(AgvConfig().sim, [1]).repeat(2, 0)
+    np.testing.assert_array_equal(motors(replace(config, noise=False), [1, 2]), nominal)

@@ -14,7 +14,7 @@ import numpy as np
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.geometry import SideSensorLayout
 from nodes.control.kinematics import body_twist
-from nodes.control.pid import FloatArray
+from nodes.control.pid import BoolArray, FloatArray
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,26 @@ class MotorConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+
+@dataclass(frozen=True)
+class MotorSpread:
+    """How much the motors vary from trial to trial around their MotorConfig (a robot profile
+    fitted on real rides: its battery, floor and the fit's own uncertainty). Each trial draws,
+    from its noise seed: each motor's gain times exp(gain_sigma * z), its dead zone plus
+    dead_zone_sigma_pwm * z (at least 0), both time constants times exp(time_constant_sigma *
+    z). All 0 (the default): every trial has the nominal motors. Off without noise."""
+
+    gain_sigma: float = non_negative(0.0)
+    dead_zone_sigma_pwm: float = non_negative(0.0)
+    time_constant_sigma: float = non_negative(0.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @property
+    def any(self) -> bool:
+        return self.gain_sigma > 0 or self.dead_zone_sigma_pwm > 0 or self.time_constant_sigma > 0
 
 
 def _left_motor() -> MotorConfig:
@@ -51,6 +71,7 @@ class RobotConfig:
     forward_sensor_y_mm: float = positive(100.0)
     left_motor: MotorConfig = field(default_factory=_left_motor)
     right_motor: MotorConfig = field(default_factory=MotorConfig)
+    motor_spread: MotorSpread = field(default_factory=MotorSpread)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -144,10 +165,28 @@ class Drive:
         self.wheel_rad_s = np.zeros((n, 2))  # true [left, right]
         self.path_mm = np.zeros(n)
         motors = (config.left_motor, config.right_motor)
-        self._dead_zone = np.array([m.dead_zone_pwm for m in motors])
-        self._gain = np.array([m.gain_rad_s_per_pwm for m in motors])
+        self._nominal = np.array(
+            [[m.dead_zone_pwm for m in motors], [m.gain_rad_s_per_pwm for m in motors]]
+            + [[m.time_constant_s for m in motors]]
+        )  # (3, 2) dead zone, gain, time constant of [left, right]
+        self._motors = np.repeat(self._nominal[None], n, axis=0)  # (N, 3, 2) each robot's
         self._max_speed = np.array([m.max_speed_rad_s for m in motors])
-        self._tau = np.array([m.time_constant_s for m in motors])
+
+    def vary(self, mask: BoolArray, z: FloatArray) -> None:
+        """The robots of ``mask`` get motors drawn around the nominal ones (MotorSpread) with
+        the standard normal draws ``z`` (k, 5): left, right gain; left, right dead zone; the
+        time constants."""
+        spread = self.config.motor_spread
+        motors = np.repeat(self._nominal[None], len(z), axis=0)
+        motors[:, 0] = np.maximum(motors[:, 0] + spread.dead_zone_sigma_pwm * z[:, 2:4], 0.0)
+        motors[:, 1] *= np.exp(spread.gain_sigma * z[:, 0:2])
+        motors[:, 2] *= np.exp(spread.time_constant_sigma * z[:, 4:5])
+        self._motors[mask] = motors
+
+    def take(self, index: np.ndarray) -> None:
+        """Keep only the robots at ``index`` (in that order)."""
+        self.pose, self.wheel_rad_s = self.pose[index], self.wheel_rad_s[index]
+        self.path_mm, self._motors = self.path_mm[index], self._motors[index]
 
     def step(self, pwm: FloatArray, dt_s: float, ground_scale: Optional[FloatArray] = None) -> None:
         """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant;
@@ -157,9 +196,9 @@ class Drive:
         mean wheel speeds over the step (the exact average of the exponential response).
         """
         cfg = self.config
-        above = np.maximum(np.abs(pwm) - self._dead_zone, 0.0)
-        target = np.sign(pwm) * np.minimum(self._gain * above, self._max_speed)
-        tau = self._tau
+        dead_zone, gain, tau = self._motors[:, 0], self._motors[:, 1], self._motors[:, 2]
+        above = np.maximum(np.abs(pwm) - dead_zone, 0.0)
+        target = np.sign(pwm) * np.minimum(gain * above, self._max_speed)
         decay = np.exp(-dt_s / tau)
         start = self.wheel_rad_s
         end = target + (start - target) * decay

@@ -18,7 +18,7 @@ from nodes.control.pid import BoolArray, FloatArray
 from nodes.control.settings import CONTROL_RATE_HZ
 from nodes.sim.faults import FaultConfig, FaultState, check_faults
 from nodes.sim.noise import CounterNoise, LookaheadNoise
-from nodes.sim.robot import Drive, RobotConfig, to_world
+from nodes.sim.robot import Drive, MotorSpread, RobotConfig, to_world
 from nodes.sim.sensors import (
     TFMINI_DEFAULT,
     EncoderConfig,
@@ -31,7 +31,7 @@ from nodes.sim.sensors import (
 )
 from nodes.sim.world import WorldConfig, build_segments, distance_to_segments, polygon_hits_walls
 
-STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40}
+STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40, "motors": 45}
 
 
 def _tfmini() -> RangeSensorConfig:
@@ -81,6 +81,7 @@ class SimConfig:
             tfmini=replace(self.tfmini, **quiet),
             laser=replace(self.laser, noise_sigma_mm=0.0, invalid_probability=0.0),
             encoders=replace(self.encoders, noise_sigma_rad_s=0.0),
+            robot=replace(self.robot, motor_spread=MotorSpread()),
         )
 
 
@@ -124,6 +125,12 @@ class Simulator:
         self.command = np.zeros((n, 2))  # the PWM the motor driver holds
         self.command_age_s = np.zeros(n)  # since its last PWM command
         self.motor_stop = np.zeros(n, dtype=bool)  # the driver's stop input (docking faults)
+        self._vary_motors(np.ones(n, dtype=bool))
+
+    def _vary_motors(self, mask: BoolArray) -> None:
+        """Each new trial's motors, drawn from its seed (robot.motor_spread; none: nominal)."""
+        if self.config.robot.motor_spread.any and mask.any():
+            self.drive.vary(mask, self.noise.normal(STREAMS["motors"], 0, 5)[mask])
 
     def place(self, mask: BoolArray, pose: FloatArray, seeds: np.ndarray) -> None:
         """Start new trials in the slots of ``mask``: pose (k, 3) at rest, new noise seeds."""
@@ -132,6 +139,7 @@ class Simulator:
         d.wheel_rad_s[mask] = 0.0
         d.path_mm[mask] = 0.0
         self.noise.replace(mask, seeds)
+        self._vary_motors(mask)
         self.faults.draw(mask, self.noise)
         self.command[mask] = 0.0
         self.command_age_s[mask] = 0.0
@@ -141,8 +149,7 @@ class Simulator:
 
     def take(self, index: np.ndarray) -> None:
         """Keep only the robots at ``index`` (in that order)."""
-        d = self.drive
-        d.pose, d.wheel_rad_s, d.path_mm = d.pose[index], d.wheel_rad_s[index], d.path_mm[index]
+        self.drive.take(index)
         self.collided = self.collided[index]
         self._steps_to_recheck = 0
         self.noise.take(index)

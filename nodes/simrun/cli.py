@@ -251,7 +251,9 @@ def calibrate_command(args: argparse.Namespace) -> int:
     )
     cv = report["cross_validation"]
     print(f"wrote {args.out} and its report ({report['wall_s']:.0f} s)")
-    print(json.dumps({k: v for k, v in cv.items() if k not in ("per_ride", "fits")}, indent=2))
+    brief = {k: v for k, v in cv.items() if k not in ("per_ride", "fits", "with_spread")}
+    brief["with_spread"] = {k: v for k, v in cv["with_spread"].items() if k != "per_ride"}
+    print(json.dumps(brief, indent=2))
     return 0
 
 
