@@ -86,6 +86,41 @@ def test_missing_config_file(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert "none.yaml" in _run_with_config(tmp_path / "none.yaml", capsys)
 
 
+def test_a_config_builds_on_its_base(tmp_path: Path) -> None:
+    """``base:`` names a config file (relative to this one) whose overrides come first; this
+    file's win, in the simulator's and the nodes' loaders alike."""
+    from nodes.control.settings import load_control_config
+
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "robot.yaml").write_text(
+        "sim:\n  robot:\n    left_motor:\n      gain_rad_s_per_pwm: 0.3\n"
+        "      dead_zone_pwm: 400\nwheels:\n  left:\n    dead_zone_offset_pwm: 400\n"
+    )
+    run = tmp_path / "run.yaml"
+    run.write_text(
+        "base: robots/robot.yaml\nsim:\n  robot:\n    left_motor:\n      dead_zone_pwm: 350\n"
+    )
+    motor = load_config(run).sim.robot.left_motor
+    assert (motor.gain_rad_s_per_pwm, motor.dead_zone_pwm) == (0.3, 350)
+    assert load_control_config(run).wheels.left.dead_zone_offset_pwm == 400
+    shipped = load_config(ROOT / "config" / "robots" / "vc200-legacy-script.yaml")
+    assert shipped.sim.robot == load_config(ROOT / "config" / "robots" / "vc200.yaml").sim.robot
+    assert not shipped.legacy_controller.monitor.enabled
+
+
+@pytest.mark.parametrize(
+    ("text", "culprit"),
+    [("base: me.yaml\n", "cycle"), ("base: gone.yaml\n", "gone.yaml"), ("base: 3\n", "base")],
+)
+def test_a_bad_base_names_the_file(
+    text: str, culprit: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    me = tmp_path / "me.yaml"
+    me.write_text(text)
+    line = _run_with_config(me, capsys)
+    assert culprit in line and "me.yaml" in line
+
+
 def test_shipped_yaml_equals_the_defaults() -> None:
     import yaml
 

@@ -12,7 +12,7 @@ import json
 import math
 import typing
 from pathlib import Path
-from typing import Any, Callable, Dict, Mapping, Type, TypeVar
+from typing import Any, Callable, Dict, Mapping, Tuple, Type, TypeVar
 
 import yaml
 
@@ -206,3 +206,25 @@ def config_hash(config: Any) -> str:
 
     text = json.dumps(to_mapping(config), sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+BASE_KEY = "base"  # a config file's key naming the config file it builds on
+
+
+def read_config_yaml(path: Path, _seen: Tuple[Path, ...] = ()) -> Dict[str, Any]:
+    """A config file's overrides: its mapping on top of the one its ``base:`` names (a path
+    relative to the file; that one may have a base of its own), e.g. a robot profile with
+    a run's own changes beside it. A base that does not load, or a cycle, names the file."""
+    path = Path(path)
+    key = path.resolve()
+    require(key not in _seen, str(path), f"{BASE_KEY}: files include each other in a cycle")
+    data = read_yaml(path)
+    base = data.pop(BASE_KEY, None)
+    if base is None:
+        return data
+    require(isinstance(base, str) and base != "", f"{path}: {BASE_KEY}", "must be a file path")
+    try:
+        under = read_config_yaml(path.parent / base, (*_seen, key))
+    except ConfigError as err:
+        raise ConfigError(f"{path}: {BASE_KEY}: {err}") from err
+    return merge(under, data)

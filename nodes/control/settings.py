@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional
 
-from nodes.common.config import from_mapping, merge, read_yaml, require, to_mapping
+from nodes.common.config import from_mapping, merge, read_config_yaml, require, to_mapping
 from nodes.common.names import CONTROLLERS
 from nodes.control.docking import PRESETS, DockingConfig
 from nodes.control.wheels import WheelControlConfig, legacy_wheels
@@ -76,4 +76,4 @@ def load_control_config(path: Optional[Path] = None) -> ControlConfig:
     """Defaults, with the robot-side sections of the YAML file at ``path`` (if any) on top."""
     if path is None:
         return ControlConfig()
-    return control_config_from_mapping(read_yaml(Path(path)), str(path))
+    return control_config_from_mapping(read_config_yaml(Path(path)), str(path))

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional, Sequence
 
-from nodes.common.config import from_mapping, merge, read_yaml, require, to_mapping
+from nodes.common.config import from_mapping, merge, read_config_yaml, require, to_mapping
 from nodes.common.names import CONTROLLERS
 from nodes.control.docking import DockingConfig
 from nodes.control.settings import ControlConfig, merge_controllers
@@ -132,7 +132,7 @@ def load_config(path: Optional[Path] = None) -> AgvConfig:
     """Defaults, with the YAML file at ``path`` (if any) applied on top."""
     if path is None:
         return AgvConfig()
-    return config_from_mapping(read_yaml(Path(path)), str(path))
+    return config_from_mapping(read_config_yaml(Path(path)), str(path))
 
 
 def config_as_yaml_mapping(config: AgvConfig) -> Dict[str, Any]:
