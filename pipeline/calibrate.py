@@ -169,8 +169,8 @@ def simulate(config: AgvConfig, rides: Sequence[Ride], repeats: int, seed: int) 
         raise ValueError("simulate: rides must come in campaign order (in_campaign_order)")
     trials = ride_trials(rides, repeats, seed)
     parts, peak, moving, cruise = [], [], [], []
-    for index, pause in campaigns(rides, repeats):
-        cfg = resolve_noise(replay_config(config, CONTROLLER, pause), True)
+    for index, pause, rate in campaigns(rides, repeats):
+        cfg = resolve_noise(replay_config(config, CONTROLLER, pause, rate), True)
         engine = Engine(cfg.sim, cfg.controller(CONTROLLER), cfg.wheel_loops(CONTROLLER))
         features = WheelFeatures(len(index))
         parts.append(engine.run(trials.subset(index), recorder=features))

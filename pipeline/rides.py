@@ -61,6 +61,8 @@ class Ride:
     cruise_ratio: float = math.nan
     # the script's pause before its first logged step (Full Time less the logged span)
     start_pause_s: float = 0.0
+    # the script's loop rate: logged rows (one per loop iteration) over the logged span
+    loop_rate_hz: float = math.nan
 
     @property
     def campaign(self) -> str:
@@ -141,12 +143,22 @@ def load_rides(paths: Sequence[Path]) -> Tuple[List[Ride], List[str]]:
                 overshoot_mm=overshoot_mm(distance, row.distance_setpoint, row.distance_from_wall),
                 **_wheel_features(steps, float(row.base_speed)),
                 start_pause_s=max(0.0, float(row.docking_time) - float(np.nanmax(time_s))),
+                loop_rate_hz=loop_rate_hz(time_s),
             )
         )
     names = [r.name for r in rides]
     if len(set(names)) != len(names):
         raise DockingError("two rides share a folder and file name; name each ride once")
     return rides, skipped
+
+
+def loop_rate_hz(time_s: np.ndarray) -> float:
+    """A log's loop rate: its rows (one per iteration of the script's loop) over their span;
+    NaN for fewer than two timed rows."""
+    t = np.asarray(time_s, dtype=float)
+    t = t[np.isfinite(t)]
+    span = float(t.max() - t.min()) if len(t) > 1 else 0.0
+    return (len(t) - 1) / span if span > 0 else math.nan
 
 
 def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str, float]:
@@ -158,12 +170,24 @@ def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str
     return {"start_peak_rad_s": peak, "moving_s": moving, "cruise_ratio": cruise}
 
 
-def replay_config(config: AgvConfig, controller: str, pause_s: float = 0.0) -> AgvConfig:
+# the fastest loop a replay runs: a script's busy loop (1.5-2.2 kHz in rides_new_500) runs
+# at this rate, which is already fast against every sensor (15-100 Hz) and the motors' lag
+MAX_REPLAY_RATE_HZ = 200.0
+
+
+def replay_config(
+    config: AgvConfig, controller: str, pause_s: float = 0.0, rate_hz: float = math.nan
+) -> AgvConfig:
     """``config`` as a ride replay runs it. The legacy script had no fault monitor, so the
     legacy preset replays a ride without ours (a motor slower than the built-in one would
     end in tracking_fault, which no ride did); and its PIDs (simple-pid) timed their first
     step from their creation, before the script's pause (``pause_s``: the rides'), so that
-    step integrates over the pause (PIDConfig.first_dt_s of the docking and wheel PIDs)."""
+    step integrates over the pause (PIDConfig.first_dt_s of the docking and wheel PIDs). Its
+    loop ran as fast as it could (``rate_hz``, the rides' loop rate, up to
+    MAX_REPLAY_RATE_HZ; NaN: the config's control rate), and its 5-sample median ran over
+    loop iterations: 5 iterations span at most 80 ms (1.2 ToF samples at 15 Hz), so the
+    median was the latest reading or the one before; the replay takes the latest
+    (median_window 1)."""
     if controller != "legacy":
         return config
     legacy = config.legacy_controller
@@ -172,6 +196,7 @@ def replay_config(config: AgvConfig, controller: str, pause_s: float = 0.0) -> A
         monitor=replace(legacy.monitor, enabled=False),
         distance_pid=replace(legacy.distance_pid, first_dt_s=pause_s),
         align_pid=replace(legacy.align_pid, first_dt_s=pause_s),
+        estimator=replace(legacy.estimator, median_window=1),
     )
     wheels = config.legacy_wheels
     wheels = replace(
@@ -179,20 +204,26 @@ def replay_config(config: AgvConfig, controller: str, pause_s: float = 0.0) -> A
         left=replace(wheels.left, pid=replace(wheels.left.pid, first_dt_s=pause_s)),
         right=replace(wheels.right, pid=replace(wheels.right.pid, first_dt_s=pause_s)),
     )
-    return replace(config, legacy_controller=legacy, legacy_wheels=wheels)
+    sim = config.sim
+    if math.isfinite(rate_hz):
+        sim = replace(sim, control_rate_hz=min(rate_hz, MAX_REPLAY_RATE_HZ))
+    return replace(config, sim=sim, legacy_controller=legacy, legacy_wheels=wheels)
 
 
-def campaigns(rides: Sequence[Ride], repeats: int) -> List[Tuple[np.ndarray, float]]:
-    """The trial indices (``ride_trials`` order) of each campaign's rides and its pause (the
-    median of its rides': one script, one pause), campaigns in the order they come."""
+def campaigns(rides: Sequence[Ride], repeats: int) -> List[Tuple[np.ndarray, float, float]]:
+    """The trial indices (``ride_trials`` order) of each campaign's rides, its pause and its
+    loop rate (the medians of its rides': one script, one machine), campaigns in the order
+    they come."""
     groups: Dict[str, List[int]] = {}
     for i, ride in enumerate(rides):
         groups.setdefault(ride.campaign, []).append(i)
     out = []
     for members in groups.values():
         pause = float(np.median([rides[i].start_pause_s for i in members]))
+        rates = [rides[i].loop_rate_hz for i in members if math.isfinite(rides[i].loop_rate_hz)]
+        rate = float(np.median(rates)) if rates else math.nan
         index = np.concatenate([np.arange(i * repeats, (i + 1) * repeats) for i in members])
-        out.append((index, pause))
+        out.append((index, pause, rate))
     return out
 
 
@@ -350,9 +381,9 @@ def compare(
     rides = in_campaign_order(rides)
     trials = ride_trials(rides, repeats, seed)
     parts = []
-    for index, pause in campaigns(rides, repeats):
+    for index, pause, rate in campaigns(rides, repeats):
         (part,), _ = run_sweep(
-            replay_config(config, controller, pause),
+            replay_config(config, controller, pause, rate),
             [trials.subset(index)],
             controller=controller,
             progress=progress,

@@ -192,3 +192,26 @@ def test_the_folds_fits_give_the_motor_spread_each_trial_draws() -> None:
     np.testing.assert_array_equal(motors(config, [2]), drawn[1:2])  # whatever the batch
     nominal = motors(AgvConfig().sim, [1]).repeat(2, 0)
     np.testing.assert_array_equal(motors(replace(config, noise=False), [1, 2]), nominal)
+
+
+def test_a_replay_runs_the_legacy_loop_at_the_rides_rate_on_the_latest_reading() -> None:
+    """A ride's loop rate is its rows over their span; a legacy replay runs the campaign's
+    rate (a kHz busy loop at MAX_REPLAY_RATE_HZ) and the median over the latest reading, and
+    leaves the default preset and a rate it does not know alone."""
+    import math
+
+    import numpy as np
+
+    from nodes.sim.settings import AgvConfig
+    from pipeline.rides import MAX_REPLAY_RATE_HZ, loop_rate_hz, replay_config
+
+    assert loop_rate_hz(np.array([0.0, 0.01, 0.03, 0.04, np.nan])) == pytest.approx(75.0)
+    assert math.isnan(loop_rate_hz(np.array([1.0])))
+    base = AgvConfig()
+    fast = replay_config(base, "legacy", 2.0, 1800.0)
+    assert fast.sim.control_rate_hz == MAX_REPLAY_RATE_HZ
+    assert fast.legacy_controller.estimator.median_window == 1
+    assert fast.legacy_controller.align_pid.first_dt_s == 2.0
+    assert replay_config(base, "legacy", 0.0, 63.0).sim.control_rate_hz == 63.0
+    assert replay_config(base, "legacy").sim.control_rate_hz == base.sim.control_rate_hz
+    assert replay_config(base, "default", 2.0, 63.0) == base
