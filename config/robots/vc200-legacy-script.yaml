@@ -1,15 +1,21 @@
 # The legacy preset on the calibrated VC200 as the legacy script ran it, for sweeps that
 # stand in for the real rides (README "Transfer"): agv-sim run --controller legacy --config
 # config/robots/vc200-legacy-script.yaml. The profile (base) with what a ride replay sets
-# (pipeline/rides.py replay_config): no fault monitor (the script had none), and the first
-# step of the docking and wheel PIDs integrating over the script's pause before its first step
-# (rides_500_2: 2.28 s, the median of 1.9-2.4 s; simple-pid times its first step from its
-# creation).
+# (pipeline/rides.py replay_config) for the rides_500_2 campaign: no fault monitor (the script
+# had none); the first step of the docking and wheel PIDs integrating over the script's pause
+# before its first step (2.28 s, the median of 1.9-2.4 s; simple-pid times its first step from
+# its creation); the script's loop rate (65 Hz: its rides' median is 63.5, and the 5 Hz
+# recorder must divide it) and its median over loop
+# iterations, which amounted to the latest reading.
 base: vc200.yaml
+sim:
+  control_rate_hz: 65.0
 controllers:
   legacy:
     monitor:
       enabled: false
+    estimator:
+      median_window: 1
     distance_pid:
       first_dt_s: 2.28
     align_pid:
