@@ -78,7 +78,7 @@ class WheelControllerNode:
         self.joint_stamp_ns = -1  # header stamp of the last joint states
         self.used_stamp_ns = -1  # ... of those the last PWM was computed from
         # lockstep: the docking node stamps its setpoints (topics.STEP_SETPOINTS); once a
-        # stamped pair came, only those are answered (the plain ones still count as fresh)
+        # stamped pair came, only those are answered and the plain ones are left alone
         self.stamped = False
         self.joints_in = threading.Condition(self.lock)
         self.left = publisher(topics.LEFT_PWM, Float64, self.settings.queue_size)

@@ -340,7 +340,7 @@ def cross_validate(
     held_out = folds_of(len(rides), folds, options.seed)
     fits = []
     for k, held in enumerate(held_out):
-        train = [r for i, r in enumerate(rides) if i not in set(held)]
+        train = _training(rides, held)
         say(f"calibrate: fold {k + 1}/{folds}: fit on {len(train)} rides, score {len(held)}")
         fitted = fit(config, train, options, say)
         fits.append({"fold": k + 1, "held_out": [rides[i].name for i in held], **fitted.values})
@@ -352,6 +352,12 @@ def cross_validate(
     summary["with_spread"]["motor_spread"] = spread
     summary["fits"] = fits
     return summary
+
+
+def _training(rides: Sequence[Ride], held: np.ndarray) -> List[Ride]:
+    """The rides outside the fold ``held`` (its training rides)."""
+    out = set(held.tolist())
+    return [r for i, r in enumerate(rides) if i not in out]
 
 
 def _score_folds(
@@ -370,7 +376,7 @@ def _score_folds(
     means = np.full(len(rides), np.nan)
     for held, fitted in zip(held_out, fits):
         test = [rides[i] for i in held]
-        train = [r for i, r in enumerate(rides) if i not in set(held)]
+        train = _training(rides, held)
         scoring = with_params(config, fitted)
         if spread:
             scoring = with_spread(scoring, spread)

@@ -165,10 +165,9 @@ class Drive:
         self.wheel_rad_s = np.zeros((n, 2))  # true [left, right]
         self.path_mm = np.zeros(n)
         motors = (config.left_motor, config.right_motor)
-        self._nominal = np.array(
-            [[m.dead_zone_pwm for m in motors], [m.gain_rad_s_per_pwm for m in motors]]
-            + [[m.time_constant_s for m in motors]]
-        )  # (3, 2) dead zone, gain, time constant of [left, right]
+        fields = ("dead_zone_pwm", "gain_rad_s_per_pwm", "time_constant_s")
+        # (3, 2) dead zone, gain, time constant of [left, right]
+        self._nominal = np.array([[getattr(m, f) for m in motors] for f in fields])
         self._motors = np.repeat(self._nominal[None], n, axis=0)  # (N, 3, 2) each robot's
         self._max_speed = np.array([m.max_speed_rad_s for m in motors])
 
