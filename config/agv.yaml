@@ -111,6 +111,9 @@ wheels:
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
     measurement_filter_s: 0.03
+    offset_trim: true
+    trim_range_pwm: 150.0
+    anti_windup: true
   right:
     pid:
       kp: 6.0
@@ -123,6 +126,9 @@ wheels:
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
     measurement_filter_s: 0.03
+    offset_trim: true
+    trim_range_pwm: 150.0
+    anti_windup: true
 legacy_wheels:
   left:
     pid:
@@ -136,6 +142,9 @@ legacy_wheels:
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
     measurement_filter_s: 0.0
+    offset_trim: false
+    trim_range_pwm: 150.0
+    anti_windup: false
   right:
     pid:
       kp: 6.0
@@ -148,6 +157,9 @@ legacy_wheels:
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
     measurement_filter_s: 0.0
+    offset_trim: false
+    trim_range_pwm: 150.0
+    anti_windup: false
 trials:
   distance_mm:
   - 250.0
@@ -233,6 +245,7 @@ controllers:
       side_wall_margin_mm: 50.0
       front_stale_s: 0.5
       reject_side_wall: true
+      run_in_s: 0.3
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0
@@ -377,6 +390,7 @@ controllers:
       side_wall_margin_mm: 50.0
       front_stale_s: 0.5
       reject_side_wall: false
+      run_in_s: 0.0
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0

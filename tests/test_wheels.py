@@ -16,10 +16,62 @@ def test_offset_added_in_direction_of_motion() -> None:
     assert pwm.tolist() == [pytest.approx(468.3), pytest.approx(-468.3)]
 
 
-def test_wrong_sign_output_is_cut_to_zero() -> None:
-    wheel = WheelController(WheelControlConfig().left, 1)
-    # measured far above the setpoint: PID output negative while driving forward
-    assert wheel.compute_pwm(np.array([3.0]), np.array([10.0]), 0.02)[0] == 0.0
+def test_legacy_wrong_sign_output_is_cut_to_zero() -> None:
+    from nodes.control.wheels import legacy_wheels
+
+    wheel = WheelController(legacy_wheels().left, 1)
+    # measured just above the setpoint: PID output negative while driving forward
+    assert wheel.compute_pwm(np.array([3.0]), np.array([4.0]), 0.02)[0] == 0.0
+
+
+def test_offset_trim_takes_the_pwm_below_the_offset_down_to_zero() -> None:
+    wheel = WheelController(WheelControlConfig().left, 3)
+    # 1 rad/s too fast: P -5, I -0.1, D 0 -> 480 - 5.1; far too fast: floored at PWM 0
+    pwm = wheel.compute_pwm(np.array([3.0, -3.0, 3.0]), np.array([4.0, -4.0, 300.0]), 0.02)
+    assert pwm.tolist() == [pytest.approx(474.9), pytest.approx(-474.9), 0.0]
+
+
+@pytest.mark.parametrize("legacy", [False, True])
+def test_anti_windup_keeps_the_integral_where_the_loop_can_command(legacy: bool) -> None:
+    from nodes.control.wheels import legacy_wheels
+
+    cfg = (legacy_wheels() if legacy else WheelControlConfig()).left
+    over, short = WheelController(cfg, 1), WheelController(cfg, 1)
+    for _ in range(500):  # 50 s overrunning its setpoint, 50 s far short of one out of reach
+        over.compute_pwm(np.array([3.0]), np.array([8.0]), 0.1)
+        short.compute_pwm(np.array([300.0]), np.array([0.0]), 0.1)
+    if legacy:  # wound to the PID's own output limits
+        assert over.pid.integral[0] == -1000.0 and short.pid.integral[0] == 1000.0
+    else:  # at most trim_range below the offset; at most pwm_limit - offset above it
+        assert over.pid.integral[0] == -cfg.trim_range_pwm
+        assert short.pid.integral[0] == cfg.pwm_limit - cfg.dead_zone_offset_pwm
+
+
+@pytest.mark.parametrize("legacy", [False, True])
+def test_a_motor_below_the_offset_runs_slowly_only_with_the_trim(legacy: bool) -> None:
+    """A motor whose dead zone (380) is 50 PWM below the loop's offset (430), 0.15 rad/s per
+    PWM: the offset alone drives it at 7.5 rad/s. Held at 2.5 rad/s, the trimmed loop settles
+    there; the legacy cut can only switch between PWM 0 and the offset."""
+    from dataclasses import replace
+
+    from nodes.control.pid import PIDConfig
+    from nodes.control.wheels import WheelConfig
+    from nodes.sim.robot import Drive, MotorConfig, RobotConfig
+
+    motor = MotorConfig(dead_zone_pwm=380.0, gain_rad_s_per_pwm=0.15, time_constant_s=0.25)
+    drive = Drive(RobotConfig(left_motor=motor, right_motor=motor), np.zeros((1, 3)))
+    cfg = WheelConfig(PIDConfig(16.7, 66.7, 0.0, -1000.0, 1000.0), 430.0)
+    if not legacy:
+        cfg = replace(cfg, offset_trim=True, anti_windup=True)
+    wheel = WheelController(cfg, 2)
+    speeds = []
+    for _ in range(400):
+        pwm = wheel.compute_pwm(np.full((1, 2), 2.5)[0], drive.wheel_rad_s[0], 0.02)
+        drive.step(pwm[None], 0.02)
+        speeds.append(drive.wheel_rad_s[0, 0])
+    late = np.array(speeds[200:])  # the last 4 s
+    off = np.abs(late - 2.5).max()
+    assert off > 0.15 if legacy else off < 0.02  # legacy: a saw-tooth between PWM 0 and 430
 
 
 def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
@@ -46,26 +98,42 @@ def test_measurement_filter_smooths_the_measured_speed() -> None:
     assert wheel.filtered[0] == pytest.approx(2.0 + alpha * 2.0)
 
 
-def test_legacy_wheel_loops_have_no_filter() -> None:
+def test_legacy_wheel_loops_have_no_filter_and_the_legacy_output_stage() -> None:
     from nodes.control.wheels import legacy_wheels
 
     legacy = legacy_wheels()
     assert legacy.left.measurement_filter_s == 0.0 and legacy.right.measurement_filter_s == 0.0
     assert legacy.left.pid == WheelControlConfig().left.pid
+    for wheel in (legacy.left, legacy.right):
+        assert not wheel.offset_trim and not wheel.anti_windup
 
 
-@pytest.mark.parametrize("filters", [(0.03, 0.03), (0.0, 0.0), (0.03, 0.0)])
-def test_wheel_pair_matches_two_single_wheel_loops(filters: tuple) -> None:
+@pytest.mark.parametrize(
+    "filters, trims", [((0.03, 0.03), (1, 1)), ((0.0, 0.0), (0, 0)), ((0.03, 0.0), (1, 0))]
+)
+def test_wheel_pair_matches_two_single_wheel_loops(filters: tuple, trims: tuple) -> None:
     """The pair runs both wheels in one set of (N, 2) operations; each column must give
-    exactly what a loop of its own wheel gives, with or without (or with one) speed filter."""
+    exactly what a loop of its own wheel gives, with or without (or with one) speed filter,
+    offset trim and anti-windup."""
     from dataclasses import replace
 
     from nodes.control.wheels import WheelPair
 
     base = WheelControlConfig()
     cfg = WheelControlConfig(
-        left=replace(base.left, measurement_filter_s=filters[0]),
-        right=replace(base.right, measurement_filter_s=filters[1]),
+        left=replace(
+            base.left,
+            measurement_filter_s=filters[0],
+            offset_trim=bool(trims[0]),
+            anti_windup=bool(trims[0]),
+        ),
+        right=replace(
+            base.right,
+            measurement_filter_s=filters[1],
+            offset_trim=bool(trims[1]),
+            anti_windup=bool(trims[1]),
+            trim_range_pwm=90.0,
+        ),
     )
     rng = np.random.default_rng(3)
     pair = WheelPair(cfg, 3)

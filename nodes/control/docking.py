@@ -225,6 +225,10 @@ class CornerConfig:
     side_wall_margin_mm: float = non_negative(50.0)
     front_stale_s: float = positive(0.5)
     reject_side_wall: bool = True  # False (legacy): every agreeing pair of readings counts
+    # The last run_in_s (at the axle speed, before the coasting distance) drives straight: no
+    # steering, so both wheels turn alike when they are stopped and the coast does not turn
+    # the robot (a motor lag of 0.25 s turns ~0.005 rad per 0.12 rad/s of difference). 0: off
+    run_in_s: float = non_negative(0.3)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -389,6 +393,7 @@ def legacy_preset() -> DockingConfig:
         angle_from_distance_gain=0.0,
         pair_distance=False,
         reject_side_wall=False,
+        run_in_s=0.0,
         stop_rule="legacy",
         zero_angle_in_band=True,
         allocation="clamp",
@@ -674,6 +679,7 @@ class DockingController:
         angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run)
         u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
         u = u + self._feedforward(angle_sp, run, dt_s)
+        u = np.where(self._running_in(front_distance, speed), 0.0, u)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
         self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
@@ -894,6 +900,19 @@ class DockingController:
     def _axle_speed(self, wheel_rad_s: FloatArray) -> FloatArray:
         cfg = self.config
         return body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)[0]
+
+    def _running_in(self, front: FloatArray, speed_mm_s: FloatArray) -> BoolArray:
+        """L robots in FINAL within ``corner.run_in_s`` (plus the coast) of the front setpoint."""
+        cfg = self.config
+        if cfg.corner.run_in_s <= 0:
+            return np.zeros(len(front), dtype=bool)
+        reach = np.abs(speed_mm_s) * (cfg.corner.run_in_s + cfg.stop.stop_time_s)
+        result: BoolArray = (
+            (self.phase == _FINAL)
+            & np.isfinite(front)
+            & (front - self.targets.front_setpoint_mm <= reach)
+        )
+        return result
 
     def _allocate(self, base: FloatArray, u: FloatArray) -> FloatArray:
         left, right = base - u, base + u

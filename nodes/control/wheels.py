@@ -4,6 +4,14 @@ Legacy semantics, kept on purpose: a non-zero setpoint below the motor's minimum
 raised to it (motor dead band); a PID output whose sign opposes the commanded direction is cut
 to 0; the dead-zone offset is added in the direction of motion; a zero setpoint commands PWM 0
 and resets that wheel's PID.
+
+``offset_trim`` (the default loops; off in the legacy ones) lets the PID trim the offset both
+ways: the PWM is the offset plus the PID output in the direction of motion, floored at 0, so a
+motor whose dead zone is below the offset can still run slowly (the legacy cut makes the offset
+the least PWM a moving wheel gets). ``anti_windup`` (the same) keeps the integral inside what
+the loop can command: from the output that floors the PWM at 0 (-offset with the trim, 0
+without: an output opposing the motion is cut to PWM 0 anyway; with the trim, at most
+``trim_range_pwm`` below the offset) up to ``pwm_limit - offset``.
 """
 
 from __future__ import annotations
@@ -28,6 +36,14 @@ class WheelConfig:
     # First-order low-pass of the measured speed before the PID (0: none, the legacy loop).
     # The derivative term on quantised encoder speeds otherwise turns their noise into PWM.
     measurement_filter_s: float = non_negative(0.0)
+    # the PID trims the offset both ways, and keeps its integral within the PWM range the loop
+    # commands (module docstring)
+    offset_trim: bool = False
+    # ... down to this far below the offset (the integral's floor; the P and D terms may go
+    # further, to PWM 0): the offset's own uncertainty, not the whole offset, so a wheel that
+    # overran its setpoint does not unwind its integral all the way down
+    trim_range_pwm: float = non_negative(150.0)
+    anti_windup: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -38,26 +54,35 @@ class WheelConfig:
         )
 
 
+def _default(kp: float, offset: float) -> WheelConfig:
+    """A default wheel loop: a 30 ms speed filter, offset trim and anti-windup."""
+    pid = PIDConfig(kp, 5.0, 0.1, -1000.0, 1000.0)
+    return WheelConfig(pid, offset, measurement_filter_s=0.03, offset_trim=True, anti_windup=True)
+
+
 def _right_default() -> WheelConfig:
-    return WheelConfig(PIDConfig(6.0, 5.0, 0.1, -1000.0, 1000.0), 450.0, measurement_filter_s=0.03)
+    return _default(6.0, 450.0)
 
 
 def _left_default() -> WheelConfig:
-    return WheelConfig(PIDConfig(5.0, 5.0, 0.1, -1000.0, 1000.0), 480.0, measurement_filter_s=0.03)
+    return _default(5.0, 480.0)
 
 
 def legacy_wheels() -> WheelControlConfig:
-    """The original robot's wheel loops: the same gains, no measurement filter."""
+    """The original robot's wheel loops: the same gains, no measurement filter, the legacy
+    output stage (no offset trim, no anti-windup)."""
     base = WheelControlConfig()
-    return WheelControlConfig(
-        left=replace(base.left, measurement_filter_s=0.0),
-        right=replace(base.right, measurement_filter_s=0.0),
-    )
+
+    def legacy(wheel: WheelConfig) -> WheelConfig:
+        return replace(wheel, measurement_filter_s=0.0, offset_trim=False, anti_windup=False)
+
+    return WheelControlConfig(left=legacy(base.left), right=legacy(base.right))
 
 
 @dataclass(frozen=True)
 class WheelControlConfig:
-    """Both wheels' speed loops (legacy gains and offsets, a 30 ms measurement filter)."""
+    """Both wheels' speed loops (legacy gains and offsets, a 30 ms measurement filter, offset
+    trim and anti-windup)."""
 
     left: WheelConfig = field(default_factory=_left_default)
     right: WheelConfig = field(default_factory=_right_default)
@@ -80,9 +105,22 @@ class WheelController:
             self.pid = PID(config.pid, n)
         else:
             self.pid = PID([c.pid for c in config], n)
-        fields = ("dead_zone_offset_pwm", "min_speed_rad_s", "pwm_limit", "measurement_filter_s")
+        fields = (
+            "dead_zone_offset_pwm",
+            "min_speed_rad_s",
+            "pwm_limit",
+            "measurement_filter_s",
+            "offset_trim",
+            "trim_range_pwm",
+            "anti_windup",
+        )
         shape, values = per_loop(config, WheelConfig, n, *fields)
-        self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values
+        self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
+        # the wheels whose PID trims the offset both ways, and those with anti-windup
+        self._trim = np.asarray(values[4], dtype=bool)
+        self._trim_range = values[5]
+        self._windup_guard = np.asarray(values[6], dtype=bool)
+        self._any_guard = bool(self._windup_guard.any())
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
             bool(self._filtering.any()),
@@ -127,11 +165,27 @@ class WheelController:
         target = apply_min_speed(setpoint_rad_s, self.min_speed_rad_s)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         direction = np.sign(target)
-        out = np.where(out * direction > 0.0, out, 0.0)
-        out = np.where(out != 0.0, out + direction * self.dead_zone_offset_pwm, 0.0)
+        if self._any_guard:
+            self._bound_integral(direction)
+        offset = self.dead_zone_offset_pwm
+        # legacy: an output opposing the motion is cut, else the offset is added
+        cut = np.where(out * direction > 0.0, out + direction * offset, 0.0)
+        # trim: the offset plus the output, floored at PWM 0 in the direction of motion
+        trimmed = direction * np.maximum(direction * out + offset, 0.0)
+        out = np.where(self._trim & moving, trimmed, cut)
         limit = self.pwm_limit
         result: FloatArray = clamp(out, -limit, limit)
         return result
+
+    def _bound_integral(self, direction: FloatArray) -> None:
+        """Anti-windup: the integral of the guarded moving wheels, in their direction of
+        motion, within [-min(trim_range, offset) (trim) or 0, pwm_limit - offset]."""
+        offset = np.asarray(self.dead_zone_offset_pwm)
+        room = np.maximum(np.asarray(self.pwm_limit) - offset, 0.0)
+        floor = np.where(self._trim, -np.minimum(self._trim_range, offset), 0.0)
+        along = np.clip(direction * self.pid.integral, floor, room)
+        guard = self._windup_guard & (direction != 0.0)
+        self.pid.integral = np.where(guard, direction * along, self.pid.integral)
 
 
 class WheelPair:
