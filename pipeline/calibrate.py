@@ -38,7 +38,7 @@ import numpy as np
 from nodes.common.errors import DockingError
 from nodes.common.provenance import git_commit
 from nodes.sim.engine import Engine, StepRecord, TrialResults
-from nodes.sim.robot import MotorSpread
+from nodes.sim.robot import MotorSpread, RobotConfig
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
 from pipeline.rides import (
@@ -427,10 +427,14 @@ def profile_text(
     provenance: Dict[str, Any],
     spread: Dict[str, float],
     motor_spread: Dict[str, float],
+    fitted_robot: RobotConfig,
 ) -> str:
     """The robot profile: a --config override of sim.robot's motors and their trial-to-trial
-    spread, provenance on top."""
+    spread, and of the default controller tuned for those motors (pipeline/tune.py),
+    provenance on top."""
     import yaml
+
+    from pipeline.tune import DEFAULT_RESPONSE_S, TUNED_NOTE, tuned_controller
 
     header = [
         "# Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with",
@@ -446,6 +450,7 @@ def profile_text(
         "# motor_spread: each trial (with noise on) draws its motors with the folds' spread",
         "# (nodes/sim/robot.py MotorSpread): agv-sim run/compare --repeats then give each start",
         "# a range that holds that uncertainty too.",
+        *[line.format(response=DEFAULT_RESPONSE_S) for line in TUNED_NOTE],
     ]
     robot: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}}
     if motor_spread:
@@ -453,7 +458,8 @@ def profile_text(
     for p in PARAMS:
         for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
             robot[motor][p.field] = round(fitted.values[p.name], 6)
-    body = yaml.safe_dump({"sim": {"robot": robot}}, sort_keys=True)
+    tuned = tuned_controller(fitted_robot)
+    body = yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
     return "\n".join(header) + "\n" + body
 
 
@@ -507,7 +513,8 @@ def calibrate(
         "wall_s": round(time.time() - started, 1),
     }
     out.parent.mkdir(parents=True, exist_ok=True)
-    _write(out, profile_text(fitted, provenance, spread, motor_spread))
+    robot = with_params(config, fitted.values).sim.robot
+    _write(out, profile_text(fitted, provenance, spread, motor_spread, robot))
     _write(report_path, json.dumps(report, indent=2))
     return report
 

@@ -136,6 +136,15 @@ def test_calibrate_writes_a_profile_every_config_loads(
     assert robot.motor_spread.gain_sigma == pytest.approx(spread["gain_sigma"])
     assert robot.motor_spread.dead_zone_sigma_pwm == pytest.approx(spread["dead_zone_sigma_pwm"])
     assert len(cv["with_spread"]["per_ride"]) == 3
+    # ... and our default controller tuned for the fitted motors (pipeline/tune.py)
+    config = load_config(str(out))
+    assert config.wheels.left.dead_zone_offset_pwm == pytest.approx(
+        robot.left_motor.dead_zone_pwm, abs=1e-3
+    )
+    assert config.default_controller.stop.stop_time_s == pytest.approx(
+        robot.left_motor.time_constant_s, abs=1e-4
+    )
+    assert "# tune: " in text
     # the profile is never overwritten by accident
     assert main([*argv, *small]) != 0
     assert "exists" in capsys.readouterr().err

@@ -19,6 +19,16 @@
 # motor_spread: each trial (with noise on) draws its motors with the folds' spread
 # (nodes/sim/robot.py MotorSpread): agv-sim run/compare --repeats then give each start
 # a range that holds that uncertainty too.
+# tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
+# tune: wheel loop offsets at the dead zones, PI gains for a 0.1 s response (lambda
+# tune: tuning), the stop rule's coast and the monitor's tracking reference from the lag.
+controllers:
+  default:
+    monitor:
+      tracking_response_s: 0.3517
+      tracking_time_s: 0.2517
+    stop:
+      stop_time_s: 0.2517
 sim:
   robot:
     left_motor:
@@ -33,3 +43,20 @@ sim:
       dead_zone_pwm: 390.582848
       gain_rad_s_per_pwm: 0.061873
       time_constant_s: 0.251733
+wheels:
+  left:
+    anti_windup: true
+    dead_zone_offset_pwm: 429.736
+    offset_trim: true
+    pid:
+      kd: 0.0
+      ki: 69.7501
+      kp: 17.5584
+  right:
+    anti_windup: true
+    dead_zone_offset_pwm: 390.583
+    offset_trim: true
+    pid:
+      kd: 0.0
+      ki: 161.6214
+      kp: 40.6854

@@ -4,6 +4,7 @@
     agv-sim run --trials 2500 --out bags/runs/sweep --record-hz 10 --no-scan --jobs 2
     agv-sim compare ../shared/data/legacy-robot/rides_500_2 --repeats 20 [--config ROBOT.yaml]
     agv-sim calibrate ../shared/data/legacy-robot/rides_500_2 -o config/robots/vc200.yaml --jobs 2
+    agv-sim tune my-robot.yaml -o my-robot-tuned.yaml
 
 Prints a short table, or one JSON object with ``--json``; progress goes to stderr (``--quiet``
 turns it off).
@@ -132,7 +133,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _compare_parser(sub)
     _calibrate_parser(sub)
+    _tune_parser(sub)
     return parser
+
+
+def _tune_parser(sub: Any) -> None:
+    tune = sub.add_parser(
+        "tune",
+        help="fit our default controller (wheel loops, stop coast, monitor) to a robot "
+        "profile's motors and write the profile with those settings",
+    )
+    tune.add_argument("profile", type=Path, help="a robot profile (YAML with sim.robot motors)")
+    tune.add_argument("-o", "--out", type=Path, required=True, help="the tuned profile to write")
+    tune.add_argument(
+        "--wheel-response",
+        type=float,
+        default=0.1,
+        help="the wheel loops' wanted response time in seconds (lambda tuning; default: 0.1)",
+    )
+    tune.add_argument(
+        "--force", action="store_true", help="replace an existing -o (PROFILE itself included)"
+    )
 
 
 def _calibrate_parser(sub: Any) -> None:
@@ -257,11 +278,22 @@ def calibrate_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def tune_command(args: argparse.Namespace) -> int:
+    from pipeline.tune import tune_profile
+
+    tuned = tune_profile(args.profile, args.out, args.wheel_response, args.force)
+    print(f"wrote {args.out}")
+    print(json.dumps(tuned, indent=2))
+    return 0
+
+
 def run_command(args: argparse.Namespace) -> int:
     if args.command == "compare":
         return compare_command(args)
     if args.command == "calibrate":
         return calibrate_command(args)
+    if args.command == "tune":
+        return tune_command(args)
     summary = run_job(job_of(args), None if args.quiet else ProgressBar())
     print(json.dumps(summary, indent=2) if args.json else format_table(summary))
     return 0

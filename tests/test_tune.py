@@ -1,0 +1,149 @@
+"""agv-sim tune: the default controller's robot-dependent settings from a profile's motors."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from nodes.sim.settings import load_config
+from nodes.simrun.cli import main
+
+# a slow, weak robot like the calibrated VC200: the fixed defaults fail on it
+SLOW = {
+    "sim": {
+        "robot": {
+            "left_motor": {
+                "dead_zone_pwm": 430.0,
+                "gain_rad_s_per_pwm": 0.14,
+                "time_constant_s": 0.25,
+            },
+            "right_motor": {
+                "dead_zone_pwm": 390.0,
+                "gain_rad_s_per_pwm": 0.06,
+                "time_constant_s": 0.25,
+            },
+        }
+    }
+}
+
+
+def _profile(path: Path, header: str = "# fitted by hand\n") -> Path:
+    path.write_text(header + yaml.safe_dump(SLOW))
+    return path
+
+
+def test_tuned_settings_follow_the_motors() -> None:
+    from pipeline.tune import tuned_controller
+
+    robot = load_config(None).sim.robot  # built in: gain 0.5, lag 0.08, dead zones 480 / 450
+    tuned = tuned_controller(robot, 0.1)
+    left = tuned["wheels"]["left"]
+    assert left["dead_zone_offset_pwm"] == 480.0 and left["offset_trim"] and left["anti_windup"]
+    assert left["pid"] == {"kp": pytest.approx(0.08 / 0.05), "ki": pytest.approx(20.0), "kd": 0.0}
+    default = tuned["controllers"]["default"]
+    assert default["stop"]["stop_time_s"] == pytest.approx(0.08)
+    # the built-in robot's monitor comes out near the fixed one (0.15 s, 0.1 s)
+    assert default["monitor"] == {"tracking_response_s": 0.18, "tracking_time_s": 0.1}
+    with pytest.raises(ValueError, match="wheel_response_s"):
+        tuned_controller(robot, 0.0)
+
+
+def test_tune_writes_a_profile_that_keeps_its_own_settings(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    src = _profile(tmp_path / "robot.yaml")
+    out = tmp_path / "tuned" / "robot.yaml"
+    assert main(["tune", str(src), "-o", str(out), "--wheel-response", "0.2"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    text = out.read_text()
+    assert text.startswith("# fitted by hand\n# tune: ")
+    config = load_config(str(out))
+    assert config.sim.robot.right_motor.gain_rad_s_per_pwm == 0.06  # the profile's own
+    right = config.wheels.right
+    assert right.dead_zone_offset_pwm == 390.0 and right.offset_trim and right.anti_windup
+    assert right.pid.kp == pytest.approx(0.25 / (0.06 * 0.2), abs=1e-4)
+    assert right.pid.ki == pytest.approx(1 / (0.06 * 0.2), abs=1e-4)
+    assert config.default_controller.stop.stop_time_s == 0.25
+    assert config.default_controller.monitor.tracking_response_s == pytest.approx(0.45)
+    assert config.legacy_wheels == load_config(None).legacy_wheels  # the legacy preset as it was
+    # tuning the tuned profile again changes nothing (its note is not repeated)
+    assert main(["tune", str(out), "-o", str(out), "--wheel-response", "0.2", "--force"]) == 0
+    assert out.read_text() == text
+
+
+def test_tune_refuses_to_overwrite_and_names_bad_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    src = _profile(tmp_path / "robot.yaml")
+    before = src.read_text()
+    other = tmp_path / "other.yaml"
+    other.write_text("# someone's\n")
+    cases = [
+        (["tune", str(src), "-o", str(src)], "is PROFILE itself"),
+        (["tune", str(src), "-o", str(other)], "exists"),
+        (["tune", str(tmp_path / "nope.yaml"), "-o", str(tmp_path / "x.yaml")], "no such file"),
+        (["tune", str(src), "-o", str(tmp_path / "x.yaml"), "--wheel-response", "-1"], "wheel"),
+    ]
+    for argv, message in cases:
+        assert main(argv) != 0
+        assert message in capsys.readouterr().err
+    assert src.read_text() == before and other.read_text() == "# someone's\n"
+    assert not (tmp_path / "x.yaml").exists()
+
+
+def test_a_profile_built_on_a_base_keeps_it_from_the_new_folder(tmp_path: Path) -> None:
+    _profile(tmp_path / "robot.yaml")
+    (tmp_path / "variant.yaml").write_text("base: robot.yaml\n")
+    out = tmp_path / "deeper" / "variant-tuned.yaml"
+    assert main(["tune", str(tmp_path / "variant.yaml"), "-o", str(out)]) == 0
+    assert yaml.safe_load(out.read_text())["base"] == "../robot.yaml"
+    assert load_config(str(out)).wheels.left.dead_zone_offset_pwm == 430.0
+
+
+def _outcomes(config_path: Path, n: int) -> list:
+    from nodes.sim.engine import Engine
+    from nodes.sim.trials import sample_trials
+    from nodes.simrun.sweep import resolve_noise
+
+    cfg = resolve_noise(load_config(str(config_path)), True)
+    engine = Engine(cfg.sim, cfg.controller("default"), cfg.wheel_loops("default"))
+    trials = sample_trials(n, 0, "straight", cfg.trials, cfg.sim.robot, cfg.sim.world)
+    return engine.run(trials).outcome
+
+
+def test_the_tuned_default_controller_docks_the_slow_robot_the_fixed_one_cannot(
+    tmp_path: Path,
+) -> None:
+    src = _profile(tmp_path / "robot.yaml")
+    tuned = tmp_path / "tuned.yaml"
+    assert main(["tune", str(src), "-o", str(tuned)]) == 0
+    fixed, fitted = _outcomes(src, 40), _outcomes(tuned, 40)
+    assert fitted.count("docked") == 40
+    assert fixed.count("tracking_fault") >= 5  # the fixed monitor and loops fail it
+
+
+def test_an_l_docking_drives_straight_into_its_front_stop() -> None:
+    """corner.run_in_s: no steering over the last stretch before the front stop, so both
+    wheels turn alike when they are stopped (the coast does not turn the robot)."""
+    from nodes.sim.engine import Engine
+    from nodes.sim.trials import sample_trials
+    from nodes.simrun.sweep import resolve_noise
+
+    cfg = resolve_noise(load_config(None), True)
+    engine = Engine(cfg.sim, cfg.controller("default"), cfg.wheel_loops("default"))
+    trials = sample_trials(20, 0, "L", cfg.trials, cfg.sim.robot, cfg.sim.world)
+    seen = {"phase": None, "setpoints": None}
+    last = np.full((20, 2), np.nan)  # the setpoints of each trial's last FINAL step
+
+    def record(rec) -> None:  # type: ignore[no-untyped-def]
+        phase = rec.controller.phase
+        if seen["phase"] is not None:
+            stopped = (seen["phase"] == 3) & (phase == 4)
+            last[stopped] = seen["setpoints"][stopped]
+        seen["phase"], seen["setpoints"] = phase.copy(), rec.setpoints.copy()
+
+    results = engine.run(trials, recorder=record)
+    assert results.outcome.count("docked") == 20
+    assert np.isfinite(last).all()
+    assert np.array_equal(last[:, 0], last[:, 1])
