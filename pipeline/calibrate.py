@@ -36,6 +36,7 @@ from typing import Any, Callable, Dict, List, Sequence, Tuple
 import numpy as np
 
 from nodes.common.errors import DockingError
+from nodes.common.outputs import write_text
 from nodes.common.provenance import git_commit
 from nodes.sim.engine import Engine, StepRecord, TrialResults
 from nodes.sim.robot import MotorSpread, RobotConfig
@@ -434,7 +435,7 @@ def profile_text(
     provenance on top."""
     import yaml
 
-    from pipeline.tune import DEFAULT_RESPONSE_S, TUNED_NOTE, tuned_controller
+    from pipeline.tune import DEFAULT_RESPONSE_S, tuned_controller, tuned_note
 
     header = [
         "# Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with",
@@ -450,7 +451,7 @@ def profile_text(
         "# motor_spread: each trial (with noise on) draws its motors with the folds' spread",
         "# (nodes/sim/robot.py MotorSpread): agv-sim run/compare --repeats then give each start",
         "# a range that holds that uncertainty too.",
-        *[line.format(response=DEFAULT_RESPONSE_S) for line in TUNED_NOTE],
+        *tuned_note(DEFAULT_RESPONSE_S),
     ]
     robot: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}}
     if motor_spread:
@@ -512,15 +513,7 @@ def calibrate(
         "cross_validation": cv,
         "wall_s": round(time.time() - started, 1),
     }
-    out.parent.mkdir(parents=True, exist_ok=True)
     robot = with_params(config, fitted.values).sim.robot
-    _write(out, profile_text(fitted, provenance, spread, motor_spread, robot))
-    _write(report_path, json.dumps(report, indent=2))
+    write_text(out, profile_text(fitted, provenance, spread, motor_spread, robot))
+    write_text(report_path, json.dumps(report, indent=2))
     return report
-
-
-def _write(path: Path, text: str) -> None:
-    """Whole or not at all: a partial file never takes the final name."""
-    part = path.with_name(path.name + ".part")
-    part.write_text(text)
-    part.replace(path)

@@ -26,8 +26,9 @@ import os
 from pathlib import Path
 from typing import Any, Dict, List
 
-from nodes.common.config import merge, require
+from nodes.common.config import merge, read_yaml, require
 from nodes.common.errors import DockingError
+from nodes.common.outputs import refuse_existing, write_text
 from nodes.sim.robot import MotorConfig, RobotConfig
 
 DEFAULT_RESPONSE_S = 0.1
@@ -93,29 +94,22 @@ def tune_profile(
     profile, out = Path(profile), Path(out)
     if not profile.is_file():
         raise DockingError(f"PROFILE {profile}: no such file")
-    if out.exists() and not force and out.resolve() != profile.resolve():
-        raise DockingError(f"-o {out}: exists; pass --force to replace it")
     if out.resolve() == profile.resolve() and not force:
         raise DockingError(f"-o {out}: is PROFILE itself; pass --force to rewrite it in place")
-    text = profile.read_text()
-    data = yaml.safe_load(text) or {}
-    if not isinstance(data, dict):
-        raise DockingError(f"PROFILE {profile}: not a YAML mapping")
-    robot = load_config(profile).sim.robot
-    tuned = tuned_controller(robot, response_s)
-    header = [line for line in _leading_comments(text) if not line.startswith(NOTE)]
+    refuse_existing(out, force)
+    data = read_yaml(profile)
+    tuned = tuned_controller(load_config(profile).sim.robot, response_s)
+    header = [line for line in _leading_comments(profile.read_text()) if not line.startswith(NOTE)]
     if isinstance(data.get("base"), str):  # still the same file, seen from out's folder
         base = (profile.parent / data["base"]).resolve()
         data["base"] = os.path.relpath(base, out.resolve().parent)
     body = yaml.safe_dump(merge(data, tuned), sort_keys=True)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    part = out.with_name(out.name + ".part")
-    part.write_text("\n".join(header + _note(response_s)) + "\n" + body)
-    part.replace(out)
+    write_text(out, "\n".join(header + tuned_note(response_s)) + "\n" + body)
     return tuned
 
 
-def _note(response_s: float) -> List[str]:
+def tuned_note(response_s: float) -> List[str]:
+    """The header lines that say a profile's default controller was tuned (TUNED_NOTE)."""
     return [line.format(response=response_s) for line in TUNED_NOTE]
 
 

@@ -172,7 +172,7 @@ class WheelController:
         cut = np.where(out * direction > 0.0, out + direction * offset, 0.0)
         # trim: the offset plus the output, floored at PWM 0 in the direction of motion
         trimmed = direction * np.maximum(direction * out + offset, 0.0)
-        out = np.where(self._trim & moving, trimmed, cut)
+        out = np.where(self._trim, trimmed, cut)  # (a standing wheel: direction 0, PWM 0)
         limit = self.pwm_limit
         result: FloatArray = clamp(out, -limit, limit)
         return result
@@ -184,8 +184,8 @@ class WheelController:
         room = np.maximum(np.asarray(self.pwm_limit) - offset, 0.0)
         floor = np.where(self._trim, -np.minimum(self._trim_range, offset), 0.0)
         along = np.clip(direction * self.pid.integral, floor, room)
-        guard = self._windup_guard & (direction != 0.0)
-        self.pid.integral = np.where(guard, direction * along, self.pid.integral)
+        # (a standing wheel's integral was reset to 0, which the bounds keep)
+        self.pid.integral = np.where(self._windup_guard, direction * along, self.pid.integral)
 
 
 class WheelPair:
