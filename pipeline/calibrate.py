@@ -404,12 +404,15 @@ def _cv_summary(
 
     times = np.array([_p50(row["docking_time_s"]) for row in rows])
     motion = np.array([r.motion_time_s for r in rides])
+    finals = np.array([_p50(row["final_distance_mm"]) for row in rows])
+    real_finals = np.array([r.final_distance_mm for r in rides])
     mae_sim, mae_mean = mae(predictions, real), mae(means, real)
     return {
         "docking_distance_mae_mm": mae_sim,
         "mean_predictor_mae_mm": mae_mean,
         "ratio": None if not (mae_sim and mae_mean) else mae_sim / mae_mean,
         "docking_time_mae_s": mae(times, motion),
+        "final_distance_mae_mm": mae(finals, real_finals),
         "overshoot_share": {
             "real": float(np.mean([row["real_overshoot"] for row in rows])),
             "sim": float(np.mean([row["overshoot_share"] for row in rows])),

@@ -271,25 +271,45 @@ def ride_spread(rides: Sequence[Ride]) -> Dict[str, Any]:
     starts lie within PAIR_SCALES of each other, the mean |difference| of their docking
     distances, and the spread one ride's docking distance has about its start's typical one
     (sigma = mean|d| * sqrt(pi) / 2 for two normal draws): what no start-based model, however
-    good, can predict (its MAE >= sigma * sqrt(2 / pi))."""
+    good, can predict (its MAE >= sigma * sqrt(2 / pi)). ``motion_time_s`` and
+    ``final_distance_mm`` hold the same four figures for the motion time and the final
+    distance (in s and mm)."""
     starts = np.array(
         [[r.distance_mm, r.angle_rad, r.base_speed_rad_s] for r in rides], dtype=float
     ) / np.array(PAIR_SCALES)
-    real = np.array([r.docking_distance_mm for r in rides])
-    gaps = [
-        abs(real[i] - real[j])
+    pairs = [
+        (i, j)
         for i in range(len(rides))
         for j in range(i + 1, len(rides))
         if np.linalg.norm(starts[i] - starts[j]) < 1.0
     ]
+    distance = _pair_spread(pairs, [r.docking_distance_mm for r in rides], "mm")
+    return {
+        **distance,
+        "motion_time_s": _pair_spread(pairs, [r.motion_time_s for r in rides], "s"),
+        "final_distance_mm": _pair_spread(pairs, [r.final_distance_mm for r in rides], "mm"),
+    }
+
+
+def _pair_spread(
+    pairs: Sequence[Tuple[int, int]], values: Sequence[float], unit: str
+) -> Dict[str, Any]:
+    """ride_spread's four figures of one quantity (``unit``: the keys' suffix)."""
+    v = np.asarray(values, dtype=float)
+    gaps = [abs(v[i] - v[j]) for i, j in pairs if np.isfinite(v[i]) and np.isfinite(v[j])]
     if not gaps:
-        return {"pairs": 0, "mean_abs_difference_mm": None, "sigma_mm": None, "mae_floor_mm": None}
+        return {
+            "pairs": 0,
+            f"mean_abs_difference_{unit}": None,
+            f"sigma_{unit}": None,
+            f"mae_floor_{unit}": None,
+        }
     sigma = float(np.mean(gaps)) * math.sqrt(math.pi) / 2.0
     return {
         "pairs": len(gaps),
-        "mean_abs_difference_mm": float(np.mean(gaps)),
-        "sigma_mm": sigma,
-        "mae_floor_mm": sigma * math.sqrt(2.0 / math.pi),
+        f"mean_abs_difference_{unit}": float(np.mean(gaps)),
+        f"sigma_{unit}": sigma,
+        f"mae_floor_{unit}": sigma * math.sqrt(2.0 / math.pi),
     }
 
 
@@ -331,6 +351,8 @@ def score(
                 "docking_distance_mm": q,
                 "real_motion_time_s": ride.motion_time_s,
                 "docking_time_s": _quantiles(time_s[i]),
+                "real_final_distance_mm": ride.final_distance_mm,
+                "final_distance_mm": _quantiles(final[i]),
                 "real_overshoot": bool(real_over[i]),
                 "overshoot_share": float(sim_over[i].mean()),
                 "covered": inside,
@@ -432,6 +454,8 @@ def format_comparison(summary: Dict[str, Any]) -> str:
             f"rides from nearly the same start ({spread['pairs']} pairs) end "
             f"{spread['mean_abs_difference_mm']:.0f} mm apart on average: sigma "
             f"{spread['sigma_mm']:.0f} mm about a start's typical docking distance, so no "
-            f"start-based model gets its MAE below {spread['mae_floor_mm']:.0f} mm"
+            f"start-based model gets its MAE below {spread['mae_floor_mm']:.0f} mm, its time "
+            f"MAE below {spread['motion_time_s']['mae_floor_s']:.1f} s, its final distance "
+            f"MAE below {spread['final_distance_mm']['mae_floor_mm']:.1f} mm"
         )
     return "\n".join(lines)

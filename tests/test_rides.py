@@ -130,6 +130,10 @@ def test_calibrate_writes_a_profile_every_config_loads(
     cv = report["cross_validation"]
     assert [row["ride"] for row in cv["per_ride"]] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
     assert len(cv["fits"]) == 2
+    # the final distance scored per held-out ride: the MAE of the rows' medians
+    rows = cv["per_ride"]
+    finals = [abs(r["final_distance_mm"]["p50"] - r["real_final_distance_mm"]) for r in rows]
+    assert cv["final_distance_mae_mm"] == pytest.approx(np.mean(finals))
     # the folds' spread: drawn per trial by the profile, and scored the same way
     spread = report["motor_spread"]
     assert cv["with_spread"]["motor_spread"] == spread
@@ -155,14 +159,24 @@ def test_ride_spread_pairs_only_rides_from_nearly_the_same_start() -> None:
 
     from pipeline.rides import Ride, ride_spread
 
-    def ride(name: str, d: float, a: float, dist: float) -> Ride:
-        return Ride(name, d, a, 2.5, 500.0, dist, 10.0, 500.0, 0.0)
+    def ride(name: str, d: float, a: float, dist: float, t: float, final: float) -> Ride:
+        return Ride(name, d, a, 2.5, 500.0, dist, t, final, 0.0)
 
-    rides = [ride("a/1", 600, 0.0, 1000), ride("a/2", 650, 0.02, 1300), ride("a/3", 300, 0.3, 9)]
+    rides = [
+        ride("a/1", 600, 0.0, 1000, 10.0, 505.0),
+        ride("a/2", 650, 0.02, 1300, 14.0, 480.0),
+        ride("a/3", 300, 0.3, 9, 99.0, 0.0),
+    ]
     spread = ride_spread(rides)  # only 1 and 2 are near: 50 mm and 0.02 rad apart
     assert spread["pairs"] == 1 and spread["mean_abs_difference_mm"] == 300.0
     assert spread["sigma_mm"] == pytest.approx(300.0 * math.sqrt(math.pi) / 2)
-    assert ride_spread(rides[2:])["pairs"] == 0
+    assert spread["mae_floor_mm"] == pytest.approx(300.0 / math.sqrt(2))
+    time_spread = spread["motion_time_s"]
+    assert time_spread["pairs"] == 1 and time_spread["mean_abs_difference_s"] == 4.0
+    assert time_spread["mae_floor_s"] == pytest.approx(4.0 / math.sqrt(2))
+    assert spread["final_distance_mm"]["mean_abs_difference_mm"] == 25.0
+    alone = ride_spread(rides[2:])
+    assert alone["pairs"] == 0 and alone["motion_time_s"]["mae_floor_s"] is None
 
 
 def test_the_folds_fits_give_the_motor_spread_each_trial_draws() -> None:
