@@ -98,7 +98,15 @@ def tune_profile(
         raise DockingError(f"-o {out}: is PROFILE itself; pass --force to rewrite it in place")
     refuse_existing(out, force)
     data = read_yaml(profile)
-    tuned = tuned_controller(load_config(profile).sim.robot, response_s)
+    robot = load_config(profile).sim.robot
+    builtin = load_config(None).sim.robot
+    if (robot.left_motor, robot.right_motor) == (builtin.left_motor, builtin.right_motor):
+        raise DockingError(
+            f"PROFILE {profile}: its motors (sim.robot.left_motor/right_motor, base: included) "
+            "are the built-in robot's, for which the fixed defaults are made; give a robot "
+            "profile with its own motors (agv-sim calibrate writes one)"
+        )
+    tuned = tuned_controller(robot, response_s)
     header = [line for line in _leading_comments(profile.read_text()) if not line.startswith(NOTE)]
     if isinstance(data.get("base"), str):  # still the same file, seen from out's folder
         base = (profile.parent / data["base"]).resolve()

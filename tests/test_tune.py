@@ -84,6 +84,8 @@ def test_tune_refuses_to_overwrite_and_names_bad_input(
         (["tune", str(src), "-o", str(other)], "exists"),
         (["tune", str(tmp_path / "nope.yaml"), "-o", str(tmp_path / "x.yaml")], "no such file"),
         (["tune", str(src), "-o", str(tmp_path / "x.yaml"), "--wheel-response", "-1"], "wheel"),
+        # a file that sets no motors of its own would be tuned for the built-in robot
+        (["tune", str(other), "-o", str(tmp_path / "x.yaml")], "built-in robot's"),
     ]
     for argv, message in cases:
         assert main(argv) != 0
