@@ -75,12 +75,37 @@ def test_a_motor_below_the_offset_runs_slowly_only_with_the_trim(legacy: bool) -
 
 
 def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
-    wheel = WheelController(WheelControlConfig().left, 1)
+    from nodes.control.wheels import legacy_wheels
+
+    wheel = WheelController(legacy_wheels().left, 1)
     wheel.compute_pwm(np.array([3.0]), np.array([0.0]), 0.02)
     assert wheel.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
     assert wheel.pid.integral[0] == 0.0
-    # the speed filter starts afresh too, from the measured speed, its history dropped
+    # the default loops' speed filter starts afresh too, from the measured speed
+    wheel = WheelController(WheelControlConfig().left, 1)
+    wheel.compute_pwm(np.array([3.0]), np.array([0.0]), 0.02)
+    assert wheel.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
     assert wheel.filtered[0] == 2.0
+
+
+def test_a_held_wheel_resumes_with_its_integral_unless_it_turns_back() -> None:
+    """hold_integral (the default loops): a zero setpoint gives PWM 0 and keeps the trim its
+    motor needed, so the wheel resumes where it was; resuming the other way, or a new trial
+    (arm), starts afresh."""
+    wheel = WheelController(WheelControlConfig().left, 2)
+    for _ in range(20):  # the integral winds up while the wheel lags
+        wheel.compute_pwm(np.array([3.0, -3.0]), np.array([1.0, -1.0]), 0.02)
+    trim = wheel.pid.integral.copy()
+    assert trim[0] > 0 > trim[1]
+    assert (wheel.compute_pwm(np.zeros(2), np.zeros(2), 0.02) == 0.0).all()
+    assert wheel.pid.integral.tolist() == trim.tolist()
+    # the first wheel resumes forward with its trim, the second turns round: afresh
+    wheel.compute_pwm(np.array([3.0, 3.0]), np.array([0.0, 0.0]), 0.02)
+    step = 5.0 * 3.0 * 0.02  # one step's ki e dt (the wheels stand: error 3 rad/s)
+    assert wheel.pid.integral[0] == pytest.approx(trim[0] + step)
+    assert wheel.pid.integral[1] == pytest.approx(step)
+    wheel.arm(np.array([True, True]))
+    assert (wheel.pid.integral == 0.0).all() and (wheel.direction == 0.0).all()
 
 
 def test_pwm_is_limited() -> None:
@@ -105,7 +130,7 @@ def test_legacy_wheel_loops_have_no_filter_and_the_legacy_output_stage() -> None
     assert legacy.left.measurement_filter_s == 0.0 and legacy.right.measurement_filter_s == 0.0
     assert legacy.left.pid == WheelControlConfig().left.pid
     for wheel in (legacy.left, legacy.right):
-        assert not wheel.offset_trim and not wheel.anti_windup
+        assert not wheel.offset_trim and not wheel.anti_windup and not wheel.hold_integral
 
 
 @pytest.mark.parametrize(

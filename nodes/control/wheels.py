@@ -11,7 +11,11 @@ motor whose dead zone is below the offset can still run slowly (the legacy cut m
 the least PWM a moving wheel gets). ``anti_windup`` (the same) keeps the integral inside what
 the loop can command: from the output that floors the PWM at 0 (-offset with the trim, 0
 without: an output opposing the motion is cut to PWM 0 anyway; with the trim, at most
-``trim_range_pwm`` below the offset) up to ``pwm_limit - offset``.
+``trim_range_pwm`` below the offset) up to ``pwm_limit - offset``. ``hold_integral`` (the
+same) keeps the integral through a zero setpoint: a wheel held for a moment (the monitor's
+hold on a missed reading, a retry's pause) resumes with the trim its motor needed, not from
+the offset alone, which on a motor whose dead zone lies above the offset stalls it until the
+integral has wound up again; it starts afresh when it resumes in the other direction.
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ class WheelConfig:
     # overran its setpoint does not unwind its integral all the way down
     trim_range_pwm: float = non_negative(150.0)
     anti_windup: bool = False
+    hold_integral: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -57,7 +62,14 @@ class WheelConfig:
 def _default(kp: float, offset: float) -> WheelConfig:
     """A default wheel loop: a 30 ms speed filter, offset trim and anti-windup."""
     pid = PIDConfig(kp, 5.0, 0.1, -1000.0, 1000.0)
-    return WheelConfig(pid, offset, measurement_filter_s=0.03, offset_trim=True, anti_windup=True)
+    return WheelConfig(
+        pid,
+        offset,
+        measurement_filter_s=0.03,
+        offset_trim=True,
+        anti_windup=True,
+        hold_integral=True,
+    )
 
 
 def _right_default() -> WheelConfig:
@@ -74,7 +86,13 @@ def legacy_wheels() -> WheelControlConfig:
     base = WheelControlConfig()
 
     def legacy(wheel: WheelConfig) -> WheelConfig:
-        return replace(wheel, measurement_filter_s=0.0, offset_trim=False, anti_windup=False)
+        return replace(
+            wheel,
+            measurement_filter_s=0.0,
+            offset_trim=False,
+            anti_windup=False,
+            hold_integral=False,
+        )
 
     return WheelControlConfig(left=legacy(base.left), right=legacy(base.right))
 
@@ -113,6 +131,7 @@ class WheelController:
             "offset_trim",
             "trim_range_pwm",
             "anti_windup",
+            "hold_integral",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -121,6 +140,9 @@ class WheelController:
         self._trim_range = values[5]
         self._windup_guard = np.asarray(values[6], dtype=bool)
         self._any_guard = bool(self._windup_guard.any())
+        self._hold = np.asarray(values[7], dtype=bool)
+        self._any_hold = bool(self._hold.any())
+        self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
             bool(self._filtering.any()),
@@ -138,10 +160,12 @@ class WheelController:
         """``reset``, and the next step is a trial's first (PIDConfig.first_dt_s)."""
         self.reset(mask)
         self.pid.arm(mask)
+        self.direction[mask] = 0.0
 
     def take(self, index: np.ndarray) -> None:
         self.pid.take(index)
         self.filtered = self.filtered[index]
+        self.direction = self.direction[index]
 
     def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
         if not self._any_filter:
@@ -160,13 +184,23 @@ class WheelController:
     ) -> FloatArray:
         """PWM command for this step, of the setpoints' shape."""
         moving = setpoint_rad_s != 0.0
-        # a wheel told to stand starts afresh: PID and speed filter, as at a trial's start
-        self.reset(~moving)
         target = apply_min_speed(setpoint_rad_s, self.min_speed_rad_s)
-        out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         direction = np.sign(target)
+        held = self.pid.integral.copy() if self._any_hold else None
+        # a wheel told to stand starts afresh: PID and speed filter, as at a trial's start
+        # (hold_integral: its integral is kept, below)
+        self.reset(~moving)
+        if held is not None:
+            # ... and one that resumes the other way starts its integral afresh
+            held = np.where(moving & (direction * self.direction < 0), 0.0, held)
+            self.pid.integral = np.where(self._hold, held, self.pid.integral)
+        out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         if self._any_guard:
             self._bound_integral(direction)
+        if held is not None:  # (the bounds zero a standing wheel's integral)
+            keep = self._hold & ~moving
+            self.pid.integral = np.where(keep, held, self.pid.integral)
+        self.direction = np.where(moving, direction, self.direction)
         offset = self.dead_zone_offset_pwm
         # legacy: an output opposing the motion is cut, else the offset is added
         cut = np.where(out * direction > 0.0, out + direction * offset, 0.0)
