@@ -37,6 +37,7 @@ sim:
       gain_sigma: 0.0
       dead_zone_sigma_pwm: 0.0
       time_constant_sigma: 0.0
+    actuation_delay_s: 0.0
   world:
     side_wall_start_x_mm: -1500.0
     straight_wall_end_x_mm: 9000.0
@@ -114,6 +115,7 @@ wheels:
     offset_trim: true
     trim_range_pwm: 150.0
     anti_windup: true
+    hold_integral: true
   right:
     pid:
       kp: 6.0
@@ -129,6 +131,7 @@ wheels:
     offset_trim: true
     trim_range_pwm: 150.0
     anti_windup: true
+    hold_integral: true
 legacy_wheels:
   left:
     pid:
@@ -145,6 +148,7 @@ legacy_wheels:
     offset_trim: false
     trim_range_pwm: 150.0
     anti_windup: false
+    hold_integral: false
   right:
     pid:
       kp: 6.0
@@ -160,6 +164,7 @@ legacy_wheels:
     offset_trim: false
     trim_range_pwm: 150.0
     anti_windup: false
+    hold_integral: false
 trials:
   distance_mm:
   - 250.0

@@ -3,12 +3,15 @@
 The legacy rides log the wheels' speeds beside the readings, and the legacy wheel PID (which
 the simulator runs as it ran on the robot) turns a motor's response into those speeds: how
 soon the wheels move, how far they overshoot at the start, how fast they run against the
-setpoint. The simulator's motors (per motor: gain above the dead zone, dead zone; the lag)
-are fitted with CMA-ES (``cma``) so that the rides' starts, replayed under the legacy preset,
-reproduce per ride
+setpoint. The simulator's motors (per motor: gain above the dead zone, dead zone; the lag;
+the command path's dead time, ``sim.robot.actuation_delay_s``) are fitted with CMA-ES
+(``cma``) so that the rides' starts, replayed under the legacy preset, reproduce per ride
 
 - the wheel speeds: the peak of the mean wheel speed in the first 1.5 s, the time the wheels
   first reach 0.5 rad/s, and the mean wheel speed from 2 s to 6 s over the base speed;
+- the trajectory: the distance and angle at TRACK_TIMES_S (every 0.5 s over the first 5 s;
+  the simulated ones the controller's, as the script logged its own, averaged over the
+  repeats);
 - the outcome: the docking distance and motion time (medians over ``repeats`` noise seeds),
   and over the rides the share that overshoots through the stop band.
 
@@ -31,26 +34,27 @@ import time
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from nodes.common.errors import DockingError
-from nodes.common.outputs import write_text
+from nodes.common.outputs import staged_folder, write_text
 from nodes.common.provenance import git_commit
-from nodes.sim.engine import Engine, StepRecord, TrialResults
+from nodes.sim.engine import Engine, Recorder, StepRecord, TrialResults
 from nodes.sim.robot import MotorSpread, RobotConfig
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
+from pipeline.calibration_figures import Traces, merge_traces, write_figures
 from pipeline.rides import (
     CRUISE_S,
     MOVING_RAD_S,
     START_WINDOW_S,
+    TRACK_TIMES_S,
     Ride,
     campaigns,
     in_campaign_order,
     mae,
-    replay_config,
     ride_trials,
     score,
 )
@@ -63,7 +67,7 @@ class Param:
     """One fitted number: its config field (under sim.robot), bounds, log scale or not."""
 
     name: str
-    motor: str  # left_motor | right_motor | both
+    motor: str  # left_motor | right_motor | both | robot (a field of sim.robot itself)
     field: str
     low: float
     high: float
@@ -83,17 +87,28 @@ PARAMS = (
     Param("left_dead_zone", "left_motor", "dead_zone_pwm", 300.0, 620.0, False),
     Param("right_dead_zone", "right_motor", "dead_zone_pwm", 300.0, 620.0, False),
     Param("time_constant", "both", "time_constant_s", 0.02, 0.6, True),
+    Param("actuation_delay", "robot", "actuation_delay_s", 0.0, 0.3, False),
 )
+
+
+def _motors_of(p: Param) -> Tuple[str, ...]:
+    """The motors a motor parameter sets (none for a field of sim.robot itself)."""
+    return {"both": ("left_motor", "right_motor"), "robot": ()}.get(p.motor, (p.motor,))
 
 
 def with_params(config: AgvConfig, values: Dict[str, float]) -> AgvConfig:
     """``config`` with the fitted motor values (PARAMS names) in sim.robot."""
     robot = config.sim.robot
     motors = {"left_motor": robot.left_motor, "right_motor": robot.right_motor}
+    own: Dict[str, Any] = {}
     for p in PARAMS:
-        for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
+        if p.motor == "robot":
+            own[p.field] = values[p.name]
+        for motor in _motors_of(p):
             motors[motor] = replace(motors[motor], **{p.field: values[p.name]})
-    robot = replace(robot, left_motor=motors["left_motor"], right_motor=motors["right_motor"])
+    robot = replace(
+        robot, left_motor=motors["left_motor"], right_motor=motors["right_motor"], **own
+    )
     return replace(config, sim=replace(config.sim, robot=robot))
 
 
@@ -128,18 +143,29 @@ def decode(u: Sequence[float]) -> Dict[str, float]:
 
 
 class WheelFeatures:
-    """Engine recorder: each trial's wheel-speed features (module doc) from its encoders."""
+    """Engine recorder: each trial's wheel-speed features (module doc) from its encoders, and
+    its distance and angle (the controller's, as the script logged its own) at
+    TRACK_TIMES_S; a trial that has stopped keeps its last values."""
 
     def __init__(self, n: int) -> None:
         self.peak = np.zeros(n)
         self.moving_s = np.full(n, np.nan)
         self.cruise_sum = np.zeros(n)
         self.cruise_n = np.zeros(n)
+        self.last = np.full((n, 2), np.nan)  # distance mm, angle rad
+        self.tracked = np.full((n, len(TRACK_TIMES_S), 2), np.nan)
+        self.next_sample = 0
 
     def __call__(self, rec: StepRecord) -> None:
         speed = rec.encoders.mean(axis=1)
         on = rec.running
         t = rec.time_s
+        now = np.stack([rec.telemetry.distance_mm, rec.telemetry.angle_rad], axis=1)
+        fresh = on[:, None] & np.isfinite(now)
+        self.last = np.where(fresh, now, self.last)
+        while self.next_sample < len(TRACK_TIMES_S) and t >= TRACK_TIMES_S[self.next_sample]:
+            self.tracked[:, self.next_sample] = self.last
+            self.next_sample += 1
         if t <= START_WINDOW_S:
             self.peak = np.where(on, np.maximum(self.peak, speed), self.peak)
         first = on & np.isnan(self.moving_s) & (speed > MOVING_RAD_S)
@@ -147,6 +173,13 @@ class WheelFeatures:
         if CRUISE_S[0] <= t <= CRUISE_S[1]:
             self.cruise_sum += np.where(on, speed, 0.0)
             self.cruise_n += on
+
+    def track(self) -> np.ndarray:
+        """(n, len(TRACK_TIMES_S), 2): distance and angle at each time (the last values for
+        the times after every trial stopped)."""
+        out = self.tracked.copy()
+        out[:, self.next_sample :] = self.last[:, None, :]
+        return out
 
     def cruise(self) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -161,23 +194,41 @@ class Simulated:
     peak: np.ndarray
     moving_s: np.ndarray
     cruise_ratio: np.ndarray
+    track: np.ndarray  # rides x repeats x TRACK_TIMES_S x (distance mm, angle rad)
 
 
-def simulate(config: AgvConfig, rides: Sequence[Ride], repeats: int, seed: int) -> Simulated:
+def simulate(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    repeats: int,
+    seed: int,
+    traces: Optional[List[Traces]] = None,
+) -> Simulated:
     """Every ride's start ``repeats`` times under ``config`` and the legacy preset (each
-    campaign with its pause: pipeline.rides.replay_config); ``rides`` in campaign order."""
+    campaign with its pause: pipeline.rides.replay_config); ``rides`` in campaign order.
+    ``traces``: a list that gets each campaign's Traces (its trials' time series)."""
     if list(rides) != in_campaign_order(rides):
         raise ValueError("simulate: rides must come in campaign order (in_campaign_order)")
     trials = ride_trials(rides, repeats, seed)
-    parts, peak, moving, cruise = [], [], [], []
-    for index, pause, rate in campaigns(rides, repeats):
-        cfg = resolve_noise(replay_config(config, CONTROLLER, pause, rate), True)
+    parts, peak, moving, cruise, tracks = [], [], [], [], []
+    for campaign in campaigns(rides, repeats):
+        cfg = resolve_noise(campaign.config(config, CONTROLLER), True)
         engine = Engine(cfg.sim, cfg.controller(CONTROLLER), cfg.wheel_loops(CONTROLLER))
-        features = WheelFeatures(len(index))
-        parts.append(engine.run(trials.subset(index), recorder=features))
+        features = WheelFeatures(len(campaign.trials))
+        recorder: Recorder = features
+        if traces is not None:
+            trace = Traces(len(campaign.trials), cfg.sim.max_time_s)
+            traces.append(trace)
+
+            def recorder(rec: StepRecord, f: WheelFeatures = features, t: Traces = trace) -> None:
+                f(rec)
+                t(rec)
+
+        parts.append(engine.run(trials.subset(campaign.trials), recorder=recorder))
         peak.append(features.peak)
         moving.append(features.moving_s)
         cruise.append(features.cruise())
+        tracks.append(features.track())
     shape = (len(rides), repeats)
     speeds = np.repeat([r.base_speed_rad_s for r in rides], repeats)
     return Simulated(
@@ -185,23 +236,38 @@ def simulate(config: AgvConfig, rides: Sequence[Ride], repeats: int, seed: int) 
         np.concatenate(peak).reshape(shape),
         np.concatenate(moving).reshape(shape),
         (np.concatenate(cruise) / speeds).reshape(shape),
+        np.concatenate(tracks).reshape(shape + (len(TRACK_TIMES_S), 2)),
     )
 
 
 # how much of each term counts as one unit of loss
-SCALES = {"distance": 300.0, "time": 2.0, "peak": 1.0, "moving": 0.1, "cruise": 0.15}
+SCALES = {
+    "distance": 300.0,
+    "time": 2.0,
+    "peak": 1.0,
+    "moving": 0.1,
+    "cruise": 0.15,
+    "track_distance": 100.0,
+    "track_angle": 0.15,
+}
 
 
 def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
-    """Mean over rides of the squared scaled misses (SCALES), plus the overshoot share's."""
+    """The sum of ``loss_terms``."""
+    return float(sum(loss_terms(sim, rides, band_fraction).values()))
+
+
+def loss_terms(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> Dict[str, float]:
+    """Per SCALES term the mean over rides (and, for the tracks, over TRACK_TIMES_S) of the
+    squared scaled misses; ``overshoot``: the overshoot share's squared miss over 0.1."""
     res, shape = sim.results, sim.peak.shape
     docked = np.asarray(res.docked).reshape(shape)
     distance = np.where(docked, res.docking_distance_mm.reshape(shape), np.nan)
     time_s = np.where(docked, res.docking_time_s.reshape(shape), np.nan)
-    terms = []
+    terms: Dict[str, float] = {}
     with warnings.catch_warnings():  # (a ride no repeat docked: all-NaN medians)
         warnings.simplefilter("ignore", RuntimeWarning)
-        pairs = {
+        pairs: Dict[str, Tuple[np.ndarray, Sequence[Any]]] = {
             "distance": (
                 np.nanmedian(distance, axis=1),
                 [r.docking_distance_mm for r in rides],
@@ -211,17 +277,29 @@ def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
             "moving": (np.nanmean(sim.moving_s, axis=1), [r.moving_s for r in rides]),
             "cruise": (np.nanmean(sim.cruise_ratio, axis=1), [r.cruise_ratio for r in rides]),
         }
+        for k, name in enumerate(("track_distance", "track_angle")):
+            # (a track miss where the ride logged nothing is NaN: skipped)
+            pairs[name] = (
+                np.nanmean(sim.track[..., k], axis=1),
+                [_track_of(r, k) for r in rides],
+            )
     for name, (simulated, real) in pairs.items():
         miss = (simulated - np.asarray(real, dtype=float)) / SCALES[name]
         # a ride the simulator never docks costs as much as a miss of 3 units
         miss = np.where(np.isnan(simulated) & np.isfinite(real), 3.0, miss)
-        terms.append(np.nanmean(miss**2) if np.isfinite(miss).any() else 0.0)
+        terms[name] = float(np.nanmean(miss**2)) if np.isfinite(miss).any() else 0.0
     setpoints = np.array([r.setpoint_mm for r in rides])
     assert res.overshoot_mm is not None
     over_sim = (res.overshoot_mm.reshape(shape) > band_fraction * setpoints[:, None]).mean()
     over_real = np.mean([r.overshoot_mm > band_fraction * r.setpoint_mm for r in rides])
-    terms.append(((over_sim - over_real) / 0.1) ** 2)
-    return float(np.sum(terms))
+    terms["overshoot"] = float(((over_sim - over_real) / 0.1) ** 2)
+    return terms
+
+
+def _track_of(ride: Ride, k: int) -> Tuple[float, ...]:
+    """A ride's logged distance (k 0) or angle (1) at TRACK_TIMES_S (NaN where not logged)."""
+    values = ride.track_distance_mm if k == 0 else ride.track_angle_rad
+    return values if len(values) == len(TRACK_TIMES_S) else (math.nan,) * len(TRACK_TIMES_S)
 
 
 @dataclass(frozen=True)
@@ -310,7 +388,7 @@ def _encode(config: AgvConfig) -> List[float]:
     out = []
     for p in PARAMS:
         motor = robot.left_motor if p.motor in ("left_motor", "both") else robot.right_motor
-        v = float(getattr(motor, p.field))
+        v = float(getattr(robot if p.motor == "robot" else motor, p.field))
         v = min(max(v, p.low), p.high)
         if p.log:
             out.append(math.log(v / p.low) / math.log(p.high / p.low))
@@ -456,11 +534,13 @@ def profile_text(
         "# a range that holds that uncertainty too.",
         *tuned_note(DEFAULT_RESPONSE_S),
     ]
-    robot: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}}
+    robot: Dict[str, Any] = {"left_motor": {}, "right_motor": {}}
     if motor_spread:
         robot["motor_spread"] = dict(motor_spread)
     for p in PARAMS:
-        for motor in ("left_motor", "right_motor") if p.motor == "both" else (p.motor,):
+        if p.motor == "robot":
+            robot[p.field] = round(fitted.values[p.name], 6)
+        for motor in _motors_of(p):
             robot[motor][p.field] = round(fitted.values[p.name], 6)
     tuned = tuned_controller(fitted_robot)
     body = yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
@@ -480,8 +560,11 @@ def calibrate(
     """Cross-validate, fit on every ride, write ``out`` and its report; the report."""
     out = Path(out)
     report_path = out.with_name(out.stem + ".report.json")
-    if not force and (out.exists() or report_path.exists()):
-        raise DockingError(f"-o {out}: exists (or its report); pass --force to replace it")
+    figures_path = out.with_name(out.stem + ".report")
+    if not force and any(p.exists() for p in (out, report_path, figures_path)):
+        raise DockingError(
+            f"-o {out}: exists (or its report or figures); pass --force to replace it"
+        )
     if len(rides) < 2:
         raise DockingError("calibrate needs at least 2 usable rides")
     rides = in_campaign_order(rides)
@@ -516,7 +599,38 @@ def calibrate(
         "cross_validation": cv,
         "wall_s": round(time.time() - started, 1),
     }
-    robot = with_params(config, fitted.values).sim.robot
+    fitted_config = with_params(config, fitted.values)
+    say(f"calibrate: the profile's replays ({score_repeats} per ride) and the report's figures")
+    report["in_sample"], report["figures"] = _replays(
+        with_spread(fitted_config, motor_spread) if motor_spread else fitted_config,
+        rides,
+        cv,
+        score_repeats,
+        options.seed,
+        figures_path,
+    )
+    robot = fitted_config.sim.robot
     write_text(out, profile_text(fitted, provenance, spread, motor_spread, robot))
     write_text(report_path, json.dumps(report, indent=2))
     return report
+
+
+def _replays(
+    profile: AgvConfig,
+    rides: Sequence[Ride],
+    cv: Dict[str, Any],
+    repeats: int,
+    seed: int,
+    folder: Path,
+) -> Tuple[Dict[str, Any], List[str]]:
+    """Every ride replayed ``repeats`` times under the profile as written: its in-sample
+    scores (pipeline.rides.score, per-ride rows left out), and the report's figures in
+    ``folder`` (their paths)."""
+    band = profile.controller(CONTROLLER).stop.legacy_band_fraction
+    parts: List[Traces] = []
+    sim = simulate(profile, rides, repeats, seed, parts)
+    scores = score(rides, sim.results, repeats, band)
+    with staged_folder(folder) as tmp:
+        names = write_figures(rides, sim.results, merge_traces(parts), repeats, cv, band, tmp)
+    in_sample = {k: v for k, v in scores.items() if k != "per_ride"}
+    return in_sample, [str(folder / name) for name in names]

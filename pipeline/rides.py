@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -37,6 +37,8 @@ from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import TrialSet, trial_seeds
 from nodes.simrun.sweep import RecordOptions, concat_results, run_sweep
 
+# the times (s after the first valid row) at which a ride's distance and angle are compared
+TRACK_TIMES_S = tuple(0.5 * k for k in range(1, 11))
 START_WINDOW_S = 1.5  # the start's peak wheel speed: within this much of the start
 MOVING_RAD_S = 0.5  # the wheels "move" from this mean speed on
 CRUISE_S = (2.0, 6.0)  # the mean wheel speed over the base speed: in this window
@@ -63,6 +65,13 @@ class Ride:
     start_pause_s: float = 0.0
     # the script's loop rate: logged rows (one per loop iteration) over the logged span
     loop_rate_hz: float = math.nan
+    # the script's distance gain (``distance_gain``: angle setpoint per mm of distance error;
+    # NaN: the log does not show it)
+    distance_gain: float = math.nan
+    # the logged distance and angle at TRACK_TIMES_S (``track``; NaN past the log's end)
+    track_distance_mm: Tuple[float, ...] = ()
+    track_angle_rad: Tuple[float, ...] = ()
+    source: str = ""  # the log it was read from
 
     @property
     def campaign(self) -> str:
@@ -144,12 +153,59 @@ def load_rides(paths: Sequence[Path]) -> Tuple[List[Ride], List[str]]:
                 **_wheel_features(steps, float(row.base_speed)),
                 start_pause_s=max(0.0, float(row.docking_time) - float(np.nanmax(time_s))),
                 loop_rate_hz=loop_rate_hz(time_s),
+                distance_gain=distance_gain(steps),
+                track_distance_mm=track(time_s, distance),
+                track_angle_rad=track(time_s, steps.get("angle_rad", np.zeros(0))),
+                source=str(path),
             )
         )
     names = [r.name for r in rides]
     if len(set(names)) != len(names):
         raise DockingError("two rides share a folder and file name; name each ride once")
     return rides, skipped
+
+
+GAIN_MIN_ERROR_MM = 20.0  # distance_gain: rows this far from the setpoint and more
+GAIN_MIN_ROWS = 10
+
+
+def distance_gain(steps: Dict[str, np.ndarray]) -> float:
+    """The script's distance gain as its log shows it: the median over rows of the logged
+    angle setpoint over the distance error (distance less its setpoint), on rows at least
+    GAIN_MIN_ERROR_MM from the setpoint whose angle setpoint is neither 0 (the script zeroes
+    it in the stop band) nor at its limit (the largest magnitude logged); NaN with fewer than
+    GAIN_MIN_ROWS such rows. The legacy distance PID is proportional (the two shared
+    campaigns: 0.001 and 0.002 rad/mm), so the ratio is its kp."""
+    names = ("angle_setpoint_rad", "distance_mm", "distance_setpoint_mm")
+    if not all(name in steps for name in names):
+        return math.nan
+    sp, d, target = (np.asarray(steps[name], dtype=float) for name in names)
+    error = d - target
+    ok = np.isfinite(sp) & np.isfinite(error) & (np.abs(error) >= GAIN_MIN_ERROR_MM)
+    if not ok.any():
+        return math.nan
+    limit = float(np.max(np.abs(sp[ok])))
+    ok &= (sp != 0.0) & (np.abs(sp) < 0.99 * limit)
+    if ok.sum() < GAIN_MIN_ROWS:
+        return math.nan
+    return float(np.median(sp[ok] / error[ok]))
+
+
+def track(time_s: np.ndarray, values: np.ndarray) -> Tuple[float, ...]:
+    """``values`` at TRACK_TIMES_S: at each time the last finite value logged at or before
+    it; NaN before the first finite value, past the log's last row, or for a log without
+    the column."""
+    t = np.asarray(time_s, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if len(v) != len(t):
+        return tuple(math.nan for _ in TRACK_TIMES_S)
+    ok = np.isfinite(t) & np.isfinite(v)
+    t, v = t[ok], v[ok]
+    out = []
+    for at in TRACK_TIMES_S:
+        k = int(np.searchsorted(t, at, side="right")) - 1
+        out.append(float(v[k]) if k >= 0 and len(t) and at <= t[-1] else math.nan)
+    return tuple(out)
 
 
 def loop_rate_hz(time_s: np.ndarray) -> float:
@@ -176,7 +232,11 @@ MAX_REPLAY_RATE_HZ = 200.0
 
 
 def replay_config(
-    config: AgvConfig, controller: str, pause_s: float = 0.0, rate_hz: float = math.nan
+    config: AgvConfig,
+    controller: str,
+    pause_s: float = 0.0,
+    rate_hz: float = math.nan,
+    distance_gain: float = math.nan,
 ) -> AgvConfig:
     """``config`` as a ride replay runs it. The legacy script had no fault monitor, so the
     legacy preset replays a ride without ours (a motor slower than the built-in one would
@@ -187,14 +247,18 @@ def replay_config(
     MAX_REPLAY_RATE_HZ; NaN: the config's control rate), and its 5-sample median ran over
     loop iterations: 5 iterations span at most 80 ms (1.2 ToF samples at 15 Hz), so the
     median was the latest reading or the one before; the replay takes the latest
-    (median_window 1)."""
+    (median_window 1). Its distance gain (``distance_gain``, the rides' ``distance_gain``;
+    NaN: the preset's) is the distance PID's kp."""
     if controller != "legacy":
         return config
     legacy = config.legacy_controller
+    distance_pid = replace(legacy.distance_pid, first_dt_s=pause_s)
+    if math.isfinite(distance_gain):
+        distance_pid = replace(distance_pid, kp=distance_gain)
     legacy = replace(
         legacy,
         monitor=replace(legacy.monitor, enabled=False),
-        distance_pid=replace(legacy.distance_pid, first_dt_s=pause_s),
+        distance_pid=distance_pid,
         align_pid=replace(legacy.align_pid, first_dt_s=pause_s),
         estimator=replace(legacy.estimator, median_window=1),
     )
@@ -210,20 +274,42 @@ def replay_config(
     return replace(config, sim=sim, legacy_controller=legacy, legacy_wheels=wheels)
 
 
-def campaigns(rides: Sequence[Ride], repeats: int) -> List[Tuple[np.ndarray, float, float]]:
-    """The trial indices (``ride_trials`` order) of each campaign's rides, its pause and its
-    loop rate (the medians of its rides': one script, one machine), campaigns in the order
-    they come."""
+class Campaign(NamedTuple):
+    """One campaign's rides as a replay runs them (``campaigns``)."""
+
+    trials: np.ndarray  # its trials' indices (``ride_trials`` order)
+    pause_s: float
+    rate_hz: float
+    distance_gain: float
+
+    def config(self, config: AgvConfig, controller: str) -> AgvConfig:
+        """``config`` as this campaign's replay runs it (``replay_config``)."""
+        return replay_config(config, controller, self.pause_s, self.rate_hz, self.distance_gain)
+
+
+def campaigns(rides: Sequence[Ride], repeats: int) -> List[Campaign]:
+    """Each campaign's trials, its pause, loop rate and distance gain (the medians of its
+    rides': one script, one machine; NaN where none of its rides shows one), campaigns in
+    the order they come."""
     groups: Dict[str, List[int]] = {}
     for i, ride in enumerate(rides):
         groups.setdefault(ride.campaign, []).append(i)
+
+    def median(values: List[float]) -> float:
+        finite = [v for v in values if math.isfinite(v)]
+        return float(np.median(finite)) if finite else math.nan
+
     out = []
     for members in groups.values():
-        pause = float(np.median([rides[i].start_pause_s for i in members]))
-        rates = [rides[i].loop_rate_hz for i in members if math.isfinite(rides[i].loop_rate_hz)]
-        rate = float(np.median(rates)) if rates else math.nan
-        index = np.concatenate([np.arange(i * repeats, (i + 1) * repeats) for i in members])
-        out.append((index, pause, rate))
+        trials = np.concatenate([np.arange(i * repeats, (i + 1) * repeats) for i in members])
+        out.append(
+            Campaign(
+                trials,
+                float(np.median([rides[i].start_pause_s for i in members])),
+                median([rides[i].loop_rate_hz for i in members]),
+                median([rides[i].distance_gain for i in members]),
+            )
+        )
     return out
 
 
@@ -271,7 +357,8 @@ def ride_spread(rides: Sequence[Ride]) -> Dict[str, Any]:
     starts lie within PAIR_SCALES of each other, the mean |difference| of their docking
     distances, and the spread one ride's docking distance has about its start's typical one
     (sigma = mean|d| * sqrt(pi) / 2 for two normal draws): what no start-based model, however
-    good, can predict (its MAE >= sigma * sqrt(2 / pi)). ``motion_time_s`` and
+    good, can predict (its MAE >= sigma * sqrt(2 / pi); ``mae_floor_90``: that floor's 5-95 %
+    over the pairs resampled with replacement, seeded). ``motion_time_s`` and
     ``final_distance_mm`` hold the same four figures for the motion time and the final
     distance (in s and mm)."""
     starts = np.array(
@@ -291,25 +378,33 @@ def ride_spread(rides: Sequence[Ride]) -> Dict[str, Any]:
     }
 
 
+FLOOR_RESAMPLES = 2000  # the bootstrap of ride_spread's floors
+
+
 def _pair_spread(
     pairs: Sequence[Tuple[int, int]], values: Sequence[float], unit: str
 ) -> Dict[str, Any]:
     """ride_spread's four figures of one quantity (``unit``: the keys' suffix)."""
     v = np.asarray(values, dtype=float)
-    gaps = [abs(v[i] - v[j]) for i, j in pairs if np.isfinite(v[i]) and np.isfinite(v[j])]
-    if not gaps:
+    gaps = np.array([abs(v[i] - v[j]) for i, j in pairs if np.isfinite(v[i]) and np.isfinite(v[j])])
+    if not len(gaps):
         return {
             "pairs": 0,
             f"mean_abs_difference_{unit}": None,
             f"sigma_{unit}": None,
             f"mae_floor_{unit}": None,
+            f"mae_floor_90_{unit}": None,
         }
     sigma = float(np.mean(gaps)) * math.sqrt(math.pi) / 2.0
+    # (sigma * sqrt(2 / pi) = mean|d| / sqrt(2)); its 5-95 % over the pairs resampled
+    resampled = np.random.default_rng(0).choice(gaps, (FLOOR_RESAMPLES, len(gaps))).mean(axis=1)
+    low, high = np.percentile(resampled / math.sqrt(2.0), [5, 95])
     return {
         "pairs": len(gaps),
         f"mean_abs_difference_{unit}": float(np.mean(gaps)),
         f"sigma_{unit}": sigma,
         f"mae_floor_{unit}": sigma * math.sqrt(2.0 / math.pi),
+        f"mae_floor_90_{unit}": [float(low), float(high)],
     }
 
 
@@ -403,10 +498,10 @@ def compare(
     rides = in_campaign_order(rides)
     trials = ride_trials(rides, repeats, seed)
     parts = []
-    for index, pause, rate in campaigns(rides, repeats):
+    for campaign in campaigns(rides, repeats):
         (part,), _ = run_sweep(
-            replay_config(config, controller, pause, rate),
-            [trials.subset(index)],
+            campaign.config(config, controller),
+            [trials.subset(campaign.trials)],
             controller=controller,
             progress=progress,
             recording=RecordOptions(jobs=jobs),
@@ -454,8 +549,15 @@ def format_comparison(summary: Dict[str, Any]) -> str:
             f"rides from nearly the same start ({spread['pairs']} pairs) end "
             f"{spread['mean_abs_difference_mm']:.0f} mm apart on average: sigma "
             f"{spread['sigma_mm']:.0f} mm about a start's typical docking distance, so no "
-            f"start-based model gets its MAE below {spread['mae_floor_mm']:.0f} mm, its time "
-            f"MAE below {spread['motion_time_s']['mae_floor_s']:.1f} s, its final distance "
-            f"MAE below {spread['final_distance_mm']['mae_floor_mm']:.1f} mm"
+            f"start-based model gets its MAE below {_floor(spread, 'mm', 0)} mm, its time "
+            f"MAE below {_floor(spread['motion_time_s'], 's', 1)} s, its final distance MAE "
+            f"below {_floor(spread['final_distance_mm'], 'mm', 1)} mm (90 % over the pairs)"
         )
     return "\n".join(lines)
+
+
+def _floor(spread: Dict[str, Any], unit: str, digits: int) -> str:
+    """A floor and its 90 % range as text ("198 (128-272)")."""
+    low, high = spread[f"mae_floor_90_{unit}"]
+    floor = spread[f"mae_floor_{unit}"]
+    return f"{floor:.{digits}f} ({low:.{digits}f}-{high:.{digits}f})"

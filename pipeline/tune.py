@@ -9,12 +9,15 @@ on a first-order plant: the PI zero cancels the motor's pole, the closed loop is
 lag of ``lam``):
 
 - ``wheels.<side>.dead_zone_offset_pwm = dz`` (the PID trims it both ways: ``offset_trim``),
-  ``pid.kp = tau / (K lam)``, ``pid.ki = 1 / (K lam)``, ``pid.kd = 0``;
-- ``controllers.default.stop.stop_time_s = tau`` (the wheels coast to rest with the motors'
-  lag: the stop rule's coasting distance and turn);
-- ``controllers.default.monitor.tracking_response_s = lam + tau`` (the reference of a healthy
-  wheel: the loop's response behind the motor's lag) and ``tracking_time_s = max(0.1, tau)``
-  (a wheel must stay short for one motor lag before it counts as stalled).
+  ``pid.kp = tau / (K (lam + theta))``, ``pid.ki = 1 / (K (lam + theta))``, ``pid.kd = 0``,
+  where ``theta`` is the robot's ``actuation_delay_s`` (lambda tuning with a dead time);
+- ``controllers.default.stop.stop_time_s = tau + theta`` (after a stop the wheels run on for
+  the delay, then coast to rest with the motors' lag: the stop rule's coasting distance and
+  turn);
+- ``controllers.default.monitor.tracking_response_s = lam + tau + theta`` (the reference of a
+  healthy wheel: the loop's response behind the motor's lag and delay) and
+  ``tracking_time_s = max(0.1, tau + theta)`` (a wheel must stay short for one motor lag
+  before it counts as stalled).
 
 Built-in motors give nearly the fixed defaults' monitor (0.18 s / 0.1 s against 0.15 / 0.1).
 """
@@ -24,7 +27,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Tuple
 
 from nodes.common.config import merge, read_yaml, require
 from nodes.common.errors import DockingError
@@ -40,17 +43,20 @@ TUNED_NOTE = [
 ]
 
 
-def _wheel(motor: MotorConfig, response_s: float) -> Dict[str, Any]:
+def _wheel(motor: MotorConfig, response_s: float, delay_s: float) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
+    # (lambda tuning with a dead time: the loop answers in lam + theta)
+    k_lam = k * (response_s + delay_s)
     return {
         "dead_zone_offset_pwm": round(motor.dead_zone_pwm, 3),
         "pid": {
-            "kp": round(tau / (k * response_s), 4),
-            "ki": round(1.0 / (k * response_s), 4),
+            "kp": round(tau / k_lam, 4),
+            "ki": round(1.0 / k_lam, 4),
             "kd": 0.0,
         },
         "offset_trim": True,
         "anti_windup": True,
+        "hold_integral": True,
     }
 
 
@@ -63,15 +69,20 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
         f"must be a positive number of seconds, got {response_s!r}",
     )
     left, right = robot.left_motor, robot.right_motor
-    tau = 0.5 * (left.time_constant_s + right.time_constant_s)
+    delay = robot.actuation_delay_s
+    # the wheels' lag behind a command: the motors' own, after the command path's delay
+    lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
     return {
-        "wheels": {"left": _wheel(left, response_s), "right": _wheel(right, response_s)},
+        "wheels": {
+            "left": _wheel(left, response_s, delay),
+            "right": _wheel(right, response_s, delay),
+        },
         "controllers": {
             "default": {
-                "stop": {"stop_time_s": round(tau, 4)},
+                "stop": {"stop_time_s": round(lag, 4)},
                 "monitor": {
-                    "tracking_response_s": round(response_s + tau, 4),
-                    "tracking_time_s": round(max(0.1, tau), 4),
+                    "tracking_response_s": round(response_s + lag, 4),
+                    "tracking_time_s": round(max(0.1, lag), 4),
                 },
             }
         },
@@ -100,11 +111,12 @@ def tune_profile(
     data = read_yaml(profile)
     robot = load_config(profile).sim.robot
     builtin = load_config(None).sim.robot
-    if (robot.left_motor, robot.right_motor) == (builtin.left_motor, builtin.right_motor):
+    if _drive(robot) == _drive(builtin):
         raise DockingError(
-            f"PROFILE {profile}: its motors (sim.robot.left_motor/right_motor, base: included) "
-            "are the built-in robot's, for which the fixed defaults are made; give a robot "
-            "profile with its own motors (agv-sim calibrate writes one)"
+            f"PROFILE {profile}: its motors (sim.robot.left_motor/right_motor and "
+            "actuation_delay_s, base: included) are the built-in robot's, for which the fixed "
+            "defaults are made; give a robot profile with its own motors (agv-sim calibrate "
+            "writes one)"
         )
     tuned = tuned_controller(robot, response_s)
     header = [line for line in _leading_comments(profile.read_text()) if not line.startswith(NOTE)]
@@ -114,6 +126,11 @@ def tune_profile(
     body = yaml.safe_dump(merge(data, tuned), sort_keys=True)
     write_text(out, "\n".join(header + tuned_note(response_s)) + "\n" + body)
     return tuned
+
+
+def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
+    """What of a robot the tuning reads."""
+    return robot.left_motor, robot.right_motor, robot.actuation_delay_s
 
 
 def tuned_note(response_s: float) -> List[str]:

@@ -126,7 +126,10 @@ def test_calibrate_writes_a_profile_every_config_loads(
     assert "rides_500_2/ride_11" in text and "commit:" in text and "+-" in text
     robot = load_config(str(out)).sim.robot  # a --config like any other
     report = json.loads((tmp_path / "robot.report.json").read_text())
-    assert robot.left_motor.gain_rad_s_per_pwm == pytest.approx(report["values"]["left_gain"])
+    left_gain = report["values"]["left_gain"]
+    assert robot.left_motor.gain_rad_s_per_pwm == pytest.approx(left_gain, abs=1e-6)
+    delay = report["values"]["actuation_delay"]
+    assert robot.actuation_delay_s == pytest.approx(delay, abs=1e-6)
     cv = report["cross_validation"]
     assert [row["ride"] for row in cv["per_ride"]] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
     assert len(cv["fits"]) == 2
@@ -146,9 +149,21 @@ def test_calibrate_writes_a_profile_every_config_loads(
         robot.left_motor.dead_zone_pwm, abs=1e-3
     )
     assert config.default_controller.stop.stop_time_s == pytest.approx(
-        robot.left_motor.time_constant_s, abs=1e-4
+        robot.left_motor.time_constant_s + robot.actuation_delay_s, abs=1e-4
     )
     assert "# tune: " in text
+    # the report's figures, and the profile's in-sample scores
+    figures = tmp_path / "robot.report"
+    names = sorted(p.name for p in figures.iterdir())
+    assert names == [
+        "angle.png",
+        "distance.png",
+        "docking_distance.png",
+        "time_overshoot.png",
+        "wheels.png",
+    ]
+    assert report["figures"] == [str(figures / name) for name in names]
+    assert report["in_sample"]["rides"] == 3 and "coverage_90" in report["in_sample"]
     # the profile is never overwritten by accident
     assert main([*argv, *small]) != 0
     assert "exists" in capsys.readouterr().err
@@ -171,6 +186,8 @@ def test_ride_spread_pairs_only_rides_from_nearly_the_same_start() -> None:
     assert spread["pairs"] == 1 and spread["mean_abs_difference_mm"] == 300.0
     assert spread["sigma_mm"] == pytest.approx(300.0 * math.sqrt(math.pi) / 2)
     assert spread["mae_floor_mm"] == pytest.approx(300.0 / math.sqrt(2))
+    # (one pair: every resample is that pair, so the floor's 90 % range is the floor)
+    assert spread["mae_floor_90_mm"] == pytest.approx([300.0 / math.sqrt(2)] * 2)
     time_spread = spread["motion_time_s"]
     assert time_spread["pairs"] == 1 and time_spread["mean_abs_difference_s"] == 4.0
     assert time_spread["mae_floor_s"] == pytest.approx(4.0 / math.sqrt(2))
@@ -238,3 +255,85 @@ def test_a_replay_runs_the_legacy_loop_at_the_rides_rate_on_the_latest_reading()
     assert replay_config(base, "legacy", 0.0, 63.0).sim.control_rate_hz == 63.0
     assert replay_config(base, "legacy").sim.control_rate_hz == base.sim.control_rate_hz
     assert replay_config(base, "default", 2.0, 63.0) == base
+    # the script's distance gain, where the rides show it
+    gained = replay_config(base, "legacy", 0.0, 63.0, 0.002).legacy_controller.distance_pid
+    assert gained.kp == 0.002
+    kept = replay_config(base, "legacy", 0.0, 63.0).legacy_controller.distance_pid.kp
+    assert kept == base.legacy_controller.distance_pid.kp
+
+
+def test_the_scripts_distance_gain_is_read_from_its_log() -> None:
+    """angle setpoint / distance error on rows off the setpoint, neither zeroed (stop band)
+    nor at the setpoint's limit; NaN where too few rows show it."""
+    import math
+
+    from pipeline.rides import GAIN_MIN_ROWS, distance_gain
+
+    distance = np.linspace(900.0, 300.0, 61)
+    error = distance - 500.0
+    setpoint = np.clip(0.002 * error, -0.3, 0.3)  # saturates beyond +-150 mm
+    setpoint[np.abs(error) < 50] = 0.0  # the stop band
+    steps = {
+        "distance_mm": distance,
+        "distance_setpoint_mm": np.full(61, 500.0),
+        "angle_setpoint_rad": setpoint,
+    }
+    assert distance_gain(steps) == pytest.approx(0.002)
+    few = {k: v[25:25 + GAIN_MIN_ROWS] for k, v in steps.items()}  # mostly in the band
+    assert math.isnan(distance_gain(few))
+    assert math.isnan(distance_gain({"distance_mm": distance}))
+
+
+def test_a_rides_track_holds_the_last_logged_value_until_its_log_ends() -> None:
+    import math
+
+    from pipeline.rides import TRACK_TIMES_S, track
+
+    t = np.array([0.0, 0.4, 0.9, 1.2, 1.6])
+    v = np.array([10.0, 11.0, np.nan, 13.0, 14.0])
+    out = track(t, v)
+    assert len(out) == len(TRACK_TIMES_S) and TRACK_TIMES_S[:3] == (0.5, 1.0, 1.5)
+    assert out[:3] == (11.0, 11.0, 13.0)  # (the NaN row at 0.9 s is skipped)
+    assert all(math.isnan(x) for x in out[3:])  # past the log's last row (1.6 s)
+    assert all(math.isnan(x) for x in track(t, np.zeros(0)))
+
+
+def test_each_campaign_replays_with_its_own_rides_distance_gain() -> None:
+    import math
+
+    from pipeline.rides import Ride, campaigns
+
+    def ride(name: str, gain: float) -> Ride:
+        return Ride(name, 600, 0.0, 2.5, 500.0, 1000, 10.0, 500.0, 0.0, distance_gain=gain)
+
+    rides = [ride("a/1", 0.001), ride("a/2", math.nan), ride("b/1", 0.002), ride("c/1", math.nan)]
+    found = campaigns(rides, repeats=2)
+    assert [c.trials.tolist() for c in found] == [[0, 1, 2, 3], [4, 5], [6, 7]]
+    assert found[0].distance_gain == 0.001 and found[1].distance_gain == 0.002
+    assert math.isnan(found[2].distance_gain)
+    base = __import__("nodes.sim.settings", fromlist=["AgvConfig"]).AgvConfig()
+    assert found[1].config(base, "legacy").legacy_controller.distance_pid.kp == 0.002
+
+
+@needs_rides
+def test_the_fit_scores_the_distance_and_angle_over_time() -> None:
+    """loss_terms' track terms: the squared miss of the simulated distance and angle (mean
+    over repeats) at TRACK_TIMES_S, over SCALES; a ride that logged nothing there is skipped."""
+    import math
+    from dataclasses import replace
+
+    from nodes.sim.settings import AgvConfig
+    from pipeline.calibrate import SCALES, loss_terms, simulate
+
+    (ride,), _ = load_rides([RIDES / "ride_2.csv"])
+    assert len(ride.track_distance_mm) == len(ride.track_angle_rad) > 0
+    sim = simulate(AgvConfig(), [ride], 2, 0)
+    own = np.nanmean(sim.track, axis=1)[0]  # (times, 2)
+    assert np.isfinite(own).all()
+    same = replace(ride, track_distance_mm=tuple(own[:, 0]), track_angle_rad=tuple(own[:, 1]))
+    terms = loss_terms(sim, [same], 0.1)
+    assert terms["track_distance"] == pytest.approx(0.0) and terms["track_angle"] == 0.0
+    off = replace(same, track_distance_mm=tuple(own[:, 0] + SCALES["track_distance"]))
+    assert loss_terms(sim, [off], 0.1)["track_distance"] == pytest.approx(1.0)
+    unlogged = replace(same, track_angle_rad=(math.nan,) * len(own))
+    assert loss_terms(sim, [unlogged], 0.1)["track_angle"] == 0.0

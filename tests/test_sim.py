@@ -142,3 +142,36 @@ def test_default_tof_noise_is_as_harsh_as_the_legacy_logs() -> None:
         median.push(r, np.isfinite(r))
         out.append(median.value()[:, 0].copy())
     assert 1.9 <= np.std(np.array(out)[10:]) <= 2.2
+
+
+def test_the_pwm_reaches_the_motors_after_the_actuation_delay() -> None:
+    """robot.actuation_delay_s: whole control steps of dead time between the motor driver
+    and the motors, per trial (a new trial's line is empty); 0 (the built-in robot): at once."""
+    from dataclasses import replace
+
+    from nodes.sim.simulator import SimConfig, Simulator
+
+    base = SimConfig(noise=False)
+    delayed = replace(base, robot=replace(base.robot, actuation_delay_s=3.4 / 50.0))
+    assert base.robot.actuation_delay_s == 0.0 and base.control_rate_hz == 50.0
+    pose = np.array([[0.0, -1500.0, 0.0]])
+
+    def speeds(config: SimConfig, steps: int) -> list:
+        sim = Simulator(config, "straight", pose, np.array([0]))
+        out = []
+        for _ in range(steps):
+            sim.step(np.array([[800.0, 800.0]]), config.dt_s)
+            out.append(float(sim.drive.wheel_rad_s[0, 0]))
+        return out
+
+    now, later = speeds(base, 6), speeds(delayed, 6)
+    assert now[0] > 0.0
+    assert later[:3] == [0.0, 0.0, 0.0]  # 3.4 steps: 3 steps late
+    assert later[3:] == pytest.approx(now[:3])
+    # a new trial placed in a slot starts with nothing on its way
+    sim = Simulator(delayed, "straight", pose, np.array([0]))
+    sim.step(np.array([[800.0, 800.0]]), delayed.dt_s)
+    sim.place(np.array([True]), pose, np.array([1]))
+    for _ in range(3):
+        sim.step(np.array([[0.0, 0.0]]), delayed.dt_s)
+        assert sim.drive.wheel_rad_s[0, 0] == 0.0

@@ -45,6 +45,15 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert default["stop"]["stop_time_s"] == pytest.approx(0.08)
     # the built-in robot's monitor comes out near the fixed one (0.15 s, 0.1 s)
     assert default["monitor"] == {"tracking_response_s": 0.18, "tracking_time_s": 0.1}
+    # a command path's dead time: the loop answers in lam + theta, the wheels lag tau + theta
+    from dataclasses import replace
+
+    slow = tuned_controller(replace(robot, actuation_delay_s=0.1), 0.1)
+    assert slow["wheels"]["left"]["pid"]["kp"] == pytest.approx(0.08 / (0.5 * 0.2))
+    assert slow["wheels"]["left"]["pid"]["ki"] == pytest.approx(1.0 / (0.5 * 0.2))
+    default = slow["controllers"]["default"]
+    assert default["stop"]["stop_time_s"] == pytest.approx(0.18)
+    assert default["monitor"] == {"tracking_response_s": 0.28, "tracking_time_s": 0.18}
     with pytest.raises(ValueError, match="wheel_response_s"):
         tuned_controller(robot, 0.0)
 

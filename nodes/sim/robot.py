@@ -72,6 +72,10 @@ class RobotConfig:
     left_motor: MotorConfig = field(default_factory=_left_motor)
     right_motor: MotorConfig = field(default_factory=MotorConfig)
     motor_spread: MotorSpread = field(default_factory=MotorSpread)
+    # the PWM reaches the motors this much later than the motor driver holds it (the robot's
+    # command path: serial link, motor controller; a robot profile fits it, README
+    # "Calibration"), rounded to whole control steps; 0: at once (the built-in robot)
+    actuation_delay_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -125,6 +125,9 @@ class Simulator:
         self.command = np.zeros((n, 2))  # the PWM the motor driver holds
         self.command_age_s = np.zeros(n)  # since its last PWM command
         self.motor_stop = np.zeros(n, dtype=bool)  # the driver's stop input (docking faults)
+        # the PWM on its way to the motors (robot.actuation_delay_s): the last steps' PWM
+        delay = int(round(config.robot.actuation_delay_s / config.dt_s))
+        self._in_transit = np.zeros((n, delay, 2))
         self._vary_motors(np.ones(n, dtype=bool))
 
     def _vary_motors(self, mask: BoolArray) -> None:
@@ -144,6 +147,7 @@ class Simulator:
         self.command[mask] = 0.0
         self.command_age_s[mask] = 0.0
         self.motor_stop[mask] = False
+        self._in_transit[mask] = 0.0
         self._steps_to_recheck = 0
         self.collided[mask] = self.touching()[mask]
 
@@ -156,6 +160,7 @@ class Simulator:
         self.faults.take(index)
         self.command, self.command_age_s = self.command[index], self.command_age_s[index]
         self.motor_stop = self.motor_stop[index]
+        self._in_transit = self._in_transit[index]
 
     @property
     def n(self) -> int:
@@ -204,7 +209,7 @@ class Simulator:
         self.command_age_s = np.where(got, 0.0, self.command_age_s + dt_s)
         timeout = self.config.pwm_timeout_s
         held = (self.command_age_s > timeout + 1e-9) if timeout > 0 else np.zeros(n, bool)
-        motors = np.where((held | self.motor_stop)[:, None], 0.0, self.command)
+        motors = self._delayed(np.where((held | self.motor_stop)[:, None], 0.0, self.command))
         scale = None
         if self.faults.any:
             t = np.zeros(n) if time_s is None else time_s
@@ -219,6 +224,16 @@ class Simulator:
         self.drive.pose[frozen] = before[frozen]
         self.drive.wheel_rad_s[frozen] = 0.0
         self.collided |= self.touching()
+
+    def _delayed(self, pwm: FloatArray) -> FloatArray:
+        """The PWM that reaches the motors this step: the one held actuation_delay_s ago
+        (robots that just started: 0 until their first command arrives)."""
+        if not self._in_transit.shape[1]:
+            return pwm
+        arriving = self._in_transit[:, 0].copy()
+        self._in_transit[:, :-1] = self._in_transit[:, 1:]
+        self._in_transit[:, -1] = pwm
+        return arriving
 
     def ranges(self, kind: str, sample: int | np.ndarray) -> FloatArray:
         """Readings [mm] (N, 4) of range sensors 0..3 of ``kind`` for sample index ``sample``."""
