@@ -279,7 +279,7 @@ def test_the_scripts_distance_gain_is_read_from_its_log() -> None:
         "angle_setpoint_rad": setpoint,
     }
     assert distance_gain(steps) == pytest.approx(0.002)
-    few = {k: v[25:25 + GAIN_MIN_ROWS] for k, v in steps.items()}  # mostly in the band
+    few = {k: v[25 : 25 + GAIN_MIN_ROWS] for k, v in steps.items()}  # mostly in the band
     assert math.isnan(distance_gain(few))
     assert math.isnan(distance_gain({"distance_mm": distance}))
 
