@@ -115,7 +115,7 @@ wheels:
     offset_trim: true
     trim_range_pwm: 150.0
     anti_windup: true
-    hold_integral: true
+    hold_integral: false
   right:
     pid:
       kp: 6.0
@@ -131,7 +131,7 @@ wheels:
     offset_trim: true
     trim_range_pwm: 150.0
     anti_windup: true
-    hold_integral: true
+    hold_integral: false
 legacy_wheels:
   left:
     pid:
@@ -280,6 +280,8 @@ controllers:
       tracking_time_s: 0.1
       tracking_fraction: 0.6
       tracking_response_s: 0.15
+      overspeed_factor: 2.0
+      overspeed_margin_rad_s: 2.0
       output_hold_s: 0.04
       output_stale_s: 0.1
       frozen_output_steps: 3
@@ -425,6 +427,8 @@ controllers:
       tracking_time_s: 0.1
       tracking_fraction: 0.6
       tracking_response_s: 0.15
+      overspeed_factor: 2.0
+      overspeed_margin_rad_s: 2.0
       output_hold_s: 0.04
       output_stale_s: 0.1
       frozen_output_steps: 3

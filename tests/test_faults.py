@@ -146,6 +146,33 @@ def test_tracking_tells_a_slow_wheel_from_a_stalled_one() -> None:
     assert first is not None and first <= 0.3
 
 
+def test_tracking_tells_a_start_overshoot_from_a_runaway_wheel() -> None:
+    """Setpoint 2.5 rad/s: a wheel at 5 (a wheel loop's start overshoot) is healthy; one at
+    9 (more than 2 x the setpoint + 2 rad/s: a motor far stronger than its loop was tuned
+    for) is a tracking fault, 'runs away', after tracking_time_s (0.1 s); one that slows
+    down from 9 as its setpoint dropped from 9 follows the reference and is healthy."""
+    from nodes.control.monitor import REASONS, RUNAWAY
+
+    monitor = _monitor(3)
+    for k in range(10):  # the reference reaches the setpoints first
+        pwm = np.full((3, 2), 470.0 + k)  # a live, changing output
+        wheels = [[2.5, 2.5], [2.5, 2.5], [9.0, 9.0]]
+        _step(monitor, wheels, [[2.5, 2.5], [2.5, 2.5], [9.0] * 2], pwm=pwm)
+    hits = []
+    for k in range(10):
+        slowing = 9.0 - 0.4 * k  # within the reference's 0.15 s lag of the new setpoint
+        wheels = [[5.0, 5.0], [9.0, 2.5], [slowing, slowing]]
+        pwm = np.full((3, 2), 480.0 + k)
+        _, _, tracking = _step(monitor, wheels, [[2.5, 2.5]] * 3, pwm=pwm)
+        hits.append(tracking.tolist())
+    assert not any(h[0] or h[2] for h in hits), (hits, monitor.reason)
+    first = next(k for k, h in enumerate(hits) if h[1])
+    assert 3 <= first <= 5  # 0.1 s at 0.02 s steps, once the reference has come down
+    assert (
+        REASONS[int(monitor.reason[1])] == REASONS[RUNAWAY] == "wheel runs away from its setpoint"
+    )
+
+
 @pytest.mark.parametrize(
     "fault, silenced, kept",
     [

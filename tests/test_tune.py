@@ -40,6 +40,7 @@ def test_tuned_settings_follow_the_motors() -> None:
     tuned = tuned_controller(robot, 0.1)
     left = tuned["wheels"]["left"]
     assert left["dead_zone_offset_pwm"] == 480.0 and left["offset_trim"] and left["anti_windup"]
+    assert left["hold_integral"]
     assert left["pid"] == {"kp": pytest.approx(0.08 / 0.05), "ki": pytest.approx(20.0), "kd": 0.0}
     default = tuned["controllers"]["default"]
     assert default["stop"]["stop_time_s"] == pytest.approx(0.08)

@@ -89,10 +89,13 @@ def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
 
 
 def test_a_held_wheel_resumes_with_its_integral_unless_it_turns_back() -> None:
-    """hold_integral (the default loops): a zero setpoint gives PWM 0 and keeps the trim its
+    """hold_integral (a tuned profile's loops): a zero setpoint gives PWM 0 and keeps the trim its
     motor needed, so the wheel resumes where it was; resuming the other way, or a new trial
     (arm), starts afresh."""
-    wheel = WheelController(WheelControlConfig().left, 2)
+    from dataclasses import replace
+
+    assert not WheelControlConfig().left.hold_integral  # (the fixed loops: the built-in motors)
+    wheel = WheelController(replace(WheelControlConfig().left, hold_integral=True), 2)
     for _ in range(20):  # the integral winds up while the wheel lags
         wheel.compute_pwm(np.array([3.0, -3.0]), np.array([1.0, -1.0]), 0.02)
     trim = wheel.pid.integral.copy()

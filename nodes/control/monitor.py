@@ -18,7 +18,10 @@ Per control step, for each robot docking:
   wheel loop's response) and below ``tracking_fraction`` of its setpoint for
   ``tracking_time_s`` (a dead or stalled motor, a collision nobody reported; a wheel faster
   than asked, as the wheel loops overshoot at a start, or slower while its setpoint drops, is
-  not one),
+  not one); a wheel that runs away, faster in its setpoint's direction than
+  ``overspeed_factor`` times the larger of its setpoint and that reference plus
+  ``overspeed_margin_rad_s``, for ``tracking_time_s`` (a motor far stronger than its loop was
+  tuned for, a driver that runs on),
   a wheel loop whose PWM stops arriving for ``output_hold_s`` holds the wheels and sets the
   motor driver's stop input (``output_hold``; released when it comes back: a late PWM on a
   loaded machine is not a dead loop); for ``output_stale_s``, or one that stays bit-identical for
@@ -51,6 +54,7 @@ REASONS = (
     "wheel speed does not follow its setpoint",
     "wheel loop output stopped",
     "wheel loop output frozen",
+    "wheel runs away from its setpoint",
 )
 (
     SILENT,
@@ -59,7 +63,8 @@ REASONS = (
     TRACKING,
     OUTPUT_STALE,
     OUTPUT_FROZEN,
-) = range(1, 7)
+    RUNAWAY,
+) = range(1, 8)
 
 
 @dataclass(frozen=True)
@@ -96,6 +101,10 @@ class MonitorConfig:
     # slowly (the wheel loops' integrators take a while above the dead zone) is not stalled
     tracking_fraction: float = non_negative(0.6)
     tracking_response_s: float = positive(0.15)
+    # a wheel this many times faster than asked (and the margin more) runs away; the wheel
+    # loops' start overshoot stays well inside (the legacy loops': 2.3 x the 2.5 rad/s asked)
+    overspeed_factor: float = positive(2.0)
+    overspeed_margin_rad_s: float = non_negative(2.0)
     output_hold_s: float = positive(0.04)
     output_stale_s: float = positive(0.1)
     frozen_output_steps: int = at_least_one(3)
@@ -156,6 +165,7 @@ class FaultMonitor:
         self.pos = 0
         self.inconsistent = np.zeros((n, 2), dtype=np.int64)  # steps in a row: side, forward
         self.off_track_s = np.zeros((n, 2))
+        self.runaway_s = np.zeros((n, 2))
         self.reference = np.zeros((n, 2))  # the speed a healthy wheel loop would have now
         self.output_age_s = np.zeros(n)
         self.output_hold = np.zeros(n, dtype=bool)  # the motor driver's stop input is due
@@ -174,6 +184,7 @@ class FaultMonitor:
         "odometry",
         "inconsistent",
         "off_track_s",
+        "runaway_s",
         "reference",
         "output_age_s",
         "output_hold",
@@ -194,6 +205,7 @@ class FaultMonitor:
         self.poses[:, mask] = np.nan
         self.inconsistent[mask] = 0
         self.off_track_s[mask] = 0.0
+        self.runaway_s[mask] = 0.0
         self.reference[mask] = 0.0
         self.output_age_s[mask] = 0.0
         self.output_hold[mask] = False
@@ -217,6 +229,7 @@ class FaultMonitor:
         self.poses[:, mask] = np.nan
         self.inconsistent[mask] = 0
         self.off_track_s[mask] = 0.0
+        self.runaway_s[mask] = 0.0
         self.reason[mask] = 0
 
     def take(self, index: np.ndarray) -> None:
@@ -259,13 +272,16 @@ class FaultMonitor:
         silent = active & (watched & quiet).any(axis=1)
         side_bad, forward_bad = self._consistency(is_l, angle_rad, dt_s)
         sensor_fault = silent | (active & (side_bad | forward_bad))
-        off_track, stale_out, frozen = self._tracking(inputs, wheel_rad_s, setpoints, active, dt_s)
-        tracking_fault = active & ~sensor_fault & (off_track | stale_out | frozen)
+        off_track, runaway, stale_out, frozen = self._tracking(
+            inputs, wheel_rad_s, setpoints, active, dt_s
+        )
+        tracking_fault = active & ~sensor_fault & (off_track | runaway | stale_out | frozen)
         hold = hold | self.output_hold
         for code, mask in (
             (OUTPUT_FROZEN, frozen),
             (OUTPUT_STALE, stale_out),
             (TRACKING, off_track),
+            (RUNAWAY, runaway),
             (FORWARD_ODOMETRY, forward_bad),
             (SIDE_ODOMETRY, side_bad),
             (SILENT, silent),
@@ -367,7 +383,7 @@ class FaultMonitor:
         setpoints: FloatArray,
         active: BoolArray,
         dt_s: float,
-    ) -> Tuple[BoolArray, BoolArray, BoolArray]:
+    ) -> Tuple[BoolArray, BoolArray, BoolArray, BoolArray]:
         cfg = self.config
         target = apply_min_speed(setpoints, self.min_wheel)
         driving = active[:, None] & (setpoints != 0.0)
@@ -384,6 +400,12 @@ class FaultMonitor:
         off_track: BoolArray = np.asarray(
             (self.off_track_s >= cfg.tracking_time_s - 1e-9).any(axis=1)
         )
+        # far faster than asked, and than the reference (a healthy wheel slowing down with
+        # its setpoint is still near the reference)
+        asked = np.maximum(sign * target, sign * ref)
+        fast = sign * wheel_rad_s > cfg.overspeed_factor * asked + cfg.overspeed_margin_rad_s
+        self.runaway_s = np.where(driving & fast, self.runaway_s + dt_s, 0.0)
+        runaway: BoolArray = np.asarray((self.runaway_s >= cfg.tracking_time_s - 1e-9).any(axis=1))
         # the wheel loop's output: still arriving, and still answering its input
         self.output_age_s = np.where(inputs.pwm_arrived | ~active, 0.0, self.output_age_s + dt_s)
         stale = self.output_age_s > cfg.output_stale_s + 1e-9
@@ -402,7 +424,7 @@ class FaultMonitor:
         self.last_input = error
         frozen: BoolArray = self.frozen_steps >= cfg.frozen_output_steps
         stale_out: BoolArray = np.asarray(stale)
-        return off_track, stale_out, frozen
+        return off_track, runaway, stale_out, frozen
 
     def describe(self, i: int) -> Optional[str]:
         """Why robot ``i`` failed, in words (None if no check fired)."""

@@ -15,7 +15,9 @@ without: an output opposing the motion is cut to PWM 0 anyway; with the trim, at
 same) keeps the integral through a zero setpoint: a wheel held for a moment (the monitor's
 hold on a missed reading, a retry's pause) resumes with the trim its motor needed, not from
 the offset alone, which on a motor whose dead zone lies above the offset stalls it until the
-integral has wound up again; it starts afresh when it resumes in the other direction.
+integral has wound up again; it starts afresh when it resumes in the other direction. Off in
+the fixed loops, whose offsets are the built-in motors' dead zones; a profile tuned by
+``agv-sim tune`` (estimated dead zones) turns it on.
 """
 
 from __future__ import annotations
@@ -62,14 +64,7 @@ class WheelConfig:
 def _default(kp: float, offset: float) -> WheelConfig:
     """A default wheel loop: a 30 ms speed filter, offset trim and anti-windup."""
     pid = PIDConfig(kp, 5.0, 0.1, -1000.0, 1000.0)
-    return WheelConfig(
-        pid,
-        offset,
-        measurement_filter_s=0.03,
-        offset_trim=True,
-        anti_windup=True,
-        hold_integral=True,
-    )
+    return WheelConfig(pid, offset, measurement_filter_s=0.03, offset_trim=True, anti_windup=True)
 
 
 def _right_default() -> WheelConfig:
