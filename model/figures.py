@@ -12,7 +12,8 @@ PAIRPLOT_VARS = ["distance_from_wall", "rotation_angle", "docking_time", "dockin
 COLORS = {"straight": "tab:blue", "L": "tab:orange"}
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (no display)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -22,7 +23,7 @@ def _pyplot() -> Any:
 
 
 def error_histogram(frame: Any, pred: np.ndarray, floor: Dict[str, float], out: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     walls = sorted(set(frame["wall_type"]))
     fig, axes = plt.subplots(1, len(walls), figsize=(5.5 * len(walls), 4), squeeze=False)
     for ax, wall in zip(axes[0], walls):
@@ -44,7 +45,7 @@ def error_histogram(frame: Any, pred: np.ndarray, floor: Dict[str, float], out: 
 def pairplot(frame: Any, out: Path, max_rows: int = 2000, seed: int = 0) -> Path:
     import seaborn as sns
 
-    plt = _pyplot()
+    plt = pyplot()
     data = frame[PAIRPLOT_VARS + ["wall_type"]]
     if len(data) > max_rows:
         data = data.sample(max_rows, random_state=seed)
@@ -68,7 +69,7 @@ def pairplot(frame: Any, out: Path, max_rows: int = 2000, seed: int = 0) -> Path
 
 
 def predicted_vs_actual(frame: Any, pred: np.ndarray, interval: np.ndarray, out: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     walls = sorted(set(frame["wall_type"]))
     fig, axes = plt.subplots(1, len(walls), figsize=(5.5 * len(walls), 5), squeeze=False)
     actual = frame["docking_distance"].to_numpy()
@@ -106,7 +107,7 @@ def controller_precision(frame: Any, out: Path) -> Optional[Path]:
     present = [(c, t) for c, t in columns if c in frame and np.isfinite(frame[c]).any()]
     if not present:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(present), figsize=(4.6 * len(present), 4), squeeze=False)
     for ax, (column, title) in zip(axes[0], present):
         groups: List[np.ndarray] = []
@@ -128,7 +129,7 @@ def controller_precision(frame: Any, out: Path) -> Optional[Path]:
 
 
 def _save(fig: Any, out: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig.tight_layout()
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=100)

@@ -20,6 +20,7 @@ from typing import Any, Dict, List, Sequence, Tuple
 
 import numpy as np
 
+from model.figures import pyplot
 from nodes.sim.engine import StepRecord
 from pipeline.rides import Ride
 
@@ -77,12 +78,8 @@ def _series_figure(
     out: Path,
     band_fraction: float,
 ) -> None:
-    import matplotlib
+    plt = pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    column = ("distance_mm", "angle_rad", "mean_wheel_rad_s")[k]
     label = ("distance from wall [mm]", "angle to wall [rad]", "mean wheel speed [rad/s]")[k]
     shown = [i for i, steps in enumerate(real) if k < 2 or "left_speed_rad_s" in steps]
     if not shown:
@@ -104,6 +101,7 @@ def _series_figure(
         if k == 2:
             values = 0.5 * (steps["left_speed_rad_s"] + steps["right_speed_rad_s"])
         else:
+            column = ("distance_mm", "angle_rad")[k]
             values = steps.get(column, np.full(len(steps.get("time_s", [])), np.nan))
         if "time_s" in steps:
             ax.plot(steps["time_s"], values, color="black", lw=1.1)
@@ -124,10 +122,7 @@ def _series_figure(
 
 
 def _docking_distance_figure(cross_validation: Dict[str, Any], out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     panels = [("fold's fitted motors", cross_validation)]
     if "with_spread" in cross_validation:
@@ -169,10 +164,7 @@ def _docking_distance_figure(cross_validation: Dict[str, Any], out: Path) -> Non
 def _time_overshoot_figure(
     rides: Sequence[Ride], results: Any, band_fraction: float, out: Path
 ) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
     docked = np.asarray(results.docked)

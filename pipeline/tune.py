@@ -110,8 +110,7 @@ def tune_profile(
     refuse_existing(out, force)
     data = read_yaml(profile)
     robot = load_config(profile).sim.robot
-    builtin = load_config(None).sim.robot
-    if _drive(robot) == _drive(builtin):
+    if _drive(robot) == _drive(RobotConfig()):
         raise DockingError(
             f"PROFILE {profile}: its motors (sim.robot.left_motor/right_motor and "
             "actuation_delay_s, base: included) are the built-in robot's, for which the fixed "

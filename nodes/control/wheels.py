@@ -187,14 +187,13 @@ class WheelController:
         self.reset(~moving)
         if held is not None:
             # ... and one that resumes the other way starts its integral afresh
-            held = np.where(moving & (direction * self.direction < 0), 0.0, held)
-            self.pid.integral = np.where(self._hold, held, self.pid.integral)
+            turned = self._hold & moving & (direction * self.direction < 0)
+            self.pid.integral = np.where(turned, 0.0, self.pid.integral)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         if self._any_guard:
             self._bound_integral(direction)
-        if held is not None:  # (the bounds zero a standing wheel's integral)
-            keep = self._hold & ~moving
-            self.pid.integral = np.where(keep, held, self.pid.integral)
+        if held is not None:  # (the reset, and the bounds, zeroed a standing wheel's)
+            self.pid.integral = np.where(self._hold & ~moving, held, self.pid.integral)
         self.direction = np.where(moving, direction, self.direction)
         offset = self.dead_zone_offset_pwm
         # legacy: an output opposing the motion is cut, else the offset is added
