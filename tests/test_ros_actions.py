@@ -18,7 +18,7 @@ import pytest
 from nodes.common import topics
 from nodes.rosio.dock_goal import DockCode, UndockCode
 from pipeline.launcher import RosMaster, echo_once
-from tests.test_ros_nodes import _pwm_log, _start_loop, _wait_phase
+from tests.test_ros_nodes import _pwm_log, _start_loop, _wait_docking
 
 pytestmark = pytest.mark.ros
 
@@ -199,7 +199,7 @@ def test_a_dead_wheel_node_aborts_the_goal_with_tracking_fault(
     assert echo_once(ros, topics.PHASE) is not None
 
     def kill_when_approaching() -> None:
-        _wait_phase(ros, "approach", 60)
+        _wait_docking(ros, 60)
         time.sleep(1.0)
         os.killpg(wheels.pid, signal.SIGKILL)
 

@@ -3,6 +3,7 @@
 import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -13,6 +14,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from nodes.common import topics
+from nodes.control.docking import Phase
 from pipeline.launcher import RosMaster, echo_once
 
 pytestmark = pytest.mark.ros
@@ -104,29 +106,50 @@ def test_sigint_leaves_pwm_zero(ros: RosMaster, tmp_path: Path, victim: str) -> 
     assert log.count("docking-distance prediction off (no ~model_path)") == 1
 
 
-def _wait_phase(ros: RosMaster, wanted: str, timeout_s: float) -> str:
+# The phases of a docking under way: a test that needs "docking has started" waits for any of
+# them, since a poll can miss a short phase (approach can end between two echoes).
+ACTIVE_PHASES = tuple(p.outcome for p in Phase if not p.final and p != Phase.IDLE)
+
+
+def _wait_phase(ros: RosMaster, wanted: "str | tuple", timeout_s: float) -> str:
     return _wait_for(ros, topics.PHASE, wanted, timeout_s)
 
 
-def _wait_for(ros: RosMaster, topic: str, wanted: str, timeout_s: float) -> str:
-    """The first message of latched ``topic`` that contains ``wanted`` (within ``timeout_s``)."""
+def _wait_docking(ros: RosMaster, timeout_s: float) -> str:
+    """The phase once a docking is under way (any active phase), or the last one seen."""
+    return _wait_phase(ros, ACTIVE_PHASES, timeout_s)
+
+
+def _wait_for(ros: RosMaster, topic: str, wanted: "str | tuple", timeout_s: float) -> str:
+    """The first message of latched ``topic`` that contains ``wanted`` (or one of a tuple of
+    them) within ``timeout_s``; else the last message seen."""
+    choices = (wanted,) if isinstance(wanted, str) else wanted
     deadline = time.monotonic() + timeout_s
     while True:
         text = ""
         with contextlib.suppress(subprocess.TimeoutExpired):  # not published yet
             text = echo_once(ros, topic, timeout_s=5) or ""
-        if wanted in text or time.monotonic() > deadline:
+        if any(w in text for w in choices) or time.monotonic() > deadline:
             return text
         time.sleep(0.2)
 
 
+def _is_docking(phase_text: str) -> bool:
+    return any(f'"{p}"' in phase_text or f"data: {p}" in phase_text for p in ACTIVE_PHASES)
+
+
 def test_start_while_docking_is_refused(ros: RosMaster, tmp_path: Path) -> None:
-    """A second ~start during a docking is refused with a message naming the phase."""
+    """A second ~start during a docking is refused with a message naming the phase it is in,
+    and the docking goes on. The docking may move on from approach before the call arrives, so
+    the refusal names any active phase (waiting on state, not on one moment of it)."""
     launch = _launch_single(ros, tmp_path)
-    assert "approach" in _wait_phase(ros, "approach", 30)
+    assert _is_docking(_wait_docking(ros, 30))
     answer = ros.run(["rosservice", "call", topics.DOCKING_START]).stdout
     assert "success: False" in answer
-    assert "already docking (phase approach)" in answer
+    named = re.search(r"already docking \(phase (\w+)\); call ~cancel first", answer)
+    assert named, answer
+    assert named.group(1) in ACTIVE_PHASES, answer
+    assert "docked" in _wait_phase(ros, "docked", 60)
     ros.stop(launch)
 
 
@@ -416,7 +439,7 @@ def test_kill_9_of_the_wheel_node_ends_in_tracking_fault(ros: RosMaster, tmp_pat
     the simulator's motor driver (command timeout) brings the robot to rest."""
     wheels = _start_loop(ros, tmp_path)
     pwm = ros.start(["rostopic", "echo", "-p", topics.LEFT_PWM], tmp_path / "pwm.log")
-    assert "approach" in _wait_phase(ros, "approach", 60)
+    assert _is_docking(_wait_docking(ros, 60))
     time.sleep(1.0)
     os.killpg(wheels.pid, signal.SIGKILL)
     assert "tracking_fault" in _wait_phase(ros, "tracking_fault", 30)
@@ -439,7 +462,7 @@ def test_frozen_side_topic_ends_in_sensor_fault_with_pwm_0(ros: RosMaster, tmp_p
     ros.start([sys.executable, "-c", FREEZER, str(freeze)], tmp_path / "relay.log")
     _start_loop(ros, tmp_path, "/mega_driver/pololu/scan_2:=/relay/scan_2")
     pwm = ros.start(["rostopic", "echo", "-p", topics.LEFT_PWM], tmp_path / "pwm.log")
-    assert "approach" in _wait_phase(ros, "approach", 60)
+    assert _is_docking(_wait_docking(ros, 60))
     freeze.touch()
     assert "sensor_fault" in _wait_phase(ros, "sensor_fault", 60), (
         tmp_path / "docking.log"
