@@ -37,7 +37,9 @@ sim:
       gain_sigma: 0.0
       dead_zone_sigma_pwm: 0.0
       time_constant_sigma: 0.0
+      modes: []
     actuation_delay_s: 0.0
+    pwm_slew_per_s: 0.0
   world:
     side_wall_start_x_mm: -1500.0
     straight_wall_end_x_mm: 9000.0

@@ -4,11 +4,12 @@ The legacy rides log the wheels' speeds beside the readings, and the legacy whee
 the simulator runs as it ran on the robot) turns a motor's response into those speeds: how
 soon the wheels move, how far they overshoot at the start, how fast they run against the
 setpoint. The simulator's motors (per motor: gain above the dead zone, dead zone; the lag;
-the command path's dead time, ``sim.robot.actuation_delay_s``) are fitted with CMA-ES
-(``cma``) so that the rides' starts, replayed under the legacy preset, reproduce per ride
+the command path's dead time, ``sim.robot.actuation_delay_s``; the motor driver's ramp,
+``sim.robot.pwm_slew_per_s``) are fitted with CMA-ES (``cma``) so that the rides' starts,
+replayed under the legacy preset, reproduce per ride
 
-- the wheel speeds: the peak of the mean wheel speed in the first 1.5 s, the time the wheels
-  first reach 0.5 rad/s, and the mean wheel speed from 2 s to 6 s over the base speed;
+- the wheel speeds: each wheel's peak speed in the first 1.5 s, the time the wheels' mean
+  first reaches 0.5 rad/s, and each wheel's mean speed from 2 s to 6 s over the base speed;
 - the trajectory: the distance and angle at TRACK_TIMES_S (every 0.5 s over the first 5 s;
   the simulated ones the controller's, as the script logged its own, averaged over the
   repeats);
@@ -38,11 +39,12 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from nodes.common.config import from_mapping
 from nodes.common.errors import DockingError
 from nodes.common.outputs import staged_folder, write_text
 from nodes.common.provenance import git_commit
 from nodes.sim.engine import Engine, Recorder, StepRecord, TrialResults
-from nodes.sim.robot import MotorSpread, RobotConfig
+from nodes.sim.robot import MotorSpread
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
 from pipeline.calibration_figures import Traces, merge_traces, write_figures
@@ -72,6 +74,8 @@ class Param:
     low: float
     high: float
     log: bool
+    # the field's 0 means "none" (no ramp): as good as the high bound, where a fit starts
+    zero_is_high: bool = False
 
     def value(self, u: float) -> float:
         """The value at ``u`` in [0, 1]."""
@@ -88,6 +92,7 @@ PARAMS = (
     Param("right_dead_zone", "right_motor", "dead_zone_pwm", 300.0, 620.0, False),
     Param("time_constant", "both", "time_constant_s", 0.02, 0.6, True),
     Param("actuation_delay", "robot", "actuation_delay_s", 0.0, 0.3, False),
+    Param("pwm_slew", "robot", "pwm_slew_per_s", 300.0, 30000.0, True, zero_is_high=True),
 )
 
 
@@ -96,45 +101,60 @@ def _motors_of(p: Param) -> Tuple[str, ...]:
     return {"both": ("left_motor", "right_motor"), "robot": ()}.get(p.motor, (p.motor,))
 
 
+def robot_fields(values: Dict[str, float]) -> Dict[str, Dict[str, float]]:
+    """The sim.robot fields that the fitted ``values`` (PARAMS names) set: ``left_motor``,
+    ``right_motor`` (MotorConfig fields) and ``robot`` (fields of sim.robot itself)."""
+    out: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}, "robot": {}}
+    for p in PARAMS:
+        if p.motor == "robot":
+            out["robot"][p.field] = values[p.name]
+        for motor in _motors_of(p):
+            out[motor][p.field] = values[p.name]
+    return out
+
+
 def with_params(config: AgvConfig, values: Dict[str, float]) -> AgvConfig:
     """``config`` with the fitted motor values (PARAMS names) in sim.robot."""
     robot = config.sim.robot
-    motors = {"left_motor": robot.left_motor, "right_motor": robot.right_motor}
-    own: Dict[str, Any] = {}
-    for p in PARAMS:
-        if p.motor == "robot":
-            own[p.field] = values[p.name]
-        for motor in _motors_of(p):
-            motors[motor] = replace(motors[motor], **{p.field: values[p.name]})
+    fields: Dict[str, Dict[str, Any]] = dict(robot_fields(values))
     robot = replace(
-        robot, left_motor=motors["left_motor"], right_motor=motors["right_motor"], **own
+        robot,
+        left_motor=replace(robot.left_motor, **fields["left_motor"]),
+        right_motor=replace(robot.right_motor, **fields["right_motor"]),
+        **fields["robot"],
     )
     return replace(config, sim=replace(config.sim, robot=robot))
 
 
-def motor_spread_of(fits: Sequence[Dict[str, Any]]) -> Dict[str, float]:
-    """The trial-to-trial motor spread (``MotorSpread`` fields) that the folds' fits show:
-    the standard deviation over the fits of log gain (the mean of both motors'), of the dead
-    zone (likewise) and of log time constant. Empty with fewer than two fits."""
+def motor_spread_of(fits: Sequence[Dict[str, Any]]) -> Dict[str, Any]:
+    """The trial-to-trial motor spread (``MotorSpread.modes``) that the folds' fits show: one
+    mode per fit, its deviation from the fits' mean (MODE_FIELDS: log gains, dead zones, log
+    lag) over sqrt(fits - 1), so that the draws are normal with the fits' covariance, and
+    values the fits trade against each other (a gain against its dead zone, one motor against
+    the other) move together instead of apart. Empty with fewer than two fits. (The delay,
+    one per robot and in whole control steps, keeps its fitted value.)"""
     if len(fits) < 2:
         return {}
+    x = np.array(
+        [
+            [
+                math.log(f["left_gain"]),
+                math.log(f["right_gain"]),
+                f["left_dead_zone"],
+                f["right_dead_zone"],
+                math.log(f["time_constant"]),
+            ]
+            for f in fits
+        ],
+        dtype=float,
+    )
+    modes = (x - x.mean(axis=0)) / math.sqrt(len(fits) - 1)
+    return {"modes": [[round(float(v), 4) for v in row] for row in modes]}
 
-    def sd(name: str, log: bool) -> float:
-        values = np.array([f[name] for f in fits], dtype=float)
-        return float(np.std(np.log(values) if log else values, ddof=1))
 
-    return {
-        "gain_sigma": round(0.5 * (sd("left_gain", True) + sd("right_gain", True)), 4),
-        "dead_zone_sigma_pwm": round(
-            0.5 * (sd("left_dead_zone", False) + sd("right_dead_zone", False)), 2
-        ),
-        "time_constant_sigma": round(sd("time_constant", True), 4),
-    }
-
-
-def with_spread(config: AgvConfig, spread: Dict[str, float]) -> AgvConfig:
+def with_spread(config: AgvConfig, spread: Dict[str, Any]) -> AgvConfig:
     """``config`` whose trials draw their motors with ``spread`` (MotorSpread fields)."""
-    robot = replace(config.sim.robot, motor_spread=MotorSpread(**spread))
+    robot = replace(config.sim.robot, motor_spread=from_mapping(MotorSpread, spread))
     return replace(config, sim=replace(config.sim, robot=robot))
 
 
@@ -148,16 +168,17 @@ class WheelFeatures:
     TRACK_TIMES_S; a trial that has stopped keeps its last values."""
 
     def __init__(self, n: int) -> None:
-        self.peak = np.zeros(n)
+        self.peak = np.zeros((n, 2))  # each wheel's, [left, right]
         self.moving_s = np.full(n, np.nan)
-        self.cruise_sum = np.zeros(n)
+        self.cruise_sum = np.zeros((n, 2))
         self.cruise_n = np.zeros(n)
         self.last = np.full((n, 2), np.nan)  # distance mm, angle rad
         self.tracked = np.full((n, len(TRACK_TIMES_S), 2), np.nan)
         self.next_sample = 0
 
     def __call__(self, rec: StepRecord) -> None:
-        speed = rec.encoders.mean(axis=1)
+        wheels = rec.encoders
+        speed = wheels.mean(axis=1)
         on = rec.running
         t = rec.time_s
         now = np.stack([rec.telemetry.distance_mm, rec.telemetry.angle_rad], axis=1)
@@ -167,11 +188,11 @@ class WheelFeatures:
             self.tracked[:, self.next_sample] = self.last
             self.next_sample += 1
         if t <= START_WINDOW_S:
-            self.peak = np.where(on, np.maximum(self.peak, speed), self.peak)
+            self.peak = np.where(on[:, None], np.maximum(self.peak, wheels), self.peak)
         first = on & np.isnan(self.moving_s) & (speed > MOVING_RAD_S)
         self.moving_s[first] = t
         if CRUISE_S[0] <= t <= CRUISE_S[1]:
-            self.cruise_sum += np.where(on, speed, 0.0)
+            self.cruise_sum += np.where(on[:, None], wheels, 0.0)
             self.cruise_n += on
 
     def track(self) -> np.ndarray:
@@ -183,12 +204,14 @@ class WheelFeatures:
 
     def cruise(self) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(self.cruise_n > 0, self.cruise_sum / self.cruise_n, np.nan)
+            mean = self.cruise_sum / self.cruise_n[:, None]
+            return np.where(self.cruise_n[:, None] > 0, mean, np.nan)
 
 
 @dataclass(frozen=True)
 class Simulated:
-    """What ``simulate`` gives for each ride (rides x repeats arrays)."""
+    """What ``simulate`` gives for each ride (rides x repeats arrays; the wheels' peak and
+    cruise ratio rides x repeats x [left, right])."""
 
     results: TrialResults
     peak: np.ndarray
@@ -233,9 +256,9 @@ def simulate(
     speeds = np.repeat([r.base_speed_rad_s for r in rides], repeats)
     return Simulated(
         concat_results(trials, parts),
-        np.concatenate(peak).reshape(shape),
+        np.concatenate(peak).reshape(shape + (2,)),
         np.concatenate(moving).reshape(shape),
-        (np.concatenate(cruise) / speeds).reshape(shape),
+        (np.concatenate(cruise) / speeds[:, None]).reshape(shape + (2,)),
         np.concatenate(tracks).reshape(shape + (len(TRACK_TIMES_S), 2)),
     )
 
@@ -260,7 +283,7 @@ def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
 def loss_terms(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> Dict[str, float]:
     """Per SCALES term the mean over rides (and, for the tracks, over TRACK_TIMES_S) of the
     squared scaled misses; ``overshoot``: the overshoot share's squared miss over 0.1."""
-    res, shape = sim.results, sim.peak.shape
+    res, shape = sim.results, sim.moving_s.shape
     docked = np.asarray(res.docked).reshape(shape)
     distance = np.where(docked, res.docking_distance_mm.reshape(shape), np.nan)
     time_s = np.where(docked, res.docking_time_s.reshape(shape), np.nan)
@@ -389,7 +412,7 @@ def _encode(config: AgvConfig) -> List[float]:
     for p in PARAMS:
         motor = robot.left_motor if p.motor in ("left_motor", "both") else robot.right_motor
         v = float(getattr(robot if p.motor == "robot" else motor, p.field))
-        v = min(max(v, p.low), p.high)
+        v = p.high if (v == 0 and p.zero_is_high) else min(max(v, p.low), p.high)
         if p.log:
             out.append(math.log(v / p.low) / math.log(p.high / p.low))
         else:
@@ -444,7 +467,7 @@ def _score_folds(
     rides: Sequence[Ride],
     held_out: Sequence[np.ndarray],
     fits: Sequence[Dict[str, Any]],
-    spread: Dict[str, float],
+    spread: Dict[str, Any],
     score_repeats: int,
     seed: int,
 ) -> Dict[str, Any]:
@@ -505,15 +528,15 @@ def _p50(q: Dict[str, Any]) -> float:
 
 
 def profile_text(
+    config: AgvConfig,
     fitted: Fit,
     provenance: Dict[str, Any],
     spread: Dict[str, float],
-    motor_spread: Dict[str, float],
-    fitted_robot: RobotConfig,
+    motor_spread: Dict[str, Any],
 ) -> str:
-    """The robot profile: a --config override of sim.robot's motors and their trial-to-trial
-    spread, and of the default controller tuned for those motors (pipeline/tune.py),
-    provenance on top."""
+    """The robot profile: a --config override of sim.robot's motors (``fitted`` on
+    ``config``) and their trial-to-trial spread, and of the default controller tuned for those
+    motors (pipeline/tune.py), provenance on top."""
     import yaml
 
     from pipeline.tune import DEFAULT_RESPONSE_S, tuned_controller, tuned_note
@@ -530,19 +553,19 @@ def profile_text(
             for p in PARAMS
         ],
         "# motor_spread: each trial (with noise on) draws its motors with the folds' spread",
-        "# (nodes/sim/robot.py MotorSpread): agv-sim run/compare --repeats then give each start",
-        "# a range that holds that uncertainty too.",
+        "# (nodes/sim/robot.py MotorSpread; modes: one per fold, its fit's deviation from the",
+        "# folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone",
+        "# PWM, right dead zone PWM, log lag]): agv-sim run/compare --repeats then give each",
+        "# start a range that holds that uncertainty too.",
         *tuned_note(DEFAULT_RESPONSE_S),
     ]
-    robot: Dict[str, Any] = {"left_motor": {}, "right_motor": {}}
+    fields = robot_fields(fitted.values)
+    robot: Dict[str, Any] = {k: round(v, 6) for k, v in fields.pop("robot").items()}
+    for motor, values in fields.items():
+        robot[motor] = {k: round(v, 6) for k, v in values.items()}
     if motor_spread:
         robot["motor_spread"] = dict(motor_spread)
-    for p in PARAMS:
-        if p.motor == "robot":
-            robot[p.field] = round(fitted.values[p.name], 6)
-        for motor in _motors_of(p):
-            robot[motor][p.field] = round(fitted.values[p.name], 6)
-    tuned = tuned_controller(fitted_robot)
+    tuned = tuned_controller(with_params(config, fitted.values).sim.robot)
     body = yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
     return "\n".join(header) + "\n" + body
 
@@ -609,8 +632,7 @@ def calibrate(
         options.seed,
         figures_path,
     )
-    robot = fitted_config.sim.robot
-    write_text(out, profile_text(fitted, provenance, spread, motor_spread, robot))
+    write_text(out, profile_text(config, fitted, provenance, spread, motor_spread))
     write_text(report_path, json.dumps(report, indent=2))
     return report
 

@@ -57,10 +57,11 @@ class Ride:
     motion_time_s: float  # first valid row to the last
     final_distance_mm: float  # the last valid logged distance
     overshoot_mm: float  # past the setpoint, on the far side from the start (see module doc)
-    # the wheels (ride_features; NaN for a log without wheel speeds)
-    start_peak_rad_s: float = math.nan
+    # the wheels (ride_features; NaN for a log without wheel speeds): the start's peak and the
+    # cruise ratio of each wheel (left, right), the time the wheels' mean first moves
+    start_peak_rad_s: Tuple[float, float] = (math.nan, math.nan)
     moving_s: float = math.nan
-    cruise_ratio: float = math.nan
+    cruise_ratio: Tuple[float, float] = (math.nan, math.nan)
     # the script's pause before its first logged step (Full Time less the logged span)
     start_pause_s: float = 0.0
     # the script's loop rate: logged rows (one per loop iteration) over the logged span
@@ -90,19 +91,29 @@ def overshoot_mm(distance_mm: np.ndarray, setpoint_mm: float, start_mm: float) -
 
 def ride_features(
     time_s: np.ndarray, left: np.ndarray, right: np.ndarray, base_speed: float
-) -> Tuple[float, float, float]:
-    """(start peak, time to move, cruise ratio) of a logged ride; NaN without wheel speeds."""
-    speed = (np.asarray(left, dtype=float) + np.asarray(right, dtype=float)) / 2.0
-    ok = np.isfinite(speed) & np.isfinite(time_s) & (time_s >= 0)
-    t, v = np.asarray(time_s)[ok], speed[ok]
+) -> Tuple[Tuple[float, float], float, Tuple[float, float]]:
+    """A logged ride's wheels: each wheel's (left, right) peak speed in the first
+    START_WINDOW_S, the time their mean first exceeds MOVING_RAD_S, each wheel's mean speed
+    over CRUISE_S divided by the base speed; NaN without wheel speeds. Per wheel, because the
+    wheels' mean cannot tell a robot with matched motors from one whose left motor runs at
+    twice the right's (the legacy wheel PIDs' offsets floor each wheel's own speed)."""
+    wheels = np.stack([np.asarray(left, dtype=float), np.asarray(right, dtype=float)], axis=1)
+    time_s = np.asarray(time_s, dtype=float)
+    ok = np.isfinite(wheels).all(axis=1) & np.isfinite(time_s) & (time_s >= 0)
+    t, v = time_s[ok], wheels[ok]
+    nan2 = (math.nan, math.nan)
     if not len(v):
-        return math.nan, math.nan, math.nan
+        return nan2, math.nan, nan2
     start = v[t <= START_WINDOW_S]
-    peak = float(start.max()) if len(start) else math.nan
-    moving = t[v > MOVING_RAD_S]
+    peak = _pair(start.max(axis=0)) if len(start) else nan2
+    moving = t[v.mean(axis=1) > MOVING_RAD_S]
     cruise = v[(t >= CRUISE_S[0]) & (t <= CRUISE_S[1])]
-    ratio = float(cruise.mean() / base_speed) if len(cruise) else math.nan
+    ratio = _pair(cruise.mean(axis=0) / base_speed) if len(cruise) else nan2
     return peak, float(moving[0]) if len(moving) else math.nan, ratio
+
+
+def _pair(values: np.ndarray) -> Tuple[float, float]:
+    return float(values[0]), float(values[1])
 
 
 def ride_files(paths: Sequence[Path]) -> List[Path]:
@@ -217,7 +228,7 @@ def loop_rate_hz(time_s: np.ndarray) -> float:
     return (len(t) - 1) / span if span > 0 else math.nan
 
 
-def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str, float]:
+def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str, Any]:
     if "left_speed_rad_s" not in steps or "right_speed_rad_s" not in steps:
         return {}
     peak, moving, cruise = ride_features(

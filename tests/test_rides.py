@@ -90,12 +90,14 @@ def test_params_map_the_unit_cube_onto_their_bounds_and_back() -> None:
     assert values["left_gain"] == pytest.approx(motor.gain_rad_s_per_pwm)
     assert values["left_dead_zone"] == pytest.approx(motor.dead_zone_pwm)
     assert values["time_constant"] == pytest.approx(motor.time_constant_s)
+    assert values["pwm_slew"] == pytest.approx(30000.0)  # the built-in 0 (no ramp): the top
     for p in PARAMS:
         assert p.value(0.0) == pytest.approx(p.low) and p.value(1.0) == pytest.approx(p.high)
-    values.update(right_gain=0.2, time_constant=0.3)
+    values.update(right_gain=0.2, time_constant=0.3, pwm_slew=2000.0)
     robot = with_params(config, values).sim.robot
     assert robot.right_motor.gain_rad_s_per_pwm == 0.2
     assert robot.left_motor.time_constant_s == robot.right_motor.time_constant_s == 0.3
+    assert robot.pwm_slew_per_s == 2000.0
 
 
 def test_folds_cover_every_ride_once() -> None:
@@ -140,8 +142,8 @@ def test_calibrate_writes_a_profile_every_config_loads(
     # the folds' spread: drawn per trial by the profile, and scored the same way
     spread = report["motor_spread"]
     assert cv["with_spread"]["motor_spread"] == spread
-    assert robot.motor_spread.gain_sigma == pytest.approx(spread["gain_sigma"])
-    assert robot.motor_spread.dead_zone_sigma_pwm == pytest.approx(spread["dead_zone_sigma_pwm"])
+    assert len(spread["modes"]) == 2  # one per fold
+    np.testing.assert_allclose(robot.motor_spread.modes, spread["modes"])
     assert len(cv["with_spread"]["per_ride"]) == 3
     # ... and our default controller tuned for the fitted motors (pipeline/tune.py)
     config = load_config(str(out))
@@ -197,14 +199,16 @@ def test_ride_spread_pairs_only_rides_from_nearly_the_same_start() -> None:
 
 
 def test_the_folds_fits_give_the_motor_spread_each_trial_draws() -> None:
-    """motor_spread_of: log gain and log time constant spread, dead zone spread, over the
-    folds' fits; a profile with that spread gives each seed its own motors (none without
-    noise), the same ones whatever the batch."""
+    """motor_spread_of: one mode per fold fit, its deviation from the fits' mean (log gains,
+    dead zones, log lag) over sqrt(fits - 1), so the draws have the fits' covariance and move
+    the values together; a profile with that spread gives each seed its own motors (none
+    without noise), the same ones whatever the batch."""
     import math
     from dataclasses import replace
 
     import numpy as np
 
+    from nodes.sim.robot import MODE_FIELDS, MotorSpread
     from nodes.sim.settings import AgvConfig
     from nodes.sim.simulator import Simulator
     from pipeline.calibrate import motor_spread_of, with_spread
@@ -216,10 +220,22 @@ def test_the_folds_fits_give_the_motor_spread_each_trial_draws() -> None:
              right_dead_zone=440, time_constant=0.1 * math.e**2),
     ]  # fmt: skip
     spread = motor_spread_of(fits)
-    assert spread["gain_sigma"] == pytest.approx(1 / math.sqrt(2), abs=1e-4)
-    assert spread["dead_zone_sigma_pwm"] == pytest.approx(0.5 * (40 + 20) / math.sqrt(2), abs=0.01)
-    assert spread["time_constant_sigma"] == pytest.approx(math.sqrt(2), abs=1e-4)
+    # (x - mean) / sqrt(2 - 1): half the fits' difference each
+    np.testing.assert_allclose(
+        spread["modes"], [[-0.5, -0.5, -20, -10, -1.0], [0.5, 0.5, 20, 10, 1.0]], atol=1e-4
+    )
+    assert len(MODE_FIELDS) == 5
+    # the modes' covariance is the fits' sample covariance
+    modes = np.array(spread["modes"])
+    x = np.array([[math.log(f["left_gain"]), math.log(f["right_gain"]), f["left_dead_zone"],
+                   f["right_dead_zone"], math.log(f["time_constant"])] for f in fits])  # fmt: skip
+    np.testing.assert_allclose(modes.T @ modes, np.cov(x.T), atol=1e-3)
     assert motor_spread_of(fits[:1]) == {}
+    # a mode moves its values together: a higher gain with a higher dead zone, never apart
+    one = MotorSpread(modes=((0.2, 0.0, 30.0, 0.0, 0.0),))
+    step = one.deviations(np.zeros((3, 5)), np.array([[1.0], [-1.0], [2.0]]))
+    np.testing.assert_allclose(step[:, 2] / step[:, 0], 150.0)
+    assert not MotorSpread().any and one.any
 
     config = with_spread(AgvConfig(), spread).sim
     pose = np.zeros((3, 3))
@@ -232,6 +248,12 @@ def test_the_folds_fits_give_the_motor_spread_each_trial_draws() -> None:
     np.testing.assert_array_equal(motors(config, [2]), drawn[1:2])  # whatever the batch
     nominal = motors(AgvConfig().sim, [1]).repeat(2, 0)
     np.testing.assert_array_equal(motors(replace(config, noise=False), [1, 2]), nominal)
+    # in the simulator too: each seed's left motor moves along the one mode
+    robot = replace(AgvConfig().sim.robot, motor_spread=one)
+    drawn = motors(replace(AgvConfig().sim, robot=robot), [1, 2, 3])
+    ratio = (drawn[:, 0, 0] - nominal[0, 0, 0]) / np.log(drawn[:, 1, 0] / nominal[0, 1, 0])
+    np.testing.assert_allclose(ratio, 150.0)
+    np.testing.assert_array_equal(drawn[:, :, 1], nominal[:1, :, 1].repeat(3, 0))  # the right
 
 
 def test_a_replay_runs_the_legacy_loop_at_the_rides_rate_on_the_latest_reading() -> None:
@@ -337,3 +359,44 @@ def test_the_fit_scores_the_distance_and_angle_over_time() -> None:
     assert loss_terms(sim, [off], 0.1)["track_distance"] == pytest.approx(1.0)
     unlogged = replace(same, track_angle_rad=(math.nan,) * len(own))
     assert loss_terms(sim, [unlogged], 0.1)["track_angle"] == 0.0
+
+
+def test_each_wheels_peak_and_cruise_are_read_from_the_log() -> None:
+    """ride_features keeps the wheels apart: a left wheel that runs at twice the right's shows
+    in each wheel's peak and cruise ratio, while the time to move is the wheels' mean's."""
+    import math
+
+    from pipeline.rides import CRUISE_S, MOVING_RAD_S, START_WINDOW_S, ride_features
+
+    t = np.arange(0.0, 7.0, 0.01)
+    right = np.where(t < 0.2, 0.0, 2.0)
+    right[(t > 0.5) & (t < 0.6)] = 3.0  # the start's peak, inside START_WINDOW_S
+    left = 2.0 * right
+    peak, moving, cruise = ride_features(t, left, right, base_speed=2.5)
+    assert START_WINDOW_S > 0.6 and CRUISE_S[0] > 0.6
+    assert peak == (6.0, 3.0)
+    assert cruise == pytest.approx((4.0 / 2.5, 2.0 / 2.5))
+    assert moving == pytest.approx(0.2) and MOVING_RAD_S < 3.0
+    nothing = ride_features(t, np.full_like(t, np.nan), right, 2.5)
+    assert all(math.isnan(x) for x in (*nothing[0], nothing[1], *nothing[2]))
+
+
+@needs_rides
+def test_the_fit_scores_each_wheel_apart() -> None:
+    """loss_terms' wheel terms compare each wheel's simulated peak and cruise ratio with the
+    log's: a miss on the left wheel alone costs half a squared miss over its SCALE."""
+    from dataclasses import replace
+
+    from nodes.sim.settings import AgvConfig
+    from pipeline.calibrate import SCALES, loss_terms, simulate
+
+    (ride,), _ = load_rides([RIDES / "ride_2.csv"])
+    sim = simulate(AgvConfig(), [ride], 2, 0)
+    assert sim.peak.shape == sim.cruise_ratio.shape == (1, 2, 2)
+    own_peak = tuple(np.nanmean(sim.peak, axis=1)[0])
+    own_cruise = tuple(np.nanmean(sim.cruise_ratio, axis=1)[0])
+    same = replace(ride, start_peak_rad_s=own_peak, cruise_ratio=own_cruise)
+    terms = loss_terms(sim, [same], 0.1)
+    assert terms["peak"] == pytest.approx(0.0) and terms["cruise"] == pytest.approx(0.0)
+    left_off = replace(same, start_peak_rad_s=(own_peak[0] + SCALES["peak"], own_peak[1]))
+    assert loss_terms(sim, [left_off], 0.1)["peak"] == pytest.approx(0.5)

@@ -175,3 +175,36 @@ def test_the_pwm_reaches_the_motors_after_the_actuation_delay() -> None:
     for _ in range(3):
         sim.step(np.array([[0.0, 0.0]]), delayed.dt_s)
         assert sim.drive.wheel_rad_s[0, 0] == 0.0
+
+
+def test_the_motor_drivers_ramp_limits_how_fast_the_pwm_grows() -> None:
+    """robot.pwm_slew_per_s: the PWM at the motors grows by at most the rate per second in
+    the direction it had; a fall, a stop and a reversal pass at once; a new trial starts
+    from 0; 0 (the built-in robot): no ramp."""
+    from dataclasses import replace
+
+    from nodes.sim.simulator import SimConfig, Simulator
+
+    base = SimConfig(noise=False)
+    assert base.robot.pwm_slew_per_s == 0.0
+    ramped = replace(base, robot=replace(base.robot, pwm_slew_per_s=10000.0))
+    step = 10000.0 * base.dt_s  # 200 PWM per 50 Hz step
+    pose = np.array([[0.0, -1500.0, 0.0]])
+    sim = Simulator(ramped, "straight", pose, np.array([0]))
+    seen = []
+    for left in (800.0, 800.0, 800.0, 800.0, 800.0, 300.0, -800.0, -800.0, 0.0, 600.0):
+        sim.step(np.array([[left, 0.0]]), base.dt_s)
+        seen.append(float(sim._at_motors[0, 0]))
+    assert seen == pytest.approx(
+        [step, 2 * step, 3 * step, 4 * step, 800.0, 300.0, -step, -2 * step, 0.0, step]
+    )
+    sim.place(np.array([True]), pose, np.array([1]))
+    sim.step(np.array([[800.0, 800.0]]), base.dt_s)
+    assert sim._at_motors[0].tolist() == pytest.approx([step, step])
+    # without a ramp the motors get the command as it is
+    plain = Simulator(base, "straight", pose, np.array([0]))
+    plain.step(np.array([[800.0, -800.0]]), base.dt_s)
+    fast = plain.drive.wheel_rad_s[0].copy()
+    sim = Simulator(ramped, "straight", pose, np.array([0]))
+    sim.step(np.array([[800.0, -800.0]]), base.dt_s)
+    assert (np.abs(sim.drive.wheel_rad_s[0]) < np.abs(fast)).all()

@@ -8,3 +8,4 @@ sim:
       gain_sigma: 0.0
       dead_zone_sigma_pwm: 0.0
       time_constant_sigma: 0.0
+      modes: []

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -33,24 +33,52 @@ class MotorConfig:
         check_fields(self)
 
 
+# A MotorSpread mode: how one direction of the motors' uncertainty moves [left log gain, right
+# log gain, left dead zone PWM, right dead zone PWM, log time constant] (both lags together).
+MODE_FIELDS: Tuple[str, ...] = ("left_log_gain", "right_log_gain", "left_dead_zone_pwm")
+MODE_FIELDS += ("right_dead_zone_pwm", "log_time_constant")
+Mode = Tuple[float, float, float, float, float]
+
+
 @dataclass(frozen=True)
 class MotorSpread:
     """How much the motors vary from trial to trial around their MotorConfig (a robot profile
     fitted on real rides: its battery, floor and the fit's own uncertainty). Each trial draws,
-    from its noise seed: each motor's gain times exp(gain_sigma * z), its dead zone plus
-    dead_zone_sigma_pwm * z (at least 0), both time constants times exp(time_constant_sigma *
-    z). All 0 (the default): every trial has the nominal motors. Off without noise."""
+    from its noise seed, standard normals z:
+
+    - ``modes`` (what ``agv-sim calibrate`` writes): the motors move by the sum over modes of
+      z_j * mode_j (MODE_FIELDS: log gains, dead zones, log lag), so that values that the
+      fits trade against each other (a higher gain with a higher dead zone) move together,
+      as a multivariate normal whose covariance is the sum of the modes' outer products;
+    - the independent sigmas: each motor's gain times exp(gain_sigma * z), its dead zone plus
+      dead_zone_sigma_pwm * z, both time constants times exp(time_constant_sigma * z).
+
+    Dead zones stay at least 0. All 0 and no modes (the default): every trial has the nominal
+    motors. Off without noise."""
 
     gain_sigma: float = non_negative(0.0)
     dead_zone_sigma_pwm: float = non_negative(0.0)
     time_constant_sigma: float = non_negative(0.0)
+    modes: Tuple[Mode, ...] = ()
 
     def __post_init__(self) -> None:
         check_fields(self)
 
     @property
     def any(self) -> bool:
-        return self.gain_sigma > 0 or self.dead_zone_sigma_pwm > 0 or self.time_constant_sigma > 0
+        sigmas = (self.gain_sigma, self.dead_zone_sigma_pwm, self.time_constant_sigma)
+        return any(s > 0 for s in sigmas) or any(any(m) for m in self.modes)
+
+    def deviations(self, z: FloatArray, z_modes: FloatArray) -> FloatArray:
+        """(k, 5) deviations in MODE_FIELDS' order for the normals ``z`` (k, 5: left, right
+        gain; left, right dead zone; lag) and ``z_modes`` (k, len(modes))."""
+        out = np.zeros((len(z), len(MODE_FIELDS)))
+        out[:, 0:2] = self.gain_sigma * z[:, 0:2]
+        out[:, 2:4] = self.dead_zone_sigma_pwm * z[:, 2:4]
+        out[:, 4] = self.time_constant_sigma * z[:, 4]
+        if self.modes:
+            out += z_modes @ np.asarray(self.modes, dtype=float)
+        return out
 
 
 def _left_motor() -> MotorConfig:
@@ -76,6 +104,11 @@ class RobotConfig:
     # command path: serial link, motor controller; a robot profile fits it, README
     # "Calibration"), rounded to whole control steps; 0: at once (the built-in robot)
     actuation_delay_s: float = non_negative(0.0)
+    # the motor driver's ramp: the PWM at the motors grows towards the command by at most this
+    # much per second (a driver's acceleration limit; a robot profile fits it); a fall or a
+    # stop passes at once, a reversal drops to 0 and grows again from there; 0: no ramp (the
+    # built-in robot)
+    pwm_slew_per_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -175,15 +208,14 @@ class Drive:
         self._motors = np.repeat(self._nominal[None], n, axis=0)  # (N, 3, 2) each robot's
         self._max_speed = np.array([m.max_speed_rad_s for m in motors])
 
-    def vary(self, mask: BoolArray, z: FloatArray) -> None:
+    def vary(self, mask: BoolArray, z: FloatArray, z_modes: FloatArray) -> None:
         """The robots of ``mask`` get motors drawn around the nominal ones (MotorSpread) with
-        the standard normal draws ``z`` (k, 5): left, right gain; left, right dead zone; the
-        time constants."""
-        spread = self.config.motor_spread
+        the standard normal draws ``z`` (k, 5) and ``z_modes`` (k, modes)."""
+        step = self.config.motor_spread.deviations(z, z_modes)
         motors = np.repeat(self._nominal[None], len(z), axis=0)
-        motors[:, 0] = np.maximum(motors[:, 0] + spread.dead_zone_sigma_pwm * z[:, 2:4], 0.0)
-        motors[:, 1] *= np.exp(spread.gain_sigma * z[:, 0:2])
-        motors[:, 2] *= np.exp(spread.time_constant_sigma * z[:, 4:5])
+        motors[:, 0] = np.maximum(motors[:, 0] + step[:, 2:4], 0.0)
+        motors[:, 1] *= np.exp(step[:, 0:2])
+        motors[:, 2] *= np.exp(step[:, 4:5])
         self._motors[mask] = motors
 
     def take(self, index: np.ndarray) -> None:

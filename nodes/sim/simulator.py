@@ -128,12 +128,17 @@ class Simulator:
         # the PWM on its way to the motors (robot.actuation_delay_s): the last steps' PWM
         delay = int(round(config.robot.actuation_delay_s / config.dt_s))
         self._in_transit = np.zeros((n, delay, 2))
+        self._at_motors = np.zeros((n, 2))  # the PWM the driver's ramp has reached
         self._vary_motors(np.ones(n, dtype=bool))
 
     def _vary_motors(self, mask: BoolArray) -> None:
         """Each new trial's motors, drawn from its seed (robot.motor_spread; none: nominal)."""
-        if self.config.robot.motor_spread.any and mask.any():
-            self.drive.vary(mask, self.noise.normal(STREAMS["motors"], 0, 5)[mask])
+        spread = self.config.robot.motor_spread
+        if spread.any and mask.any():
+            z = self.noise.normal(STREAMS["motors"], 0, 5)[mask]
+            # (counter 1: a profile's modes leave the independent draws as they were)
+            z_modes = self.noise.normal(STREAMS["motors"], 1, max(len(spread.modes), 1))[mask]
+            self.drive.vary(mask, z, z_modes[:, : len(spread.modes)])
 
     def place(self, mask: BoolArray, pose: FloatArray, seeds: np.ndarray) -> None:
         """Start new trials in the slots of ``mask``: pose (k, 3) at rest, new noise seeds."""
@@ -148,6 +153,7 @@ class Simulator:
         self.command_age_s[mask] = 0.0
         self.motor_stop[mask] = False
         self._in_transit[mask] = 0.0
+        self._at_motors[mask] = 0.0
         self._steps_to_recheck = 0
         self.collided[mask] = self.touching()[mask]
 
@@ -161,6 +167,7 @@ class Simulator:
         self.command, self.command_age_s = self.command[index], self.command_age_s[index]
         self.motor_stop = self.motor_stop[index]
         self._in_transit = self._in_transit[index]
+        self._at_motors = self._at_motors[index]
 
     @property
     def n(self) -> int:
@@ -210,6 +217,7 @@ class Simulator:
         timeout = self.config.pwm_timeout_s
         held = (self.command_age_s > timeout + 1e-9) if timeout > 0 else np.zeros(n, bool)
         motors = self._delayed(np.where((held | self.motor_stop)[:, None], 0.0, self.command))
+        motors = self._ramped(motors, dt_s)
         scale = None
         if self.faults.any:
             t = np.zeros(n) if time_s is None else time_s
@@ -224,6 +232,19 @@ class Simulator:
         self.drive.pose[frozen] = before[frozen]
         self.drive.wheel_rad_s[frozen] = 0.0
         self.collided |= self.touching()
+
+    def _ramped(self, pwm: FloatArray, dt_s: float) -> FloatArray:
+        """The PWM at the motors after the driver's ramp (robot.pwm_slew_per_s; 0: none): its
+        magnitude grows by at most the rate times ``dt_s`` in the direction it had; a fall or
+        a stop passes at once, a reversal drops to 0 and grows from there."""
+        rate = self.config.robot.pwm_slew_per_s
+        if rate <= 0:
+            return pwm
+        direction = np.sign(pwm)
+        had = np.where(direction * np.sign(self._at_motors) > 0, np.abs(self._at_motors), 0.0)
+        result: FloatArray = direction * np.minimum(np.abs(pwm), had + rate * dt_s)
+        self._at_motors = result
+        return result
 
     def _delayed(self, pwm: FloatArray) -> FloatArray:
         """The PWM that reaches the motors this step: the one held actuation_delay_s ago
