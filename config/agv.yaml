@@ -118,6 +118,8 @@ wheels:
     trim_range_pwm: 150.0
     anti_windup: true
     hold_integral: false
+    stall_ramp_pwm_s: 0.0
+    stall_speed_rad_s: 0.3
   right:
     pid:
       kp: 6.0
@@ -134,6 +136,8 @@ wheels:
     trim_range_pwm: 150.0
     anti_windup: true
     hold_integral: false
+    stall_ramp_pwm_s: 0.0
+    stall_speed_rad_s: 0.3
 legacy_wheels:
   left:
     pid:
@@ -151,6 +155,8 @@ legacy_wheels:
     trim_range_pwm: 150.0
     anti_windup: false
     hold_integral: false
+    stall_ramp_pwm_s: 0.0
+    stall_speed_rad_s: 0.3
   right:
     pid:
       kp: 6.0
@@ -167,6 +173,8 @@ legacy_wheels:
     trim_range_pwm: 150.0
     anti_windup: false
     hold_integral: false
+    stall_ramp_pwm_s: 0.0
+    stall_speed_rad_s: 0.3
 trials:
   distance_mm:
   - 250.0
@@ -235,6 +243,9 @@ controllers:
       zero_angle_in_band: false
       allocation: shift
       min_wheel_speed_rad_s: 2.5
+      tail_margin_mm: 0.0
+      body_rear_mm: 300.0
+      body_half_width_mm: 150.0
     stop:
       stop_rule: precise
       distance_tolerance_mm: 2.0
@@ -382,6 +393,9 @@ controllers:
       zero_angle_in_band: true
       allocation: clamp
       min_wheel_speed_rad_s: 2.5
+      tail_margin_mm: 0.0
+      body_rear_mm: 300.0
+      body_half_width_mm: 150.0
     stop:
       stop_rule: legacy
       distance_tolerance_mm: 2.0

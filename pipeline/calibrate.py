@@ -565,7 +565,10 @@ def profile_text(
         robot[motor] = {k: round(v, 6) for k, v in values.items()}
     if motor_spread:
         robot["motor_spread"] = dict(motor_spread)
-    tuned = tuned_controller(with_params(config, fitted.values).sim.robot)
+    fitted_config = with_params(config, fitted.values)
+    if motor_spread:  # (tune reads the dead zones' spread too)
+        fitted_config = with_spread(fitted_config, motor_spread)
+    tuned = tuned_controller(fitted_config.sim.robot)
     body = yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
     return "\n".join(header) + "\n" + body
 

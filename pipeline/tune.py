@@ -10,14 +10,24 @@ lag of ``lam``):
 
 - ``wheels.<side>.dead_zone_offset_pwm = dz`` (the PID trims it both ways: ``offset_trim``),
   ``pid.kp = tau / (K (lam + theta))``, ``pid.ki = 1 / (K (lam + theta))``, ``pid.kd = 0``,
-  where ``theta`` is the robot's ``actuation_delay_s`` (lambda tuning with a dead time);
+  where ``theta`` is the robot's ``actuation_delay_s`` (lambda tuning with a dead time); for a
+  profile whose dead zones vary from trial to trial (``sim.robot.motor_spread``, standard
+  deviation ``sd`` per motor) the offset is ``dz - BELOW_SDS sd`` instead (a drawn motor whose
+  dead zone lies below the offset runs away at it: a fault) and ``stall_ramp_pwm_s = RAMP_SDS
+  sd / (tau + theta)`` lifts a stalled wheel's integral across the rest within a wheel lag;
 - ``controllers.default.stop.stop_time_s = tau + theta`` (after a stop the wheels run on for
   the delay, then coast to rest with the motors' lag: the stop rule's coasting distance and
-  turn);
+  turn) and ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
+  0.012: what a long coast adds beyond its prediction);
 - ``controllers.default.monitor.tracking_response_s = lam + tau + theta`` (the reference of a
   healthy wheel: the loop's response behind the motor's lag and delay) and
   ``tracking_time_s = max(0.1, tau + theta)`` (a wheel must stay short for one motor lag
-  before it counts as stalled).
+  before it counts as stalled);
+- ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
+  half width from ``sim.robot``'s footprint: near the wall the angle away from it is limited
+  so that the rear corner stays that far off the wall (a robot whose wheels lag overshoots the
+  turn; on a calibrated VC200, 0.59 s lag, a start 259 mm from the wall aimed 0.3 rad at it
+  swung its tail into the wall without it).
 
 Built-in motors give nearly the fixed defaults' monitor (0.18 s / 0.1 s against 0.15 / 0.1).
 """
@@ -29,26 +39,41 @@ import os
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
+import numpy as np
+
 from nodes.common.config import merge, read_yaml, require
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, write_text
-from nodes.sim.robot import MotorConfig, RobotConfig
+from nodes.sim.robot import MotorConfig, MotorSpread, RobotConfig
 
 DEFAULT_RESPONSE_S = 0.1
+TAIL_MARGIN_MM = 60.0
+# the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
+# rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
+# predicts (the calibrated VC200, 0.64 s lag: p95 0.0106 rad at 0.012, 0.0096 at this)
+TUNED_ANGLE_TOLERANCE_RAD = 0.008
+# a profile whose dead zones vary (motor_spread): the offsets this many standard deviations
+# below them (few drawn motors run away at the offset), and a stalled wheel's ramp that climbs
+# RAMP_SDS of them within one wheel lag (the motor that needs more than the offset starts)
+BELOW_SDS = 1.5
+RAMP_SDS = 3.0
 NOTE = "# tune: "  # how the lines agv-sim tune adds to a profile's header begin
 TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
     NOTE + "wheel loop offsets at the dead zones, PI gains for a {response:g} s response (lambda",
-    NOTE + "tuning), the stop rule's coast and the monitor's tracking reference from the lag.",
+    NOTE + "tuning), the stop rule's coast and the monitor's tracking reference from the lag,",
+    NOTE + "the turn away from the wall limited to keep the tail {margin:g} mm off it.",
 ]
 
 
-def _wheel(motor: MotorConfig, response_s: float, delay_s: float) -> Dict[str, Any]:
+def _wheel(
+    motor: MotorConfig, response_s: float, delay_s: float, dead_zone_sd: float, lag_s: float
+) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
     # (lambda tuning with a dead time: the loop answers in lam + theta)
     k_lam = k * (response_s + delay_s)
-    return {
-        "dead_zone_offset_pwm": round(motor.dead_zone_pwm, 3),
+    wheel: Dict[str, Any] = {
+        "dead_zone_offset_pwm": round(max(motor.dead_zone_pwm - BELOW_SDS * dead_zone_sd, 0.0), 3),
         "pid": {
             "kp": round(tau / k_lam, 4),
             "ki": round(1.0 / k_lam, 4),
@@ -58,6 +83,18 @@ def _wheel(motor: MotorConfig, response_s: float, delay_s: float) -> Dict[str, A
         "anti_windup": True,
         "hold_integral": True,
     }
+    if dead_zone_sd > 0:
+        wheel["stall_ramp_pwm_s"] = round(RAMP_SDS * dead_zone_sd / lag_s, 2)
+    return wheel
+
+
+def dead_zone_sds(spread: MotorSpread) -> Tuple[float, float]:
+    """The (left, right) dead zones' standard deviation [PWM] that ``spread`` draws."""
+    sd = np.full(2, spread.dead_zone_sigma_pwm)
+    if spread.modes:
+        modes = np.asarray(spread.modes, dtype=float)[:, 2:4]  # (MODE_FIELDS' dead zones)
+        sd = np.sqrt(sd**2 + (modes**2).sum(axis=0))
+    return float(sd[0]), float(sd[1])
 
 
 def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S) -> Dict[str, Any]:
@@ -72,17 +109,26 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     delay = robot.actuation_delay_s
     # the wheels' lag behind a command: the motors' own, after the command path's delay
     lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
+    sd_left, sd_right = dead_zone_sds(robot.motor_spread)
     return {
         "wheels": {
-            "left": _wheel(left, response_s, delay),
-            "right": _wheel(right, response_s, delay),
+            "left": _wheel(left, response_s, delay, sd_left, max(lag, 0.1)),
+            "right": _wheel(right, response_s, delay, sd_right, max(lag, 0.1)),
         },
         "controllers": {
             "default": {
-                "stop": {"stop_time_s": round(lag, 4)},
+                "stop": {
+                    "stop_time_s": round(lag, 4),
+                    "angle_tolerance_rad": TUNED_ANGLE_TOLERANCE_RAD,
+                },
                 "monitor": {
                     "tracking_response_s": round(response_s + lag, 4),
                     "tracking_time_s": round(max(0.1, lag), 4),
+                },
+                "steering": {
+                    "tail_margin_mm": TAIL_MARGIN_MM,
+                    "body_rear_mm": robot.footprint_rear_mm,
+                    "body_half_width_mm": robot.footprint_half_width_mm,
                 },
             }
         },
@@ -134,7 +180,7 @@ def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
 
 def tuned_note(response_s: float) -> List[str]:
     """The header lines that say a profile's default controller was tuned (TUNED_NOTE)."""
-    return [line.format(response=response_s) for line in TUNED_NOTE]
+    return [line.format(response=response_s, margin=TAIL_MARGIN_MM) for line in TUNED_NOTE]
 
 
 def _leading_comments(text: str) -> List[str]:

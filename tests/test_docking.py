@@ -248,3 +248,21 @@ def test_sampled_trials_must_be_safe_for_the_robot(trials: dict, message: str) -
 
     with pytest.raises(ConfigError, match=message):
         config_from_mapping({"trials": trials})
+
+
+def test_the_tail_limit_keeps_the_rear_corner_off_the_wall() -> None:
+    """tail_limit_rad: the rear wall-side corner at the largest angle away from the wall lies
+    tail_margin_mm off it; parallel is the limit where even that is too close; no limit where
+    no angle reaches the wall."""
+    import math
+
+    from nodes.control.docking import SteeringConfig, tail_limit_rad
+
+    steering = SteeringConfig(tail_margin_mm=40.0)
+    distance = np.array([300.0, 260.0, 189.0, 150.0, 500.0, np.nan])
+    limit = tail_limit_rad(distance, steering)
+    corner = 300.0 * np.sin(limit[:2]) + 150.0 * np.cos(limit[:2])
+    np.testing.assert_allclose(distance[:2] - corner, 40.0)
+    assert limit[1] < limit[0] < 0.5
+    assert limit[2] == 0.0 and limit[3] == 0.0  # 150 mm beside the axle: parallel is too close
+    assert limit[4] == limit[5] == math.pi / 2  # 335 mm reach: never touches from 500 mm

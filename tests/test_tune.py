@@ -34,7 +34,7 @@ def _profile(path: Path, header: str = "# fitted by hand\n") -> Path:
 
 
 def test_tuned_settings_follow_the_motors() -> None:
-    from pipeline.tune import tuned_controller
+    from pipeline.tune import TAIL_MARGIN_MM, TUNED_ANGLE_TOLERANCE_RAD, tuned_controller
 
     robot = load_config(None).sim.robot  # built in: gain 0.5, lag 0.08, dead zones 480 / 450
     tuned = tuned_controller(robot, 0.1)
@@ -44,8 +44,15 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert left["pid"] == {"kp": pytest.approx(0.08 / 0.05), "ki": pytest.approx(20.0), "kd": 0.0}
     default = tuned["controllers"]["default"]
     assert default["stop"]["stop_time_s"] == pytest.approx(0.08)
+    assert default["stop"]["angle_tolerance_rad"] == TUNED_ANGLE_TOLERANCE_RAD < 0.012
     # the built-in robot's monitor comes out near the fixed one (0.15 s, 0.1 s)
     assert default["monitor"] == {"tracking_response_s": 0.18, "tracking_time_s": 0.1}
+    # the tail clearance, with the body's own footprint
+    assert default["steering"] == {
+        "tail_margin_mm": TAIL_MARGIN_MM,
+        "body_rear_mm": robot.footprint_rear_mm,
+        "body_half_width_mm": robot.footprint_half_width_mm,
+    }
     # a command path's dead time: the loop answers in lam + theta, the wheels lag tau + theta
     from dataclasses import replace
 
@@ -159,3 +166,27 @@ def test_an_l_docking_drives_straight_into_its_front_stop() -> None:
     assert results.outcome.count("docked") == 20
     assert np.isfinite(last).all()
     assert np.array_equal(last[:, 0], last[:, 1])
+
+
+def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_stall_ramp() -> None:
+    """tune on a robot whose dead zones vary (motor_spread modes or sigma): each offset
+    BELOW_SDS standard deviations below the dead zone, and a stalled wheel's ramp of RAMP_SDS of
+    them per wheel lag; none without a spread."""
+    import math
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorSpread
+    from pipeline.tune import BELOW_SDS, RAMP_SDS, dead_zone_sds, tuned_controller
+
+    robot = load_config(None).sim.robot
+    assert "stall_ramp_pwm_s" not in tuned_controller(robot)["wheels"]["left"]
+    modes = ((0.1, 0.0, 30.0, -8.0, 0.0), (0.0, 0.2, 40.0, 6.0, 0.0))
+    spread = MotorSpread(dead_zone_sigma_pwm=0.0, modes=modes)
+    assert dead_zone_sds(spread) == pytest.approx((50.0, 10.0))
+    both = MotorSpread(dead_zone_sigma_pwm=10.0, modes=modes)
+    assert dead_zone_sds(both)[1] == pytest.approx(math.sqrt(200.0))
+    wheels = tuned_controller(replace(robot, motor_spread=spread))["wheels"]
+    assert wheels["left"]["dead_zone_offset_pwm"] == pytest.approx(480.0 - BELOW_SDS * 50.0)
+    assert wheels["right"]["dead_zone_offset_pwm"] == pytest.approx(450.0 - BELOW_SDS * 10.0)
+    lag = max(0.08, 0.1)  # the built-in motors' lag, no delay: the ramp's time is at least 0.1 s
+    assert wheels["left"]["stall_ramp_pwm_s"] == pytest.approx(RAMP_SDS * 50.0 / lag)

@@ -111,6 +111,25 @@ def test_a_held_wheel_resumes_with_its_integral_unless_it_turns_back() -> None:
     assert (wheel.pid.integral == 0.0).all() and (wheel.direction == 0.0).all()
 
 
+def test_a_stalled_wheel_ramps_its_integral_until_it_moves() -> None:
+    """stall_ramp_pwm_s: told to move and measured below stall_speed_rad_s, a wheel's integral
+    rises by the ramp per second on top of ki e dt, in its direction of motion; once it moves,
+    or with the ramp off (the fixed loops), only the PID's own."""
+    from dataclasses import replace
+
+    assert WheelControlConfig().left.stall_ramp_pwm_s == 0.0
+    wheel = WheelController(replace(WheelControlConfig().left, stall_ramp_pwm_s=500.0), 3)
+    setpoint = np.array([3.0, -3.0, 3.0])
+    measured = np.array([0.0, 0.0, 2.0])  # the first two stand, the third moves
+    wheel.compute_pwm(setpoint, measured, 0.02)
+    pid = 5.0 * np.array([3.0, -3.0, 1.0]) * 0.02  # ki e dt
+    ramp = 500.0 * 0.02
+    np.testing.assert_allclose(wheel.pid.integral, pid + [ramp, -ramp, 0.0])
+    # told to stand, a wheel does not ramp (and, without hold_integral, starts afresh)
+    wheel.compute_pwm(np.zeros(3), np.zeros(3), 0.02)
+    assert (wheel.pid.integral == 0.0).all()
+
+
 def test_pwm_is_limited() -> None:
     wheel = WheelController(WheelControlConfig().left, 1)
     assert wheel.compute_pwm(np.array([300.0]), np.array([0.0]), 0.02)[0] == 1000.0

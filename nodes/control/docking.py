@@ -77,6 +77,22 @@ class Phase(enum.IntEnum):
         return self >= Phase.DOCKED and self != Phase.BACKOFF
 
 
+def tail_limit_rad(distance_mm: FloatArray, steering: SteeringConfig) -> FloatArray:
+    """The largest angle away from the wall [rad, >= 0] that keeps the body's rear wall-side
+    corner ``steering.tail_margin_mm`` off the wall at the axle distance ``distance_mm``: that
+    corner lies rear * sin(a) + half_width * cos(a) = R sin(a + phi) towards the wall
+    (R = hypot(rear, half_width), phi = atan2(half_width, rear)); 0 where even parallel is
+    too close, no limit (pi / 2) where no angle brings it there."""
+    rear, half = steering.body_rear_mm, steering.body_half_width_mm
+    reach = math.hypot(rear, half)
+    phi = math.atan2(half, rear)
+    room = (np.nan_to_num(distance_mm, nan=np.inf) - steering.tail_margin_mm) / reach
+    with np.errstate(invalid="ignore"):
+        limit = np.arcsin(np.clip(room, -1.0, 1.0)) - phi
+    result: FloatArray = np.where(room >= 1.0, math.pi / 2, np.clip(limit, 0.0, math.pi / 2))
+    return result
+
+
 def is_active(phase: np.ndarray) -> BoolArray:
     """Robots whose phase is a docking's (approach, align, final, backoff)."""
     result: BoolArray = ((phase > _IDLE) & (phase < _DOCKED)) | (phase == _BACKOFF)
@@ -170,6 +186,14 @@ class SteeringConfig:
     # would fall below min_wheel_speed_rad_s; "clamp" (legacy) lets the wheel controller raise it.
     allocation: str = "shift"
     min_wheel_speed_rad_s: float = non_negative(2.5)
+    # Tail clearance: turning away from the wall swings the body's rear corner on the wall
+    # side towards it, so near the wall the angle setpoint away from it is limited to the one
+    # that keeps that corner (body_rear_mm behind the axle, body_half_width_mm beside it)
+    # tail_margin_mm off the wall; the margin holds what the turn overshoots. 0: no limit
+    # (the fixed defaults; ``agv-sim tune`` sets it for a robot whose wheels lag).
+    tail_margin_mm: float = non_negative(0.0)
+    body_rear_mm: float = positive(300.0)
+    body_half_width_mm: float = positive(150.0)
 
     def __post_init__(self) -> None:
         require(
@@ -676,7 +700,7 @@ class DockingController:
             active=run,
             integrate=integrate,
         )
-        angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run)
+        angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run, distance)
         u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
         u = u + self._feedforward(angle_sp, run, dt_s)
         u = np.where(self._running_in(front_distance, speed), 0.0, u)
@@ -882,7 +906,12 @@ class DockingController:
         return result
 
     def _shape_angle_setpoint(
-        self, angle_sp: FloatArray, error: FloatArray, speed_mm_s: FloatArray, run: BoolArray
+        self,
+        angle_sp: FloatArray,
+        error: FloatArray,
+        speed_mm_s: FloatArray,
+        run: BoolArray,
+        distance_mm: FloatArray,
     ) -> FloatArray:
         cfg = self.config
         if cfg.steering.zero_angle_in_band:
@@ -895,6 +924,9 @@ class DockingController:
             capture = clamp(capture, -limit, limit)
             steeper = np.abs(capture) > np.abs(angle_sp)
             angle_sp = np.where(steeper & run, capture, angle_sp)
+        if cfg.steering.tail_margin_mm > 0:
+            away = tail_limit_rad(distance_mm, cfg.steering)
+            angle_sp = np.where(run, np.maximum(angle_sp, -away), angle_sp)
         return angle_sp
 
     def _axle_speed(self, wheel_rad_s: FloatArray) -> FloatArray:

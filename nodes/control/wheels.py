@@ -17,7 +17,11 @@ hold on a missed reading, a retry's pause) resumes with the trim its motor neede
 the offset alone, which on a motor whose dead zone lies above the offset stalls it until the
 integral has wound up again; it starts afresh when it resumes in the other direction. Off in
 the fixed loops, whose offsets are the built-in motors' dead zones; a profile tuned by
-``agv-sim tune`` (estimated dead zones) turns it on.
+``agv-sim tune`` (estimated dead zones) turns it on. ``stall_ramp_pwm_s`` (0, off, in the
+fixed loops) raises a stalled wheel's integral (told to move, measured below
+``stall_speed_rad_s``) by that much per second on top of the PID's own, so a motor whose dead
+zone lies above the offset starts soon however small its ki; a profile whose dead zones are
+uncertain gets its offsets below them and this ramp from ``agv-sim tune``.
 """
 
 from __future__ import annotations
@@ -51,6 +55,12 @@ class WheelConfig:
     trim_range_pwm: float = non_negative(150.0)
     anti_windup: bool = False
     hold_integral: bool = False
+    # A stalled wheel (told to move, measured below stall_speed_rad_s) raises its integral by
+    # this much PWM per second on top of the PID's own: a motor whose dead zone lies above the
+    # offset starts within a fraction of a second however small ki is. 0: off (the fixed
+    # loops); ``agv-sim tune`` sets it for a profile whose dead zones are uncertain.
+    stall_ramp_pwm_s: float = non_negative(0.0)
+    stall_speed_rad_s: float = positive(0.3)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -127,6 +137,8 @@ class WheelController:
             "trim_range_pwm",
             "anti_windup",
             "hold_integral",
+            "stall_ramp_pwm_s",
+            "stall_speed_rad_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -137,6 +149,8 @@ class WheelController:
         self._any_guard = bool(self._windup_guard.any())
         self._hold = np.asarray(values[7], dtype=bool)
         self._any_hold = bool(self._hold.any())
+        self._stall_ramp, self._stall_speed = values[8], values[9]
+        self._any_ramp = bool(np.any(np.asarray(self._stall_ramp) > 0))
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -190,6 +204,10 @@ class WheelController:
             turned = self._hold & moving & (direction * self.direction < 0)
             self.pid.integral = np.where(turned, 0.0, self.pid.integral)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
+        if self._any_ramp:
+            stalled = moving & (np.abs(measured_rad_s) < self._stall_speed)
+            boost = np.where(stalled, direction * np.asarray(self._stall_ramp) * dt_s, 0.0)
+            self.pid.integral = self.pid.integral + boost
         if self._any_guard:
             self._bound_integral(direction)
         if held is not None:  # (the reset, and the bounds, zeroed a standing wheel's)
