@@ -50,7 +50,7 @@ DEFAULT_RESPONSE_S = 0.1
 TAIL_MARGIN_MM = 60.0
 # the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
 # rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
-# predicts (the calibrated VC200, 0.64 s lag: p95 0.0106 rad at 0.012, 0.0096 at this)
+# predicts (the calibrated VC200, 0.64 s lag: p95 0.0109 rad at 0.012, 0.0096 at this)
 TUNED_ANGLE_TOLERANCE_RAD = 0.008
 # a profile whose dead zones vary (motor_spread): the offsets this many standard deviations
 # below them (few drawn motors run away at the offset), and a stalled wheel's ramp that climbs
