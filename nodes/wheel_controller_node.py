@@ -109,7 +109,12 @@ class WheelControllerNode:
                 return
             self.pair = [False, False]
             if self.settings.lockstep:
-                self._await_step_joints(self.used_stamp_ns + 1)
+                before = self.used_stamp_ns
+                self._await_step_joints(before + 1)
+                # (the wait lets go of the lock: the step's stamped pair may have come
+                # meanwhile, and it answers the step, not this plain pair)
+                if self.stamped or self.used_stamp_ns != before:
+                    return
                 self._answer_step()
             else:
                 self.used_stamp_ns = self.joint_stamp_ns
@@ -133,7 +138,12 @@ class WheelControllerNode:
             self.stamped = True
             if stamp_ns <= self.used_stamp_ns:
                 return  # a step answered already (the docking node's watchdog repeats one)
+            before = self.used_stamp_ns
             self._await_step_joints(stamp_ns)
+            if self.used_stamp_ns != before:
+                # answered while this waited (the wait lets go of the lock): a plain pair that
+                # waited for the same joint states; a second answer would run the PIDs twice
+                return
             self.setpoint[0] = pair
             self.setpoint_time = [msg.header.stamp, msg.header.stamp]
             self._answer_step()
