@@ -39,12 +39,10 @@ import os
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
-import numpy as np
-
 from nodes.common.config import merge, read_yaml, require
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, write_text
-from nodes.sim.robot import MotorConfig, MotorSpread, RobotConfig
+from nodes.sim.robot import MotorConfig, RobotConfig
 
 DEFAULT_RESPONSE_S = 0.1
 TAIL_MARGIN_MM = 60.0
@@ -88,15 +86,6 @@ def _wheel(
     return wheel
 
 
-def dead_zone_sds(spread: MotorSpread) -> Tuple[float, float]:
-    """The (left, right) dead zones' standard deviation [PWM] that ``spread`` draws."""
-    sd = np.full(2, spread.dead_zone_sigma_pwm)
-    if spread.modes:
-        modes = np.asarray(spread.modes, dtype=float)[:, 2:4]  # (MODE_FIELDS' dead zones)
-        sd = np.sqrt(sd**2 + (modes**2).sum(axis=0))
-    return float(sd[0]), float(sd[1])
-
-
 def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S) -> Dict[str, Any]:
     """The YAML overrides (``wheels``, ``controllers.default``) that fit the default controller
     to ``robot``'s motors (module docstring)."""
@@ -109,7 +98,7 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     delay = robot.actuation_delay_s
     # the wheels' lag behind a command: the motors' own, after the command path's delay
     lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
-    sd_left, sd_right = dead_zone_sds(robot.motor_spread)
+    sd_left, sd_right = robot.motor_spread.dead_zone_sds()
     return {
         "wheels": {
             "left": _wheel(left, response_s, delay, sd_left, max(lag, 0.1)),

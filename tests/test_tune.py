@@ -176,15 +176,15 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_stall_ramp()
     from dataclasses import replace
 
     from nodes.sim.robot import MotorSpread
-    from pipeline.tune import BELOW_SDS, RAMP_SDS, dead_zone_sds, tuned_controller
+    from pipeline.tune import BELOW_SDS, RAMP_SDS, tuned_controller
 
     robot = load_config(None).sim.robot
     assert "stall_ramp_pwm_s" not in tuned_controller(robot)["wheels"]["left"]
     modes = ((0.1, 0.0, 30.0, -8.0, 0.0), (0.0, 0.2, 40.0, 6.0, 0.0))
     spread = MotorSpread(dead_zone_sigma_pwm=0.0, modes=modes)
-    assert dead_zone_sds(spread) == pytest.approx((50.0, 10.0))
+    assert spread.dead_zone_sds() == pytest.approx((50.0, 10.0))
     both = MotorSpread(dead_zone_sigma_pwm=10.0, modes=modes)
-    assert dead_zone_sds(both)[1] == pytest.approx(math.sqrt(200.0))
+    assert both.dead_zone_sds()[1] == pytest.approx(math.sqrt(200.0))
     wheels = tuned_controller(replace(robot, motor_spread=spread))["wheels"]
     assert wheels["left"]["dead_zone_offset_pwm"] == pytest.approx(480.0 - BELOW_SDS * 50.0)
     assert wheels["right"]["dead_zone_offset_pwm"] == pytest.approx(450.0 - BELOW_SDS * 10.0)

@@ -87,8 +87,7 @@ def tail_limit_rad(distance_mm: FloatArray, steering: SteeringConfig) -> FloatAr
     reach = math.hypot(rear, half)
     phi = math.atan2(half, rear)
     room = (np.nan_to_num(distance_mm, nan=np.inf) - steering.tail_margin_mm) / reach
-    with np.errstate(invalid="ignore"):
-        limit = np.arcsin(np.clip(room, -1.0, 1.0)) - phi
+    limit = np.arcsin(np.clip(room, -1.0, 1.0)) - phi
     result: FloatArray = np.where(room >= 1.0, math.pi / 2, np.clip(limit, 0.0, math.pi / 2))
     return result
 

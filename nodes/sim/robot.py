@@ -69,6 +69,14 @@ class MotorSpread:
         sigmas = (self.gain_sigma, self.dead_zone_sigma_pwm, self.time_constant_sigma)
         return any(s > 0 for s in sigmas) or any(any(m) for m in self.modes)
 
+    def dead_zone_sds(self) -> Tuple[float, float]:
+        """The (left, right) dead zones' standard deviation [PWM] that the draws have."""
+        sd = np.full(2, self.dead_zone_sigma_pwm)
+        if self.modes:
+            modes = np.asarray(self.modes, dtype=float)[:, 2:4]  # (MODE_FIELDS' dead zones)
+            sd = np.sqrt(sd**2 + (modes**2).sum(axis=0))
+        return float(sd[0]), float(sd[1])
+
     def deviations(self, z: FloatArray, z_modes: FloatArray) -> FloatArray:
         """(k, 5) deviations in MODE_FIELDS' order for the normals ``z`` (k, 5: left, right
         gain; left, right dead zone; lag) and ``z_modes`` (k, len(modes))."""
