@@ -255,6 +255,7 @@ controllers:
       legacy_side_difference_mm: 10.0
       stop_time_s: 0.08
       landing_time_s: 6.0
+      settle_straight: false
     corner:
       front_tolerance_mm: 3.0
       front_agreement_mm: 40.0
@@ -405,6 +406,7 @@ controllers:
       legacy_side_difference_mm: 10.0
       stop_time_s: 0.08
       landing_time_s: 0.0
+      settle_straight: false
     corner:
       front_tolerance_mm: 3.0
       front_agreement_mm: 40.0

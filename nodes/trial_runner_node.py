@@ -57,6 +57,7 @@ from nodes.rosio.convert import ROSPY_TYPES, labelled_values
 from nodes.rosio.sim_params import CampaignSettings, campaign_settings
 from nodes.sim.engine import TrialResults
 from nodes.sim.settings import resolve_noise
+from nodes.sim.simulator import trial_rest_limit_s
 from nodes.sim.summary import summarise
 from nodes.simrun.recording import bag_name, run_metadata, trial_metadata
 
@@ -251,7 +252,8 @@ class TrialRunner:
             outcome = "collision"
         if not done or self.collided:
             self.cancel()
-        self._settle(ended, s.config.sim.rest_time_s)
+        sim_config = resolve_noise(s.config, s.noise).sim
+        self._settle(ended, trial_rest_limit_s(sim_config, int(trials.seed[i])))
         result = self._result(trials, i, outcome, (ended - started).to_sec(), reset_at)
         with self.lock:
             if self.bag is None:  # shut down during the trial: its bag is gone

@@ -17,8 +17,11 @@ lag of ``lam``):
   sd / (tau + theta)`` lifts a stalled wheel's integral across the rest within a wheel lag;
 - ``controllers.default.stop.stop_time_s = tau + theta`` (after a stop the wheels run on for
   the delay, then coast to rest with the motors' lag: the stop rule's coasting distance and
-  turn) and ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
-  0.012: what a long coast adds beyond its prediction);
+  turn), ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
+  0.012: what a long coast adds beyond its prediction) and ``settle_straight`` (the last
+  settle before a side docking ends steers straight, so the wheels turn alike when stopped:
+  a coast of 0.64 s turns a robot by its wheels' speed difference times that, which noisy
+  encoders cannot predict);
 - ``controllers.default.monitor.tracking_response_s = lam + tau + theta`` (the reference of a
   healthy wheel: the loop's response behind the motor's lag and delay) and
   ``tracking_time_s = max(0.1, tau + theta)`` (a wheel must stay short for one motor lag
@@ -48,7 +51,8 @@ DEFAULT_RESPONSE_S = 0.1
 TAIL_MARGIN_MM = 60.0
 # the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
 # rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
-# predicts (the calibrated VC200, 0.64 s lag: p95 0.0109 rad at 0.012, 0.0096 at this)
+# predicts (the calibrated VC200, 0.64 s lag, settling straight: p95 0.0097 rad at 0.012,
+# 0.0086 at this, over 1000 straight trials at rest; without settle_straight 0.0119 at this)
 TUNED_ANGLE_TOLERANCE_RAD = 0.008
 # a profile whose dead zones vary (motor_spread): the offsets this many standard deviations
 # below them (few drawn motors run away at the offset), and a stalled wheel's ramp that climbs
@@ -60,6 +64,7 @@ TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
     NOTE + "wheel loop offsets at the dead zones, PI gains for a {response:g} s response (lambda",
     NOTE + "tuning), the stop rule's coast and the monitor's tracking reference from the lag,",
+    NOTE + "a straight settle before the stop,",
     NOTE + "the turn away from the wall limited to keep the tail {margin:g} mm off it.",
 ]
 
@@ -109,6 +114,7 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
                 "stop": {
                     "stop_time_s": round(lag, 4),
                     "angle_tolerance_rad": TUNED_ANGLE_TOLERANCE_RAD,
+                    "settle_straight": True,
                 },
                 "monitor": {
                     "tracking_response_s": round(response_s + lag, 4),

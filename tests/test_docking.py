@@ -110,6 +110,30 @@ def test_the_landing_lasts_its_time_even_when_settled_early() -> None:
     assert phase is Phase.DOCKED and step == pytest.approx(3.0 / 0.02, abs=2)
 
 
+def _settle_run(settle_straight: bool) -> np.ndarray:
+    """A robot on the setpoint turned 0.006 rad (inside the 0.012 rad band) lands for 3 s:
+    the wheel speed setpoints of its last steps before it docked [left, right]."""
+    ctrl = _controller(landing_time_s=3.0, settle_straight=settle_straight)
+    ctrl.targets.is_l[:] = False
+    side = np.array([_tilted(0.006)])
+    setpoints = []
+    while ctrl.phase[0] < Phase.DOCKED and len(setpoints) < 600:
+        speeds, _ = ctrl.step(side, np.full((1, 2), np.nan), np.array([[2.6, 2.6]]), 0.02)
+        setpoints.append(speeds[0].copy())
+    assert Phase(ctrl.phase[0]) is Phase.DOCKED
+    return np.array(setpoints[-11:-1])  # the 0.2 s settle (the docked step commands 0)
+
+
+def test_a_settle_straight_stops_steering_before_the_stop() -> None:
+    # the align loop steers against the 0.006 rad to the end; settling straight, both wheels
+    # get the base speed for the settle time, so a lagging robot's coast turns it no further
+    steered = _settle_run(False)
+    assert np.abs(steered[:, 0] - steered[:, 1]).min() > 1e-3
+    straight = _settle_run(True)
+    assert np.array_equal(straight[:, 0], straight[:, 1])
+    assert straight[:, 0] == pytest.approx(2.6)
+
+
 def _moving_angle_estimate(gain: float) -> float:
     """Angle estimate after 5 s driving parallel at 2.6 rad/s past constant readings, from a
     first reading that said 0.03 rad (no startup averaging, so only the couplings act)."""

@@ -79,6 +79,59 @@ def test_default_controller_docks_precisely(wall: str) -> None:
         assert np.abs(r.front_error_mm).max() < 15.0
 
 
+def test_a_lagging_robot_is_scored_at_rest() -> None:
+    """Final errors come from the pose at rest: a robot whose motors lag 0.6 s coasts for
+    seconds after its stop, longer than rest_time_s (1 s); its trial waits for the coast
+    (Drive.coast_time_s), so a longer rest_time_s changes nothing, and at the L corner the
+    coast the stop rule predicted is the one the robot drove (front error within 6 mm)."""
+    from pathlib import Path
+
+    from nodes.sim.settings import load_config
+    from nodes.sim.simulator import Simulator, rest_limit_s, trial_rest_limit_s
+
+    lagging = load_config(Path(__file__).parents[1] / "config/robots/vc200-nominal.yaml")
+    longer = dataclasses.replace(lagging, sim=dataclasses.replace(lagging.sim, rest_time_s=8.0))
+    trials = sample_sweep(lagging, ["L"], 2, seed=0)[0]
+    runs = [
+        Engine(c.sim, c.controller("default"), c.wheel_loops("default")).run(trials)
+        for c in (lagging, longer)
+    ]
+    assert all(runs[0].docked), runs[0].outcome
+    for name in ("distance_error_mm", "angle_error_rad", "front_error_mm", "docking_distance_mm"):
+        assert np.array_equal(getattr(runs[0], name), getattr(runs[1], name)), name
+    assert np.abs(runs[0].front_error_mm).max() < 6.0
+    robot = lagging.sim.robot
+    coast = robot.actuation_delay_s + robot.left_motor.time_constant_s * np.log(20.0 / 0.05)
+    sim = Simulator(lagging.sim, "L", np.zeros((1, 3)), np.array([7]))
+    assert rest_limit_s(lagging.sim, sim.drive)[0] == pytest.approx(coast)
+    assert trial_rest_limit_s(lagging.sim, 7) == pytest.approx(coast)
+    built_in = Simulator(CONFIG.sim, "L", np.zeros((1, 3)), np.array([7])).drive
+    assert rest_limit_s(CONFIG.sim, built_in)[0] == CONFIG.sim.rest_time_s  # coasts in 0.48 s
+
+
+def test_drawn_motors_set_each_trial_s_rest_limit() -> None:
+    """A profile's motor spread draws each trial's lag: the ROS trial runner's wait
+    (trial_rest_limit_s, from the trial's seed) is the engine's for that trial."""
+    from nodes.sim.simulator import Simulator, rest_limit_s, trial_rest_limit_s
+
+    spread = config_from_mapping(
+        {
+            "sim": {
+                "robot": {
+                    "left_motor": {"time_constant_s": 0.5},
+                    "right_motor": {"time_constant_s": 0.5},
+                    "motor_spread": {"time_constant_sigma": 0.3},
+                }
+            }
+        }
+    )
+    seeds = np.array([3, 4, 5])
+    drive = Simulator(spread.sim, "straight", np.zeros((3, 3)), seeds).drive
+    limits = rest_limit_s(spread.sim, drive)
+    assert len(set(limits.round(6))) == 3
+    assert [trial_rest_limit_s(spread.sim, int(s)) for s in seeds] == pytest.approx(limits)
+
+
 def test_legacy_preset_stops_inside_ten_percent() -> None:
     results, _ = run_sweep(CONFIG, sample_sweep(CONFIG, ["straight"], 20, seed=2), "legacy")
     r = results[0]

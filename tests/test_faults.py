@@ -96,7 +96,7 @@ def _monitor(n: int):
     return FaultMonitor(MonitorConfig(), n, SideSensorLayout(), 47.3, 300.0, 2.5, 0.0)
 
 
-def _step(monitor, wheels, setpoints, misses=0, pwm=None):
+def _step(monitor, wheels, setpoints, misses=0, pwm=None, readings=None):
     n = len(wheels)
     miss = np.zeros((n, 4), dtype=np.int64)
     miss[:, 2] = misses
@@ -106,7 +106,7 @@ def _step(monitor, wheels, setpoints, misses=0, pwm=None):
         np.full((n, 2), 500.0) if pwm is None else pwm,
         np.ones(n, bool),
     )
-    readings = np.full((n, 4), 300.0)
+    readings = np.full((n, 4), 300.0) if readings is None else readings
     on = np.ones(n, bool)
     return monitor.step(
         inputs,
@@ -118,6 +118,28 @@ def _step(monitor, wheels, setpoints, misses=0, pwm=None):
         np.zeros(n),
         0.02,
     )
+
+
+def test_a_swing_out_and_back_widens_the_odometry_check_by_the_whole_turn() -> None:
+    """Both robots' side readings jump 35 mm after 1.2 s at rest (more than the 25 mm
+    tolerance); robot 0 turned in place 0.15 rad out and back just before (net turn 0), as a
+    lagging robot swings, and its median-filtered readings lag such a swing at both ends:
+    its tolerance grows by the 0.3 rad it turned either way (100 mm per radian), robot 1's
+    does not, and only robot 1 fails."""
+    monitor = _monitor(2)
+    turn = 0.75 * 300.0 / 47.3  # wheel speed difference of 0.75 rad/s of yaw, in place
+    n_steps, faults = 100, np.zeros(2, dtype=bool)
+    for k in range(n_steps):
+        wheels = np.zeros((2, 2))
+        if 60 <= k < 80:  # 10 steps (0.2 s) out, 10 back
+            sign = 1.0 if k < 70 else -1.0
+            wheels[0] = [-0.5 * sign * turn, 0.5 * sign * turn]
+        readings = np.full((2, 4), 300.0 if k < 80 else 335.0)
+        _, sensor, _ = _step(monitor, wheels, wheels, readings=readings)
+        faults |= sensor
+    assert abs(monitor.odometry[0, 2]) < 1e-9
+    assert monitor.odometry[0, 3] == pytest.approx(0.3)
+    assert faults.tolist() == [False, True]
 
 
 def test_one_invalid_side_reading_holds_only_a_fast_robot() -> None:

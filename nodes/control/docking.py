@@ -221,6 +221,10 @@ class StopRuleConfig:
     # the capture band was entered (the stop rule must hold then too), so where it ends is
     # set by that entry, which noise hardly moves, not by when noisy readings first settle
     landing_time_s: float = non_negative(6.0)
+    # True: in the last settle_time_s before a side docking may end, while it holds the band,
+    # steer straight (both wheels at the base speed), so that the wheels turn alike when
+    # they are stopped and their coast adds no turn (a robot whose motors lag)
+    settle_straight: bool = False
 
     def __post_init__(self) -> None:
         require(
@@ -702,7 +706,7 @@ class DockingController:
         angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run, distance)
         u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
         u = u + self._feedforward(angle_sp, run, dt_s)
-        u = np.where(self._running_in(front_distance, speed), 0.0, u)
+        u = np.where(self._running_in(front_distance, speed) | self._settling(dt_s), 0.0, u)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
         self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
@@ -943,6 +947,19 @@ class DockingController:
             & np.isfinite(front)
             & (front - self.targets.front_setpoint_mm <= reach)
         )
+        return result
+
+    def _settling(self, dt_s: float) -> BoolArray:
+        """Side dockings in the band whose step ends within ``stop.settle_time_s`` of when
+        they may end (``stop.settle_straight``; off: none)."""
+        stop = self.config.stop
+        if not stop.settle_straight:
+            return np.zeros(len(self.phase), dtype=bool)
+        side = self.phase == _ALIGN
+        if stop.landing_time_s <= 0:
+            side = side | (self.phase == _APPROACH)
+        near_end = self.phase_time_s + 1.5 * dt_s >= stop.landing_time_s - stop.settle_time_s
+        result: BoolArray = side & near_end & (self.settled_s > 0)
         return result
 
     def _allocate(self, base: FloatArray, u: FloatArray) -> FloatArray:

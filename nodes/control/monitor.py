@@ -92,7 +92,8 @@ class MonitorConfig:
     fused_noise_sigma_mm: float = non_negative(1.0)
     consistency_steps: int = at_least_one(10)
     # turning widens the tolerance (the median filter's lag varies with the sample phase, and
-    # a turn moves the readings fastest): this much more per radian turned in the window
+    # a turn moves the readings fastest): this much more per radian turned in the window,
+    # either way (a swing out and back counts both)
     consistency_tolerance_per_rad_mm: float = non_negative(100.0)
     forward_check_max_angle_rad: float = positive(0.1)
     tracking_error_rad_s: float = positive(1.2)
@@ -159,9 +160,9 @@ class FaultMonitor:
         self.since_arrival = np.zeros((n, 4))
         self.since_miss = np.zeros((n, 4))  # since a channel's last invalid reading
         self.seen = np.zeros((n, 4), dtype=bool)  # the channel delivered since the start
-        self.odometry = np.zeros((n, 3))  # x, y, yaw since the start
+        self.odometry = np.zeros((n, 4))  # x, y, yaw, yaw turned either way since the start
         self.readings = np.full((HISTORY, n, 4), np.nan)
-        self.poses = np.full((HISTORY, n, 3), np.nan)
+        self.poses = np.full((HISTORY, n, 4), np.nan)
         self.pos = 0
         self.inconsistent = np.zeros((n, 2), dtype=np.int64)  # steps in a row: side, forward
         self.off_track_s = np.zeros((n, 2))
@@ -297,6 +298,7 @@ class FaultMonitor:
         odo[:, 0] += v * np.cos(heading) * dt_s
         odo[:, 1] += v * np.sin(heading) * dt_s
         odo[:, 2] += w * dt_s
+        odo[:, 3] += np.abs(w) * dt_s
         self.pos = (self.pos + 1) % HISTORY
         self.readings[self.pos] = filtered
         self.poses[self.pos] = odo
@@ -328,7 +330,10 @@ class FaultMonitor:
         dx, dy = c * dxw + s * dyw, -s * dxw + c * dyw  # motion in the robot frame of then
         dyaw = now_p[:, 2] - yaw0
         side = self._side_residual(then_r, now_r, dx, dy, dyaw)
-        tolerance = self.tolerance_mm + cfg.consistency_tolerance_per_rad_mm * np.abs(dyaw)
+        # (turned either way: a robot that swings out and back has a stale median filter
+        # at both ends of the window however little its net turn)
+        turned = now_p[:, 3] - then_p[:, 3]
+        tolerance = self.tolerance_mm + cfg.consistency_tolerance_per_rad_mm * turned
         side_off = np.abs(side) > tolerance[:, None]
         side_off = np.where(np.isfinite(side), side_off, False).any(axis=1)
         fwd = FORWARD_CHANNELS

@@ -37,6 +37,7 @@ from nodes.sim.sensors import valid_or_nan
 from nodes.sim.simulator import (
     SimConfig,
     Simulator,
+    rest_limit_s,
     true_distance_mm,
     true_front_mm,
 )
@@ -472,7 +473,7 @@ class _Run:
         self.local += 1
         out_of_time = self.local >= max_steps
         finished = self.running & (
-            resting | (self.rest >= cfg.rest_time_s) | sim.collided | out_of_time
+            resting | (self.rest >= rest_limit_s(cfg, sim.drive)) | sim.collided | out_of_time
         )
         self.final.record(finished, self.alive, sim, ctrl, self.end_time)
         self.running &= ~finished

@@ -13,7 +13,7 @@ import numpy as np
 
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.geometry import SideSensorLayout
-from nodes.control.kinematics import body_twist
+from nodes.control.kinematics import REST_SPEED_RAD_S, body_twist
 from nodes.control.pid import BoolArray, FloatArray
 
 
@@ -225,6 +225,14 @@ class Drive:
         motors[:, 1] *= np.exp(step[:, 0:2])
         motors[:, 2] *= np.exp(step[:, 4:5])
         self._motors[mask] = motors
+
+    def coast_time_s(self) -> FloatArray:
+        """Per robot: how long its wheels take, once the PWM is 0, to coast from top speed to
+        rest (below REST_SPEED_RAD_S): the actuation delay, then ln(top / rest speed) of its
+        slower motor's lag."""
+        lags = np.log(np.maximum(self._max_speed, REST_SPEED_RAD_S) / REST_SPEED_RAD_S)
+        result: FloatArray = self.config.actuation_delay_s + (self._motors[:, 2] * lags).max(axis=1)
+        return result
 
     def take(self, index: np.ndarray) -> None:
         """Keep only the robots at ``index`` (in that order)."""

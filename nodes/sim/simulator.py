@@ -45,6 +45,8 @@ class SimConfig:
     control_rate_hz: float = positive(CONTROL_RATE_HZ)
     physics_substeps: int = at_least_one(1)
     max_time_s: float = positive(90.0)
+    # the longest a trial waits, after its docking ended, for the robot to come to rest (at
+    # least as long as its slower motor takes to coast from top speed: Drive.coast_time_s)
     rest_time_s: float = positive(1.0)
     noise: bool = True
     # the motor driver stops the motors when no PWM command came for this long (0: never),
@@ -90,6 +92,32 @@ def sample_index(time_s: float, rate_hz: float) -> int:
     return int(math.floor(time_s * rate_hz + 1e-9))
 
 
+def _draw_motors(drive: Drive, noise: CounterNoise, mask: BoolArray) -> None:
+    """The robots of ``mask`` get their motors drawn from their seeds in ``noise``."""
+    spread = drive.config.motor_spread
+    if spread.any and mask.any():
+        z = noise.normal(STREAMS["motors"], 0, 5)[mask]
+        # (counter 1: a profile's modes leave the independent draws as they were)
+        z_modes = noise.normal(STREAMS["motors"], 1, max(len(spread.modes), 1))[mask]
+        drive.vary(mask, z, z_modes[:, : len(spread.modes)])
+
+
+def rest_limit_s(config: SimConfig, drive: Drive) -> FloatArray:
+    """How long each robot of ``drive`` may take, after its docking ended, to come to rest:
+    ``rest_time_s``, or longer where its motors take longer to coast from top speed."""
+    limit: FloatArray = np.maximum(config.rest_time_s, drive.coast_time_s())
+    return limit
+
+
+def trial_rest_limit_s(config: SimConfig, seed: int) -> float:
+    """rest_limit_s of the one trial of noise seed ``seed`` (its drawn motors; the ROS trial
+    runner's wait, which sees no Drive)."""
+    config = config if config.noise else config.without_noise()
+    drive = Drive(config.robot, np.zeros((1, 3)))
+    _draw_motors(drive, CounterNoise(np.array([seed])), np.ones(1, dtype=bool))
+    return float(rest_limit_s(config, drive)[0])
+
+
 class Simulator:
     """N robots in one world (straight wall or L corner)."""
 
@@ -133,12 +161,7 @@ class Simulator:
 
     def _vary_motors(self, mask: BoolArray) -> None:
         """Each new trial's motors, drawn from its seed (robot.motor_spread; none: nominal)."""
-        spread = self.config.robot.motor_spread
-        if spread.any and mask.any():
-            z = self.noise.normal(STREAMS["motors"], 0, 5)[mask]
-            # (counter 1: a profile's modes leave the independent draws as they were)
-            z_modes = self.noise.normal(STREAMS["motors"], 1, max(len(spread.modes), 1))[mask]
-            self.drive.vary(mask, z, z_modes[:, : len(spread.modes)])
+        _draw_motors(self.drive, self.noise, mask)
 
     def place(self, mask: BoolArray, pose: FloatArray, seeds: np.ndarray) -> None:
         """Start new trials in the slots of ``mask``: pose (k, 3) at rest, new noise seeds."""
