@@ -347,19 +347,55 @@ def _evaluate(args: Tuple[AgvConfig, List[Ride], List[float], int, int, float]) 
     return loss(simulate(with_params(config, decode(u)), rides, repeats, seed), rides, band)
 
 
+def _losses(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    candidates: Sequence[Any],
+    options: FitOptions,
+    pool: Any,
+) -> List[float]:
+    """The loss of each candidate (PARAMS in [0, 1]), in ``pool``'s processes (None: here)."""
+    band = config.controller(CONTROLLER).stop.legacy_band_fraction
+    work = [(config, list(rides), list(c), options.repeats, options.seed, band) for c in candidates]
+    return list(pool.map(_evaluate, work)) if pool else [_evaluate(w) for w in work]
+
+
+def best_start(
+    config: AgvConfig, rides: Sequence[Ride], fits: Sequence[Dict[str, Any]], options: FitOptions
+) -> Tuple[Dict[str, float], Dict[str, Any]]:
+    """Of ``fits`` (the folds' fitted values), the one with the lowest loss on ``rides``, and
+    which it was (``fold``, ``loss``): where the fit on every ride starts (CMA-ES's short
+    runs end in different optima; one the folds found can fit all rides better than a run
+    from the built-in motors)."""
+    values = [{p.name: float(f[p.name]) for p in PARAMS} for f in fits]
+    pool = _pool(options.jobs)
+    try:
+        losses = _losses(
+            config, rides, [_encode(with_params(config, v)) for v in values], options, pool
+        )
+    finally:
+        if pool:
+            pool.close()
+            pool.join()
+    k = int(np.argmin(losses))
+    return values[k], {"fold": fits[k].get("fold", k + 1), "loss": round(float(losses[k]), 4)}
+
+
 def fit(
     config: AgvConfig,
     rides: Sequence[Ride],
     options: FitOptions,
     say: Callable[[str], None] = lambda _: None,
+    start: Optional[Dict[str, float]] = None,
 ) -> Fit:
-    """CMA-ES over PARAMS (in [0, 1] each), started from ``config``'s own motors."""
+    """CMA-ES over PARAMS (in [0, 1] each), started from ``config``'s own motors, or from
+    the values ``start`` (then the first generation evaluates ``start`` itself, so the fit is
+    never worse than it)."""
     import cma  # type: ignore[import-untyped]
 
-    band = config.controller(CONTROLLER).stop.legacy_band_fraction
-    start = _encode(config)
+    x0 = _encode(config if start is None else with_params(config, start))
     es = cma.CMAEvolutionStrategy(
-        start,
+        x0,
         0.25,
         {
             "bounds": [0.0, 1.0],
@@ -369,16 +405,14 @@ def fit(
             "verbose": -9,
         },
     )
+    if start is not None:
+        es.inject([x0], force=True)
     pool = _pool(options.jobs)
     try:
         evaluations = 0
         while not es.stop():
             candidates = es.ask()
-            work = [
-                (config, list(rides), list(c), options.repeats, options.seed, band)
-                for c in candidates
-            ]
-            losses = list(pool.map(_evaluate, work)) if pool else [_evaluate(w) for w in work]
+            losses = _losses(config, rides, candidates, options, pool)
             es.tell(candidates, losses)
             evaluations += len(candidates)
             say(
@@ -596,8 +630,12 @@ def calibrate(
     rides = in_campaign_order(rides)
     started = time.time()
     cv = cross_validate(config, rides, folds, options, score_repeats, say)
-    say(f"calibrate: final fit on all {len(rides)} rides")
-    fitted = fit(config, rides, options, say)
+    start, started_from = best_start(config, rides, cv["fits"], options)
+    say(
+        f"calibrate: final fit on all {len(rides)} rides, from fold {started_from['fold']}'s "
+        f"fit, the folds' best on them (loss {started_from['loss']:.3f})"
+    )
+    fitted = fit(config, rides, options, say, start)
     spread = {
         p.name: float(np.std([f[p.name] for f in cv["fits"]], ddof=1))
         for p in PARAMS
@@ -614,6 +652,7 @@ def calibrate(
         "repeats": options.repeats,
         "seed": options.seed,
         "loss": round(fitted.loss, 4),
+        "started_from": started_from,
     }
     report = {
         "profile": str(out),

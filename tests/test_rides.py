@@ -135,6 +135,10 @@ def test_calibrate_writes_a_profile_every_config_loads(
     cv = report["cross_validation"]
     assert [row["ride"] for row in cv["per_ride"]] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
     assert len(cv["fits"]) == 2
+    # the fit on every ride starts from the folds' fit that fits them best, never worse
+    started = report["provenance"]["started_from"]
+    assert started["fold"] in (1, 2) and f"from fold {started['fold']}'s fit" in printed.err
+    assert report["provenance"]["loss"] <= started["loss"]
     # the final distance scored per held-out ride: the MAE of the rows' medians
     rows = cv["per_ride"]
     finals = [abs(r["final_distance_mm"]["p50"] - r["real_final_distance_mm"]) for r in rows]
