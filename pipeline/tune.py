@@ -51,7 +51,7 @@ DEFAULT_RESPONSE_S = 0.1
 TAIL_MARGIN_MM = 60.0
 # the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
 # rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
-# predicts (the calibrated VC200, 0.64 s lag, settling straight: p95 0.0097 rad at 0.012,
+# predicts (a VC200 fit with 0.64 s of lag and delay, settling straight: p95 0.0097 rad at 0.012,
 # 0.0086 at this, over 1000 straight trials at rest; without settle_straight 0.0119 at this)
 TUNED_ANGLE_TOLERANCE_RAD = 0.008
 # a profile whose dead zones vary (motor_spread): the offsets this many standard deviations
@@ -86,8 +86,9 @@ def _wheel(
         "anti_windup": True,
         "hold_integral": True,
     }
-    if dead_zone_sd > 0:
-        wheel["stall_ramp_pwm_s"] = round(RAMP_SDS * dead_zone_sd / lag_s, 2)
+    # (0 without a spread: set, so that a profile of fitted motors alone overrides the
+    # ramp of a spread profile it is based on)
+    wheel["stall_ramp_pwm_s"] = round(RAMP_SDS * dead_zone_sd / lag_s, 2)
     return wheel
 
 

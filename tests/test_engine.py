@@ -80,18 +80,23 @@ def test_default_controller_docks_precisely(wall: str) -> None:
 
 
 def test_a_lagging_robot_is_scored_at_rest() -> None:
-    """Final errors come from the pose at rest: a robot whose motors lag 0.6 s coasts for
-    seconds after its stop, longer than rest_time_s (1 s); its trial waits for the coast
-    (Drive.coast_time_s), so a longer rest_time_s changes nothing, and at the L corner the
-    coast the stop rule predicted is the one the robot drove (front error within 6 mm)."""
-    from pathlib import Path
-
-    from nodes.sim.settings import load_config
+    """Final errors come from the pose at rest: a robot whose motors lag 0.5 s (our controller
+    tuned for them) coasts for seconds after its stop, longer than rest_time_s (1 s); its
+    trial waits for the coast (Drive.coast_time_s), so a longer rest_time_s changes nothing,
+    and at the L corner the coast the stop rule predicted is the one the robot drove (front
+    error within 6 mm; scored 1 s after the stop it was 15 mm short)."""
+    from nodes.common.config import merge
     from nodes.sim.simulator import Simulator, rest_limit_s, trial_rest_limit_s
+    from pipeline.tune import tuned_controller
 
-    lagging = load_config(Path(__file__).parents[1] / "config/robots/vc200-nominal.yaml")
+    motors = {"time_constant_s": 0.5}
+    robot = {"left_motor": motors, "right_motor": motors, "actuation_delay_s": 0.04}
+    untuned = config_from_mapping({"sim": {"robot": robot}})
+    lagging = config_from_mapping(
+        merge({"sim": {"robot": robot}}, tuned_controller(untuned.sim.robot))
+    )
     longer = dataclasses.replace(lagging, sim=dataclasses.replace(lagging.sim, rest_time_s=8.0))
-    trials = sample_sweep(lagging, ["L"], 2, seed=0)[0]
+    trials = sample_sweep(lagging, ["L"], 3, seed=0)[0]
     runs = [
         Engine(c.sim, c.controller("default"), c.wheel_loops("default")).run(trials)
         for c in (lagging, longer)
@@ -100,8 +105,7 @@ def test_a_lagging_robot_is_scored_at_rest() -> None:
     for name in ("distance_error_mm", "angle_error_rad", "front_error_mm", "docking_distance_mm"):
         assert np.array_equal(getattr(runs[0], name), getattr(runs[1], name)), name
     assert np.abs(runs[0].front_error_mm).max() < 6.0
-    robot = lagging.sim.robot
-    coast = robot.actuation_delay_s + robot.left_motor.time_constant_s * np.log(20.0 / 0.05)
+    coast = 0.04 + 0.5 * np.log(20.0 / 0.05)
     sim = Simulator(lagging.sim, "L", np.zeros((1, 3)), np.array([7]))
     assert rest_limit_s(lagging.sim, sim.drive)[0] == pytest.approx(coast)
     assert trial_rest_limit_s(lagging.sim, 7) == pytest.approx(coast)

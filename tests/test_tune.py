@@ -171,7 +171,8 @@ def test_an_l_docking_drives_straight_into_its_front_stop() -> None:
 def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_stall_ramp() -> None:
     """tune on a robot whose dead zones vary (motor_spread modes or sigma): each offset
     BELOW_SDS standard deviations below the dead zone, and a stalled wheel's ramp of RAMP_SDS of
-    them per wheel lag; none without a spread."""
+    them per wheel lag; 0 (off, but written, so it overrides a base profile's) without a
+    spread."""
     import math
     from dataclasses import replace
 
@@ -179,7 +180,7 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_stall_ramp()
     from pipeline.tune import BELOW_SDS, RAMP_SDS, tuned_controller
 
     robot = load_config(None).sim.robot
-    assert "stall_ramp_pwm_s" not in tuned_controller(robot)["wheels"]["left"]
+    assert tuned_controller(robot)["wheels"]["left"]["stall_ramp_pwm_s"] == 0.0
     modes = ((0.1, 0.0, 30.0, -8.0, 0.0), (0.0, 0.2, 40.0, 6.0, 0.0))
     spread = MotorSpread(dead_zone_sigma_pwm=0.0, modes=modes)
     assert spread.dead_zone_sds() == pytest.approx((50.0, 10.0))

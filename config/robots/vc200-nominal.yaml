@@ -1,11 +1,52 @@
 # The calibrated VC200 (vc200.yaml) with its fitted motors in every trial: no per-trial draws
-# around them (motor_spread off). `agv-sim run --config config/robots/vc200-nominal.yaml`
-# checks our default controller on the robot as fitted; vc200.yaml across its uncertainty.
+# around them (motor_spread off), and our default controller tuned for those motors (below:
+# `agv-sim tune config/robots/vc200-nominal.yaml -o config/robots/vc200-nominal.yaml --force`;
+# offsets at the dead zones, no stall ramp). `agv-sim run --config` this file checks our
+# controller on the robot as fitted; vc200.yaml (tuned for its spread) across its uncertainty.
+# tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
+# tune: wheel loop offsets at the dead zones, PI gains for a 0.1 s response (lambda
+# tune: tuning), the stop rule's coast and the monitor's tracking reference from the lag,
+# tune: a straight settle before the stop,
+# tune: the turn away from the wall limited to keep the tail 60 mm off it.
 base: vc200.yaml
+controllers:
+  default:
+    monitor:
+      tracking_response_s: 0.1608
+      tracking_time_s: 0.1
+    steering:
+      body_half_width_mm: 150.0
+      body_rear_mm: 300.0
+      tail_margin_mm: 60.0
+    stop:
+      angle_tolerance_rad: 0.008
+      settle_straight: true
+      stop_time_s: 0.0608
 sim:
   robot:
     motor_spread:
-      gain_sigma: 0.0
       dead_zone_sigma_pwm: 0.0
-      time_constant_sigma: 0.0
+      gain_sigma: 0.0
       modes: []
+      time_constant_sigma: 0.0
+wheels:
+  left:
+    anti_windup: true
+    dead_zone_offset_pwm: 435.156
+    hold_integral: true
+    offset_trim: true
+    pid:
+      kd: 0.0
+      ki: 10.1186
+      kp: 0.5614
+    stall_ramp_pwm_s: 0.0
+  right:
+    anti_windup: true
+    dead_zone_offset_pwm: 361.813
+    hold_integral: true
+    offset_trim: true
+    pid:
+      kd: 0.0
+      ki: 53.9334
+      kp: 2.9924
+    stall_ramp_pwm_s: 0.0

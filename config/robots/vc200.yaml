@@ -1,23 +1,24 @@
 # Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with
 # --config (agv-sim, the nodes' ~config). Provenance:
-#   commit: "87eed63669c918f3b8146cac58073e9323fd9aea"
-#   made: "2026-12-20T05:47:06Z"
+#   commit: "c23c647efaabb9f230306160d56c7c09cb2685e6"
+#   made: "2026-12-20T08:47:05Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9", "rides_new_500/ride_0_base_speed_2.8_without_rosbag", "rides_new_500/ride_1_base_speed_2.8_without_rosbag", "rides_new_500/ride_5_base_speed_2.5_without_rosbag", "rides_new_500/ride_6_base_speed_2.5_without_rosbag"]
 #   controller: "legacy"
 #   generations: 12
 #   popsize: 8
 #   repeats: 4
 #   seed: 0
-#   loss: 21.1109
+#   loss: 17.8536
+#   started_from: {"fold": 3, "loss": 17.8947}
 # Uncertainty of each value (CMA-ES's standard deviation at the end; spread of the
 # cross-validation folds' fits):
-#   left_gain: 0.7089 +- 0.34 (folds: +- 0.38)
-#   right_gain: 0.07848 +- 0.053 (folds: +- 0.37)
-#   left_dead_zone: 477.3 +- 64 (folds: +- 70)
-#   right_dead_zone: 402.2 +- 48 (folds: +- 30)
-#   time_constant: 0.5877 +- 0.14 (folds: +- 0.014)
-#   actuation_delay: 0.05651 +- 0.048 (folds: +- 0.0024)
-#   pwm_slew: 1.19e+04 +- 1.3e+04 (folds: +- 6.3e+03)
+#   left_gain: 0.9385 +- 0.23 (folds: +- 0.36)
+#   right_gain: 0.1761 +- 0.089 (folds: +- 0.36)
+#   left_dead_zone: 435.2 +- 30 (folds: +- 52)
+#   right_dead_zone: 361.8 +- 31 (folds: +- 26)
+#   time_constant: 0.05548 +- 0.019 (folds: +- 0.011)
+#   actuation_delay: 0.005301 +- 0.014 (folds: +- 0.0025)
+#   pwm_slew: 1.114e+04 +- 4.5e+03 (folds: +- 7.1e+03)
 # motor_spread: each trial (with noise on) draws its motors with the folds' spread
 # (nodes/sim/robot.py MotorSpread; modes: one per fold, its fit's deviation from the
 # folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone
@@ -26,71 +27,73 @@
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
 # tune: wheel loop offsets at the dead zones, PI gains for a 0.1 s response (lambda
 # tune: tuning), the stop rule's coast and the monitor's tracking reference from the lag,
+# tune: a straight settle before the stop,
 # tune: the turn away from the wall limited to keep the tail 60 mm off it.
 controllers:
   default:
     monitor:
-      tracking_response_s: 0.7442
-      tracking_time_s: 0.6442
+      tracking_response_s: 0.1608
+      tracking_time_s: 0.1
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
       tail_margin_mm: 60.0
     stop:
       angle_tolerance_rad: 0.008
-      stop_time_s: 0.6442
+      settle_straight: true
+      stop_time_s: 0.0608
 sim:
   robot:
-    actuation_delay_s: 0.056508
+    actuation_delay_s: 0.005301
     left_motor:
-      dead_zone_pwm: 477.330255
-      gain_rad_s_per_pwm: 0.708924
-      time_constant_s: 0.587692
+      dead_zone_pwm: 435.155611
+      gain_rad_s_per_pwm: 0.938531
+      time_constant_s: 0.055484
     motor_spread:
       modes:
-      - - -0.697
-        - -0.1177
-        - -43.6348
-        - -16.2078
-        - -0.1694
-      - - 0.2755
-        - 0.4229
-        - -23.1753
-        - 13.7243
-        - 0.0345
-      - - 0.2711
-        - -0.5782
-        - 23.4425
-        - -14.1641
-        - -0.0265
-      - - 0.1505
-        - 0.273
-        - 43.3676
-        - 16.6477
-        - 0.1613
-    pwm_slew_per_s: 11900.568174
+      - - -0.5911
+        - 0.2086
+        - -17.3391
+        - 7.4504
+        - -0.1005
+      - - 0.2401
+        - 0.3141
+        - -31.9405
+        - 5.8382
+        - 0.0116
+      - - 0.2357
+        - -0.687
+        - 14.6772
+        - -22.0502
+        - -0.0494
+      - - 0.1152
+        - 0.1643
+        - 34.6023
+        - 8.7616
+        - 0.1384
+    pwm_slew_per_s: 11135.693268
     right_motor:
-      dead_zone_pwm: 402.246871
-      gain_rad_s_per_pwm: 0.078483
-      time_constant_s: 0.587692
+      dead_zone_pwm: 361.812937
+      gain_rad_s_per_pwm: 0.17608
+      time_constant_s: 0.055484
 wheels:
   left:
     anti_windup: true
-    dead_zone_offset_pwm: 372.637
+    dead_zone_offset_pwm: 356.73
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 9.0129
-      kp: 5.2968
-    stall_ramp_pwm_s: 325.03
+      ki: 10.1186
+      kp: 0.5614
+    stall_ramp_pwm_s: 1568.51
   right:
     anti_windup: true
-    dead_zone_offset_pwm: 356.532
+    dead_zone_offset_pwm: 323.495
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 81.4114
-      kp: 47.8448
-    stall_ramp_pwm_s: 141.93
+      ki: 53.9334
+      kp: 2.9924
+    stall_ramp_pwm_s: 766.36
