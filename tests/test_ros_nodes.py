@@ -472,9 +472,12 @@ def test_frozen_side_topic_ends_in_sensor_fault_with_pwm_0(ros: RosMaster, tmp_p
     ros.stop(pwm)
     after = [(t, v) for t, v in _pwm_log(tmp_path / "pwm.log") if t >= fault_s]
     assert after, "no PWM after the fault"
-    first_zero = next(t for t, v in after if v == 0.0)
-    assert first_zero - fault_s <= 0.3
-    assert all(v == 0.0 for t, v in after if t >= first_zero)
+    # in the order received: receipt stamps are the sim clock's, and the last PWM before the
+    # stop can arrive in the same clock tick as the first 0 (a full run of the suite: 484.95,
+    # then 0.0, both at 3.58 s)
+    first = next(k for k, (_, v) in enumerate(after) if v == 0.0)
+    assert after[first][0] - fault_s <= 0.3
+    assert all(v == 0.0 for _, v in after[first:]), after[first : first + 20]
     assert "frozen at" in (tmp_path / "relay.log").read_text()
 
 
