@@ -221,11 +221,12 @@ class TrialRunner:
         reset_at = self._reset_sim()
         self.since_ns = reset_at.to_nsec()
         self.collided = False
+        resolved = resolve_noise(s.config, s.noise)
         meta = trial_metadata(
             trials,
             i,
             dict(
-                run_metadata(resolve_noise(s.config, s.noise), s.controller, s.sensor, "ros"),
+                run_metadata(resolved, s.controller, s.sensor, "ros"),
                 campaign_seed=s.seed,
                 max_retries=s.max_retries,
             ),
@@ -252,8 +253,7 @@ class TrialRunner:
             outcome = "collision"
         if not done or self.collided:
             self.cancel()
-        sim_config = resolve_noise(s.config, s.noise).sim
-        self._settle(ended, trial_rest_limit_s(sim_config, int(trials.seed[i])))
+        self._settle(ended, trial_rest_limit_s(resolved.sim, int(trials.seed[i])))
         result = self._result(trials, i, outcome, (ended - started).to_sec(), reset_at)
         with self.lock:
             if self.bag is None:  # shut down during the trial: its bag is gone

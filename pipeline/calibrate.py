@@ -28,6 +28,7 @@ cross-validated scores, each fold's fit and every held-out ride's simulated rang
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sys
@@ -35,7 +36,7 @@ import time
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -368,17 +369,12 @@ def best_start(
     runs end in different optima; one the folds found can fit all rides better than a run
     from the built-in motors)."""
     values = [{p.name: float(f[p.name]) for p in PARAMS} for f in fits]
-    pool = _pool(options.jobs)
-    try:
+    with _pool(options.jobs) as pool:
         losses = _losses(
             config, rides, [_encode(with_params(config, v)) for v in values], options, pool
         )
-    finally:
-        if pool:
-            pool.close()
-            pool.join()
     k = int(np.argmin(losses))
-    return values[k], {"fold": fits[k].get("fold", k + 1), "loss": round(float(losses[k]), 4)}
+    return values[k], {"fold": fits[k]["fold"], "loss": round(float(losses[k]), 4)}
 
 
 def fit(
@@ -407,8 +403,7 @@ def fit(
     )
     if start is not None:
         es.inject([x0], force=True)
-    pool = _pool(options.jobs)
-    try:
+    with _pool(options.jobs) as pool:
         evaluations = 0
         while not es.stop():
             candidates = es.ask()
@@ -419,10 +414,6 @@ def fit(
                 f"calibrate: generation {es.countiter}/{options.generations}, "
                 f"best loss {es.result.fbest:.3f}"
             )
-    finally:
-        if pool:
-            pool.close()
-            pool.join()
     best = list(es.result.xbest)
     values = decode(best)
     stds = {}
@@ -431,12 +422,20 @@ def fit(
     return Fit(values, stds, float(es.result.fbest), evaluations)
 
 
-def _pool(jobs: int) -> Any:
+@contextlib.contextmanager
+def _pool(jobs: int) -> Iterator[Any]:
+    """``jobs`` worker processes, closed and joined on leaving (None for one job: here)."""
     if jobs <= 1:
-        return None
+        yield None
+        return
     import multiprocessing
 
-    return multiprocessing.get_context("fork").Pool(jobs)
+    pool = multiprocessing.get_context("fork").Pool(jobs)
+    try:
+        yield pool
+    finally:
+        pool.close()
+        pool.join()
 
 
 def _encode(config: AgvConfig) -> List[float]:
