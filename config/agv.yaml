@@ -120,6 +120,9 @@ wheels:
     hold_integral: false
     stall_ramp_pwm_s: 0.0
     stall_speed_rad_s: 0.3
+    stall_fraction: 0.0
+    dead_zone_search: false
+    search_delay_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -138,6 +141,9 @@ wheels:
     hold_integral: false
     stall_ramp_pwm_s: 0.0
     stall_speed_rad_s: 0.3
+    stall_fraction: 0.0
+    dead_zone_search: false
+    search_delay_s: 0.0
 legacy_wheels:
   left:
     pid:
@@ -157,6 +163,9 @@ legacy_wheels:
     hold_integral: false
     stall_ramp_pwm_s: 0.0
     stall_speed_rad_s: 0.3
+    stall_fraction: 0.0
+    dead_zone_search: false
+    search_delay_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -175,6 +184,9 @@ legacy_wheels:
     hold_integral: false
     stall_ramp_pwm_s: 0.0
     stall_speed_rad_s: 0.3
+    stall_fraction: 0.0
+    dead_zone_search: false
+    search_delay_s: 0.0
 trials:
   distance_mm:
   - 250.0
@@ -294,6 +306,7 @@ controllers:
       tracking_time_s: 0.1
       tracking_fraction: 0.6
       tracking_response_s: 0.15
+      tracking_start_s: 0.0
       overspeed_factor: 2.0
       overspeed_margin_rad_s: 2.0
       output_hold_s: 0.04
@@ -445,6 +458,7 @@ controllers:
       tracking_time_s: 0.1
       tracking_fraction: 0.6
       tracking_response_s: 0.15
+      tracking_start_s: 0.0
       overspeed_factor: 2.0
       overspeed_margin_rad_s: 2.0
       output_hold_s: 0.04

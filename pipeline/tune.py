@@ -13,8 +13,14 @@ lag of ``lam``):
   where ``theta`` is the robot's ``actuation_delay_s`` (lambda tuning with a dead time); for a
   profile whose dead zones vary from trial to trial (``sim.robot.motor_spread``, standard
   deviation ``sd`` per motor) the offset is ``dz - BELOW_SDS sd`` instead (a drawn motor whose
-  dead zone lies below the offset runs away at it: a fault) and ``stall_ramp_pwm_s = RAMP_SDS
-  sd / (tau + theta)`` lifts a stalled wheel's integral across the rest within a wheel lag;
+  dead zone lies below the offset runs away at it: a fault), ``stall_ramp_pwm_s = (BELOW_SDS +
+  ABOVE_SDS) sd / (start - lag)`` lifts a stalled wheel's integral from there to ABOVE_SDS sd
+  above the dead zone within ``start = max(START_S, 4 lag)`` less a wheel lag (``lag = max(tau +
+  theta, 0.1)``), ``dead_zone_search`` (with ``search_delay_s = theta``) brackets the dead zone
+  as the wheel starts and ``stall_fraction = STALL_FRACTION`` ramps a wheel that slows below
+  half its setpoint before it stops (``nodes.control.deadzone``: a high-gain motor, ~1 rad/s
+  per PWM, otherwise starts at the ramp's overshoot, a runaway), and the monitor's
+  ``tracking_start_s = start`` lets a starting wheel search that long;
 - ``controllers.default.stop.stop_time_s = tau + theta`` (after a stop the wheels run on for
   the delay, then coast to rest with the motors' lag: the stop rule's coasting distance and
   turn), ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
@@ -56,21 +62,27 @@ TAIL_MARGIN_MM = 60.0
 TUNED_ANGLE_TOLERANCE_RAD = 0.008
 # a profile whose dead zones vary (motor_spread): the offsets this many standard deviations
 # below them (few drawn motors run away at the offset), and a stalled wheel's ramp that climbs
-# RAMP_SDS of them within one wheel lag (the motor that needs more than the offset starts)
-BELOW_SDS = 1.5
-RAMP_SDS = 3.0
+# from there to ABOVE_SDS above them (BELOW_SDS + ABOVE_SDS sd) within START_S less a wheel lag,
+# searching the dead zone (nodes.control.deadzone); the monitor gives a starting wheel START_S
+BELOW_SDS = 2.5
+ABOVE_SDS = 2.0
+START_S = 0.4
+# ... and a wheel below this fraction of its setpoint counts as stalled (it ramps before it
+# stops: a high-gain motor whose PWM dipped below its dead zone)
+STALL_FRACTION = 0.5
 NOTE = "# tune: "  # how the lines agv-sim tune adds to a profile's header begin
 TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
-    NOTE + "wheel loop offsets at the dead zones, PI gains for a {response:g} s response (lambda",
-    NOTE + "tuning), the stop rule's coast and the monitor's tracking reference from the lag,",
-    NOTE + "a straight settle before the stop,",
-    NOTE + "the turn away from the wall limited to keep the tail {margin:g} mm off it.",
+    NOTE + "wheel loop offsets at the dead zones (with a spread: below them, and a start that",
+    NOTE + "searches them), PI gains for a {response:g} s response (lambda tuning), the stop",
+    NOTE + "rule's coast and the monitor's tracking reference from the lag, a straight settle",
+    NOTE + "before the stop, the turn away from the wall limited to keep the tail {margin:g} mm",
+    NOTE + "off it.",
 ]
 
 
 def _wheel(
-    motor: MotorConfig, response_s: float, delay_s: float, dead_zone_sd: float, lag_s: float
+    motor: MotorConfig, response_s: float, delay_s: float, dead_zone_sd: float, climb_s: float
 ) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
     # (lambda tuning with a dead time: the loop answers in lam + theta)
@@ -86,9 +98,14 @@ def _wheel(
         "anti_windup": True,
         "hold_integral": True,
     }
-    # (0 without a spread: set, so that a profile of fitted motors alone overrides the
-    # ramp of a spread profile it is based on)
-    wheel["stall_ramp_pwm_s"] = round(RAMP_SDS * dead_zone_sd / lag_s, 2)
+    # (0 and off without a spread: set, so that a profile of fitted motors alone overrides
+    # those of a spread profile it is based on)
+    spread = dead_zone_sd > 0
+    climb = (BELOW_SDS + ABOVE_SDS) * dead_zone_sd
+    wheel["stall_ramp_pwm_s"] = round(climb / climb_s, 2)
+    wheel["dead_zone_search"] = spread
+    wheel["search_delay_s"] = round(delay_s, 4)
+    wheel["stall_fraction"] = STALL_FRACTION if spread else 0.0
     return wheel
 
 
@@ -105,10 +122,14 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     # the wheels' lag behind a command: the motors' own, after the command path's delay
     lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
     sd_left, sd_right = robot.motor_spread.dead_zone_sds()
+    # the start's search: its ramp climbs within start_s less a wheel lag (at least 0.1 s; a
+    # slow robot gets at least three lags)
+    ramp_lag = max(lag, 0.1)
+    start_s = max(START_S, 4.0 * ramp_lag)
     return {
         "wheels": {
-            "left": _wheel(left, response_s, delay, sd_left, max(lag, 0.1)),
-            "right": _wheel(right, response_s, delay, sd_right, max(lag, 0.1)),
+            "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag),
+            "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag),
         },
         "controllers": {
             "default": {
@@ -120,6 +141,7 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
                 "monitor": {
                     "tracking_response_s": round(response_s + lag, 4),
                     "tracking_time_s": round(max(0.1, lag), 4),
+                    "tracking_start_s": start_s if max(sd_left, sd_right) > 0 else 0.0,
                 },
                 "steering": {
                     "tail_margin_mm": TAIL_MARGIN_MM,

@@ -89,11 +89,12 @@ def test_faults_come_from_config_and_are_checked() -> None:
     assert len(FAULT_NAMES) == len(set(FAULT_NAMES)) >= 12
 
 
-def _monitor(n: int):
+def _monitor(n: int, **settings):
     from nodes.control.geometry import SideSensorLayout
     from nodes.control.monitor import FaultMonitor, MonitorConfig
 
-    return FaultMonitor(MonitorConfig(), n, SideSensorLayout(), 47.3, 300.0, 2.5, 0.0)
+    config = MonitorConfig(**settings)
+    return FaultMonitor(config, n, SideSensorLayout(), 47.3, 300.0, 2.5, 0.0)
 
 
 def _step(monitor, wheels, setpoints, misses=0, pwm=None, readings=None):
@@ -124,8 +125,8 @@ def test_a_swing_out_and_back_widens_the_odometry_check_by_the_whole_turn() -> N
     """Both robots' side readings jump 35 mm after 1.2 s at rest (more than the 25 mm
     tolerance); robot 0 turned in place 0.15 rad out and back just before (net turn 0), as a
     lagging robot swings, and its median-filtered readings lag such a swing at both ends:
-    its tolerance grows by the 0.3 rad it turned either way (100 mm per radian), robot 1's
-    does not, and only robot 1 fails."""
+    its tolerance grows by the 0.3 rad it turned either way (100 mm per radian; twice the
+    yaw's 0.15 rad range in the window), robot 1's does not, and only robot 1 fails."""
     monitor = _monitor(2)
     turn = 0.75 * 300.0 / 47.3  # wheel speed difference of 0.75 rad/s of yaw, in place
     n_steps, faults = 100, np.zeros(2, dtype=bool)
@@ -140,6 +141,26 @@ def test_a_swing_out_and_back_widens_the_odometry_check_by_the_whole_turn() -> N
     assert abs(monitor.odometry[0, 2]) < 1e-9
     assert monitor.odometry[0, 3] == pytest.approx(0.3)
     assert faults.tolist() == [False, True]
+
+
+def test_an_oscillating_robot_widens_the_odometry_check_by_its_range_not_its_swings() -> None:
+    """A robot that yaws to and fro by 0.02 rad 12 times in a second (a wheel that oscillates
+    about its setpoint: a VC200 profile's draw of 3 rad/s per PWM) turns 0.5 rad either way in
+    the 1 s window, which would widen the 25 mm tolerance to 75 mm and hide a side reading
+    35 mm off; the tolerance grows by twice its 0.02 rad range, 4 mm: a sensor_fault."""
+    monitor = _monitor(1)
+    turn = 0.02 / 0.04 * 300.0 / 47.3  # yaw 0.02 rad in 2 steps (0.04 s), in place
+    faults = False
+    for k in range(100):
+        wheels = np.zeros((1, 2))
+        if k >= 40:  # 2 steps out, 2 back, from 0.8 s on
+            sign = 1.0 if (k // 2) % 2 == 0 else -1.0
+            wheels[0] = [-0.5 * sign * turn, 0.5 * sign * turn]
+        readings = np.full((1, 4), 300.0 if k < 80 else 335.0)
+        _, sensor, _ = _step(monitor, wheels, wheels, readings=readings)
+        faults |= bool(sensor[0])
+    assert abs(monitor.odometry[0, 2]) < 0.021
+    assert faults
 
 
 def test_one_invalid_side_reading_holds_only_a_fast_robot() -> None:
@@ -166,6 +187,27 @@ def test_tracking_tells_a_slow_wheel_from_a_stalled_one() -> None:
         if tracking[1] and first is None:
             first = k * 0.02
     assert first is not None and first <= 0.3
+
+
+def test_a_starting_wheel_gets_tracking_start_s_before_it_counts_as_stalled() -> None:
+    """tracking_start_s 0.4 (a profile whose wheel loops search their dead zones): robot 0's
+    wheels stand 0.3 s at the start, then follow: healthy (without the allowance a tracking
+    fault within 0.3 s); robot 1's never turn: a tracking fault once the 0.4 s are over;
+    robot 2's follow from the start and stall at 1 s: a tracking fault as quickly as
+    without the allowance (it followed once)."""
+    first = {}
+    for start_s in (0.4, 0.0):
+        monitor = _monitor(3, tracking_start_s=start_s)
+        for k in range(80):
+            t = k * 0.02
+            wheels = [[3.0 if t >= 0.3 else 0.0] * 2, [0.0, 0.0], [3.0 if t < 1.0 else 0.0] * 2]
+            pwm = np.full((3, 2), 400.0 + k)  # a live, changing output
+            _, _, tracking = _step(monitor, wheels, [[3.0, 3.0]] * 3, pwm=pwm)
+            for i in np.flatnonzero(tracking):
+                first.setdefault((start_s, int(i)), t)
+    assert (0.4, 0) not in first and first[(0.0, 0)] <= 0.3
+    assert 0.4 <= first[(0.4, 1)] <= 0.5
+    assert first[(0.4, 2)] == first[(0.0, 2)] <= 1.2
 
 
 def test_tracking_tells_a_start_overshoot_from_a_runaway_wheel() -> None:

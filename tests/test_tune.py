@@ -46,7 +46,9 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert default["stop"]["stop_time_s"] == pytest.approx(0.08)
     assert default["stop"]["angle_tolerance_rad"] == TUNED_ANGLE_TOLERANCE_RAD < 0.012
     # the built-in robot's monitor comes out near the fixed one (0.15 s, 0.1 s)
-    assert default["monitor"] == {"tracking_response_s": 0.18, "tracking_time_s": 0.1}
+    # (and, without a spread, no start allowance)
+    monitor = {"tracking_response_s": 0.18, "tracking_time_s": 0.1, "tracking_start_s": 0.0}
+    assert default["monitor"] == monitor
     # the tail clearance, with the body's own footprint
     assert default["steering"] == {
         "tail_margin_mm": TAIL_MARGIN_MM,
@@ -61,7 +63,8 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert slow["wheels"]["left"]["pid"]["ki"] == pytest.approx(1.0 / (0.5 * 0.2))
     default = slow["controllers"]["default"]
     assert default["stop"]["stop_time_s"] == pytest.approx(0.18)
-    assert default["monitor"] == {"tracking_response_s": 0.28, "tracking_time_s": 0.18}
+    monitor = {"tracking_response_s": 0.28, "tracking_time_s": 0.18, "tracking_start_s": 0.0}
+    assert default["monitor"] == monitor
     with pytest.raises(ValueError, match="wheel_response_s"):
         tuned_controller(robot, 0.0)
 
@@ -168,26 +171,55 @@ def test_an_l_docking_drives_straight_into_its_front_stop() -> None:
     assert np.array_equal(last[:, 0], last[:, 1])
 
 
-def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_stall_ramp() -> None:
+def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_search() -> None:
     """tune on a robot whose dead zones vary (motor_spread modes or sigma): each offset
-    BELOW_SDS standard deviations below the dead zone, and a stalled wheel's ramp of RAMP_SDS of
-    them per wheel lag; 0 (off, but written, so it overrides a base profile's) without a
-    spread."""
+    BELOW_SDS standard deviations below the dead zone, a stalled wheel's ramp that climbs
+    BELOW_SDS + ABOVE_SDS of them within START_S less a wheel lag, the dead-zone search (its
+    delay the robot's), STALL_FRACTION, and the monitor's start allowance START_S; without a
+    spread all off (0 and false, written, so they override a base profile's)."""
     import math
     from dataclasses import replace
 
     from nodes.sim.robot import MotorSpread
-    from pipeline.tune import BELOW_SDS, RAMP_SDS, tuned_controller
+    from pipeline.tune import ABOVE_SDS, BELOW_SDS, STALL_FRACTION, START_S, tuned_controller
 
     robot = load_config(None).sim.robot
-    assert tuned_controller(robot)["wheels"]["left"]["stall_ramp_pwm_s"] == 0.0
+    fixed = tuned_controller(robot)
+    assert fixed["wheels"]["left"]["stall_ramp_pwm_s"] == 0.0
+    assert fixed["wheels"]["left"]["dead_zone_search"] is False
+    assert fixed["wheels"]["left"]["stall_fraction"] == 0.0
+    assert fixed["controllers"]["default"]["monitor"]["tracking_start_s"] == 0.0
     modes = ((0.1, 0.0, 30.0, -8.0, 0.0), (0.0, 0.2, 40.0, 6.0, 0.0))
     spread = MotorSpread(dead_zone_sigma_pwm=0.0, modes=modes)
     assert spread.dead_zone_sds() == pytest.approx((50.0, 10.0))
     both = MotorSpread(dead_zone_sigma_pwm=10.0, modes=modes)
     assert both.dead_zone_sds()[1] == pytest.approx(math.sqrt(200.0))
-    wheels = tuned_controller(replace(robot, motor_spread=spread))["wheels"]
+    tuned = tuned_controller(replace(robot, motor_spread=spread, actuation_delay_s=0.01))
+    wheels = tuned["wheels"]
     assert wheels["left"]["dead_zone_offset_pwm"] == pytest.approx(480.0 - BELOW_SDS * 50.0)
     assert wheels["right"]["dead_zone_offset_pwm"] == pytest.approx(450.0 - BELOW_SDS * 10.0)
-    lag = max(0.08, 0.1)  # the built-in motors' lag, no delay: the ramp's time is at least 0.1 s
-    assert wheels["left"]["stall_ramp_pwm_s"] == pytest.approx(RAMP_SDS * 50.0 / lag)
+    lag = max(0.08 + 0.01, 0.1)  # the built-in motors' lag and the delay, at least 0.1 s
+    climb = (BELOW_SDS + ABOVE_SDS) * 50.0
+    assert wheels["left"]["stall_ramp_pwm_s"] == pytest.approx(climb / (START_S - lag), abs=0.01)
+    assert wheels["left"]["dead_zone_search"] is True
+    assert wheels["left"]["search_delay_s"] == pytest.approx(0.01)
+    assert wheels["right"]["stall_fraction"] == STALL_FRACTION
+    assert tuned["controllers"]["default"]["monitor"]["tracking_start_s"] == START_S
+
+
+def test_a_slow_robot_gets_a_longer_start_search() -> None:
+    """A robot whose wheels lag 0.3 s gets at least four lags to start (the ramp climbs in
+    the three after the first), not START_S."""
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorSpread
+    from pipeline.tune import ABOVE_SDS, BELOW_SDS, tuned_controller
+
+    robot = load_config(None).sim.robot
+    slow = replace(robot.left_motor, time_constant_s=0.3)
+    spread = MotorSpread(dead_zone_sigma_pwm=20.0)
+    robot = replace(robot, left_motor=slow, right_motor=slow, motor_spread=spread)
+    tuned = tuned_controller(robot)
+    assert tuned["controllers"]["default"]["monitor"]["tracking_start_s"] == pytest.approx(1.2)
+    ramp = tuned["wheels"]["left"]["stall_ramp_pwm_s"]
+    assert ramp == pytest.approx((BELOW_SDS + ABOVE_SDS) * 20.0 / 0.9, abs=0.01)

@@ -197,3 +197,92 @@ def test_wheel_pair_matches_two_single_wheel_loops(filters: tuple, trims: tuple)
         got = pair.compute_pwm(setpoints, measured, dt)
         assert got[:, 0].tolist() == left.compute_pwm(setpoints[:, 0], measured[:, 0], dt).tolist()
         assert got[:, 1].tolist() == right.compute_pwm(setpoints[:, 1], measured[:, 1], dt).tolist()
+
+
+def _start(search: bool, gain: float, steps: int = 60) -> np.ndarray:
+    """A wheel loop (offset 330, ramp 600 PWM/s) starting a motor of dead zone 420 and
+    ``gain`` rad/s per PWM (lag 0.05 s, its PWM 5 ms late) toward 2.5 rad/s: its speeds."""
+    from dataclasses import replace
+
+    base = WheelControlConfig().left
+    cfg = replace(
+        base,
+        dead_zone_offset_pwm=330.0,
+        stall_ramp_pwm_s=600.0,
+        dead_zone_search=search,
+        search_delay_s=0.005,
+        stall_fraction=0.5 if search else 0.0,
+        pid=replace(base.pid, kp=0.5, ki=10.0, kd=0.0),
+        measurement_filter_s=0.0,
+    )
+    wheel = WheelController(cfg, 1)
+    speed, last, speeds = 0.0, 0.0, []
+    for _ in range(steps):
+        pwm = wheel.compute_pwm(np.array([2.5]), np.array([speed]), 0.02)[0]
+        for j in range(10):  # 2 ms sub-steps; the new PWM from 4 ms on
+            applied = pwm if j >= 2 else last
+            speed += (gain * max(abs(applied) - 420.0, 0.0) - speed) * 0.002 / 0.05
+        last = pwm
+        speeds.append(speed)
+    return np.array(speeds)
+
+
+@pytest.mark.parametrize("gain, without, with_search", [(1.0, 13.0, 4.0), (2.0, 19.8, 7.0)])
+def test_the_dead_zone_search_starts_a_high_gain_motor_near_its_setpoint(
+    gain: float, without: float, with_search: float
+) -> None:
+    """A motor 1-2 rad/s per PWM above a dead zone 90 PWM above the offset: the stall ramp
+    alone climbs on while the motor answers (delay, lag, one measurement) and starts it at
+    13-20 rad/s, 5-8 x its setpoint (the monitor's runaway); with the search it goes back
+    between the last PWM that did not turn it and the next, and peaks below 2 x + 2 (7). Both
+    then settle at the setpoint."""
+    plain, searched = _start(False, gain), _start(True, gain)
+    assert plain.max() > without
+    assert searched.max() < with_search
+    assert abs(searched[-1] - 2.5) < 0.05 and abs(plain[-1] - 2.5) < 0.05
+
+
+def test_the_dead_zone_search_brackets_floors_and_halves() -> None:
+    """At the step that sees a stalled wheel turn (delay 5 ms, 20 ms steps), its integral goes
+    back halfway between the ones of the PWMs commanded 1 + max(1, ceil(delay / dt)) = 2
+    steps before and 1 step before, the lower becomes its floor and its ramp halves; a wheel
+    faster than asked at its floor lowers the floor by a (halved) ramp step a step, one slower
+    than asked keeps it; arm forgets it all."""
+    from dataclasses import replace
+
+    base = WheelControlConfig().left
+    cfg = replace(
+        base,
+        stall_ramp_pwm_s=500.0,
+        dead_zone_search=True,
+        search_delay_s=0.005,
+        pid=replace(base.pid, kp=0.0, ki=10.0, kd=0.0),
+        measurement_filter_s=0.0,
+    )
+    wheel = WheelController(cfg, 2)
+    setpoint = np.array([3.0, 3.0])
+    for _ in range(5):  # standing: the ramp, 10 PWM a step, and ki e dt, 0.6
+        wheel.compute_pwm(setpoint, np.zeros(2), 0.02)
+    assert wheel.pid.integral[0] == pytest.approx(5 * 10.6)
+    wheel.compute_pwm(setpoint, np.full(2, 3.0), 0.02)  # both turn, at their setpoint
+    # the PWMs commanded 2 and 1 steps before came from the integrals after steps 2 and 3
+    lower, upper = 3 * 10.6, 4 * 10.6
+    np.testing.assert_allclose(wheel.pid.integral, 0.5 * (lower + upper))
+    np.testing.assert_allclose(wheel.search.least_pwm, 480.0 + lower)
+    np.testing.assert_allclose(wheel.search.ramp_scale, 0.5)
+    # one runs far too fast, the other stands at its setpoint: the first one's integral comes
+    # down (ki) to its floor, which then comes down too; the second keeps its integral
+    for _ in range(40):
+        wheel.compute_pwm(setpoint, np.array([9.0, 3.0]), 0.02)
+    assert wheel.search.least_pwm[0] < 480.0 + lower - 10.0
+    assert wheel.pid.integral[0] < lower - 10.0
+    assert wheel.search.least_pwm[1] == pytest.approx(480.0 + lower)
+    assert wheel.pid.integral[1] == pytest.approx(0.5 * (lower + upper))
+    wheel.arm(np.array([True, True]))
+    assert (wheel.search.least_pwm == 0.0).all() and (wheel.search.ramp_scale == 1.0).all()
+
+
+def test_the_search_is_off_in_the_fixed_loops() -> None:
+    cfg = WheelControlConfig().left
+    assert not cfg.dead_zone_search and cfg.stall_fraction == 0.0
+    assert not WheelController(cfg, 2).search.any

@@ -4,15 +4,17 @@
 # offsets at the dead zones, no stall ramp). `agv-sim run --config` this file checks our
 # controller on the robot as fitted; vc200.yaml (tuned for its spread) across its uncertainty.
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
-# tune: wheel loop offsets at the dead zones, PI gains for a 0.1 s response (lambda
-# tune: tuning), the stop rule's coast and the monitor's tracking reference from the lag,
-# tune: a straight settle before the stop,
-# tune: the turn away from the wall limited to keep the tail 60 mm off it.
+# tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
+# tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
+# tune: rule's coast and the monitor's tracking reference from the lag, a straight settle
+# tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
+# tune: off it.
 base: vc200.yaml
 controllers:
   default:
     monitor:
       tracking_response_s: 0.1608
+      tracking_start_s: 0.0
       tracking_time_s: 0.1
     steering:
       body_half_width_mm: 150.0
@@ -33,20 +35,26 @@ wheels:
   left:
     anti_windup: true
     dead_zone_offset_pwm: 435.156
+    dead_zone_search: false
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
       ki: 10.1186
       kp: 0.5614
+    search_delay_s: 0.0053
+    stall_fraction: 0.0
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
     dead_zone_offset_pwm: 361.813
+    dead_zone_search: false
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
       ki: 53.9334
       kp: 2.9924
+    search_delay_s: 0.0053
+    stall_fraction: 0.0
     stall_ramp_pwm_s: 0.0

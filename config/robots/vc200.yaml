@@ -25,14 +25,16 @@
 # PWM, right dead zone PWM, log lag]): agv-sim run/compare --repeats then give each
 # start a range that holds that uncertainty too.
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
-# tune: wheel loop offsets at the dead zones, PI gains for a 0.1 s response (lambda
-# tune: tuning), the stop rule's coast and the monitor's tracking reference from the lag,
-# tune: a straight settle before the stop,
-# tune: the turn away from the wall limited to keep the tail 60 mm off it.
+# tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
+# tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
+# tune: rule's coast and the monitor's tracking reference from the lag, a straight settle
+# tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
+# tune: off it.
 controllers:
   default:
     monitor:
       tracking_response_s: 0.1608
+      tracking_start_s: 0.4
       tracking_time_s: 0.1
     steering:
       body_half_width_mm: 150.0
@@ -79,21 +81,27 @@ sim:
 wheels:
   left:
     anti_windup: true
-    dead_zone_offset_pwm: 356.73
+    dead_zone_offset_pwm: 304.447
+    dead_zone_search: true
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
       ki: 10.1186
       kp: 0.5614
-    stall_ramp_pwm_s: 1568.51
+    search_delay_s: 0.0053
+    stall_fraction: 0.5
+    stall_ramp_pwm_s: 784.25
   right:
     anti_windup: true
-    dead_zone_offset_pwm: 323.495
+    dead_zone_offset_pwm: 297.949
+    dead_zone_search: true
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
       ki: 53.9334
       kp: 2.9924
-    stall_ramp_pwm_s: 766.36
+    search_delay_s: 0.0053
+    stall_fraction: 0.5
+    stall_ramp_pwm_s: 383.18

@@ -18,13 +18,14 @@ Per control step, for each robot docking:
   wheel loop's response) and below ``tracking_fraction`` of its setpoint for
   ``tracking_time_s`` (a dead or stalled motor, a collision nobody reported; a wheel faster
   than asked, as the wheel loops overshoot at a start, or slower while its setpoint drops, is
-  not one); a wheel that runs away, faster in its setpoint's direction than
-  ``overspeed_factor`` times the larger of its setpoint and that reference plus
-  ``overspeed_margin_rad_s``, for ``tracking_time_s`` (a motor far stronger than its loop was
-  tuned for, a driver that runs on),
-  a wheel loop whose PWM stops arriving for ``output_hold_s`` holds the wheels and sets the
-  motor driver's stop input (``output_hold``; released when it comes back: a late PWM on a
-  loaded machine is not a dead loop); for ``output_stale_s``, or one that stays bit-identical for
+  not one; nor one that starts from standing and has not followed its setpoint yet within
+  ``tracking_start_s``, a wheel loop searching its motor's dead zone); a wheel that runs away,
+  faster in its setpoint's direction than ``overspeed_factor`` times the larger of its
+  setpoint and that reference plus ``overspeed_margin_rad_s``, for ``tracking_time_s`` (a
+  motor far stronger than its loop was tuned for, a driver that runs on); a wheel loop whose
+  PWM stops arriving for ``output_hold_s`` holds the wheels and sets the motor driver's stop
+  input (``output_hold``; released when it comes back: a late PWM on a loaded machine is not a
+  dead loop); for ``output_stale_s``, or one that stays bit-identical for
   ``frozen_output_steps`` steps while its input changes (a dead or hung wheel loop):
   ``tracking_fault``. A frozen encoder shows as odometry that disagrees with the readings.
 
@@ -93,7 +94,7 @@ class MonitorConfig:
     consistency_steps: int = at_least_one(10)
     # turning widens the tolerance (the median filter's lag varies with the sample phase, and
     # a turn moves the readings fastest): this much more per radian turned in the window,
-    # either way (a swing out and back counts both)
+    # either way (a swing out and back counts both), at most twice the yaw's range in it
     consistency_tolerance_per_rad_mm: float = non_negative(100.0)
     forward_check_max_angle_rad: float = positive(0.1)
     tracking_error_rad_s: float = positive(1.2)
@@ -102,6 +103,11 @@ class MonitorConfig:
     # slowly (the wheel loops' integrators take a while above the dead zone) is not stalled
     tracking_fraction: float = non_negative(0.6)
     tracking_response_s: float = positive(0.15)
+    # a wheel that starts from standing is not stalled before this long unless it followed its
+    # setpoint once since (0: no allowance, the fixed defaults): a wheel loop that searches
+    # its motor's dead zone at the start (``agv-sim tune`` on a profile whose dead zones are
+    # uncertain) takes that long to climb to it
+    tracking_start_s: float = non_negative(0.0)
     # a wheel this many times faster than asked (and the margin more) runs away; the wheel
     # loops' start overshoot stays well inside (the legacy loops': 2.3 x the 2.5 rad/s asked)
     overspeed_factor: float = positive(2.0)
@@ -167,6 +173,10 @@ class FaultMonitor:
         self.inconsistent = np.zeros((n, 2), dtype=np.int64)  # steps in a row: side, forward
         self.off_track_s = np.zeros((n, 2))
         self.runaway_s = np.zeros((n, 2))
+        # (tracking_start_s) how long each wheel has been told to move, and whether it
+        # followed its setpoint since
+        self.driving_s = np.zeros((n, 2))
+        self.followed = np.zeros((n, 2), dtype=bool)
         self.reference = np.zeros((n, 2))  # the speed a healthy wheel loop would have now
         self.output_age_s = np.zeros(n)
         self.output_hold = np.zeros(n, dtype=bool)  # the motor driver's stop input is due
@@ -186,6 +196,8 @@ class FaultMonitor:
         "inconsistent",
         "off_track_s",
         "runaway_s",
+        "driving_s",
+        "followed",
         "reference",
         "output_age_s",
         "output_hold",
@@ -207,6 +219,8 @@ class FaultMonitor:
         self.inconsistent[mask] = 0
         self.off_track_s[mask] = 0.0
         self.runaway_s[mask] = 0.0
+        self.driving_s[mask] = 0.0
+        self.followed[mask] = False
         self.reference[mask] = 0.0
         self.output_age_s[mask] = 0.0
         self.output_hold[mask] = False
@@ -330,9 +344,15 @@ class FaultMonitor:
         dx, dy = c * dxw + s * dyw, -s * dxw + c * dyw  # motion in the robot frame of then
         dyaw = now_p[:, 2] - yaw0
         side = self._side_residual(then_r, now_r, dx, dy, dyaw)
-        # (turned either way: a robot that swings out and back has a stale median filter
-        # at both ends of the window however little its net turn)
-        turned = now_p[:, 3] - then_p[:, 3]
+        # (turned either way: a robot that swings out and back has a stale median filter at
+        # both ends of the window however little its net turn; at most twice the yaw's range
+        # in the window, the turn of one swing out and back: a wheel that oscillates, yawing
+        # the robot to and fro many times by a little, widens it by its small range, not by
+        # all its swings, which would hide a frozen reading)
+        either = now_p[:, 3] - then_p[:, 3]
+        yaws = self.poses[(self.pos - np.arange(lag, lag + window + 1)) % HISTORY, :, 2]
+        swing = 2.0 * (np.fmax.reduce(yaws, axis=0) - np.fmin.reduce(yaws, axis=0))
+        turned = np.minimum(either, swing)
         tolerance = self.tolerance_mm + cfg.consistency_tolerance_per_rad_mm * turned
         side_off = np.abs(side) > tolerance[:, None]
         side_off = np.where(np.isfinite(side), side_off, False).any(axis=1)
@@ -401,6 +421,11 @@ class FaultMonitor:
         shortfall = np.minimum(sign * (ref - wheel_rad_s), sign * (target - wheel_rad_s))
         slow = sign * wheel_rad_s < cfg.tracking_fraction * sign * target
         off = driving & (shortfall > cfg.tracking_error_rad_s) & slow
+        if cfg.tracking_start_s > 0:
+            self.driving_s = np.where(driving, self.driving_s + dt_s, 0.0)
+            self.followed = driving & (self.followed | ~slow)
+            starting = ~self.followed & (self.driving_s < cfg.tracking_start_s - 1e-9)
+            off &= ~starting
         self.off_track_s = np.where(off, self.off_track_s + dt_s, 0.0)
         off_track: BoolArray = np.asarray(
             (self.off_track_s >= cfg.tracking_time_s - 1e-9).any(axis=1)

@@ -19,20 +19,26 @@ integral has wound up again; it starts afresh when it resumes in the other direc
 the fixed loops, whose offsets are the built-in motors' dead zones; a profile tuned by
 ``agv-sim tune`` (estimated dead zones) turns it on. ``stall_ramp_pwm_s`` (0, off, in the
 fixed loops) raises a stalled wheel's integral (told to move, measured below
-``stall_speed_rad_s``) by that much per second on top of the PID's own, so a motor whose dead
-zone lies above the offset starts soon however small its ki; a profile whose dead zones are
-uncertain gets its offsets below them and this ramp from ``agv-sim tune``.
+``stall_speed_rad_s``, or below ``stall_fraction`` of its setpoint) by that much per second on
+top of the PID's own, so a motor whose dead zone lies above the offset starts soon however small
+its ki; a profile whose dead zones are uncertain gets its offsets below them and this ramp from
+``agv-sim tune``. ``dead_zone_search`` (off in the fixed loops) goes with the ramp: a stalled
+wheel that starts to turn goes back to between the last PWM that did not turn it and the next,
+keeps the lower one as its integral's floor and halves its ramp (``nodes.control.deadzone``),
+so a motor with a high gain above its dead zone (a VC200 fit: ~1 rad/s per PWM) starts near its
+setpoint instead of at the ramp's overshoot.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Sequence, Union
+from typing import Optional, Sequence, Union
 
 import numpy as np
 
 from nodes.common.config import check_fields, non_negative, positive, require
-from nodes.control.pid import PID, ArrayLike, FloatArray, PIDConfig, clamp, per_loop
+from nodes.control.deadzone import DeadZoneSearch
+from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, clamp, per_loop
 
 
 @dataclass(frozen=True)
@@ -61,6 +67,15 @@ class WheelConfig:
     # loops); ``agv-sim tune`` sets it for a profile whose dead zones are uncertain.
     stall_ramp_pwm_s: float = non_negative(0.0)
     stall_speed_rad_s: float = positive(0.3)
+    # ... or below this fraction of its setpoint (0: the stall speed alone): a wheel slowing
+    # toward a stop it was not told (its PWM dipped below the dead zone) ramps before it stops
+    stall_fraction: float = non_negative(0.0)
+    # With the ramp: a stalled wheel that starts to turn goes back to the last PWM that did not
+    # turn it, its floor from then on, and halves its ramp (nodes.control.deadzone); the search
+    # looks back past search_delay_s, the motor's command delay. ``agv-sim tune`` turns it on
+    # with the ramp.
+    dead_zone_search: bool = False
+    search_delay_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -69,6 +84,7 @@ class WheelConfig:
             "dead_zone_offset_pwm",
             "must be below pwm_limit",
         )
+        require(self.stall_fraction < 1.0, "stall_fraction", "must be below 1")
 
 
 def _default(kp: float, offset: float) -> WheelConfig:
@@ -139,6 +155,9 @@ class WheelController:
             "hold_integral",
             "stall_ramp_pwm_s",
             "stall_speed_rad_s",
+            "stall_fraction",
+            "dead_zone_search",
+            "search_delay_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -149,8 +168,11 @@ class WheelController:
         self._any_guard = bool(self._windup_guard.any())
         self._hold = np.asarray(values[7], dtype=bool)
         self._any_hold = bool(self._hold.any())
-        self._stall_ramp, self._stall_speed = values[8], values[9]
+        self._stall_ramp, self._stall_speed, self._stall_fraction = values[8:11]
         self._any_ramp = bool(np.any(np.asarray(self._stall_ramp) > 0))
+        # (without a ramp a stalled wheel has no climb to search)
+        self.search = DeadZoneSearch(np.asarray(values[11], dtype=bool), values[12], shape)
+        self._any_search = self._any_ramp and self.search.any
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -164,17 +186,20 @@ class WheelController:
         shape, afresh: PID and speed filter."""
         self.pid.reset(mask)
         self.filtered[mask] = np.nan
+        self.search.reset(mask)
 
     def arm(self, mask: np.ndarray) -> None:
         """``reset``, and the next step is a trial's first (PIDConfig.first_dt_s)."""
         self.reset(mask)
         self.pid.arm(mask)
         self.direction[mask] = 0.0
+        self.search.arm(mask)
 
     def take(self, index: np.ndarray) -> None:
         self.pid.take(index)
         self.filtered = self.filtered[index]
         self.direction = self.direction[index]
+        self.search.take(index)
 
     def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
         if not self._any_filter:
@@ -204,14 +229,18 @@ class WheelController:
             turned = self._hold & moving & (direction * self.direction < 0)
             self.pid.integral = np.where(turned, 0.0, self.pid.integral)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
-        if self._any_ramp:
-            stalled = moving & (np.abs(measured_rad_s) < self._stall_speed)
-            boost = np.where(stalled, direction * np.asarray(self._stall_ramp) * dt_s, 0.0)
-            self.pid.integral = self.pid.integral + boost
+        stalled = self._ramp(moving, target, direction, measured_rad_s, dt_s)
         if self._any_guard:
             self._bound_integral(direction)
         if held is not None:  # (the reset, and the bounds, zeroed a standing wheel's)
             self.pid.integral = np.where(self._hold & ~moving, held, self.pid.integral)
+        if stalled is not None and self._any_search:
+            # (this step's output too: it was made from the integral before the search)
+            before = self.pid.integral
+            self.pid.integral = self.search.step(
+                before, stalled, direction, self.dead_zone_offset_pwm, dt_s
+            )
+            out = out + (self.pid.integral - before)
         self.direction = np.where(moving, direction, self.direction)
         offset = self.dead_zone_offset_pwm
         # legacy: an output opposing the motion is cut, else the offset is added
@@ -223,12 +252,37 @@ class WheelController:
         result: FloatArray = clamp(out, -limit, limit)
         return result
 
+    def _ramp(
+        self,
+        moving: BoolArray,
+        target: FloatArray,
+        direction: FloatArray,
+        measured_rad_s: FloatArray,
+        dt_s: float,
+    ) -> Optional[BoolArray]:
+        """stall_ramp_pwm_s: the stalled wheels' integrals climb (at the search's scale);
+        with the search, a wheel at its floor and faster than asked lowers the floor by as
+        much. Returns the stalled wheels (None: no ramp)."""
+        if not self._any_ramp:
+            return None
+        slowest = np.maximum(self._stall_speed, self._stall_fraction * np.abs(target))
+        stalled: BoolArray = moving & (np.abs(measured_rad_s) < slowest)
+        step = np.asarray(self._stall_ramp) * self.search.ramp_scale * dt_s
+        self.pid.integral = self.pid.integral + np.where(stalled, direction * step, 0.0)
+        if self._any_search:
+            along = direction * self.pid.integral + self.dead_zone_offset_pwm
+            fast = moving & (direction * measured_rad_s > direction * target)
+            self.search.relax(fast & (along <= self.search.least_pwm + 1e-6), step)
+        return stalled
+
     def _bound_integral(self, direction: FloatArray) -> None:
         """Anti-windup: the integral of the guarded moving wheels, in their direction of
         motion, within [-min(trim_range, offset) (trim) or 0, pwm_limit - offset]."""
         offset = np.asarray(self.dead_zone_offset_pwm)
         room = np.maximum(np.asarray(self.pwm_limit) - offset, 0.0)
         floor = np.where(self._trim, -np.minimum(self._trim_range, offset), 0.0)
+        if self._any_search:  # (a wheel whose start showed its dead zone: not below it)
+            floor = np.minimum(np.maximum(floor, self.search.least_pwm - offset), room)
         along = np.clip(direction * self.pid.integral, floor, room)
         # (a standing wheel's integral was reset to 0, which the bounds keep)
         self.pid.integral = np.where(self._windup_guard, direction * along, self.pid.integral)
