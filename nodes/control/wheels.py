@@ -70,10 +70,10 @@ class WheelConfig:
     # ... or below this fraction of its setpoint (0: the stall speed alone): a wheel slowing
     # toward a stop it was not told (its PWM dipped below the dead zone) ramps before it stops
     stall_fraction: float = non_negative(0.0)
-    # With the ramp: a stalled wheel that starts to turn goes back to the last PWM that did not
-    # turn it, its floor from then on, and halves its ramp (nodes.control.deadzone); the search
-    # looks back past search_delay_s, the motor's command delay. ``agv-sim tune`` turns it on
-    # with the ramp.
+    # With the ramp: a stalled wheel that starts to turn goes back halfway between the last PWM
+    # that did not turn it and the next, the lower its floor from then on, and halves its ramp
+    # (nodes.control.deadzone); the search looks back past search_delay_s, the motor's command
+    # delay. ``agv-sim tune`` turns it on with the ramp.
     dead_zone_search: bool = False
     search_delay_s: float = non_negative(0.0)
 
