@@ -8,12 +8,13 @@ see it turn, the ramp has climbed on through the motor's delay and lag, and such
 at several times its setpoint (a runaway for the monitor). The search brackets the dead zone
 instead:
 
-- the step that first sees a stalled wheel turn (no longer below its stall speed or
-  ``stall_fraction`` of its setpoint) knows the PWM commanded ``1 + max(1,
-  ceil(search_delay_s / dt))`` steps before did not turn it yet and the next one did (a
-  measurement shows the PWM of the step before, after the motor's command delay; looking one
-  step further back docks 58 % of the VC200 profile's drawn motors against 96 %, 1000 straight
-  trials): the integral goes back to halfway between those two PWMs' (where that is less), so
+- the step that first sees a stalled wheel turn (no longer below its stall speed; or no longer
+  below ``stall_fraction`` of its setpoint, a wheel that slowed toward a stop: both together
+  dock 96.4 / 96.5 % of the VC200 profile's drawn motors, straight / L, 1000 trials each, the
+  fraction alone 95.5 / 95.7 %) knows the PWM commanded ``1 + max(1, ceil(search_delay_s /
+  dt))`` steps before did not turn it yet and the next one did (a measurement shows the PWM
+  of the step before, after the motor's command delay; looking one step further back docks
+  58 %): the integral goes back to halfway between those two PWMs' (where that is less), so
   the start overshoots by about half a ramp step;
 - the lower PWM becomes the wheel's floor: its integral stays at least there while it moves (a
   PWM below the dead zone only brakes, as the dead zone itself does, and delays the next
@@ -51,6 +52,7 @@ class DeadZoneSearch:
         self._delay_s = np.asarray(delay_s, dtype=float)
         self.any = bool(self.enabled.any())
         self.stalled = np.zeros(shape, dtype=bool)  # stalled at the last step
+        self.standing = np.zeros(shape, dtype=bool)  # below the stall speed at the last step
         self.least_pwm = np.zeros(shape)  # the PWM each wheel's start showed it needs at least
         self.ramp_scale = np.ones(shape)  # of the stall ramp
         self.standing_s = np.zeros(shape)  # how long each wheel has been told to stand
@@ -62,6 +64,7 @@ class DeadZoneSearch:
     def reset(self, mask: np.ndarray) -> None:
         """A wheel reset (standing, or a new trial): no stall, no past climb."""
         self.stalled[mask] = False
+        self.standing[mask] = False
         if self._history is not None:
             self._history[:, mask] = 0.0
 
@@ -74,6 +77,7 @@ class DeadZoneSearch:
 
     def take(self, index: np.ndarray) -> None:
         self.stalled = self.stalled[index]
+        self.standing = self.standing[index]
         self.least_pwm = self.least_pwm[index]
         self.ramp_scale = self.ramp_scale[index]
         self.standing_s = self.standing_s[index]
@@ -108,11 +112,12 @@ class DeadZoneSearch:
         direction: FloatArray,
         offset_pwm: ArrayLike,
         dt_s: float,
+        standing: BoolArray,
     ) -> FloatArray:
         """The integral after this step's search (module docstring), given the one the loop
-        made (ramp, bounds and hold applied) and which wheels are ``stalled`` now (told to
-        move, measured below their stall speed or fraction); ``direction`` is 0 for a
-        standing wheel."""
+        made (ramp, bounds and hold applied), which wheels are ``stalled`` now (told to move,
+        measured below their stall speed or fraction) and which ``standing`` (below the stall
+        speed); ``direction`` is 0 for a wheel told to stand."""
         back = self._back_steps(dt_s, integral.shape)
         size = int(back.max()) + 2
         if self._history is None or self._history.shape[0] < size:
@@ -121,7 +126,9 @@ class DeadZoneSearch:
             self._head = 0
         history = self._history
         size = history.shape[0]
-        started = self.enabled & self.stalled & (direction != 0) & ~stalled
+        # (a wheel that turns again; or that was slow, below its stall fraction, and is not)
+        started = (self.standing & ~standing) | (self.stalled & ~stalled)
+        started = self.enabled & started & (direction != 0)
         if started.any():
             # the PWM commanded k steps before came from the integral after the step k + 1
             # before (plus that step's gain); the dead zone lies between the last PWM that did
@@ -145,5 +152,5 @@ class DeadZoneSearch:
         if forget.any():
             self.least_pwm[forget] = 0.0
             self.ramp_scale[forget] = 1.0
-        self.stalled = stalled
+        self.stalled, self.standing = stalled, standing
         return np.asarray(integral, dtype=float)

@@ -237,9 +237,9 @@ class WheelController:
         if stalled is not None and self._any_search:
             # (this step's output too: it was made from the integral before the search)
             before = self.pid.integral
-            self.pid.integral = self.search.step(
-                before, stalled, direction, self.dead_zone_offset_pwm, dt_s
-            )
+            standing = moving & (np.abs(measured_rad_s) < self._stall_speed)
+            offset = self.dead_zone_offset_pwm
+            self.pid.integral = self.search.step(before, stalled, direction, offset, dt_s, standing)
             out = out + (self.pid.integral - before)
         self.direction = np.where(moving, direction, self.direction)
         offset = self.dead_zone_offset_pwm
