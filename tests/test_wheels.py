@@ -306,3 +306,31 @@ def test_the_search_is_off_in_the_fixed_loops() -> None:
     cfg = WheelControlConfig().left
     assert not cfg.dead_zone_search and cfg.stall_fraction == 0.0
     assert not WheelController(cfg, 2).search.any
+
+
+def test_a_wheel_that_recovers_from_below_its_stall_fraction_counts_as_a_start() -> None:
+    """stall_fraction 0.5: a wheel asked for 4 rad/s that turns at 1.5 (not standing, but
+    below half its setpoint) ramps; when it is back above 2 its integral goes back halfway
+    between the PWMs commanded 2 and 1 steps before, as at a start from standing, and its ramp
+    halves; without the fraction it neither ramps nor goes back."""
+    from dataclasses import replace
+
+    base = WheelControlConfig().left
+    cfg = replace(
+        base,
+        stall_ramp_pwm_s=500.0,
+        dead_zone_search=True,
+        stall_fraction=0.5,
+        pid=replace(base.pid, kp=0.0, ki=0.0, kd=0.0),
+        measurement_filter_s=0.0,
+    )
+    for fraction in (0.5, 0.0):
+        wheel = WheelController(replace(cfg, stall_fraction=fraction), 1)
+        for speed in (4.0, 1.5, 1.5, 1.5, 1.5, 3.0):
+            wheel.compute_pwm(np.array([4.0]), np.array([speed]), 0.02)
+        if fraction:
+            # ramped 4 steps (10 PWM each: 10, 20, 30, 40), back to between 20 and 30
+            assert wheel.pid.integral[0] == pytest.approx(25.0)
+            assert wheel.search.ramp_scale[0] == 0.5
+        else:
+            assert wheel.pid.integral[0] == 0.0 and wheel.search.ramp_scale[0] == 1.0
