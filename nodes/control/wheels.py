@@ -15,8 +15,7 @@ without: an output opposing the motion is cut to PWM 0 anyway; with the trim, at
 same) keeps the integral through a zero setpoint: a wheel held for a moment (the monitor's
 hold on a missed reading, a retry's pause) resumes with the trim its motor needed, not from
 the offset alone, which on a motor whose dead zone lies above the offset stalls it until the
-integral has wound up again; it starts afresh when it resumes in the other direction, or
-after standing ``HOLD_LIMIT_S`` (a new docking: the ROS wheel node sees no trial start). Off in
+integral has wound up again; it starts afresh when it resumes in the other direction. Off in
 the fixed loops, whose offsets are the built-in motors' dead zones; a profile tuned by
 ``agv-sim tune`` (estimated dead zones) turns it on. ``stall_ramp_pwm_s`` (0, off, in the
 fixed loops) raises a stalled wheel's integral (told to move, measured below
@@ -40,10 +39,6 @@ import numpy as np
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.deadzone import DeadZoneSearch
 from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, clamp, per_loop
-
-# a wheel told to stand this long starts its next motion afresh: its held integral
-# (hold_integral) and what its dead-zone search learned are forgotten (a new docking)
-HOLD_LIMIT_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -179,7 +174,6 @@ class WheelController:
         self.search = DeadZoneSearch(np.asarray(values[11], dtype=bool), values[12], shape)
         self._any_search = self._any_ramp and self.search.any
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
-        self.standing_s = np.zeros(shape)  # how long each wheel has been told to stand
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
             bool(self._filtering.any()),
@@ -199,14 +193,12 @@ class WheelController:
         self.reset(mask)
         self.pid.arm(mask)
         self.direction[mask] = 0.0
-        self.standing_s[mask] = 0.0
         self.search.arm(mask)
 
     def take(self, index: np.ndarray) -> None:
         self.pid.take(index)
         self.filtered = self.filtered[index]
         self.direction = self.direction[index]
-        self.standing_s = self.standing_s[index]
         self.search.take(index)
 
     def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
@@ -228,11 +220,6 @@ class WheelController:
         moving = setpoint_rad_s != 0.0
         target = apply_min_speed(setpoint_rad_s, self.min_speed_rad_s)
         direction = np.sign(target)
-        self.standing_s = np.where(moving, 0.0, self.standing_s + dt_s)
-        # (told to stand HOLD_LIMIT_S: the next motion is a new docking's)
-        long_stand = self.standing_s >= HOLD_LIMIT_S - 1e-9
-        if self._any_search and long_stand.any():
-            self.search.arm(long_stand)
         held = self.pid.integral.copy() if self._any_hold else None
         # a wheel told to stand starts afresh: PID and speed filter, as at a trial's start
         # (hold_integral: its integral is kept, below)
@@ -246,8 +233,7 @@ class WheelController:
         if self._any_guard:
             self._bound_integral(direction)
         if held is not None:  # (the reset, and the bounds, zeroed a standing wheel's)
-            keep = self._hold & ~moving & ~long_stand
-            self.pid.integral = np.where(keep, held, self.pid.integral)
+            self.pid.integral = np.where(self._hold & ~moving, held, self.pid.integral)
         if stalled is not None and self._any_search:
             # (this step's output too: it was made from the integral before the search)
             before = self.pid.integral
