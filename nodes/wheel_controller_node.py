@@ -8,6 +8,9 @@ Subscribes
   /docking/step_setpoints  sensor_msgs/JointState  with ~lockstep only: the docking node's
       setpoints stamped with their step (nodes.common.topics.STEP_SETPOINTS); once one came,
       each is answered from the joint states of its step, and the plain pairs are left alone
+  /sim/reset_done  std_msgs/Int64MultiArray  (latched; a simulator's) a new trial: the loops
+      start afresh, as the headless engine's at each trial (PIDs, held integrals, what a
+      dead-zone search learned: the trial may draw other motors); a robot has none
 Publishes
   left_velocity/command, right_velocity/command  std_msgs/Float64  PWM +-1000, computed as
   each pair of setpoints arrives; PWM 0 (at ~rate_hz) while setpoints or joint states are
@@ -43,7 +46,7 @@ if __name__ == "__main__":
 import numpy as np
 import rospy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Header
+from std_msgs.msg import Float64, Header, Int64MultiArray
 
 from nodes.common import topics
 from nodes.control.wheels import WheelPair
@@ -93,7 +96,14 @@ class WheelControllerNode:
         if self.settings.lockstep:
             rospy.Subscriber(topics.STEP_SETPOINTS, JointState, self._on_step_setpoints)
         rospy.Subscriber(topics.JOINT_STATES, JointState, self._on_joints)
+        rospy.Subscriber(topics.RESET_DONE, Int64MultiArray, self._on_reset_done)
         rospy.on_shutdown(self.stop)
+
+    def _on_reset_done(self, msg: Int64MultiArray) -> None:
+        """A simulator's new trial (each message is one reset): the wheel loops start afresh
+        (WheelPair.arm)."""
+        with self.lock:
+            self.wheels.arm(np.ones(1, dtype=bool))
 
     def _on_setpoint(self, msg: Float64, wheel: int) -> None:
         if rospy.get_rostime().is_zero():

@@ -209,6 +209,46 @@ def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: b
                 assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < errors_mm, name
 
 
+def test_ros_and_headless_agree_on_a_profile_that_draws_its_motors(
+    ros: RosMaster, tmp_path: Path
+) -> None:
+    """config/robots/vc200.yaml draws each trial's motors and its wheel loops hold integrals
+    and search dead zones: the ROS wheel node starts afresh at each simulator reset
+    (/sim/reset_done), as the engine's at each trial, so the trials agree one by one (before,
+    the node carried the last trial's integral into the next: 3 of these 6 ended in a
+    tracking_fault that docks headless)."""
+    from nodes.sim.settings import load_config
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200.yaml"
+    out = tmp_path / "profile"
+    argv = [
+        "roslaunch",
+        "agv_docking",
+        "campaign.launch",
+        f"out_dir:={out}",
+        "trials:=6",
+        "wall:=straight",
+        "real_time_factor:=20",
+        "seed:=0",
+        "lockstep_timeout_s:=1",
+        f"config:={profile}",
+    ]
+    done = ros.run(argv, timeout_s=400)
+    assert done.returncode == 0, done.stdout[-3000:]
+    config = load_config(profile)
+    (res,), _ = run_sweep(config, sample_sweep(config, ["straight"], 6, 0), noise=True)
+    assert res.outcome.count("docked") >= 4  # the trials this checks mostly dock
+    for i in range(6):
+        with AnyReader([out / f"straight_{i:05d}.bag"]) as reader:
+            conn = next(c for c in reader.connections if c.topic == topics.RESULT)
+            _, _, raw = next(reader.messages(connections=[conn]))
+            ros_result = json.loads(reader.deserialize(raw, conn.msgtype).data)
+        assert ros_result["outcome"] == res.outcome[i], f"trial {i}"
+        distance = ros_result["docking_distance_mm"]
+        assert abs(distance - res.docking_distance_mm[i]) <= 5.0, f"trial {i}"
+
+
 RELAY = """
 import sys, time, rospy
 from sensor_msgs.msg import Range

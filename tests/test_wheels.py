@@ -282,26 +282,6 @@ def test_the_dead_zone_search_brackets_floors_and_halves() -> None:
     assert (wheel.search.least_pwm == 0.0).all() and (wheel.search.ramp_scale == 1.0).all()
 
 
-def test_a_wheel_that_stands_long_forgets_its_search() -> None:
-    """The ROS wheel node sees no trial start: a wheel told to stand FORGET_AFTER_S (1 s)
-    forgets its floor and ramp scale; one that stands less (a monitor's hold) keeps them."""
-    from dataclasses import replace
-
-    from nodes.control.deadzone import FORGET_AFTER_S
-
-    cfg = replace(WheelControlConfig().left, stall_ramp_pwm_s=500.0, dead_zone_search=True)
-    wheel = WheelController(cfg, 1)
-    for speed in (0.0, 0.0, 0.0, 0.0, 3.0):  # stands, then turns: a start
-        wheel.compute_pwm(np.array([3.0]), np.array([speed]), 0.02)
-    least = wheel.search.least_pwm[0]
-    assert least > 0.0 and wheel.search.ramp_scale[0] == 0.5
-    for _ in range(int(round(FORGET_AFTER_S / 0.02)) - 1):
-        wheel.compute_pwm(np.zeros(1), np.zeros(1), 0.02)
-    assert wheel.search.least_pwm[0] == least and wheel.search.ramp_scale[0] == 0.5
-    wheel.compute_pwm(np.zeros(1), np.zeros(1), 0.02)
-    assert wheel.search.least_pwm[0] == 0.0 and wheel.search.ramp_scale[0] == 1.0
-
-
 def test_the_search_is_off_in_the_fixed_loops() -> None:
     cfg = WheelControlConfig().left
     assert not cfg.dead_zone_search and cfg.stall_fraction == 0.0

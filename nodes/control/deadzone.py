@@ -24,10 +24,8 @@ instead:
 - the ramp halves at each start (down to 1/16), so a wheel that stops again, just below its
   dead zone, crosses it in finer steps: each start overshoots half as much as the one before.
 
-A new trial (``arm``) forgets floor and ramp, and so does a wheel told to stand for
-``FORGET_AFTER_S``: the ROS wheel node sees no trial start, and the next docking may be
-another robot's motors in a simulated campaign (a real robot's dead zones drift with battery
-and floor: a fresh search costs a start of at most the monitor's ``tracking_start_s``).
+A new trial (``arm``: the engine's at each trial, the ROS wheel node's at each simulator
+reset, ``/sim/reset_done``) forgets floor and ramp: the next trial may draw other motors.
 """
 
 from __future__ import annotations
@@ -39,9 +37,6 @@ import numpy as np
 from nodes.control.pid import ArrayLike, BoolArray, FloatArray
 
 SMALLEST_RAMP = 1.0 / 16.0  # of stall_ramp_pwm_s, after four starts
-# a wheel told to stand this long forgets what its starts showed (a new docking: on the ROS
-# wheel node, which sees no trial start, perhaps of other motors)
-FORGET_AFTER_S = 1.0
 
 
 class DeadZoneSearch:
@@ -55,7 +50,6 @@ class DeadZoneSearch:
         self.standing = np.zeros(shape, dtype=bool)  # below the stall speed at the last step
         self.least_pwm = np.zeros(shape)  # the PWM each wheel's start showed it needs at least
         self.ramp_scale = np.ones(shape)  # of the stall ramp
-        self.standing_s = np.zeros(shape)  # how long each wheel has been told to stand
         # the integral after each of the last steps (a ring, made on the first step, when the
         # step length is known); history[head] is the last step's
         self._history: Optional[FloatArray] = None
@@ -73,14 +67,12 @@ class DeadZoneSearch:
         self.reset(mask)
         self.least_pwm[mask] = 0.0
         self.ramp_scale[mask] = 1.0
-        self.standing_s[mask] = 0.0
 
     def take(self, index: np.ndarray) -> None:
         self.stalled = self.stalled[index]
         self.standing = self.standing[index]
         self.least_pwm = self.least_pwm[index]
         self.ramp_scale = self.ramp_scale[index]
-        self.standing_s = self.standing_s[index]
         if self._history is not None:
             self._history = self._history[:, index]
 
@@ -147,10 +139,5 @@ class DeadZoneSearch:
         standing = direction == 0
         if standing.any():
             history[:, standing] = integral[standing]
-        self.standing_s = np.where(standing, self.standing_s + dt_s, 0.0)
-        forget = self.standing_s >= FORGET_AFTER_S - 1e-9
-        if forget.any():
-            self.least_pwm[forget] = 0.0
-            self.ramp_scale[forget] = 1.0
         self.stalled, self.standing = stalled, standing
         return np.asarray(integral, dtype=float)
