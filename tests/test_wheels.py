@@ -282,10 +282,18 @@ def test_the_dead_zone_search_brackets_floors_and_halves() -> None:
     assert (wheel.search.least_pwm == 0.0).all() and (wheel.search.ramp_scale == 1.0).all()
 
 
-def test_the_search_is_off_in_the_fixed_loops() -> None:
+def test_the_search_is_off_in_the_fixed_loops_and_needs_a_ramp() -> None:
+    from dataclasses import replace
+
+    from nodes.common.errors import ConfigError
+
     cfg = WheelControlConfig().left
     assert not cfg.dead_zone_search and cfg.stall_fraction == 0.0
     assert not WheelController(cfg, 2).search.any
+    with pytest.raises(ConfigError, match="dead_zone_search: needs stall_ramp_pwm_s > 0"):
+        replace(cfg, dead_zone_search=True)
+    with pytest.raises(ConfigError, match="stall_fraction: must be below 1"):
+        replace(cfg, stall_fraction=1.0)
 
 
 def test_a_wheel_that_recovers_from_below_its_stall_fraction_counts_as_a_start() -> None:

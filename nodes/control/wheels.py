@@ -85,6 +85,11 @@ class WheelConfig:
             "must be below pwm_limit",
         )
         require(self.stall_fraction < 1.0, "stall_fraction", "must be below 1")
+        require(
+            not self.dead_zone_search or self.stall_ramp_pwm_s > 0,
+            "dead_zone_search",
+            "needs stall_ramp_pwm_s > 0 (the ramp whose climb it brackets)",
+        )
 
 
 def _default(kp: float, offset: float) -> WheelConfig:
@@ -170,7 +175,6 @@ class WheelController:
         self._any_hold = bool(self._hold.any())
         self._stall_ramp, self._stall_speed, self._stall_fraction = values[8:11]
         self._any_ramp = bool(np.any(np.asarray(self._stall_ramp) > 0))
-        # (without a ramp a stalled wheel has no climb to search)
         self.search = DeadZoneSearch(np.asarray(values[11], dtype=bool), values[12], shape)
         self._any_search = self._any_ramp and self.search.any
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
