@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from nodes.control.wheels import WheelControlConfig, WheelController, apply_min_speed
+from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelController, apply_min_speed
 
 
 def test_min_speed_raises_small_setpoints_and_keeps_zero() -> None:
@@ -199,21 +199,33 @@ def test_wheel_pair_matches_two_single_wheel_loops(filters: tuple, trims: tuple)
         assert got[:, 1].tolist() == right.compute_pwm(setpoints[:, 1], measured[:, 1], dt).tolist()
 
 
-def _start(search: bool, gain: float, steps: int = 60) -> np.ndarray:
-    """A wheel loop (offset 330, ramp 600 PWM/s) starting a motor of dead zone 420 and
-    ``gain`` rad/s per PWM (lag 0.05 s, its PWM 5 ms late) toward 2.5 rad/s: its speeds."""
+def _searching(ramp: float, kp: float, ki: float, **changes: object) -> WheelConfig:
+    """The default left loop with a stall ramp, the dead-zone search (5 ms delay), a PI of
+    ``kp``/``ki`` and no speed filter; ``changes`` override any of it."""
     from dataclasses import replace
 
     base = WheelControlConfig().left
-    cfg = replace(
-        base,
+    fields = {
+        "stall_ramp_pwm_s": ramp,
+        "dead_zone_search": True,
+        "search_delay_s": 0.005,
+        "pid": replace(base.pid, kp=kp, ki=ki, kd=0.0),
+        "measurement_filter_s": 0.0,
+    }
+    fields.update(changes)
+    return replace(base, **fields)
+
+
+def _start(search: bool, gain: float, steps: int = 60) -> np.ndarray:
+    """A wheel loop (offset 330, ramp 600 PWM/s) starting a motor of dead zone 420 and
+    ``gain`` rad/s per PWM (lag 0.05 s, its PWM 5 ms late) toward 2.5 rad/s: its speeds."""
+    cfg = _searching(
+        600.0,
+        0.5,
+        10.0,
         dead_zone_offset_pwm=330.0,
-        stall_ramp_pwm_s=600.0,
         dead_zone_search=search,
-        search_delay_s=0.005,
         stall_fraction=0.5 if search else 0.0,
-        pid=replace(base.pid, kp=0.5, ki=10.0, kd=0.0),
-        measurement_filter_s=0.0,
     )
     wheel = WheelController(cfg, 1)
     speed, last, speeds = 0.0, 0.0, []
@@ -248,18 +260,7 @@ def test_the_dead_zone_search_brackets_floors_and_halves() -> None:
     steps before and 1 step before, the lower becomes its floor and its ramp halves; a wheel
     faster than asked at its floor lowers the floor by a (halved) ramp step a step, one slower
     than asked keeps it; arm forgets it all."""
-    from dataclasses import replace
-
-    base = WheelControlConfig().left
-    cfg = replace(
-        base,
-        stall_ramp_pwm_s=500.0,
-        dead_zone_search=True,
-        search_delay_s=0.005,
-        pid=replace(base.pid, kp=0.0, ki=10.0, kd=0.0),
-        measurement_filter_s=0.0,
-    )
-    wheel = WheelController(cfg, 2)
+    wheel = WheelController(_searching(500.0, 0.0, 10.0), 2)
     setpoint = np.array([3.0, 3.0])
     for _ in range(5):  # standing: the ramp, 10 PWM a step, and ki e dt, 0.6
         wheel.compute_pwm(setpoint, np.zeros(2), 0.02)
@@ -301,19 +302,8 @@ def test_a_wheel_that_recovers_from_below_its_stall_fraction_counts_as_a_start()
     below half its setpoint) ramps; when it is back above 2 its integral goes back halfway
     between the PWMs commanded 2 and 1 steps before, as at a start from standing, and its ramp
     halves; without the fraction it neither ramps nor goes back."""
-    from dataclasses import replace
-
-    base = WheelControlConfig().left
-    cfg = replace(
-        base,
-        stall_ramp_pwm_s=500.0,
-        dead_zone_search=True,
-        stall_fraction=0.5,
-        pid=replace(base.pid, kp=0.0, ki=0.0, kd=0.0),
-        measurement_filter_s=0.0,
-    )
     for fraction in (0.5, 0.0):
-        wheel = WheelController(replace(cfg, stall_fraction=fraction), 1)
+        wheel = WheelController(_searching(500.0, 0.0, 0.0, stall_fraction=fraction), 1)
         for speed in (4.0, 1.5, 1.5, 1.5, 1.5, 3.0):
             wheel.compute_pwm(np.array([4.0]), np.array([speed]), 0.02)
         if fraction:

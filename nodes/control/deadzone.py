@@ -8,10 +8,13 @@ see it turn, the ramp has climbed on through the motor's delay and lag, and such
 at several times its setpoint (a runaway for the monitor). The search brackets the dead zone
 instead:
 
-- the step that first sees a stalled wheel turn (no longer below its stall speed; or no longer
-  below ``stall_fraction`` of its setpoint, a wheel that slowed toward a stop: both together
-  dock 96.4 / 96.5 % of the VC200 profile's drawn motors, straight / L, 1000 trials each, the
-  fraction alone 95.5 / 95.7 %) knows the PWM commanded ``1 + max(1, ceil(search_delay_s /
+- the step that first sees a stalled wheel no longer stalled (at least its stall speed and
+  ``stall_fraction`` of its setpoint: a start, or a recovery of a wheel that slowed toward a
+  stop), or a wheel told to move again that still turns (a resume after a hold: its held
+  integral, which the past steps all hold, becomes its floor; with it 96.4 / 96.5 % of the
+  VC200 profile's drawn motors dock, straight / L, 1000 trials each, without it 95.5 / 95.7 %,
+  and counting any wheel that passes its stall speed instead 94.8 / 94.8 %) knows the PWM
+  commanded ``1 + max(1, ceil(search_delay_s /
   dt))`` steps before did not turn it yet and the next one did (a measurement shows the PWM
   of the step before, after the motor's command delay; looking one step further back docks
   58 %): the integral goes back to halfway between those two PWMs' (where that is less), so
@@ -47,7 +50,7 @@ class DeadZoneSearch:
         self._delay_s = np.asarray(delay_s, dtype=float)
         self.any = bool(self.enabled.any())
         self.stalled = np.zeros(shape, dtype=bool)  # stalled at the last step
-        self.standing = np.zeros(shape, dtype=bool)  # below the stall speed at the last step
+        self.told_to_stand = np.zeros(shape, dtype=bool)  # at the last step
         self.least_pwm = np.zeros(shape)  # the PWM each wheel's start showed it needs at least
         self.ramp_scale = np.ones(shape)  # of the stall ramp
         # the integral after each of the last steps (a ring, made on the first step, when the
@@ -58,7 +61,7 @@ class DeadZoneSearch:
     def reset(self, mask: np.ndarray) -> None:
         """A wheel reset (standing, or a new trial): no stall, no past climb."""
         self.stalled[mask] = False
-        self.standing[mask] = False
+        self.told_to_stand[mask] = False
         if self._history is not None:
             self._history[:, mask] = 0.0
 
@@ -70,7 +73,7 @@ class DeadZoneSearch:
 
     def take(self, index: np.ndarray) -> None:
         self.stalled = self.stalled[index]
-        self.standing = self.standing[index]
+        self.told_to_stand = self.told_to_stand[index]
         self.least_pwm = self.least_pwm[index]
         self.ramp_scale = self.ramp_scale[index]
         if self._history is not None:
@@ -108,8 +111,8 @@ class DeadZoneSearch:
     ) -> FloatArray:
         """The integral after this step's search (module docstring), given the one the loop
         made (ramp, bounds and hold applied), which wheels are ``stalled`` now (told to move,
-        measured below their stall speed or fraction) and which ``standing`` (below the stall
-        speed); ``direction`` is 0 for a wheel told to stand."""
+        measured below their stall speed or fraction) and which ``standing`` (told to move,
+        below the stall speed); ``direction`` is 0 for a wheel told to stand."""
         back = self._back_steps(dt_s, integral.shape)
         size = int(back.max()) + 2
         if self._history is None or self._history.shape[0] < size:
@@ -118,8 +121,8 @@ class DeadZoneSearch:
             self._head = 0
         history = self._history
         size = history.shape[0]
-        # (a wheel that turns again; or that was slow, below its stall fraction, and is not)
-        started = (self.standing & ~standing) | (self.stalled & ~stalled)
+        # (a wheel no longer stalled; or told to move again, and turning)
+        started = (self.told_to_stand & ~standing) | (self.stalled & ~stalled)
         started = self.enabled & started & (direction != 0)
         if started.any():
             # the PWM commanded k steps before came from the integral after the step k + 1
@@ -136,8 +139,8 @@ class DeadZoneSearch:
             self.ramp_scale = np.where(started, halved, self.ramp_scale)
         self._head = (self._head + 1) % size
         history[self._head] = integral
-        standing = direction == 0
-        if standing.any():
-            history[:, standing] = integral[standing]
-        self.stalled, self.standing = stalled, standing
+        told_to_stand = direction == 0
+        if told_to_stand.any():
+            history[:, told_to_stand] = integral[told_to_stand]
+        self.stalled, self.told_to_stand = stalled, told_to_stand
         return np.asarray(integral, dtype=float)

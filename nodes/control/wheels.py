@@ -238,15 +238,14 @@ class WheelController:
             self._bound_integral(direction)
         if held is not None:  # (the reset, and the bounds, zeroed a standing wheel's)
             self.pid.integral = np.where(self._hold & ~moving, held, self.pid.integral)
+        offset = self.dead_zone_offset_pwm
         if stalled is not None and self._any_search:
             # (this step's output too: it was made from the integral before the search)
             before = self.pid.integral
             standing = moving & (np.abs(measured_rad_s) < self._stall_speed)
-            offset = self.dead_zone_offset_pwm
             self.pid.integral = self.search.step(before, stalled, direction, offset, dt_s, standing)
             out = out + (self.pid.integral - before)
         self.direction = np.where(moving, direction, self.direction)
-        offset = self.dead_zone_offset_pwm
         # legacy: an output opposing the motion is cut, else the offset is added
         cut = np.where(out * direction > 0.0, out + direction * offset, 0.0)
         # trim: the offset plus the output, floored at PWM 0 in the direction of motion
