@@ -9,7 +9,10 @@ replays beside the real rides.
   median and 5-95 % range of the motors fitted without it (cross-validation; with the folds'
   spread on the right);
 - ``time_overshoot.png``: the distributions of docking time and overshoot past the setpoint,
-  the rides' against every replay's.
+  the rides' against every replay's;
+- ``wheels_open_loop.png``: each wheel's logged speed against the profile's motors driven by
+  the script's own commands, rebuilt from the log (pipeline.script_commands), for the rides
+  that log wheel speeds: the motors alone, without the rest of the loop.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import numpy as np
 from model.figures import pyplot
 from nodes.sim.engine import StepRecord
 from pipeline.rides import Ride
+from pipeline.script_commands import WheelLog, open_loop_speeds
 
 TRACE_EVERY_S = 0.1  # a replay's trace: one sample this often
 
@@ -204,6 +208,32 @@ def _time_overshoot_figure(
     plt.close(fig)
 
 
+def _open_loop_figure(robot: Any, logs: Sequence[WheelLog], out: Path) -> None:
+    if not logs:
+        return
+    plt = pyplot()
+    rows, cols = _grid(len(logs))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    for ax in axes.flat[len(logs) :]:
+        ax.set_visible(False)
+    for ax, log in zip(axes.flat, logs):
+        model = open_loop_speeds(robot, log)
+        for j, color in ((0, "tab:blue"), (1, "tab:red")):
+            ax.plot(log.time_s, log.speed_rad_s[:, j], color=color, lw=1.0)
+            ax.plot(log.time_s, model[:, j], color=color, lw=0.8, ls="--")
+        ax.set_title(log.name, fontsize=7)
+        ax.tick_params(labelsize=6)
+    fig.supxlabel(
+        "time since the first valid row [s]  (solid: logged; dashed: the profile's motors "
+        "driven by the script's commands; blue left, red right)",
+        fontsize=8,
+    )
+    fig.supylabel("wheel speed [rad/s]", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
 def write_figures(
     rides: Sequence[Ride],
     results: Any,
@@ -212,14 +242,19 @@ def write_figures(
     cross_validation: Dict[str, Any],
     band_fraction: float,
     folder: Path,
+    robot: Any = None,
+    logs: Sequence[WheelLog] = (),
 ) -> List[str]:
-    """The report's figures (module doc) into ``folder``; their file names."""
+    """The report's figures (module doc) into ``folder``; their file names (the open-loop
+    one with ``robot``, the profile's sim.robot, and the rides' ``logs``)."""
     real = [_real_steps(r) for r in rides]
     folder.mkdir(parents=True, exist_ok=True)
     for k, name in enumerate(("distance.png", "angle.png", "wheels.png")):
         _series_figure(rides, real, traces, repeats, k, folder / name, band_fraction)
     _docking_distance_figure(cross_validation, folder / "docking_distance.png")
     _time_overshoot_figure(rides, results, band_fraction, folder / "time_overshoot.png")
+    if robot is not None:
+        _open_loop_figure(robot, logs, folder / "wheels_open_loop.png")
     return sorted(p.name for p in folder.glob("*.png"))
 
 

@@ -21,9 +21,10 @@ lag of ``lam``):
   half its setpoint before it stops (``nodes.control.deadzone``: a high-gain motor, ~1 rad/s
   per PWM, otherwise starts at the ramp's overshoot, a runaway), and the monitor's
   ``tracking_start_s = start`` lets a starting wheel search that long;
-- ``controllers.default.stop.stop_time_s = tau + theta`` (after a stop the wheels run on for
-  the delay, then coast to rest with the motors' lag: the stop rule's coasting distance and
-  turn), ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
+- ``controllers.default.stop.stop_time_s = tau_c + theta`` (after a stop the wheels run on
+  for the delay, then coast to rest with the motors' coasting lag ``tau_c``,
+  ``coast_time_constant_s``, their driven lag where it is 0: the stop rule's coasting distance
+  and turn), ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
   0.012: what a long coast adds beyond its prediction) and ``settle_straight`` (the last
   settle before a side docking ends steers straight, so the wheels turn alike when stopped:
   a coast of 0.64 s turns a robot by its wheels' speed difference times that, which noisy
@@ -51,7 +52,10 @@ from typing import Any, Dict, List, Tuple
 from nodes.common.config import merge, read_yaml, require
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, write_text
+from nodes.control.docking import DockingConfig
 from nodes.sim.robot import MotorConfig, RobotConfig
+
+ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
 
 DEFAULT_RESPONSE_S = 0.1
 TAIL_MARGIN_MM = 60.0
@@ -70,6 +74,10 @@ START_S = 0.4
 # ... and a wheel below this fraction of its setpoint counts as stalled (it ramps before it
 # stops: a high-gain motor whose PWM dipped below its dead zone)
 STALL_FRACTION = 0.5
+# the slowest wheel response the fixed alignment PID (kp 6, ki 4) suits: a robot whose wheels
+# answer in lam + theta > this gets that PID's kp times ALIGN_REFERENCE_S / (lam + theta) and
+# its ki times that ratio squared (the angle loop's bandwidth and its integral's with it)
+ALIGN_REFERENCE_S = 0.12
 NOTE = "# tune: "  # how the lines agv-sim tune adds to a profile's header begin
 TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
@@ -77,12 +85,32 @@ TUNED_NOTE = [
     NOTE + "searches them), PI gains for a {response:g} s response (lambda tuning), the stop",
     NOTE + "rule's coast and the monitor's tracking reference from the lag, a straight settle",
     NOTE + "before the stop, the turn away from the wall limited to keep the tail {margin:g} mm",
-    NOTE + "off it.",
+    NOTE + "off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,",
+    NOTE + "and the alignment PID is slowed for wheels that answer slower than 0.12 s.",
 ]
 
 
+def braked_stop_s(response_s: float, delay_s: float) -> float:
+    """How fast a braked wheel slows (its lag under the brake): twice the command delay (a
+    brake whose command arrives that late would otherwise overshoot into reverse), at least
+    the wheel loop's response."""
+    return max(2.0 * delay_s, response_s)
+
+
+def brake_gain(motor: MotorConfig, braked_s: float) -> float:
+    """WheelConfig.brake_pwm_per_rad_s that slows a wheel of ``motor`` with the lag
+    ``braked_s`` (its motor's lag ``tau`` against a reverse drive of ``K * b`` per rad/s:
+    tau / (1 + K b)); 0 where the motor alone stops that fast."""
+    ratio = motor.time_constant_s / braked_s
+    return round(max(ratio - 1.0, 0.0) / motor.gain_rad_s_per_pwm, 3)
+
+
 def _wheel(
-    motor: MotorConfig, response_s: float, delay_s: float, dead_zone_sd: float, climb_s: float
+    motor: MotorConfig,
+    response_s: float,
+    delay_s: float,
+    dead_zone_sd: float,
+    climb_s: float,
 ) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
     # (lambda tuning with a dead time: the loop answers in lam + theta)
@@ -106,7 +134,16 @@ def _wheel(
     wheel["dead_zone_search"] = spread
     wheel["search_delay_s"] = round(delay_s, 4)
     wheel["stall_fraction"] = STALL_FRACTION if spread else 0.0
+    wheel["brake_pwm_per_rad_s"] = brake_gain(motor, braked_stop_s(response_s, delay_s))
     return wheel
+
+
+def _stop_time_s(motor: MotorConfig, response_s: float, delay_s: float) -> float:
+    """How long a wheel of ``motor`` runs on after a stop, as its loop stops it: the delay,
+    then its braked lag (``brake_gain`` > 0) or its coasting lag."""
+    braked = braked_stop_s(response_s, delay_s)
+    lag = braked if brake_gain(motor, braked) > 0 else motor.coast_lag_s
+    return delay_s + lag
 
 
 def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S) -> Dict[str, Any]:
@@ -121,6 +158,10 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     delay = robot.actuation_delay_s
     # the wheels' lag behind a command: the motors' own, after the command path's delay
     lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
+    # ... and once stopped: each wheel's run-on, braked or coasting
+    coast = tuple(round(_stop_time_s(m, response_s, delay), 4) for m in (left, right))
+    # the alignment PID slowed for wheels that answer late (ALIGN_REFERENCE_S)
+    slow = min(1.0, ALIGN_REFERENCE_S / (response_s + delay))
     sd_left, sd_right = robot.motor_spread.dead_zone_sds()
     # the start's search: its ramp climbs within start_s less a wheel lag (at least 0.1 s; a
     # slow robot gets at least three lags)
@@ -134,7 +175,8 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
         "controllers": {
             "default": {
                 "stop": {
-                    "stop_time_s": round(lag, 4),
+                    "stop_time_s": round(0.5 * (coast[0] + coast[1]), 4),
+                    "wheel_coast_s": list(coast),
                     "angle_tolerance_rad": TUNED_ANGLE_TOLERANCE_RAD,
                     "settle_straight": True,
                 },
@@ -142,6 +184,10 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
                     "tracking_response_s": round(response_s + lag, 4),
                     "tracking_time_s": round(max(0.1, lag), 4),
                     "tracking_start_s": start_s if max(sd_left, sd_right) > 0 else 0.0,
+                },
+                "align_pid": {
+                    "kp": round(ALIGN_PID.kp * slow, 4),
+                    "ki": round(ALIGN_PID.ki * slow**2, 4),
                 },
                 "steering": {
                     "tail_margin_mm": TAIL_MARGIN_MM,

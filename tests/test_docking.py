@@ -290,3 +290,17 @@ def test_the_tail_limit_keeps_the_rear_corner_off_the_wall() -> None:
     assert limit[1] < limit[0] < 0.5
     assert limit[2] == 0.0 and limit[3] == 0.0  # 150 mm beside the axle: parallel is too close
     assert limit[4] == limit[5] == math.pi / 2  # 335 mm reach: never touches from 500 mm
+
+
+def test_the_stop_rule_counts_each_wheels_own_run_on() -> None:
+    """stop.wheel_coast_s: the turn the wheels still add after a stop is each wheel's speed
+    times its own run-on ([0, 0]: both stop_time_s); a bad pair is refused by name."""
+    base = DockingConfig()
+    same = DockingController(base, 1)
+    wheels = np.array([[2.0, 2.0]])
+    assert same._coast_turn(wheels)[0] == pytest.approx(0.0)
+    own = DockingController(base.with_values(wheel_coast_s=(0.3, 0.5)), 1)
+    r, track = base.wheel_radius_mm, base.track_width_mm
+    assert own._coast_turn(wheels)[0] == pytest.approx(r * (2.0 * 0.5 - 2.0 * 0.3) / track)
+    with pytest.raises(ConfigError, match="wheel_coast_s"):
+        base.with_values(wheel_coast_s=(0.3, -1.0))

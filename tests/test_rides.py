@@ -146,17 +146,25 @@ def test_calibrate_writes_a_profile_every_config_loads(
     # the folds' spread: drawn per trial by the profile, and scored the same way
     spread = report["motor_spread"]
     assert cv["with_spread"]["motor_spread"] == spread
-    assert len(spread["modes"]) == 2  # one per fold
+    assert len(spread["modes"]) == 2 + 3  # one per fold, then one per ride that logs its wheels
+    names = [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
+    assert [r["ride"] for r in report["ride_motors"]] == names
+    assert report["wheel_trajectory_rms_rad_s"] > 0
     np.testing.assert_allclose(robot.motor_spread.modes, spread["modes"])
     assert len(cv["with_spread"]["per_ride"]) == 3
     # ... and our default controller tuned for the fitted motors (pipeline/tune.py)
+    from pipeline.tune import BELOW_SDS
+
     config = load_config(str(out))
+    sd_left = robot.motor_spread.dead_zone_sds()[0]  # (offsets below the drawn dead zones)
     assert config.wheels.left.dead_zone_offset_pwm == pytest.approx(
-        robot.left_motor.dead_zone_pwm, abs=1e-3
+        robot.left_motor.dead_zone_pwm - BELOW_SDS * sd_left, abs=1e-3
     )
-    assert config.default_controller.stop.stop_time_s == pytest.approx(
-        robot.left_motor.time_constant_s + robot.actuation_delay_s, abs=1e-4
-    )
+    from pipeline.tune import tuned_controller
+
+    tuned = tuned_controller(robot)["controllers"]["default"]["stop"]  # (braked or coasting)
+    assert config.default_controller.stop.stop_time_s == pytest.approx(tuned["stop_time_s"])
+    assert list(config.default_controller.stop.wheel_coast_s) == tuned["wheel_coast_s"]
     assert "# tune: " in text
     # the report's figures, and the profile's in-sample scores
     figures = tmp_path / "robot.report"
@@ -167,6 +175,7 @@ def test_calibrate_writes_a_profile_every_config_loads(
         "docking_distance.png",
         "time_overshoot.png",
         "wheels.png",
+        "wheels_open_loop.png",
     ]
     assert report["figures"] == [str(figures / name) for name in names]
     assert report["in_sample"]["rides"] == 3 and "coverage_90" in report["in_sample"]

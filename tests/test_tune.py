@@ -65,8 +65,47 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert default["stop"]["stop_time_s"] == pytest.approx(0.18)
     monitor = {"tracking_response_s": 0.28, "tracking_time_s": 0.18, "tracking_start_s": 0.0}
     assert default["monitor"] == monitor
+    # ... answers slower than ALIGN_REFERENCE_S: the alignment PID slowed with it
+    assert default["align_pid"] == {"kp": pytest.approx(6.0 * 0.6), "ki": pytest.approx(4 * 0.36)}
+    assert slow["wheels"]["left"]["brake_pwm_per_rad_s"] == 0.0  # (it stops in 0.08 s)
     with pytest.raises(ValueError, match="wheel_response_s"):
         tuned_controller(robot, 0.0)
+
+
+def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
+    """A motor whose lag is longer than a braked stop (twice the delay, at least the wheel
+    response) brakes at a stop with a gain that gives it that lag; the stop rule's run-on is
+    each wheel's own; the built-in motors coast as before, with the fixed alignment PID."""
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorConfig
+    from pipeline.tune import tuned_controller
+
+    robot = load_config(None).sim.robot
+    built_in = tuned_controller(robot, 0.1)
+    assert built_in["wheels"]["left"]["brake_pwm_per_rad_s"] == 0.0
+    assert built_in["controllers"]["default"]["align_pid"] == {"kp": 6.0, "ki": 4.0}
+    assert built_in["controllers"]["default"]["stop"]["wheel_coast_s"] == [0.08, 0.08]
+    slow = replace(
+        robot,
+        left_motor=MotorConfig(450.0, 0.12, 0.54, coast_time_constant_s=0.9),
+        right_motor=MotorConfig(430.0, 0.15, 0.8, coast_time_constant_s=1.1),
+        actuation_delay_s=0.15,
+    )
+    tuned = tuned_controller(slow, 0.1)
+    braked = 0.3  # (twice the delay)
+    assert tuned["wheels"]["left"]["brake_pwm_per_rad_s"] == pytest.approx(
+        (0.54 / braked - 1) / 0.12, abs=1e-3
+    )
+    assert tuned["wheels"]["right"]["brake_pwm_per_rad_s"] == pytest.approx(
+        (0.8 / braked - 1) / 0.15, abs=1e-3
+    )
+    stop = tuned["controllers"]["default"]["stop"]
+    assert stop["wheel_coast_s"] == [pytest.approx(0.45)] * 2 and stop["stop_time_s"] == 0.45
+    # a motor that stops faster than a brake would: it coasts, with its coasting lag
+    quick = replace(slow, right_motor=MotorConfig(430.0, 0.15, 0.2, coast_time_constant_s=0.25))
+    stop = tuned_controller(quick, 0.1)["controllers"]["default"]["stop"]
+    assert stop["wheel_coast_s"] == [pytest.approx(0.45), pytest.approx(0.4)]
 
 
 def test_tune_writes_a_profile_that_keeps_its_own_settings(

@@ -88,6 +88,24 @@ def test_zero_setpoint_gives_zero_pwm_and_resets() -> None:
     assert wheel.filtered[0] == 2.0
 
 
+def test_a_braked_wheel_is_slowed_against_its_motion_but_never_pushed_back() -> None:
+    """brake_pwm_per_rad_s: a wheel told to stop that still turns the way it was driven gets
+    the offset plus that gain times its speed against its motion; at rest, or turning the
+    other way, PWM 0. Off (0: the default and the legacy loops) it coasts at PWM 0."""
+    from dataclasses import replace
+
+    config = replace(WheelControlConfig().left, brake_pwm_per_rad_s=20.0)
+    wheel = WheelController(config, 3)
+    wheel.compute_pwm(np.array([3.0, 3.0, -3.0]), np.array([3.0, 3.0, -3.0]), 0.02)
+    pwm = wheel.compute_pwm(np.zeros(3), np.array([2.0, 0.01, -1.0]), 0.02)
+    offset = config.dead_zone_offset_pwm
+    np.testing.assert_allclose(pwm, [-(offset + 40.0), 0.0, offset + 20.0])
+    assert wheel.compute_pwm(np.zeros(3), np.array([-0.5, 0.0, 0.5]), 0.02).tolist() == [0.0] * 3
+    coasting = WheelController(WheelControlConfig().left, 1)
+    coasting.compute_pwm(np.array([3.0]), np.array([3.0]), 0.02)
+    assert coasting.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
+
+
 def test_a_held_wheel_resumes_with_its_integral_unless_it_turns_back() -> None:
     """hold_integral (a tuned profile's loops): a zero setpoint gives PWM 0 and keeps the trim its
     motor needed, so the wheel resumes where it was; resuming the other way, or a new trial

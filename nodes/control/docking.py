@@ -217,6 +217,9 @@ class StopRuleConfig:
     legacy_band_fraction: float = positive(0.1)
     legacy_side_difference_mm: float = positive(10.0)
     stop_time_s: float = non_negative(0.08)
+    # each wheel's own coast [left, right] s (the command delay and its motor's coasting lag:
+    # motors that coast unlike each other turn the robot as they stop); 0: stop_time_s
+    wheel_coast_s: Tuple[float, float] = (0.0, 0.0)
     # A landing of fixed length: the side docking ends no earlier than landing_time_s after
     # the capture band was entered (the stop rule must hold then too), so where it ends is
     # set by that entry, which noise hardly moves, not by when noisy readings first settle
@@ -231,6 +234,12 @@ class StopRuleConfig:
             self.stop_rule in ("precise", "legacy"),
             "stop_rule",
             f"must be 'precise' or 'legacy', got {self.stop_rule!r}",
+        )
+        coast = tuple(self.wheel_coast_s)
+        require(
+            len(coast) == 2 and all(math.isfinite(c) and c >= 0 for c in coast),
+            "wheel_coast_s",
+            f"must be [left, right] seconds >= 0, got {self.wheel_coast_s!r}",
         )
         check_fields(self)
 
@@ -515,6 +524,9 @@ class DockingController:
         config = config.for_source(sensor)
         self.config = config
         self.n = n
+        stop = config.stop
+        coast = np.array([c if c > 0 else stop.stop_time_s for c in stop.wheel_coast_s])
+        self._wheel_coast = coast  # (stop.wheel_coast_s: [left, right])
         self.distance_pid = PID(config.distance_pid, n)
         self.align_pid = PID(config.align_pid, n)
         self.phase = np.full(n, Phase.IDLE, dtype=np.int64)
@@ -1008,10 +1020,12 @@ class DockingController:
         return hit
 
     def _coast_turn(self, wheel_rad_s: FloatArray) -> FloatArray:
-        """Yaw change while the wheels coast to rest after a stop (stop_time_s lag each)."""
+        """Yaw change while the wheels coast to rest after a stop: each wheel runs on for its
+        coast time (stop.wheel_coast_s, stop_time_s where that is 0) at its speed."""
         cfg = self.config
-        yaw_rate = body_twist(wheel_rad_s, cfg.wheel_radius_mm, cfg.track_width_mm)[1]
-        result: FloatArray = yaw_rate * cfg.stop.stop_time_s
+        coast = self._wheel_coast
+        yaw_rate = body_twist(wheel_rad_s * coast, cfg.wheel_radius_mm, cfg.track_width_mm)[1]
+        result: FloatArray = yaw_rate
         return result
 
     def _in_band(self, error: FloatArray, angle: FloatArray) -> BoolArray:

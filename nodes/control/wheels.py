@@ -38,6 +38,7 @@ import numpy as np
 
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.deadzone import DeadZoneSearch
+from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, clamp, per_loop
 
 
@@ -76,6 +77,13 @@ class WheelConfig:
     # delay. ``agv-sim tune`` turns it on with the ramp.
     dead_zone_search: bool = False
     search_delay_s: float = non_negative(0.0)
+    # A wheel told to stop (setpoint 0) that still turns in its last direction of motion is
+    # braked: the PWM opposes that motion by the offset plus this much per rad/s of its
+    # measured speed, until it turns slower than REST_SPEED_RAD_S (then 0; a wheel is never
+    # pushed backwards). 0: the PWM is 0 at once and the wheel coasts (the legacy and the
+    # fixed loops); ``agv-sim tune`` sets it for a motor that coasts longer than its braked
+    # stop takes.
+    brake_pwm_per_rad_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -163,6 +171,7 @@ class WheelController:
             "stall_fraction",
             "dead_zone_search",
             "search_delay_s",
+            "brake_pwm_per_rad_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -176,6 +185,8 @@ class WheelController:
         self._stall_ramp, self._stall_speed, self._stall_fraction = values[8:11]
         self._any_ramp = bool(np.any(np.asarray(self._stall_ramp) > 0))
         self.search = DeadZoneSearch(np.asarray(values[11], dtype=bool), values[12], shape)
+        self._brake = values[13]
+        self._any_brake = bool(np.any(np.asarray(self._brake) > 0))
         self._any_search = self._any_ramp and self.search.any
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
@@ -253,6 +264,18 @@ class WheelController:
         out = np.where(self._trim, trimmed, cut)  # (a standing wheel: direction 0, PWM 0)
         limit = self.pwm_limit
         result: FloatArray = clamp(out, -limit, limit)
+        if self._any_brake:
+            result = self._braked(result, moving, measured_rad_s)
+        return result
+
+    def _braked(self, pwm: FloatArray, moving: BoolArray, measured_rad_s: FloatArray) -> FloatArray:
+        """WheelConfig.brake_pwm_per_rad_s: the PWM of a wheel told to stop that still turns
+        in its last direction of motion opposes it (within the PWM limit)."""
+        along = self.direction * measured_rad_s  # (> 0: still turning the way it was driven)
+        rate = np.asarray(self._brake)
+        braking = ~moving & (rate > 0) & (along >= REST_SPEED_RAD_S)
+        force = np.minimum(self.dead_zone_offset_pwm + rate * along, self.pwm_limit)
+        result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
 
     def _ramp(

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Optional, Tuple
+from typing import Optional, Tuple, Union
 
 import numpy as np
 
@@ -21,13 +21,23 @@ from nodes.control.pid import BoolArray, FloatArray
 class MotorConfig:
     """PWM -> wheel speed: no motion inside the dead zone, linear above it, first-order lag.
 
-    Steady speed = ``gain * (|pwm| - dead_zone)`` in the direction of the PWM sign.
+    Steady speed = ``gain * (|pwm| - dead_zone)`` in the direction of the PWM sign. The wheel
+    follows it with ``time_constant_s`` while the motor is driven (|pwm| above the dead zone)
+    and with ``coast_time_constant_s`` while it is not (a PWM cut to 0 or inside the dead
+    zone: the wheel coasts down, carried by the robot's own inertia; 0: the same lag both
+    ways, the built-in robot).
     """
 
     dead_zone_pwm: float = non_negative(450.0)
     gain_rad_s_per_pwm: float = positive(0.5)
     time_constant_s: float = positive(0.08)
     max_speed_rad_s: float = positive(20.0)
+    coast_time_constant_s: float = non_negative(0.0)
+
+    @property
+    def coast_lag_s(self) -> float:
+        """The lag of an undriven wheel [s]."""
+        return self.coast_time_constant_s or self.time_constant_s
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -210,9 +220,10 @@ class Drive:
         self.wheel_rad_s = np.zeros((n, 2))  # true [left, right]
         self.path_mm = np.zeros(n)
         motors = (config.left_motor, config.right_motor)
-        fields = ("dead_zone_pwm", "gain_rad_s_per_pwm", "time_constant_s")
-        # (3, 2) dead zone, gain, time constant of [left, right]
+        fields = ("dead_zone_pwm", "gain_rad_s_per_pwm", "time_constant_s", "coast_lag_s")
+        # (4, 2) dead zone, gain, driven and coasting time constants of [left, right]
         self._nominal = np.array([[getattr(m, f) for m in motors] for f in fields])
+        self._coasts = any(m.coast_lag_s != m.time_constant_s for m in motors)
         self._motors = np.repeat(self._nominal[None], n, axis=0)  # (N, 3, 2) each robot's
         self._max_speed = np.array([m.max_speed_rad_s for m in motors])
 
@@ -223,15 +234,15 @@ class Drive:
         motors = np.repeat(self._nominal[None], len(z), axis=0)
         motors[:, 0] = np.maximum(motors[:, 0] + step[:, 2:4], 0.0)
         motors[:, 1] *= np.exp(step[:, 0:2])
-        motors[:, 2] *= np.exp(step[:, 4:5])
+        motors[:, 2:4] *= np.exp(step[:, 4:5, None])
         self._motors[mask] = motors
 
     def coast_time_s(self) -> FloatArray:
         """Per robot: how long its wheels take, once the PWM is 0, to coast from top speed to
         rest (below REST_SPEED_RAD_S): the actuation delay, then ln(top / rest speed) of its
-        slower motor's lag."""
+        slower motor's coasting lag."""
         lags = np.log(np.maximum(self._max_speed, REST_SPEED_RAD_S) / REST_SPEED_RAD_S)
-        result: FloatArray = self.config.actuation_delay_s + (self._motors[:, 2] * lags).max(axis=1)
+        result: FloatArray = self.config.actuation_delay_s + (self._motors[:, 3] * lags).max(axis=1)
         return result
 
     def take(self, index: np.ndarray) -> None:
@@ -247,15 +258,25 @@ class Drive:
         mean wheel speeds over the step (the exact average of the exponential response).
         """
         cfg = self.config
-        dead_zone, gain, tau = self._motors[:, 0], self._motors[:, 1], self._motors[:, 2]
-        above = np.maximum(np.abs(pwm) - dead_zone, 0.0)
-        target = np.sign(pwm) * np.minimum(gain * above, self._max_speed)
-        decay = np.exp(-dt_s / tau)
-        start = self.wheel_rad_s
-        end = target + (start - target) * decay
-        mean = target + (start - target) * (1.0 - decay) * tau / dt_s
+        end, mean = self.wheel_response(pwm, dt_s)
         ground = mean if ground_scale is None else mean * ground_scale
         v, w = body_twist(ground, cfg.wheel_radius_mm, cfg.track_width_mm)
         self.pose = arc_step(self.pose, v, w, dt_s)
         self.path_mm = self.path_mm + np.abs(v) * dt_s
         self.wheel_rad_s = end
+
+    def wheel_response(
+        self, pwm: FloatArray, dt_s: Union[float, FloatArray]
+    ) -> Tuple[FloatArray, FloatArray]:
+        """The wheel speeds (N, 2) after ``dt_s`` of the PWM (N, 2) held constant, and their
+        exact mean over it (``dt_s``: one step for all, or (N, 1) one per robot, > 0)."""
+        dead_zone, gain, tau = self._motors[:, 0], self._motors[:, 1], self._motors[:, 2]
+        above = np.maximum(np.abs(pwm) - dead_zone, 0.0)
+        target = np.sign(pwm) * np.minimum(gain * above, self._max_speed)
+        if self._coasts:
+            tau = np.where(above > 0.0, tau, self._motors[:, 3])
+        decay = np.exp(-dt_s / tau)
+        start = self.wheel_rad_s
+        end = target + (start - target) * decay
+        mean = target + (start - target) * (1.0 - decay) * tau / dt_s
+        return end, mean

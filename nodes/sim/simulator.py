@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Optional, Tuple
+from typing import Optional, Tuple, Union
 
 import numpy as np
 
@@ -257,17 +257,12 @@ class Simulator:
         self.collided |= self.touching()
 
     def _ramped(self, pwm: FloatArray, dt_s: float) -> FloatArray:
-        """The PWM at the motors after the driver's ramp (robot.pwm_slew_per_s; 0: none): its
-        magnitude grows by at most the rate times ``dt_s`` in the direction it had; a fall or
-        a stop passes at once, a reversal drops to 0 and grows from there."""
+        """The PWM at the motors after the driver's ramp (``ramp_pwm``)."""
         rate = self.config.robot.pwm_slew_per_s
         if rate <= 0:
             return pwm
-        direction = np.sign(pwm)
-        had = np.where(direction * np.sign(self._at_motors) > 0, np.abs(self._at_motors), 0.0)
-        result: FloatArray = direction * np.minimum(np.abs(pwm), had + rate * dt_s)
-        self._at_motors = result
-        return result
+        self._at_motors = ramp_pwm(pwm, self._at_motors, rate, dt_s)
+        return self._at_motors
 
     def _delayed(self, pwm: FloatArray) -> FloatArray:
         """The PWM that reaches the motors this step: the one held actuation_delay_s ago
@@ -345,4 +340,19 @@ def true_front_mm(pose: FloatArray, config: SimConfig) -> FloatArray:
     fx = config.robot.forward_sensor_x_mm
     bx, by = x + fx * np.cos(yaw), y + fx * np.sin(yaw)
     result: FloatArray = config.world.end_wall_x_at(by) - bx
+    return result
+
+
+def ramp_pwm(
+    pwm: FloatArray, at_motors: FloatArray, rate: float, dt_s: Union[float, FloatArray]
+) -> FloatArray:
+    """The PWM at the motors after the driver's ramp (robot.pwm_slew_per_s, ``rate``; 0:
+    none) over ``dt_s`` (one for all, or (N, 1) per robot), from ``at_motors``: its magnitude
+    grows by at most the rate times ``dt_s`` in the direction it had; a fall or a stop passes
+    at once, a reversal drops to 0 and grows from there."""
+    if rate <= 0:
+        return pwm
+    direction = np.sign(pwm)
+    had = np.where(direction * np.sign(at_motors) > 0, np.abs(at_motors), 0.0)
+    result: FloatArray = direction * np.minimum(np.abs(pwm), had + rate * dt_s)
     return result

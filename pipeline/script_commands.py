@@ -1,0 +1,160 @@
+"""The legacy script's wheel commands rebuilt from a ride's log, and a robot profile's motors
+driven by them open loop (``agv-sim calibrate``'s wheel-trajectory term).
+
+A ``rides_500_2`` log holds, for every iteration of the script's loop, the angle and angle
+setpoint it used and the wheel speeds it measured, but no PWM. The PWM follows from them, as
+the script computed it: its alignment PID (the legacy preset's gains, its first step over the
+script's pause, ``Ride.start_pause_s``) turns the logged angle error into the wheel speed
+difference, the wheel setpoints are the base speed less and plus it, and its wheel loops (the
+legacy ones: gains, dead-zone offsets, the minimum speed, an output opposing the motion cut to
+0) turn each setpoint and the logged speed into the PWM. Fed to a profile's motors open loop
+(``nodes.sim.robot.Drive``, the simulator's own motor model, behind the profile's command
+delay and driver ramp), that PWM gives the wheel speeds the profile predicts for the ride;
+their miss against the logged speeds tells how well the profile's motors are the robot's,
+apart from the rest of the loop (the closed-loop replay folds the controller's and the
+trajectory's differences into the same speeds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from nodes.control.pid import PID
+from nodes.control.wheels import WheelController
+from nodes.sim.robot import Drive, RobotConfig
+from nodes.sim.settings import AgvConfig
+from nodes.sim.simulator import ramp_pwm
+from pipeline.rides import Ride
+
+CONTROLLER = "legacy"
+WHEEL_COLUMNS = ("left_speed_rad_s", "right_speed_rad_s")
+COMMAND_COLUMNS = ("time_s", "angle_rad", "angle_setpoint_rad") + WHEEL_COLUMNS
+
+
+@dataclass(frozen=True)
+class WheelLog:
+    """One ride's loop iterations: their times [s], the PWM the script sent at each (K, 2)
+    [left, right] and the wheel speeds it measured there (K, 2)."""
+
+    name: str
+    time_s: np.ndarray
+    pwm: np.ndarray
+    speed_rad_s: np.ndarray
+
+
+def script_pwm(
+    config: AgvConfig,
+    time_s: np.ndarray,
+    angle_rad: np.ndarray,
+    angle_setpoint_rad: np.ndarray,
+    speed_rad_s: np.ndarray,
+    base_speed_rad_s: float,
+    pause_s: float,
+) -> np.ndarray:
+    """The PWM (K, 2) the legacy script sent at each logged iteration (module docstring); a
+    reading the log leaves blank (NaN: the rows before the first valid one) counts as 0, as
+    the script's zero-filled median had it."""
+    docking = config.controller(CONTROLLER)
+    wheels = config.wheel_loops(CONTROLLER)
+    align = PID(replace(docking.align_pid, first_dt_s=pause_s), 1)
+    loops = [
+        replace(w, pid=replace(w.pid, first_dt_s=pause_s)) for w in (wheels.left, wheels.right)
+    ]
+    control = WheelController(loops, 1)
+    angle = np.nan_to_num(np.asarray(angle_rad, dtype=float))
+    setpoint = np.nan_to_num(np.asarray(angle_setpoint_rad, dtype=float))
+    speed = np.nan_to_num(np.asarray(speed_rad_s, dtype=float))
+    steps = np.diff(np.asarray(time_s, dtype=float), prepend=math.nan)
+    out = np.zeros((len(steps), 2))
+    for i, dt in enumerate(steps):
+        dt = float(dt) if dt > 0 else 1e-3  # (the first row: its PID steps span the pause)
+        u = align(setpoint[i : i + 1], angle[i : i + 1], dt)
+        wheel_setpoints = np.array([[base_speed_rad_s - u[0], base_speed_rad_s + u[0]]])
+        out[i] = control.compute_pwm(wheel_setpoints, speed[i : i + 1], dt)[0]
+    return out
+
+
+def wheel_log(ride: Ride, config: AgvConfig) -> Optional[WheelLog]:
+    """The ride's WheelLog (None: its log holds no wheel speeds, or cannot be read again)."""
+    from dataset.errors import DatasetError
+    from dataset.legacy import read_ride
+
+    if not ride.source:
+        return None
+    try:
+        steps = read_ride(Path(ride.source)).steps
+    except (DatasetError, OSError):
+        return None
+    if not all(c in steps for c in COMMAND_COLUMNS):
+        return None
+    time_s = np.asarray(steps["time_s"], dtype=float)
+    speed = np.stack([np.asarray(steps[c], dtype=float) for c in WHEEL_COLUMNS], axis=1)
+    pwm = script_pwm(
+        config,
+        time_s,
+        steps["angle_rad"],
+        steps["angle_setpoint_rad"],
+        speed,
+        ride.base_speed_rad_s,
+        ride.start_pause_s,
+    )
+    return WheelLog(ride.name, time_s, pwm, np.nan_to_num(speed))
+
+
+def wheel_logs(rides: Sequence[Ride], config: AgvConfig) -> List[WheelLog]:
+    """The WheelLogs of the rides that log wheel speeds."""
+    logs = (wheel_log(r, config) for r in rides)
+    return [log for log in logs if log is not None]
+
+
+def open_loop_speeds(robot: RobotConfig, log: WheelLog) -> np.ndarray:
+    """The wheel speeds (K, 2) that ``robot``'s nominal motors give at the log's rows when
+    the script's PWM drives them (``open_loop_batch`` of the one log)."""
+    return open_loop_batch(robot, [log])[0]
+
+
+def open_loop_batch(robot: RobotConfig, logs: Sequence[WheelLog]) -> List[np.ndarray]:
+    """``open_loop_speeds`` of each log, all in one batch of robots: each row's command
+    reaches the motors ``actuation_delay_s`` after it was sent (the last one sent by then
+    acts; in continuous time, where the simulator rounds the delay to whole steps), through
+    the driver's ramp (``pwm_slew_per_s``), and holds to the next row."""
+    n = len(logs)
+    rows = max(len(log.time_s) for log in logs)
+    pwm = np.zeros((n, rows, 2))
+    time_s = np.zeros((n, rows))
+    sent = np.full((n, rows), -1)
+    for i, log in enumerate(logs):
+        k = len(log.time_s)
+        pwm[i, :k] = log.pwm
+        time_s[i, :k] = log.time_s
+        time_s[i, k:] = log.time_s[-1] + 1e-9 * np.arange(1, rows - k + 1)  # (past its end)
+        late = log.time_s - robot.actuation_delay_s + 1e-9
+        sent[i, :k] = np.searchsorted(log.time_s, late, side="right") - 1
+    steps = np.maximum(np.diff(time_s, axis=1), 1e-9)  # (a repeated stamp: no time passes)
+    drive = Drive(robot, np.zeros((n, 3)))
+    at_motors = np.zeros((n, 2))
+    out = np.zeros((n, rows, 2))
+    index = np.arange(n)
+    for j in range(rows):
+        out[:, j] = drive.wheel_rad_s
+        if j + 1 == rows:
+            break
+        command = np.where((sent[:, j] >= 0)[:, None], pwm[index, sent[:, j]], 0.0)
+        dt = steps[:, j : j + 1]
+        at_motors = ramp_pwm(command, at_motors, robot.pwm_slew_per_s, dt)
+        drive.wheel_rad_s = drive.wheel_response(at_motors, dt)[0]
+    return [out[i, : len(log.time_s)] for i, log in enumerate(logs)]
+
+
+def open_loop_rms(robot: RobotConfig, logs: Sequence[WheelLog]) -> float:
+    """The RMS miss [rad/s] of ``open_loop_speeds`` against the logged speeds, over every
+    row and both wheels of ``logs`` (NaN without logs)."""
+    if not logs:
+        return math.nan
+    misses = [model - log.speed_rad_s for model, log in zip(open_loop_batch(robot, logs), logs)]
+    return float(np.sqrt(np.mean(np.concatenate(misses) ** 2)))

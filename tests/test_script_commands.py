@@ -1,0 +1,170 @@
+"""The legacy script's wheel commands rebuilt from a log, and motors driven by them open loop
+(pipeline/script_commands.py: agv-sim calibrate's wheel-trajectory term)."""
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Dict, List
+
+import numpy as np
+import pytest
+
+from nodes.sim.engine import Engine, StepRecord
+from nodes.sim.robot import MotorConfig
+from nodes.sim.settings import AgvConfig, resolve_noise
+from nodes.sim.trials import TrialSet, trial_seeds
+from pipeline.rides import load_rides, replay_config
+from pipeline.script_commands import (
+    WheelLog,
+    open_loop_rms,
+    open_loop_speeds,
+    script_pwm,
+    wheel_logs,
+)
+
+RIDES = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
+needs_rides = pytest.mark.skipif(not RIDES.is_dir(), reason="no shared legacy rides")
+
+PAUSE_S = 2.0
+BASE = 2.5
+
+
+def _robot_config() -> AgvConfig:
+    """Slow motors that coast longer than they drive, behind a 2-step delay and a ramp; side
+    readings that never drop out (a dropped reading makes the legacy preset stand still for
+    a step, which the script, reading on through its median, did not do)."""
+    config = AgvConfig()
+    pololu = replace(config.sim.pololu, dropout_probability=0.0)
+    robot = replace(
+        config.sim.robot,
+        left_motor=MotorConfig(455.0, 0.12, 0.5, coast_time_constant_s=1.0),
+        right_motor=MotorConfig(435.0, 0.15, 0.7, coast_time_constant_s=1.2),
+        actuation_delay_s=2 * config.sim.dt_s,
+        pwm_slew_per_s=3000.0,
+    )
+    return replace(config, sim=replace(config.sim, robot=robot, pololu=pololu))
+
+
+def _legacy_run(config: AgvConfig) -> Dict[str, np.ndarray]:
+    """One straight legacy docking as a replay runs it (the script's pause, no monitor), its
+    steps recorded: time, the controller's angle and setpoint, the encoders, the PWM and the
+    true wheel speeds at each step's start, until the controller stops."""
+    cfg = resolve_noise(replay_config(config, "legacy", pause_s=PAUSE_S), True)
+    engine = Engine(cfg.sim, cfg.controller("legacy"), cfg.wheel_loops("legacy"))
+    trials = TrialSet(
+        "straight",
+        np.array([0]),
+        trial_seeds(3, "straight", np.array([0])),
+        np.array([700.0]),
+        np.array([0.1]),
+        np.array([BASE]),
+        np.array([500.0]),
+        np.array([np.nan]),
+        np.array([0.0]),
+    )
+    rows: List[Dict[str, np.ndarray]] = []
+
+    def record(rec: StepRecord) -> None:
+        if rec.running[0]:
+            rows.append(
+                {
+                    "time_s": np.array(rec.time_s),
+                    "angle_rad": rec.telemetry.angle_rad[0].copy(),
+                    "angle_setpoint_rad": rec.telemetry.angle_setpoint_rad[0].copy(),
+                    "encoders": rec.encoders[0].copy(),
+                    "setpoints": rec.setpoints[0].copy(),
+                    "pwm": rec.pwm[0].copy(),
+                    "wheel_rad_s": rec.wheel_rad_s[0].copy(),
+                }
+            )
+
+    engine.run(trials, recorder=record)
+    stop = next(i for i, r in enumerate(rows) if np.all(r["setpoints"] == 0.0))
+    return {k: np.array([r[k] for r in rows[:stop]]) for k in rows[0]}  # (logged until it stops)
+
+
+def test_the_scripts_pwm_is_rebuilt_from_what_it_logged() -> None:
+    """Fed the angle, angle setpoint and wheel speeds a legacy docking logged, script_pwm
+    gives back the PWM its wheel loops sent, step for step (the first step over the pause)."""
+    config = _robot_config()
+    run = _legacy_run(config)
+    assert len(run["time_s"]) > 100 and np.any(run["pwm"] == 0.0)  # (cut outputs included)
+    rebuilt = script_pwm(
+        config,
+        run["time_s"],
+        run["angle_rad"],
+        run["angle_setpoint_rad"],
+        run["encoders"],
+        BASE,
+        PAUSE_S,
+    )
+    np.testing.assert_allclose(rebuilt, run["pwm"], atol=1e-9)
+    # another pause is another first step: the start's PWM differs
+    other = script_pwm(
+        config,
+        run["time_s"],
+        run["angle_rad"],
+        run["angle_setpoint_rad"],
+        run["encoders"],
+        BASE,
+        0.5,
+    )
+    assert abs(other[0, 1] - run["pwm"][0, 1]) > 5.0
+
+
+def test_motors_driven_open_loop_turn_as_the_simulators_do() -> None:
+    """open_loop_speeds, fed a docking's PWM, gives the wheel speeds the simulator's motors
+    had (command delay, driver ramp, driven and coasting lags); other motors miss them."""
+    config = _robot_config()
+    run = _legacy_run(config)
+    log = WheelLog("run", run["time_s"], run["pwm"], run["wheel_rad_s"])
+    robot = config.sim.robot
+    np.testing.assert_allclose(open_loop_speeds(robot, log), run["wheel_rad_s"], atol=1e-9)
+    assert open_loop_rms(robot, [log]) == pytest.approx(0.0, abs=1e-9)
+    same_lag = replace(robot, left_motor=replace(robot.left_motor, coast_time_constant_s=0.0))
+    assert open_loop_rms(same_lag, [log]) > 0.05
+    assert open_loop_rms(replace(robot, pwm_slew_per_s=0.0), [log]) > 0.01
+    assert np.isnan(open_loop_rms(robot, []))
+
+
+def test_a_coasting_wheel_keeps_its_own_lag() -> None:
+    """MotorConfig.coast_time_constant_s: an undriven wheel (PWM within the dead zone) slows
+    with it; 0 keeps the driven lag (the built-in robot)."""
+    from nodes.sim.robot import Drive
+
+    config = _robot_config()
+    drive = Drive(config.sim.robot, np.zeros((1, 3)))
+    drive.wheel_rad_s[:] = 4.0
+    drive.step(np.array([[400.0, 0.0]]), 0.5)  # both inside their dead zones
+    np.testing.assert_allclose(drive.wheel_rad_s[0], 4.0 * np.exp(-0.5 / np.array([1.0, 1.2])))
+    built_in = AgvConfig().sim.robot
+    assert built_in.left_motor.coast_lag_s == built_in.left_motor.time_constant_s
+    drive = Drive(built_in, np.zeros((1, 3)))
+    drive.wheel_rad_s[:] = 4.0
+    drive.step(np.zeros((1, 2)), 0.1)
+    lag = built_in.left_motor.time_constant_s
+    np.testing.assert_allclose(drive.wheel_rad_s[0], 4.0 * np.exp(-0.1 / lag))
+
+
+@needs_rides
+def test_the_rides_wheel_logs_tell_a_relay_motor_from_a_slow_one() -> None:
+    """On a shared ride, a motor thrown to its top speed by a few PWM above its dead zone (a
+    closed-loop fit that only matched the wheels' averages) misses the logged speeds by far
+    more than slow motors near those the script's commands identify."""
+    rides, _ = load_rides([RIDES / "ride_10.csv", RIDES / "ride_4.csv"])
+    logs = wheel_logs(rides, AgvConfig())
+    assert [log.name for log in logs] == ["rides_500_2/ride_10", "rides_500_2/ride_4"]
+    assert logs[0].pwm.shape == logs[0].speed_rad_s.shape == (len(logs[0].time_s), 2)
+    robot = AgvConfig().sim.robot
+    relay = replace(
+        robot,
+        left_motor=MotorConfig(435.0, 0.94, 0.055),
+        right_motor=MotorConfig(362.0, 0.18, 0.055),
+    )
+    slow = replace(
+        robot,
+        left_motor=MotorConfig(454.0, 0.12, 0.55, coast_time_constant_s=0.9),
+        right_motor=MotorConfig(434.0, 0.15, 0.8, coast_time_constant_s=1.05),
+        actuation_delay_s=0.15,
+    )
+    assert open_loop_rms(relay, logs) > 5.0
+    assert open_loop_rms(slow, logs) < 1.2
