@@ -28,11 +28,13 @@ sim:
       gain_rad_s_per_pwm: 0.5
       time_constant_s: 0.08
       max_speed_rad_s: 20.0
+      coast_time_constant_s: 0.0
     right_motor:
       dead_zone_pwm: 450.0
       gain_rad_s_per_pwm: 0.5
       time_constant_s: 0.08
       max_speed_rad_s: 20.0
+      coast_time_constant_s: 0.0
     motor_spread:
       gain_sigma: 0.0
       dead_zone_sigma_pwm: 0.0
@@ -123,6 +125,7 @@ wheels:
     stall_fraction: 0.0
     dead_zone_search: false
     search_delay_s: 0.0
+    brake_pwm_per_rad_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -144,6 +147,7 @@ wheels:
     stall_fraction: 0.0
     dead_zone_search: false
     search_delay_s: 0.0
+    brake_pwm_per_rad_s: 0.0
 legacy_wheels:
   left:
     pid:
@@ -166,6 +170,7 @@ legacy_wheels:
     stall_fraction: 0.0
     dead_zone_search: false
     search_delay_s: 0.0
+    brake_pwm_per_rad_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -187,6 +192,7 @@ legacy_wheels:
     stall_fraction: 0.0
     dead_zone_search: false
     search_delay_s: 0.0
+    brake_pwm_per_rad_s: 0.0
 trials:
   distance_mm:
   - 250.0
@@ -266,6 +272,9 @@ controllers:
       legacy_band_fraction: 0.1
       legacy_side_difference_mm: 10.0
       stop_time_s: 0.08
+      wheel_coast_s:
+      - 0.0
+      - 0.0
       landing_time_s: 6.0
       settle_straight: false
     corner:
@@ -418,6 +427,9 @@ controllers:
       legacy_band_fraction: 0.1
       legacy_side_difference_mm: 10.0
       stop_time_s: 0.08
+      wheel_coast_s:
+      - 0.0
+      - 0.0
       landing_time_s: 0.0
       settle_straight: false
     corner:
