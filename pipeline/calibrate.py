@@ -23,7 +23,11 @@ the other folds, its mean predictor being the mean of those folds' rides. The pr
 (``-o``) is then fitted on every ride: a config override of ``sim.robot``'s motors, with its
 provenance and the parameters' uncertainty (CMA-ES's standard deviations at the end, and the
 spread of the folds' fits) in its header; the report (``ROBOT.report.json``) holds the
-cross-validated scores, each fold's fit and every held-out ride's simulated range.
+cross-validated scores, each fold's fit and every held-out ride's simulated range, and the
+motors alone: how far the profile's and each fold's motors, driven open loop by the commands
+the script sent (pipeline.script_commands), miss the logged wheel speeds, and the motors
+that miss least (``identify``; on the shared rides 0.96 rad/s RMS against the closed-loop
+fit's 13.3, yet no better in the closed loop: README "Calibration").
 """
 
 from __future__ import annotations
@@ -92,11 +96,16 @@ PARAMS = (
     Param("right_gain", "right_motor", "gain_rad_s_per_pwm", 0.01, 1.0, True),
     Param("left_dead_zone", "left_motor", "dead_zone_pwm", 300.0, 620.0, False),
     Param("right_dead_zone", "right_motor", "dead_zone_pwm", 300.0, 620.0, False),
-    Param("time_constant", "both", "time_constant_s", 0.02, 1.5, True),
-    Param("coast_time_constant", "both", "coast_time_constant_s", 0.02, 3.0, True),
+    Param("time_constant", "both", "time_constant_s", 0.02, 0.6, True),
     Param("actuation_delay", "robot", "actuation_delay_s", 0.0, 0.3, False),
     Param("pwm_slew", "robot", "pwm_slew_per_s", 300.0, 30000.0, True, zero_is_high=True),
 )
+
+
+# what ``identify`` fits: PARAMS, with a lag up to 1.5 s and the coasting lag of its own
+IDENTIFY_PARAMS = tuple(
+    replace(p, high=1.5) if p.name == "time_constant" else p for p in PARAMS
+) + (Param("coast_time_constant", "both", "coast_time_constant_s", 0.02, 3.0, True),)
 
 
 def _motors_of(p: Param) -> Tuple[str, ...]:
@@ -104,11 +113,13 @@ def _motors_of(p: Param) -> Tuple[str, ...]:
     return {"both": ("left_motor", "right_motor"), "robot": ()}.get(p.motor, (p.motor,))
 
 
-def robot_fields(values: Dict[str, float]) -> Dict[str, Dict[str, float]]:
+def robot_fields(
+    values: Dict[str, float], params: Sequence[Param] = PARAMS
+) -> Dict[str, Dict[str, float]]:
     """The sim.robot fields that the fitted ``values`` (PARAMS names) set: ``left_motor``,
     ``right_motor`` (MotorConfig fields) and ``robot`` (fields of sim.robot itself)."""
     out: Dict[str, Dict[str, float]] = {"left_motor": {}, "right_motor": {}, "robot": {}}
-    for p in PARAMS:
+    for p in params:
         if p.motor == "robot":
             out["robot"][p.field] = values[p.name]
         for motor in _motors_of(p):
@@ -116,10 +127,12 @@ def robot_fields(values: Dict[str, float]) -> Dict[str, Dict[str, float]]:
     return out
 
 
-def with_params(config: AgvConfig, values: Dict[str, float]) -> AgvConfig:
-    """``config`` with the fitted motor values (PARAMS names) in sim.robot."""
+def with_params(
+    config: AgvConfig, values: Dict[str, float], params: Sequence[Param] = PARAMS
+) -> AgvConfig:
+    """``config`` with the fitted motor values (``params``' names) in sim.robot."""
     robot = config.sim.robot
-    fields: Dict[str, Dict[str, Any]] = dict(robot_fields(values))
+    fields: Dict[str, Dict[str, Any]] = dict(robot_fields(values, params))
     robot = replace(
         robot,
         left_motor=replace(robot.left_motor, **fields["left_motor"]),
@@ -161,8 +174,8 @@ def with_spread(config: AgvConfig, spread: Dict[str, Any]) -> AgvConfig:
     return replace(config, sim=replace(config.sim, robot=robot))
 
 
-def decode(u: Sequence[float]) -> Dict[str, float]:
-    return {p.name: p.value(float(x)) for p, x in zip(PARAMS, u)}
+def decode(u: Sequence[float], params: Sequence[Param] = PARAMS) -> Dict[str, float]:
+    return {p.name: p.value(float(x)) for p, x in zip(params, u)}
 
 
 class WheelFeatures:
@@ -275,24 +288,17 @@ SCALES = {
     "cruise": 0.15,
     "track_distance": 100.0,
     "track_angle": 0.15,
-    "wheel_trajectory": 0.5,
 }
 
 
-def loss(
-    sim: Simulated, rides: Sequence[Ride], band_fraction: float, wheel_rms: float = math.nan
-) -> float:
+def loss(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> float:
     """The sum of ``loss_terms``."""
-    return float(sum(loss_terms(sim, rides, band_fraction, wheel_rms).values()))
+    return float(sum(loss_terms(sim, rides, band_fraction).values()))
 
 
-def loss_terms(
-    sim: Simulated, rides: Sequence[Ride], band_fraction: float, wheel_rms: float = math.nan
-) -> Dict[str, float]:
+def loss_terms(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> Dict[str, float]:
     """Per SCALES term the mean over rides (and, for the tracks, over TRACK_TIMES_S) of the
-    squared scaled misses; ``overshoot``: the overshoot share's squared miss over 0.1;
-    ``wheel_trajectory`` (where ``wheel_rms`` is given): the squared RMS miss of the motors
-    driven open loop by the script's commands (pipeline.script_commands.open_loop_rms)."""
+    squared scaled misses; ``overshoot``: the overshoot share's squared miss over 0.1."""
     res, shape = sim.results, sim.moving_s.shape
     docked = np.asarray(res.docked).reshape(shape)
     distance = np.where(docked, res.docking_distance_mm.reshape(shape), np.nan)
@@ -326,8 +332,6 @@ def loss_terms(
     over_sim = (res.overshoot_mm.reshape(shape) > band_fraction * setpoints[:, None]).mean()
     over_real = np.mean([r.overshoot_mm > band_fraction * r.setpoint_mm for r in rides])
     terms["overshoot"] = float(((over_sim - over_real) / 0.1) ** 2)
-    if math.isfinite(wheel_rms):
-        terms["wheel_trajectory"] = float((wheel_rms / SCALES["wheel_trajectory"]) ** 2)
     return terms
 
 
@@ -354,31 +358,21 @@ class Fit:
     evaluations: int
 
 
-Work = Tuple[AgvConfig, List[Ride], List[WheelLog], List[float], int, int, float]
-
-
-def _evaluate(args: Work) -> float:
-    config, rides, logs, u, repeats, seed, band = args
-    candidate = with_params(config, decode(u))
-    wheel_rms = open_loop_rms(candidate.sim.robot, logs) if logs else math.nan
-    return loss(simulate(candidate, rides, repeats, seed), rides, band, wheel_rms)
+def _evaluate(args: Tuple[AgvConfig, List[Ride], List[float], int, int, float]) -> float:
+    config, rides, u, repeats, seed, band = args
+    return loss(simulate(with_params(config, decode(u)), rides, repeats, seed), rides, band)
 
 
 def _losses(
     config: AgvConfig,
     rides: Sequence[Ride],
-    logs: Sequence[WheelLog],
     candidates: Sequence[Any],
     options: FitOptions,
     pool: Any,
 ) -> List[float]:
-    """The loss of each candidate (PARAMS in [0, 1]), in ``pool``'s processes (None: here);
-    ``logs``: the rides' WheelLogs (the wheel-trajectory term; none: without it)."""
+    """The loss of each candidate (PARAMS in [0, 1]), in ``pool``'s processes (None: here)."""
     band = config.controller(CONTROLLER).stop.legacy_band_fraction
-    work: List[Work] = [
-        (config, list(rides), list(logs), list(c), options.repeats, options.seed, band)
-        for c in candidates
-    ]
+    work = [(config, list(rides), list(c), options.repeats, options.seed, band) for c in candidates]
     return list(pool.map(_evaluate, work)) if pool else [_evaluate(w) for w in work]
 
 
@@ -392,24 +386,25 @@ IDENTIFY_EVALUATIONS = 300  # identify's budget of open-loop runs (it converges 
 
 
 def identify(config: AgvConfig, logs: Sequence[WheelLog]) -> Dict[str, float]:
-    """The PARAMS values whose motors, driven open loop by the script's commands, follow the
-    logged wheel speeds best (least squares over every row of ``logs``, scipy's trust-region
-    reflective method within PARAMS' bounds, from ``config``'s own motors): where each fit
-    starts, so that CMA-ES refines motors that are the robot's rather than any that make
-    the closed loop's averages come out (a relay-like motor, thrown from 0 to its top speed
-    by a few PWM, also gives the right mean speeds)."""
+    """The IDENTIFY_PARAMS values whose motors, driven open loop by the script's commands,
+    follow the logged wheel speeds best (least squares over every row of ``logs``, scipy's
+    trust-region reflective method within the bounds, from ``config``'s own motors): the
+    motors alone, apart from the rest of the loop (the report's ``identified``)."""
     from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
+    params = IDENTIFY_PARAMS
+
     def misses(u: np.ndarray) -> np.ndarray:
-        robot = with_params(config, decode(list(u))).sim.robot
+        robot = with_params(config, decode(list(u), params), params).sim.robot
         return np.concatenate(
             [(open_loop_speeds(robot, log) - log.speed_rad_s).ravel() for log in logs]
         )
 
+    start = _encode(config, params)
     found = least_squares(
-        misses, _encode(config), bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=IDENTIFY_EVALUATIONS
+        misses, start, bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=IDENTIFY_EVALUATIONS
     )
-    return decode(found.x)
+    return decode(found.x, params)
 
 
 def best_start(
@@ -417,7 +412,6 @@ def best_start(
     rides: Sequence[Ride],
     fits: Sequence[Dict[str, Any]],
     options: FitOptions,
-    logs: Sequence[WheelLog] = (),
 ) -> Tuple[Dict[str, float], Dict[str, Any]]:
     """Of ``fits`` (the folds' fitted values), the one with the lowest loss on ``rides``, and
     which it was (``fold``, ``loss``): where the fit on every ride starts (CMA-ES's short
@@ -426,7 +420,7 @@ def best_start(
     values = [{p.name: float(f[p.name]) for p in PARAMS} for f in fits]
     with _pool(options.jobs) as pool:
         candidates = [_encode(with_params(config, v)) for v in values]
-        losses = _losses(config, rides, logs, candidates, options, pool)
+        losses = _losses(config, rides, candidates, options, pool)
     k = int(np.argmin(losses))
     return values[k], {"fold": fits[k]["fold"], "loss": round(float(losses[k]), 4)}
 
@@ -437,23 +431,16 @@ def fit(
     options: FitOptions,
     say: Callable[[str], None] = lambda _: None,
     start: Optional[Dict[str, float]] = None,
-    logs: Sequence[WheelLog] = (),
 ) -> Fit:
-    """CMA-ES over PARAMS (in [0, 1] each), with the wheel-trajectory term where ``logs``
-    (the rides' WheelLogs) are given; started from the values ``start``, else from the
-    motors ``identify`` finds in ``logs`` (a step of 0.1: a start in the robot's
-    neighbourhood), else from ``config``'s own (0.25). A given or identified start is
-    evaluated as it is and kept unless a candidate beats it, so the fit is never worse."""
+    """CMA-ES over PARAMS (in [0, 1] each), started from ``config``'s own motors, or from
+    the values ``start`` (evaluated as it is and kept unless a candidate beats it, so the
+    fit is never worse than it)."""
     import cma  # type: ignore[import-untyped]
 
-    sigma = 0.25
-    if start is None and logs:
-        say(f"calibrate: the motors that follow the script's commands on {len(logs)} rides")
-        start, sigma = identify(config, logs), 0.1
     x0 = _encode(config if start is None else with_params(config, start))
     es = cma.CMAEvolutionStrategy(
         x0,
-        sigma,
+        0.25,
         {
             "bounds": [0.0, 1.0],
             "popsize": options.popsize,
@@ -466,14 +453,14 @@ def fit(
     with _pool(options.jobs) as pool:
         if start is not None:
             # the start itself, as it is: CMA-ES's bound handling moves an injected point
-            # that lies near a bound (an identified delay of a few ms), so its own
-            # evaluation of it may not be the start's
-            (best_loss,) = _losses(config, rides, logs, [x0], options, pool)
+            # that lies near a bound (a fold's delay of a few ms), so its own evaluation of
+            # it may not be the start's
+            (best_loss,) = _losses(config, rides, [x0], options, pool)
             evaluations += 1
             es.inject([x0], force=True)
         while not es.stop():
             candidates = es.ask()
-            losses = _losses(config, rides, logs, candidates, options, pool)
+            losses = _losses(config, rides, candidates, options, pool)
             es.tell(candidates, losses)
             evaluations += len(candidates)
             k = int(np.argmin(losses))
@@ -506,11 +493,11 @@ def _pool(jobs: int) -> Iterator[Any]:
         pool.join()
 
 
-def _encode(config: AgvConfig) -> List[float]:
+def _encode(config: AgvConfig, params: Sequence[Param] = PARAMS) -> List[float]:
     """``config``'s own motor values in [0, 1] (the fit's start)."""
     robot = config.sim.robot
     out = []
-    for p in PARAMS:
+    for p in params:
         motor = robot.left_motor if p.motor in ("left_motor", "both") else robot.right_motor
         v = float(getattr(robot if p.motor == "robot" else motor, p.field))
         if p.field == "coast_time_constant_s":
@@ -539,25 +526,23 @@ def cross_validate(
     score_repeats: int,
     say: Callable[[str], None] = lambda _: None,
     logs: Sequence[WheelLog] = (),
-    ride_modes: Sequence[Sequence[float]] = (),
 ) -> Dict[str, Any]:
     """Each fold scored by the motors fitted on the others (module doc): with the nominal
     fitted motors, and again with each trial's motors drawn with the spread of the folds'
-    fits and ``ride_modes`` (``ride_spread``) together (``with_spread``; that spread is seen
-    on every fold, so a little optimistic)."""
+    fits (``with_spread``; that spread is seen on every fold, so a little optimistic). Each
+    fit's ``wheel_trajectory_rms_rad_s``: its motors driven by the script's commands on its
+    training rides' ``logs`` (pipeline.script_commands.open_loop_rms)."""
     held_out = folds_of(len(rides), folds, options.seed)
     fits = []
     for k, held in enumerate(held_out):
         train = _training(rides, held)
         say(f"calibrate: fold {k + 1}/{folds}: fit on {len(train)} rides, score {len(held)}")
         train_logs = _logs_of(logs, train)
-        fitted = fit(config, train, options, say, logs=train_logs)
+        fitted = fit(config, train, options, say)
         fits.append({"fold": k + 1, "held_out": [rides[i].name for i in held], **fitted.values})
         robot = with_params(config, fitted.values).sim.robot
         fits[-1]["wheel_trajectory_rms_rad_s"] = _rms_or_none(robot, train_logs)
     spread = motor_spread_of(fits)
-    if ride_modes:
-        spread = {"modes": spread.get("modes", []) + list(ride_modes)}
     summary = _score_folds(config, rides, held_out, fits, {}, score_repeats, options.seed)
     summary["with_spread"] = _score_folds(
         config, rides, held_out, fits, spread, score_repeats, options.seed
@@ -565,22 +550,6 @@ def cross_validate(
     summary["with_spread"]["motor_spread"] = spread
     summary["fits"] = fits
     return summary
-
-
-def ride_spread(
-    config: AgvConfig, logs: Sequence[WheelLog], say: Callable[[str], None] = lambda _: None
-) -> Tuple[List[Dict[str, float]], List[List[float]]]:
-    """How the motors varied from ride to ride: the motors ``identify`` finds in each log
-    alone (from those it finds in all of them), and their MotorSpread modes
-    (``motor_spread_of``: each ride's deviation from the rides' mean over sqrt(rides - 1)).
-    A ride's fit also holds its own estimation noise, so the spread is an upper bound on the
-    robot's own variation (its battery, its floor). None with fewer than two logs."""
-    if len(logs) < 2:
-        return [], []
-    say(f"calibrate: the motors of each of {len(logs)} rides, from those of all of them")
-    common = with_params(config, identify(config, logs))
-    fits = [identify(common, [log]) for log in logs]
-    return fits, motor_spread_of(fits)["modes"]
 
 
 def _rms_or_none(robot: Any, logs: Sequence[WheelLog]) -> Optional[float]:
@@ -686,12 +655,10 @@ def profile_text(
             for p in PARAMS
         ],
         "# motor_spread: each trial (with noise on) draws its motors with the folds' spread",
-        "# and the rides' (nodes/sim/robot.py MotorSpread; modes: one per fold, its fit's",
-        "# deviation from the folds' mean over sqrt(folds - 1), then one per ride that logs its",
-        "# wheels, the motors its commands alone identify against the rides' mean over",
-        "# sqrt(rides - 1), in [left log gain, right log gain, left dead zone PWM, right dead",
-        "# zone PWM, log lag]): agv-sim run/compare --repeats then give each start a range",
-        "# that holds that uncertainty and the robot's ride-to-ride variation too.",
+        "# (nodes/sim/robot.py MotorSpread; modes: one per fold, its fit's deviation from the",
+        "# folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone",
+        "# PWM, right dead zone PWM, log lag]): agv-sim run/compare --repeats then give each",
+        "# start a range that holds that uncertainty too.",
         *tuned_note(DEFAULT_RESPONSE_S),
     ]
     fields = robot_fields(fitted.values)
@@ -731,14 +698,13 @@ def calibrate(
     rides = in_campaign_order(rides)
     started = time.time()
     logs = wheel_logs(rides, config)
-    per_ride, ride_modes = ride_spread(config, logs, say)
-    cv = cross_validate(config, rides, folds, options, score_repeats, say, logs, ride_modes)
-    start, started_from = best_start(config, rides, cv["fits"], options, logs)
+    cv = cross_validate(config, rides, folds, options, score_repeats, say, logs)
+    start, started_from = best_start(config, rides, cv["fits"], options)
     say(
         f"calibrate: final fit on all {len(rides)} rides, from fold {started_from['fold']}'s "
         f"fit, the folds' best on them (loss {started_from['loss']:.3f})"
     )
-    fitted = fit(config, rides, options, say, start, logs)
+    fitted = fit(config, rides, options, say, start)
     spread = {
         p.name: float(np.std([f[p.name] for f in cv["fits"]], ddof=1))
         for p in PARAMS
@@ -764,13 +730,17 @@ def calibrate(
         "stds": fitted.stds,
         "fold_spread": spread,
         "motor_spread": motor_spread,
-        "ride_motors": [{"ride": log.name, **fit} for log, fit in zip(logs, per_ride)],
         "cross_validation": cv,
         "wall_s": round(time.time() - started, 1),
     }
     fitted_config = with_params(config, fitted.values)
     say(f"calibrate: the profile's replays ({score_repeats} per ride) and the report's figures")
     report["wheel_trajectory_rms_rad_s"] = _rms_or_none(fitted_config.sim.robot, logs)
+    if logs:
+        say(f"calibrate: the motors the script's commands alone identify ({len(logs)} rides)")
+        found = identify(config, logs)
+        robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
+        report["identified"] = {**found, "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs)}
     report["in_sample"], report["figures"] = _replays(
         with_spread(fitted_config, motor_spread) if motor_spread else fitted_config,
         rides,

@@ -522,7 +522,18 @@ def compare(
     band = config.controller(controller).stop.legacy_band_fraction
     summary = score(rides, results, repeats, band)
     summary.update(controller=controller, seed=seed)
+    summary["wheel_trajectory_rms_rad_s"] = wheel_trajectory_rms(config, rides)
     return summary
+
+
+def wheel_trajectory_rms(config: AgvConfig, rides: Sequence[Ride]) -> Optional[float]:
+    """How far ``config``'s motors, driven open loop by the commands the legacy script sent
+    (rebuilt from each log: pipeline.script_commands), miss the rides' logged wheel speeds
+    [rad/s RMS]; None where no ride logs its wheels."""
+    from pipeline.script_commands import open_loop_rms, wheel_logs
+
+    logs = wheel_logs(rides, config)
+    return round(open_loop_rms(config.sim.robot, logs), 4) if logs else None
 
 
 def format_comparison(summary: Dict[str, Any]) -> str:
@@ -554,6 +565,12 @@ def format_comparison(summary: Dict[str, Any]) -> str:
         f"overshoot share real {over['real']:.0%}, sim {over['sim']:.0%}; 90 % interval "
         f"covers {summary['coverage_90']:.0%} of rides (* outside)",
     ]
+    rms = summary.get("wheel_trajectory_rms_rad_s")
+    if rms is not None:
+        lines.append(
+            f"the motors driven by the script's own commands miss the logged wheel speeds by "
+            f"{rms:.2f} rad/s RMS"
+        )
     spread = summary["ride_spread"]
     if spread["pairs"]:
         lines.append(

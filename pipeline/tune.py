@@ -78,6 +78,9 @@ STALL_FRACTION = 0.5
 # answer in lam + theta > this gets that PID's kp times ALIGN_REFERENCE_S / (lam + theta) and
 # its ki times that ratio squared (the angle loop's bandwidth and its integral's with it)
 ALIGN_REFERENCE_S = 0.12
+# ... and wheels that coast longer than this (a wheel loop that cannot brake while driving slows
+# a wheel no faster than its motor coasts) get it times COAST_REFERENCE_S / that coasting lag
+COAST_REFERENCE_S = 1.0
 NOTE = "# tune: "  # how the lines agv-sim tune adds to a profile's header begin
 TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
@@ -160,8 +163,10 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
     # ... and once stopped: each wheel's run-on, braked or coasting
     coast = tuple(round(_stop_time_s(m, response_s, delay), 4) for m in (left, right))
-    # the alignment PID slowed for wheels that answer late (ALIGN_REFERENCE_S)
-    slow = min(1.0, ALIGN_REFERENCE_S / (response_s + delay))
+    # the alignment PID slowed for wheels that answer late or coast long (ALIGN_REFERENCE_S,
+    # COAST_REFERENCE_S)
+    coasting = max(left.coast_lag_s, right.coast_lag_s)
+    slow = min(1.0, ALIGN_REFERENCE_S / (response_s + delay), COAST_REFERENCE_S / coasting)
     sd_left, sd_right = robot.motor_spread.dead_zone_sds()
     # the start's search: its ramp climbs within start_s less a wheel lag (at least 0.1 s; a
     # slow robot gets at least three lags)

@@ -49,6 +49,11 @@ def test_compare_scores_each_ride_and_the_mean_predictor(tmp_path: Path) -> None
     assert 0.0 <= summary["coverage_90"] <= 1.0
     again = compare(AgvConfig(), rides, repeats=3, seed=0)
     assert again == summary  # seeded
+    # the built-in motors driven by the script's own commands, against the logged wheels
+    from pipeline.rides import format_comparison
+
+    assert summary["wheel_trajectory_rms_rad_s"] > 0
+    assert "miss the logged wheel speeds by" in format_comparison(summary)
 
 
 @needs_rides
@@ -146,10 +151,13 @@ def test_calibrate_writes_a_profile_every_config_loads(
     # the folds' spread: drawn per trial by the profile, and scored the same way
     spread = report["motor_spread"]
     assert cv["with_spread"]["motor_spread"] == spread
-    assert len(spread["modes"]) == 2 + 3  # one per fold, then one per ride that logs its wheels
-    names = [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
-    assert [r["ride"] for r in report["ride_motors"]] == names
-    assert report["wheel_trajectory_rms_rad_s"] > 0
+    assert len(spread["modes"]) == 2  # one per fold
+    # the motors driven by the script's commands: the profile's, each fold's and the
+    # identified ones' miss of the logged wheel speeds (the identified miss least)
+    identified = report["identified"]["wheel_trajectory_rms_rad_s"]
+    assert 0 < identified <= report["wheel_trajectory_rms_rad_s"]
+    assert all(f["wheel_trajectory_rms_rad_s"] > 0 for f in cv["fits"])
+    assert report["identified"]["coast_time_constant"] > 0
     np.testing.assert_allclose(robot.motor_spread.modes, spread["modes"])
     assert len(cv["with_spread"]["per_ride"]) == 3
     # ... and our default controller tuned for the fitted motors (pipeline/tune.py)

@@ -94,6 +94,18 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
     )
     tuned = tuned_controller(slow, 0.1)
     braked = 0.3  # (twice the delay)
+    # ... and the alignment PID slowed for its 0.25 s answer (its coast, 1.1 s, counts less)
+    ratio = 0.12 / 0.25
+    align = tuned["controllers"]["default"]["align_pid"]
+    assert align == {
+        "kp": pytest.approx(6 * ratio, abs=1e-4),
+        "ki": pytest.approx(4 * ratio**2, abs=1e-4),
+    }
+    coasting = replace(
+        slow, actuation_delay_s=0.0, left_motor=replace(slow.left_motor, coast_time_constant_s=2.0)
+    )
+    align = tuned_controller(coasting, 0.1)["controllers"]["default"]["align_pid"]
+    assert align == {"kp": pytest.approx(6 * 0.5), "ki": pytest.approx(4 * 0.25)}  # (1 s / 2 s)
     assert tuned["wheels"]["left"]["brake_pwm_per_rad_s"] == pytest.approx(
         (0.54 / braked - 1) / 0.12, abs=1e-3
     )
@@ -123,7 +135,9 @@ def test_tune_writes_a_profile_that_keeps_its_own_settings(
     assert right.dead_zone_offset_pwm == 390.0 and right.offset_trim and right.anti_windup
     assert right.pid.kp == pytest.approx(0.25 / (0.06 * 0.2), abs=1e-4)
     assert right.pid.ki == pytest.approx(1 / (0.06 * 0.2), abs=1e-4)
-    assert config.default_controller.stop.stop_time_s == 0.25
+    # (its 0.25 s motors lag the 0.2 s braked stop: they brake, and stop in that)
+    assert right.brake_pwm_per_rad_s == pytest.approx((0.25 / 0.2 - 1) / 0.06, abs=1e-3)
+    assert config.default_controller.stop.stop_time_s == 0.2
     assert config.default_controller.monitor.tracking_response_s == pytest.approx(0.45)
     assert config.legacy_wheels == load_config(None).legacy_wheels  # the legacy preset as it was
     # tuning the tuned profile again changes nothing (its note is not repeated)

@@ -101,6 +101,11 @@ def test_a_braked_wheel_is_slowed_against_its_motion_but_never_pushed_back() -> 
     offset = config.dead_zone_offset_pwm
     np.testing.assert_allclose(pwm, [-(offset + 40.0), 0.0, offset + 20.0])
     assert wheel.compute_pwm(np.zeros(3), np.array([-0.5, 0.0, 0.5]), 0.02).tolist() == [0.0] * 3
+    # a loop that searched its dead zone brakes from the least PWM its start needed
+    wheel.compute_pwm(np.array([3.0, 3.0, -3.0]), np.array([3.0, 3.0, -3.0]), 0.02)
+    wheel.search.least_pwm[:] = offset + 30.0
+    pwm = wheel.compute_pwm(np.zeros(3), np.array([2.0, 0.01, -1.0]), 0.02)
+    np.testing.assert_allclose(pwm, [-(offset + 70.0), 0.0, offset + 50.0])
     coasting = WheelController(WheelControlConfig().left, 1)
     coasting.compute_pwm(np.array([3.0]), np.array([3.0]), 0.02)
     assert coasting.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0

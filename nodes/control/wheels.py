@@ -26,7 +26,10 @@ its ki; a profile whose dead zones are uncertain gets its offsets below them and
 wheel that starts to turn goes back to between the last PWM that did not turn it and the next,
 keeps the lower one as its integral's floor and halves its ramp (``nodes.control.deadzone``),
 so a motor with a high gain above its dead zone (a VC200 fit: ~1 rad/s per PWM) starts near its
-setpoint instead of at the ramp's overshoot.
+setpoint instead of at the ramp's overshoot. ``brake_pwm_per_rad_s`` (0, off, in the fixed and
+legacy loops) brakes a wheel told to stop that still turns: the PWM opposes its motion, so a
+motor that would coast for a second (a VC200 identified from its rides' commands) stops in a
+few tenths.
 """
 
 from __future__ import annotations
@@ -78,11 +81,11 @@ class WheelConfig:
     dead_zone_search: bool = False
     search_delay_s: float = non_negative(0.0)
     # A wheel told to stop (setpoint 0) that still turns in its last direction of motion is
-    # braked: the PWM opposes that motion by the offset plus this much per rad/s of its
-    # measured speed, until it turns slower than REST_SPEED_RAD_S (then 0; a wheel is never
-    # pushed backwards). 0: the PWM is 0 at once and the wheel coasts (the legacy and the
-    # fixed loops); ``agv-sim tune`` sets it for a motor that coasts longer than its braked
-    # stop takes.
+    # braked: the PWM opposes that motion by the offset (or, with the search, the least PWM
+    # its start showed it needs, if more) plus this much per rad/s of its measured speed,
+    # until it turns slower than REST_SPEED_RAD_S (then 0; a wheel is never pushed
+    # backwards). 0: the PWM is 0 at once and the wheel coasts (the legacy and the fixed
+    # loops); ``agv-sim tune`` sets it for a motor that coasts longer than its braked stop.
     brake_pwm_per_rad_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
@@ -274,7 +277,10 @@ class WheelController:
         along = self.direction * measured_rad_s  # (> 0: still turning the way it was driven)
         rate = np.asarray(self._brake)
         braking = ~moving & (rate > 0) & (along >= REST_SPEED_RAD_S)
-        force = np.minimum(self.dead_zone_offset_pwm + rate * along, self.pwm_limit)
+        # from the dead zone: the offset, or the least PWM the wheel's start showed it needs
+        # where its loop searched (an offset set below an uncertain dead zone would not brake)
+        base = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
+        force = np.minimum(base + rate * along, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
 
