@@ -21,14 +21,23 @@ lag of ``lam``):
   half its setpoint before it stops (``nodes.control.deadzone``: a high-gain motor, ~1 rad/s
   per PWM, otherwise starts at the ramp's overshoot, a runaway), and the monitor's
   ``tracking_start_s = start`` lets a starting wheel search that long;
-- ``controllers.default.stop.stop_time_s = tau_c + theta`` (after a stop the wheels run on
-  for the delay, then coast to rest with the motors' coasting lag ``tau_c``,
-  ``coast_time_constant_s``, their driven lag where it is 0: the stop rule's coasting distance
-  and turn), ``angle_tolerance_rad = TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed
-  0.012: what a long coast adds beyond its prediction) and ``settle_straight`` (the last
+- ``wheels.<side>.brake_pwm_per_rad_s = (tau / tau_b - 1) / K`` for a motor that lags more
+  than a braked stop, ``tau_b = max(2 theta, lam)`` (else 0: it coasts): a wheel told to stop
+  is braked so that it slows with the lag ``tau_b``, not its motor's (twice the delay: a brake
+  whose command arrives that late would overshoot into reverse);
+- ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, the delay and
+  then ``tau_b`` (braked) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
+  lag where that is 0): the stop rule's turn (each wheel's speed times its own run-on);
+  ``stop_time_s`` their mean (the coasting distance), ``angle_tolerance_rad =
+  TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed 0.012: what a long coast adds
+  beyond its prediction) and ``settle_straight`` (the last
   settle before a side docking ends steers straight, so the wheels turn alike when stopped:
   a coast of 0.64 s turns a robot by its wheels' speed difference times that, which noisy
   encoders cannot predict);
+- ``controllers.default.align_pid`` kp and ki: the fixed 6 and 4 times ``r`` and ``r**2``,
+  ``r = min(1, ALIGN_REFERENCE_S / (lam + theta), COAST_REFERENCE_S / tau_c)`` (the longer
+  coasting lag): wheels that answer late, or that the loop can slow no faster than they coast,
+  make the fixed gains swing the robot into the wall;
 - ``controllers.default.monitor.tracking_response_s = lam + tau + theta`` (the reference of a
   healthy wheel: the loop's response behind the motor's lag and delay) and
   ``tracking_time_s = max(0.1, tau + theta)`` (a wheel must stay short for one motor lag
@@ -89,7 +98,8 @@ TUNED_NOTE = [
     NOTE + "rule's coast and the monitor's tracking reference from the lag, a straight settle",
     NOTE + "before the stop, the turn away from the wall limited to keep the tail {margin:g} mm",
     NOTE + "off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,",
-    NOTE + "and the alignment PID is slowed for wheels that answer slower than 0.12 s.",
+    NOTE + "and the alignment PID is slowed for wheels that answer slower than 0.12 s or",
+    NOTE + "coast longer than 1 s.",
 ]
 
 
