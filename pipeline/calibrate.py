@@ -65,7 +65,7 @@ from pipeline.rides import (
     ride_trials,
     score,
 )
-from pipeline.script_commands import WheelLog, open_loop_rms, open_loop_speeds, wheel_logs
+from pipeline.script_commands import WheelLog, open_loop_batch, open_loop_rms, wheel_logs
 
 CONTROLLER = "legacy"
 
@@ -396,9 +396,8 @@ def identify(config: AgvConfig, logs: Sequence[WheelLog]) -> Dict[str, float]:
 
     def misses(u: np.ndarray) -> np.ndarray:
         robot = with_params(config, decode(list(u), params), params).sim.robot
-        return np.concatenate(
-            [(open_loop_speeds(robot, log) - log.speed_rad_s).ravel() for log in logs]
-        )
+        speeds = open_loop_batch(robot, logs)  # (all logs in one batch)
+        return np.concatenate([(s - log.speed_rad_s).ravel() for s, log in zip(speeds, logs)])
 
     start = _encode(config, params)
     found = least_squares(
@@ -408,10 +407,7 @@ def identify(config: AgvConfig, logs: Sequence[WheelLog]) -> Dict[str, float]:
 
 
 def best_start(
-    config: AgvConfig,
-    rides: Sequence[Ride],
-    fits: Sequence[Dict[str, Any]],
-    options: FitOptions,
+    config: AgvConfig, rides: Sequence[Ride], fits: Sequence[Dict[str, Any]], options: FitOptions
 ) -> Tuple[Dict[str, float], Dict[str, Any]]:
     """Of ``fits`` (the folds' fitted values), the one with the lowest loss on ``rides``, and
     which it was (``fold``, ``loss``): where the fit on every ride starts (CMA-ES's short
@@ -419,8 +415,9 @@ def best_start(
     from the built-in motors)."""
     values = [{p.name: float(f[p.name]) for p in PARAMS} for f in fits]
     with _pool(options.jobs) as pool:
-        candidates = [_encode(with_params(config, v)) for v in values]
-        losses = _losses(config, rides, candidates, options, pool)
+        losses = _losses(
+            config, rides, [_encode(with_params(config, v)) for v in values], options, pool
+        )
     k = int(np.argmin(losses))
     return values[k], {"fold": fits[k]["fold"], "loss": round(float(losses[k]), 4)}
 
@@ -734,13 +731,13 @@ def calibrate(
         "wall_s": round(time.time() - started, 1),
     }
     fitted_config = with_params(config, fitted.values)
-    say(f"calibrate: the profile's replays ({score_repeats} per ride) and the report's figures")
     report["wheel_trajectory_rms_rad_s"] = _rms_or_none(fitted_config.sim.robot, logs)
     if logs:
         say(f"calibrate: the motors the script's commands alone identify ({len(logs)} rides)")
         found = identify(config, logs)
         robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
         report["identified"] = {**found, "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs)}
+    say(f"calibrate: the profile's replays ({score_repeats} per ride) and the report's figures")
     report["in_sample"], report["figures"] = _replays(
         with_spread(fitted_config, motor_spread) if motor_spread else fitted_config,
         rides,

@@ -1,5 +1,6 @@
 """The legacy script's wheel commands rebuilt from a ride's log, and a robot profile's motors
-driven by them open loop (``agv-sim calibrate``'s wheel-trajectory term).
+driven by them open loop (the motors alone, in ``agv-sim calibrate``'s report and in
+``agv-sim compare``).
 
 A ``rides_500_2`` log holds, for every iteration of the script's loop, the angle and angle
 setpoint it used and the wheel speeds it measured, but no PWM. The PWM follows from them, as

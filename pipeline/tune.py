@@ -119,11 +119,7 @@ def brake_gain(motor: MotorConfig, braked_s: float) -> float:
 
 
 def _wheel(
-    motor: MotorConfig,
-    response_s: float,
-    delay_s: float,
-    dead_zone_sd: float,
-    climb_s: float,
+    motor: MotorConfig, response_s: float, delay_s: float, dead_zone_sd: float, climb_s: float
 ) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
     # (lambda tuning with a dead time: the loop answers in lam + theta)

@@ -88,26 +88,14 @@ def test_the_scripts_pwm_is_rebuilt_from_what_it_logged() -> None:
     config = _robot_config()
     run = _legacy_run(config)
     assert len(run["time_s"]) > 100 and np.any(run["pwm"] == 0.0)  # (cut outputs included)
-    rebuilt = script_pwm(
-        config,
-        run["time_s"],
-        run["angle_rad"],
-        run["angle_setpoint_rad"],
-        run["encoders"],
-        BASE,
-        PAUSE_S,
-    )
-    np.testing.assert_allclose(rebuilt, run["pwm"], atol=1e-9)
+
+    def rebuilt(pause_s: float) -> np.ndarray:
+        angles = (run["angle_rad"], run["angle_setpoint_rad"])
+        return script_pwm(config, run["time_s"], *angles, run["encoders"], BASE, pause_s)
+
+    np.testing.assert_allclose(rebuilt(PAUSE_S), run["pwm"], atol=1e-9)
     # another pause is another first step: the start's PWM differs
-    other = script_pwm(
-        config,
-        run["time_s"],
-        run["angle_rad"],
-        run["angle_setpoint_rad"],
-        run["encoders"],
-        BASE,
-        0.5,
-    )
+    other = rebuilt(0.5)
     assert abs(other[0, 1] - run["pwm"][0, 1]) > 5.0
 
 

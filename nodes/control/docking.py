@@ -1023,9 +1023,8 @@ class DockingController:
         """Yaw change while the wheels coast to rest after a stop: each wheel runs on for its
         coast time (stop.wheel_coast_s, stop_time_s where that is 0) at its speed."""
         cfg = self.config
-        coast = self._wheel_coast
-        yaw_rate = body_twist(wheel_rad_s * coast, cfg.wheel_radius_mm, cfg.track_width_mm)[1]
-        result: FloatArray = yaw_rate
+        run_on = wheel_rad_s * self._wheel_coast  # (rad: each wheel's turn after the stop)
+        result: FloatArray = body_twist(run_on, cfg.wheel_radius_mm, cfg.track_width_mm)[1]
         return result
 
     def _in_band(self, error: FloatArray, angle: FloatArray) -> BoolArray:
