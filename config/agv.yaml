@@ -318,6 +318,7 @@ controllers:
       tracking_start_s: 0.0
       overspeed_factor: 2.0
       overspeed_margin_rad_s: 2.0
+      tracking_progress_rad_s: 0.3
       output_hold_s: 0.04
       output_stale_s: 0.1
       frozen_output_steps: 3
@@ -473,6 +474,7 @@ controllers:
       tracking_start_s: 0.0
       overspeed_factor: 2.0
       overspeed_margin_rad_s: 2.0
+      tracking_progress_rad_s: 0.3
       output_hold_s: 0.04
       output_stale_s: 0.1
       frozen_output_steps: 3

@@ -237,6 +237,57 @@ def test_tracking_tells_a_start_overshoot_from_a_runaway_wheel() -> None:
     )
 
 
+def _first_tracking_faults(wheels_at, setpoint: float, steps: int, **settings) -> list:
+    """The step (0.02 s each) of each robot's first tracking fault (None: none), its wheels
+    at ``wheels_at(k)`` (one speed per robot, both wheels) for a constant ``setpoint``, after
+    the reference has settled at the setpoint."""
+    n = len(wheels_at(0))
+    monitor = _monitor(n, **settings)
+    for k in range(20):  # the reference settles, the wheels follow
+        _step(monitor, [[setpoint] * 2] * n, [[setpoint] * 2] * n, pwm=np.full((n, 2), 470.0 + k))
+    first: list = [None] * n
+    for k in range(steps):
+        wheels = [[w, w] for w in wheels_at(k)]
+        pwm = np.full((n, 2), 480.0 + k)  # a live, changing output
+        _, _, tracking = _step(monitor, wheels, [[setpoint] * 2] * n, pwm=pwm)
+        for i in np.flatnonzero(tracking):
+            first[i] = k if first[i] is None else first[i]
+    return first
+
+
+def test_a_wheel_that_closes_on_its_setpoint_is_slow_not_stalled() -> None:
+    """Setpoint 6 rad/s, the wheels fall to 1 rad/s: robot 0's wheel then climbs back at
+    0.1 rad/s per step (5 rad/s^2: a weak motor whose loop is still lifting its PWM) and is
+    healthy, as tracking_progress_rad_s (0.3) sees it close in; robot 1's stays at 1 (a stall,
+    a collision) and robot 2's sinks on to 0 (a dying motor): tracking faults within
+    tracking_time_s (0.1 s) of falling short, as they are without the rule."""
+
+    def wheels(k: int) -> list:
+        return [min(1.0 + 0.1 * k, 6.0), 1.0, max(1.0 - 0.1 * k, 0.0)]
+
+    first = _first_tracking_faults(wheels, 6.0, 40)
+    assert first[0] is None and first[1] is not None and first[2] is not None
+    assert max(first[1], first[2]) <= 6
+    without = _first_tracking_faults(wheels, 6.0, 40, tracking_progress_rad_s=0.0)
+    assert without[0] is not None and without[1:] == first[1:]
+
+
+def test_a_wheel_reined_in_from_a_runaway_is_not_one() -> None:
+    """Setpoint 2.5 rad/s, the wheels jump to 12 (a high-gain motor started past its dead
+    zone): robot 0's then slows by 0.4 rad/s per step as its loop lowers the PWM, healthy;
+    robot 1's stays at 12 (a driver that runs on) and robot 2's speeds on (a motor far
+    stronger than its loop): 'runs away' after tracking_time_s, as without the rule."""
+
+    def wheels(k: int) -> list:
+        return [max(12.0 - 0.4 * k, 2.5), 12.0, min(12.0 + 0.3 * k, 20.0)]
+
+    first = _first_tracking_faults(wheels, 2.5, 40)
+    assert first[0] is None and first[1] is not None and first[2] is not None
+    assert max(first[1], first[2]) <= 6
+    without = _first_tracking_faults(wheels, 2.5, 40, tracking_progress_rad_s=0.0)
+    assert without[0] is not None and without[1:] == first[1:]
+
+
 @pytest.mark.parametrize(
     "fault, silenced, kept",
     [

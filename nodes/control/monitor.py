@@ -22,7 +22,11 @@ Per control step, for each robot docking:
   ``tracking_start_s``, a wheel loop searching its motor's dead zone); a wheel that runs away,
   faster in its setpoint's direction than ``overspeed_factor`` times the larger of its
   setpoint and that reference plus ``overspeed_margin_rad_s``, for ``tracking_time_s`` (a
-  motor far stronger than its loop was tuned for, a driver that runs on); a wheel loop whose
+  motor far stronger than its loop was tuned for, a driver that runs on). Either stretch
+  begins again when the wheel has moved ``tracking_progress_rad_s`` toward its setpoint from
+  its furthest point in the stretch: a weak motor whose loop is still lifting its PWM, or a
+  strong one being reined in, is slow, not stalled or running away (a stalled, dying or
+  running-on motor never closes in, and is found as quickly as without it); a wheel loop whose
   PWM stops arriving for ``output_hold_s`` holds the wheels and sets the motor driver's stop
   input (``output_hold``; released when it comes back: a late PWM on a loaded machine is not a
   dead loop); for ``output_stale_s``, or one that stays bit-identical for
@@ -112,6 +116,11 @@ class MonitorConfig:
     # loops' start overshoot stays well inside (the legacy loops': 2.3 x the 2.5 rad/s asked)
     overspeed_factor: float = positive(2.0)
     overspeed_margin_rad_s: float = non_negative(2.0)
+    # a wheel short of its reference (or running away) that has moved toward its setpoint by
+    # this much since its furthest point from it is slow (or being reined in), not stalled:
+    # its stretch begins again (0: off; 10 x the encoders' 0.03 rad/s noise, which a dead
+    # motor's readings never climb by)
+    tracking_progress_rad_s: float = non_negative(0.3)
     output_hold_s: float = positive(0.04)
     output_stale_s: float = positive(0.1)
     frozen_output_steps: int = at_least_one(3)
@@ -173,6 +182,10 @@ class FaultMonitor:
         self.inconsistent = np.zeros((n, 2), dtype=np.int64)  # steps in a row: side, forward
         self.off_track_s = np.zeros((n, 2))
         self.runaway_s = np.zeros((n, 2))
+        # (tracking_progress_rad_s) each wheel's furthest speed from its setpoint in its
+        # current stretch short of it, and beyond it (signed: toward the setpoint is up)
+        self.short_from = np.zeros((n, 2))
+        self.beyond_from = np.zeros((n, 2))
         # (tracking_start_s) how long each wheel has been told to move, and whether it
         # followed its setpoint since
         self.driving_s = np.zeros((n, 2))
@@ -196,6 +209,8 @@ class FaultMonitor:
         "inconsistent",
         "off_track_s",
         "runaway_s",
+        "short_from",
+        "beyond_from",
         "driving_s",
         "followed",
         "reference",
@@ -219,6 +234,8 @@ class FaultMonitor:
         self.inconsistent[mask] = 0
         self.off_track_s[mask] = 0.0
         self.runaway_s[mask] = 0.0
+        self.short_from[mask] = 0.0
+        self.beyond_from[mask] = 0.0
         self.driving_s[mask] = 0.0
         self.followed[mask] = False
         self.reference[mask] = 0.0
@@ -245,6 +262,8 @@ class FaultMonitor:
         self.inconsistent[mask] = 0
         self.off_track_s[mask] = 0.0
         self.runaway_s[mask] = 0.0
+        self.short_from[mask] = 0.0
+        self.beyond_from[mask] = 0.0
         self.reason[mask] = 0
 
     def take(self, index: np.ndarray) -> None:
@@ -426,6 +445,7 @@ class FaultMonitor:
             self.followed = driving & (self.followed | ~slow)
             starting = ~self.followed & (self.driving_s < cfg.tracking_start_s - 1e-9)
             off &= ~starting
+        off &= ~self._closing("short_from", off, self.off_track_s > 0, sign * wheel_rad_s)
         self.off_track_s = np.where(off, self.off_track_s + dt_s, 0.0)
         off_track: BoolArray = np.asarray(
             (self.off_track_s >= cfg.tracking_time_s - 1e-9).any(axis=1)
@@ -434,7 +454,9 @@ class FaultMonitor:
         # its setpoint is still near the reference)
         asked = np.maximum(sign * target, sign * ref)
         fast = sign * wheel_rad_s > cfg.overspeed_factor * asked + cfg.overspeed_margin_rad_s
-        self.runaway_s = np.where(driving & fast, self.runaway_s + dt_s, 0.0)
+        fast = driving & fast
+        fast &= ~self._closing("beyond_from", fast, self.runaway_s > 0, -sign * wheel_rad_s)
+        self.runaway_s = np.where(fast, self.runaway_s + dt_s, 0.0)
         runaway: BoolArray = np.asarray((self.runaway_s >= cfg.tracking_time_s - 1e-9).any(axis=1))
         # the wheel loop's output: still arriving, and still answering its input
         self.output_age_s = np.where(inputs.pwm_arrived | ~active, 0.0, self.output_age_s + dt_s)
@@ -455,6 +477,20 @@ class FaultMonitor:
         frozen: BoolArray = self.frozen_steps >= cfg.frozen_output_steps
         stale_out: BoolArray = np.asarray(stale)
         return off_track, runaway, stale_out, frozen
+
+    def _closing(
+        self, name: str, stretch: BoolArray, ongoing: BoolArray, speed: FloatArray
+    ) -> BoolArray:
+        """Which wheels of a ``stretch`` (short of their setpoint, or beyond it; ``ongoing``:
+        since an earlier step) have moved toward it by tracking_progress_rad_s since their
+        furthest point from it in the stretch (``speed``: each wheel's speed, signed so that
+        toward the setpoint is up; its lowest in the stretch kept in the attribute
+        ``name``); such a wheel's stretch begins again."""
+        progress = self.config.tracking_progress_rad_s
+        lowest = np.where(ongoing, np.minimum(getattr(self, name), speed), speed)
+        closing: BoolArray = stretch & (speed > lowest + progress) & (progress > 0)
+        setattr(self, name, np.where(closing, speed, lowest))
+        return closing
 
     def describe(self, i: int) -> Optional[str]:
         """Why robot ``i`` failed, in words (None if no check fired)."""
