@@ -318,6 +318,7 @@ controllers:
       tracking_start_s: 0.0
       overspeed_factor: 2.0
       overspeed_margin_rad_s: 2.0
+      runaway_time_s: 0.1
       tracking_progress_rad_s: 0.3
       output_hold_s: 0.04
       output_stale_s: 0.1
@@ -474,6 +475,7 @@ controllers:
       tracking_start_s: 0.0
       overspeed_factor: 2.0
       overspeed_margin_rad_s: 2.0
+      runaway_time_s: 0.1
       tracking_progress_rad_s: 0.3
       output_hold_s: 0.04
       output_stale_s: 0.1

@@ -39,9 +39,12 @@ lag of ``lam``):
   coasting lag): wheels that answer late, or that the loop can slow no faster than they coast,
   make the fixed gains swing the robot into the wall;
 - ``controllers.default.monitor.tracking_response_s = lam + tau + theta`` (the reference of a
-  healthy wheel: the loop's response behind the motor's lag and delay) and
-  ``tracking_time_s = max(0.1, tau + theta)`` (a wheel must stay short for one motor lag
-  before it counts as stalled);
+  healthy wheel: the loop's response behind the motor's lag and delay),
+  ``runaway_time_s = max(0.1, tau + theta)`` (a wheel must run away for one motor lag before
+  it counts) and ``tracking_time_s`` the same, or for a profile whose gains vary (log-gain
+  standard deviation ``sg``, the larger motor's) ``(lam + theta) exp(TRACKING_GAIN_SDS sg)``
+  where that is longer: a wheel loop tuned for the fit answers a motor ``g`` times weaker in
+  ``(lam + theta) / g``, and a wheel must stay short that long before it counts as stalled;
 - ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
   half width from ``sim.robot``'s footprint: near the wall the angle away from it is limited
   so that the rear corner stays that far off the wall (a robot whose wheels lag overshoots the
@@ -83,6 +86,11 @@ START_S = 0.4
 # ... and a wheel below this fraction of its setpoint counts as stalled (it ramps before it
 # stops: a high-gain motor whose PWM dipped below its dead zone)
 STALL_FRACTION = 0.5
+# a profile whose gains vary: the monitor waits, before a wheel short of its reference counts
+# as stalled, for the response of a wheel loop on a motor this many standard deviations weaker
+# than the fit (on the VC200 spread, 0.23 s against 0.1: 99.9 / 99.7 % docked against 98.5 /
+# 98.2 %; a runaway still counts after 0.1 s, as a spinning wheel swings the tail into the wall)
+TRACKING_GAIN_SDS = 1.0
 # the slowest wheel response the fixed alignment PID (kp 6, ki 4) suits: a robot whose wheels
 # answer in lam + theta > this gets that PID's kp times ALIGN_REFERENCE_S / (lam + theta) and
 # its ki times that ratio squared (the angle loop's bandwidth and its integral's with it)
@@ -174,6 +182,9 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     coasting = max(left.coast_lag_s, right.coast_lag_s)
     slow = min(1.0, ALIGN_REFERENCE_S / (response_s + delay), COAST_REFERENCE_S / coasting)
     sd_left, sd_right = robot.motor_spread.dead_zone_sds()
+    # a wheel loop on a motor TRACKING_GAIN_SDS weaker than the fit answers that much later
+    gain_sd = max(robot.motor_spread.gain_sds())
+    weak_s = (response_s + delay) * math.exp(TRACKING_GAIN_SDS * gain_sd) if gain_sd > 0 else 0.0
     # the start's search: its ramp climbs within start_s less a wheel lag (at least 0.1 s; a
     # slow robot gets at least three lags)
     ramp_lag = max(lag, 0.1)
@@ -193,7 +204,8 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
                 },
                 "monitor": {
                     "tracking_response_s": round(response_s + lag, 4),
-                    "tracking_time_s": round(max(0.1, lag), 4),
+                    "tracking_time_s": round(max(0.1, lag, weak_s), 4),
+                    "runaway_time_s": round(max(0.1, lag), 4),
                     "tracking_start_s": start_s if max(sd_left, sd_right) > 0 else 0.0,
                 },
                 "align_pid": {

@@ -213,7 +213,7 @@ def test_a_starting_wheel_gets_tracking_start_s_before_it_counts_as_stalled() ->
 def test_tracking_tells_a_start_overshoot_from_a_runaway_wheel() -> None:
     """Setpoint 2.5 rad/s: a wheel at 5 (a wheel loop's start overshoot) is healthy; one at
     9 (more than 2 x the setpoint + 2 rad/s: a motor far stronger than its loop was tuned
-    for) is a tracking fault, 'runs away', after tracking_time_s (0.1 s); one that slows
+    for) is a tracking fault, 'runs away', after runaway_time_s (0.1 s); one that slows
     down from 9 as its setpoint dropped from 9 follows the reference and is healthy."""
     from nodes.control.monitor import REASONS, RUNAWAY
 
@@ -276,7 +276,7 @@ def test_a_wheel_reined_in_from_a_runaway_is_not_one() -> None:
     """Setpoint 2.5 rad/s, the wheels jump to 12 (a high-gain motor started past its dead
     zone): robot 0's then slows by 0.4 rad/s per step as its loop lowers the PWM, healthy;
     robot 1's stays at 12 (a driver that runs on) and robot 2's speeds on (a motor far
-    stronger than its loop): 'runs away' after tracking_time_s, as without the rule."""
+    stronger than its loop): 'runs away' after runaway_time_s, as without the rule."""
 
     def wheels(k: int) -> list:
         return [max(12.0 - 0.4 * k, 2.5), 12.0, min(12.0 + 0.3 * k, 20.0)]

@@ -48,7 +48,7 @@ def test_tuned_settings_follow_the_motors() -> None:
     # the built-in robot's monitor comes out near the fixed one (0.15 s, 0.1 s)
     # (and, without a spread, no start allowance)
     monitor = {"tracking_response_s": 0.18, "tracking_time_s": 0.1, "tracking_start_s": 0.0}
-    assert default["monitor"] == monitor
+    assert default["monitor"] == {**monitor, "runaway_time_s": 0.1}
     # the tail clearance, with the body's own footprint
     assert default["steering"] == {
         "tail_margin_mm": TAIL_MARGIN_MM,
@@ -64,7 +64,7 @@ def test_tuned_settings_follow_the_motors() -> None:
     default = slow["controllers"]["default"]
     assert default["stop"]["stop_time_s"] == pytest.approx(0.18)
     monitor = {"tracking_response_s": 0.28, "tracking_time_s": 0.18, "tracking_start_s": 0.0}
-    assert default["monitor"] == monitor
+    assert default["monitor"] == {**monitor, "runaway_time_s": 0.18}
     # ... answers slower than ALIGN_REFERENCE_S: the alignment PID slowed with it
     assert default["align_pid"] == {"kp": pytest.approx(6.0 * 0.6), "ki": pytest.approx(4 * 0.36)}
     assert slow["wheels"]["left"]["brake_pwm_per_rad_s"] == 0.0  # (it stops in 0.08 s)
@@ -276,3 +276,27 @@ def test_a_slow_robot_gets_a_longer_start_search() -> None:
     assert tuned["controllers"]["default"]["monitor"]["tracking_start_s"] == pytest.approx(1.2)
     ramp = tuned["wheels"]["left"]["stall_ramp_pwm_s"]
     assert ramp == pytest.approx((BELOW_SDS + ABOVE_SDS) * 20.0 / 0.9, abs=0.01)
+
+
+def test_a_profile_whose_gains_vary_waits_longer_for_a_weak_wheel_not_a_runaway() -> None:
+    """Log-gain standard deviations 0.3 / 0.5 (modes and sigma together): a wheel counts as
+    stalled after the response of a loop on a motor TRACKING_GAIN_SDS sd weaker than the fit
+    (the larger sd), (lam + theta) exp(sd); it counts as running away after the motor lag, as
+    without a spread (a spinning wheel swings the tail into the wall)."""
+    import math
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorSpread
+    from pipeline.tune import TRACKING_GAIN_SDS, tuned_controller
+
+    robot = load_config(None).sim.robot
+    spread = MotorSpread(gain_sigma=0.3, modes=((0.0, 0.4, 0.0, 0.0, 0.0),))
+    assert spread.gain_sds() == pytest.approx((0.3, 0.5))
+    tuned = tuned_controller(replace(robot, motor_spread=spread, actuation_delay_s=0.02), 0.1)
+    monitor = tuned["controllers"]["default"]["monitor"]
+    weak = 0.12 * math.exp(TRACKING_GAIN_SDS * 0.5)
+    assert monitor["tracking_time_s"] == pytest.approx(weak, abs=1e-4) and weak > 0.1
+    assert monitor["runaway_time_s"] == pytest.approx(0.1)
+    # no gain spread: the lag alone, as before
+    fixed = tuned_controller(replace(robot, actuation_delay_s=0.02), 0.1)
+    assert fixed["controllers"]["default"]["monitor"]["tracking_time_s"] == pytest.approx(0.1)

@@ -8,11 +8,17 @@
 # tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
 # tune: rule's coast and the monitor's tracking reference from the lag, a straight settle
 # tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
-# tune: off it.
+# tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
+# tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
+# tune: coast longer than 1 s.
 base: vc200.yaml
 controllers:
   default:
+    align_pid:
+      ki: 4.0
+      kp: 6.0
     monitor:
+      runaway_time_s: 0.1
       tracking_response_s: 0.1608
       tracking_start_s: 0.0
       tracking_time_s: 0.1
@@ -24,6 +30,9 @@ controllers:
       angle_tolerance_rad: 0.008
       settle_straight: true
       stop_time_s: 0.0608
+      wheel_coast_s:
+      - 0.0608
+      - 0.0608
 sim:
   robot:
     motor_spread:
@@ -34,6 +43,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_pwm_per_rad_s: 0.0
     dead_zone_offset_pwm: 435.156
     dead_zone_search: false
     hold_integral: true
@@ -47,6 +57,7 @@ wheels:
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
+    brake_pwm_per_rad_s: 0.0
     dead_zone_offset_pwm: 361.813
     dead_zone_search: false
     hold_integral: true

@@ -29,13 +29,19 @@
 # tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
 # tune: rule's coast and the monitor's tracking reference from the lag, a straight settle
 # tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
-# tune: off it.
+# tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
+# tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
+# tune: coast longer than 1 s.
 controllers:
   default:
+    align_pid:
+      ki: 4.0
+      kp: 6.0
     monitor:
+      runaway_time_s: 0.1
       tracking_response_s: 0.1608
       tracking_start_s: 0.4
-      tracking_time_s: 0.1
+      tracking_time_s: 0.2345
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
@@ -44,6 +50,9 @@ controllers:
       angle_tolerance_rad: 0.008
       settle_straight: true
       stop_time_s: 0.0608
+      wheel_coast_s:
+      - 0.0608
+      - 0.0608
 sim:
   robot:
     actuation_delay_s: 0.005301
@@ -81,6 +90,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_pwm_per_rad_s: 0.0
     dead_zone_offset_pwm: 304.447
     dead_zone_search: true
     hold_integral: true
@@ -94,6 +104,7 @@ wheels:
     stall_ramp_pwm_s: 784.25
   right:
     anti_windup: true
+    brake_pwm_per_rad_s: 0.0
     dead_zone_offset_pwm: 297.949
     dead_zone_search: true
     hold_integral: true

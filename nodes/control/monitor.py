@@ -21,7 +21,7 @@ Per control step, for each robot docking:
   not one; nor one that starts from standing and has not followed its setpoint yet within
   ``tracking_start_s``, a wheel loop searching its motor's dead zone); a wheel that runs away,
   faster in its setpoint's direction than ``overspeed_factor`` times the larger of its
-  setpoint and that reference plus ``overspeed_margin_rad_s``, for ``tracking_time_s`` (a
+  setpoint and that reference plus ``overspeed_margin_rad_s``, for ``runaway_time_s`` (a
   motor far stronger than its loop was tuned for, a driver that runs on). Either stretch
   begins again when the wheel has moved ``tracking_progress_rad_s`` toward its setpoint from
   its furthest point in the stretch: a weak motor whose loop is still lifting its PWM, or a
@@ -116,6 +116,8 @@ class MonitorConfig:
     # loops' start overshoot stays well inside (the legacy loops': 2.3 x the 2.5 rad/s asked)
     overspeed_factor: float = positive(2.0)
     overspeed_margin_rad_s: float = non_negative(2.0)
+    # ... for this long (kept short: a wheel that runs away turns the robot fastest)
+    runaway_time_s: float = positive(0.1)
     # a wheel short of its reference (or running away) that has moved toward its setpoint by
     # this much since its furthest point from it is slow (or being reined in), not stalled:
     # its stretch begins again (0: off; 10 x the encoders' 0.03 rad/s noise, which a dead
@@ -457,7 +459,7 @@ class FaultMonitor:
         fast = driving & fast
         fast &= ~self._closing("beyond_from", fast, self.runaway_s > 0, -sign * wheel_rad_s)
         self.runaway_s = np.where(fast, self.runaway_s + dt_s, 0.0)
-        runaway: BoolArray = np.asarray((self.runaway_s >= cfg.tracking_time_s - 1e-9).any(axis=1))
+        runaway: BoolArray = np.asarray((self.runaway_s >= cfg.runaway_time_s - 1e-9).any(axis=1))
         # the wheel loop's output: still arriving, and still answering its input
         self.output_age_s = np.where(inputs.pwm_arrived | ~active, 0.0, self.output_age_s + dt_s)
         stale = self.output_age_s > cfg.output_stale_s + 1e-9

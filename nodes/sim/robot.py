@@ -81,9 +81,18 @@ class MotorSpread:
 
     def dead_zone_sds(self) -> Tuple[float, float]:
         """The (left, right) dead zones' standard deviation [PWM] that the draws have."""
-        sd = np.full(2, self.dead_zone_sigma_pwm)
+        return self._sds(self.dead_zone_sigma_pwm, slice(2, 4))
+
+    def gain_sds(self) -> Tuple[float, float]:
+        """The (left, right) log gains' standard deviation that the draws have."""
+        return self._sds(self.gain_sigma, slice(0, 2))
+
+    def _sds(self, sigma: float, fields: slice) -> Tuple[float, float]:
+        """The standard deviation of the two MODE_FIELDS at ``fields``: the independent
+        ``sigma`` and the modes' together."""
+        sd = np.full(2, sigma)
         if self.modes:
-            modes = np.asarray(self.modes, dtype=float)[:, 2:4]  # (MODE_FIELDS' dead zones)
+            modes = np.asarray(self.modes, dtype=float)[:, fields]
             sd = np.sqrt(sd**2 + (modes**2).sum(axis=0))
         return float(sd[0]), float(sd[1])
 
