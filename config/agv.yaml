@@ -126,6 +126,7 @@ wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    rein_pwm_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -148,6 +149,7 @@ wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    rein_pwm_s: 0.0
 legacy_wheels:
   left:
     pid:
@@ -171,6 +173,7 @@ legacy_wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    rein_pwm_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -193,6 +196,7 @@ legacy_wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    rein_pwm_s: 0.0
 trials:
   distance_mm:
   - 250.0

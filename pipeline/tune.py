@@ -19,8 +19,10 @@ lag of ``lam``):
   theta, 0.1)``), ``dead_zone_search`` (with ``search_delay_s = theta``) brackets the dead zone
   as the wheel starts and ``stall_fraction = STALL_FRACTION`` ramps a wheel that slows below
   half its setpoint before it stops (``nodes.control.deadzone``: a high-gain motor, ~1 rad/s
-  per PWM, otherwise starts at the ramp's overshoot, a runaway), and the monitor's
-  ``tracking_start_s = start`` lets a starting wheel search that long;
+  per PWM, otherwise starts at the ramp's overshoot, a runaway), ``rein_pwm_s =
+  REIN_FRACTION stall_ramp_pwm_s`` lowers the integral of a wheel far faster than asked (a
+  drawn motor far stronger than the fit), and the monitor's ``tracking_start_s = start`` lets
+  a starting wheel search that long;
 - ``wheels.<side>.brake_pwm_per_rad_s = (tau / tau_b - 1) / K`` for a motor that lags more
   than a braked stop, ``tau_b = max(2 theta, lam)`` (else 0: it coasts): a wheel told to stop
   is braked so that it slows with the lag ``tau_b``, not its motor's (twice the delay: a brake
@@ -86,6 +88,10 @@ START_S = 0.4
 # ... and a wheel below this fraction of its setpoint counts as stalled (it ramps before it
 # stops: a high-gain motor whose PWM dipped below its dead zone)
 STALL_FRACTION = 0.5
+# ... and a wheel far faster than asked (the monitor's runaway threshold) lowers its integral at
+# this fraction of that ramp (on the VC200 spread, seed 0: 99.8 / 99.6 % docked against 99.3 /
+# 98.7 % without; the whole ramp 99.0 / 98.8 %, a quarter 99.7 / 99.6 %)
+REIN_FRACTION = 0.5
 # a profile whose gains vary: the monitor waits, before a wheel short of its reference counts
 # as stalled, for the response of a wheel loop on a motor this many standard deviations weaker
 # than the fit (on the VC200 spread, 0.23 s against 0.1: 99.9 / 99.7 % docked against 98.5 /
@@ -151,6 +157,7 @@ def _wheel(
     wheel["dead_zone_search"] = spread
     wheel["search_delay_s"] = round(delay_s, 4)
     wheel["stall_fraction"] = STALL_FRACTION if spread else 0.0
+    wheel["rein_pwm_s"] = round(REIN_FRACTION * wheel["stall_ramp_pwm_s"], 2)
     wheel["brake_pwm_per_rad_s"] = brake_gain(motor, braked_stop_s(response_s, delay_s))
     return wheel
 

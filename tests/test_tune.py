@@ -234,7 +234,14 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     from dataclasses import replace
 
     from nodes.sim.robot import MotorSpread
-    from pipeline.tune import ABOVE_SDS, BELOW_SDS, STALL_FRACTION, START_S, tuned_controller
+    from pipeline.tune import (
+        ABOVE_SDS,
+        BELOW_SDS,
+        REIN_FRACTION,
+        STALL_FRACTION,
+        START_S,
+        tuned_controller,
+    )
 
     robot = load_config(None).sim.robot
     fixed = tuned_controller(robot)
@@ -257,6 +264,9 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     assert wheels["left"]["dead_zone_search"] is True
     assert wheels["left"]["search_delay_s"] == pytest.approx(0.01)
     assert wheels["right"]["stall_fraction"] == STALL_FRACTION
+    ramp = wheels["left"]["stall_ramp_pwm_s"]
+    assert wheels["left"]["rein_pwm_s"] == pytest.approx(REIN_FRACTION * ramp, abs=0.01)
+    assert fixed["wheels"]["left"]["rein_pwm_s"] == 0.0  # (no spread: no ramp, no reins)
     assert tuned["controllers"]["default"]["monitor"]["tracking_start_s"] == START_S
 
 

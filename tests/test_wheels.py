@@ -153,6 +153,29 @@ def test_a_stalled_wheel_ramps_its_integral_until_it_moves() -> None:
     assert (wheel.pid.integral == 0.0).all()
 
 
+def test_a_wheel_far_faster_than_asked_is_reined_in() -> None:
+    """rein_pwm_s: a wheel more than 2 x its setpoint + 2 rad/s (the monitor's runaway)
+    lowers its integral by the rate per second on top of ki e dt (and, searching, its floor
+    with it), in either direction; one just above its setpoint, or with the rate off (the
+    fixed loops), only the PID's own."""
+    from dataclasses import replace
+
+    assert WheelControlConfig().left.rein_pwm_s == 0.0
+    base = replace(WheelControlConfig().left, measurement_filter_s=0.0)
+    wheel = WheelController(replace(base, rein_pwm_s=400.0), 3)
+    plain = WheelController(base, 3)
+    setpoint = np.array([2.5, -2.5, 2.5])
+    measured = np.array([7.5, -7.5, 6.5])  # 7.5 > 2 x 2.5 + 2; 6.5 is not
+    wheel.compute_pwm(setpoint, measured, 0.02)
+    plain.compute_pwm(setpoint, measured, 0.02)
+    rein = 400.0 * 0.02
+    np.testing.assert_allclose(wheel.pid.integral, plain.pid.integral - [rein, -rein, 0.0])
+    searching = WheelController(_searching(600.0, 0.5, 10.0, rein_pwm_s=400.0), 1)
+    searching.search.least_pwm[:] = 470.0  # a start found it needs 470 PWM
+    searching.compute_pwm(np.array([2.5]), np.array([9.0]), 0.02)
+    assert searching.search.least_pwm[0] == pytest.approx(470.0 - rein)
+
+
 def test_pwm_is_limited() -> None:
     wheel = WheelController(WheelControlConfig().left, 1)
     assert wheel.compute_pwm(np.array([300.0]), np.array([0.0]), 0.02)[0] == 1000.0

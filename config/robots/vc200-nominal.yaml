@@ -52,6 +52,7 @@ wheels:
       kd: 0.0
       ki: 10.1186
       kp: 0.5614
+    rein_pwm_s: 0.0
     search_delay_s: 0.0053
     stall_fraction: 0.0
     stall_ramp_pwm_s: 0.0
@@ -66,6 +67,7 @@ wheels:
       kd: 0.0
       ki: 53.9334
       kp: 2.9924
+    rein_pwm_s: 0.0
     search_delay_s: 0.0053
     stall_fraction: 0.0
     stall_ramp_pwm_s: 0.0

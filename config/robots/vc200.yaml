@@ -99,6 +99,7 @@ wheels:
       kd: 0.0
       ki: 10.1186
       kp: 0.5614
+    rein_pwm_s: 392.12
     search_delay_s: 0.0053
     stall_fraction: 0.5
     stall_ramp_pwm_s: 784.25
@@ -113,6 +114,7 @@ wheels:
       kd: 0.0
       ki: 53.9334
       kp: 2.9924
+    rein_pwm_s: 191.59
     search_delay_s: 0.0053
     stall_fraction: 0.5
     stall_ramp_pwm_s: 383.18

@@ -29,7 +29,9 @@ so a motor with a high gain above its dead zone (a VC200 fit: ~1 rad/s per PWM) 
 setpoint instead of at the ramp's overshoot. ``brake_pwm_per_rad_s`` (0, off, in the fixed and
 legacy loops) brakes a wheel told to stop that still turns: the PWM opposes its motion, so a
 motor that would coast for a second (a VC200 identified from its rides' commands) stops in a
-few tenths.
+few tenths. ``rein_pwm_s`` (0, off, in the fixed and legacy loops) lowers the integral of a
+wheel far faster than asked (the monitor's runaway threshold) at that rate: a motor far
+stronger than the fit turns a few PWM into several times its setpoint.
 """
 
 from __future__ import annotations
@@ -43,6 +45,11 @@ from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.deadzone import DeadZoneSearch
 from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, clamp, per_loop
+
+# a wheel this much faster than asked is reined in (WheelConfig.rein_pwm_s): the fault monitor's
+# runaway threshold at its defaults (MonitorConfig overspeed_factor, overspeed_margin_rad_s)
+REIN_FACTOR = 2.0
+REIN_MARGIN_RAD_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -87,6 +94,13 @@ class WheelConfig:
     # backwards). 0: the PWM is 0 at once and the wheel coasts (the legacy and the fixed
     # loops); ``agv-sim tune`` sets it for a motor that coasts longer than its braked stop.
     brake_pwm_per_rad_s: float = non_negative(0.0)
+    # A wheel more than REIN_FACTOR times as fast as asked, plus REIN_MARGIN_RAD_S (the
+    # monitor's runaway at its defaults), lowers its integral, and with the search its floor,
+    # by this much PWM per second on top of the PID's own: a motor far stronger than the loop
+    # was tuned for, started past its dead zone, has only a few PWM between standing and
+    # several times its setpoint, which its ki takes too long to give back. 0: off (the fixed
+    # and legacy loops); ``agv-sim tune`` sets it with the stall ramp.
+    rein_pwm_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -175,6 +189,7 @@ class WheelController:
             "dead_zone_search",
             "search_delay_s",
             "brake_pwm_per_rad_s",
+            "rein_pwm_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -190,6 +205,8 @@ class WheelController:
         self.search = DeadZoneSearch(np.asarray(values[11], dtype=bool), values[12], shape)
         self._brake = values[13]
         self._any_brake = bool(np.any(np.asarray(self._brake) > 0))
+        self._rein = values[14]
+        self._any_rein = bool(np.any(np.asarray(self._rein) > 0))
         self._any_search = self._any_ramp and self.search.any
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
@@ -248,6 +265,8 @@ class WheelController:
             self.pid.integral = np.where(turned, 0.0, self.pid.integral)
         out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
         stalled = self._ramp(moving, target, direction, measured_rad_s, dt_s)
+        if self._any_rein:
+            self._rein_in(moving, target, direction, measured_rad_s, dt_s)
         if self._any_guard:
             self._bound_integral(direction)
         if held is not None:  # (the reset, and the bounds, zeroed a standing wheel's)
@@ -306,6 +325,23 @@ class WheelController:
             fast = moving & (direction * measured_rad_s > direction * target)
             self.search.relax(fast & (along <= self.search.least_pwm + 1e-6), step)
         return stalled
+
+    def _rein_in(
+        self,
+        moving: BoolArray,
+        target: FloatArray,
+        direction: FloatArray,
+        measured_rad_s: FloatArray,
+        dt_s: float,
+    ) -> None:
+        """rein_pwm_s: a wheel far faster than asked lowers its integral (and its search
+        floor) by that much per second."""
+        limit = REIN_FACTOR * direction * target + REIN_MARGIN_RAD_S
+        far = moving & (direction * measured_rad_s > limit)
+        step = np.asarray(self._rein) * dt_s
+        self.pid.integral = self.pid.integral - np.where(far, direction * step, 0.0)
+        if self._any_search:
+            self.search.relax(far, step)
 
     def _bound_integral(self, direction: FloatArray) -> None:
         """Anti-windup: the integral of the guarded moving wheels, in their direction of
