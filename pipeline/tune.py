@@ -31,7 +31,7 @@ lag of ``lam``):
   then ``tau_b`` (braked) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
   lag where that is 0): the stop rule's turn (each wheel's speed times its own run-on);
   ``stop_time_s`` their mean (the coasting distance), ``angle_tolerance_rad =
-  TUNED_ANGLE_TOLERANCE_RAD`` (0.008 rad against the fixed 0.012: what a long coast adds
+  TUNED_ANGLE_TOLERANCE_RAD`` (0.006 rad against the fixed 0.012: what a long coast adds
   beyond its prediction) and ``settle_straight`` (the last
   settle before a side docking ends steers straight, so the wheels turn alike when stopped:
   a coast of 0.64 s turns a robot by its wheels' speed difference times that, which noisy
@@ -76,8 +76,10 @@ TAIL_MARGIN_MM = 60.0
 # the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
 # rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
 # predicts (a VC200 fit with 0.64 s of lag and delay, settling straight: p95 0.0097 rad at 0.012,
-# 0.0086 at this, over 1000 straight trials at rest; without settle_straight 0.0119 at this)
-TUNED_ANGLE_TOLERANCE_RAD = 0.008
+# 0.0086 at 0.008, over 1000 straight trials at rest; without settle_straight 0.0119 at 0.008;
+# the motors identified from the rides' commands, braked from a 0.87 s lag: 0.0104 at 0.008,
+# 0.0087 at this; the VC200 fit: 0.0087 at 0.008, 0.0076 at this, 0.06 s longer to dock)
+TUNED_ANGLE_TOLERANCE_RAD = 0.006
 # a profile whose dead zones vary (motor_spread): the offsets this many standard deviations
 # below them (few drawn motors run away at the offset), and a stalled wheel's ramp that climbs
 # from there to ABOVE_SDS above them (BELOW_SDS + ABOVE_SDS sd) within START_S less a wheel lag,

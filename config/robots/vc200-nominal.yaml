@@ -27,7 +27,7 @@ controllers:
       body_rear_mm: 300.0
       tail_margin_mm: 60.0
     stop:
-      angle_tolerance_rad: 0.008
+      angle_tolerance_rad: 0.006
       settle_straight: true
       stop_time_s: 0.0608
       wheel_coast_s:
