@@ -46,7 +46,7 @@ import numpy as np
 
 from nodes.common.config import from_mapping
 from nodes.common.errors import DockingError
-from nodes.common.outputs import staged_folder, write_text
+from nodes.common.outputs import refuse_existing, staged_folder, write_text
 from nodes.common.provenance import git_commit
 from nodes.sim.engine import Engine, Recorder, StepRecord, TrialResults
 from nodes.sim.robot import MotorSpread
@@ -636,9 +636,7 @@ def profile_text(
     """The robot profile: a --config override of sim.robot's motors (``fitted`` on
     ``config``) and their trial-to-trial spread, and of the default controller tuned for those
     motors (pipeline/tune.py), provenance on top."""
-    import yaml
-
-    from pipeline.tune import DEFAULT_RESPONSE_S, tuned_controller, tuned_note
+    from pipeline.tune import DEFAULT_RESPONSE_S, tuned_note
 
     header = [
         "# Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with",
@@ -658,18 +656,83 @@ def profile_text(
         "# start a range that holds that uncertainty too.",
         *tuned_note(DEFAULT_RESPONSE_S),
     ]
-    fields = robot_fields(fitted.values)
+    return "\n".join(header) + "\n" + _profile_body(config, fitted.values, PARAMS, motor_spread)
+
+
+def _profile_body(
+    config: AgvConfig,
+    values: Dict[str, float],
+    params: Sequence[Param],
+    motor_spread: Optional[Dict[str, Any]] = None,
+) -> str:
+    """A profile's YAML: sim.robot's motors set by ``values`` (of ``params``; on ``config``)
+    and their spread, and the default controller tuned for them (pipeline/tune.py)."""
+    import yaml
+
+    from pipeline.tune import tuned_controller
+
+    fields = robot_fields(values, params)
     robot: Dict[str, Any] = {k: round(v, 6) for k, v in fields.pop("robot").items()}
-    for motor, values in fields.items():
-        robot[motor] = {k: round(v, 6) for k, v in values.items()}
-    if motor_spread:
-        robot["motor_spread"] = dict(motor_spread)
-    fitted_config = with_params(config, fitted.values)
+    for motor, motor_values in fields.items():
+        robot[motor] = {k: round(v, 6) for k, v in motor_values.items()}
+    fitted_config = with_params(config, values, params)
     if motor_spread:  # (tune reads the dead zones' spread too)
+        robot["motor_spread"] = dict(motor_spread)
         fitted_config = with_spread(fitted_config, motor_spread)
     tuned = tuned_controller(fitted_config.sim.robot)
-    body = yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
-    return "\n".join(header) + "\n" + body
+    return yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
+
+
+def identify_profile(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    out: Path,
+    force: bool = False,
+    say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
+) -> Dict[str, Any]:
+    """``agv-sim identify``: write ``out``, a robot profile of the motors that ``identify``
+    finds in the rides' wheel logs (the motors alone, open loop, from ``config``'s), with
+    the default controller tuned for them; returns what it wrote (values and misses)."""
+    from pipeline.tune import DEFAULT_RESPONSE_S, tuned_note
+
+    out = Path(out)
+    refuse_existing(out, force)
+    logs = wheel_logs(in_campaign_order(rides), config)
+    if not logs:
+        raise DockingError(
+            "identify needs rides that log their wheel speeds and the angle the script used "
+            "(rides_500_2-style logs); none of the given rides does"
+        )
+    started = time.time()
+    say(f"identify: least squares on the wheel speeds of {len(logs)} rides")
+    found = identify(config, logs)
+    robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
+    result = {
+        "values": found,
+        "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
+        "start_rms_rad_s": _rms_or_none(config.sim.robot, logs),
+        "wall_s": round(time.time() - started, 1),
+    }
+    provenance = {
+        "commit": git_commit(),
+        "made": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "rides": [log.name for log in logs],
+        "evaluations": IDENTIFY_EVALUATIONS,
+        "wheel_trajectory_rms_rad_s": result["wheel_trajectory_rms_rad_s"],
+        "start_rms_rad_s": result["start_rms_rad_s"],
+    }
+    header = [
+        "# Robot profile identified by agv-sim identify (pipeline/calibrate.py): the motors",
+        "# that, driven open loop by the PWM the legacy script sent (rebuilt from each log,",
+        "# pipeline/script_commands.py), follow the logged wheel speeds best (least squares);",
+        "# the motors alone, not the closed loop (no motor_spread). Use it with --config.",
+        "# Provenance:",
+        *[f"#   {k}: {json.dumps(v)}" for k, v in provenance.items()],
+        *tuned_note(DEFAULT_RESPONSE_S),
+    ]
+    body = _profile_body(config, found, IDENTIFY_PARAMS)
+    write_text(out, "\n".join(header) + "\n" + body)
+    return result
 
 
 def calibrate(

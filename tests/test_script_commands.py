@@ -156,3 +156,49 @@ def test_the_rides_wheel_logs_tell_a_relay_motor_from_a_slow_one() -> None:
     )
     assert open_loop_rms(relay, logs) > 5.0
     assert open_loop_rms(slow, logs) < 1.2
+
+
+@needs_rides
+def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """agv-sim identify on two shared rides: a profile whose motors, driven open loop by the
+    script's commands, miss the logged wheel speeds by far less than the built-in motors it
+    starts from, with its provenance and our controller tuned for them; it refuses to
+    overwrite, and rides that log no wheel speeds (rides_new_500) or a missing file are
+    named."""
+    from nodes.sim.settings import load_config
+    from nodes.simrun.cli import main
+
+    rides = [str(RIDES / "ride_10.csv"), str(RIDES / "ride_4.csv")]
+    out = tmp_path / "robot.yaml"
+    assert main(["identify", *rides, "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith(f"wrote {out}")
+    text = out.read_text()
+    assert text.startswith("# Robot profile identified by agv-sim identify")
+    assert '"rides_500_2/ride_10", "rides_500_2/ride_4"' in text
+    profile = load_config(str(out))
+    logs = wheel_logs(load_rides([Path(r) for r in rides])[0], profile)
+    found = open_loop_rms(profile.sim.robot, logs)
+    start = open_loop_rms(AgvConfig().sim.robot, logs)
+    assert found < 1.2 < 3.0 < start
+    assert f'"wheel_trajectory_rms_rad_s": {round(found, 4)}' in printed
+    assert profile.sim.robot.left_motor.coast_time_constant_s > 0.0
+    from pipeline.tune import tuned_controller
+
+    tuned = tuned_controller(profile.sim.robot)["wheels"]["left"]  # (tuned for its motors)
+    assert profile.wheels.left.dead_zone_offset_pwm == tuned["dead_zone_offset_pwm"]
+    assert profile.wheels.left.pid.kp == tuned["pid"]["kp"] != AgvConfig().wheels.left.pid.kp
+    assert profile.sim.robot.motor_spread.any is False
+    before = out.read_text()
+    new_rides = RIDES.parent / "rides_new_500"
+    cases = [
+        (["identify", *rides, "-o", str(out)], "already exists"),
+        (["identify", str(new_rides), "-o", str(tmp_path / "x.yaml")], "none of the given rides"),
+        (["identify", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "x.yaml")], "nope.csv"),
+    ]
+    for argv, message in cases:
+        assert main(argv) != 0
+        assert message in capsys.readouterr().err
+    assert out.read_text() == before and not (tmp_path / "x.yaml").exists()

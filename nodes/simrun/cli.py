@@ -4,6 +4,7 @@
     agv-sim run --trials 2500 --out bags/runs/sweep --record-hz 10 --no-scan --jobs 2
     agv-sim compare ../shared/data/legacy-robot/rides_500_2 --repeats 20 [--config ROBOT.yaml]
     agv-sim calibrate ../shared/data/legacy-robot/rides_500_2 -o config/robots/vc200.yaml --jobs 2
+    agv-sim identify ../shared/data/legacy-robot/rides_500_2 -o my-robot.yaml
     agv-sim tune my-robot.yaml -o my-robot-tuned.yaml
 
 Prints a short table, or one JSON object with ``--json``; progress goes to stderr (``--quiet``
@@ -133,8 +134,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _compare_parser(sub)
     _calibrate_parser(sub)
+    _identify_parser(sub)
     _tune_parser(sub)
     return parser
+
+
+def _identify_parser(sub: Any) -> None:
+    ident = sub.add_parser(
+        "identify",
+        help="identify the motors from the wheel speeds real rides logged (least squares, "
+        "open loop) and write a robot profile with our controller tuned for them",
+    )
+    ident.add_argument(
+        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
+    )
+    ident.add_argument(
+        "-o", "--out", type=Path, required=True, help="the robot profile to write (YAML)"
+    )
+    ident.add_argument("--config", help="YAML overrides the fit starts from (default: built-in)")
+    ident.add_argument("--force", action="store_true", help="replace an existing profile")
 
 
 def _tune_parser(sub: Any) -> None:
@@ -278,6 +296,19 @@ def calibrate_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def identify_command(args: argparse.Namespace) -> int:
+    from pipeline.calibrate import identify_profile
+    from pipeline.rides import load_rides
+
+    rides, skipped = load_rides(args.rides)
+    for reason in skipped:
+        print(f"agv-sim identify: skipped {reason}", file=sys.stderr)
+    result = identify_profile(load_config(args.config), rides, args.out, args.force)
+    print(f"wrote {args.out} ({result['wall_s']:.0f} s)")
+    print(json.dumps(result, indent=2))
+    return 0
+
+
 def tune_command(args: argparse.Namespace) -> int:
     from pipeline.tune import tune_profile
 
@@ -292,6 +323,8 @@ def run_command(args: argparse.Namespace) -> int:
         return compare_command(args)
     if args.command == "calibrate":
         return calibrate_command(args)
+    if args.command == "identify":
+        return identify_command(args)
     if args.command == "tune":
         return tune_command(args)
     summary = run_job(job_of(args), None if args.quiet else ProgressBar())
