@@ -666,15 +666,17 @@ def _profile_body(
     motor_spread: Optional[Dict[str, Any]] = None,
 ) -> str:
     """A profile's YAML: sim.robot's motors set by ``values`` (of ``params``; on ``config``)
-    and their spread, and the default controller tuned for them (pipeline/tune.py)."""
+    and their spread, and the default controller tuned for them as written (pipeline/tune.py:
+    tuning the profile again changes nothing)."""
     import yaml
 
     from pipeline.tune import tuned_controller
 
+    values = {k: round(v, 6) for k, v in values.items()}
     fields = robot_fields(values, params)
-    robot: Dict[str, Any] = {k: round(v, 6) for k, v in fields.pop("robot").items()}
+    robot: Dict[str, Any] = dict(fields.pop("robot"))
     for motor, motor_values in fields.items():
-        robot[motor] = {k: round(v, 6) for k, v in motor_values.items()}
+        robot[motor] = dict(motor_values)
     fitted_config = with_params(config, values, params)
     if motor_spread:  # (tune reads the dead zones' spread too)
         robot["motor_spread"] = dict(motor_spread)

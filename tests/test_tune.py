@@ -310,3 +310,13 @@ def test_a_profile_whose_gains_vary_waits_longer_for_a_weak_wheel_not_a_runaway(
     # no gain spread: the lag alone, as before
     fixed = tuned_controller(replace(robot, actuation_delay_s=0.02), 0.1)
     assert fixed["controllers"]["default"]["monitor"]["tracking_time_s"] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("name", ["vc200.yaml", "vc200-nominal.yaml", "vc200-identified.yaml"])
+def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: str) -> None:
+    """Tuning a shipped robot profile again changes none of its settings: its controller is
+    the current tune's (a change to pipeline/tune.py must re-tune them)."""
+    src = Path(__file__).resolve().parent.parent / "config" / "robots" / name
+    out = tmp_path / name
+    assert main(["tune", str(src), "-o", str(out)]) == 0
+    assert load_config(str(out)) == load_config(str(src))
