@@ -3,8 +3,8 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "2b0b89f7542fde7025b32ac6ce52dfdeceb0cac0"
-#   made: "2026-12-22T14:48:24Z"
+#   commit: "f74846cdc0e3a2a9f672f3502a677ba29275738c"
+#   made: "2026-12-22T14:50:14Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   wheel_trajectory_rms_rad_s: 0.96
@@ -62,8 +62,8 @@ wheels:
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 52.1618
-      kp: 45.6111
+      ki: 52.162
+      kp: 45.6113
     rein_pwm_s: 0.0
     search_delay_s: 0.0176
     stall_fraction: 0.0
@@ -77,8 +77,8 @@ wheels:
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 55.7542
-      kp: 48.7524
+      ki: 55.7543
+      kp: 48.7525
     rein_pwm_s: 0.0
     search_delay_s: 0.0176
     stall_fraction: 0.0
