@@ -105,7 +105,10 @@ TRACKING_GAIN_SDS = 1.0
 ALIGN_REFERENCE_S = 0.12
 # ... and wheels that coast longer than this (a wheel loop that cannot brake while driving slows
 # a wheel no faster than its motor coasts) get it times COAST_REFERENCE_S / that coasting lag
-COAST_REFERENCE_S = 1.0
+# (the motors identified from the rides, 1.94 s: at 1.0, r 0.52, L 993 / 997 / 997 of 1000
+# docked on seeds 0-2, the rest unaligned; at this, r 0.64, 996 / 998 / 998 and straight 1.0 s
+# quicker; at r 0.7, 2 straight sensor_faults in 1000)
+COAST_REFERENCE_S = 1.25
 NOTE = "# tune: "  # how the lines agv-sim tune adds to a profile's header begin
 TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
@@ -115,7 +118,7 @@ TUNED_NOTE = [
     NOTE + "before the stop, the turn away from the wall limited to keep the tail {margin:g} mm",
     NOTE + "off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,",
     NOTE + "and the alignment PID is slowed for wheels that answer slower than 0.12 s or",
-    NOTE + "coast longer than 1 s.",
+    NOTE + "coast longer than {coast:g} s.",
 ]
 
 
@@ -276,7 +279,10 @@ def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
 
 def tuned_note(response_s: float) -> List[str]:
     """The header lines that say a profile's default controller was tuned (TUNED_NOTE)."""
-    return [line.format(response=response_s, margin=TAIL_MARGIN_MM) for line in TUNED_NOTE]
+    return [
+        line.format(response=response_s, margin=TAIL_MARGIN_MM, coast=COAST_REFERENCE_S)
+        for line in TUNED_NOTE
+    ]
 
 
 def _leading_comments(text: str) -> List[str]:

@@ -79,7 +79,7 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
     from dataclasses import replace
 
     from nodes.sim.robot import MotorConfig
-    from pipeline.tune import tuned_controller
+    from pipeline.tune import COAST_REFERENCE_S, tuned_controller
 
     robot = load_config(None).sim.robot
     built_in = tuned_controller(robot, 0.1)
@@ -105,7 +105,8 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
         slow, actuation_delay_s=0.0, left_motor=replace(slow.left_motor, coast_time_constant_s=2.0)
     )
     align = tuned_controller(coasting, 0.1)["controllers"]["default"]["align_pid"]
-    assert align == {"kp": pytest.approx(6 * 0.5), "ki": pytest.approx(4 * 0.25)}  # (1 s / 2 s)
+    ratio = COAST_REFERENCE_S / 2.0
+    assert align == {"kp": pytest.approx(6 * ratio), "ki": pytest.approx(4 * ratio**2)}
     assert tuned["wheels"]["left"]["brake_pwm_per_rad_s"] == pytest.approx(
         (0.54 / braked - 1) / 0.12, abs=1e-3
     )

@@ -16,12 +16,12 @@
 # tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
-# tune: coast longer than 1 s.
+# tune: coast longer than 1.25 s.
 controllers:
   default:
     align_pid:
-      ki: 1.061
-      kp: 3.0902
+      ki: 1.6579
+      kp: 3.8627
     monitor:
       runaway_time_s: 0.892
       tracking_response_s: 0.992

@@ -31,7 +31,7 @@
 # tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
-# tune: coast longer than 1 s.
+# tune: coast longer than 1.25 s.
 controllers:
   default:
     align_pid:
