@@ -24,8 +24,12 @@ instead:
   start), until the next trial. A start the encoders saw late (a PWM just above the dead zone
   turns the wheel slowly) leaves a floor above it: a wheel at its floor and faster than asked
   lowers the floor by a ramp step each step;
-- the ramp halves at each start (down to 1/16), so a wheel that stops again, just below its
-  dead zone, crosses it in finer steps: each start overshoots half as much as the one before.
+- the ramp halves at each start (down to 1/4), so a wheel that stops again, just below its
+  dead zone, crosses it in finer steps: each start overshoots half as much as the one before,
+  while a wheel that stalls mid-docking still climbs back within its tracking time (down to
+  1/16, 1 PWM per step on the VC200 profile, such a stall outlasted the monitor; the
+  profile's spread, seeds 0 and 1 of each wall, 4000 trials, not docked: 17 at 1/16, 7 at
+  1/8, 5 at 1/4, 11 at 1/2, 20 without halving, timeouts and unaligned L's among them).
 
 A new trial (``arm``: the engine's at each trial, the ROS wheel node's at each simulator
 reset, ``/sim/reset_done``) forgets floor and ramp: the next trial may draw other motors.
@@ -39,7 +43,7 @@ import numpy as np
 
 from nodes.control.pid import ArrayLike, BoolArray, FloatArray
 
-SMALLEST_RAMP = 1.0 / 16.0  # of stall_ramp_pwm_s, after four starts
+SMALLEST_RAMP = 1.0 / 4.0  # of stall_ramp_pwm_s, after two starts
 
 
 class DeadZoneSearch:
