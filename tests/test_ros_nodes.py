@@ -209,18 +209,20 @@ def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: b
                 assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < errors_mm, name
 
 
+@pytest.mark.parametrize("name", ["vc200.yaml", "vc200-identified.yaml"])
 def test_ros_and_headless_agree_on_a_profile_that_draws_its_motors(
-    ros: RosMaster, tmp_path: Path
+    ros: RosMaster, tmp_path: Path, name: str
 ) -> None:
-    """config/robots/vc200.yaml draws each trial's motors and its wheel loops hold integrals
-    and search dead zones: the ROS wheel node starts afresh at each simulator reset
-    (/sim/reset_done), as the engine's at each trial, so the trials agree one by one (before,
-    the node carried the last trial's integral into the next: 3 of these 6 ended in a
-    tracking_fault that docks headless)."""
+    """config/robots/vc200.yaml draws each trial's motors and its wheel loops hold integrals,
+    search dead zones and rein in runaways: the ROS wheel node starts afresh at each
+    simulator reset (/sim/reset_done), as the engine's at each trial, so the trials agree one
+    by one (before, the node carried the last trial's integral into the next: 3 of these 6
+    ended in a tracking_fault that docks headless); vc200-identified.yaml's motors coast and
+    its wheel loops brake them at a stop, through the nodes as headless."""
     from nodes.sim.settings import load_config
     from nodes.simrun.sweep import run_sweep, sample_sweep
 
-    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200.yaml"
+    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / name
     out = tmp_path / "profile"
     argv = [
         "roslaunch",
