@@ -385,11 +385,14 @@ def _logs_of(logs: Sequence[WheelLog], rides: Sequence[Ride]) -> List[WheelLog]:
 IDENTIFY_EVALUATIONS = 300  # identify's budget of open-loop runs (it converges within ~150)
 
 
-def identify(config: AgvConfig, logs: Sequence[WheelLog]) -> Dict[str, float]:
+def identify(
+    config: AgvConfig, logs: Sequence[WheelLog]
+) -> Tuple[Dict[str, float], Dict[str, Optional[float]]]:
     """The IDENTIFY_PARAMS values whose motors, driven open loop by the script's commands,
     follow the logged wheel speeds best (least squares over every row of ``logs``, scipy's
     trust-region reflective method within the bounds, from ``config``'s own motors): the
-    motors alone, apart from the rest of the loop (the report's ``identified``)."""
+    motors alone, apart from the rest of the loop (the report's ``identified``); and each
+    value's standard error (``standard_errors``)."""
     from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
     params = IDENTIFY_PARAMS
@@ -403,7 +406,40 @@ def identify(config: AgvConfig, logs: Sequence[WheelLog]) -> Dict[str, float]:
     found = least_squares(
         misses, start, bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=IDENTIFY_EVALUATIONS
     )
-    return decode(found.x, params)
+    return decode(found.x, params), standard_errors(found, params)
+
+
+def standard_errors(found: Any, params: Sequence[Param]) -> Dict[str, Optional[float]]:
+    """Each value's standard error from a least-squares result (scipy's: ``x`` in the fit's
+    [0, 1] coordinates, ``fun`` the residuals, interleaved [left, right] per row, ``jac``):
+    the Gauss-Newton covariance s^2 (J^T J)^-1, s^2 the residuals' variance inflated for their
+    correlation from row to row (as an AR(1) process: (1 + rho) / (1 - rho), rho the residuals'
+    lag-one autocorrelation per wheel; a log's successive rows are far from independent),
+    mapped to each value by its slope there; None for a value held at its bound or one the
+    residuals do not depend on. Local errors: they do not see another optimum (on subsets of
+    the shared rides the fit trades the lag against a 0.3 s delay)."""
+    residuals = np.asarray(found.fun, dtype=float)
+    jac = np.asarray(found.jac, dtype=float)
+    dof = max(len(residuals) - len(params), 1)
+    lagged = np.corrcoef(residuals[:-2], residuals[2:])[0, 1]  # (the same wheel, a row later)
+    rho = float(np.clip(lagged, 0.0, 0.999)) if np.isfinite(lagged) else 0.0
+    variance = float(residuals @ residuals) / dof * (1.0 + rho) / (1.0 - rho)
+    information = jac.T @ jac
+    covariance = variance * np.linalg.pinv(information)
+    diagonal = np.diag(information)
+    flat = diagonal <= 1e-12 * max(float(diagonal.max()), 1e-300)  # (no say in the residuals)
+    out: Dict[str, Optional[float]] = {}
+    for k, p in enumerate(params):
+        u = float(found.x[k])
+        if found.active_mask[k] != 0 or flat[k]:
+            out[p.name] = None
+            continue
+        h = 1e-4
+        slope = (p.value(min(u + h, 1.0)) - p.value(max(u - h, 0.0))) / (
+            min(u + h, 1.0) - max(u - h, 0.0)
+        )
+        out[p.name] = float(abs(slope) * math.sqrt(max(covariance[k, k], 0.0)))
+    return out
 
 
 def best_start(
@@ -707,10 +743,11 @@ def identify_profile(
         )
     started = time.time()
     say(f"identify: least squares on the wheel speeds of {len(logs)} rides")
-    found = identify(config, logs)
+    found, errors = identify(config, logs)
     robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
     result = {
         "values": found,
+        "standard_errors": errors,
         "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
         "start_rms_rad_s": _rms_or_none(config.sim.robot, logs),
         "wall_s": round(time.time() - started, 1),
@@ -730,6 +767,17 @@ def identify_profile(
         "# the motors alone, not the closed loop (no motor_spread). Use it with --config.",
         "# Provenance:",
         *[f"#   {k}: {json.dumps(v)}" for k, v in provenance.items()],
+        "# Each value's standard error (least squares, local, the residuals' correlation from",
+        "# row to row allowed for; pipeline/calibrate.py standard_errors):",
+        *[
+            f"#   {p.name}: {found[p.name]:.4g} +- "
+            + (
+                "(at its bound, or not determined)"
+                if errors[p.name] is None
+                else f"{errors[p.name]:.2g}"
+            )
+            for p in IDENTIFY_PARAMS
+        ],
         *tuned_note(DEFAULT_RESPONSE_S),
     ]
     body = _profile_body(config, found, IDENTIFY_PARAMS)
@@ -799,9 +847,13 @@ def calibrate(
     report["wheel_trajectory_rms_rad_s"] = _rms_or_none(fitted_config.sim.robot, logs)
     if logs:
         say(f"calibrate: the motors the script's commands alone identify ({len(logs)} rides)")
-        found = identify(config, logs)
+        found, errors = identify(config, logs)
         robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
-        report["identified"] = {**found, "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs)}
+        report["identified"] = {
+            **found,
+            "standard_errors": errors,
+            "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
+        }
     say(f"calibrate: the profile's replays ({score_repeats} per ride) and the report's figures")
     report["in_sample"], report["figures"] = _replays(
         with_spread(fitted_config, motor_spread) if motor_spread else fitted_config,

@@ -164,7 +164,8 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
 ) -> None:
     """agv-sim identify on two shared rides: a profile whose motors, driven open loop by the
     script's commands, miss the logged wheel speeds by far less than the built-in motors it
-    starts from, with its provenance and our controller tuned for them; it refuses to
+    starts from, with its provenance, each value's standard error and our controller tuned
+    for them; it refuses to
     overwrite, and rides that log no wheel speeds (rides_new_500) or a missing file are
     named."""
     from nodes.sim.settings import load_config
@@ -184,6 +185,14 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
     start = open_loop_rms(AgvConfig().sim.robot, logs)
     assert found < 1.2 < 3.0 < start
     assert f'"wheel_trajectory_rms_rad_s": {round(found, 4)}' in printed
+    # each value's standard error: positive, or None where the fit holds it at a bound or the
+    # residuals do not depend on it (the ramp, on two rides), in the output and the header
+    import json
+
+    errors = json.loads(printed[printed.index("{") :])["standard_errors"]
+    assert all(e is None or 0.0 < e < float("inf") for e in errors.values())
+    assert errors["left_gain"] is not None and errors["left_dead_zone"] is not None
+    assert f"#   left_gain: {profile.sim.robot.left_motor.gain_rad_s_per_pwm:.4g} +- " in text
     assert profile.sim.robot.left_motor.coast_time_constant_s > 0.0
     from pipeline.tune import tuned_controller
 
