@@ -3,12 +3,22 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "f74846cdc0e3a2a9f672f3502a677ba29275738c"
-#   made: "2026-12-22T14:50:14Z"
+#   commit: "106d68628f14f7588d8e47cbd809bb10f05f5147"
+#   made: "2026-12-22T15:39:15Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   wheel_trajectory_rms_rad_s: 0.96
 #   start_rms_rad_s: 5.2423
+# Each value's standard error (least squares, local, the residuals' correlation from
+# row to row allowed for; pipeline/calibrate.py standard_errors):
+#   left_gain: 0.163 +- 0.032
+#   right_gain: 0.1525 +- 0.025
+#   left_dead_zone: 463.5 +- 5.1
+#   right_dead_zone: 434 +- 4.6
+#   time_constant: 0.8744 +- 0.15
+#   actuation_delay: 0.01762 +- 0.00071
+#   pwm_slew: 1.547e+04 +- 4.3e+03
+#   coast_time_constant: 1.942 +- 0.92
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
 # tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
 # tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
