@@ -447,7 +447,10 @@ class FaultMonitor:
             self.followed = driving & (self.followed | ~slow)
             starting = ~self.followed & (self.driving_s < cfg.tracking_start_s - 1e-9)
             off &= ~starting
-        off &= ~self._closing("short_from", off, self.off_track_s > 0, sign * wheel_rad_s)
+        closing, self.short_from = self._closing(
+            off, self.off_track_s > 0, sign * wheel_rad_s, self.short_from
+        )
+        off &= ~closing
         self.off_track_s = np.where(off, self.off_track_s + dt_s, 0.0)
         off_track: BoolArray = np.asarray(
             (self.off_track_s >= cfg.tracking_time_s - 1e-9).any(axis=1)
@@ -457,7 +460,10 @@ class FaultMonitor:
         asked = np.maximum(sign * target, sign * ref)
         fast = sign * wheel_rad_s > cfg.overspeed_factor * asked + cfg.overspeed_margin_rad_s
         fast = driving & fast
-        fast &= ~self._closing("beyond_from", fast, self.runaway_s > 0, -sign * wheel_rad_s)
+        closing, self.beyond_from = self._closing(
+            fast, self.runaway_s > 0, -sign * wheel_rad_s, self.beyond_from
+        )
+        fast &= ~closing
         self.runaway_s = np.where(fast, self.runaway_s + dt_s, 0.0)
         runaway: BoolArray = np.asarray((self.runaway_s >= cfg.runaway_time_s - 1e-9).any(axis=1))
         # the wheel loop's output: still arriving, and still answering its input
@@ -481,18 +487,17 @@ class FaultMonitor:
         return off_track, runaway, stale_out, frozen
 
     def _closing(
-        self, name: str, stretch: BoolArray, ongoing: BoolArray, speed: FloatArray
-    ) -> BoolArray:
+        self, stretch: BoolArray, ongoing: BoolArray, speed: FloatArray, lowest: FloatArray
+    ) -> Tuple[BoolArray, FloatArray]:
         """Which wheels of a ``stretch`` (short of their setpoint, or beyond it; ``ongoing``:
         since an earlier step) have moved toward it by tracking_progress_rad_s since their
         furthest point from it in the stretch (``speed``: each wheel's speed, signed so that
-        toward the setpoint is up; its lowest in the stretch kept in the attribute
-        ``name``); such a wheel's stretch begins again."""
+        toward the setpoint is up; ``lowest``: its lowest in the stretch so far), and that
+        lowest now (such a wheel's stretch begins again, from its speed now)."""
         progress = self.config.tracking_progress_rad_s
-        lowest = np.where(ongoing, np.minimum(getattr(self, name), speed), speed)
+        lowest = np.where(ongoing, np.minimum(lowest, speed), speed)
         closing: BoolArray = stretch & (speed > lowest + progress) & (progress > 0)
-        setattr(self, name, np.where(closing, speed, lowest))
-        return closing
+        return closing, np.where(closing, speed, lowest)
 
     def describe(self, i: int) -> Optional[str]:
         """Why robot ``i`` failed, in words (None if no check fired)."""

@@ -17,7 +17,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any, List, Optional
+from typing import Any, List, Optional, Tuple
 
 from nodes.common.cli import OneLineParser, count, guarded, positive, seed
 from nodes.common.errors import DockingError
@@ -139,19 +139,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _rides_argument(parser: Any) -> None:
+    parser.add_argument(
+        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
+    )
+
+
+def _fitting_arguments(parser: Any) -> None:
+    """What calibrate and identify share: the rides, the profile to write, where to start."""
+    _rides_argument(parser)
+    parser.add_argument(
+        "-o", "--out", type=Path, required=True, help="the robot profile to write (YAML)"
+    )
+    parser.add_argument("--config", help="YAML overrides the fit starts from (default: built-in)")
+
+
 def _identify_parser(sub: Any) -> None:
     ident = sub.add_parser(
         "identify",
         help="identify the motors from the wheel speeds real rides logged (least squares, "
         "open loop) and write a robot profile with our controller tuned for them",
     )
-    ident.add_argument(
-        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
-    )
-    ident.add_argument(
-        "-o", "--out", type=Path, required=True, help="the robot profile to write (YAML)"
-    )
-    ident.add_argument("--config", help="YAML overrides the fit starts from (default: built-in)")
+    _fitting_arguments(ident)
     ident.add_argument("--force", action="store_true", help="replace an existing profile")
 
 
@@ -179,13 +188,7 @@ def _calibrate_parser(sub: Any) -> None:
         "calibrate",
         help="fit the simulator's motors to real rides (CMA-ES) and write a robot profile",
     )
-    cal.add_argument(
-        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
-    )
-    cal.add_argument(
-        "-o", "--out", type=Path, required=True, help="the robot profile to write (YAML)"
-    )
-    cal.add_argument("--config", help="YAML overrides the fit starts from (default: built-in)")
+    _fitting_arguments(cal)
     cal.add_argument("--folds", type=positive, default=4, help="cross-validation folds (4)")
     cal.add_argument("--generations", type=positive, default=12, help="CMA-ES generations (12)")
     cal.add_argument("--popsize", type=positive, default=8, help="CMA-ES population (8)")
@@ -209,9 +212,7 @@ def _compare_parser(sub: Any) -> None:
         help="replay real rides' starts in the simulator and score it against the rides "
         "(docking distance and time, final distance, overshoot, interval coverage)",
     )
-    cmp.add_argument(
-        "rides", nargs="+", type=Path, help="legacy ride logs (CSV) or folders of them"
-    )
+    _rides_argument(cmp)
     cmp.add_argument("--config", help="YAML overrides of config/agv.yaml (a robot profile)")
     cmp.add_argument(
         "--controller",
@@ -257,12 +258,20 @@ def job_of(args: argparse.Namespace) -> SweepJob:
     )
 
 
-def compare_command(args: argparse.Namespace) -> int:
-    from pipeline.rides import compare, format_comparison, load_rides
+def _rides_of(args: argparse.Namespace) -> Tuple[List[Any], List[str]]:
+    """The usable rides of ``args.rides`` and why the others were skipped (said on stderr)."""
+    from pipeline.rides import load_rides
 
     rides, skipped = load_rides(args.rides)
     for reason in skipped:
-        print(f"agv-sim compare: skipped {reason}", file=sys.stderr)
+        print(f"agv-sim {args.command}: skipped {reason}", file=sys.stderr)
+    return rides, skipped
+
+
+def compare_command(args: argparse.Namespace) -> int:
+    from pipeline.rides import compare, format_comparison
+
+    rides, skipped = _rides_of(args)
     config = load_config(args.config)
     progress = None if args.quiet else ProgressBar()
     summary = compare(config, rides, args.repeats, args.seed, args.controller, args.jobs, progress)
@@ -273,11 +282,8 @@ def compare_command(args: argparse.Namespace) -> int:
 
 def calibrate_command(args: argparse.Namespace) -> int:
     from pipeline.calibrate import FitOptions, calibrate
-    from pipeline.rides import load_rides
 
-    rides, skipped = load_rides(args.rides)
-    for reason in skipped:
-        print(f"agv-sim calibrate: skipped {reason}", file=sys.stderr)
+    rides, skipped = _rides_of(args)
     options = FitOptions(args.generations, args.popsize, args.repeats, args.seed, args.jobs)
     report = calibrate(
         load_config(args.config),
@@ -298,11 +304,8 @@ def calibrate_command(args: argparse.Namespace) -> int:
 
 def identify_command(args: argparse.Namespace) -> int:
     from pipeline.calibrate import identify_profile
-    from pipeline.rides import load_rides
 
-    rides, skipped = load_rides(args.rides)
-    for reason in skipped:
-        print(f"agv-sim identify: skipped {reason}", file=sys.stderr)
+    rides, skipped = _rides_of(args)
     result = identify_profile(load_config(args.config), rides, args.out, args.force)
     print(f"wrote {args.out} ({result['wall_s']:.0f} s)")
     print(json.dumps(result, indent=2))
