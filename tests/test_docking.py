@@ -304,3 +304,27 @@ def test_the_stop_rule_counts_each_wheels_own_run_on() -> None:
     assert own._coast_turn(wheels)[0] == pytest.approx(r * (2.0 * 0.5 - 2.0 * 0.3) / track)
     with pytest.raises(ConfigError, match="wheel_coast_s"):
         base.with_values(wheel_coast_s=(0.3, -1.0))
+
+
+def _corner_run(angle: float) -> Phase:
+    """An L robot on the side setpoint turned ``angle``, 400 mm short of its end wall stop
+    at 2.6 rad/s (3.3 s: it is still landing when it gets there): the phase it ends in."""
+    ctrl = _controller()
+    side = np.array([_tilted(angle)])
+    wheels = np.array([[2.6, 2.6]])
+    speed = 2.6 * ctrl.config.wheel_radius_mm
+    front = 700.0
+    for _ in range(400):
+        ctrl.step(side, np.full((1, 2), front / np.cos(angle)), wheels, 0.02)
+        front -= speed * np.cos(angle) * 0.02
+        if ctrl.phase[0] >= Phase.DOCKED:
+            break
+    assert ctrl.phase_time_s[0] < ctrl.config.stop.landing_time_s
+    return Phase(ctrl.phase[0])
+
+
+def test_an_l_docking_is_judged_where_it_meets_the_end_wall() -> None:
+    # a robot the end wall meets before its landing is over docks if the stop rule's band
+    # holds there; one outside it (0.03 rad against 0.012) is unaligned
+    assert _corner_run(0.0) is Phase.DOCKED
+    assert _corner_run(0.03) is Phase.UNALIGNED

@@ -13,7 +13,9 @@ settling on the setpoint and parallel), ``FINAL`` (L corner only: docked on the 
 driving on to the front setpoint measured by the forward sensors), ``DOCKED``; failure states
 ``TIMEOUT`` (per phase), ``WALL_LOST`` (no valid side reading for too long), ``COLLISION``
 (reported by the world), ``CANCELLED``, ``UNALIGNED`` (L: the end wall came before the robot
-was parallel at the distance setpoint, so it had to stop short of docking), ``FAULT`` (set by a
+was parallel at the distance setpoint, so it had to stop short of docking; an L docking is
+judged where it meets the end wall: one still landing that holds the stop rule's band there
+docks), ``FAULT`` (set by a
 driver, e.g. the ROS node when wheel speeds stop arriving), ``SENSOR_FAULT`` (a range sensor
 silent, or its readings disagree with the wheel odometry) and ``TRACKING_FAULT`` (the wheels do
 not follow their setpoints, or the wheel loop's output stopped or froze): see
@@ -1082,7 +1084,11 @@ class DockingController:
             & (front - tgt.front_setpoint_mm <= coast + 0.5 * cfg.corner.front_tolerance_mm)
         )
         phase = self.phase
-        self._enter(_DOCKED, at_front & (phase == _FINAL))
+        # at the end wall a side docking is over: docked if it settled on the side wall, or
+        # if it is still landing but holds the band now (the landing's length is what makes a
+        # straight docking's end predictable; an L's end is the end wall)
+        self._enter(_DOCKED, at_front & ((phase == _FINAL) | ((phase == _ALIGN) & in_tol)))
+        phase = self.phase
         self._enter(Phase.UNALIGNED, at_front & ((phase == _APPROACH) | (phase == _ALIGN)))
         self._check_timeouts()
 
