@@ -382,17 +382,50 @@ def _logs_of(logs: Sequence[WheelLog], rides: Sequence[Ride]) -> List[WheelLog]:
     return [log for log in logs if log.name in names]
 
 
-IDENTIFY_EVALUATIONS = 300  # identify's budget of open-loop runs (it converges within ~150)
+IDENTIFY_EVALUATIONS = 300  # identify's budget of open-loop runs per start (~150 converge)
+# ... and the (command delay s, motor lag s) it starts from beside the config's own motors:
+# the fit trades the lag against the delay and a local method stays in the valley it starts
+# in (the 12 shared wheel logs from the built-in motors: 0.96 rad/s RMS at a 0.87 s lag and a
+# 0.018 s delay; from these, 0.84 at 0.65 s and 0.15 s, or at 0.47 s and 0.3 s)
+IDENTIFY_STARTS = tuple((delay, lag) for delay in (0.0, 0.15, 0.3) for lag in (0.1, 0.5, 1.0))
+
+
+@dataclass(frozen=True)
+class Identified:
+    """What ``identify`` found: the IDENTIFY_PARAMS values, their standard errors, and each
+    start's command delay, lag and the RMS miss [rad/s] its fit ended at."""
+
+    values: Dict[str, float]
+    standard_errors: Dict[str, Optional[float]]
+    starts: List[Dict[str, float]]
+
+
+def _started_at(config: AgvConfig, delay_s: float, lag_s: float) -> AgvConfig:
+    """``config`` with this command delay and both motors' lag (their coast as it was)."""
+    robot = config.sim.robot
+    motors = {
+        side: replace(
+            getattr(robot, side),
+            time_constant_s=lag_s,
+            coast_time_constant_s=getattr(robot, side).coast_lag_s,
+        )
+        for side in ("left_motor", "right_motor")
+    }
+    robot = replace(robot, actuation_delay_s=delay_s, **motors)
+    return replace(config, sim=replace(config.sim, robot=robot))
 
 
 def identify(
-    config: AgvConfig, logs: Sequence[WheelLog]
-) -> Tuple[Dict[str, float], Dict[str, Optional[float]]]:
+    config: AgvConfig,
+    logs: Sequence[WheelLog],
+    say: Callable[[str], None] = lambda line: None,
+) -> Identified:
     """The IDENTIFY_PARAMS values whose motors, driven open loop by the script's commands,
     follow the logged wheel speeds best (least squares over every row of ``logs``, scipy's
-    trust-region reflective method within the bounds, from ``config``'s own motors): the
-    motors alone, apart from the rest of the loop (the report's ``identified``); and each
-    value's standard error (``standard_errors``)."""
+    trust-region reflective method within the bounds, from ``config``'s own motors and from
+    each of IDENTIFY_STARTS, the lowest miss kept): the motors alone, apart from the rest of
+    the loop (the report's ``identified``); and each value's standard error
+    (``standard_errors``, at the fit kept)."""
     from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
     params = IDENTIFY_PARAMS
@@ -402,11 +435,28 @@ def identify(
         speeds = open_loop_batch(robot, logs)  # (all logs in one batch)
         return np.concatenate([(s - log.speed_rad_s).ravel() for s, log in zip(speeds, logs)])
 
-    start = _encode(config, params)
-    found = least_squares(
-        misses, start, bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=IDENTIFY_EVALUATIONS
-    )
-    return decode(found.x, params), standard_errors(found, params)
+    robot = config.sim.robot
+    lag = 0.5 * (robot.left_motor.time_constant_s + robot.right_motor.time_constant_s)
+    own = (robot.actuation_delay_s, lag)
+    starts = [(config, own)] + [(_started_at(config, *s), s) for s in IDENTIFY_STARTS]
+    best, tried = None, []
+    for k, (start, (delay, lag)) in enumerate(starts, 1):
+        found = least_squares(
+            misses,
+            _encode(start, params),
+            bounds=(0.0, 1.0),
+            diff_step=1e-3,
+            max_nfev=IDENTIFY_EVALUATIONS,
+        )
+        rms = math.sqrt(2.0 * float(found.cost) / max(len(found.fun), 1))
+        tried.append({"actuation_delay_s": delay, "time_constant_s": lag, "rms_rad_s": rms})
+        say(
+            f"identify: start {k}/{len(starts)} (delay {delay:g} s, lag {lag:g} s): {rms:.3f} rad/s"
+        )
+        if best is None or found.cost < best.cost:
+            best = found
+    assert best is not None
+    return Identified(decode(best.x, params), standard_errors(best, params), tried)
 
 
 def standard_errors(found: Any, params: Sequence[Param]) -> Dict[str, Optional[float]]:
@@ -743,11 +793,13 @@ def identify_profile(
         )
     started = time.time()
     say(f"identify: least squares on the wheel speeds of {len(logs)} rides")
-    found, errors = identify(config, logs)
+    identified = identify(config, logs, say)
+    found = identified.values
     robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
     result = {
         "values": found,
-        "standard_errors": errors,
+        "standard_errors": identified.standard_errors,
+        "starts": identified.starts,
         "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
         "start_rms_rad_s": _rms_or_none(config.sim.robot, logs),
         "wall_s": round(time.time() - started, 1),
@@ -757,6 +809,7 @@ def identify_profile(
         "made": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "rides": [log.name for log in logs],
         "evaluations": IDENTIFY_EVALUATIONS,
+        "starts": [[t["actuation_delay_s"], t["time_constant_s"]] for t in identified.starts],
         "wheel_trajectory_rms_rad_s": result["wheel_trajectory_rms_rad_s"],
         "start_rms_rad_s": result["start_rms_rad_s"],
     }
@@ -773,8 +826,8 @@ def identify_profile(
             f"#   {p.name}: {found[p.name]:.4g} +- "
             + (
                 "(at its bound, or not determined)"
-                if errors[p.name] is None
-                else f"{errors[p.name]:.2g}"
+                if identified.standard_errors[p.name] is None
+                else f"{identified.standard_errors[p.name]:.2g}"
             )
             for p in IDENTIFY_PARAMS
         ],
@@ -847,11 +900,12 @@ def calibrate(
     report["wheel_trajectory_rms_rad_s"] = _rms_or_none(fitted_config.sim.robot, logs)
     if logs:
         say(f"calibrate: the motors the script's commands alone identify ({len(logs)} rides)")
-        found, errors = identify(config, logs)
-        robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
+        identified = identify(config, logs)
+        robot = with_params(config, identified.values, IDENTIFY_PARAMS).sim.robot
         report["identified"] = {
-            **found,
-            "standard_errors": errors,
+            **identified.values,
+            "standard_errors": identified.standard_errors,
+            "starts": identified.starts,
             "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
         }
     say(f"calibrate: the profile's replays ({score_repeats} per ride) and the report's figures")

@@ -160,7 +160,7 @@ def test_the_rides_wheel_logs_tell_a_relay_motor_from_a_slow_one() -> None:
 
 @needs_rides
 def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """agv-sim identify on two shared rides: a profile whose motors, driven open loop by the
     script's commands, miss the logged wheel speeds by far less than the built-in motors it
@@ -168,9 +168,12 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
     for them; it refuses to
     overwrite, and rides that log no wheel speeds (rides_new_500) or a missing file are
     named."""
+    import pipeline.calibrate
     from nodes.sim.settings import load_config
     from nodes.simrun.cli import main
 
+    # (two of the nine starts, to keep the test short: the built-in motors' own is a third)
+    monkeypatch.setattr(pipeline.calibrate, "IDENTIFY_STARTS", ((0.0, 0.5), (0.15, 0.1)))
     rides = [str(RIDES / "ride_10.csv"), str(RIDES / "ride_4.csv")]
     out = tmp_path / "robot.yaml"
     assert main(["identify", *rides, "-o", str(out)]) == 0
@@ -189,7 +192,13 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
     # residuals do not depend on it (the ramp, on two rides), in the output and the header
     import json
 
-    errors = json.loads(printed[printed.index("{") :])["standard_errors"]
+    result = json.loads(printed[printed.index("{") :])
+    # the fit started from the built-in motors and from every IDENTIFY_STARTS pair, and kept
+    # the start whose fit misses least (the profile written from its values, rounded)
+    misses = [start["rms_rad_s"] for start in result["starts"]]
+    assert len(misses) == 3
+    assert found == pytest.approx(min(misses), abs=0.01)
+    errors = result["standard_errors"]
     assert all(e is None or 0.0 < e < float("inf") for e in errors.values())
     assert errors["left_gain"] is not None and errors["left_dead_zone"] is not None
     assert f"#   left_gain: {profile.sim.robot.left_motor.gain_rad_s_per_pwm:.4g} +- " in text
