@@ -60,14 +60,20 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
-from nodes.common.config import merge, read_yaml, require
+import numpy as np
+
+from nodes.common.config import from_mapping, merge, read_yaml, require
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, write_text
 from nodes.control.docking import DockingConfig
-from nodes.sim.robot import MotorConfig, RobotConfig
+from nodes.control.kinematics import REST_SPEED_RAD_S
+from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelPair
+from nodes.sim.robot import Drive, MotorConfig, MotorSpread, RobotConfig
+from nodes.sim.simulator import ramp_pwm
 
 ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
 
@@ -109,6 +115,12 @@ ALIGN_REFERENCE_S = 0.12
 # docked on seeds 0-2, the rest unaligned; at this, r 0.64, 996 / 998 / 998 and straight 1.0 s
 # quicker; at r 0.7, 2 straight sensor_faults in 1000)
 COAST_REFERENCE_S = 1.25
+# the stop time's run-on (``run_on_s``): simulated at the engine's 50 Hz, from a docking's
+# base speed (trials draw 2.5-2.8 rad/s), held that long first, and given that long to rest
+RUN_ON_STEP_S = 0.02
+RUN_ON_SPEED_RAD_S = 2.6
+RUN_ON_HOLD_S = 3.0
+RUN_ON_LIMIT_S = 10.0
 NOTE = "# tune: "  # how the lines agv-sim tune adds to a profile's header begin
 TUNED_NOTE = [
     NOTE + "the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):",
@@ -167,12 +179,38 @@ def _wheel(
     return wheel
 
 
-def _stop_time_s(motor: MotorConfig, response_s: float, delay_s: float) -> float:
-    """How long a wheel of ``motor`` runs on after a stop, as its loop stops it: the delay,
-    then its braked lag (``brake_gain`` > 0) or its coasting lag."""
-    braked = braked_stop_s(response_s, delay_s)
-    lag = braked if brake_gain(motor, braked) > 0 else motor.coast_lag_s
-    return delay_s + lag
+def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> float:
+    """How long a wheel of ``motor`` runs on after its loop is told to stop: the angle it
+    turns from the stop to rest over its speed then. Simulated as the engine drives it (one
+    wheel loop: the default one with the ``wheel`` overrides, at RUN_ON_STEP_S; its PWM
+    through ``robot``'s command delay and driver ramp to the motor): held at
+    RUN_ON_SPEED_RAD_S, then told 0. A first-order model (the delay plus the braked or
+    coasting lag) overstates a braked run-on behind a long delay: the brake acts on a speed
+    that old, so it brakes harder than its design lag (0.16 s of delay, a braked lag of
+    0.31 s: 0.47 s modelled, ~0.39 s run)."""
+    loop = from_mapping(WheelConfig, merge(asdict(WheelControlConfig().left), wheel))
+    one = replace(robot, left_motor=motor, right_motor=motor, motor_spread=MotorSpread())
+    drive = Drive(one, np.zeros((1, 3)))
+    loops = WheelPair(WheelControlConfig(left=loop, right=loop), 1)
+    dt = RUN_ON_STEP_S
+    in_transit = [np.zeros((1, 2))] * int(round(robot.actuation_delay_s / dt))
+    at_motors = np.zeros((1, 2))
+    turned, speed_at_stop = 0.0, 0.0
+    hold = int(round(RUN_ON_HOLD_S / dt))
+    for step in range(hold + int(round(RUN_ON_LIMIT_S / dt))):
+        stopping = step >= hold
+        if step == hold:
+            speed_at_stop = float(drive.wheel_rad_s[0, 0])
+        setpoint = np.full((1, 2), 0.0 if stopping else RUN_ON_SPEED_RAD_S)
+        in_transit.append(loops.compute_pwm(setpoint, drive.wheel_rad_s, dt))
+        at_motors = ramp_pwm(in_transit.pop(0), at_motors, robot.pwm_slew_per_s, dt)
+        end, mean = drive.wheel_response(at_motors, dt)
+        drive.wheel_rad_s = end
+        if stopping:
+            turned += float(mean[0, 0]) * dt
+            if abs(float(end[0, 0])) < REST_SPEED_RAD_S:
+                break
+    return turned / speed_at_stop if speed_at_stop > REST_SPEED_RAD_S else 0.0
 
 
 def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S) -> Dict[str, Any]:
@@ -187,8 +225,6 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     delay = robot.actuation_delay_s
     # the wheels' lag behind a command: the motors' own, after the command path's delay
     lag = 0.5 * (left.time_constant_s + right.time_constant_s) + delay
-    # ... and once stopped: each wheel's run-on, braked or coasting
-    coast = tuple(round(_stop_time_s(m, response_s, delay), 4) for m in (left, right))
     # the alignment PID slowed for wheels that answer late or coast long (ALIGN_REFERENCE_S,
     # COAST_REFERENCE_S)
     coasting = max(left.coast_lag_s, right.coast_lag_s)
@@ -201,11 +237,17 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     # slow robot gets at least three lags)
     ramp_lag = max(lag, 0.1)
     start_s = max(START_S, 4.0 * ramp_lag)
+    wheels = {
+        "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag),
+        "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag),
+    }
+    # ... and once stopped: each wheel's run-on, braked or coasting, as its loop stops it
+    coast = tuple(
+        round(run_on_s(robot, m, wheels[side]), 4)
+        for side, m in zip(("left", "right"), (left, right))
+    )
     return {
-        "wheels": {
-            "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag),
-            "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag),
-        },
+        "wheels": wheels,
         "controllers": {
             "default": {
                 "stop": {

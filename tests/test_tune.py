@@ -43,7 +43,8 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert left["hold_integral"]
     assert left["pid"] == {"kp": pytest.approx(0.08 / 0.05), "ki": pytest.approx(20.0), "kd": 0.0}
     default = tuned["controllers"]["default"]
-    assert default["stop"]["stop_time_s"] == pytest.approx(0.08)
+    # (the run-on of a coasting wheel is its lag, as the engine's 50 Hz steps run it out)
+    assert default["stop"]["stop_time_s"] == pytest.approx(0.08, rel=0.03)
     assert default["stop"]["angle_tolerance_rad"] == TUNED_ANGLE_TOLERANCE_RAD < 0.012
     # the built-in robot's monitor comes out near the fixed one (0.15 s, 0.1 s)
     # (and, without a spread, no start allowance)
@@ -62,7 +63,7 @@ def test_tuned_settings_follow_the_motors() -> None:
     assert slow["wheels"]["left"]["pid"]["kp"] == pytest.approx(0.08 / (0.5 * 0.2))
     assert slow["wheels"]["left"]["pid"]["ki"] == pytest.approx(1.0 / (0.5 * 0.2))
     default = slow["controllers"]["default"]
-    assert default["stop"]["stop_time_s"] == pytest.approx(0.18)
+    assert default["stop"]["stop_time_s"] == pytest.approx(0.18, rel=0.03)
     monitor = {"tracking_response_s": 0.28, "tracking_time_s": 0.18, "tracking_start_s": 0.0}
     assert default["monitor"] == {**monitor, "runaway_time_s": 0.18}
     # ... answers slower than ALIGN_REFERENCE_S: the alignment PID slowed with it
@@ -85,7 +86,10 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
     built_in = tuned_controller(robot, 0.1)
     assert built_in["wheels"]["left"]["brake_pwm_per_rad_s"] == 0.0
     assert built_in["controllers"]["default"]["align_pid"] == {"kp": 6.0, "ki": 4.0}
-    assert built_in["controllers"]["default"]["stop"]["wheel_coast_s"] == [0.08, 0.08]
+    assert (
+        built_in["controllers"]["default"]["stop"]["wheel_coast_s"]
+        == [pytest.approx(0.08, rel=0.03)] * 2
+    )
     slow = replace(
         robot,
         left_motor=MotorConfig(450.0, 0.12, 0.54, coast_time_constant_s=0.9),
@@ -114,11 +118,15 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
         (0.8 / braked - 1) / 0.15, abs=1e-3
     )
     stop = tuned["controllers"]["default"]["stop"]
-    assert stop["wheel_coast_s"] == [pytest.approx(0.45)] * 2 and stop["stop_time_s"] == 0.45
+    # each wheel's run-on as its loop stops it: braked behind the 0.15 s delay, shorter than
+    # the delay plus the braked lag (0.45 s: the brake acts on a speed 0.15 s old, so it
+    # brakes harder than that lag), longer than the delay
+    left, right = stop["wheel_coast_s"]
+    assert 0.15 < right < left < 0.42 and stop["stop_time_s"] == pytest.approx(0.5 * (left + right))
     # a motor that stops faster than a brake would: it coasts, with its coasting lag
     quick = replace(slow, right_motor=MotorConfig(430.0, 0.15, 0.2, coast_time_constant_s=0.25))
     stop = tuned_controller(quick, 0.1)["controllers"]["default"]["stop"]
-    assert stop["wheel_coast_s"] == [pytest.approx(0.45), pytest.approx(0.4)]
+    assert stop["wheel_coast_s"] == [left, pytest.approx(0.4, rel=0.03)]
 
 
 def test_tune_writes_a_profile_that_keeps_its_own_settings(
@@ -138,7 +146,7 @@ def test_tune_writes_a_profile_that_keeps_its_own_settings(
     assert right.pid.ki == pytest.approx(1 / (0.06 * 0.2), abs=1e-4)
     # (its 0.25 s motors lag the 0.2 s braked stop: they brake, and stop in that)
     assert right.brake_pwm_per_rad_s == pytest.approx((0.25 / 0.2 - 1) / 0.06, abs=1e-3)
-    assert config.default_controller.stop.stop_time_s == 0.2
+    assert config.default_controller.stop.stop_time_s == pytest.approx(0.2, rel=0.03)
     assert config.default_controller.monitor.tracking_response_s == pytest.approx(0.45)
     assert config.legacy_wheels == load_config(None).legacy_wheels  # the legacy preset as it was
     # tuning the tuned profile again changes nothing (its note is not repeated)
@@ -321,3 +329,28 @@ def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: 
     out = tmp_path / name
     assert main(["tune", str(src), "-o", str(out)]) == 0
     assert load_config(str(out)) == load_config(str(src))
+
+
+def test_the_stop_time_puts_a_delayed_robot_s_front_stop_on_its_setpoint() -> None:
+    """The motors the rides identify start 0.16 s after their command and are braked at a
+    stop: the first-order run-on (the delay plus the braked lag, 0.47 s) stopped their L
+    dockings 10 mm short of the front setpoint (median, 1000 trials); the run-on simulated
+    as the wheel loops stop them, 0.39 s, puts the stop on it."""
+    from dataclasses import replace
+
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+    from pipeline.tune import braked_stop_s
+
+    config = load_config(Path("config/robots/vc200-identified.yaml"))
+    robot = config.sim.robot
+    stop = config.default_controller.stop
+    modelled = robot.actuation_delay_s + braked_stop_s(0.1, robot.actuation_delay_s)
+    assert stop.stop_time_s < modelled - 0.05
+    trials = sample_sweep(config, ["L"], 40, 3)
+    (tuned,), _ = run_sweep(config, trials)
+    first_order = replace(stop, stop_time_s=modelled, wheel_coast_s=(modelled, modelled))
+    controller = replace(config.default_controller, stop=first_order)
+    (longer,), _ = run_sweep(replace(config, default_controller=controller), trials)
+    assert tuned.docked.all() and longer.docked.all()
+    assert abs(np.median(tuned.front_error_mm)) < 2.0
+    assert np.median(longer.front_error_mm) > 6.0

@@ -45,10 +45,10 @@ controllers:
     stop:
       angle_tolerance_rad: 0.006
       settle_straight: true
-      stop_time_s: 0.4669
+      stop_time_s: 0.3935
       wheel_coast_s:
-      - 0.4669
-      - 0.4669
+      - 0.3935
+      - 0.3935
 sim:
   robot:
     actuation_delay_s: 0.155631

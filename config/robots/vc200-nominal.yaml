@@ -29,10 +29,10 @@ controllers:
     stop:
       angle_tolerance_rad: 0.006
       settle_straight: true
-      stop_time_s: 0.0608
+      stop_time_s: 0.0544
       wheel_coast_s:
-      - 0.0608
-      - 0.0608
+      - 0.0544
+      - 0.0544
 sim:
   robot:
     motor_spread:
