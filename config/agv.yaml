@@ -290,6 +290,7 @@ controllers:
       front_stale_s: 0.5
       reject_side_wall: true
       run_in_s: 0.3
+      aim_at_rest_s: 0.5
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0
@@ -447,6 +448,7 @@ controllers:
       front_stale_s: 0.5
       reject_side_wall: false
       run_in_s: 0.0
+      aim_at_rest_s: 0.0
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0

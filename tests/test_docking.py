@@ -328,3 +328,23 @@ def test_an_l_docking_is_judged_where_it_meets_the_end_wall() -> None:
     # holds there; one outside it (0.03 rad against 0.012) is unaligned
     assert _corner_run(0.0) is Phase.DOCKED
     assert _corner_run(0.03) is Phase.UNALIGNED
+
+
+def test_an_l_near_its_stop_steers_the_angle_it_will_have_at_rest() -> None:
+    # the right wheel 0.4 rad/s faster, each running on 0.4 s after the stop: the robot will
+    # turn 47.3 * 0.4 * 0.4 / 300 rad more toward the wall. An L in FINAL within its run-in
+    # (0.3 s) plus aim_at_rest_s (0.5 s) plus that coast of the front stop, at 123 mm/s,
+    # steers that sum; one further out, one still in ALIGN (and the legacy preset) its angle
+    ctrl = _controller(3, wheel_coast_s=(0.4, 0.4), stop_time_s=0.4)
+    ctrl.phase[:] = [Phase.FINAL, Phase.FINAL, Phase.ALIGN]
+    wheels = np.full((3, 2), [2.5, 2.9])
+    speed = np.full(3, 2.7 * 47.3)
+    reach = speed[0] * (0.3 + 0.5 + 0.4)
+    front = 300.0 + np.array([reach - 5.0, reach + 5.0, reach - 5.0])
+    steered = ctrl._steered_angle(np.full(3, 0.01), np.ones(3, bool), wheels, front, speed)
+    assert steered[0] == pytest.approx(0.01 + 47.3 * 0.4 * 0.4 / 300.0)
+    assert steered[1:] == pytest.approx([0.01, 0.01])
+    legacy = _controller(1, wheel_coast_s=(0.4, 0.4), aim_at_rest_s=0.0)
+    legacy.phase[:] = Phase.FINAL
+    angle = legacy._steered_angle(np.full(1, 0.01), np.ones(1, bool), wheels[:1], front[:1], speed)
+    assert angle[0] == 0.01

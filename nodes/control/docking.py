@@ -267,6 +267,15 @@ class CornerConfig:
     # steering, so both wheels turn alike when they are stopped and the coast does not turn
     # the robot (a motor lag of 0.25 s turns ~0.005 rad per 0.12 rad/s of difference). 0: off
     run_in_s: float = non_negative(0.3)
+    # ... and for aim_at_rest_s before that run-in (at the axle speed) its alignment PID steers
+    # the angle the robot will have at rest: its angle plus the turn its wheels still add while
+    # they coast to rest after the stop (as the stop rule counts it), which is what the end
+    # wall's stop leaves; a robot whose wheels answer late otherwise reaches the stop still
+    # turning (the motors the rides identify, 0.16 s behind their commands: L angle p95 0.0109
+    # -> 0.0094 rad). Only there: the wheels' speed difference it adds is a yaw-rate feedback,
+    # which a late PWM turns into oscillation (loop-latency, L: 211 -> 368 tracking faults in
+    # 1000 with it all through FINAL, 211 with it here). 0 (legacy): its angle now
+    aim_at_rest_s: float = non_negative(0.5)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -432,6 +441,7 @@ def legacy_preset() -> DockingConfig:
         pair_distance=False,
         reject_side_wall=False,
         run_in_s=0.0,
+        aim_at_rest_s=0.0,
         stop_rule="legacy",
         zero_angle_in_band=True,
         allocation="clamp",
@@ -718,7 +728,8 @@ class DockingController:
             integrate=integrate,
         )
         angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run, distance)
-        u = self.align_pid(angle_sp, np.where(valid, angle, 0.0), dt_s, active=run)
+        steered = self._steered_angle(angle, valid, wheel_rad_s, front_distance, speed)
+        u = self.align_pid(angle_sp, steered, dt_s, active=run)
         u = u + self._feedforward(angle_sp, run, dt_s)
         u = np.where(self._running_in(front_distance, speed) | self._settling(dt_s), 0.0, u)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
@@ -908,6 +919,25 @@ class DockingController:
         self.history[self.history_pos] = est - self.correction
         return result
 
+    def _steered_angle(
+        self,
+        angle: FloatArray,
+        valid: BoolArray,
+        wheel_rad_s: FloatArray,
+        front: FloatArray,
+        speed_mm_s: FloatArray,
+    ) -> FloatArray:
+        """The angle the alignment PID steers (0 without valid readings): for an L in FINAL
+        within ``corner.aim_at_rest_s`` before its run-in, the angle at rest (plus
+        ``_coast_turn``)."""
+        seen = np.where(valid, angle, 0.0)
+        corner = self.config.corner
+        if corner.aim_at_rest_s <= 0:
+            return seen
+        near = self._near_front(front, speed_mm_s, corner.run_in_s + corner.aim_at_rest_s)
+        result: FloatArray = np.where(near, seen + self._coast_turn(wheel_rad_s), seen)
+        return result
+
     def _feedforward(self, angle_sp: FloatArray, run: BoolArray, dt_s: float) -> FloatArray:
         cfg = self.config
         if not cfg.steering.setpoint_feedforward:
@@ -952,10 +982,14 @@ class DockingController:
 
     def _running_in(self, front: FloatArray, speed_mm_s: FloatArray) -> BoolArray:
         """L robots in FINAL within ``corner.run_in_s`` (plus the coast) of the front setpoint."""
-        cfg = self.config
-        if cfg.corner.run_in_s <= 0:
+        if self.config.corner.run_in_s <= 0:
             return np.zeros(len(front), dtype=bool)
-        reach = np.abs(speed_mm_s) * (cfg.corner.run_in_s + cfg.stop.stop_time_s)
+        return self._near_front(front, speed_mm_s, self.config.corner.run_in_s)
+
+    def _near_front(self, front: FloatArray, speed_mm_s: FloatArray, ahead_s: float) -> BoolArray:
+        """L robots in FINAL within ``ahead_s`` plus the stop's coast (at the axle speed) of
+        the front setpoint."""
+        reach = np.abs(speed_mm_s) * (ahead_s + self.config.stop.stop_time_s)
         result: BoolArray = (
             (self.phase == _FINAL)
             & np.isfinite(front)
