@@ -27,8 +27,9 @@ lag of ``lam``):
   than a braked stop, ``tau_b = max(2 theta, lam)`` (else 0: it coasts): a wheel told to stop
   is braked so that it slows with the lag ``tau_b``, not its motor's (twice the delay: a brake
   whose command arrives that late would overshoot into reverse);
-- ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, the delay and
-  then ``tau_b`` (braked) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
+- ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
+  its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
+  behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
   lag where that is 0): the stop rule's turn (each wheel's speed times its own run-on);
   ``stop_time_s`` their mean (the coasting distance), ``angle_tolerance_rad =
   TUNED_ANGLE_TOLERANCE_RAD`` (0.006 rad against the fixed 0.012: what a long coast adds
