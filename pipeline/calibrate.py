@@ -386,7 +386,7 @@ IDENTIFY_EVALUATIONS = 300  # identify's budget of open-loop runs per start (~15
 # ... and the (command delay s, motor lag s) it starts from beside the config's own motors:
 # the fit trades the lag against the delay and a local method stays in the valley it starts
 # in (the 12 shared wheel logs from the built-in motors: 0.96 rad/s RMS at a 0.87 s lag and a
-# 0.018 s delay; from these, 0.84 at 0.65 s and 0.15 s, or at 0.47 s and 0.3 s)
+# 0.018 s delay; from these, 0.83 at 0.65 s and 0.16 s, or 0.84 at 0.47 s and 0.3 s)
 IDENTIFY_STARTS = tuple((delay, lag) for delay in (0.0, 0.15, 0.3) for lag in (0.1, 0.5, 1.0))
 
 
