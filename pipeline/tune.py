@@ -74,7 +74,7 @@ from nodes.control.docking import DockingConfig
 from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelPair
 from nodes.sim.robot import Drive, MotorConfig, MotorSpread, RobotConfig
-from nodes.sim.simulator import ramp_pwm
+from nodes.sim.simulator import MotorPath
 
 ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
 
@@ -194,8 +194,7 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
     drive = Drive(one, np.zeros((1, 3)))
     loops = WheelPair(WheelControlConfig(left=loop, right=loop), 1)
     dt = RUN_ON_STEP_S
-    in_transit = [np.zeros((1, 2))] * int(round(robot.actuation_delay_s / dt))
-    at_motors = np.zeros((1, 2))
+    path = MotorPath(robot, 1, dt)
     turned, speed_at_stop = 0.0, 0.0
     hold = int(round(RUN_ON_HOLD_S / dt))
     for step in range(hold + int(round(RUN_ON_LIMIT_S / dt))):
@@ -203,8 +202,7 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
         if step == hold:
             speed_at_stop = float(drive.wheel_rad_s[0, 0])
         setpoint = np.full((1, 2), 0.0 if stopping else RUN_ON_SPEED_RAD_S)
-        in_transit.append(loops.compute_pwm(setpoint, drive.wheel_rad_s, dt))
-        at_motors = ramp_pwm(in_transit.pop(0), at_motors, robot.pwm_slew_per_s, dt)
+        at_motors = path.step(loops.compute_pwm(setpoint, drive.wheel_rad_s, dt), dt)
         end, mean = drive.wheel_response(at_motors, dt)
         drive.wheel_rad_s = end
         if stopping:

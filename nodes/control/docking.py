@@ -935,6 +935,8 @@ class DockingController:
         if corner.aim_at_rest_s <= 0:
             return seen
         near = self._near_front(front, speed_mm_s, corner.run_in_s + corner.aim_at_rest_s)
+        if not np.count_nonzero(near):  # (most steps: no robot near its stop)
+            return seen
         result: FloatArray = np.where(near, seen + self._coast_turn(wheel_rad_s), seen)
         return result
 

@@ -118,6 +118,38 @@ def trial_rest_limit_s(config: SimConfig, seed: int) -> float:
     return float(rest_limit_s(config, drive)[0])
 
 
+class MotorPath:
+    """The PWM's way from the wheel loops to the motors of N robots: it arrives
+    robot.actuation_delay_s late (in whole control steps of ``dt_s``; robots that just
+    started get 0 until their first command arrives), then through the driver's ramp
+    (``ramp_pwm``, robot.pwm_slew_per_s)."""
+
+    def __init__(self, robot: RobotConfig, n: int, dt_s: float) -> None:
+        self.rate = robot.pwm_slew_per_s
+        # the last steps' PWM on its way, and the PWM the ramp has reached
+        self.in_transit = np.zeros((n, int(round(robot.actuation_delay_s / dt_s)), 2))
+        self.at_motors = np.zeros((n, 2))
+
+    def reset(self, mask: BoolArray) -> None:
+        self.in_transit[mask] = 0.0
+        self.at_motors[mask] = 0.0
+
+    def take(self, index: np.ndarray) -> None:
+        self.in_transit, self.at_motors = self.in_transit[index], self.at_motors[index]
+
+    def step(self, pwm: FloatArray, dt_s: float) -> FloatArray:
+        """The PWM (N, 2) at the motors this step, given the one sent now."""
+        arriving = pwm
+        if self.in_transit.shape[1]:
+            arriving = self.in_transit[:, 0].copy()
+            self.in_transit[:, :-1] = self.in_transit[:, 1:]
+            self.in_transit[:, -1] = pwm
+        if self.rate <= 0:
+            return arriving
+        self.at_motors = ramp_pwm(arriving, self.at_motors, self.rate, dt_s)
+        return self.at_motors
+
+
 class Simulator:
     """N robots in one world (straight wall or L corner)."""
 
@@ -153,10 +185,7 @@ class Simulator:
         self.command = np.zeros((n, 2))  # the PWM the motor driver holds
         self.command_age_s = np.zeros(n)  # since its last PWM command
         self.motor_stop = np.zeros(n, dtype=bool)  # the driver's stop input (docking faults)
-        # the PWM on its way to the motors (robot.actuation_delay_s): the last steps' PWM
-        delay = int(round(config.robot.actuation_delay_s / config.dt_s))
-        self._in_transit = np.zeros((n, delay, 2))
-        self._at_motors = np.zeros((n, 2))  # the PWM the driver's ramp has reached
+        self.motor_path = MotorPath(config.robot, n, config.dt_s)
         self._vary_motors(np.ones(n, dtype=bool))
 
     def _vary_motors(self, mask: BoolArray) -> None:
@@ -175,8 +204,7 @@ class Simulator:
         self.command[mask] = 0.0
         self.command_age_s[mask] = 0.0
         self.motor_stop[mask] = False
-        self._in_transit[mask] = 0.0
-        self._at_motors[mask] = 0.0
+        self.motor_path.reset(mask)
         self._steps_to_recheck = 0
         self.collided[mask] = self.touching()[mask]
 
@@ -189,8 +217,7 @@ class Simulator:
         self.faults.take(index)
         self.command, self.command_age_s = self.command[index], self.command_age_s[index]
         self.motor_stop = self.motor_stop[index]
-        self._in_transit = self._in_transit[index]
-        self._at_motors = self._at_motors[index]
+        self.motor_path.take(index)
 
     @property
     def n(self) -> int:
@@ -239,8 +266,8 @@ class Simulator:
         self.command_age_s = np.where(got, 0.0, self.command_age_s + dt_s)
         timeout = self.config.pwm_timeout_s
         held = (self.command_age_s > timeout + 1e-9) if timeout > 0 else np.zeros(n, bool)
-        motors = self._delayed(np.where((held | self.motor_stop)[:, None], 0.0, self.command))
-        motors = self._ramped(motors, dt_s)
+        sent = np.where((held | self.motor_stop)[:, None], 0.0, self.command)
+        motors = self.motor_path.step(sent, dt_s)
         scale = None
         if self.faults.any:
             t = np.zeros(n) if time_s is None else time_s
@@ -256,23 +283,10 @@ class Simulator:
         self.drive.wheel_rad_s[frozen] = 0.0
         self.collided |= self.touching()
 
-    def _ramped(self, pwm: FloatArray, dt_s: float) -> FloatArray:
-        """The PWM at the motors after the driver's ramp (``ramp_pwm``)."""
-        rate = self.config.robot.pwm_slew_per_s
-        if rate <= 0:
-            return pwm
-        self._at_motors = ramp_pwm(pwm, self._at_motors, rate, dt_s)
-        return self._at_motors
-
-    def _delayed(self, pwm: FloatArray) -> FloatArray:
-        """The PWM that reaches the motors this step: the one held actuation_delay_s ago
-        (robots that just started: 0 until their first command arrives)."""
-        if not self._in_transit.shape[1]:
-            return pwm
-        arriving = self._in_transit[:, 0].copy()
-        self._in_transit[:, :-1] = self._in_transit[:, 1:]
-        self._in_transit[:, -1] = pwm
-        return arriving
+    @property
+    def _at_motors(self) -> FloatArray:
+        """The PWM the driver's ramp has reached (``motor_path``)."""
+        return self.motor_path.at_motors
 
     def ranges(self, kind: str, sample: int | np.ndarray) -> FloatArray:
         """Readings [mm] (N, 4) of range sensors 0..3 of ``kind`` for sample index ``sample``."""
