@@ -9,7 +9,9 @@ the command path's dead time, ``sim.robot.actuation_delay_s``; the motor driver'
 replayed under the legacy preset, reproduce per ride
 
 - the wheel speeds: each wheel's peak speed in the first 1.5 s, the time the wheels' mean
-  first reaches 0.5 rad/s, and each wheel's mean speed from 2 s to 6 s over the base speed;
+  first reaches 0.5 rad/s, each wheel's mean speed from 2 s to 6 s over the base speed, and
+  there the standard deviation of each wheel's speed and of the right's less the left's (the
+  legacy wheel loops' saw-tooth and the turn it makes: pipeline.rides.cruise_spread);
 - the trajectory: the distance and angle at TRACK_TIMES_S (every 0.5 s over the first 5 s;
   the simulated ones the controller's, as the script logged its own, averaged over the
   repeats);
@@ -188,6 +190,10 @@ class WheelFeatures:
         self.moving_s = np.full(n, np.nan)
         self.cruise_sum = np.zeros((n, 2))
         self.cruise_n = np.zeros(n)
+        # sums of squares over CRUISE_S: each wheel's speed, the right less the left
+        self.cruise_sq = np.zeros((n, 2))
+        self.turn_sum = np.zeros(n)
+        self.turn_sq = np.zeros(n)
         self.last = np.full((n, 2), np.nan)  # distance mm, angle rad
         self.tracked = np.full((n, len(TRACK_TIMES_S), 2), np.nan)
         self.next_sample = 0
@@ -208,7 +214,12 @@ class WheelFeatures:
         first = on & np.isnan(self.moving_s) & (speed > MOVING_RAD_S)
         self.moving_s[first] = t
         if CRUISE_S[0] <= t <= CRUISE_S[1]:
-            self.cruise_sum += np.where(on[:, None], wheels, 0.0)
+            running = np.where(on[:, None], wheels, 0.0)
+            turn = running[:, 1] - running[:, 0]
+            self.cruise_sum += running
+            self.cruise_sq += running**2
+            self.turn_sum += turn
+            self.turn_sq += turn**2
             self.cruise_n += on
 
     def track(self) -> np.ndarray:
@@ -219,9 +230,26 @@ class WheelFeatures:
         return out
 
     def cruise(self) -> np.ndarray:
+        """(n, 2): each wheel's mean speed over CRUISE_S (NaN: never running there)."""
+        return self._mean(self.cruise_sum)
+
+    def cruise_sd(self) -> np.ndarray:
+        """(n, 2): each wheel's standard deviation over CRUISE_S (pipeline.rides.cruise_spread)."""
+        return self._sd(self.cruise_sum, self.cruise_sq)
+
+    def turn_sd(self) -> np.ndarray:
+        """(n,): the standard deviation of the right wheel's speed less the left's there."""
+        return self._sd(self.turn_sum[:, None], self.turn_sq[:, None])[:, 0]
+
+    def _mean(self, total: np.ndarray) -> np.ndarray:
+        n = self.cruise_n[:, None]
         with np.errstate(invalid="ignore", divide="ignore"):
-            mean = self.cruise_sum / self.cruise_n[:, None]
-            return np.where(self.cruise_n[:, None] > 0, mean, np.nan)
+            return np.where(n > 0, total / n, np.nan)
+
+    def _sd(self, total: np.ndarray, squares: np.ndarray) -> np.ndarray:
+        mean = self._mean(total)
+        variance = self._mean(squares) - mean**2
+        return np.where(self.cruise_n[:, None] > 1, np.sqrt(np.maximum(variance, 0.0)), np.nan)
 
 
 @dataclass(frozen=True)
@@ -234,6 +262,8 @@ class Simulated:
     moving_s: np.ndarray
     cruise_ratio: np.ndarray
     track: np.ndarray  # rides x repeats x TRACK_TIMES_S x (distance mm, angle rad)
+    cruise_sd: np.ndarray  # rides x repeats x [left, right] (rad/s)
+    turn_sd: np.ndarray  # rides x repeats (rad/s)
 
 
 def simulate(
@@ -249,7 +279,7 @@ def simulate(
     if list(rides) != in_campaign_order(rides):
         raise ValueError("simulate: rides must come in campaign order (in_campaign_order)")
     trials = ride_trials(rides, repeats, seed)
-    parts, peak, moving, cruise, tracks = [], [], [], [], []
+    parts, peak, moving, cruise, tracks, cruise_sd, turn_sd = [], [], [], [], [], [], []
     for campaign in campaigns(rides, repeats):
         cfg = resolve_noise(campaign.config(config, CONTROLLER), True)
         engine = Engine(cfg.sim, cfg.controller(CONTROLLER), cfg.wheel_loops(CONTROLLER))
@@ -268,6 +298,8 @@ def simulate(
         moving.append(features.moving_s)
         cruise.append(features.cruise())
         tracks.append(features.track())
+        cruise_sd.append(features.cruise_sd())
+        turn_sd.append(features.turn_sd())
     shape = (len(rides), repeats)
     speeds = np.repeat([r.base_speed_rad_s for r in rides], repeats)
     return Simulated(
@@ -276,6 +308,8 @@ def simulate(
         np.concatenate(moving).reshape(shape),
         (np.concatenate(cruise) / speeds[:, None]).reshape(shape + (2,)),
         np.concatenate(tracks).reshape(shape + (len(TRACK_TIMES_S), 2)),
+        np.concatenate(cruise_sd).reshape(shape + (2,)),
+        np.concatenate(turn_sd).reshape(shape),
     )
 
 
@@ -288,6 +322,8 @@ SCALES = {
     "cruise": 0.15,
     "track_distance": 100.0,
     "track_angle": 0.15,
+    "cruise_sd": 0.3,
+    "turn_sd": 0.3,
 }
 
 
@@ -315,6 +351,8 @@ def loss_terms(sim: Simulated, rides: Sequence[Ride], band_fraction: float) -> D
             "peak": (np.nanmean(sim.peak, axis=1), [r.start_peak_rad_s for r in rides]),
             "moving": (np.nanmean(sim.moving_s, axis=1), [r.moving_s for r in rides]),
             "cruise": (np.nanmean(sim.cruise_ratio, axis=1), [r.cruise_ratio for r in rides]),
+            "cruise_sd": (np.nanmean(sim.cruise_sd, axis=1), [r.cruise_sd_rad_s for r in rides]),
+            "turn_sd": (np.nanmean(sim.turn_sd, axis=1), [r.turn_sd_rad_s for r in rides]),
         }
         for k, name in enumerate(("track_distance", "track_angle")):
             # (a track miss where the ride logged nothing is NaN: skipped)

@@ -62,6 +62,10 @@ class Ride:
     start_peak_rad_s: Tuple[float, float] = (math.nan, math.nan)
     moving_s: float = math.nan
     cruise_ratio: Tuple[float, float] = (math.nan, math.nan)
+    # the wheels' cycle over CRUISE_S (cruise_spread; NaN without wheel speeds): each wheel's
+    # standard deviation and that of the right less the left (the turn the wheel loops make)
+    cruise_sd_rad_s: Tuple[float, float] = (math.nan, math.nan)
+    turn_sd_rad_s: float = math.nan
     # the script's pause before its first logged step (Full Time less the logged span)
     start_pause_s: float = 0.0
     # the script's loop rate: logged rows (one per loop iteration) over the logged span
@@ -110,6 +114,22 @@ def ride_features(
     cruise = v[(t >= CRUISE_S[0]) & (t <= CRUISE_S[1])]
     ratio = _pair(cruise.mean(axis=0) / base_speed) if len(cruise) else nan2
     return peak, float(moving[0]) if len(moving) else math.nan, ratio
+
+
+def cruise_spread(
+    time_s: np.ndarray, left: np.ndarray, right: np.ndarray
+) -> Tuple[Tuple[float, float], float]:
+    """How the wheels cycle in steady motion: over CRUISE_S each wheel's (left, right)
+    standard deviation, and that of the right wheel's speed less the left's (what turns the
+    robot whatever its controller asked; the legacy wheel loops saw-tooth, each on its own);
+    NaN without wheel speeds there."""
+    wheels = np.stack([np.asarray(left, dtype=float), np.asarray(right, dtype=float)], axis=1)
+    t = np.asarray(time_s, dtype=float)
+    ok = np.isfinite(wheels).all(axis=1) & (t >= CRUISE_S[0]) & (t <= CRUISE_S[1])
+    if ok.sum() < 2:
+        return (math.nan, math.nan), math.nan
+    v = wheels[ok]
+    return _pair(v.std(axis=0)), float(np.std(v[:, 1] - v[:, 0]))
 
 
 def _pair(values: np.ndarray) -> Tuple[float, float]:
@@ -234,7 +254,14 @@ def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str
     peak, moving, cruise = ride_features(
         steps["time_s"], steps["left_speed_rad_s"], steps["right_speed_rad_s"], base_speed
     )
-    return {"start_peak_rad_s": peak, "moving_s": moving, "cruise_ratio": cruise}
+    sd, turn = cruise_spread(steps["time_s"], steps["left_speed_rad_s"], steps["right_speed_rad_s"])
+    return {
+        "start_peak_rad_s": peak,
+        "moving_s": moving,
+        "cruise_ratio": cruise,
+        "cruise_sd_rad_s": sd,
+        "turn_sd_rad_s": turn,
+    }
 
 
 # the fastest loop a replay runs: a script's busy loop (1.5-2.2 kHz in rides_new_500) runs

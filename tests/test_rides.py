@@ -402,6 +402,52 @@ def test_each_wheels_peak_and_cruise_are_read_from_the_log() -> None:
     assert all(math.isnan(x) for x in (*nothing[0], nothing[1], *nothing[2]))
 
 
+def test_the_wheels_cycle_is_read_from_the_log_over_the_cruise() -> None:
+    """cruise_spread: over CRUISE_S each wheel's standard deviation and that of the right less
+    the left: a left wheel saw-toothing +-1 rad/s beside a steady right one turns the robot
+    as much as it cycles; the start's peak, outside CRUISE_S, does not count."""
+    import math
+
+    from pipeline.rides import CRUISE_S, cruise_spread
+
+    t = np.arange(0.0, 7.0, 0.01)
+    right = np.where(t < 1.0, 6.0, 2.5)
+    left = right + np.where(np.floor(t / 0.25) % 2 == 0, 1.0, -1.0)
+    (left_sd, right_sd), turn_sd = cruise_spread(t, left, right)
+    assert CRUISE_S[0] > 1.0
+    assert left_sd == pytest.approx(1.0, abs=0.01) and right_sd == pytest.approx(0.0)
+    assert turn_sd == pytest.approx(left_sd)
+    # both wheels cycling together do not turn the robot
+    (sd, _), together = cruise_spread(t, left, left)
+    assert sd == pytest.approx(1.0, abs=0.01) and together == pytest.approx(0.0)
+    sds, turn = cruise_spread(t, np.full_like(t, np.nan), right)
+    assert math.isnan(turn) and all(math.isnan(x) for x in sds)
+
+
+@needs_rides
+def test_the_fit_scores_the_wheels_cycle_against_the_log() -> None:
+    """The replay's wheel cycle (WheelFeatures: each wheel's and the turn's standard deviation
+    over CRUISE_S, from the encoders) is what the fit compares with the log's: a ride given
+    its own replay's values costs nothing, one a SCALE off costs 1."""
+    from dataclasses import replace
+
+    from nodes.sim.settings import AgvConfig
+    from pipeline.calibrate import SCALES, loss_terms, simulate
+
+    (ride,), _ = load_rides([RIDES / "ride_2.csv"])
+    assert np.isfinite(ride.turn_sd_rad_s) and np.isfinite(ride.cruise_sd_rad_s).all()
+    sim = simulate(AgvConfig(), [ride], 2, 0)
+    assert sim.cruise_sd.shape == (1, 2, 2) and sim.turn_sd.shape == (1, 2)
+    assert (sim.turn_sd > 0).all() and (sim.cruise_sd > 0).all()
+    own_sd = tuple(np.nanmean(sim.cruise_sd, axis=1)[0])
+    own_turn = float(np.nanmean(sim.turn_sd))
+    same = replace(ride, cruise_sd_rad_s=own_sd, turn_sd_rad_s=own_turn)
+    terms = loss_terms(sim, [same], 0.1)
+    assert terms["cruise_sd"] == pytest.approx(0.0) and terms["turn_sd"] == pytest.approx(0.0)
+    off = replace(same, turn_sd_rad_s=own_turn + SCALES["turn_sd"])
+    assert loss_terms(sim, [off], 0.1)["turn_sd"] == pytest.approx(1.0)
+
+
 @needs_rides
 def test_the_fit_scores_each_wheel_apart() -> None:
     """loss_terms' wheel terms compare each wheel's simulated peak and cruise ratio with the
