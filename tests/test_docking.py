@@ -330,6 +330,29 @@ def test_an_l_docking_is_judged_where_it_meets_the_end_wall() -> None:
     assert _corner_run(0.03) is Phase.UNALIGNED
 
 
+def test_the_legacy_stop_rule_judges_the_readings_as_they_are() -> None:
+    # a robot on the setpoint whose readings differ by 8 mm (< 10: the legacy band) with its
+    # right wheel 1 rad/s faster: running on 0.4 s after a stop it would turn 47.3 * 1 * 0.4 /
+    # 300 = 0.063 rad (16 mm more between the readings); the legacy script docked it at
+    # once, as the legacy preset does; a precise rule with the same coast waits for the turn
+    from nodes.control.docking import legacy_preset
+
+    side = np.array([[350.0, 358.0]])
+    wheels = np.array([[2.5, 3.5]])
+    for config, docks in (
+        (legacy_preset().with_values(wheel_coast_s=(0.4, 0.4)), True),
+        (DockingConfig().with_values(wheel_coast_s=(0.4, 0.4), angle_tolerance_rad=0.05), False),
+    ):
+        ctrl = DockingController(config, 1)
+        targets = DockingTargets(
+            np.full(1, 500.0), np.full(1, 2.5), np.zeros(1, bool), np.full(1, np.nan)
+        )
+        ctrl.start(targets, np.ones(1, bool))
+        for _ in range(20):
+            ctrl.step(side, np.full((1, 2), np.nan), wheels, 0.02)
+        assert bool(ctrl.phase[0] == Phase.DOCKED) is docks
+
+
 def test_an_l_near_its_stop_steers_the_angle_it_will_have_at_rest() -> None:
     # the right wheel 0.4 rad/s faster, each running on 0.4 s after the stop: the robot will
     # turn 47.3 * 0.4 * 0.4 / 300 rad more toward the wall. An L in FINAL within its run-in

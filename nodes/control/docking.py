@@ -1094,7 +1094,11 @@ class DockingController:
         self.invalid_s = np.where(active & ~valid, self.invalid_s + dt_s, 0.0)
         self._enter(Phase.WALL_LOST, active & (self.invalid_s >= cfg.failure.wall_lost_time_s))
         ok = self.active & valid
-        in_tol = ok & self._in_band(error, angle + self._coast_turn(wheel_rad_s))
+        # the band is judged on the angle the robot will have at rest; the legacy script
+        # judged its readings as they were (|rear - front| now)
+        legacy = cfg.stop.stop_rule == "legacy"
+        at_rest = angle if legacy else angle + self._coast_turn(wheel_rad_s)
+        in_tol = ok & self._in_band(error, at_rest)
         self.settled_s = np.where(in_tol, self.settled_s + dt_s, 0.0)
         # times are sums of step lengths: compared with half a step to spare, so steps that
         # differ in the last bits (a ROS clock's nanoseconds) end them on the same step
