@@ -73,6 +73,9 @@ class Ride:
     # the script's distance gain (``distance_gain``: angle setpoint per mm of distance error;
     # NaN: the log does not show it)
     distance_gain: float = math.nan
+    # the share of its rows (from the first valid one) whose side readings were not valid
+    # (``dropout_share``; NaN: no rows)
+    dropout_share: float = math.nan
     # the logged distance and angle at TRACK_TIMES_S (``track``; NaN past the log's end)
     track_distance_mm: Tuple[float, ...] = ()
     track_angle_rad: Tuple[float, ...] = ()
@@ -185,6 +188,7 @@ def load_rides(paths: Sequence[Path]) -> Tuple[List[Ride], List[str]]:
                 start_pause_s=max(0.0, float(row.docking_time) - float(np.nanmax(time_s))),
                 loop_rate_hz=loop_rate_hz(time_s),
                 distance_gain=distance_gain(steps),
+                dropout_share=dropout_share(steps["front_mm"], steps["rear_mm"]),
                 track_distance_mm=track(time_s, distance),
                 track_angle_rad=track(time_s, steps.get("angle_rad", np.zeros(0))),
                 source=str(path),
@@ -239,6 +243,25 @@ def track(time_s: np.ndarray, values: np.ndarray) -> Tuple[float, ...]:
     return tuple(out)
 
 
+def dropout_share(front_mm: np.ndarray, rear_mm: np.ndarray) -> float:
+    """The share of a log's rows, from its first with both side readings valid on, where
+    either is not (blank, or outside the ToF sensors' range: nodes.sim.sensors
+    RangeSensorConfig's limits, which a dropout's 0 or maximum reading is); NaN without a
+    valid row. The script logged a row per loop iteration, several per sensor sample, so
+    the share of rows is the share of the time a reading was lost: the dropout probability
+    per sample."""
+    from nodes.sim.sensors import RangeSensorConfig
+
+    limits = RangeSensorConfig()
+    side = np.stack([np.asarray(front_mm, dtype=float), np.asarray(rear_mm, dtype=float)])
+    with np.errstate(invalid="ignore"):
+        ok = (np.isfinite(side) & (side > limits.min_range_mm) & (side < limits.max_range_mm)).all(
+            axis=0
+        )
+    hits = np.flatnonzero(ok)
+    return float(1.0 - ok[hits[0] :].mean()) if len(hits) else math.nan
+
+
 def loop_rate_hz(time_s: np.ndarray) -> float:
     """A log's loop rate: its rows (one per iteration of the script's loop) over their span;
     NaN for fewer than two timed rows."""
@@ -275,6 +298,7 @@ def replay_config(
     pause_s: float = 0.0,
     rate_hz: float = math.nan,
     distance_gain: float = math.nan,
+    dropout_share: float = math.nan,
 ) -> AgvConfig:
     """``config`` as a ride replay runs it. The legacy script had no fault monitor, so the
     legacy preset replays a ride without ours (a motor slower than the built-in one would
@@ -286,7 +310,10 @@ def replay_config(
     loop iterations: 5 iterations span at most 80 ms (1.2 ToF samples at 15 Hz), so the
     median was the latest reading or the one before; the replay takes the latest
     (median_window 1). Its distance gain (``distance_gain``, the rides' ``distance_gain``;
-    NaN: the preset's) is the distance PID's kp."""
+    NaN: the preset's) is the distance PID's kp. Its ToF readings dropped as often as the
+    rides' logs show (``dropout_share``, the rides'; NaN: the config's dropout probability):
+    the shared rides' ~5,000 samples hold none, where the default sensor model drops 1 %
+    (and the legacy preset stops its wheels on a lost reading)."""
     if controller != "legacy":
         return config
     legacy = config.legacy_controller
@@ -309,6 +336,8 @@ def replay_config(
     sim = config.sim
     if math.isfinite(rate_hz):
         sim = replace(sim, control_rate_hz=min(rate_hz, MAX_REPLAY_RATE_HZ))
+    if math.isfinite(dropout_share):
+        sim = replace(sim, pololu=replace(sim.pololu, dropout_probability=dropout_share))
     return replace(config, sim=sim, legacy_controller=legacy, legacy_wheels=wheels)
 
 
@@ -319,16 +348,24 @@ class Campaign(NamedTuple):
     pause_s: float
     rate_hz: float
     distance_gain: float
+    dropout_share: float = math.nan
 
     def config(self, config: AgvConfig, controller: str) -> AgvConfig:
         """``config`` as this campaign's replay runs it (``replay_config``)."""
-        return replay_config(config, controller, self.pause_s, self.rate_hz, self.distance_gain)
+        return replay_config(
+            config,
+            controller,
+            self.pause_s,
+            self.rate_hz,
+            self.distance_gain,
+            self.dropout_share,
+        )
 
 
 def campaigns(rides: Sequence[Ride], repeats: int) -> List[Campaign]:
     """Each campaign's trials, its pause, loop rate and distance gain (the medians of its
-    rides': one script, one machine; NaN where none of its rides shows one), campaigns in
-    the order they come."""
+    rides': one script, one machine; NaN where none of its rides shows one) and its ToF
+    dropout share (its rides' mean), campaigns in the order they come."""
     groups: Dict[str, List[int]] = {}
     for i, ride in enumerate(rides):
         groups.setdefault(ride.campaign, []).append(i)
@@ -336,6 +373,10 @@ def campaigns(rides: Sequence[Ride], repeats: int) -> List[Campaign]:
     def median(values: List[float]) -> float:
         finite = [v for v in values if math.isfinite(v)]
         return float(np.median(finite)) if finite else math.nan
+
+    def mean(values: List[float]) -> float:
+        finite = [v for v in values if math.isfinite(v)]
+        return float(np.mean(finite)) if finite else math.nan
 
     out = []
     for members in groups.values():
@@ -346,6 +387,7 @@ def campaigns(rides: Sequence[Ride], repeats: int) -> List[Campaign]:
                 float(np.median([rides[i].start_pause_s for i in members])),
                 median([rides[i].loop_rate_hz for i in members]),
                 median([rides[i].distance_gain for i in members]),
+                mean([rides[i].dropout_share for i in members]),
             )
         )
     return out

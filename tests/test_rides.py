@@ -303,6 +303,26 @@ def test_a_replay_runs_the_legacy_loop_at_the_rides_rate_on_the_latest_reading()
     assert gained.kp == 0.002
     kept = replay_config(base, "legacy", 0.0, 63.0).legacy_controller.distance_pid.kp
     assert kept == base.legacy_controller.distance_pid.kp
+    # the rides' ToF dropouts, where they show them (the config's elsewhere)
+    quiet = replay_config(base, "legacy", 0.0, 63.0, 0.002, 0.0).sim.pololu
+    assert quiet.dropout_probability == 0.0 and base.sim.pololu.dropout_probability > 0
+    assert replay_config(base, "legacy", 0.0, 63.0).sim.pololu == base.sim.pololu
+
+
+def test_the_rides_dropouts_are_read_from_their_logs() -> None:
+    """dropout_share: the rows from the first valid pair of side readings on where either
+    reading is blank, 0 or at the sensor's maximum range; the zero-filled rows before the
+    first valid one do not count."""
+    import math
+
+    from pipeline.rides import dropout_share
+
+    front = np.array([0.0, 0.0, 300.0, 301.0, 0.0, 302.0, 2000.0, 303.0, np.nan, 304.0])
+    rear = np.full(10, 310.0)
+    assert dropout_share(front, rear) == pytest.approx(3 / 8)
+    assert dropout_share(rear, front) == pytest.approx(3 / 8)
+    assert dropout_share(np.full(3, 320.0), rear[:3]) == 0.0
+    assert math.isnan(dropout_share(np.zeros(3), rear[:3]))
 
 
 def test_the_scripts_distance_gain_is_read_from_its_log() -> None:
