@@ -103,9 +103,15 @@ def test_a_config_builds_on_its_base(tmp_path: Path) -> None:
     motor = load_config(run).sim.robot.left_motor
     assert (motor.gain_rad_s_per_pwm, motor.dead_zone_pwm) == (0.3, 350)
     assert load_control_config(run).wheels.left.dead_zone_offset_pwm == 400
+    # the shipped legacy-script profile is the calibrated robot as a rides_500_2 replay runs it
+    from pipeline.rides import replay_config
+
     shipped = load_config(ROOT / "config" / "robots" / "vc200-legacy-script.yaml")
-    assert shipped.sim.robot == load_config(ROOT / "config" / "robots" / "vc200.yaml").sim.robot
-    assert not shipped.legacy_controller.monitor.enabled
+    profile = load_config(ROOT / "config" / "robots" / "vc200.yaml")
+    replay = replay_config(profile, "legacy", 2.28, 65.0, 0.001, 0.0)
+    assert shipped.sim == replay.sim and not shipped.legacy_controller.monitor.enabled
+    assert shipped.legacy_controller == replay.legacy_controller
+    assert shipped.legacy_wheels == replay.legacy_wheels
 
 
 @pytest.mark.parametrize(

@@ -6,10 +6,13 @@
 # before its first step (2.28 s, the median of 1.9-2.4 s; simple-pid times its first step from
 # its creation); the script's loop rate (65 Hz: its rides' median is 63.5, and the 5 Hz
 # recorder must divide it) and its median over loop
-# iterations, which amounted to the latest reading.
+# iterations, which amounted to the latest reading; and its ToF readings dropping as often as
+# its logs show: never (0 of ~5,000 samples; the default model drops 1 %).
 base: vc200.yaml
 sim:
   control_rate_hz: 65.0
+  pololu:
+    dropout_probability: 0.0
 controllers:
   legacy:
     monitor:
