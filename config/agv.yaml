@@ -42,6 +42,8 @@ sim:
       modes: []
     actuation_delay_s: 0.0
     pwm_slew_per_s: 0.0
+    speed_noise_rad_s: 0.0
+    speed_noise_time_s: 0.2
   world:
     side_wall_start_x_mm: -1500.0
     straight_wall_end_x_mm: 9000.0

@@ -208,3 +208,56 @@ def test_the_motor_drivers_ramp_limits_how_fast_the_pwm_grows() -> None:
     sim = Simulator(ramped, "straight", pose, np.array([0]))
     sim.step(np.array([[800.0, -800.0]]), base.dt_s)
     assert (np.abs(sim.drive.wheel_rad_s[0]) < np.abs(fast)).all()
+
+
+def test_the_wheels_speed_noise_is_a_trials_own_stationary_process() -> None:
+    """robot.speed_noise_rad_s: each driven wheel's steady speed disturbed by an
+    Ornstein-Uhlenbeck process of that standard deviation and speed_noise_time_s's
+    correlation, from the trial's seed and its own steps (the same in any batch, after a
+    place), none on an undriven wheel, none without noise or at 0."""
+    from dataclasses import replace
+
+    from nodes.sim.simulator import SimConfig, Simulator, SpeedNoise
+
+    base = SimConfig()
+    noisy = replace(base, robot=replace(base.robot, speed_noise_rad_s=0.8, speed_noise_time_s=0.2))
+    n, steps = 400, 300
+    process = SpeedNoise(noisy.robot, n, noisy.dt_s)
+    noise = CounterNoise(np.arange(n))
+    draws = np.array([process.step(noise) for _ in range(steps)])  # (steps, n, 2)
+    assert draws.std() == pytest.approx(0.8, rel=0.05)
+    keep = math.exp(-noisy.dt_s / 0.2)
+    lag1 = np.mean(draws[1:] * draws[:-1]) / np.mean(draws**2)
+    assert lag1 == pytest.approx(keep, abs=0.02)
+    assert abs(np.corrcoef(draws[:, :, 0].ravel(), draws[:, :, 1].ravel())[0, 1]) < 0.05
+    assert SpeedNoise(base.robot, n, base.dt_s).step(noise) is None
+
+    pose = np.zeros((3, 3))
+    pose[:, 1] = -1500.0
+    pwm = np.array([[700.0, 700.0], [700.0, 0.0], [700.0, 700.0]])
+
+    def run(config: SimConfig, seeds: np.ndarray, rows: slice) -> np.ndarray:
+        sim = Simulator(config, "straight", pose[rows], seeds)
+        out = []
+        for _ in range(50):
+            sim.step(pwm[rows], config.dt_s)
+            out.append(sim.drive.wheel_rad_s.copy())
+        return np.array(out)
+
+    together = run(noisy, np.array([5, 6, 7]), slice(0, 3))
+    alone = run(noisy, np.array([7]), slice(2, 3))
+    assert np.array_equal(together[:, 2], alone[:, 0])
+    quiet = run(base, np.array([5, 6, 7]), slice(0, 3))
+    assert not np.allclose(together[:, 0], quiet[:, 0])
+    assert np.array_equal(together[:, 1, 1], quiet[:, 1, 1])  # the undriven wheel
+    assert np.array_equal(run(noisy.without_noise(), np.array([5, 6, 7]), slice(0, 3)), quiet)
+    # a trial placed in a used slot starts its process afresh, as a trial alone does
+    sim = Simulator(noisy, "straight", pose[2:3], np.array([3]))
+    for _ in range(20):
+        sim.step(pwm[2:3], noisy.dt_s)
+    sim.place(np.array([True]), pose[2:3], np.array([7]))
+    replaced = []
+    for _ in range(50):
+        sim.step(pwm[2:3], noisy.dt_s)
+        replaced.append(sim.drive.wheel_rad_s.copy())
+    assert np.array_equal(np.array(replaced)[:, 0], alone[:, 0])

@@ -136,6 +136,14 @@ class RobotConfig:
     # stop passes at once, a reversal drops to 0 and grows again from there; 0: no ramp (the
     # built-in robot)
     pwm_slew_per_s: float = non_negative(0.0)
+    # each driven wheel's speed wanders about what its PWM drives it at (the floor, the
+    # casters, the motor's own roughness: what real wheels scatter beyond their commands): its
+    # steady speed is disturbed by a random process (Ornstein-Uhlenbeck, one per wheel, drawn
+    # from the trial's seed) of this standard deviation [rad/s] and correlation time; an
+    # undriven wheel coasts undisturbed; 0: none (the built-in robot; a robot profile fits it,
+    # README "Calibration")
+    speed_noise_rad_s: float = non_negative(0.0)
+    speed_noise_time_s: float = positive(0.2)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -259,15 +267,22 @@ class Drive:
         self.pose, self.wheel_rad_s = self.pose[index], self.wheel_rad_s[index]
         self.path_mm, self._motors = self.path_mm[index], self._motors[index]
 
-    def step(self, pwm: FloatArray, dt_s: float, ground_scale: Optional[FloatArray] = None) -> None:
+    def step(
+        self,
+        pwm: FloatArray,
+        dt_s: float,
+        ground_scale: Optional[FloatArray] = None,
+        disturbance: Optional[FloatArray] = None,
+    ) -> None:
         """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant;
-        ``ground_scale`` (N, 2): ground speed / turning speed of each wheel (slip; 1 default).
+        ``ground_scale`` (N, 2): ground speed / turning speed of each wheel (slip; 1 default);
+        ``disturbance`` (N, 2): added to each driven wheel's steady speed (robot.speed_noise).
 
         Each wheel follows its first-order lag exactly; the pose follows the exact arc of the
         mean wheel speeds over the step (the exact average of the exponential response).
         """
         cfg = self.config
-        end, mean = self.wheel_response(pwm, dt_s)
+        end, mean = self.wheel_response(pwm, dt_s, disturbance)
         ground = mean if ground_scale is None else mean * ground_scale
         v, w = body_twist(ground, cfg.wheel_radius_mm, cfg.track_width_mm)
         self.pose = arc_step(self.pose, v, w, dt_s)
@@ -275,13 +290,21 @@ class Drive:
         self.wheel_rad_s = end
 
     def wheel_response(
-        self, pwm: FloatArray, dt_s: Union[float, FloatArray]
+        self,
+        pwm: FloatArray,
+        dt_s: Union[float, FloatArray],
+        disturbance: Optional[FloatArray] = None,
     ) -> Tuple[FloatArray, FloatArray]:
         """The wheel speeds (N, 2) after ``dt_s`` of the PWM (N, 2) held constant, and their
-        exact mean over it (``dt_s``: one step for all, or (N, 1) one per robot, > 0)."""
+        exact mean over it (``dt_s``: one step for all, or (N, 1) one per robot, > 0);
+        ``disturbance`` (N, 2) [rad/s] moves a driven wheel's steady speed, in the
+        direction it is driven (never past 0)."""
         dead_zone, gain, tau = self._motors[:, 0], self._motors[:, 1], self._motors[:, 2]
         above = np.maximum(np.abs(pwm) - dead_zone, 0.0)
-        target = np.sign(pwm) * np.minimum(gain * above, self._max_speed)
+        speed = np.minimum(gain * above, self._max_speed)
+        if disturbance is not None:
+            speed = np.where(above > 0.0, np.maximum(speed + disturbance, 0.0), speed)
+        target = np.sign(pwm) * speed
         if self._coasts:
             tau = np.where(above > 0.0, tau, self._motors[:, 3])
         decay = np.exp(-dt_s / tau)

@@ -31,7 +31,7 @@ from nodes.sim.sensors import (
 )
 from nodes.sim.world import WorldConfig, build_segments, distance_to_segments, polygon_hits_walls
 
-STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40, "motors": 45}
+STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40, "motors": 45, "speed_noise": 47}
 
 
 def _tfmini() -> RangeSensorConfig:
@@ -83,7 +83,7 @@ class SimConfig:
             tfmini=replace(self.tfmini, **quiet),
             laser=replace(self.laser, noise_sigma_mm=0.0, invalid_probability=0.0),
             encoders=replace(self.encoders, noise_sigma_rad_s=0.0),
-            robot=replace(self.robot, motor_spread=MotorSpread()),
+            robot=replace(self.robot, motor_spread=MotorSpread(), speed_noise_rad_s=0.0),
         )
 
 
@@ -150,6 +150,38 @@ class MotorPath:
         return self.at_motors
 
 
+class SpeedNoise:
+    """Each wheel's speed disturbance of N robots (robot.speed_noise_rad_s; None while 0): an
+    Ornstein-Uhlenbeck process per wheel, stationary from a trial's first step, its normals
+    drawn from the trial's seed and its own step count, so that a trial's disturbance does
+    not depend on its batch."""
+
+    def __init__(self, robot: RobotConfig, n: int, dt_s: float) -> None:
+        self.sigma = robot.speed_noise_rad_s
+        self.keep = math.exp(-dt_s / robot.speed_noise_time_s)
+        self.value = np.zeros((n, 2))
+        self.steps = np.zeros(n, dtype=np.int64)  # each trial's steps so far
+
+    def reset(self, mask: BoolArray) -> None:
+        self.value[mask] = 0.0
+        self.steps[mask] = 0
+
+    def take(self, index: np.ndarray) -> None:
+        self.value, self.steps = self.value[index], self.steps[index]
+
+    def step(self, noise: CounterNoise) -> Optional[FloatArray]:
+        """This step's disturbance (N, 2) [rad/s], or None without speed noise."""
+        if self.sigma <= 0:
+            return None
+        z = noise.normal(STREAMS["speed_noise"], self.steps, 2)
+        first = (self.steps == 0)[:, None]
+        innovation = math.sqrt(1.0 - self.keep**2)
+        self.value = np.where(first, z, self.value * self.keep + innovation * z)
+        self.steps = self.steps + 1
+        result: FloatArray = self.sigma * self.value
+        return result
+
+
 class Simulator:
     """N robots in one world (straight wall or L corner)."""
 
@@ -186,6 +218,7 @@ class Simulator:
         self.command_age_s = np.zeros(n)  # since its last PWM command
         self.motor_stop = np.zeros(n, dtype=bool)  # the driver's stop input (docking faults)
         self.motor_path = MotorPath(config.robot, n, config.dt_s)
+        self.speed_noise = SpeedNoise(config.robot, n, config.dt_s)
         self._vary_motors(np.ones(n, dtype=bool))
 
     def _vary_motors(self, mask: BoolArray) -> None:
@@ -205,6 +238,7 @@ class Simulator:
         self.command_age_s[mask] = 0.0
         self.motor_stop[mask] = False
         self.motor_path.reset(mask)
+        self.speed_noise.reset(mask)
         self._steps_to_recheck = 0
         self.collided[mask] = self.touching()[mask]
 
@@ -218,6 +252,7 @@ class Simulator:
         self.command, self.command_age_s = self.command[index], self.command_age_s[index]
         self.motor_stop = self.motor_stop[index]
         self.motor_path.take(index)
+        self.speed_noise.take(index)
 
     @property
     def n(self) -> int:
@@ -274,11 +309,12 @@ class Simulator:
             k = np.zeros(n, dtype=np.int64) if step is None else step
             motors = self.faults.motor_pwm(motors, t, k, self.noise)
             scale = self.faults.ground_scale(t)
+        disturbance = self.speed_noise.step(self.noise)
         sub = dt_s / self.config.physics_substeps
         frozen = self.collided.copy()
         before = self.drive.pose.copy()
         for _ in range(self.config.physics_substeps):
-            self.drive.step(motors, sub, scale)
+            self.drive.step(motors, sub, scale, disturbance)
         self.drive.pose[frozen] = before[frozen]
         self.drive.wheel_rad_s[frozen] = 0.0
         self.collided |= self.touching()
