@@ -101,12 +101,19 @@ PARAMS = (
     Param("time_constant", "both", "time_constant_s", 0.02, 0.6, True),
     Param("actuation_delay", "robot", "actuation_delay_s", 0.0, 0.3, False),
     Param("pwm_slew", "robot", "pwm_slew_per_s", 300.0, 30000.0, True, zero_is_high=True),
+    # the wheels' own scatter (sim.robot.speed_noise_rad_s): what the closed loop's wheel cycle
+    # and the turn it makes (cruise_sd, turn_sd) see; its low bound stands for none
+    Param("speed_noise", "robot", "speed_noise_rad_s", 0.05, 5.0, True),
 )
 
 
-# what ``identify`` fits: PARAMS, with a lag up to 1.5 s and the coasting lag of its own
+# what ``identify`` fits: PARAMS but the speed noise (open loop, the logs' own speeds drive
+# the commands: a least squares on them cannot see it), with a lag up to 1.5 s and the
+# coasting lag of its own
 IDENTIFY_PARAMS = tuple(
-    replace(p, high=1.5) if p.name == "time_constant" else p for p in PARAMS
+    replace(p, high=1.5) if p.name == "time_constant" else p
+    for p in PARAMS
+    if p.name != "speed_noise"
 ) + (Param("coast_time_constant", "both", "coast_time_constant_s", 0.02, 3.0, True),)
 
 

@@ -87,7 +87,7 @@ def test_the_engine_reports_each_trial_s_overshoot_in_any_number_of_processes() 
 
 def test_params_map_the_unit_cube_onto_their_bounds_and_back() -> None:
     from nodes.sim.settings import AgvConfig
-    from pipeline.calibrate import PARAMS, _encode, decode, with_params
+    from pipeline.calibrate import IDENTIFY_PARAMS, PARAMS, _encode, decode, with_params
 
     config = AgvConfig()
     values = decode(_encode(config))
@@ -98,11 +98,14 @@ def test_params_map_the_unit_cube_onto_their_bounds_and_back() -> None:
     assert values["pwm_slew"] == pytest.approx(30000.0)  # the built-in 0 (no ramp): the top
     for p in PARAMS:
         assert p.value(0.0) == pytest.approx(p.low) and p.value(1.0) == pytest.approx(p.high)
-    values.update(right_gain=0.2, time_constant=0.3, pwm_slew=2000.0)
+    assert values["speed_noise"] == pytest.approx(0.05)  # the built-in 0: the low bound
+    values.update(right_gain=0.2, time_constant=0.3, pwm_slew=2000.0, speed_noise=0.7)
     robot = with_params(config, values).sim.robot
     assert robot.right_motor.gain_rad_s_per_pwm == 0.2
     assert robot.left_motor.time_constant_s == robot.right_motor.time_constant_s == 0.3
-    assert robot.pwm_slew_per_s == 2000.0
+    assert robot.pwm_slew_per_s == 2000.0 and robot.speed_noise_rad_s == 0.7
+    # identify (open loop) does not fit the speed noise, which its least squares cannot see
+    assert "speed_noise" not in {p.name for p in IDENTIFY_PARAMS}
 
 
 def test_folds_cover_every_ride_once() -> None:
