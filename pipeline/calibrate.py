@@ -98,23 +98,21 @@ PARAMS = (
     Param("right_gain", "right_motor", "gain_rad_s_per_pwm", 0.01, 1.0, True),
     Param("left_dead_zone", "left_motor", "dead_zone_pwm", 300.0, 620.0, False),
     Param("right_dead_zone", "right_motor", "dead_zone_pwm", 300.0, 620.0, False),
-    Param("time_constant", "both", "time_constant_s", 0.02, 0.6, True),
+    Param("time_constant", "both", "time_constant_s", 0.02, 1.5, True),
     Param("actuation_delay", "robot", "actuation_delay_s", 0.0, 0.3, False),
     Param("pwm_slew", "robot", "pwm_slew_per_s", 300.0, 30000.0, True, zero_is_high=True),
+    Param("coast_time_constant", "both", "coast_time_constant_s", 0.02, 3.0, True),
     # the wheels' own scatter (sim.robot.speed_noise_rad_s): what the closed loop's wheel cycle
     # and the turn it makes (cruise_sd, turn_sd) see; its low bound stands for none
     Param("speed_noise", "robot", "speed_noise_rad_s", 0.05, 5.0, True),
 )
 
-
 # what ``identify`` fits: PARAMS but the speed noise (open loop, the logs' own speeds drive
-# the commands: a least squares on them cannot see it), with a lag up to 1.5 s and the
-# coasting lag of its own
-IDENTIFY_PARAMS = tuple(
-    replace(p, high=1.5) if p.name == "time_constant" else p
-    for p in PARAMS
-    if p.name != "speed_noise"
-) + (Param("coast_time_constant", "both", "coast_time_constant_s", 0.02, 3.0, True),)
+# the commands: a least squares on them cannot see it)
+IDENTIFY_PARAMS = tuple(p for p in PARAMS if p.name != "speed_noise")
+# where a fit starts the speed noise when its start has none [rad/s]: the shared rides'
+# wheels scatter by ~1 rad/s in steady motion (README "Simulator")
+SPEED_NOISE_START = 1.0
 
 
 def _motors_of(p: Param) -> Tuple[str, ...]:
@@ -560,9 +558,9 @@ def fit(
     say: Callable[[str], None] = lambda _: None,
     start: Optional[Dict[str, float]] = None,
 ) -> Fit:
-    """CMA-ES over PARAMS (in [0, 1] each), started from ``config``'s own motors, or from
-    the values ``start`` (evaluated as it is and kept unless a candidate beats it, so the
-    fit is never worse than it)."""
+    """CMA-ES over PARAMS (in [0, 1] each), started from the values ``start`` or else
+    ``config``'s own motors (evaluated as it is and kept unless a candidate beats it, so the
+    fit is never worse than its start)."""
     import cma  # type: ignore[import-untyped]
 
     x0 = _encode(config if start is None else with_params(config, start))
@@ -579,13 +577,12 @@ def fit(
     )
     best, best_loss, evaluations = list(x0), math.inf, 0
     with _pool(options.jobs) as pool:
-        if start is not None:
-            # the start itself, as it is: CMA-ES's bound handling moves an injected point
-            # that lies near a bound (a fold's delay of a few ms), so its own evaluation of
-            # it may not be the start's
-            (best_loss,) = _losses(config, rides, [x0], options, pool)
-            evaluations += 1
-            es.inject([x0], force=True)
+        # the start itself, as it is: CMA-ES's bound handling moves an injected point that
+        # lies near a bound (a fold's delay of a few ms), so its own evaluation of it may not
+        # be the start's
+        (best_loss,) = _losses(config, rides, [x0], options, pool)
+        evaluations += 1
+        es.inject([x0], force=True)
         while not es.stop():
             candidates = es.ask()
             losses = _losses(config, rides, candidates, options, pool)
@@ -666,7 +663,7 @@ def cross_validate(
         train = _training(rides, held)
         say(f"calibrate: fold {k + 1}/{folds}: fit on {len(train)} rides, score {len(held)}")
         train_logs = _logs_of(logs, train)
-        fitted = fit(config, train, options, say)
+        fitted = fit(config, train, options, say, fold_start(config, train_logs))
         fits.append({"fold": k + 1, "held_out": [rides[i].name for i in held], **fitted.values})
         robot = with_params(config, fitted.values).sim.robot
         fits[-1]["wheel_trajectory_rms_rad_s"] = _rms_or_none(robot, train_logs)
@@ -678,6 +675,17 @@ def cross_validate(
     summary["with_spread"]["motor_spread"] = spread
     summary["fits"] = fits
     return summary
+
+
+def fold_start(config: AgvConfig, logs: Sequence[WheelLog]) -> Optional[Dict[str, float]]:
+    """Where a fold's fit starts: the motors its training rides' wheel logs identify
+    (``identify``: the motors alone, from their commands), with the config's speed noise or
+    SPEED_NOISE_START; None (``config``'s own motors) where none of them logs its wheels."""
+    if not logs:
+        return None
+    found = identify(config, logs).values
+    noise = config.sim.robot.speed_noise_rad_s or SPEED_NOISE_START
+    return {**found, "speed_noise": noise}
 
 
 def _rms_or_none(robot: Any, logs: Sequence[WheelLog]) -> Optional[float]:
