@@ -143,6 +143,9 @@ def test_calibrate_writes_a_profile_every_config_loads(
     cv = report["cross_validation"]
     assert [row["ride"] for row in cv["per_ride"]] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
     assert len(cv["fits"]) == 2
+    # every fit has the wheels' speed noise and the coasting lag, and the profile carries them
+    assert all(f["speed_noise"] > 0 and f["coast_time_constant"] > 0 for f in cv["fits"])
+    assert robot.speed_noise_rad_s == pytest.approx(report["values"]["speed_noise"], abs=1e-6)
     # the fit on every ride starts from the folds' fit that fits them best, never worse
     started = report["provenance"]["started_from"]
     assert started["fold"] in (1, 2) and f"from fold {started['fold']}'s fit" in printed.err
@@ -490,3 +493,29 @@ def test_the_fit_scores_each_wheel_apart() -> None:
     assert terms["peak"] == pytest.approx(0.0) and terms["cruise"] == pytest.approx(0.0)
     left_off = replace(same, start_peak_rad_s=(own_peak[0] + SCALES["peak"], own_peak[1]))
     assert loss_terms(sim, [left_off], 0.1)["peak"] == pytest.approx(0.5)
+
+
+def test_a_folds_fit_starts_from_its_identified_motors(monkeypatch: pytest.MonkeyPatch) -> None:
+    """fold_start: the motors identify finds on the training rides' wheel logs, with the
+    config's speed noise (SPEED_NOISE_START where it has none); None without wheel logs."""
+    from dataclasses import replace
+
+    import pipeline.calibrate as calibrate
+    from nodes.sim.settings import AgvConfig
+
+    found = {"left_gain": 0.2, "time_constant": 0.6}
+    seen = []
+
+    def fake_identify(config: AgvConfig, logs: list) -> calibrate.Identified:
+        seen.append(len(logs))
+        return calibrate.Identified(dict(found), {}, [])
+
+    monkeypatch.setattr(calibrate, "identify", fake_identify)
+    config = AgvConfig()
+    assert calibrate.fold_start(config, []) is None and seen == []
+    start = calibrate.fold_start(config, ["log"])  # type: ignore[list-item]
+    assert start == {**found, "speed_noise": calibrate.SPEED_NOISE_START} and seen == [1]
+    noisy = replace(
+        config, sim=replace(config.sim, robot=replace(config.sim.robot, speed_noise_rad_s=0.4))
+    )
+    assert calibrate.fold_start(noisy, ["log"])["speed_noise"] == 0.4  # type: ignore[index,list-item]

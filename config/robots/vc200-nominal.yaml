@@ -15,13 +15,13 @@ base: vc200.yaml
 controllers:
   default:
     align_pid:
-      ki: 4.0
-      kp: 6.0
+      ki: 1.5503
+      kp: 3.7354
     monitor:
-      runaway_time_s: 0.1
-      tracking_response_s: 0.1608
+      runaway_time_s: 1.3989
+      tracking_response_s: 1.4989
       tracking_start_s: 0.0
-      tracking_time_s: 0.1
+      tracking_time_s: 1.3989
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
@@ -29,10 +29,10 @@ controllers:
     stop:
       angle_tolerance_rad: 0.006
       settle_straight: true
-      stop_time_s: 0.0544
+      stop_time_s: 0.2193
       wheel_coast_s:
-      - 0.0544
-      - 0.0544
+      - 0.2193
+      - 0.2193
 sim:
   robot:
     motor_spread:
@@ -43,31 +43,31 @@ sim:
 wheels:
   left:
     anti_windup: true
-    brake_pwm_per_rad_s: 0.0
-    dead_zone_offset_pwm: 435.156
+    brake_pwm_per_rad_s: 13.038
+    dead_zone_offset_pwm: 305.627
     dead_zone_search: false
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 10.1186
-      kp: 0.5614
+      ki: 11.1972
+      kp: 14.6249
     rein_pwm_s: 0.0
-    search_delay_s: 0.0053
+    search_delay_s: 0.0928
     stall_fraction: 0.0
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
-    brake_pwm_per_rad_s: 0.0
-    dead_zone_offset_pwm: 361.813
+    brake_pwm_per_rad_s: 26.63
+    dead_zone_offset_pwm: 425.466
     dead_zone_search: false
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 53.9334
-      kp: 2.9924
+      ki: 22.8704
+      kp: 29.8715
     rein_pwm_s: 0.0
-    search_delay_s: 0.0053
+    search_delay_s: 0.0928
     stall_fraction: 0.0
     stall_ramp_pwm_s: 0.0

@@ -1,24 +1,26 @@
 # Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with
 # --config (agv-sim, the nodes' ~config). Provenance:
-#   commit: "c23c647efaabb9f230306160d56c7c09cb2685e6"
-#   made: "2026-12-20T08:47:05Z"
+#   commit: "5460f7d8a46b00b686c774a4f127add1a4d2a659"
+#   made: "2026-12-23T17:20:07Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9", "rides_new_500/ride_0_base_speed_2.8_without_rosbag", "rides_new_500/ride_1_base_speed_2.8_without_rosbag", "rides_new_500/ride_5_base_speed_2.5_without_rosbag", "rides_new_500/ride_6_base_speed_2.5_without_rosbag"]
 #   controller: "legacy"
 #   generations: 12
 #   popsize: 8
 #   repeats: 4
 #   seed: 0
-#   loss: 17.8536
-#   started_from: {"fold": 3, "loss": 17.8947}
+#   loss: 20.0444
+#   started_from: {"fold": 4, "loss": 21.2}
 # Uncertainty of each value (CMA-ES's standard deviation at the end; spread of the
 # cross-validation folds' fits):
-#   left_gain: 0.9385 +- 0.23 (folds: +- 0.36)
-#   right_gain: 0.1761 +- 0.089 (folds: +- 0.36)
-#   left_dead_zone: 435.2 +- 30 (folds: +- 52)
-#   right_dead_zone: 361.8 +- 31 (folds: +- 26)
-#   time_constant: 0.05548 +- 0.019 (folds: +- 0.011)
-#   actuation_delay: 0.005301 +- 0.014 (folds: +- 0.0025)
-#   pwm_slew: 1.114e+04 +- 4.5e+03 (folds: +- 7.1e+03)
+#   left_gain: 0.4633 +- 0.42 (folds: +- 0.041)
+#   right_gain: 0.2268 +- 0.22 (folds: +- 0.023)
+#   left_dead_zone: 305.6 +- 34 (folds: +- 26)
+#   right_dead_zone: 425.5 +- 55 (folds: +- 48)
+#   time_constant: 1.306 +- 0.45 (folds: +- 0.41)
+#   actuation_delay: 0.09275 +- 0.07 (folds: +- 0.12)
+#   pwm_slew: 1.261e+04 +- 1.3e+04 (folds: +- 6.7e+03)
+#   coast_time_constant: 1.173 +- 1.3 (folds: +- 0.62)
+#   speed_noise: 0.145 +- 0.17 (folds: +- 0.58)
 # motor_spread: each trial (with noise on) draws its motors with the folds' spread
 # (nodes/sim/robot.py MotorSpread; modes: one per fold, its fit's deviation from the
 # folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone
@@ -35,13 +37,13 @@
 controllers:
   default:
     align_pid:
-      ki: 4.0
-      kp: 6.0
+      ki: 1.5503
+      kp: 3.7354
     monitor:
-      runaway_time_s: 0.1
-      tracking_response_s: 0.1608
-      tracking_start_s: 0.4
-      tracking_time_s: 0.2345
+      runaway_time_s: 1.3989
+      tracking_response_s: 1.4989
+      tracking_start_s: 5.595504
+      tracking_time_s: 1.3989
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
@@ -49,72 +51,75 @@ controllers:
     stop:
       angle_tolerance_rad: 0.006
       settle_straight: true
-      stop_time_s: 0.0544
+      stop_time_s: 0.7372
       wheel_coast_s:
-      - 0.0544
-      - 0.0544
+      - 0.7173
+      - 0.7572
 sim:
   robot:
-    actuation_delay_s: 0.005301
+    actuation_delay_s: 0.092753
     left_motor:
-      dead_zone_pwm: 435.155611
-      gain_rad_s_per_pwm: 0.938531
-      time_constant_s: 0.055484
+      coast_time_constant_s: 1.173128
+      dead_zone_pwm: 305.626548
+      gain_rad_s_per_pwm: 0.463328
+      time_constant_s: 1.306123
     motor_spread:
       modes:
-      - - -0.5911
-        - 0.2086
-        - -17.3391
-        - 7.4504
-        - -0.1005
-      - - 0.2401
-        - 0.3141
-        - -31.9405
-        - 5.8382
-        - 0.0116
-      - - 0.2357
-        - -0.687
-        - 14.6772
-        - -22.0502
-        - -0.0494
-      - - 0.1152
-        - 0.1643
-        - 34.6023
-        - 8.7616
-        - 0.1384
-    pwm_slew_per_s: 11135.693268
+      - - 0.0286
+        - 0.1129
+        - 10.083
+        - 22.6299
+        - -0.2436
+      - - 0.2226
+        - -0.0463
+        - 4.4032
+        - -8.7237
+        - 0.336
+      - - -0.208
+        - -0.1683
+        - -22.6598
+        - -35.5177
+        - 0.1553
+      - - -0.0432
+        - 0.1017
+        - 8.1735
+        - 21.6115
+        - -0.2477
+    pwm_slew_per_s: 12614.744015
     right_motor:
-      dead_zone_pwm: 361.812937
-      gain_rad_s_per_pwm: 0.17608
-      time_constant_s: 0.055484
+      coast_time_constant_s: 1.173128
+      dead_zone_pwm: 425.466183
+      gain_rad_s_per_pwm: 0.226843
+      time_constant_s: 1.306123
+    speed_noise_rad_s: 0.144974
 wheels:
   left:
     anti_windup: true
-    brake_pwm_per_rad_s: 0.0
-    dead_zone_offset_pwm: 304.447
+    brake_pwm_per_rad_s: 13.038
+    dead_zone_offset_pwm: 239.42
     dead_zone_search: true
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 10.1186
-      kp: 0.5614
-    rein_pwm_s: 392.12
-    search_delay_s: 0.0053
+      ki: 11.1972
+      kp: 14.6249
+    rein_pwm_s: 14.2
+    search_delay_s: 0.0928
     stall_fraction: 0.5
-    stall_ramp_pwm_s: 784.25
+    stall_ramp_pwm_s: 28.4
   right:
     anti_windup: true
-    brake_pwm_per_rad_s: 0.0
-    dead_zone_offset_pwm: 297.949
+    brake_pwm_per_rad_s: 26.63
+    dead_zone_offset_pwm: 305.134
     dead_zone_search: true
     hold_integral: true
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 53.9334
-      kp: 2.9924
-    rein_pwm_s: 191.59
-    search_delay_s: 0.0053
+      ki: 22.8704
+      kp: 29.8715
+    rein_pwm_s: 25.8
+    search_delay_s: 0.0928
     stall_fraction: 0.5
-    stall_ramp_pwm_s: 383.18
+    stall_ramp_pwm_s: 51.61
