@@ -209,9 +209,10 @@ def test_ros_and_headless_drivers_agree(ros: RosMaster, tmp_path: Path, noise: b
                 assert abs(ros_result["front_error_mm"] - res.front_error_mm[i]) < errors_mm, name
 
 
-@pytest.mark.parametrize("name", ["vc200.yaml", "vc200-identified.yaml"])
+# (the campaign seed of each: one whose six trials mostly dock on that profile)
+@pytest.mark.parametrize(("name", "seed"), [("vc200.yaml", 2), ("vc200-identified.yaml", 0)])
 def test_ros_and_headless_agree_on_a_profile_that_draws_its_motors(
-    ros: RosMaster, tmp_path: Path, name: str
+    ros: RosMaster, tmp_path: Path, name: str, seed: int
 ) -> None:
     """config/robots/vc200.yaml draws each trial's motors and its wheel loops hold integrals,
     search dead zones and rein in runaways: the ROS wheel node starts afresh at each
@@ -232,14 +233,14 @@ def test_ros_and_headless_agree_on_a_profile_that_draws_its_motors(
         "trials:=6",
         "wall:=straight",
         "real_time_factor:=20",
-        "seed:=0",
+        f"seed:={seed}",
         "lockstep_timeout_s:=1",
         f"config:={profile}",
     ]
     done = ros.run(argv, timeout_s=400)
     assert done.returncode == 0, done.stdout[-3000:]
     config = load_config(profile)
-    (res,), _ = run_sweep(config, sample_sweep(config, ["straight"], 6, 0), noise=True)
+    (res,), _ = run_sweep(config, sample_sweep(config, ["straight"], 6, seed), noise=True)
     assert res.outcome.count("docked") >= 4  # the trials this checks mostly dock
     for i in range(6):
         with AnyReader([out / f"straight_{i:05d}.bag"]) as reader:

@@ -169,11 +169,15 @@ class SpeedNoise:
     def take(self, index: np.ndarray) -> None:
         self.value, self.steps = self.value[index], self.steps[index]
 
-    def step(self, noise: CounterNoise) -> Optional[FloatArray]:
-        """This step's disturbance (N, 2) [rad/s], or None without speed noise."""
+    def step(self, noise: CounterNoise, step: Optional[np.ndarray] = None) -> Optional[FloatArray]:
+        """This step's disturbance (N, 2) [rad/s], or None without speed noise; ``step``:
+        each trial's step count as its driver counts it (the one its sensors' samples and
+        faults are timed by; default: the steps this process has taken since the trial's
+        start)."""
         if self.sigma <= 0:
             return None
-        z = noise.normal(STREAMS["speed_noise"], self.steps, 2)
+        counter = self.steps if step is None else np.asarray(step, dtype=np.int64)
+        z = noise.normal(STREAMS["speed_noise"], counter, 2)
         first = (self.steps == 0)[:, None]
         innovation = math.sqrt(1.0 - self.keep**2)
         self.value = np.where(first, z, self.value * self.keep + innovation * z)
@@ -309,7 +313,7 @@ class Simulator:
             k = np.zeros(n, dtype=np.int64) if step is None else step
             motors = self.faults.motor_pwm(motors, t, k, self.noise)
             scale = self.faults.ground_scale(t)
-        disturbance = self.speed_noise.step(self.noise)
+        disturbance = self.speed_noise.step(self.noise, step)
         sub = dt_s / self.config.physics_substeps
         frozen = self.collided.copy()
         before = self.drive.pose.copy()
