@@ -128,6 +128,7 @@ wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    motor_gain_rad_s_per_pwm: 0.0
     rein_pwm_s: 0.0
   right:
     pid:
@@ -151,6 +152,7 @@ wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    motor_gain_rad_s_per_pwm: 0.0
     rein_pwm_s: 0.0
 legacy_wheels:
   left:
@@ -175,6 +177,7 @@ legacy_wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    motor_gain_rad_s_per_pwm: 0.0
     rein_pwm_s: 0.0
   right:
     pid:
@@ -198,6 +201,7 @@ legacy_wheels:
     dead_zone_search: false
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
+    motor_gain_rad_s_per_pwm: 0.0
     rein_pwm_s: 0.0
 trials:
   distance_mm:

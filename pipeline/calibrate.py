@@ -775,8 +775,12 @@ def profile_text(
     """The robot profile: a --config override of sim.robot's motors (``fitted`` on
     ``config``) and their trial-to-trial spread, and of the default controller tuned for those
     motors (pipeline/tune.py), provenance on top."""
-    from pipeline.tune import DEFAULT_RESPONSE_S, tuned_note
+    from pipeline.tune import tuned_note, wheel_response_s
 
+    fitted_config = with_params(config, fitted.values, PARAMS)
+    if motor_spread:
+        fitted_config = with_spread(fitted_config, motor_spread)
+    robot = fitted_config.sim.robot
     header = [
         "# Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with",
         "# --config (agv-sim, the nodes' ~config). Provenance:",
@@ -793,7 +797,7 @@ def profile_text(
         "# folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone",
         "# PWM, right dead zone PWM, log lag]): agv-sim run/compare --repeats then give each",
         "# start a range that holds that uncertainty too.",
-        *tuned_note(DEFAULT_RESPONSE_S),
+        *tuned_note(wheel_response_s(robot)),
     ]
     return "\n".join(header) + "\n" + _profile_body(config, fitted.values, PARAMS, motor_spread)
 

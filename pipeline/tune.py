@@ -6,7 +6,8 @@ the wheel loops' offsets). On other motors they fail: a calibrated VC200 profile
 rad/s per PWM, 0.25 s lag) docks 65 % of its trials with them. For each motor (gain ``K``, lag
 ``tau``, dead zone ``dz``) and a wanted wheel-loop response ``lam`` (lambda tuning of a PI loop
 on a first-order plant: the PI zero cancels the motor's pole, the closed loop is a first-order
-lag of ``lam``):
+lag of ``lam``; for a profile whose motors vary, at least what keeps a strong, quick drawn
+motor stable: ``wheel_response_s``):
 
 - ``wheels.<side>.dead_zone_offset_pwm = dz`` (the PID trims it both ways: ``offset_trim``),
   ``pid.kp = tau / (K (lam + theta))``, ``pid.ki = 1 / (K (lam + theta))``, ``pid.kd = 0``,
@@ -26,7 +27,11 @@ lag of ``lam``):
 - ``wheels.<side>.brake_pwm_per_rad_s = (tau / tau_b - 1) / K`` for a motor that lags more
   than a braked stop, ``tau_b = max(2 theta, lam)`` (else 0: it coasts): a wheel told to stop
   is braked so that it slows with the lag ``tau_b``, not its motor's (twice the delay: a brake
-  whose command arrives that late would overshoot into reverse);
+  whose command arrives that late would overshoot into reverse); with a spread,
+  ``motor_gain_rad_s_per_pwm = K`` makes that brake start from the dead zone the wheel's
+  driving showed, not from the offset below it (``nodes.control.wheels.DrivenDeadZone``: a
+  drawn motor whose dead zone lies above the offset otherwise coasts on for seconds, and on
+  the VC200 spread, seed 0, 400 straight trials, 151 docked against 351 with it);
 - ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
   its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
   behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
@@ -79,6 +84,13 @@ from nodes.sim.simulator import MotorPath
 ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
 
 DEFAULT_RESPONSE_S = 0.1
+# a profile whose motors vary (motor_spread): the wheel loops answer no faster than keeps a
+# drawn motor SPREAD_SDS standard deviations stronger (log gain, the larger motor's) and
+# quicker (log lag) than the fit PHASE_MARGIN_RAD of phase margin behind the command delay
+# (``wheel_response_s``; the VC200 spread, seed 0, 400 trials each, docked straight / L:
+# response 0.1 s 351 / 334, 0.2 s 372 / 372, 0.3 s 377 / 370, 0.45 s 367 / 358)
+SPREAD_SDS = 1.5
+PHASE_MARGIN_RAD = math.pi / 4
 TAIL_MARGIN_MM = 60.0
 # the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
 # rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
@@ -177,7 +189,29 @@ def _wheel(
     wheel["stall_fraction"] = STALL_FRACTION if spread else 0.0
     wheel["rein_pwm_s"] = round(REIN_FRACTION * wheel["stall_ramp_pwm_s"], 2)
     wheel["brake_pwm_per_rad_s"] = brake_gain(motor, braked_stop_s(response_s, delay_s))
+    # with a spread, the brake opposes the motion from the dead zone the driving showed (the
+    # fit's gain; without one the offset is the fitted dead zone, which brakes the fit better)
+    wheel["motor_gain_rad_s_per_pwm"] = round(k, 6) if spread else 0.0
     return wheel
+
+
+def wheel_response_s(robot: RobotConfig, requested_s: float = DEFAULT_RESPONSE_S) -> float:
+    """The wheel loops' response the tune makes: ``requested_s``, or for a profile whose motors
+    vary, at least what keeps the loop stable on a drawn motor ``g`` times stronger and ``l``
+    times quicker than the fit (SPREAD_SDS of each): lambda-tuned on the fit, its loop gain
+    beyond the motor's corner is ``g / (l (lam + theta) s)`` behind the delay ``theta``, which
+    crosses over at ``g / (l (lam + theta))`` with ``pi / 2 - omega theta`` of phase to spare,
+    so ``lam + theta >= g theta / (l (pi / 2 - PHASE_MARGIN_RAD))``. (A loop tuned for a 1.3 s
+    lag on a motor drawn at 0.5 s with a stronger gain limit-cycles between 1.5 and 5 rad/s
+    at 0.1 s.)"""
+    spread = robot.motor_spread
+    theta = robot.actuation_delay_s
+    sds = max(spread.gain_sds()) + spread.lag_sd()
+    if theta <= 0 or sds <= 0:
+        return requested_s
+    ratio = math.exp(SPREAD_SDS * sds)
+    stable = ratio * theta / (0.5 * math.pi - PHASE_MARGIN_RAD) - theta
+    return max(requested_s, round(stable, 4))
 
 
 def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> float:
@@ -220,6 +254,7 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
         "wheel_response_s",
         f"must be a positive number of seconds, got {response_s!r}",
     )
+    response_s = wheel_response_s(robot, response_s)
     left, right = robot.left_motor, robot.right_motor
     delay = robot.actuation_delay_s
     # the wheels' lag behind a command: the motors' own, after the command path's delay
@@ -309,7 +344,8 @@ def tune_profile(
         base = (profile.parent / data["base"]).resolve()
         data["base"] = os.path.relpath(base, out.resolve().parent)
     body = yaml.safe_dump(merge(data, tuned), sort_keys=True)
-    write_text(out, "\n".join(header + tuned_note(response_s)) + "\n" + body)
+    note = tuned_note(wheel_response_s(robot, response_s))
+    write_text(out, "\n".join(header + note) + "\n" + body)
     return tuned
 
 

@@ -277,6 +277,69 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     assert wheels["left"]["rein_pwm_s"] == pytest.approx(REIN_FRACTION * ramp, abs=0.01)
     assert fixed["wheels"]["left"]["rein_pwm_s"] == 0.0  # (no spread: no ramp, no reins)
     assert tuned["controllers"]["default"]["monitor"]["tracking_start_s"] == START_S
+    # ... and brakes from the dead zone its driving shows (the fit's gain), not the offset
+    assert wheels["left"]["motor_gain_rad_s_per_pwm"] == pytest.approx(
+        robot.left_motor.gain_rad_s_per_pwm
+    )
+    assert fixed["wheels"]["left"]["motor_gain_rad_s_per_pwm"] == 0.0
+
+
+def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driving_showed() -> (
+    None
+):
+    """A drawn motor 60 PWM above the loop's offset (a spread profile's offsets lie below its
+    dead zones): braked from the offset it coasts on with its own lag; with the motor's gain
+    (motor_gain_rad_s_per_pwm) the brake starts from the dead zone the driving showed and the
+    wheel stops as the brake was made to, within a few tenths."""
+    from nodes.sim.robot import MotorConfig
+    from pipeline.tune import run_on_s
+
+    robot = load_config(None).sim.robot
+    motor = MotorConfig(400.0, 0.25, 1.2, coast_time_constant_s=1.2)
+    wheel = {
+        "dead_zone_offset_pwm": 340.0,
+        "pid": {"kp": 24.0, "ki": 20.0, "kd": 0.0},
+        "offset_trim": True,
+        "anti_windup": True,
+        "hold_integral": True,
+        "brake_pwm_per_rad_s": 20.0,
+    }
+    from_offset = run_on_s(robot, motor, wheel)
+    from_driving = run_on_s(robot, motor, {**wheel, "motor_gain_rad_s_per_pwm": 0.25})
+    on_the_dead_zone = run_on_s(robot, motor, {**wheel, "dead_zone_offset_pwm": 400.0})
+    assert from_offset > 0.8  # (it coasts most of its 1.2 s lag)
+    assert from_driving < 0.4
+    assert from_driving == pytest.approx(on_the_dead_zone, abs=0.05)
+
+
+def test_a_profile_whose_motors_vary_gets_wheel_loops_slow_enough_for_its_quick_draws() -> None:
+    """wheel_response_s: without a spread (or a delay) the requested response; with one, the
+    response that keeps PHASE_MARGIN_RAD on a motor SPREAD_SDS stronger and quicker than the
+    fit behind the delay, and the PI gains, alignment and monitor follow that response."""
+    import math
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorSpread
+    from pipeline.tune import PHASE_MARGIN_RAD, SPREAD_SDS, tuned_controller, wheel_response_s
+
+    robot = replace(load_config(None).sim.robot, actuation_delay_s=0.1)
+    assert wheel_response_s(robot, 0.1) == 0.1
+    spread = MotorSpread(time_constant_sigma=0.3, modes=((0.2, 0.0, 0.0, 0.0, 0.4),))
+    assert spread.lag_sd() == pytest.approx(0.5)
+    varied = replace(robot, motor_spread=spread)
+    ratio = math.exp(SPREAD_SDS * (0.2 + 0.5))
+    wanted = ratio * 0.1 / (0.5 * math.pi - PHASE_MARGIN_RAD) - 0.1
+    assert wheel_response_s(varied, 0.1) == pytest.approx(wanted, abs=1e-4) and wanted > 0.1
+    assert wheel_response_s(varied, 2.0) == 2.0  # (a slower one asked for stays)
+    assert wheel_response_s(replace(varied, actuation_delay_s=0.0), 0.1) == 0.1
+    tuned = tuned_controller(varied, 0.1)
+    k, tau = robot.left_motor.gain_rad_s_per_pwm, robot.left_motor.time_constant_s
+    pid = tuned["wheels"]["left"]["pid"]
+    assert pid["ki"] == pytest.approx(1.0 / (k * (wanted + 0.1)), rel=1e-3)
+    assert pid["kp"] == pytest.approx(tau / (k * (wanted + 0.1)), rel=1e-3)
+    assert tuned["controllers"]["default"]["align_pid"]["kp"] == pytest.approx(
+        6.0 * 0.12 / (wanted + 0.1), rel=1e-3
+    )
 
 
 def test_a_slow_robot_gets_a_longer_start_search() -> None:

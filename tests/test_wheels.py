@@ -1,7 +1,13 @@
 import numpy as np
 import pytest
 
-from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelController, apply_min_speed
+from nodes.control.wheels import (
+    DrivenDeadZone,
+    WheelConfig,
+    WheelControlConfig,
+    WheelController,
+    apply_min_speed,
+)
 
 
 def test_min_speed_raises_small_setpoints_and_keeps_zero() -> None:
@@ -109,6 +115,24 @@ def test_a_braked_wheel_is_slowed_against_its_motion_but_never_pushed_back() -> 
     coasting = WheelController(WheelControlConfig().left, 1)
     coasting.compute_pwm(np.array([3.0]), np.array([3.0]), 0.02)
     assert coasting.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
+
+
+def test_the_driven_dead_zone_is_the_steady_pwm_less_the_speed_over_the_gain() -> None:
+    """DrivenDeadZone: steps near a non-zero setpoint with a PWM along it count (PWM less
+    speed over gain, averaged); a wheel far from its setpoint, standing, or pushed against
+    its motion does not; NaN until a steady step, and again after arm; 0 gain: never."""
+    seen = DrivenDeadZone(np.array([0.25, 0.0]), (3, 2))
+    pwm = np.array([[410.0, 410.0], [410.0, 410.0], [-410.0, 410.0]])
+    target = np.array([[2.5, 2.5], [2.5, 0.0], [2.5, 2.5]])
+    measured = np.array([[2.5, 2.5], [1.0, 0.0], [2.5, 2.5]])  # (robot 1: far below its setpoint)
+    seen.observe(pwm, target, measured, 0.02)
+    assert seen.dead_zone_pwm[0, 0] == pytest.approx(400.0)
+    assert np.isnan(seen.dead_zone_pwm[1:, 0]).all() and np.isnan(seen.dead_zone_pwm[:, 1]).all()
+    for _ in range(200):  # the motor needs 8 PWM more: the estimate follows
+        seen.observe(pwm + 8.0, target, measured, 0.02)
+    assert seen.dead_zone_pwm[0, 0] == pytest.approx(408.0, abs=0.1)
+    seen.arm(np.array([True, False, False]))
+    assert np.isnan(seen.dead_zone_pwm[0, 0])
 
 
 def test_a_held_wheel_resumes_with_its_integral_unless_it_turns_back() -> None:

@@ -70,6 +70,7 @@ wheels:
     dead_zone_offset_pwm: 458.706
     dead_zone_search: false
     hold_integral: true
+    motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
     pid:
       kd: 0.0
@@ -85,6 +86,7 @@ wheels:
     dead_zone_offset_pwm: 429.844
     dead_zone_search: false
     hold_integral: true
+    motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
     pid:
       kd: 0.0

@@ -47,6 +47,7 @@ wheels:
     dead_zone_offset_pwm: 305.627
     dead_zone_search: false
     hold_integral: true
+    motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
     pid:
       kd: 0.0
@@ -62,6 +63,7 @@ wheels:
     dead_zone_offset_pwm: 425.466
     dead_zone_search: false
     hold_integral: true
+    motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
     pid:
       kd: 0.0

@@ -28,7 +28,7 @@
 # start a range that holds that uncertainty too.
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
 # tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
-# tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
+# tune: searches them), PI gains for a 0.3093 s response (lambda tuning), the stop
 # tune: rule's coast and the monitor's tracking reference from the lag, a straight settle
 # tune: before the stop, the turn away from the wall limited to keep the tail 60 mm
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
@@ -37,11 +37,11 @@
 controllers:
   default:
     align_pid:
-      ki: 1.5503
-      kp: 3.7354
+      ki: 0.3563
+      kp: 1.7908
     monitor:
       runaway_time_s: 1.3989
-      tracking_response_s: 1.4989
+      tracking_response_s: 1.7082
       tracking_start_s: 5.595504
       tracking_time_s: 1.3989
     steering:
@@ -51,10 +51,10 @@ controllers:
     stop:
       angle_tolerance_rad: 0.006
       settle_straight: true
-      stop_time_s: 0.7372
+      stop_time_s: 0.3167
       wheel_coast_s:
-      - 0.7173
-      - 0.7572
+      - 0.316
+      - 0.3175
 sim:
   robot:
     actuation_delay_s: 0.092753
@@ -95,30 +95,32 @@ sim:
 wheels:
   left:
     anti_windup: true
-    brake_pwm_per_rad_s: 13.038
+    brake_pwm_per_rad_s: 6.956
     dead_zone_offset_pwm: 239.42
     dead_zone_search: true
     hold_integral: true
+    motor_gain_rad_s_per_pwm: 0.463328
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 11.1972
-      kp: 14.6249
+      ki: 5.3682
+      kp: 7.0115
     rein_pwm_s: 14.2
     search_delay_s: 0.0928
     stall_fraction: 0.5
     stall_ramp_pwm_s: 28.4
   right:
     anti_windup: true
-    brake_pwm_per_rad_s: 26.63
+    brake_pwm_per_rad_s: 14.207
     dead_zone_offset_pwm: 305.134
     dead_zone_search: true
     hold_integral: true
+    motor_gain_rad_s_per_pwm: 0.226843
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 22.8704
-      kp: 29.8715
+      ki: 10.9646
+      kp: 14.3211
     rein_pwm_s: 25.8
     search_delay_s: 0.0928
     stall_fraction: 0.5

@@ -37,7 +37,7 @@ stronger than the fit turns a few PWM into several times its setpoint.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Optional, Sequence, Union
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -50,6 +50,10 @@ from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, 
 # runaway threshold at its defaults (MonitorConfig overspeed_factor, overspeed_margin_rad_s)
 REIN_FACTOR = 2.0
 REIN_MARGIN_RAD_S = 2.0
+# the driven dead zone's estimate (DrivenDeadZone): steps within this fraction of their
+# setpoint count as steady, averaged over this long
+STEADY_FRACTION = 0.2
+DEAD_ZONE_AVERAGE_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -94,6 +98,14 @@ class WheelConfig:
     # backwards). 0: the PWM is 0 at once and the wheel coasts (the legacy and the fixed
     # loops); ``agv-sim tune`` sets it for a motor that coasts longer than its braked stop.
     brake_pwm_per_rad_s: float = non_negative(0.0)
+    # ... and a motor gain above 0 [rad/s per PWM, the profile's fit] makes the brake oppose
+    # the motion from the dead zone the wheel's driving showed instead: while it runs near its
+    # setpoint, its PWM less its measured speed over this gain, averaged over
+    # DEAD_ZONE_AVERAGE_S (``DrivenDeadZone``). A profile whose dead zones are uncertain sets
+    # its offsets below them, where a brake from the offset leaves a wheel coasting for
+    # seconds on a motor whose dead zone lies above it (the VC200 spread: a 0.3 rad turn
+    # after the stop). 0: from the offset
+    motor_gain_rad_s_per_pwm: float = non_negative(0.0)
     # A wheel more than REIN_FACTOR times as fast as asked, plus REIN_MARGIN_RAD_S (the
     # monitor's runaway at its defaults), lowers its integral, and with the search its floor,
     # by this much PWM per second on top of the PID's own: a motor far stronger than the loop
@@ -115,6 +127,49 @@ class WheelConfig:
             "dead_zone_search",
             "needs stall_ramp_pwm_s > 0 (the ramp whose climb it brackets)",
         )
+
+
+class DrivenDeadZone:
+    """Each wheel's dead zone as its driving shows it (WheelConfig.motor_gain_rad_s_per_pwm):
+    at steady motion a first-order motor turns at its gain times the PWM above its dead zone,
+    so the PWM less the speed over the gain is the dead zone. Averaged (over
+    DEAD_ZONE_AVERAGE_S) over the steps that run within STEADY_FRACTION of a non-zero
+    setpoint with a PWM in the direction of motion; NaN until the first such step of a
+    trial. A high-gain motor (a VC200 fit: 0.23 rad/s per PWM) drives within ~10 PWM of its
+    dead zone, which a profile's spread leaves uncertain by tens: the gain's own uncertainty
+    moves this estimate by a few PWM."""
+
+    def __init__(self, gain: FloatArray, shape: Tuple[int, ...]) -> None:
+        self._gain = np.broadcast_to(gain, shape[-1:] if len(shape) > 1 else ()) * 1.0
+        self._on = self._gain > 0
+        self.dead_zone_pwm = np.full(shape, np.nan)
+
+    def arm(self, mask: np.ndarray) -> None:
+        """A new trial: its motors may be others."""
+        self.dead_zone_pwm[mask] = np.nan
+
+    def take(self, index: np.ndarray) -> None:
+        self.dead_zone_pwm = self.dead_zone_pwm[index]
+
+    def observe(
+        self, pwm: FloatArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: float
+    ) -> None:
+        """Fold in this step's PWM and measured speed where the wheel runs steadily."""
+        speed = np.abs(target)
+        steady = (
+            self._on
+            & (speed > 0)
+            & (pwm * target > 0)
+            & (np.abs(measured_rad_s - target) <= STEADY_FRACTION * speed)
+        )
+        if not np.any(steady):
+            return
+        gain = np.where(self._on, self._gain, 1.0)
+        seen = np.abs(pwm) - np.abs(measured_rad_s) / gain
+        alpha = dt_s / (DEAD_ZONE_AVERAGE_S + dt_s)
+        old = self.dead_zone_pwm
+        mixed = np.where(np.isfinite(old), old + alpha * (seen - old), seen)
+        self.dead_zone_pwm = np.where(steady, np.maximum(mixed, 0.0), old)
 
 
 def _default(kp: float, offset: float) -> WheelConfig:
@@ -190,6 +245,7 @@ class WheelController:
             "search_delay_s",
             "brake_pwm_per_rad_s",
             "rein_pwm_s",
+            "motor_gain_rad_s_per_pwm",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -208,6 +264,9 @@ class WheelController:
         self._rein = values[14]
         self._any_rein = bool(np.any(np.asarray(self._rein) > 0))
         self._any_search = self._any_ramp and self.search.any
+        # the dead zones a brake reads from the driving (motor_gain_rad_s_per_pwm; None: off)
+        gain = np.asarray(values[15], dtype=float)
+        self.driven = DrivenDeadZone(gain, shape) if np.any(gain > 0) else None
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -229,12 +288,16 @@ class WheelController:
         self.pid.arm(mask)
         self.direction[mask] = 0.0
         self.search.arm(mask)
+        if self.driven is not None:
+            self.driven.arm(mask)
 
     def take(self, index: np.ndarray) -> None:
         self.pid.take(index)
         self.filtered = self.filtered[index]
         self.direction = self.direction[index]
         self.search.take(index)
+        if self.driven is not None:
+            self.driven.take(index)
 
     def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
         if not self._any_filter:
@@ -286,6 +349,8 @@ class WheelController:
         out = np.where(self._trim, trimmed, cut)  # (a standing wheel: direction 0, PWM 0)
         limit = self.pwm_limit
         result: FloatArray = clamp(out, -limit, limit)
+        if self.driven is not None:
+            self.driven.observe(result, target, measured_rad_s, dt_s)
         if self._any_brake:
             result = self._braked(result, moving, measured_rad_s)
         return result
@@ -299,6 +364,9 @@ class WheelController:
         # from the dead zone: the offset, or the least PWM the wheel's start showed it needs
         # where its loop searched (an offset set below an uncertain dead zone would not brake)
         base = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
+        if self.driven is not None:
+            seen = self.driven.dead_zone_pwm
+            base = np.where(np.isfinite(seen), seen, base)
         force = np.minimum(base + rate * along, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result

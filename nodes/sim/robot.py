@@ -87,6 +87,13 @@ class MotorSpread:
         """The (left, right) log gains' standard deviation that the draws have."""
         return self._sds(self.gain_sigma, slice(0, 2))
 
+    def lag_sd(self) -> float:
+        """The log lag's standard deviation that the draws have (both motors move alike)."""
+        sd = self.time_constant_sigma**2
+        if self.modes:
+            sd += float((np.asarray(self.modes, dtype=float)[:, 4] ** 2).sum())
+        return float(np.sqrt(sd))
+
     def _sds(self, sigma: float, fields: slice) -> Tuple[float, float]:
         """The standard deviation of the two MODE_FIELDS at ``fields``: the independent
         ``sigma`` and the modes' together."""
