@@ -11,7 +11,10 @@ motor stable: ``wheel_response_s``):
 
 - ``wheels.<side>.dead_zone_offset_pwm = dz`` (the PID trims it both ways: ``offset_trim``),
   ``pid.kp = tau / (K (lam + theta))``, ``pid.ki = 1 / (K (lam + theta))``, ``pid.kd = 0``,
-  where ``theta`` is the robot's ``actuation_delay_s`` (lambda tuning with a dead time); for a
+  where ``theta`` is the robot's ``actuation_delay_s`` (lambda tuning with a dead time; for a
+  profile whose lags vary, log-lag standard deviation ``sl``, ki over ``exp(SPREAD_SDS sl)``:
+  the integral time of a motor that much slower, whose loop otherwise winds up and overruns
+  its setpoint for seconds, while a quicker one is only slower to close its last error); for a
   profile whose dead zones vary from trial to trial (``sim.robot.motor_spread``, standard
   deviation ``sd`` per motor) the offset is ``dz - BELOW_SDS sd`` instead (a drawn motor whose
   dead zone lies below the offset runs away at it: a fault), ``stall_ramp_pwm_s = (BELOW_SDS +
@@ -163,16 +166,22 @@ def brake_gain(motor: MotorConfig, braked_s: float) -> float:
 
 
 def _wheel(
-    motor: MotorConfig, response_s: float, delay_s: float, dead_zone_sd: float, climb_s: float
+    motor: MotorConfig,
+    response_s: float,
+    delay_s: float,
+    dead_zone_sd: float,
+    climb_s: float,
+    slow_lag: float = 1.0,
 ) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
-    # (lambda tuning with a dead time: the loop answers in lam + theta)
+    # (lambda tuning with a dead time: the loop answers in lam + theta; its integral time the
+    # motor's lag, or with a spread the slow draws' lag, ``slow_lag`` times it)
     k_lam = k * (response_s + delay_s)
     wheel: Dict[str, Any] = {
         "dead_zone_offset_pwm": round(max(motor.dead_zone_pwm - BELOW_SDS * dead_zone_sd, 0.0), 3),
         "pid": {
             "kp": round(tau / k_lam, 4),
-            "ki": round(1.0 / k_lam, 4),
+            "ki": round(1.0 / (k_lam * slow_lag), 4),
             "kd": 0.0,
         },
         "offset_trim": True,
@@ -271,9 +280,11 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
     # slow robot gets at least three lags)
     ramp_lag = max(lag, 0.1)
     start_s = max(START_S, 4.0 * ramp_lag)
+    # ... and the wheel loops' integral time that of a motor SPREAD_SDS slower than the fit
+    slow_lag = math.exp(SPREAD_SDS * robot.motor_spread.lag_sd())
     wheels = {
-        "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag),
-        "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag),
+        "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag, slow_lag),
+        "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag, slow_lag),
     }
     # ... and once stopped: each wheel's run-on, braked or coasting, as its loop stops it
     coast = tuple(

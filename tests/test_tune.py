@@ -315,7 +315,8 @@ def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driv
 def test_a_profile_whose_motors_vary_gets_wheel_loops_slow_enough_for_its_quick_draws() -> None:
     """wheel_response_s: without a spread (or a delay) the requested response; with one, the
     response that keeps PHASE_MARGIN_RAD on a motor SPREAD_SDS stronger and quicker than the
-    fit behind the delay, and the PI gains, alignment and monitor follow that response."""
+    fit behind the delay, and the PI gains and alignment follow that response; the PI's
+    integral time is that of a motor SPREAD_SDS slower."""
     import math
     from dataclasses import replace
 
@@ -335,8 +336,11 @@ def test_a_profile_whose_motors_vary_gets_wheel_loops_slow_enough_for_its_quick_
     tuned = tuned_controller(varied, 0.1)
     k, tau = robot.left_motor.gain_rad_s_per_pwm, robot.left_motor.time_constant_s
     pid = tuned["wheels"]["left"]["pid"]
-    assert pid["ki"] == pytest.approx(1.0 / (k * (wanted + 0.1)), rel=1e-3)
+    # ... and its integral time is the lag of a motor SPREAD_SDS slower than the fit
+    slow = math.exp(SPREAD_SDS * 0.5)
+    assert pid["ki"] == pytest.approx(1.0 / (k * (wanted + 0.1) * slow), rel=1e-3)
     assert pid["kp"] == pytest.approx(tau / (k * (wanted + 0.1)), rel=1e-3)
+    assert pid["kp"] / pid["ki"] == pytest.approx(tau * slow, rel=1e-3)
     assert tuned["controllers"]["default"]["align_pid"]["kp"] == pytest.approx(
         6.0 * 0.12 / (wanted + 0.1), rel=1e-3
     )

@@ -51,10 +51,10 @@ controllers:
     stop:
       angle_tolerance_rad: 0.006
       settle_straight: true
-      stop_time_s: 0.3167
+      stop_time_s: 0.3216
       wheel_coast_s:
-      - 0.316
-      - 0.3175
+      - 0.3204
+      - 0.3228
 sim:
   robot:
     actuation_delay_s: 0.092753
@@ -103,7 +103,7 @@ wheels:
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 5.3682
+      ki: 2.5068
       kp: 7.0115
     rein_pwm_s: 14.2
     search_delay_s: 0.0928
@@ -119,7 +119,7 @@ wheels:
     offset_trim: true
     pid:
       kd: 0.0
-      ki: 10.9646
+      ki: 5.1202
       kp: 14.3211
     rein_pwm_s: 25.8
     search_delay_s: 0.0928
