@@ -129,6 +129,7 @@ wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    overrun_brake_rad_s: 0.0
     rein_pwm_s: 0.0
   right:
     pid:
@@ -153,6 +154,7 @@ wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    overrun_brake_rad_s: 0.0
     rein_pwm_s: 0.0
 legacy_wheels:
   left:
@@ -178,6 +180,7 @@ legacy_wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    overrun_brake_rad_s: 0.0
     rein_pwm_s: 0.0
   right:
     pid:
@@ -202,6 +205,7 @@ legacy_wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    overrun_brake_rad_s: 0.0
     rein_pwm_s: 0.0
 trials:
   distance_mm:

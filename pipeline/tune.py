@@ -34,7 +34,9 @@ motor stable: ``wheel_response_s``):
   ``motor_gain_rad_s_per_pwm = K`` makes that brake start from the dead zone the wheel's
   driving showed, not from the offset below it (``nodes.control.wheels.DrivenDeadZone``: a
   drawn motor whose dead zone lies above the offset otherwise coasts on for seconds, and on
-  the VC200 spread, seed 0, 400 straight trials, 151 docked against 351 with it);
+  the VC200 spread, seed 0, 400 straight trials, 151 docked against 351 with it), and
+  ``overrun_brake_rad_s = OVERRUN_BRAKE_RAD_S`` brakes a moving wheel that overruns its
+  setpoint with its PWM inside the dead zone (a drawn motor far slower than the fit);
 - ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
   its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
   behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
@@ -94,6 +96,12 @@ DEFAULT_RESPONSE_S = 0.1
 # response 0.1 s 351 / 334, 0.2 s 372 / 372, 0.3 s 377 / 370, 0.45 s 367 / 358)
 SPREAD_SDS = 1.5
 PHASE_MARGIN_RAD = math.pi / 4
+# ... and a moving wheel this much faster than its setpoint, its PWM inside the dead zone, is
+# braked (WheelConfig.overrun_brake_rad_s; the VC200 spread, seed 0, 1000 trials each, docked
+# straight / L, collisions: off 959 / 956, 4 / 11; 0.5 974 / 966, 1 / 2; 1.0 969 / 957, 1 / 1;
+# on the fitted motors it moved the straight angle p95 0.0094 -> 0.0085 rad, the L 0.0104 ->
+# 0.0111: off without a spread)
+OVERRUN_BRAKE_RAD_S = 0.5
 TAIL_MARGIN_MM = 60.0
 # the stop rule's angle tolerance (the fixed 0.012 rad leaves the built-in robot at p95 0.0088
 # rad): a robot whose wheels coast longer adds more yaw after the stop than the coast model
@@ -201,6 +209,8 @@ def _wheel(
     # with a spread, the brake opposes the motion from the dead zone the driving showed (the
     # fit's gain; without one the offset is the fitted dead zone, which brakes the fit better)
     wheel["motor_gain_rad_s_per_pwm"] = round(k, 6) if spread else 0.0
+    # ... and brakes a moving wheel that overruns its setpoint (a drawn motor far slower)
+    wheel["overrun_brake_rad_s"] = OVERRUN_BRAKE_RAD_S if spread else 0.0
     return wheel
 
 

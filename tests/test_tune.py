@@ -246,6 +246,7 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     from pipeline.tune import (
         ABOVE_SDS,
         BELOW_SDS,
+        OVERRUN_BRAKE_RAD_S,
         REIN_FRACTION,
         STALL_FRACTION,
         START_S,
@@ -282,6 +283,9 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
         robot.left_motor.gain_rad_s_per_pwm
     )
     assert fixed["wheels"]["left"]["motor_gain_rad_s_per_pwm"] == 0.0
+    # ... and brakes a moving wheel that overruns its setpoint inside its dead zone
+    assert wheels["right"]["overrun_brake_rad_s"] == OVERRUN_BRAKE_RAD_S > 0
+    assert fixed["wheels"]["right"]["overrun_brake_rad_s"] == 0.0
 
 
 def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driving_showed() -> (
@@ -421,3 +425,18 @@ def test_the_stop_time_puts_a_delayed_robot_s_front_stop_on_its_setpoint() -> No
     assert tuned.docked.all() and longer.docked.all()
     assert abs(np.median(tuned.front_error_mm)) < 2.0
     assert np.median(longer.front_error_mm) > 6.0
+
+
+@pytest.mark.parametrize("wall", ["straight", "L"])
+def test_our_controller_docks_across_the_calibrated_profile_s_spread(wall: str) -> None:
+    """config/robots/vc200.yaml draws its motors from the folds' spread (lags 0.5-3.6 s at 2
+    sd, dead zones +-26 / +-48 PWM): its tune (a wheel response bounded for the quick draws,
+    the integral time of the slow ones, brakes from the driven dead zone and against an
+    overrun) docks most of them without collisions (the tune before: 39-42 % docked, 2-4 %
+    collided)."""
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
+    (res,), _ = run_sweep(config, sample_sweep(config, [wall], 300, 0), noise=True)
+    assert res.outcome.count("docked") >= 0.95 * 300
+    assert res.outcome.count("collision") <= 3

@@ -117,6 +117,33 @@ def test_a_braked_wheel_is_slowed_against_its_motion_but_never_pushed_back() -> 
     assert coasting.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
 
 
+def test_a_moving_wheel_that_overruns_its_setpoint_inside_its_dead_zone_is_braked() -> None:
+    """overrun_brake_rad_s: a wheel told to move that turns more than that faster than asked,
+    while its loop's PWM has dropped below the dead zone (it would coast), gets the brake's
+    gain times the excess against its motion; within the margin, or still driven above the
+    dead zone, its loop's PWM; off (0, the default), never."""
+    from dataclasses import replace
+
+    config = replace(
+        WheelControlConfig().left,
+        brake_pwm_per_rad_s=20.0,
+        overrun_brake_rad_s=0.5,
+        offset_trim=True,
+        anti_windup=True,
+    )
+    offset = config.dead_zone_offset_pwm
+    wheel = WheelController(config, 3)
+    setpoint = np.full(3, 2.5)
+    wheel.compute_pwm(setpoint, setpoint, 0.02)  # (moving forward)
+    # far faster than asked: its PI output drops below the offset (PWM inside the dead zone)
+    pwm = wheel.compute_pwm(setpoint, np.array([6.0, 2.8, 6.0]), 0.02)
+    assert pwm[0] == pytest.approx(-(offset + 20.0 * 3.5))
+    assert pwm[1] > 0  # (within the margin: the loop's own PWM)
+    plain = WheelController(replace(config, overrun_brake_rad_s=0.0), 1)
+    plain.compute_pwm(setpoint[:1], setpoint[:1], 0.02)
+    assert plain.compute_pwm(setpoint[:1], np.array([6.0]), 0.02)[0] >= 0.0
+
+
 def test_the_driven_dead_zone_is_the_steady_pwm_less_the_speed_over_the_gain() -> None:
     """DrivenDeadZone: steps near a non-zero setpoint with a PWM along it count (PWM less
     speed over gain, averaged); a wheel far from its setpoint, standing, or pushed against

@@ -72,6 +72,7 @@ wheels:
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
+    overrun_brake_rad_s: 0.0
     pid:
       kd: 0.0
       ki: 28.0235
@@ -88,6 +89,7 @@ wheels:
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
+    overrun_brake_rad_s: 0.0
     pid:
       kd: 0.0
       ki: 29.3124

@@ -49,6 +49,7 @@ wheels:
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
+    overrun_brake_rad_s: 0.0
     pid:
       kd: 0.0
       ki: 11.1972
@@ -65,6 +66,7 @@ wheels:
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
+    overrun_brake_rad_s: 0.0
     pid:
       kd: 0.0
       ki: 22.8704

@@ -101,6 +101,7 @@ wheels:
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.463328
     offset_trim: true
+    overrun_brake_rad_s: 0.5
     pid:
       kd: 0.0
       ki: 2.5068
@@ -117,6 +118,7 @@ wheels:
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.226843
     offset_trim: true
+    overrun_brake_rad_s: 0.5
     pid:
       kd: 0.0
       ki: 5.1202

@@ -106,6 +106,13 @@ class WheelConfig:
     # seconds on a motor whose dead zone lies above it (the VC200 spread: a 0.3 rad turn
     # after the stop). 0: from the offset
     motor_gain_rad_s_per_pwm: float = non_negative(0.0)
+    # ... and a moving wheel more than this faster than its setpoint whose PWM has dropped
+    # below the dead zone the brake starts from (its loop asks it to slow, but a PWM inside
+    # the dead zone only lets it coast) is braked too, by the brake's gain times the excess:
+    # a motor far slower than its loop was tuned for otherwise overruns its setpoint by
+    # rad/s for as long as it coasts (the VC200 spread's slow draws: seconds). 0: off (the
+    # fixed and legacy loops, and a profile without a spread: ``agv-sim tune``)
+    overrun_brake_rad_s: float = non_negative(0.0)
     # A wheel more than REIN_FACTOR times as fast as asked, plus REIN_MARGIN_RAD_S (the
     # monitor's runaway at its defaults), lowers its integral, and with the search its floor,
     # by this much PWM per second on top of the PID's own: a motor far stronger than the loop
@@ -246,6 +253,7 @@ class WheelController:
             "brake_pwm_per_rad_s",
             "rein_pwm_s",
             "motor_gain_rad_s_per_pwm",
+            "overrun_brake_rad_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -267,6 +275,8 @@ class WheelController:
         # the dead zones a brake reads from the driving (motor_gain_rad_s_per_pwm; None: off)
         gain = np.asarray(values[15], dtype=float)
         self.driven = DrivenDeadZone(gain, shape) if np.any(gain > 0) else None
+        self._overrun = values[16]
+        self._any_overrun = bool(np.any(np.asarray(self._overrun) > 0))
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -352,12 +362,17 @@ class WheelController:
         if self.driven is not None:
             self.driven.observe(result, target, measured_rad_s, dt_s)
         if self._any_brake:
-            result = self._braked(result, moving, measured_rad_s)
+            result = self._braked(result, moving, measured_rad_s, target)
         return result
 
-    def _braked(self, pwm: FloatArray, moving: BoolArray, measured_rad_s: FloatArray) -> FloatArray:
+    def _braked(
+        self, pwm: FloatArray, moving: BoolArray, measured_rad_s: FloatArray, target: FloatArray
+    ) -> FloatArray:
         """WheelConfig.brake_pwm_per_rad_s: the PWM of a wheel told to stop that still turns
-        in its last direction of motion opposes it (within the PWM limit)."""
+        in its last direction of motion opposes it (within the PWM limit); with
+        ``overrun_brake_rad_s``, so does that of a moving wheel that far faster than its
+        setpoint ``target`` whose PWM no longer drives it, by the brake's gain times the
+        excess."""
         along = self.direction * measured_rad_s  # (> 0: still turning the way it was driven)
         rate = np.asarray(self._brake)
         braking = ~moving & (rate > 0) & (along >= REST_SPEED_RAD_S)
@@ -367,7 +382,16 @@ class WheelController:
         if self.driven is not None:
             seen = self.driven.dead_zone_pwm
             base = np.where(np.isfinite(seen), seen, base)
-        force = np.minimum(base + rate * along, self.pwm_limit)
+        speed = along
+        if self._any_overrun:
+            # a moving wheel overrunning its setpoint whose PWM no longer drives it
+            excess = along - np.abs(target)
+            margin = np.asarray(self._overrun)
+            overrun = moving & (rate > 0) & (margin > 0) & (excess > margin)
+            overrun &= self.direction * pwm < base
+            braking = braking | overrun
+            speed = np.where(overrun, excess, along)
+        force = np.minimum(base + rate * speed, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
 
