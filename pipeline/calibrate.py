@@ -51,7 +51,7 @@ from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, staged_folder, write_text
 from nodes.common.provenance import git_commit
 from nodes.sim.engine import Engine, Recorder, StepRecord, TrialResults
-from nodes.sim.robot import MotorSpread
+from nodes.sim.robot import MotorSpread, RobotConfig
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
 from pipeline.calibration_figures import Traces, merge_traces, write_figures
@@ -777,10 +777,7 @@ def profile_text(
     motors (pipeline/tune.py), provenance on top."""
     from pipeline.tune import tuned_note, wheel_response_s
 
-    fitted_config = with_params(config, fitted.values, PARAMS)
-    if motor_spread:
-        fitted_config = with_spread(fitted_config, motor_spread)
-    robot = fitted_config.sim.robot
+    robot = _profile_robot(config, _rounded(fitted.values), PARAMS, motor_spread)
     header = [
         "# Robot profile fitted by agv-sim calibrate (pipeline/calibrate.py); use it with",
         "# --config (agv-sim, the nodes' ~config). Provenance:",
@@ -815,17 +812,34 @@ def _profile_body(
 
     from pipeline.tune import tuned_controller
 
-    values = {k: round(v, 6) for k, v in values.items()}
+    values = _rounded(values)
     fields = robot_fields(values, params)
     robot: Dict[str, Any] = dict(fields.pop("robot"))
     for motor, motor_values in fields.items():
         robot[motor] = dict(motor_values)
-    fitted_config = with_params(config, values, params)
-    if motor_spread:  # (tune reads the dead zones' spread too)
+    if motor_spread:
         robot["motor_spread"] = dict(motor_spread)
-        fitted_config = with_spread(fitted_config, motor_spread)
-    tuned = tuned_controller(fitted_config.sim.robot)
+    tuned = tuned_controller(_profile_robot(config, values, params, motor_spread))
     return yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
+
+
+def _rounded(values: Dict[str, float]) -> Dict[str, float]:
+    """The values as a profile writes them."""
+    return {k: round(v, 6) for k, v in values.items()}
+
+
+def _profile_robot(
+    config: AgvConfig,
+    values: Dict[str, float],
+    params: Sequence[Param],
+    motor_spread: Optional[Dict[str, Any]],
+) -> RobotConfig:
+    """The robot a profile of ``values`` (and ``motor_spread``) describes on ``config``: what
+    its tune reads (the dead zones' and lags' spread too)."""
+    fitted_config = with_params(config, values, params)
+    if motor_spread:
+        fitted_config = with_spread(fitted_config, motor_spread)
+    return fitted_config.sim.robot
 
 
 def identify_profile(

@@ -179,7 +179,7 @@ def _wheel(
     delay_s: float,
     dead_zone_sd: float,
     climb_s: float,
-    slow_lag: float = 1.0,
+    slow_lag: float,
 ) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
     # (lambda tuning with a dead time: the loop answers in lam + theta; its integral time the

@@ -147,8 +147,9 @@ class DrivenDeadZone:
     moves this estimate by a few PWM."""
 
     def __init__(self, gain: FloatArray, shape: Tuple[int, ...]) -> None:
-        self._gain = np.broadcast_to(gain, shape[-1:] if len(shape) > 1 else ()) * 1.0
-        self._on = self._gain > 0
+        gain = np.asarray(gain, dtype=float)  # (one per wheel configuration: broadcasts)
+        self._on = gain > 0
+        self._gain = np.where(self._on, gain, 1.0)
         self.dead_zone_pwm = np.full(shape, np.nan)
 
     def arm(self, mask: np.ndarray) -> None:
@@ -171,8 +172,7 @@ class DrivenDeadZone:
         )
         if not np.any(steady):
             return
-        gain = np.where(self._on, self._gain, 1.0)
-        seen = np.abs(pwm) - np.abs(measured_rad_s) / gain
+        seen = np.abs(pwm) - np.abs(measured_rad_s) / self._gain
         alpha = dt_s / (DEAD_ZONE_AVERAGE_S + dt_s)
         old = self.dead_zone_pwm
         mixed = np.where(np.isfinite(old), old + alpha * (seen - old), seen)

@@ -89,10 +89,7 @@ class MotorSpread:
 
     def lag_sd(self) -> float:
         """The log lag's standard deviation that the draws have (both motors move alike)."""
-        sd = self.time_constant_sigma**2
-        if self.modes:
-            sd += float((np.asarray(self.modes, dtype=float)[:, 4] ** 2).sum())
-        return float(np.sqrt(sd))
+        return self._sds(self.time_constant_sigma, slice(4, 5))[0]
 
     def _sds(self, sigma: float, fields: slice) -> Tuple[float, float]:
         """The standard deviation of the two MODE_FIELDS at ``fields``: the independent
