@@ -22,8 +22,9 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from dataset.laser_rides import match, read_scans
+from dataset.laser_rides import TOF_MAX_ANGLE_RAD, match, read_scans, sensor_ranges, tof_errors
 from dataset.legacy import parse_ride_csv
+from nodes.control.geometry import SideSensorLayout, get_angle
 from nodes.control.laser import LaserFitConfig, fit_side_wall, sector_candidates
 
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
@@ -152,7 +153,38 @@ def main() -> int:
     print("noise around a smoothed trace (median over rides of the robust sigma):")
     print(f"  distance: laser {s[0]:.2f} mm, ToF {s[1]:.2f} mm")
     print(f"  angle:    laser {s[2]:.4f} rad, ToF {s[3]:.4f} rad (laser / ToF {s[2] / s[3]:.2f})")
+    print_tof_errors(csvs)
     return 0
+
+
+def print_tof_errors(csvs: List[Path]) -> None:
+    """Each side sensor's range error against the scanner (dataset.laser_rides.tof_errors),
+    with its jackknife over the rides, the angle error it makes and the profile's lines."""
+    found = tof_errors(csvs)
+    n = len(csvs)
+    drop_one = np.array([tof_errors(csvs[:k] + csvs[k + 1 :])["gain"] for k in range(n)])
+    spread = np.sqrt((n - 1) / n * ((drop_one - drop_one.mean(axis=0)) ** 2).sum(axis=0))
+    differences = drop_one[:, 1] - drop_one[:, 0]
+    difference_sd = np.sqrt((n - 1) / n * ((differences - differences.mean()) ** 2).sum())
+    (gf, gr), (of, orr) = found["gain"], found["offset_mm"]
+    print(f"side ToF against the scanner ({found['rows']} rows within {TOF_MAX_ANGLE_RAD} rad):")
+    for name, g, o, sd, res in zip(
+        ("front", "rear"), found["gain"], found["offset_mm"], spread, found["residual_mm"]
+    ):
+        print(
+            f"  {name} reads {g:.4f} (+- {sd:.4f}) x range + {o:.1f} mm, {res:.1f} mm RMS about it"
+        )
+    print(
+        f"  rear gain less front gain: {gr - gf:.4f} +- {difference_sd:.4f} (jackknife over rides)"
+    )
+    layout = SideSensorLayout()
+    for distance in (250.0, 500.0, 850.0):
+        front, rear = sensor_ranges(np.array(distance), np.array(0.0), layout)
+        read = get_angle((gr * rear + orr) - (gf * front + of), layout.spacing_mm)
+        print(f"  parallel at {distance:.0f} mm the pair reads {float(read):+.4f} rad")
+    print("  as a profile (sim.pololu, sensors 0..3; 2 front side, 3 rear side):")
+    print(f"    gain: [1.0, 1.0, {gf:.4f}, {gr:.4f}]")
+    print(f"    offset_mm: [0.0, 0.0, {of:.2f}, {orr:.2f}]")
 
 
 if __name__ == "__main__":

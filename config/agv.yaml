@@ -80,6 +80,16 @@ sim:
     spike_probability: 0.03
     spike_min_mm: 5.0
     spike_max_mm: 10.0
+    gain:
+    - 1.0
+    - 1.0
+    - 1.0
+    - 1.0
+    offset_mm:
+    - 0.0
+    - 0.0
+    - 0.0
+    - 0.0
   tfmini:
     rate_hz: 100.0
     noise_sigma_mm: 20.0
@@ -90,6 +100,16 @@ sim:
     spike_probability: 0.0
     spike_min_mm: 5.0
     spike_max_mm: 10.0
+    gain:
+    - 1.0
+    - 1.0
+    - 1.0
+    - 1.0
+    offset_mm:
+    - 0.0
+    - 0.0
+    - 0.0
+    - 0.0
   laser:
     beams: 360
     rate_hz: 7.66

@@ -65,7 +65,9 @@ from pipeline.rides import (
     in_campaign_order,
     mae,
     ride_trials,
+    scanner_tof_errors,
     score,
+    with_tof_errors,
 )
 from pipeline.script_commands import WheelLog, open_loop_batch, open_loop_rms, wheel_logs
 
@@ -283,7 +285,7 @@ def simulate(
     ``traces``: a list that gets each campaign's Traces (its trials' time series)."""
     if list(rides) != in_campaign_order(rides):
         raise ValueError("simulate: rides must come in campaign order (in_campaign_order)")
-    trials = ride_trials(rides, repeats, seed)
+    trials = ride_trials(rides, repeats, seed, config)
     parts, peak, moving, cruise, tracks, cruise_sd, turn_sd = [], [], [], [], [], [], []
     for campaign in campaigns(rides, repeats):
         cfg = resolve_noise(campaign.config(config, CONTROLLER), True)
@@ -820,7 +822,21 @@ def _profile_body(
     if motor_spread:
         robot["motor_spread"] = dict(motor_spread)
     tuned = tuned_controller(_profile_robot(config, values, params, motor_spread))
-    return yaml.safe_dump({"sim": {"robot": robot}, **tuned}, sort_keys=True)
+    sim: Dict[str, Any] = {"robot": robot}
+    sensor = config.sim.pololu
+    if sensor.misreads:
+        sim["pololu"] = {"gain": list(sensor.gain), "offset_mm": list(sensor.offset_mm)}
+    return yaml.safe_dump({"sim": sim, **tuned}, sort_keys=True)
+
+
+def tof_provenance(config: AgvConfig, tof: Optional[Dict[str, Any]]) -> str:
+    """Where a profile's side ToF errors came from, in a line."""
+    sensor = config.sim.pololu
+    if tof is not None:
+        return f"the scanner on {len(tof['rides'])} rides (gain {list(sensor.gain)})"
+    if sensor.misreads:
+        return f"the start config (gain {list(sensor.gain)}, offset_mm {list(sensor.offset_mm)})"
+    return "none (exact ToF sensors)"
 
 
 def _rounded(values: Dict[str, float]) -> Dict[str, float]:
@@ -918,8 +934,12 @@ def calibrate(
     score_repeats: int,
     force: bool = False,
     say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
+    tof_errors: str = "scanner",
 ) -> Dict[str, Any]:
-    """Cross-validate, fit on every ride, write ``out`` and its report; the report."""
+    """Cross-validate, fit on every ride, write ``out`` and its report; the report.
+    ``tof_errors``: "scanner", the side ToF pair's errors measured against the laser scans
+    of the rides that have them (pipeline.rides scanner_tof_errors) are the profile's and
+    the fit's (none there: the config's); "config": the config's."""
     out = Path(out)
     report_path = out.with_name(out.stem + ".report.json")
     figures_path = out.with_name(out.stem + ".report")
@@ -931,6 +951,13 @@ def calibrate(
         raise DockingError("calibrate needs at least 2 usable rides")
     rides = in_campaign_order(rides)
     started = time.time()
+    tof = scanner_tof_errors(rides) if tof_errors == "scanner" else None
+    if tof is not None:
+        config = with_tof_errors(config, tof)
+        say(
+            f"calibrate: the side ToF pair against the scanner ({len(tof['rides'])} rides): reads "
+            f"{tof['gain'][0]:.4f} / {tof['gain'][1]:.4f} x the range (front / rear)"
+        )
     logs = wheel_logs(rides, config)
     cv = cross_validate(config, rides, folds, options, score_repeats, say, logs)
     start, started_from = best_start(config, rides, cv["fits"], options)
@@ -956,6 +983,7 @@ def calibrate(
         "seed": options.seed,
         "loss": round(fitted.loss, 4),
         "started_from": started_from,
+        "tof_errors": tof_provenance(config, tof),
     }
     report = {
         "profile": str(out),
@@ -965,6 +993,7 @@ def calibrate(
         "fold_spread": spread,
         "motor_spread": motor_spread,
         "cross_validation": cv,
+        "tof_errors": tof,
         "wall_s": round(time.time() - started, 1),
     }
     fitted_config = with_params(config, fitted.values)

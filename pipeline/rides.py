@@ -32,6 +32,7 @@ from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from nodes.common.errors import DockingError
+from nodes.control.geometry import distance_at_angle, get_angle
 from nodes.sim.engine import Progress, TrialResults
 from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import TrialSet, trial_seeds
@@ -400,10 +401,68 @@ def in_campaign_order(rides: Sequence[Ride]) -> List[Ride]:
     return sorted(rides, key=lambda r: order[r.campaign])
 
 
-def ride_trials(rides: Sequence[Ride], repeats: int, seed: int) -> TrialSet:
-    """Every ride's start ``repeats`` times (ride-major), straight wall, own noise seeds."""
+SIDE_SENSORS = (2, 3)  # the front and rear side ToF sensors' indices (legacy layout)
+
+
+def true_start(ride: Ride, config: AgvConfig) -> Tuple[float, float]:
+    """(distance [mm], angle [rad]) of the pose whose side ToF readings, through the
+    config's ToF errors (``sim.pololu`` ``gain``, ``offset_mm``), are those the ride's start
+    was computed from: the log's distance and angle are the script's, from what its sensors
+    read (``controllers.legacy.layout``), so a replay on sensors that misread must start where
+    they would read that. Exact sensors: the log's own values."""
+    sensor = config.sim.pololu
+    if not sensor.misreads:
+        return ride.distance_mm, ride.angle_rad
+    gain = [sensor.gain[k] for k in SIDE_SENSORS]
+    offset = [sensor.offset_mm[k] for k in SIDE_SENSORS]
+    logged = config.legacy_controller.layout
+    front = (ride.distance_mm + logged.behind_mm * math.sin(ride.angle_rad)) / math.cos(
+        ride.angle_rad
+    ) - logged.lateral_mm
+    rear = front + logged.spacing_mm * math.tan(ride.angle_rad)
+    true_front, true_rear = ((v - o) / g for v, o, g in zip((front, rear), offset, gain))
+    layout = config.sim.robot.side_sensors
+    angle = float(get_angle(true_rear - true_front, layout.spacing_mm))
+    distance = float(distance_at_angle(np.array(true_front), np.array(angle), layout))
+    return distance, angle
+
+
+def with_tof_errors(config: AgvConfig, errors: Dict[str, Any]) -> AgvConfig:
+    """``config`` whose side ToF sensors read with ``errors`` (dataset.laser_rides
+    tof_errors: ``gain`` and ``offset_mm`` of [front, rear])."""
+    sensor = config.sim.pololu
+    gain, offset = list(sensor.gain), list(sensor.offset_mm)
+    for k, g, o in zip(SIDE_SENSORS, errors["gain"], errors["offset_mm"]):
+        gain[k], offset[k] = round(float(g), 4), round(float(o), 2)
+    sensor = replace(sensor, gain=tuple(gain), offset_mm=tuple(offset))
+    return replace(config, sim=replace(config.sim, pololu=sensor))
+
+
+def scanner_tof_errors(rides: Sequence[Ride]) -> Optional[Dict[str, Any]]:
+    """The side ToF pair's errors against the scanner (dataset.laser_rides tof_errors) over
+    the rides whose log has its ``ride_N.bag`` beside it, and their names; None without one."""
+    from dataset.laser_rides import tof_errors
+
+    with_scans = [r for r in rides if r.source and Path(r.source).with_suffix(".bag").is_file()]
+    if not with_scans:
+        return None
+    try:
+        errors = tof_errors([Path(r.source) for r in with_scans])
+    except ValueError:
+        return None
+    return {**errors, "rides": [r.name for r in with_scans]}
+
+
+def ride_trials(
+    rides: Sequence[Ride], repeats: int, seed: int, config: Optional[AgvConfig] = None
+) -> TrialSet:
+    """Every ride's start ``repeats`` times (ride-major), straight wall, own noise seeds;
+    with ``config``, from the pose its ToF errors make read the ride's start (true_start)."""
     n = len(rides) * repeats
     ids = np.arange(n)
+    starts = [
+        (r.distance_mm, r.angle_rad) if config is None else true_start(r, config) for r in rides
+    ]
 
     def each(values: List[float]) -> np.ndarray:
         return np.repeat(np.array(values, dtype=float), repeats)
@@ -412,8 +471,8 @@ def ride_trials(rides: Sequence[Ride], repeats: int, seed: int) -> TrialSet:
         "straight",
         ids,
         trial_seeds(seed, "straight", ids),
-        each([r.distance_mm for r in rides]),
-        each([r.angle_rad for r in rides]),
+        each([d for d, _ in starts]),
+        each([a for _, a in starts]),
         each([r.base_speed_rad_s for r in rides]),
         each([r.setpoint_mm for r in rides]),
         np.full(n, np.nan),
@@ -576,7 +635,7 @@ def compare(
     if not rides:
         raise DockingError("no usable rides to compare with")
     rides = in_campaign_order(rides)
-    trials = ride_trials(rides, repeats, seed)
+    trials = ride_trials(rides, repeats, seed, config)
     parts = []
     for campaign in campaigns(rides, repeats):
         (part,), _ = run_sweep(

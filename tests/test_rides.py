@@ -146,6 +146,15 @@ def test_calibrate_writes_a_profile_every_config_loads(
     # every fit has the wheels' speed noise and the coasting lag, and the profile carries them
     assert all(f["speed_noise"] > 0 and f["coast_time_constant"] > 0 for f in cv["fits"])
     assert robot.speed_noise_rad_s == pytest.approx(report["values"]["speed_noise"], abs=1e-6)
+    # the side ToF pair's errors, measured against these rides' scans, fitted with and
+    # carried by the profile (sensors 2 and 3: front and rear side)
+    tof = report["tof_errors"]
+    assert tof["rides"] == [f"rides_500_2/ride_{i}" for i in (2, 8, 11)]
+    pololu = load_config(str(out)).sim.pololu
+    assert list(pololu.gain[2:]) == pytest.approx(tof["gain"], abs=1e-4)
+    assert list(pololu.offset_mm[2:]) == pytest.approx(tof["offset_mm"], abs=0.01)
+    assert pololu.gain[2] < 0.99 and "side ToF pair against the scanner" in printed.err
+    assert "the scanner on 3 rides" in report["provenance"]["tof_errors"]
     # the fit on every ride starts from the folds' fit that fits them best, never worse
     started = report["provenance"]["started_from"]
     assert started["fold"] in (1, 2) and f"from fold {started['fold']}'s fit" in printed.err

@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from nodes.common.errors import ConfigError
 from nodes.sim.noise import CounterNoise, LookaheadNoise
 from nodes.sim.robot import Drive, MotorConfig, RobotConfig, arc_step, motor_steady_speed
 from nodes.sim.sensors import RangeSensorConfig, range_readings, valid_or_nan
@@ -97,6 +98,29 @@ def test_range_noise_quantisation_and_dropouts() -> None:
     assert np.all(r[ok] == np.round(r[ok]))
     assert np.std(r[ok]) == pytest.approx(3.0, rel=0.1)
     assert set(np.unique(r[~ok])) <= {0.0, cfg.max_range_mm}
+
+
+def test_each_range_sensor_reads_its_gain_and_offset_of_the_true_range() -> None:
+    exact = dict(noise_sigma_mm=0.0, dropout_probability=0.0, spike_probability=0.0)
+    cfg = RangeSensorConfig(gain=(1.0, 1.0, 0.94, 0.97), offset_mm=(0.0, 5.0, 25.0, 15.0), **exact)
+    true = np.array([[300.0, 300.0, 700.0, 100.0]])
+    r = range_readings(true, cfg, CounterNoise(np.arange(1)), 10, 0)
+    assert r[0].tolist() == [300.0, 305.0, 683.0, 112.0]  # 0.94 x 700 + 25, 0.97 x 100 + 15
+    plain = range_readings(true, RangeSensorConfig(**exact), CounterNoise(np.arange(1)), 10, 0)
+    assert plain[0].tolist() == true[0].tolist()
+
+
+@pytest.mark.parametrize(
+    "fields, culprit",
+    [
+        ({"gain": (1.0, 1.0, 0.0, 1.0)}, "gain"),
+        ({"gain": (1.0, 1.0)}, "gain"),
+        ({"offset_mm": (0.0, 0.0, float("nan"), 0.0)}, "offset_mm"),
+    ],
+)
+def test_a_range_sensor_s_gain_and_offset_are_checked(fields: dict, culprit: str) -> None:
+    with pytest.raises(ConfigError, match=culprit):
+        RangeSensorConfig(**fields)
 
 
 def test_counter_noise_does_not_depend_on_the_batch() -> None:

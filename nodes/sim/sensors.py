@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -46,10 +46,30 @@ class RangeSensorConfig:
     spike_probability: float = probability(0.03)
     spike_min_mm: float = 5.0
     spike_max_mm: float = 10.0
+    # each sensor's (legacy indices 0..3) linear error before the noise: it reads
+    # gain x true + offset_mm (a real ToF's range scale and offset; identity: exact)
+    gain: Tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
+    offset_mm: Tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
+        gain, offset = tuple(self.gain), tuple(self.offset_mm)
+        require(
+            len(gain) == 4 and all(math.isfinite(g) and g > 0 for g in gain),
+            "gain",
+            f"must be 4 positive numbers (sensors 0..3), got {self.gain!r}",
+        )
+        require(
+            len(offset) == 4 and all(math.isfinite(o) for o in offset),
+            "offset_mm",
+            f"must be 4 numbers [mm] (sensors 0..3), got {self.offset_mm!r}",
+        )
+
+    @property
+    def misreads(self) -> bool:
+        """Whether any sensor's ``gain`` or ``offset_mm`` is not the identity."""
+        return tuple(self.gain) != (1.0,) * 4 or tuple(self.offset_mm) != (0.0,) * 4
         require(
             0 <= self.spike_min_mm <= self.spike_max_mm,
             "spike_min_mm",
@@ -142,9 +162,11 @@ def range_readings(
     stream: int,
     sample: np.ndarray | int,
 ) -> FloatArray:
-    """Noisy, quantised readings [mm] (N, K) of the true distances for one sample index."""
+    """Noisy, quantised readings [mm] (N, K) of the true distances for one sample index
+    (each sensor's ``gain`` and ``offset_mm`` first)."""
     k = true_mm.shape[1]
-    reading: FloatArray = true_mm + config.noise_sigma_mm * noise.normal(stream, sample, k)
+    seen = np.asarray(config.gain[:k]) * true_mm + np.asarray(config.offset_mm[:k])
+    reading: FloatArray = seen + config.noise_sigma_mm * noise.normal(stream, sample, k)
     u = noise.uniform(stream + 100, sample, 3 * k)
     spike = u[:, :k] < config.spike_probability
     size = config.spike_min_mm + (config.spike_max_mm - config.spike_min_mm) * u[:, k : 2 * k]

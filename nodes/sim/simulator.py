@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
@@ -75,7 +75,11 @@ class SimConfig:
 
     def without_noise(self) -> SimConfig:
         """The same robot with every random error (noise, spikes, dropouts) switched off."""
-        quiet = {"noise_sigma_mm": 0.0, "dropout_probability": 0.0, "spike_probability": 0.0}
+        quiet: Dict[str, Any] = {
+            "noise_sigma_mm": 0.0,
+            "dropout_probability": 0.0,
+            "spike_probability": 0.0,
+        }
         return replace(
             self,
             noise=False,

@@ -204,6 +204,13 @@ def _calibrate_parser(sub: Any) -> None:
     cal.add_argument("--seed", type=seed, default=0, help="seed of folds, fit and noise (0)")
     cal.add_argument("--jobs", type=positive, default=1, help="processes evaluating candidates (1)")
     cal.add_argument("--force", action="store_true", help="replace an existing profile")
+    cal.add_argument(
+        "--tof-errors",
+        choices=("scanner", "config"),
+        default="scanner",
+        help="the side ToF pair's range errors: measured against the laser scans of the rides "
+        "that have them (scanner, default; none: the config's), or the config's (config)",
+    )
 
 
 def _compare_parser(sub: Any) -> None:
@@ -293,6 +300,7 @@ def calibrate_command(args: argparse.Namespace) -> int:
         args.folds,
         args.score_repeats,
         args.force,
+        tof_errors=args.tof_errors,
     )
     cv = report["cross_validation"]
     print(f"wrote {args.out} and its report ({report['wall_s']:.0f} s)")
