@@ -410,6 +410,17 @@ controllers:
       laser_angle_sigma_rad: 0.003
       gate_mm: 8.0
       gate_rad: 0.05
+    range_correction:
+      gain:
+      - 1.0
+      - 1.0
+      - 1.0
+      - 1.0
+      offset_mm:
+      - 0.0
+      - 0.0
+      - 0.0
+      - 0.0
   legacy:
     distance_pid:
       kp: 0.001
@@ -568,3 +579,14 @@ controllers:
       laser_angle_sigma_rad: 0.003
       gate_mm: 8.0
       gate_rad: 0.05
+    range_correction:
+      gain:
+      - 1.0
+      - 1.0
+      - 1.0
+      - 1.0
+      offset_mm:
+      - 0.0
+      - 0.0
+      - 0.0
+      - 0.0

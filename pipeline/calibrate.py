@@ -821,9 +821,9 @@ def _profile_body(
         robot[motor] = dict(motor_values)
     if motor_spread:
         robot["motor_spread"] = dict(motor_spread)
-    tuned = tuned_controller(_profile_robot(config, values, params, motor_spread))
-    sim: Dict[str, Any] = {"robot": robot}
     sensor = config.sim.pololu
+    tuned = tuned_controller(_profile_robot(config, values, params, motor_spread), sensor=sensor)
+    sim: Dict[str, Any] = {"robot": robot}
     if sensor.misreads:
         sim["pololu"] = {"gain": list(sensor.gain), "offset_mm": list(sensor.offset_mm)}
     return yaml.safe_dump({"sim": sim, **tuned}, sort_keys=True)

@@ -73,7 +73,7 @@ import math
 import os
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -84,6 +84,7 @@ from nodes.control.docking import DockingConfig
 from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelPair
 from nodes.sim.robot import Drive, MotorConfig, MotorSpread, RobotConfig
+from nodes.sim.sensors import RangeSensorConfig
 from nodes.sim.simulator import MotorPath
 
 ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
@@ -265,9 +266,15 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
     return turned / speed_at_stop if speed_at_stop > REST_SPEED_RAD_S else 0.0
 
 
-def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S) -> Dict[str, Any]:
+def tuned_controller(
+    robot: RobotConfig,
+    response_s: float = DEFAULT_RESPONSE_S,
+    sensor: Optional[RangeSensorConfig] = None,
+) -> Dict[str, Any]:
     """The YAML overrides (``wheels``, ``controllers.default``) that fit the default controller
-    to ``robot``'s motors (module docstring)."""
+    to ``robot``'s motors (module docstring); with ``sensor`` (the robot's ToF sensors,
+    ``sim.pololu``) misreading, the controller takes its errors out of their readings
+    (``range_correction``)."""
     require(
         math.isfinite(response_s) and response_s > 0,
         "wheel_response_s",
@@ -301,10 +308,17 @@ def tuned_controller(robot: RobotConfig, response_s: float = DEFAULT_RESPONSE_S)
         round(run_on_s(robot, m, wheels[side]), 4)
         for side, m in zip(("left", "right"), (left, right))
     )
+    default: Dict[str, Any] = {}
+    if sensor is not None and sensor.misreads:
+        default["range_correction"] = {
+            "gain": list(sensor.gain),
+            "offset_mm": list(sensor.offset_mm),
+        }
     return {
         "wheels": wheels,
         "controllers": {
             "default": {
+                **default,
                 "stop": {
                     "stop_time_s": round(0.5 * (coast[0] + coast[1]), 4),
                     "wheel_coast_s": list(coast),
@@ -351,7 +365,8 @@ def tune_profile(
         raise DockingError(f"-o {out}: is PROFILE itself; pass --force to rewrite it in place")
     refuse_existing(out, force)
     data = read_yaml(profile)
-    robot = load_config(profile).sim.robot
+    config = load_config(profile)
+    robot = config.sim.robot
     if _drive(robot) == _drive(RobotConfig()):
         raise DockingError(
             f"PROFILE {profile}: its motors (sim.robot.left_motor/right_motor and "
@@ -359,7 +374,7 @@ def tune_profile(
             "defaults are made; give a robot profile with its own motors (agv-sim calibrate "
             "writes one)"
         )
-    tuned = tuned_controller(robot, response_s)
+    tuned = tuned_controller(robot, response_s, config.sim.pololu)
     header = [line for line in _leading_comments(profile.read_text()) if not line.startswith(NOTE)]
     if isinstance(data.get("base"), str):  # still the same file, seen from out's folder
         base = (profile.parent / data["base"]).resolve()

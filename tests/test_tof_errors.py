@@ -10,6 +10,7 @@ import pytest
 
 from dataset.laser_rides import sensor_ranges, tof_errors
 from nodes.control.geometry import distance_at_angle, get_angle
+from nodes.control.sources import RangeCorrection
 from nodes.sim.settings import AgvConfig
 from pipeline.rides import Ride, ride_trials, true_start
 
@@ -78,3 +79,60 @@ def test_the_real_pair_reads_a_compressed_range_its_front_more_than_its_rear() -
     assert found["rows"] > 2000
     with pytest.raises(ValueError, match="usable rows"):
         tof_errors([])
+
+
+def test_the_controller_s_correction_takes_the_pair_s_errors_out_of_its_readings() -> None:
+    from nodes.control.sources import RangeCorrection
+    from nodes.sim.noise import CounterNoise
+    from nodes.sim.sensors import RangeSensorConfig, range_readings
+
+    gain, offset = (1.0, 0.98, 0.94, 0.97), (0.0, 3.0, 25.0, 15.0)
+    exact = dict(noise_sigma_mm=0.0, dropout_probability=0.0, spike_probability=0.0)
+    sensor = RangeSensorConfig(gain=gain, offset_mm=offset, resolution_mm=1e-9, **exact)
+    true = np.array([[900.0, 880.0, 712.5, 698.0], [300.0, 310.0, 101.0, 95.5]])
+    read = range_readings(true, sensor, CounterNoise(np.arange(2)), 10, 0)
+    correction = RangeCorrection(gain=gain, offset_mm=offset)
+    assert np.allclose(correction.apply(read), true, atol=1e-6)
+    assert correction.apply_one(2, float(read[0, 2])) == pytest.approx(712.5, abs=1e-6)
+    assert correction.apply_one(3, None) is None
+    assert np.isnan(correction.apply(np.full((1, 4), np.nan))).all()
+    with pytest.raises(ValueError, match="gain"):
+        RangeCorrection(gain=(1.0, 1.0, -0.9, 1.0))
+
+
+def test_a_misreading_pair_docks_once_the_controller_corrects_it() -> None:
+    """A pair whose front reads 6 % less of the range than its rear turns the angle it reads
+    with the distance (0.06 x (range - 350 mm) / 195 mm): our controller on it, reading it as
+    it is, times out on a quarter of the straight dockings (15 of 60); corrected (what agv-sim
+    tune and calibrate write for such a profile), it docks every one of them."""
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    config = _with_tof((1.0, 1.0, 0.97, 1.03), (0.0, 0.0, 10.5, -10.5))
+    corrected = replace(
+        config.default_controller,
+        range_correction=RangeCorrection(
+            gain=(1.0, 1.0, 0.97, 1.03), offset_mm=(0.0, 0.0, 10.5, -10.5)
+        ),
+    )
+    trials = sample_sweep(config, ["straight"], 60, 0)
+    (as_read,), _ = run_sweep(config, trials, noise=True)
+    (fixed,), _ = run_sweep(replace(config, default_controller=corrected), trials, noise=True)
+    assert fixed.outcome.count("docked") == 60
+    assert as_read.outcome.count("docked") <= 50 and "timeout" in as_read.outcome
+
+
+def test_tune_makes_the_controller_correct_a_profile_s_misreading_pair(tmp_path: Path) -> None:
+    from nodes.sim.settings import load_config
+    from nodes.simrun.cli import main
+
+    profile = tmp_path / "robot.yaml"
+    profile.write_text(
+        "sim:\n  robot:\n    right_motor: {gain_rad_s_per_pwm: 0.06}\n"
+        "  pololu: {gain: [1.0, 1.0, 0.94, 0.97], offset_mm: [0.0, 0.0, 25.0, 15.0]}\n"
+    )
+    out = tmp_path / "tuned.yaml"
+    assert main(["tune", str(profile), "-o", str(out)]) == 0
+    correction = load_config(str(out)).default_controller.range_correction
+    assert tuple(correction.gain) == (1.0, 1.0, 0.94, 0.97)
+    assert tuple(correction.offset_mm) == (0.0, 0.0, 25.0, 15.0)
+    assert load_config(str(out)).legacy_controller.range_correction.gain == (1.0,) * 4

@@ -12,7 +12,7 @@ import json
 import math
 import typing
 from pathlib import Path
-from typing import Any, Callable, Dict, Mapping, Tuple, Type, TypeVar
+from typing import Any, Callable, Dict, Mapping, Sequence, Tuple, Type, TypeVar
 
 import yaml
 
@@ -25,6 +25,20 @@ def require(condition: bool, field: str, message: str) -> None:
     """Raise :class:`ConfigError` naming ``field`` unless ``condition`` holds."""
     if not condition:
         raise ConfigError(f"{field}: {message}")
+
+
+def require_linear_errors(gain: Sequence[float], offset_mm: Sequence[float]) -> None:
+    """Four range channels' ``gain`` (positive) and ``offset_mm`` (finite), or ConfigError."""
+    require(
+        len(tuple(gain)) == 4 and all(math.isfinite(g) and g > 0 for g in gain),
+        "gain",
+        f"must be 4 positive numbers (sensors 0..3), got {gain!r}",
+    )
+    require(
+        len(tuple(offset_mm)) == 4 and all(math.isfinite(o) for o in offset_mm),
+        "offset_mm",
+        f"must be 4 numbers [mm] (sensors 0..3), got {offset_mm!r}",
+    )
 
 
 def require_positive(value: float, field: str) -> None:

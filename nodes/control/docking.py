@@ -45,7 +45,7 @@ from nodes.control.kinematics import body_twist, wheel_difference
 from nodes.control.laser import LaserFitConfig
 from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
-from nodes.control.sources import FusionConfig, ReadingSource
+from nodes.control.sources import FusionConfig, RangeCorrection, ReadingSource
 from nodes.control.undock import UndockConfig, Undocking, UndockPhase
 
 
@@ -379,6 +379,8 @@ class DockingConfig:
     retry: RetryConfig = field(default_factory=RetryConfig)
     laser: LaserFitConfig = field(default_factory=LaserFitConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
+    # the range sensors' linear errors taken out of their readings (identity: as read)
+    range_correction: RangeCorrection = field(default_factory=RangeCorrection)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -408,6 +410,7 @@ class DockingConfig:
             (self.corner.forward_sensor_x_mm, self.corner.forward_sensor_y_mm),
             self.laser,
             self.fusion,
+            self.range_correction,
         )
 
     def with_values(self, **values: Any) -> DockingConfig:

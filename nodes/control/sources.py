@@ -28,7 +28,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from nodes.common.config import check_fields, positive
+from nodes.common.config import check_fields, positive, require_linear_errors
 from nodes.common.names import LASER_SOURCES, SOURCES
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
@@ -36,6 +36,33 @@ from nodes.control.filters import MedianFilter
 from nodes.control.geometry import SideSensorLayout, side_pose
 from nodes.control.laser import LaserFitConfig, LaserWalls
 from nodes.control.pid import BoolArray, FloatArray
+
+
+@dataclass(frozen=True)
+class RangeCorrection:
+    """What the range sensors' readings stand for: channel k's reading r is taken as
+    ``(r - offset_mm[k]) / gain[k]``, the inverse of a sensor that reads ``gain x range +
+    offset`` (the simulator's ``sim.<kind>.gain`` / ``offset_mm``; measured against the laser
+    scanner by bench/bench_laser_rides.py); identity (the default): as read."""
+
+    gain: Tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
+    offset_mm: Tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        require_linear_errors(self.gain, self.offset_mm)
+
+    def apply(self, samples: FloatArray) -> FloatArray:
+        """``samples`` (N, 4) corrected (NaN stays NaN)."""
+        corrected: FloatArray = (samples - np.asarray(self.offset_mm)) / np.asarray(self.gain)
+        return corrected
+
+    def apply_one(self, channel: int, sample: Optional[float]) -> Optional[float]:
+        if sample is None:
+            return None
+        return (sample - self.offset_mm[channel]) / self.gain[channel]
+
+
+AS_READ = RangeCorrection()
 
 
 @dataclass(frozen=True)
@@ -103,8 +130,10 @@ class ReadingSource:
         forward_sensor_mm: Tuple[float, float],
         laser: LaserFitConfig,
         fusion: FusionConfig,
+        correction: RangeCorrection = AS_READ,
     ) -> None:
         self.source = source
+        self.correction = correction
         self.kind = range_kind(source)
         self.uses_laser = source in LASER_SOURCES
         self.layout = layout
@@ -156,14 +185,14 @@ class ReadingSource:
     def push_ranges(self, samples: FloatArray, accept: BoolArray, arrived: BoolArray) -> None:
         """Range readings (N, 4) as ``MedianFilter.push`` takes them."""
         assert self.tof is not None, f"source {self.source} reads no range sensors"
-        self.tof.push(samples, accept, arrived)
+        self.tof.push(self.correction.apply(samples), accept, arrived)
         self.arrived |= arrived
         self._value = None
 
     def push_one(self, channel: int, sample: Optional[float]) -> None:
         """One range reading of a one-robot source (``MedianFilter.push_one``)."""
         assert self.tof is not None, f"source {self.source} reads no range sensors"
-        self.tof.push_one(channel, sample)
+        self.tof.push_one(channel, self.correction.apply_one(channel, sample))
         self.arrived[0, channel] = True
         self._value = None
 

@@ -21,6 +21,7 @@ from nodes.common.config import (
     positive,
     probability,
     require,
+    require_linear_errors,
 )
 from nodes.control.laser import LaserFitConfig
 from nodes.control.pid import FloatArray
@@ -54,17 +55,7 @@ class RangeSensorConfig:
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.max_range_mm > self.min_range_mm, "max_range_mm", "must exceed min_range_mm")
-        gain, offset = tuple(self.gain), tuple(self.offset_mm)
-        require(
-            len(gain) == 4 and all(math.isfinite(g) and g > 0 for g in gain),
-            "gain",
-            f"must be 4 positive numbers (sensors 0..3), got {self.gain!r}",
-        )
-        require(
-            len(offset) == 4 and all(math.isfinite(o) for o in offset),
-            "offset_mm",
-            f"must be 4 numbers [mm] (sensors 0..3), got {self.offset_mm!r}",
-        )
+        require_linear_errors(self.gain, self.offset_mm)
 
     @property
     def misreads(self) -> bool:
