@@ -8,7 +8,11 @@ estimated from all rides together (yaw: the median angle difference; x, y: least
 the distance difference on sin/cos of the angle), and the script prints, over all rows with a
 valid fit and valid ToF readings: median and p95 of |laser - ToF| distance and angle, and the
 noise of each estimate around its smooth course (``noise``: from the second differences of
-its new values, robustly), the median over rides.
+its new values, robustly), the median over rides. Last, each side ToF sensor's linear
+error against the scanner's wall (dataset.laser_rides.tof_errors: reading = gain x range +
+offset, on the rows within 0.15 rad of parallel) with its jackknife over the rides, the
+angle the pair then reads beside a parallel wall at 250 / 500 / 850 mm, and the lines a
+profile takes them in (``sim.pololu``).
 
     .venv/bin/python bench/bench_laser_rides.py [FOLDER ...]   # default: the shared rides
 """
