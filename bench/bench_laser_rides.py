@@ -26,9 +26,9 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from dataset.laser_rides import TOF_MAX_ANGLE_RAD, match, read_scans, sensor_ranges, tof_errors
+from dataset.laser_rides import TOF_MAX_ANGLE_RAD, fit_tof_errors, match, read_scans, tof_samples
 from dataset.legacy import parse_ride_csv
-from nodes.control.geometry import SideSensorLayout, get_angle
+from nodes.control.geometry import SideSensorLayout, get_angle, sensor_ranges
 from nodes.control.laser import LaserFitConfig, fit_side_wall, sector_candidates
 
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot" / "rides_500_2"
@@ -164,9 +164,10 @@ def main() -> int:
 def print_tof_errors(csvs: List[Path]) -> None:
     """Each side sensor's range error against the scanner (dataset.laser_rides.tof_errors),
     with its jackknife over the rides, the angle error it makes and the profile's lines."""
-    found = tof_errors(csvs)
+    samples = [tof_samples(csv) for csv in csvs]  # each ride's bag read once
+    found = fit_tof_errors(samples)
     n = len(csvs)
-    drop_one = np.array([tof_errors(csvs[:k] + csvs[k + 1 :])["gain"] for k in range(n)])
+    drop_one = np.array([fit_tof_errors(samples[:k] + samples[k + 1 :])["gain"] for k in range(n)])
     spread = np.sqrt((n - 1) / n * ((drop_one - drop_one.mean(axis=0)) ** 2).sum(axis=0))
     differences = drop_one[:, 1] - drop_one[:, 0]
     difference_sd = np.sqrt((n - 1) / n * ((differences - differences.mean()) ** 2).sum())

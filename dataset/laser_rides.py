@@ -10,11 +10,11 @@ record times are both the robot's wall clock).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Dict, List, Sequence, Tuple
+from typing import Any, Dict, Sequence, Tuple
 
 import numpy as np
 
-from nodes.control.geometry import SideSensorLayout
+from nodes.control.geometry import SideSensorLayout, sensor_ranges
 from nodes.control.laser import LaserFitConfig, fit_side_wall
 
 LASER_TOPIC = "laser_scan"
@@ -77,51 +77,37 @@ def laser_steps(
 TOF_MAX_ANGLE_RAD = 0.15  # rows used against the scanner: near-parallel (the ToF cone's edge)
 
 
-def sensor_ranges(
-    distance_mm: np.ndarray, angle_rad: np.ndarray, layout: SideSensorLayout
-) -> Tuple[np.ndarray, np.ndarray]:
-    """What the front and rear side sensors of ``layout`` see (mm along their beams) from
-    the axle distance and angle: ``distance_at_angle`` solved for each sensor."""
-    cos, sin = np.cos(angle_rad), np.sin(angle_rad)
-    front = (distance_mm + layout.behind_mm * sin) / cos - layout.lateral_mm
-    rear = (distance_mm + (layout.behind_mm + layout.spacing_mm) * sin) / cos - layout.lateral_mm
-    return front, rear
-
-
 LEGACY_SIDE_SENSORS = SideSensorLayout()  # the legacy robot's side ToF pair
 
 
-def tof_errors(
-    csvs: Sequence[Path], layout: SideSensorLayout = LEGACY_SIDE_SENSORS
-) -> Dict[str, Any]:
-    """Each side ToF sensor's linear error against the scanner: over the rows of the rides
-    (``ride_N.csv`` with its ``ride_N.bag``) with a laser fit, both side readings and a
-    laser angle within TOF_MAX_ANGLE_RAD, the least squares ``reading = gain x seen +
-    offset``, ``seen`` being what the sensor would read at the laser's wall
-    (``sensor_ranges``). The scanner's mount was fitted to agree with the ToF pair on average
-    (LEGACY_SCANNER), so the offsets are relative to it; the gains (the range scale, and the
-    front's against the rear's: an angle error growing with the distance) are the pair's
-    own. ``{'gain': [front, rear], 'offset_mm': [...], 'residual_mm': [...], 'rows': n}``."""
+def tof_samples(
+    csv: Path, layout: SideSensorLayout = LEGACY_SIDE_SENSORS
+) -> Tuple[np.ndarray, np.ndarray]:
+    """One ride's (``ride_N.csv`` with its ``ride_N.bag``) side ToF readings beside what each
+    sensor would read at the laser's wall (``sensor_ranges``): (seen, read), each (2, rows)
+    [front, rear], over its rows with a laser fit, both side readings and a laser angle
+    within TOF_MAX_ANGLE_RAD."""
     from dataset.legacy import parse_ride_csv
 
-    seen: List[np.ndarray] = [np.zeros(0), np.zeros(0)]
-    read: List[np.ndarray] = [np.zeros(0), np.zeros(0)]
-    for csv in csvs:
-        cols = parse_ride_csv(csv)["columns"]
-        assert isinstance(cols, dict)
-        laser = laser_steps(csv.with_suffix(".bag"), cols["time_s"])
-        with np.errstate(invalid="ignore"):
-            ok = (
-                laser["laser_fit_ok"]
-                & (cols["front_mm"] > 0)
-                & (cols["rear_mm"] > 0)
-                & (np.abs(laser["laser_angle_rad"]) < TOF_MAX_ANGLE_RAD)
-            )
-        ranges = sensor_ranges(laser["laser_distance_mm"][ok], laser["laser_angle_rad"][ok], layout)
-        for k, name in enumerate(("front_mm", "rear_mm")):
-            seen[k] = np.concatenate([seen[k], ranges[k]])
-            read[k] = np.concatenate([read[k], cols[name][ok]])
-    rows = len(seen[0])
+    cols = parse_ride_csv(csv)["columns"]
+    assert isinstance(cols, dict)
+    laser = laser_steps(csv.with_suffix(".bag"), cols["time_s"])
+    with np.errstate(invalid="ignore"):
+        ok = (
+            laser["laser_fit_ok"]
+            & (cols["front_mm"] > 0)
+            & (cols["rear_mm"] > 0)
+            & (np.abs(laser["laser_angle_rad"]) < TOF_MAX_ANGLE_RAD)
+        )
+    seen = sensor_ranges(laser["laser_distance_mm"][ok], laser["laser_angle_rad"][ok], layout)
+    return np.array(seen), np.array([cols["front_mm"][ok], cols["rear_mm"][ok]])
+
+
+def fit_tof_errors(samples: Sequence[Tuple[np.ndarray, np.ndarray]]) -> Dict[str, Any]:
+    """``tof_errors`` of rides' ``tof_samples``."""
+    seen = np.concatenate([s for s, _ in samples], axis=1) if samples else np.zeros((2, 0))
+    read = np.concatenate([r for _, r in samples], axis=1) if samples else np.zeros((2, 0))
+    rows = seen.shape[1]
     if rows < 3:
         raise ValueError(f"tof_errors: {rows} usable rows (a laser fit and both side readings)")
     fits = []
@@ -135,3 +121,15 @@ def tof_errors(
         "residual_mm": [f[2] for f in fits],
         "rows": rows,
     }
+
+
+def tof_errors(
+    csvs: Sequence[Path], layout: SideSensorLayout = LEGACY_SIDE_SENSORS
+) -> Dict[str, Any]:
+    """Each side ToF sensor's linear error against the scanner: over the rides' rows that
+    ``tof_samples`` keeps, the least squares ``reading = gain x seen + offset``. The scanner's
+    mount was fitted to agree with the ToF pair on average (LEGACY_SCANNER), so the offsets
+    are relative to it; the gains (the range scale, and the front's against the rear's: an
+    angle error growing with the distance) are the pair's own. ``{'gain': [front, rear],
+    'offset_mm': [...], 'residual_mm': [...], 'rows': n}``."""
+    return fit_tof_errors([tof_samples(csv, layout) for csv in csvs])

@@ -32,7 +32,7 @@ from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from nodes.common.errors import DockingError
-from nodes.control.geometry import distance_at_angle, get_angle
+from nodes.control.geometry import distance_at_angle, get_angle, sensor_ranges
 from nodes.sim.engine import Progress, TrialResults
 from nodes.sim.settings import AgvConfig
 from nodes.sim.trials import TrialSet, trial_seeds
@@ -415,15 +415,11 @@ def true_start(ride: Ride, config: AgvConfig) -> Tuple[float, float]:
         return ride.distance_mm, ride.angle_rad
     gain = [sensor.gain[k] for k in SIDE_SENSORS]
     offset = [sensor.offset_mm[k] for k in SIDE_SENSORS]
-    logged = config.legacy_controller.layout
-    front = (ride.distance_mm + logged.behind_mm * math.sin(ride.angle_rad)) / math.cos(
-        ride.angle_rad
-    ) - logged.lateral_mm
-    rear = front + logged.spacing_mm * math.tan(ride.angle_rad)
-    true_front, true_rear = ((v - o) / g for v, o, g in zip((front, rear), offset, gain))
+    read = sensor_ranges(ride.distance_mm, ride.angle_rad, config.legacy_controller.layout)
+    true_front, true_rear = ((v - o) / g for v, o, g in zip(read, offset, gain))
     layout = config.sim.robot.side_sensors
     angle = float(get_angle(true_rear - true_front, layout.spacing_mm))
-    distance = float(distance_at_angle(np.array(true_front), np.array(angle), layout))
+    distance = float(distance_at_angle(true_front, np.array(angle), layout))
     return distance, angle
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dataset.laser_rides import sensor_ranges, tof_errors
-from nodes.control.geometry import distance_at_angle, get_angle
+from dataset.laser_rides import tof_errors
+from nodes.control.geometry import distance_at_angle, get_angle, sensor_ranges
 from nodes.control.sources import RangeCorrection
 from nodes.sim.settings import AgvConfig
 from pipeline.rides import Ride, ride_trials, true_start

@@ -41,6 +41,11 @@ def require_linear_errors(gain: Sequence[float], offset_mm: Sequence[float]) -> 
     )
 
 
+def linear_identity(gain: Sequence[float], offset_mm: Sequence[float]) -> bool:
+    """Whether ``gain`` / ``offset_mm`` (require_linear_errors) change nothing."""
+    return tuple(gain) == (1.0,) * 4 and tuple(offset_mm) == (0.0,) * 4
+
+
 def require_positive(value: float, field: str) -> None:
     require(math.isfinite(value) and value > 0, field, f"must be a positive number, got {value!r}")
 

@@ -65,6 +65,19 @@ def distance_at_angle(
     return result
 
 
+def sensor_ranges(
+    distance_mm: ArrayLike, angle_rad: ArrayLike, layout: SideSensorLayout = DEFAULT_LAYOUT
+) -> Tuple[FloatArray, FloatArray]:
+    """The front and rear side readings [mm] at an axle distance and angle: the inverse of
+    ``get_angle`` / ``distance_at_angle`` (each sensor's beam to the wall)."""
+    distance = np.asarray(distance_mm, dtype=float)
+    angle = np.asarray(angle_rad, dtype=float)
+    cos, sin = np.cos(angle), np.sin(angle)
+    front: FloatArray = (distance + layout.behind_mm * sin) / cos - layout.lateral_mm
+    rear: FloatArray = front + layout.spacing_mm * np.tan(angle)
+    return front, rear
+
+
 def side_pose(side_mm: FloatArray, layout: SideSensorLayout) -> Tuple[FloatArray, FloatArray]:
     """(axle distance [mm], angle [rad]) from (N, 2) side readings; NaN where invalid."""
     front, rear = side_mm[:, 0], side_mm[:, 1]

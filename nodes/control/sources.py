@@ -28,7 +28,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from nodes.common.config import check_fields, positive, require_linear_errors
+from nodes.common.config import check_fields, linear_identity, positive, require_linear_errors
 from nodes.common.names import LASER_SOURCES, SOURCES
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
@@ -50,6 +50,10 @@ class RangeCorrection:
 
     def __post_init__(self) -> None:
         require_linear_errors(self.gain, self.offset_mm)
+
+    @property
+    def identity(self) -> bool:
+        return linear_identity(self.gain, self.offset_mm)
 
     def apply(self, samples: FloatArray) -> FloatArray:
         """``samples`` (N, 4) corrected (NaN stays NaN)."""
@@ -133,7 +137,8 @@ class ReadingSource:
         correction: RangeCorrection = AS_READ,
     ) -> None:
         self.source = source
-        self.correction = correction
+        # None: read as is (no work per reading)
+        self.correction = None if correction.identity else correction
         self.kind = range_kind(source)
         self.uses_laser = source in LASER_SOURCES
         self.layout = layout
@@ -185,14 +190,18 @@ class ReadingSource:
     def push_ranges(self, samples: FloatArray, accept: BoolArray, arrived: BoolArray) -> None:
         """Range readings (N, 4) as ``MedianFilter.push`` takes them."""
         assert self.tof is not None, f"source {self.source} reads no range sensors"
-        self.tof.push(self.correction.apply(samples), accept, arrived)
+        if self.correction is not None:
+            samples = self.correction.apply(samples)
+        self.tof.push(samples, accept, arrived)
         self.arrived |= arrived
         self._value = None
 
     def push_one(self, channel: int, sample: Optional[float]) -> None:
         """One range reading of a one-robot source (``MedianFilter.push_one``)."""
         assert self.tof is not None, f"source {self.source} reads no range sensors"
-        self.tof.push_one(channel, self.correction.apply_one(channel, sample))
+        if self.correction is not None:
+            sample = self.correction.apply_one(channel, sample)
+        self.tof.push_one(channel, sample)
         self.arrived[0, channel] = True
         self._value = None
 

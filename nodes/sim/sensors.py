@@ -17,6 +17,7 @@ import numpy as np
 from nodes.common.config import (
     at_least_one,
     check_fields,
+    linear_identity,
     non_negative,
     positive,
     probability,
@@ -60,7 +61,7 @@ class RangeSensorConfig:
     @property
     def misreads(self) -> bool:
         """Whether any sensor's ``gain`` or ``offset_mm`` is not the identity."""
-        return tuple(self.gain) != (1.0,) * 4 or tuple(self.offset_mm) != (0.0,) * 4
+        return not linear_identity(self.gain, self.offset_mm)
         require(
             0 <= self.spike_min_mm <= self.spike_max_mm,
             "spike_min_mm",
@@ -156,8 +157,9 @@ def range_readings(
     """Noisy, quantised readings [mm] (N, K) of the true distances for one sample index
     (each sensor's ``gain`` and ``offset_mm`` first)."""
     k = true_mm.shape[1]
-    seen = np.asarray(config.gain[:k]) * true_mm + np.asarray(config.offset_mm[:k])
-    reading: FloatArray = seen + config.noise_sigma_mm * noise.normal(stream, sample, k)
+    if config.misreads:
+        true_mm = np.asarray(config.gain[:k]) * true_mm + np.asarray(config.offset_mm[:k])
+    reading: FloatArray = true_mm + config.noise_sigma_mm * noise.normal(stream, sample, k)
     u = noise.uniform(stream + 100, sample, 3 * k)
     spike = u[:, :k] < config.spike_probability
     size = config.spike_min_mm + (config.spike_max_mm - config.spike_min_mm) * u[:, k : 2 * k]
