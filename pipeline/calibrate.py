@@ -70,6 +70,7 @@ from pipeline.rides import (
     with_tof_errors,
 )
 from pipeline.script_commands import WheelLog, open_loop_batch, open_loop_rms, wheel_logs
+from pipeline.wheel_turns import wheel_turns
 
 CONTROLLER = "legacy"
 
@@ -998,6 +999,7 @@ def calibrate(
     }
     fitted_config = with_params(config, fitted.values)
     report["wheel_trajectory_rms_rad_s"] = _rms_or_none(fitted_config.sim.robot, logs)
+    report["wheel_turns"] = wheel_turns(fitted_config.sim.robot, logs)
     if logs:
         say(f"calibrate: the motors the script's commands alone identify ({len(logs)} rides)")
         identified = identify(config, logs)

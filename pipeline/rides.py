@@ -646,18 +646,22 @@ def compare(
     band = config.controller(controller).stop.legacy_band_fraction
     summary = score(rides, results, repeats, band)
     summary.update(controller=controller, seed=seed)
-    summary["wheel_trajectory_rms_rad_s"] = wheel_trajectory_rms(config, rides)
+    summary.update(wheel_scores(config, rides))
     return summary
 
 
-def wheel_trajectory_rms(config: AgvConfig, rides: Sequence[Ride]) -> Optional[float]:
-    """How far ``config``'s motors, driven open loop by the commands the legacy script sent
-    (rebuilt from each log: pipeline.script_commands), miss the rides' logged wheel speeds
-    [rad/s RMS]; None where no ride logs its wheels."""
+def wheel_scores(config: AgvConfig, rides: Sequence[Ride]) -> Dict[str, Any]:
+    """``config``'s motors, driven open loop by the commands the legacy script sent (rebuilt
+    from each log: pipeline.script_commands), against the rides' logged wheel speeds:
+    ``wheel_trajectory_rms_rad_s``, how far they miss them [rad/s RMS], and ``wheel_turns``,
+    the turn the commands leave unexplained against the one the profile's speed noise makes
+    (pipeline.wheel_turns); None each where no ride logs its wheels."""
     from pipeline.script_commands import open_loop_rms, wheel_logs
+    from pipeline.wheel_turns import wheel_turns
 
     logs = wheel_logs(rides, config)
-    return round(open_loop_rms(config.sim.robot, logs), 4) if logs else None
+    rms = round(open_loop_rms(config.sim.robot, logs), 4) if logs else None
+    return {"wheel_trajectory_rms_rad_s": rms, "wheel_turns": wheel_turns(config.sim.robot, logs)}
 
 
 def format_comparison(summary: Dict[str, Any]) -> str:
@@ -694,6 +698,14 @@ def format_comparison(summary: Dict[str, Any]) -> str:
         lines.append(
             f"the motors driven by the script's own commands miss the logged wheel speeds by "
             f"{rms:.2f} rad/s RMS"
+        )
+    turns = summary.get("wheel_turns")
+    if turns is not None:
+        lines.append(
+            f"over {turns['window_s']:g} s of motion the real wheels turn the robot "
+            f"{turns['real_unexplained_rad']:.3f} rad (sd) beyond what the motors predict from "
+            f"the commands (and {turns['turn_gain']:.2f} x the turn they predict); the "
+            f"profile's speed noise turns it {turns['simulated_rad']:.3f} rad"
         )
     spread = summary["ride_spread"]
     if spread["pairs"]:

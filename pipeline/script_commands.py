@@ -119,11 +119,16 @@ def open_loop_speeds(robot: RobotConfig, log: WheelLog) -> np.ndarray:
     return open_loop_batch(robot, [log])[0]
 
 
-def open_loop_batch(robot: RobotConfig, logs: Sequence[WheelLog]) -> List[np.ndarray]:
+def open_loop_batch(
+    robot: RobotConfig, logs: Sequence[WheelLog], noise_seed: Optional[int] = None
+) -> List[np.ndarray]:
     """``open_loop_speeds`` of each log, all in one batch of robots: each row's command
     reaches the motors ``actuation_delay_s`` after it was sent (the last one sent by then
     acts; in continuous time, where the simulator rounds the delay to whole steps), through
-    the driver's ramp (``pwm_slew_per_s``), and holds to the next row."""
+    the driver's ramp (``pwm_slew_per_s``), and holds to the next row. With ``noise_seed``
+    the motors' speeds are disturbed as the simulator disturbs them (``speed_noise_rad_s``:
+    an Ornstein-Uhlenbeck process per wheel of ``speed_noise_time_s``, here over each row's
+    own step, drawn from the seed); None: the nominal motors alone."""
     n = len(logs)
     rows = max(len(log.time_s) for log in logs)
     pwm = np.zeros((n, rows, 2))
@@ -141,6 +146,9 @@ def open_loop_batch(robot: RobotConfig, logs: Sequence[WheelLog]) -> List[np.nda
     at_motors = np.zeros((n, 2))
     out = np.zeros((n, rows, 2))
     index = np.arange(n)
+    noisy = noise_seed is not None and robot.speed_noise_rad_s > 0
+    rng = np.random.default_rng(noise_seed)
+    state = rng.standard_normal((n, 2)) if noisy else None
     for j in range(rows):
         out[:, j] = drive.wheel_rad_s
         if j + 1 == rows:
@@ -148,7 +156,12 @@ def open_loop_batch(robot: RobotConfig, logs: Sequence[WheelLog]) -> List[np.nda
         command = np.where((sent[:, j] >= 0)[:, None], pwm[index, sent[:, j]], 0.0)
         dt = steps[:, j : j + 1]
         at_motors = ramp_pwm(command, at_motors, robot.pwm_slew_per_s, dt)
-        drive.wheel_rad_s = drive.wheel_response(at_motors, dt)[0]
+        disturbance = None
+        if state is not None:
+            keep = np.exp(-dt / robot.speed_noise_time_s)
+            state = keep * state + np.sqrt(1.0 - keep**2) * rng.standard_normal((n, 2))
+            disturbance = robot.speed_noise_rad_s * state
+        drive.wheel_rad_s = drive.wheel_response(at_motors, dt, disturbance)[0]
     return [out[i, : len(log.time_s)] for i, log in enumerate(logs)]
 
 

@@ -54,6 +54,11 @@ def test_compare_scores_each_ride_and_the_mean_predictor(tmp_path: Path) -> None
 
     assert summary["wheel_trajectory_rms_rad_s"] > 0
     assert "miss the logged wheel speeds by" in format_comparison(summary)
+    # and the turn the commands leave unexplained (the built-in robot has no speed noise)
+    turns = summary["wheel_turns"]
+    assert turns["windows"] > 0 and turns["real_unexplained_rad"] > 0
+    assert turns["simulated_rad"] == 0.0
+    assert "beyond what the motors predict" in format_comparison(summary)
 
 
 @needs_rides
@@ -170,6 +175,7 @@ def test_calibrate_writes_a_profile_every_config_loads(
     # the motors driven by the script's commands: the profile's, each fold's and the
     # identified ones' miss of the logged wheel speeds (the identified miss least)
     identified = report["identified"]["wheel_trajectory_rms_rad_s"]
+    assert report["wheel_turns"]["windows"] > 0 and report["wheel_turns"]["simulated_rad"] > 0
     assert 0 < identified <= report["wheel_trajectory_rms_rad_s"]
     assert all(f["wheel_trajectory_rms_rad_s"] > 0 for f in cv["fits"])
     assert report["identified"]["coast_time_constant"] > 0

@@ -1,0 +1,98 @@
+"""How far a ride's wheels turn the robot beyond what its commands predict, against how far a
+profile's speed noise turns it (``agv-sim compare``'s ``wheel_turns``,
+``bench/bench_wheel_turns.py``).
+
+A heading error is what a docking cannot take back once the wheels are told to stop, and a
+turn the commands do not predict is what no controller reading its commands can foresee. Over
+windows of ``WINDOW_S`` while the wheels move, each ride's logged wheel speeds turn the robot by
+``R (right - left) / track`` integrated; the profile's nominal motors, driven open loop by the
+script's rebuilt commands (pipeline.script_commands), predict a turn. The logged turn less the
+predicted one is split into a part proportional to the prediction (``turn_gain`` = the real turn
+per predicted turn: 1 for motors whose turning answers like the robot's) and the rest, whose
+standard deviation is ``real_unexplained_rad``: the turn the commands leave unexplained (an
+upper bound of the robot's own scatter: what the motor model misses beyond a gain is in it too).
+The same motors with the profile's speed noise on (``speed_noise_rad_s``, seeded) turn it by
+``simulated_rad`` more than without: the scatter the simulator gives. Their ratio says whether
+the profile's robot weaves like the real one (the laser scans of ``rides_500_2`` show that the
+logged wheel speeds do turn the robot: ``bench/bench_wheel_turns.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from nodes.sim.robot import RobotConfig
+from pipeline.script_commands import WheelLog, open_loop_batch
+
+WINDOW_S = 0.6  # about the command delay plus the lag of a VC200's wheels
+MOVING_RAD_S = 0.3  # a row counts as moving while either wheel turns faster than this
+NOISE_SEED = 0
+
+
+def turn_rate(speed_rad_s: np.ndarray, robot: RobotConfig) -> np.ndarray:
+    """The yaw rate [rad/s] of wheel speeds (K, 2) [left, right] on ``robot``'s geometry."""
+    result: np.ndarray = (
+        robot.wheel_radius_mm * (speed_rad_s[:, 1] - speed_rad_s[:, 0]) / robot.track_width_mm
+    )
+    return result
+
+
+def window_turns(
+    time_s: np.ndarray, rate: np.ndarray, moving: np.ndarray, window_s: float = WINDOW_S
+) -> np.ndarray:
+    """The heading change [rad] over each window from a row to the first row ``window_s``
+    later, over the windows whose rows all move (``rate`` held from each row to the next)."""
+    k = len(time_s)
+    if k < 2:
+        return np.zeros(0)
+    heading = np.concatenate([[0.0], np.cumsum(rate[:-1] * np.diff(time_s))])
+    start = np.arange(k)
+    end = np.searchsorted(time_s, time_s + window_s)
+    inside = end < k
+    start, end = start[inside], end[inside]
+    stopped = np.concatenate([[0], np.cumsum(~moving)])  # stopped rows before each row
+    moving_all = stopped[end + 1] - stopped[start] == 0
+    result: np.ndarray = heading[end[moving_all]] - heading[start[moving_all]]
+    return result
+
+
+def wheel_turns(
+    robot: RobotConfig,
+    logs: Sequence[WheelLog],
+    window_s: float = WINDOW_S,
+    seed: int = NOISE_SEED,
+) -> Optional[Dict[str, Any]]:
+    """The turns of ``logs`` against ``robot``'s motors (module docstring); None without logs
+    or without a window in which the wheels move throughout."""
+    if not logs:
+        return None
+    quiet = open_loop_batch(robot, logs)
+    noisy = open_loop_batch(robot, logs, noise_seed=seed) if robot.speed_noise_rad_s > 0 else quiet
+    predicted: List[np.ndarray] = []
+    missed: List[np.ndarray] = []
+    scatter: List[np.ndarray] = []
+    for log, model, disturbed in zip(logs, quiet, noisy):
+        moving = (np.abs(log.speed_rad_s) > MOVING_RAD_S).any(axis=1)
+
+        def turns(speed: np.ndarray, log: WheelLog = log, moving: np.ndarray = moving) -> Any:
+            return window_turns(log.time_s, turn_rate(speed, robot), moving, window_s)
+
+        predicted.append(turns(model))
+        missed.append(turns(log.speed_rad_s - model))
+        scatter.append(turns(disturbed - model))
+    dp, dm, ds = (np.concatenate(x) for x in (predicted, missed, scatter))
+    if len(dp) < 2 or not np.any(dp):
+        return None
+    beta = float(dp @ dm / (dp @ dp))
+    unexplained = float(np.std(dm - beta * dp))
+    simulated = float(np.std(ds))
+    return {
+        "window_s": window_s,
+        "windows": int(len(dp)),
+        "turn_gain": round(1.0 + beta, 4),
+        "real_unexplained_rad": round(unexplained, 5),
+        "simulated_rad": round(simulated, 5),
+        "ratio": round(simulated / unexplained, 3) if unexplained > 0 else None,
+    }
