@@ -70,7 +70,7 @@ from pipeline.rides import (
     with_tof_errors,
 )
 from pipeline.script_commands import WheelLog, open_loop_batch, open_loop_rms, wheel_logs
-from pipeline.wheel_turns import wheel_turns
+from pipeline.wheel_turns import matching_speed_noise, wheel_turns
 
 CONTROLLER = "legacy"
 
@@ -110,6 +110,7 @@ PARAMS = (
     Param("speed_noise", "robot", "speed_noise_rad_s", 0.05, 5.0, True),
 )
 
+SPEED_NOISE = next(p for p in PARAMS if p.name == "speed_noise")
 # what ``identify`` fits: PARAMS but the speed noise (open loop, the logs' own speeds drive
 # the commands: a least squares on them cannot see it)
 IDENTIFY_PARAMS = tuple(p for p in PARAMS if p.name != "speed_noise")
@@ -865,10 +866,14 @@ def identify_profile(
     out: Path,
     force: bool = False,
     say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
+    speed_noise: bool = True,
 ) -> Dict[str, Any]:
     """``agv-sim identify``: write ``out``, a robot profile of the motors that ``identify``
     finds in the rides' wheel logs (the motors alone, open loop, from ``config``'s), with
-    the default controller tuned for them; returns what it wrote (values and misses)."""
+    the speed noise whose scatter turns them as far as the rides' wheels turn beyond them
+    (pipeline.wheel_turns.matching_speed_noise; ``speed_noise`` False: none, the motors
+    alone) and the default controller tuned for them; returns what it wrote (values and
+    misses)."""
     from pipeline.tune import DEFAULT_RESPONSE_S, tuned_note
 
     out = Path(out)
@@ -884,12 +889,20 @@ def identify_profile(
     identified = identify(config, logs, say)
     found = identified.values
     robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
+    scatter = None
+    if speed_noise:
+        say("identify: the speed noise that scatters the robot's turn as its wheels did")
+        scatter = matching_speed_noise(replace(robot, speed_noise_rad_s=0.0), logs)
+    noise = 0.0 if scatter is None else scatter["speed_noise_rad_s"]  # (0: the motors alone)
+    found = {**found, "speed_noise": noise}
+    params = IDENTIFY_PARAMS + (SPEED_NOISE,)
     result = {
         "values": found,
         "standard_errors": identified.standard_errors,
         "starts": identified.starts,
         "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
         "start_rms_rad_s": _rms_or_none(config.sim.robot, logs),
+        "speed_noise": scatter,
         "wall_s": round(time.time() - started, 1),
     }
     provenance = {
@@ -919,11 +932,26 @@ def identify_profile(
             )
             for p in IDENTIFY_PARAMS
         ],
+        *_speed_noise_note(scatter),
         *tuned_note(DEFAULT_RESPONSE_S),
     ]
-    body = _profile_body(config, found, IDENTIFY_PARAMS)
+    body = _profile_body(config, found, params)
     write_text(out, "\n".join(header) + "\n" + body)
     return result
+
+
+def _speed_noise_note(scatter: Optional[Dict[str, Any]]) -> List[str]:
+    """The identified profile's header lines on its speed noise."""
+    if scatter is None:
+        return ["# speed_noise_rad_s: 0 (the motors alone, no scatter)"]
+    return [
+        f"# speed_noise_rad_s: measured (pipeline/wheel_turns.py): over {scatter['window_s']:g} s"
+        " of motion the rides' wheels",
+        f"# turn the robot {scatter['real_unexplained_rad']:.4f} rad (sd) beyond what these"
+        " motors predict from the",
+        f"# commands; a speed noise of {scatter['speed_noise_rad_s']:g} rad/s scatters it as"
+        f" far ({scatter['seeds']} seeds).",
+    ]
 
 
 def calibrate(

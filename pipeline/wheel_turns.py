@@ -15,10 +15,17 @@ The same motors with the profile's speed noise on (``speed_noise_rad_s``, seeded
 ``simulated_rad`` more than without: the scatter the simulator gives. Their ratio says whether
 the profile's robot weaves like the real one (the laser scans of ``rides_500_2`` show that the
 logged wheel speeds do turn the robot: ``bench/bench_wheel_turns.py``).
+
+``matching_speed_noise`` turns that into a measurement: the speed noise whose scatter turns the
+motors' robot as far as the rides' wheels do beyond what the motors predict (the scatter grows
+in proportion to the noise, but for the wheels it stops at 0: one correction for that), the
+mean over MATCH_SEEDS noise seeds (one seed's scatter varies by ~8 %): ``agv-sim identify``
+writes it into the profile it makes.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
@@ -29,6 +36,9 @@ from pipeline.script_commands import WheelLog, open_loop_batch
 WINDOW_S = 0.6  # about the command delay plus the lag of a VC200's wheels
 MOVING_RAD_S = 0.3  # a row counts as moving while either wheel turns faster than this
 NOISE_SEED = 0
+MATCH_SEEDS = (0, 1, 2, 3)
+PROBE_NOISE_RAD_S = 1.0  # the speed noise matching_speed_noise scales from
+MAX_NOISE_RAD_S = 10.0
 
 
 def turn_rate(speed_rad_s: np.ndarray, robot: RobotConfig) -> np.ndarray:
@@ -95,4 +105,34 @@ def wheel_turns(
         "real_unexplained_rad": round(unexplained, 5),
         "simulated_rad": round(simulated, 5),
         "ratio": round(simulated / unexplained, 3) if unexplained > 0 else None,
+    }
+
+
+def matching_speed_noise(
+    robot: RobotConfig, logs: Sequence[WheelLog], window_s: float = WINDOW_S
+) -> Optional[Dict[str, Any]]:
+    """The ``speed_noise_rad_s`` (at the robot's ``speed_noise_time_s``) whose scatter turns
+    ``robot``'s motors as far over ``window_s`` as the rides' wheels turn beyond what those
+    motors predict (module docstring): ``speed_noise_rad_s``, the ``real_unexplained_rad`` it
+    matches and the ``simulated_rad`` it gives (mean over MATCH_SEEDS); None without logs or
+    without an unexplained turn."""
+    probe = wheel_turns(robot, logs, window_s)
+    if probe is None or probe["real_unexplained_rad"] <= 0:
+        return None
+    real = probe["real_unexplained_rad"]
+
+    def scatter(sigma: float) -> float:
+        noisy = replace(robot, speed_noise_rad_s=sigma)
+        turns = [wheel_turns(noisy, logs, window_s, seed) for seed in MATCH_SEEDS]
+        return float(np.mean([t["simulated_rad"] for t in turns if t is not None]))
+
+    sigma = PROBE_NOISE_RAD_S
+    for _ in range(2):  # proportional, then once more for the wheels that stop at 0
+        sigma = min(sigma * real / max(scatter(sigma), 1e-12), MAX_NOISE_RAD_S)
+    return {
+        "window_s": window_s,
+        "speed_noise_rad_s": round(sigma, 4),
+        "real_unexplained_rad": real,
+        "simulated_rad": round(scatter(sigma), 5),
+        "seeds": len(MATCH_SEEDS),
     }

@@ -209,6 +209,16 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
     assert profile.wheels.left.dead_zone_offset_pwm == tuned["dead_zone_offset_pwm"]
     assert profile.wheels.left.pid.kp == tuned["pid"]["kp"] != AgvConfig().wheels.left.pid.kp
     assert profile.sim.robot.motor_spread.any is False
+    # the speed noise measured from the wheels' scatter: it turns the profile's robot as far
+    # as the rides' wheels turn beyond its motors (pipeline.wheel_turns)
+    from pipeline.wheel_turns import wheel_turns
+
+    noise = result["speed_noise"]
+    assert profile.sim.robot.speed_noise_rad_s == pytest.approx(noise["speed_noise_rad_s"])
+    assert 0.2 < noise["speed_noise_rad_s"] < 5.0
+    assert f"a speed noise of {noise['speed_noise_rad_s']:g} rad/s scatters it" in text
+    turns = wheel_turns(profile.sim.robot, logs)
+    assert turns is not None and 0.8 < turns["ratio"] < 1.25
     before = out.read_text()
     new_rides = RIDES.parent / "rides_new_500"
     cases = [
@@ -220,3 +230,10 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
         assert main(argv) != 0
         assert message in capsys.readouterr().err
     assert out.read_text() == before and not (tmp_path / "x.yaml").exists()
+    # --no-speed-noise: the motors alone, the same motors
+    alone = tmp_path / "alone.yaml"
+    assert main(["identify", *rides, "-o", str(alone), "--no-speed-noise"]) == 0
+    assert json.loads(capsys.readouterr().out.split("\n", 1)[1])["speed_noise"] is None
+    calm = load_config(str(alone)).sim.robot
+    assert calm.speed_noise_rad_s == 0.0 and calm.left_motor == profile.sim.robot.left_motor
+    assert "(the motors alone, no scatter)" in alone.read_text()

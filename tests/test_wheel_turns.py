@@ -9,7 +9,7 @@ import pytest
 
 from nodes.sim.robot import MotorConfig, RobotConfig
 from pipeline.script_commands import WheelLog, open_loop_batch, open_loop_speeds
-from pipeline.wheel_turns import turn_rate, wheel_turns, window_turns
+from pipeline.wheel_turns import matching_speed_noise, turn_rate, wheel_turns, window_turns
 
 RIDES = Path(__file__).resolve().parents[2] / "shared" / "data" / "legacy-robot"
 needs_rides = pytest.mark.skipif(not (RIDES / "rides_500_2").is_dir(), reason="no shared rides")
@@ -87,6 +87,22 @@ def test_a_scatter_like_the_profiles_own_matches_its_speed_noise() -> None:
     assert calm is not None and calm["ratio"] < 0.2
 
 
+def test_the_matching_speed_noise_is_the_one_that_scattered_the_logs() -> None:
+    """Logs scattered by a 0.6 rad/s speed noise (one seed): matching_speed_noise finds about
+    0.6 rad/s from the motors alone (other seeds), and the noise it finds reproduces their
+    unexplained turn; logs its motors explain have none to match."""
+    noisy = _robot(0.6)
+    quiet = _logs(noisy)
+    scattered = open_loop_batch(noisy, quiet, noise_seed=11)
+    logs = [replace(log, speed_rad_s=s) for log, s in zip(quiet, scattered)]
+    found = matching_speed_noise(_robot(), logs)
+    assert found is not None
+    assert found["speed_noise_rad_s"] == pytest.approx(0.6, rel=0.15)
+    assert found["simulated_rad"] == pytest.approx(found["real_unexplained_rad"], rel=0.02)
+    assert matching_speed_noise(_robot(), _logs(_robot())) is None
+    assert matching_speed_noise(_robot(), []) is None
+
+
 def test_a_robot_that_turns_half_as_hard_reads_a_turn_gain_of_a_half() -> None:
     """Logged wheels that keep the motors' mean speed but half their difference: the real turn
     is half the predicted one, and nothing else is left unexplained."""
@@ -105,7 +121,8 @@ def test_a_robot_that_turns_half_as_hard_reads_a_turn_gain_of_a_half() -> None:
 @needs_rides
 def test_the_shared_rides_wheels_scatter_beyond_the_shipped_profiles_noise() -> None:
     """On the shared rides the identified motors leave a turn of several hundredths of a
-    radian per 0.6 s unexplained, far more than the shipped profile's speed noise makes."""
+    radian per 0.6 s unexplained, which their profile's measured speed noise makes too, and
+    far more than the calibrated profile's speed noise makes."""
     from nodes.sim.settings import load_config
     from pipeline.rides import load_rides
     from pipeline.script_commands import wheel_logs
@@ -119,6 +136,7 @@ def test_the_shared_rides_wheels_scatter_beyond_the_shipped_profiles_noise() -> 
     assert turns is not None
     assert 0.03 < turns["real_unexplained_rad"] < 0.1
     assert 0.3 < turns["turn_gain"] < 0.8
+    assert 0.8 < turns["ratio"] < 1.25  # (its speed noise measured so: agv-sim identify)
     shipped = load_config(profiles / "vc200.yaml")
     ours = wheel_turns(shipped.sim.robot, wheel_logs(rides, shipped))
     assert ours is not None and ours["ratio"] < 0.2

@@ -162,6 +162,13 @@ def _identify_parser(sub: Any) -> None:
     )
     _fitting_arguments(ident)
     ident.add_argument("--force", action="store_true", help="replace an existing profile")
+    ident.add_argument(
+        "--no-speed-noise",
+        action="store_true",
+        help="write no speed noise (the motors alone); default: the speed noise whose scatter "
+        "turns the robot as far as the rides' wheels turn beyond the motors (README 'The "
+        "wheels' scatter')",
+    )
 
 
 def _tune_parser(sub: Any) -> None:
@@ -314,7 +321,9 @@ def identify_command(args: argparse.Namespace) -> int:
     from pipeline.calibrate import identify_profile
 
     rides, skipped = _rides_of(args)
-    result = identify_profile(load_config(args.config), rides, args.out, args.force)
+    result = identify_profile(
+        load_config(args.config), rides, args.out, args.force, speed_noise=not args.no_speed_noise
+    )
     print(f"wrote {args.out} ({result['wall_s']:.0f} s)")
     print(json.dumps(result, indent=2))
     return 0
