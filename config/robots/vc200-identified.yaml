@@ -3,8 +3,8 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "7b52809d8b8c8f6e37f8e8291f836435fec4877c"
-#   made: "2026-12-23T13:59:21Z"
+#   commit: "d10a2ce3b4bf79a393bfb14b1f99436eecaf52b7"
+#   made: "2026-12-24T01:29:12Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   starts: [[0.0, 0.08], [0.0, 0.1], [0.0, 0.5], [0.0, 1.0], [0.15, 0.1], [0.15, 0.5], [0.15, 1.0], [0.3, 0.1], [0.3, 0.5], [0.3, 1.0]]
@@ -20,6 +20,9 @@
 #   actuation_delay: 0.1556 +- 0.0012
 #   pwm_slew: 2.05e+04 +- 1.1e+04
 #   coast_time_constant: 1.034 +- 0.31
+# speed_noise_rad_s: measured (pipeline/wheel_turns.py): over 0.6 s of motion the rides' wheels
+# turn the robot 0.0591 rad (sd) beyond what these motors predict from the
+# commands; a speed noise of 1.1166 rad/s scatters it as far (4 seeds).
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
 # tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
 # tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
@@ -63,6 +66,7 @@ sim:
       dead_zone_pwm: 429.844478
       gain_rad_s_per_pwm: 0.133455
       time_constant_s: 0.649737
+    speed_noise_rad_s: 1.1166
 wheels:
   left:
     anti_windup: true
