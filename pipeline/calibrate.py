@@ -779,7 +779,7 @@ def profile_text(
     """The robot profile: a --config override of sim.robot's motors (``fitted`` on
     ``config``) and their trial-to-trial spread, and of the default controller tuned for those
     motors (pipeline/tune.py), provenance on top."""
-    from pipeline.tune import tuned_note, wheel_response_s
+    from pipeline.tune import noted_controller
 
     robot = _profile_robot(config, _rounded(fitted.values), PARAMS, motor_spread)
     header = [
@@ -798,7 +798,7 @@ def profile_text(
         "# folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone",
         "# PWM, right dead zone PWM, log lag]): agv-sim run/compare --repeats then give each",
         "# start a range that holds that uncertainty too.",
-        *tuned_note(wheel_response_s(robot)),
+        *noted_controller(robot, sensor=config.sim.pololu)[1],
     ]
     return "\n".join(header) + "\n" + _profile_body(config, fitted.values, PARAMS, motor_spread)
 
@@ -874,7 +874,7 @@ def identify_profile(
     (pipeline.wheel_turns.matching_speed_noise; ``speed_noise`` False: none, the motors
     alone) and the default controller tuned for them; returns what it wrote (values and
     misses)."""
-    from pipeline.tune import DEFAULT_RESPONSE_S, tuned_note
+    from pipeline.tune import noted_controller
 
     out = Path(out)
     refuse_existing(out, force)
@@ -933,7 +933,7 @@ def identify_profile(
             for p in IDENTIFY_PARAMS
         ],
         *_speed_noise_note(scatter),
-        *tuned_note(DEFAULT_RESPONSE_S),
+        *noted_controller(_profile_robot(config, found, params, None), sensor=config.sim.pololu)[1],
     ]
     body = _profile_body(config, found, params)
     write_text(out, "\n".join(header) + "\n" + body)

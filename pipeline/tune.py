@@ -266,6 +266,53 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
     return turned / speed_at_stop if speed_at_stop > REST_SPEED_RAD_S else 0.0
 
 
+STOP_SCATTER_DRAWS = 400  # robots stop_scatter_rad stops (one seed)
+
+
+def stop_scatter_rad(robot: RobotConfig, tuned: Dict[str, Any]) -> float:
+    """How far the heading a stop comes to rest at scatters [rad, sd] beyond what the stop
+    rule predicts, for ``robot``'s speed noise (0 without it) under the ``tuned`` controller
+    (``tuned_controller``'s overrides): STOP_SCATTER_DRAWS robots, both wheels held at
+    RUN_ON_SPEED_RAD_S by their tuned loops through the command delay and driver ramp, each
+    wheel disturbed as the simulator disturbs it (seeded), then told 0; the heading they turn
+    from then to rest less what the stop rule predicts from their speeds at the stop (each
+    times its ``wheel_coast_s``). A stop rule cannot hold an angle band narrower than about
+    twice this (README "The wheels' scatter")."""
+    if robot.speed_noise_rad_s <= 0:
+        return 0.0
+    n, dt = STOP_SCATTER_DRAWS, RUN_ON_STEP_S
+    sides = [
+        from_mapping(
+            WheelConfig, merge(asdict(getattr(WheelControlConfig(), side)), tuned["wheels"][side])
+        )
+        for side in ("left", "right")
+    ]
+    coast = np.array(tuned["controllers"]["default"]["stop"]["wheel_coast_s"], dtype=float)
+    drive = Drive(replace(robot, motor_spread=MotorSpread()), np.zeros((n, 3)))
+    loops = WheelPair(WheelControlConfig(left=sides[0], right=sides[1]), n)
+    path = MotorPath(robot, n, dt)
+    rng = np.random.default_rng(0)
+    keep = math.exp(-dt / robot.speed_noise_time_s)
+    state = rng.standard_normal((n, 2))
+    hold = int(round(RUN_ON_HOLD_S / dt))
+    turned, predicted = np.zeros(n), np.zeros(n)
+    for step in range(hold + int(round(RUN_ON_LIMIT_S / dt))):
+        if step == hold:
+            predicted = (drive.wheel_rad_s * coast) @ np.array([-1.0, 1.0])
+        setpoint = np.full((n, 2), 0.0 if step >= hold else RUN_ON_SPEED_RAD_S)
+        at_motors = path.step(loops.compute_pwm(setpoint, drive.wheel_rad_s, dt), dt)
+        state = keep * state + math.sqrt(1.0 - keep**2) * rng.standard_normal((n, 2))
+        disturbance = robot.speed_noise_rad_s * state
+        end, mean = drive.wheel_response(at_motors, dt, disturbance)
+        drive.wheel_rad_s = end
+        if step >= hold:
+            turned += (mean[:, 1] - mean[:, 0]) * dt
+            if np.abs(end).max() < REST_SPEED_RAD_S:
+                break
+    scale = robot.wheel_radius_mm / robot.track_width_mm
+    return float(np.std(scale * (turned - predicted)))
+
+
 def tuned_controller(
     robot: RobotConfig,
     response_s: float = DEFAULT_RESPONSE_S,
@@ -374,13 +421,12 @@ def tune_profile(
             "defaults are made; give a robot profile with its own motors (agv-sim calibrate "
             "writes one)"
         )
-    tuned = tuned_controller(robot, response_s, config.sim.pololu)
+    tuned, note = noted_controller(robot, response_s, config.sim.pololu)
     header = [line for line in _leading_comments(profile.read_text()) if not line.startswith(NOTE)]
     if isinstance(data.get("base"), str):  # still the same file, seen from out's folder
         base = (profile.parent / data["base"]).resolve()
         data["base"] = os.path.relpath(base, out.resolve().parent)
     body = yaml.safe_dump(merge(data, tuned), sort_keys=True)
-    note = tuned_note(wheel_response_s(robot, response_s))
     write_text(out, "\n".join(header + note) + "\n" + body)
     return tuned
 
@@ -390,12 +436,47 @@ def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
     return robot.left_motor, robot.right_motor, robot.actuation_delay_s
 
 
-def tuned_note(response_s: float) -> List[str]:
-    """The header lines that say a profile's default controller was tuned (TUNED_NOTE)."""
-    return [
+def tuned_note(response_s: float, scatter_rad: Optional[float] = None) -> List[str]:
+    """The header lines that say a profile's default controller was tuned (TUNED_NOTE), and
+    with ``scatter_rad`` (``stop_scatter_rad``) how far its stops scatter the heading."""
+    lines = [
         line.format(response=response_s, margin=TAIL_MARGIN_MM, coast=COAST_REFERENCE_S)
         for line in TUNED_NOTE
     ]
+    if scatter_rad is not None:
+        lines += [
+            NOTE + f"a stop scatters the heading by {scatter_rad:.4f} rad (sd: the wheels' speed "
+            "noise over its",
+            NOTE + "run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):",
+            NOTE + scatter_verdict(scatter_rad),
+        ]
+    return lines
+
+
+def scatter_verdict(scatter_rad: float) -> str:
+    """What a stop that scatters the heading by ``scatter_rad`` (sd) leaves of the tuned angle
+    tolerance: the dockings' angle at rest reaches about the larger of twice the scatter and
+    the tolerance, p95 (measured with agv-sim run, 1000 straight trials: 0.0087 predicted and
+    0.0094 run on vc200-nominal.yaml, 0.122 and 0.117 on vc200-identified.yaml)."""
+    p95 = 2.0 * scatter_rad
+    expected = max(p95, TUNED_ANGLE_TOLERANCE_RAD)
+    beyond = (
+        f", beyond the stop's {TUNED_ANGLE_TOLERANCE_RAD:g} rad band"
+        if p95 > TUNED_ANGLE_TOLERANCE_RAD
+        else ""
+    )
+    return f"its dockings' angle at rest should reach about {expected:.4f} rad p95{beyond}."
+
+
+def noted_controller(
+    robot: RobotConfig,
+    response_s: float = DEFAULT_RESPONSE_S,
+    sensor: Optional[RangeSensorConfig] = None,
+) -> Tuple[Dict[str, Any], List[str]]:
+    """``tuned_controller`` and its header lines (``tuned_note`` with ``stop_scatter_rad``)."""
+    tuned = tuned_controller(robot, response_s, sensor)
+    scatter = stop_scatter_rad(robot, tuned)
+    return tuned, tuned_note(wheel_response_s(robot, response_s), scatter)
 
 
 def _leading_comments(text: str) -> List[str]:

@@ -442,3 +442,38 @@ def test_our_controller_docks_across_the_calibrated_profile_s_spread(wall: str) 
     (res,), _ = run_sweep(config, sample_sweep(config, [wall], 300, 0), noise=True)
     assert res.outcome.count("docked") >= 0.95 * 300
     assert res.outcome.count("collision") <= 3
+
+
+def test_a_stops_heading_scatter_predicts_the_dockings_angle(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """stop_scatter_rad: none without speed noise, about proportional to it, seeded; on the
+    identified motors with their measured speed noise twice it is the p95 angle at rest that
+    our controller's straight dockings reach (within 30 %); tune prints it and writes it into
+    the profile's header."""
+    from dataclasses import replace
+
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+    from pipeline.tune import stop_scatter_rad, tuned_controller
+
+    config = load_config(Path("config/robots/vc200-identified.yaml"))
+    robot = config.sim.robot
+    assert robot.speed_noise_rad_s > 0.5
+    tuned = tuned_controller(robot, sensor=config.sim.pololu)
+    scatter = stop_scatter_rad(robot, tuned)
+    assert scatter == stop_scatter_rad(robot, tuned)  # seeded
+    assert stop_scatter_rad(replace(robot, speed_noise_rad_s=0.0), tuned) == 0.0
+    half = stop_scatter_rad(replace(robot, speed_noise_rad_s=0.5 * robot.speed_noise_rad_s), tuned)
+    assert half == pytest.approx(0.5 * scatter, rel=0.2)
+    (res,), _ = run_sweep(config, sample_sweep(config, ["straight"], 200, 0), noise=True)
+    docked = np.array(res.outcome) == "docked"
+    assert docked.sum() >= 20
+    p95 = float(np.quantile(np.abs(res.angle_error_rad[docked]), 0.95))
+    assert 0.7 < p95 / (2.0 * scatter) < 1.3
+    # the CLI says it, the header holds it
+    out = tmp_path / "tuned.yaml"
+    assert main(["tune", "config/robots/vc200-identified.yaml", "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"a stop scatters the heading by {scatter:.4f} rad" in err
+    assert "beyond the stop's 0.006 rad band" in err
+    assert f"# tune: a stop scatters the heading by {scatter:.4f} rad" in out.read_text()

@@ -330,10 +330,17 @@ def identify_command(args: argparse.Namespace) -> int:
 
 
 def tune_command(args: argparse.Namespace) -> int:
-    from pipeline.tune import tune_profile
+    from pipeline.tune import scatter_verdict, stop_scatter_rad, tune_profile
 
     tuned = tune_profile(args.profile, args.out, args.wheel_response, args.force)
+    robot = load_config(args.out).sim.robot
+    scatter = stop_scatter_rad(robot, tuned)
     print(f"wrote {args.out}")
+    print(
+        f"a stop scatters the heading by {scatter:.4f} rad (sd; the speed noise over its run-on): "
+        + scatter_verdict(scatter),
+        file=sys.stderr,
+    )
     print(json.dumps(tuned, indent=2))
     return 0
 
