@@ -3,8 +3,8 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "d10a2ce3b4bf79a393bfb14b1f99436eecaf52b7"
-#   made: "2026-12-24T01:29:12Z"
+#   commit: "b72d48cd358171f2fde6aaa9a759bbd659958307"
+#   made: "2026-12-24T01:41:27Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   starts: [[0.0, 0.08], [0.0, 0.1], [0.0, 0.5], [0.0, 1.0], [0.15, 0.1], [0.15, 0.5], [0.15, 1.0], [0.3, 0.1], [0.3, 0.5], [0.3, 1.0]]
@@ -31,6 +31,9 @@
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
 # tune: coast longer than 1.25 s.
+# tune: a stop scatters the heading by 0.0611 rad (sd: the wheels' speed noise over its
+# tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
+# tune: its dockings' angle at rest should reach about 0.1223 rad p95, beyond the stop's 0.006 rad band.
 controllers:
   default:
     align_pid:
