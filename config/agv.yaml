@@ -379,6 +379,17 @@ controllers:
       retry_corridor_after_s: 2.0
       retry_staging_offset_mm: 100.0
       retry_wait_readings_s: 2.0
+    trim:
+      trim_enabled: false
+      trim_stop_angle_rad: 0.03
+      trim_tolerance_rad: 0.006
+      trim_rest_s: 1.0
+      trim_settle_rad: 0.002
+      trim_speed_rad_s: 2.5
+      trim_turn_per_step_rad: 0.0158
+      trim_max_steps: 5
+      trim_max_pulses: 12
+      trim_timeout_s: 60.0
     laser:
       angle_min_rad: -3.1241390705108643
       angle_increment_rad: 0.017453292519943295
@@ -548,6 +559,17 @@ controllers:
       retry_corridor_after_s: 2.0
       retry_staging_offset_mm: 100.0
       retry_wait_readings_s: 2.0
+    trim:
+      trim_enabled: false
+      trim_stop_angle_rad: 0.03
+      trim_tolerance_rad: 0.006
+      trim_rest_s: 1.0
+      trim_settle_rad: 0.002
+      trim_speed_rad_s: 2.5
+      trim_turn_per_step_rad: 0.0158
+      trim_max_steps: 5
+      trim_max_pulses: 12
+      trim_timeout_s: 60.0
     laser:
       angle_min_rad: -3.1241390705108643
       angle_increment_rad: 0.017453292519943295

@@ -58,6 +58,9 @@ motor stable: ``wheel_response_s``):
   standard deviation ``sg``, the larger motor's) ``(lam + theta) exp(TRACKING_GAIN_SDS sg)``
   where that is longer: a wheel loop tuned for the fit answers a motor ``g`` times weaker in
   ``(lam + theta) / g``, and a wheel must stay short that long before it counts as stalled;
+- ``controllers.default.trim.trim_enabled``: on where a stop scatters the heading (the
+  robot's speed noise over its run-on, ``stop_scatter_rad``) so far that twice it, a stop's
+  p95, is beyond TRIM_REACH_RAD, what a trim at rest reaches (nodes.control.docking.TrimConfig);
 - ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
   half width from ``sim.robot``'s footprint: near the wall the angle away from it is limited
   so that the rear corner stays that far off the wall (a robot whose wheels lag overshoots the
@@ -267,6 +270,11 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
 
 
 STOP_SCATTER_DRAWS = 400  # robots stop_scatter_rad stops (one seed)
+# the p95 angle at rest a trim at rest (controllers.default.trim) reaches on a robot whose
+# stops scatter (vc200-identified.yaml with its measured speed noise: 0.022 rad straight, 0.021
+# L, 200 trials each, against 0.117 / 0.147 stopping while moving); tune turns the trim on
+# where a stop's predicted p95 (twice stop_scatter_rad) is beyond it
+TRIM_REACH_RAD = 0.025
 
 
 def stop_scatter_rad(robot: RobotConfig, tuned: Dict[str, Any]) -> float:
@@ -361,7 +369,7 @@ def tuned_controller(
             "gain": list(sensor.gain),
             "offset_mm": list(sensor.offset_mm),
         }
-    return {
+    tuned: Dict[str, Any] = {
         "wheels": wheels,
         "controllers": {
             "default": {
@@ -390,6 +398,10 @@ def tuned_controller(
             }
         },
     }
+    # a stop whose run-on scatters the heading beyond what a trim at rest reaches: trimmed
+    if 2.0 * stop_scatter_rad(robot, tuned) > TRIM_REACH_RAD:
+        tuned["controllers"]["default"]["trim"] = {"trim_enabled": True}
+    return tuned
 
 
 def tune_profile(
@@ -465,7 +477,10 @@ def scatter_verdict(scatter_rad: float) -> str:
         if p95 > TUNED_ANGLE_TOLERANCE_RAD
         else ""
     )
-    return f"its dockings' angle at rest should reach about {expected:.4f} rad p95{beyond}."
+    verdict = f"its dockings' angle at rest should reach about {expected:.4f} rad p95{beyond}"
+    if p95 > TRIM_REACH_RAD:
+        verdict += "; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95)"
+    return verdict + "."
 
 
 def noted_controller(

@@ -449,8 +449,9 @@ def test_a_stops_heading_scatter_predicts_the_dockings_angle(
 ) -> None:
     """stop_scatter_rad: none without speed noise, about proportional to it, seeded; on the
     identified motors with their measured speed noise twice it is the p95 angle at rest that
-    our controller's straight dockings reach (within 30 %); tune prints it and writes it into
-    the profile's header."""
+    our controller's straight dockings reach stopping while moving (within 30 %; the trim at
+    rest, which their tune turns on, off); tune prints it and writes it into the profile's
+    header."""
     from dataclasses import replace
 
     from nodes.simrun.sweep import run_sweep, sample_sweep
@@ -465,6 +466,9 @@ def test_a_stops_heading_scatter_predicts_the_dockings_angle(
     assert stop_scatter_rad(replace(robot, speed_noise_rad_s=0.0), tuned) == 0.0
     half = stop_scatter_rad(replace(robot, speed_noise_rad_s=0.5 * robot.speed_noise_rad_s), tuned)
     assert half == pytest.approx(0.5 * scatter, rel=0.2)
+    controller = config.default_controller
+    moving = replace(controller, trim=replace(controller.trim, trim_enabled=False))
+    config = replace(config, default_controller=moving)
     (res,), _ = run_sweep(config, sample_sweep(config, ["straight"], 200, 0), noise=True)
     docked = np.array(res.outcome) == "docked"
     assert docked.sum() >= 20

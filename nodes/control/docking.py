@@ -69,6 +69,8 @@ class Phase(enum.IntEnum):
     # before reporting the last failure; an active phase although its value is above DOCKED
     # (values are recorded in bags and must not move)
     BACKOFF = 13
+    # the heading trimmed at rest after the stop (TrimConfig); active, like BACKOFF
+    TRIM = 14
 
     @property
     def outcome(self) -> str:
@@ -76,7 +78,7 @@ class Phase(enum.IntEnum):
 
     @property
     def final(self) -> bool:
-        return self >= Phase.DOCKED and self != Phase.BACKOFF
+        return self >= Phase.DOCKED and self not in (Phase.BACKOFF, Phase.TRIM)
 
 
 def tail_limit_rad(distance_mm: FloatArray, steering: SteeringConfig) -> FloatArray:
@@ -95,8 +97,8 @@ def tail_limit_rad(distance_mm: FloatArray, steering: SteeringConfig) -> FloatAr
 
 
 def is_active(phase: np.ndarray) -> BoolArray:
-    """Robots whose phase is a docking's (approach, align, final, backoff)."""
-    result: BoolArray = ((phase > _IDLE) & (phase < _DOCKED)) | (phase == _BACKOFF)
+    """Robots whose phase is a docking's (approach, align, final, backoff, trim)."""
+    result: BoolArray = ((phase > _IDLE) & (phase < _DOCKED)) | (phase >= _BACKOFF)
     return result
 
 
@@ -105,6 +107,7 @@ _IDLE, _APPROACH, _ALIGN, _FINAL, _DOCKED = (
     int(p) for p in (Phase.IDLE, Phase.APPROACH, Phase.ALIGN, Phase.FINAL, Phase.DOCKED)
 )
 _BACKOFF = int(Phase.BACKOFF)
+_TRIM = int(Phase.TRIM)
 _TIMEOUT = int(Phase.TIMEOUT)
 # failures a retry may recover from (a brief wall loss, a sensor fault that clears, the end
 # wall met unaligned, a phase timeout); never a collision, a tracking fault or a driver fault
@@ -345,6 +348,39 @@ class RetryConfig:
         check_fields(self)
 
 
+@dataclass(frozen=True)
+class TrimConfig:
+    """The heading trimmed at rest (off by default; README "Trim at rest"): a docking that
+    meets the stop rule with its angle at rest predicted within ``trim_stop_angle_rad``
+    (instead of ``stop.angle_tolerance_rad``) stops and enters TRIM. There, once the angle
+    estimate has stayed within ``trim_settle_rad`` for ``trim_rest_s`` (the robot at rest: a
+    braked wheel can creep on for seconds, and a noisy encoder reads a resting wheel as
+    turning now and then), it is judged: within ``trim_tolerance_rad`` the docking is done;
+    else a pulse turns the robot toward parallel about one wheel, the other at
+    ``trim_speed_rad_s`` for round(|angle| / ``trim_turn_per_step_rad``) control steps (1 to
+    ``trim_max_steps``), and it waits for rest again; after ``trim_max_pulses`` pulses it is
+    done as it lies (its error reported). The pulses' turns scatter (a VC200's shortest
+    pulse turns it about 0.02-0.04 rad, its speed noise acting on the wheel loop's brake at
+    the dead zone), so TRIM is a search that ends when one lands within the tolerance. A robot whose wheels scatter its heading while they
+    are driven (the real VC200's: README "The wheels' scatter") cannot stop within a tight
+    angle band while moving; at rest the scatter stops too. TRIM lasting ``trim_timeout_s``
+    ends in TIMEOUT."""
+
+    trim_enabled: bool = False
+    trim_stop_angle_rad: float = positive(0.03)
+    trim_tolerance_rad: float = positive(0.006)
+    trim_rest_s: float = positive(1.0)
+    trim_settle_rad: float = positive(0.002)
+    trim_speed_rad_s: float = positive(2.5)
+    trim_turn_per_step_rad: float = positive(0.0158)
+    trim_max_steps: int = at_least_one(5)
+    trim_max_pulses: int = at_least_one(12)
+    trim_timeout_s: float = positive(60.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
 _PARTS: Dict[str, Any] = {
     "estimator": EstimatorConfig,
     "steering": SteeringConfig,
@@ -355,6 +391,7 @@ _PARTS: Dict[str, Any] = {
     "monitor": MonitorConfig,
     "undock": UndockConfig,
     "retry": RetryConfig,
+    "trim": TrimConfig,
 }
 
 
@@ -377,6 +414,7 @@ class DockingConfig:
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     undock: UndockConfig = field(default_factory=UndockConfig)
     retry: RetryConfig = field(default_factory=RetryConfig)
+    trim: TrimConfig = field(default_factory=TrimConfig)
     laser: LaserFitConfig = field(default_factory=LaserFitConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     # the range sensors' linear errors taken out of their readings (identity: as read)
@@ -587,6 +625,17 @@ class DockingController:
         self.pending = np.zeros(n, dtype=np.int64)
         self.cause = np.zeros(n, dtype=np.int64)  # the failure that began the back-off
         self.backoff = undocking_for(config, n, config.retry.retry_wait_readings_s)
+        self._phase_limits_s[_TRIM] = config.trim.trim_timeout_s
+        # TRIM: how long each robot has been at rest (its angle within trim_settle_rad of
+        # trim_held_rad), the steps left of its pulse, its sense (+1: to a smaller angle),
+        # and the pulses it has had
+        self.trim_rest_s = np.zeros(n)
+        self.trim_held_rad = np.full(n, np.nan)
+        self.trim_steps = np.zeros(n, dtype=np.int64)
+        self.trim_sense = np.zeros(n)
+        self.trim_pulses = np.zeros(n, dtype=np.int64)
+        # where a docking that meets the stop rule goes: TRIM, or DOCKED at once
+        self._done = _TRIM if config.trim.trim_enabled else _DOCKED
 
     def start(self, targets: DockingTargets, mask: BoolArray) -> None:
         """Begin docking for the robots in ``mask`` with ``targets``."""
@@ -640,6 +689,8 @@ class DockingController:
         self.pending = self.pending[index]
         self.cause = self.cause[index]
         self.backoff.take(index)
+        for name in ("trim_rest_s", "trim_held_rad", "trim_steps", "trim_sense", "trim_pulses"):
+            setattr(self, name, getattr(self, name)[index])
         t = self.targets
         self.targets = DockingTargets(
             t.distance_setpoint_mm[index],
@@ -677,6 +728,11 @@ class DockingController:
         self.phase = np.where(mask, phase, self.phase)
         self.phase_time_s = np.where(mask, 0.0, self.phase_time_s)
         self.settled_s = np.where(mask, 0.0, self.settled_s)
+        if phase == _TRIM:
+            self.trim_rest_s[mask] = 0.0
+            self.trim_held_rad[mask] = np.nan
+            self.trim_steps[mask] = 0
+            self.trim_pulses[mask] = 0
 
     def step(
         self,
@@ -717,7 +773,8 @@ class DockingController:
         hold = self._check_faults(inputs, side_mm, forward_mm, wheel_rad_s, angle, dt_s)
         active = self.active
         backing = self.phase == _BACKOFF
-        docking = active & ~backing
+        trimming = self.phase == _TRIM
+        docking = active & ~backing & ~trimming
         run = docking & valid & ~hold
 
         integrate = None
@@ -738,6 +795,8 @@ class DockingController:
         speeds = self._allocate(tgt.base_speed_rad_s, u)
 
         self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
+        if np.count_nonzero(trimming):
+            speeds = self._trim(trimming, speeds, angle, valid, dt_s)
         moving = self.active & valid & ~hold
         if self.max_retries.any():
             speeds = self._retry(before, error, angle, valid, speeds, side_mm, hold, dt_s)
@@ -1076,10 +1135,54 @@ class DockingController:
                 np.abs(error) < cfg.stop.legacy_band_fraction * tgt.distance_setpoint_mm
             ) & (np.abs(side_diff) < cfg.stop.legacy_side_difference_mm)
             return result
+        trim = cfg.trim
+        tolerance = trim.trim_stop_angle_rad if trim.trim_enabled else cfg.stop.angle_tolerance_rad
         within: BoolArray = (np.abs(error) <= cfg.stop.distance_tolerance_mm) & (
-            np.abs(angle) <= cfg.stop.angle_tolerance_rad
+            np.abs(angle) <= tolerance
         )
         return within
+
+    def _trim(
+        self,
+        trimming: BoolArray,
+        speeds: FloatArray,
+        angle: FloatArray,
+        valid: BoolArray,
+        dt_s: float,
+    ) -> FloatArray:
+        """TRIM (TrimConfig): the wheel setpoints of the trimming robots (a pulse's, or 0),
+        their pulses begun and their dockings ended; the others' ``speeds`` as they are."""
+        cfg = self.config.trim
+        spare = 0.5 * dt_s
+        self.phase_time_s = np.where(trimming, self.phase_time_s + dt_s, self.phase_time_s)
+        pulsing = trimming & (self.trim_steps > 0)
+        held = np.abs(angle - self.trim_held_rad) <= cfg.trim_settle_rad  # (NaN: not held)
+        resting = trimming & ~pulsing & valid & held
+        self.trim_rest_s = np.where(resting, self.trim_rest_s + dt_s, 0.0)
+        self.trim_held_rad = np.where(trimming & ~resting, angle, self.trim_held_rad)
+        judged = resting & (self.trim_rest_s >= cfg.trim_rest_s - spare)
+        aligned = judged & (np.abs(angle) <= cfg.trim_tolerance_rad)
+        spent = judged & (self.trim_pulses >= cfg.trim_max_pulses)
+        self._enter(_DOCKED, aligned | spent)
+        begin = judged & ~aligned & ~spent
+        steps = np.rint(np.abs(angle) / cfg.trim_turn_per_step_rad).astype(np.int64)
+        self.trim_steps = np.where(begin, np.clip(steps, 1, cfg.trim_max_steps), self.trim_steps)
+        self.trim_sense = np.where(begin, np.sign(angle), self.trim_sense)
+        self.trim_pulses = self.trim_pulses + begin
+        self.trim_rest_s = np.where(begin, 0.0, self.trim_rest_s)
+        self.trim_held_rad = np.where(begin, np.nan, self.trim_held_rad)
+        pulse = trimming & (self.trim_steps > 0) & (self.phase == _TRIM)
+        self.trim_steps = np.where(pulse, self.trim_steps - 1, self.trim_steps)
+        # a smaller angle: one wheel forward about the other (the angle to the wall grows as
+        # the right wheel outruns the left one), the left one for a positive angle; the axle
+        # then moves along the heading, not toward the wall
+        forward = np.where(self.trim_sense > 0, 0, 1)
+        trimmed = np.zeros((self.n, 2))
+        trimmed[np.arange(self.n), forward] = cfg.trim_speed_rad_s
+        trimmed = np.where(pulse[:, None], trimmed, 0.0)
+        self._check_timeouts()
+        result: FloatArray = np.where(trimming[:, None], trimmed, speeds)
+        return result
 
     def _advance(
         self,
@@ -1116,7 +1219,7 @@ class DockingController:
         if cfg.stop.landing_time_s > 0:
             landed = (phase == _ALIGN) & (self.phase_time_s >= cfg.stop.landing_time_s - spare)
             done_side = done_side & landed
-        self._enter(_DOCKED, done_side & ~tgt.is_l)
+        self._enter(self._done, done_side & ~tgt.is_l)
         self._enter(_FINAL, done_side & tgt.is_l)
 
         coast = speed_mm_s * cfg.stop.stop_time_s
@@ -1130,7 +1233,7 @@ class DockingController:
         # at the end wall a side docking is over: docked if it settled on the side wall, or
         # if it is still landing but holds the band now (the landing's length is what makes a
         # straight docking's end predictable; an L's end is the end wall)
-        self._enter(_DOCKED, at_front & ((phase == _FINAL) | ((phase == _ALIGN) & in_tol)))
+        self._enter(self._done, at_front & ((phase == _FINAL) | ((phase == _ALIGN) & in_tol)))
         phase = self.phase
         self._enter(Phase.UNALIGNED, at_front & ((phase == _APPROACH) | (phase == _ALIGN)))
         self._check_timeouts()

@@ -1,0 +1,117 @@
+"""The heading trimmed at rest after the stop (nodes/control/docking.py TrimConfig, Phase.TRIM)."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, is_active
+from nodes.control.geometry import sensor_ranges
+from nodes.sim.settings import AgvConfig, load_config
+from nodes.simrun.sweep import run_sweep, sample_sweep
+
+IDENTIFIED = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200-identified.yaml"
+
+
+def test_trim_is_an_active_phase_that_is_not_final() -> None:
+    assert not Phase.TRIM.final and Phase.TRIM.outcome == "trim"
+    assert is_active(np.array([Phase.TRIM, Phase.BACKOFF, Phase.DOCKED])).tolist() == [
+        True,
+        True,
+        False,
+    ]
+    assert DockingConfig().trim.trim_enabled is False  # (off by default)
+
+
+def _trimming(angle: float, **trim: object) -> DockingController:
+    """A straight docking in TRIM (trim on), its estimate at ``angle``."""
+    config = DockingConfig().with_values(trim_enabled=True, **trim)
+    ctrl = DockingController(config, 1)
+    targets = DockingTargets(np.full(1, 500.0), np.full(1, 2.6), np.zeros(1, bool), np.zeros(1))
+    ctrl.start(targets, np.ones(1, bool))
+    ctrl._enter(Phase.TRIM, np.ones(1, bool))
+    return ctrl
+
+
+def _at_rest(ctrl: DockingController, angle: float, steps: int) -> list:
+    """Steps at rest beside a wall at ``angle``: the setpoints sent."""
+    front, rear = sensor_ranges(500.0, angle, ctrl.config.layout)
+    side = np.array([[float(front), float(rear)]])
+    sent = []
+    for _ in range(steps):
+        speeds, _ = ctrl.step(side, np.full((1, 2), np.nan), np.zeros((1, 2)), 0.02)
+        sent.append(speeds[0].copy())
+        if ctrl.phase[0] != Phase.TRIM:
+            break
+    return sent
+
+
+@pytest.mark.parametrize("angle", [0.03, -0.03])
+def test_a_robot_off_parallel_at_rest_turns_toward_it_about_one_wheel(angle: float) -> None:
+    """Once its angle holds for trim_rest_s, a pulse: the left wheel forward for a positive
+    angle (the right one for a negative one), round(|angle| / turn per step) steps; then it
+    waits again."""
+    ctrl = _trimming(angle, trim_turn_per_step_rad=0.01)
+    sent = _at_rest(ctrl, angle, 200)
+    moving = [i for i, s in enumerate(sent) if np.any(s != 0.0)]
+    assert moving, "no pulse"
+    first = moving[0]
+    assert 0.9 <= first * 0.02 <= 1.3  # (after trim_rest_s of a held angle)
+    wheel = 0 if angle > 0 else 1
+    pulse = [s for s in sent[first : first + 3]]
+    assert all(s[wheel] == 2.5 and s[1 - wheel] == 0.0 for s in pulse)
+    assert np.all(sent[first + 3] == 0.0)  # three steps (0.03 / 0.01)
+    # (its pulses do not move this robot: each waits for the held angle again, 1 s apart)
+    starts = [i for i in moving if i - 1 not in moving]
+    assert len(starts) == ctrl.trim_pulses[0] >= 2
+    assert all(b - a >= 50 for a, b in zip(starts, starts[1:]))
+    assert ctrl.phase[0] == Phase.TRIM
+
+
+def test_a_robot_within_the_tolerance_is_docked_without_a_pulse() -> None:
+    ctrl = _trimming(0.004)
+    sent = _at_rest(ctrl, 0.004, 200)
+    assert ctrl.phase[0] == Phase.DOCKED and ctrl.trim_pulses[0] == 0
+    assert all(np.all(s == 0.0) for s in sent)
+
+
+def test_the_pulses_spent_end_the_docking_as_it_lies_and_a_long_trim_times_out() -> None:
+    ctrl = _trimming(0.05, trim_max_pulses=2)
+    _at_rest(ctrl, 0.05, 400)  # (the angle never changes: its pulses do not move it)
+    assert ctrl.phase[0] == Phase.DOCKED and ctrl.trim_pulses[0] == 2
+    slow = _trimming(0.05, trim_timeout_s=1.5, trim_rest_s=1.0)
+    _at_rest(slow, 0.05, 400)
+    assert slow.phase[0] == Phase.TIMEOUT
+
+
+def _identified(trim: bool) -> AgvConfig:
+    config = load_config(IDENTIFIED)
+    controller = config.default_controller
+    controller = replace(controller, trim=replace(controller.trim, trim_enabled=trim))
+    return replace(config, default_controller=controller)
+
+
+def test_a_robot_whose_stops_scatter_docks_precisely_with_the_trim() -> None:
+    """The identified motors with the rides' measured wheel scatter: stopping while moving
+    docks few straight trials, far off parallel; trimmed at rest nearly all, within a few
+    hundredths of a radian; its tune turns the trim on."""
+    trials = sample_sweep(_identified(True), ["straight"], 60, 0)
+    (moving,), _ = run_sweep(_identified(False), trials, noise=True)
+    (trimmed,), _ = run_sweep(_identified(True), trials, noise=True)
+    docked = np.array(trimmed.outcome) == "docked"
+    assert np.mean(np.array(moving.outcome) == "docked") < 0.5
+    assert docked.mean() >= 0.95
+    assert np.quantile(np.abs(trimmed.angle_error_rad[docked]), 0.95) < 0.035
+    assert np.quantile(np.abs(trimmed.distance_error_mm[docked]), 0.95) < 5.0
+    assert load_config(IDENTIFIED).default_controller.trim.trim_enabled
+
+
+def test_tune_turns_the_trim_on_only_where_stops_scatter() -> None:
+    from pipeline.tune import tuned_controller
+
+    profiles = IDENTIFIED.parent
+    for name, on in (("vc200-identified.yaml", True), ("vc200-nominal.yaml", False)):
+        robot = load_config(profiles / name).sim.robot
+        tuned = tuned_controller(robot)["controllers"]["default"]
+        assert tuned.get("trim", {}).get("trim_enabled", False) is on, name
