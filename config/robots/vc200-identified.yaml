@@ -3,8 +3,8 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "b72d48cd358171f2fde6aaa9a759bbd659958307"
-#   made: "2026-12-24T01:41:27Z"
+#   commit: "5ba8e127dbd145cf199bc9b4f710e225afe67e5e"
+#   made: "2026-12-24T02:01:10Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   starts: [[0.0, 0.08], [0.0, 0.1], [0.0, 0.5], [0.0, 1.0], [0.15, 0.1], [0.15, 0.5], [0.15, 1.0], [0.3, 0.1], [0.3, 0.5], [0.3, 1.0]]
@@ -33,7 +33,7 @@
 # tune: coast longer than 1.25 s.
 # tune: a stop scatters the heading by 0.0611 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.1223 rad p95, beyond the stop's 0.006 rad band.
+# tune: its dockings' angle at rest should reach about 0.1223 rad p95, beyond the stop's 0.006 rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95).
 controllers:
   default:
     align_pid:
@@ -55,6 +55,8 @@ controllers:
       wheel_coast_s:
       - 0.3935
       - 0.3935
+    trim:
+      trim_enabled: true
 sim:
   robot:
     actuation_delay_s: 0.155631
