@@ -219,9 +219,9 @@ def test_ros_and_headless_agree_on_a_profile_that_draws_its_motors(
     simulator reset (/sim/reset_done), as the engine's at each trial, so the trials agree one
     by one (before, the node carried the last trial's integral into the next: 3 of these 6
     ended in a tracking_fault that docks headless); vc200-identified.yaml's motors coast and
-    its wheel loops brake them at a stop, through the nodes as headless (its speed noise off:
-    with the rides' scatter our controller docks none of its trials, README 'The wheels'
-    scatter')."""
+    its wheel loops brake them at a stop, and its tune trims the heading at rest (Phase.TRIM),
+    through the nodes as headless (its speed noise off: the trials this checks must mostly
+    dock headless, and with it a few do not)."""
     from nodes.sim.settings import load_config
     from nodes.simrun.sweep import run_sweep, sample_sweep
 

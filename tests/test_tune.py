@@ -406,8 +406,8 @@ def test_the_stop_time_puts_a_delayed_robot_s_front_stop_on_its_setpoint() -> No
     """The motors the rides identify start 0.16 s after their command and are braked at a
     stop: the first-order run-on (the delay plus the braked lag, 0.47 s) stopped their L
     dockings 10 mm short of the front setpoint (median, 1000 trials); the run-on simulated
-    as the wheel loops stop them, 0.39 s, puts the stop on it (the profile's speed noise off:
-    the run-on alone)."""
+    as the wheel loops stop them, 0.39 s, puts the stop on it (the profile's speed noise and
+    its trim at rest off: the run-on alone)."""
     from dataclasses import replace
 
     from nodes.simrun.sweep import run_sweep, sample_sweep
@@ -415,7 +415,12 @@ def test_the_stop_time_puts_a_delayed_robot_s_front_stop_on_its_setpoint() -> No
 
     config = load_config(Path("config/robots/vc200-identified.yaml"))
     robot = replace(config.sim.robot, speed_noise_rad_s=0.0)
-    config = replace(config, sim=replace(config.sim, robot=robot))
+    moving = replace(config.default_controller.trim, trim_enabled=False)
+    config = replace(
+        config,
+        sim=replace(config.sim, robot=robot),
+        default_controller=replace(config.default_controller, trim=moving),
+    )
     stop = config.default_controller.stop
     modelled = robot.actuation_delay_s + braked_stop_s(0.1, robot.actuation_delay_s)
     assert stop.stop_time_s < modelled - 0.05

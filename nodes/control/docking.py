@@ -356,15 +356,15 @@ class TrimConfig:
     estimate has stayed within ``trim_settle_rad`` for ``trim_rest_s`` (the robot at rest: a
     braked wheel can creep on for seconds, and a noisy encoder reads a resting wheel as
     turning now and then), it is judged: within ``trim_tolerance_rad`` the docking is done;
-    else a pulse turns the robot toward parallel about one wheel, the other at
-    ``trim_speed_rad_s`` for round(|angle| / ``trim_turn_per_step_rad``) control steps (1 to
-    ``trim_max_steps``), and it waits for rest again; after ``trim_max_pulses`` pulses it is
+    else a pulse turns the robot toward parallel about one wheel, the other driven forward
+    at ``trim_speed_rad_s`` for round(|angle| / ``trim_turn_per_step_rad``) control steps (1
+    to ``trim_max_steps``), and it waits for rest again; after ``trim_max_pulses`` pulses it is
     done as it lies (its error reported). The pulses' turns scatter (a VC200's shortest
     pulse turns it about 0.02-0.04 rad, its speed noise acting on the wheel loop's brake at
-    the dead zone), so TRIM is a search that ends when one lands within the tolerance. A robot whose wheels scatter its heading while they
-    are driven (the real VC200's: README "The wheels' scatter") cannot stop within a tight
-    angle band while moving; at rest the scatter stops too. TRIM lasting ``trim_timeout_s``
-    ends in TIMEOUT."""
+    the dead zone), so TRIM is a search that ends when one lands within the tolerance. A
+    robot whose wheels scatter its heading while they are driven (the real VC200's: README
+    "The wheels' scatter") cannot stop within a tight angle band while moving; at rest the
+    scatter stops too. TRIM lasting ``trim_timeout_s`` ends in TIMEOUT."""
 
     trim_enabled: bool = False
     trim_stop_angle_rad: float = positive(0.03)
