@@ -29,7 +29,7 @@ from dataset.laser_rides import laser_steps
 from nodes.sim.settings import AgvConfig, load_config
 from pipeline.rides import load_rides
 from pipeline.script_commands import open_loop_batch, wheel_logs
-from pipeline.wheel_turns import MOVING_RAD_S, turn_rate, wheel_turns
+from pipeline.wheel_turns import MOVING_RAD_S, headings, turn_rate, wheel_turns
 
 ROOT = Path(__file__).resolve().parents[1]
 RIDES = ROOT.parent / "shared" / "data" / "legacy-robot"
@@ -51,10 +51,8 @@ def witness(config: AgvConfig, window_s: float = 0.6) -> Tuple[np.ndarray, np.nd
         fresh = laser["laser_fit_ok"] & np.concatenate([[True], np.diff(angle) != 0])
         scans = np.flatnonzero(fresh)
         t = log.time_s
-        dt = np.diff(t, append=t[-1])
-        predicted = np.cumsum(turn_rate(model, robot) * dt) - turn_rate(model, robot) * dt
-        missed = np.cumsum(turn_rate(log.speed_rad_s - model, robot) * dt)
-        missed -= turn_rate(log.speed_rad_s - model, robot) * dt
+        predicted = headings(t, turn_rate(model, robot))
+        missed = headings(t, turn_rate(log.speed_rad_s - model, robot))
         moving = (np.abs(log.speed_rad_s) > MOVING_RAD_S).any(axis=1)
         later = np.searchsorted(t[scans], t[scans] + window_s)
         for i, j in zip(scans, later):

@@ -798,7 +798,7 @@ def profile_text(
         "# folds' mean over sqrt(folds - 1) in [left log gain, right log gain, left dead zone",
         "# PWM, right dead zone PWM, log lag]): agv-sim run/compare --repeats then give each",
         "# start a range that holds that uncertainty too.",
-        *noted_controller(robot, sensor=config.sim.pololu)[1],
+        *noted_controller(robot, sensor=config.sim.pololu).note,
     ]
     return "\n".join(header) + "\n" + _profile_body(config, fitted.values, PARAMS, motor_spread)
 
@@ -896,6 +896,7 @@ def identify_profile(
     noise = 0.0 if scatter is None else scatter["speed_noise_rad_s"]  # (0: the motors alone)
     found = {**found, "speed_noise": noise}
     params = IDENTIFY_PARAMS + (SPEED_NOISE,)
+    sensor = config.sim.pololu
     result = {
         "values": found,
         "standard_errors": identified.standard_errors,
@@ -933,7 +934,7 @@ def identify_profile(
             for p in IDENTIFY_PARAMS
         ],
         *_speed_noise_note(scatter),
-        *noted_controller(_profile_robot(config, found, params, None), sensor=config.sim.pololu)[1],
+        *noted_controller(_profile_robot(config, found, params, None), sensor=sensor).note,
     ]
     body = _profile_body(config, found, params)
     write_text(out, "\n".join(header) + "\n" + body)

@@ -29,7 +29,7 @@ from nodes.control.pid import PID
 from nodes.control.wheels import WheelController
 from nodes.sim.robot import Drive, RobotConfig
 from nodes.sim.settings import AgvConfig
-from nodes.sim.simulator import ramp_pwm
+from nodes.sim.simulator import ou_step, ramp_pwm
 from pipeline.rides import Ride
 
 CONTROLLER = "legacy"
@@ -159,7 +159,7 @@ def open_loop_batch(
         disturbance = None
         if state is not None:
             keep = np.exp(-dt / robot.speed_noise_time_s)
-            state = keep * state + np.sqrt(1.0 - keep**2) * rng.standard_normal((n, 2))
+            state = ou_step(state, keep, rng.standard_normal((n, 2)))
             disturbance = robot.speed_noise_rad_s * state
         drive.wheel_rad_s = drive.wheel_response(at_motors, dt, disturbance)[0]
     return [out[i, : len(log.time_s)] for i, log in enumerate(logs)]

@@ -76,7 +76,7 @@ import math
 import os
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -88,7 +88,7 @@ from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelPair
 from nodes.sim.robot import Drive, MotorConfig, MotorSpread, RobotConfig
 from nodes.sim.sensors import RangeSensorConfig
-from nodes.sim.simulator import MotorPath
+from nodes.sim.simulator import MotorPath, ou_step
 
 ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
 
@@ -246,7 +246,7 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
     coasting lag) overstates a braked run-on behind a long delay: the brake acts on a speed
     that old, so it brakes harder than its design lag (0.16 s of delay, a braked lag of
     0.31 s: 0.47 s modelled, ~0.39 s run)."""
-    loop = from_mapping(WheelConfig, merge(asdict(WheelControlConfig().left), wheel))
+    loop = _loop_config("left", wheel)
     one = replace(robot, left_motor=motor, right_motor=motor, motor_spread=MotorSpread())
     drive = Drive(one, np.zeros((1, 3)))
     loops = WheelPair(WheelControlConfig(left=loop, right=loop), 1)
@@ -269,6 +269,12 @@ def run_on_s(robot: RobotConfig, motor: MotorConfig, wheel: Dict[str, Any]) -> f
     return turned / speed_at_stop if speed_at_stop > REST_SPEED_RAD_S else 0.0
 
 
+def _loop_config(side: str, overrides: Dict[str, Any]) -> WheelConfig:
+    """The default wheel loop of ``side`` ("left" or "right") with ``overrides`` (a tuned
+    ``wheels.<side>``)."""
+    return from_mapping(WheelConfig, merge(asdict(getattr(WheelControlConfig(), side)), overrides))
+
+
 STOP_SCATTER_DRAWS = 400  # robots stop_scatter_rad stops (one seed)
 # the p95 angle at rest a trim at rest (controllers.default.trim) reaches on a robot whose
 # stops scatter (vc200-identified.yaml with its measured speed noise: 0.022 rad straight, 0.021
@@ -289,12 +295,7 @@ def stop_scatter_rad(robot: RobotConfig, tuned: Dict[str, Any]) -> float:
     if robot.speed_noise_rad_s <= 0:
         return 0.0
     n, dt = STOP_SCATTER_DRAWS, RUN_ON_STEP_S
-    sides = [
-        from_mapping(
-            WheelConfig, merge(asdict(getattr(WheelControlConfig(), side)), tuned["wheels"][side])
-        )
-        for side in ("left", "right")
-    ]
+    sides = [_loop_config(side, tuned["wheels"][side]) for side in ("left", "right")]
     coast = np.array(tuned["controllers"]["default"]["stop"]["wheel_coast_s"], dtype=float)
     drive = Drive(replace(robot, motor_spread=MotorSpread()), np.zeros((n, 3)))
     loops = WheelPair(WheelControlConfig(left=sides[0], right=sides[1]), n)
@@ -309,7 +310,7 @@ def stop_scatter_rad(robot: RobotConfig, tuned: Dict[str, Any]) -> float:
             predicted = (drive.wheel_rad_s * coast) @ np.array([-1.0, 1.0])
         setpoint = np.full((n, 2), 0.0 if step >= hold else RUN_ON_SPEED_RAD_S)
         at_motors = path.step(loops.compute_pwm(setpoint, drive.wheel_rad_s, dt), dt)
-        state = keep * state + math.sqrt(1.0 - keep**2) * rng.standard_normal((n, 2))
+        state = ou_step(state, keep, rng.standard_normal((n, 2)))
         disturbance = robot.speed_noise_rad_s * state
         end, mean = drive.wheel_response(at_motors, dt, disturbance)
         drive.wheel_rad_s = end
@@ -330,6 +331,13 @@ def tuned_controller(
     to ``robot``'s motors (module docstring); with ``sensor`` (the robot's ToF sensors,
     ``sim.pololu``) misreading, the controller takes its errors out of their readings
     (``range_correction``)."""
+    return _tuned(robot, response_s, sensor)[0]
+
+
+def _tuned(
+    robot: RobotConfig, response_s: float, sensor: Optional[RangeSensorConfig]
+) -> Tuple[Dict[str, Any], float]:
+    """``tuned_controller`` and its ``stop_scatter_rad``."""
     require(
         math.isfinite(response_s) and response_s > 0,
         "wheel_response_s",
@@ -399,9 +407,10 @@ def tuned_controller(
         },
     }
     # a stop whose run-on scatters the heading beyond what a trim at rest reaches: trimmed
-    if 2.0 * stop_scatter_rad(robot, tuned) > TRIM_REACH_RAD:
+    scatter = stop_scatter_rad(robot, tuned)
+    if 2.0 * scatter > TRIM_REACH_RAD:
         tuned["controllers"]["default"]["trim"] = {"trim_enabled": True}
-    return tuned
+    return tuned, scatter
 
 
 def tune_profile(
@@ -409,10 +418,10 @@ def tune_profile(
     out: Path,
     response_s: float = DEFAULT_RESPONSE_S,
     force: bool = False,
-) -> Dict[str, Any]:
+) -> Noted:
     """Write ``out``: ``profile`` (its header comments and settings) with the default
     controller tuned for its motors (the robot as ``--config profile`` resolves it, ``base:``
-    included). Returns the tuned overrides."""
+    included). Returns the tune (``noted_controller``)."""
     import yaml
 
     from nodes.sim.settings import load_config
@@ -433,14 +442,15 @@ def tune_profile(
             "defaults are made; give a robot profile with its own motors (agv-sim calibrate "
             "writes one)"
         )
-    tuned, note = noted_controller(robot, response_s, config.sim.pololu)
+    noted = noted_controller(robot, response_s, config.sim.pololu)
+    tuned, note = noted.tuned, noted.note
     header = [line for line in _leading_comments(profile.read_text()) if not line.startswith(NOTE)]
     if isinstance(data.get("base"), str):  # still the same file, seen from out's folder
         base = (profile.parent / data["base"]).resolve()
         data["base"] = os.path.relpath(base, out.resolve().parent)
     body = yaml.safe_dump(merge(data, tuned), sort_keys=True)
     write_text(out, "\n".join(header + note) + "\n" + body)
-    return tuned
+    return noted
 
 
 def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
@@ -483,15 +493,23 @@ def scatter_verdict(scatter_rad: float) -> str:
     return verdict + "."
 
 
+class Noted(NamedTuple):
+    """A tune: the overrides, its header lines and its stop's heading scatter [rad, sd]."""
+
+    tuned: Dict[str, Any]
+    note: List[str]
+    scatter_rad: float
+
+
 def noted_controller(
     robot: RobotConfig,
     response_s: float = DEFAULT_RESPONSE_S,
     sensor: Optional[RangeSensorConfig] = None,
-) -> Tuple[Dict[str, Any], List[str]]:
-    """``tuned_controller`` and its header lines (``tuned_note`` with ``stop_scatter_rad``)."""
-    tuned = tuned_controller(robot, response_s, sensor)
-    scatter = stop_scatter_rad(robot, tuned)
-    return tuned, tuned_note(wheel_response_s(robot, response_s), scatter)
+) -> Noted:
+    """``tuned_controller``, its header lines (``tuned_note`` with ``stop_scatter_rad``) and
+    that scatter."""
+    tuned, scatter = _tuned(robot, response_s, sensor)
+    return Noted(tuned, tuned_note(wheel_response_s(robot, response_s), scatter), scatter)
 
 
 def _leading_comments(text: str) -> List[str]:

@@ -49,6 +49,13 @@ def turn_rate(speed_rad_s: np.ndarray, robot: RobotConfig) -> np.ndarray:
     return result
 
 
+def headings(time_s: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """The heading [rad] at each row, from 0 at the first: ``rate`` held from each row to the
+    next."""
+    result: np.ndarray = np.concatenate([[0.0], np.cumsum(rate[:-1] * np.diff(time_s))])
+    return result
+
+
 def window_turns(
     time_s: np.ndarray, rate: np.ndarray, moving: np.ndarray, window_s: float = WINDOW_S
 ) -> np.ndarray:
@@ -57,7 +64,7 @@ def window_turns(
     k = len(time_s)
     if k < 2:
         return np.zeros(0)
-    heading = np.concatenate([[0.0], np.cumsum(rate[:-1] * np.diff(time_s))])
+    heading = headings(time_s, rate)
     start = np.arange(k)
     end = np.searchsorted(time_s, time_s + window_s)
     inside = end < k
@@ -73,12 +80,15 @@ def wheel_turns(
     logs: Sequence[WheelLog],
     window_s: float = WINDOW_S,
     seed: int = NOISE_SEED,
+    quiet: Optional[Sequence[np.ndarray]] = None,
 ) -> Optional[Dict[str, Any]]:
     """The turns of ``logs`` against ``robot``'s motors (module docstring); None without logs
-    or without a window in which the wheels move throughout."""
+    or without a window in which the wheels move throughout. ``quiet``: the motors' open-loop
+    speeds without speed noise where already run (``open_loop_batch``; the noise does not
+    change them)."""
     if not logs:
         return None
-    quiet = open_loop_batch(robot, logs)
+    quiet = open_loop_batch(robot, logs) if quiet is None else quiet
     noisy = open_loop_batch(robot, logs, noise_seed=seed) if robot.speed_noise_rad_s > 0 else quiet
     predicted: List[np.ndarray] = []
     missed: List[np.ndarray] = []
@@ -116,14 +126,17 @@ def matching_speed_noise(
     motors predict (module docstring): ``speed_noise_rad_s``, the ``real_unexplained_rad`` it
     matches and the ``simulated_rad`` it gives (mean over MATCH_SEEDS); None without logs or
     without an unexplained turn."""
-    probe = wheel_turns(robot, logs, window_s)
+    if not logs:
+        return None
+    quiet = open_loop_batch(robot, logs)
+    probe = wheel_turns(replace(robot, speed_noise_rad_s=0.0), logs, window_s, quiet=quiet)
     if probe is None or probe["real_unexplained_rad"] <= 0:
         return None
     real = probe["real_unexplained_rad"]
 
     def scatter(sigma: float) -> float:
         noisy = replace(robot, speed_noise_rad_s=sigma)
-        turns = [wheel_turns(noisy, logs, window_s, seed) for seed in MATCH_SEEDS]
+        turns = [wheel_turns(noisy, logs, window_s, seed, quiet) for seed in MATCH_SEEDS]
         return float(np.mean([t["simulated_rad"] for t in turns if t is not None]))
 
     sigma = PROBE_NOISE_RAD_S

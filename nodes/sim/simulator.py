@@ -154,6 +154,14 @@ class MotorPath:
         return self.at_motors
 
 
+def ou_step(value: FloatArray, keep: Any, z: FloatArray) -> FloatArray:
+    """One step of a unit Ornstein-Uhlenbeck process: ``value`` decays by ``keep`` (exp(-dt /
+    its correlation time); a number, or an array broadcast against ``value``) and the standard
+    normals ``z`` make up the variance it lost, so it stays stationary at 1."""
+    result: FloatArray = value * keep + np.sqrt(1.0 - keep**2) * z
+    return result
+
+
 class SpeedNoise:
     """Each wheel's speed disturbance of N robots (robot.speed_noise_rad_s; None while 0): an
     Ornstein-Uhlenbeck process per wheel, stationary from a trial's first step, its normals
@@ -183,8 +191,7 @@ class SpeedNoise:
         counter = self.steps if step is None else np.asarray(step, dtype=np.int64)
         z = noise.normal(STREAMS["speed_noise"], counter, 2)
         first = (self.steps == 0)[:, None]
-        innovation = math.sqrt(1.0 - self.keep**2)
-        self.value = np.where(first, z, self.value * self.keep + innovation * z)
+        self.value = np.where(first, z, ou_step(self.value, self.keep, z))
         self.steps = self.steps + 1
         result: FloatArray = self.sigma * self.value
         return result

@@ -330,18 +330,17 @@ def identify_command(args: argparse.Namespace) -> int:
 
 
 def tune_command(args: argparse.Namespace) -> int:
-    from pipeline.tune import scatter_verdict, stop_scatter_rad, tune_profile
+    from pipeline.tune import scatter_verdict, tune_profile
 
-    tuned = tune_profile(args.profile, args.out, args.wheel_response, args.force)
-    robot = load_config(args.out).sim.robot
-    scatter = stop_scatter_rad(robot, tuned)
+    noted = tune_profile(args.profile, args.out, args.wheel_response, args.force)
+    scatter = noted.scatter_rad
     print(f"wrote {args.out}")
     print(
         f"a stop scatters the heading by {scatter:.4f} rad (sd; the speed noise over its run-on): "
         + scatter_verdict(scatter),
         file=sys.stderr,
     )
-    print(json.dumps(tuned, indent=2))
+    print(json.dumps(noted.tuned, indent=2))
     return 0
 
 
