@@ -387,8 +387,10 @@ controllers:
       trim_settle_rad: 0.002
       trim_speed_rad_s: 2.5
       trim_turn_per_step_rad: 0.0158
+      trim_dead_steps: 0
       trim_max_steps: 5
       trim_max_pulses: 12
+      trim_learn: false
       trim_timeout_s: 60.0
     laser:
       angle_min_rad: -3.1241390705108643
@@ -567,8 +569,10 @@ controllers:
       trim_settle_rad: 0.002
       trim_speed_rad_s: 2.5
       trim_turn_per_step_rad: 0.0158
+      trim_dead_steps: 0
       trim_max_steps: 5
       trim_max_pulses: 12
+      trim_learn: false
       trim_timeout_s: 60.0
     laser:
       angle_min_rad: -3.1241390705108643

@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import math
 import os
+import textwrap
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, Dict, List, NamedTuple, Optional, Tuple
@@ -83,7 +84,7 @@ import numpy as np
 from nodes.common.config import from_mapping, merge, read_yaml, require
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, write_text
-from nodes.control.docking import DockingConfig
+from nodes.control.docking import DockingConfig, TrimConfig
 from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelPair
 from nodes.sim.robot import Drive, MotorConfig, MotorSpread, RobotConfig
@@ -276,6 +277,15 @@ def _loop_config(side: str, overrides: Dict[str, Any]) -> WheelConfig:
 
 
 STOP_SCATTER_DRAWS = 400  # robots stop_scatter_rad stops (one seed)
+# trim_pulse: the robots per pulse, the longest pulse [control steps], a turn below which a
+# step is dead [rad], the steps after them the turn per step is fitted over, and the largest
+# one-step scatter [x the turn per step] for which the trim learns from its pulses and trims
+# the tail of a precise stop
+PULSE_DRAWS = 100
+PULSE_MAX_STEPS = 7
+PULSE_DEAD_RAD = 0.001
+PULSE_FIT_STEPS = 3
+PULSE_CERTAIN = 0.5
 # the p95 angle at rest a trim at rest (controllers.default.trim) reaches on a robot whose
 # stops scatter (vc200-identified.yaml with its measured speed noise: 0.022 rad straight, 0.021
 # L, 200 trials each, against 0.117 / 0.147 stopping while moving); tune turns the trim on
@@ -283,43 +293,110 @@ STOP_SCATTER_DRAWS = 400  # robots stop_scatter_rad stops (one seed)
 TRIM_REACH_RAD = 0.025
 
 
+class _Wheels:
+    """``n`` robots of ``robot``'s motors (without their spread) at rest, driven by the
+    ``tuned`` wheel loops (``tuned_controller``'s overrides) through the command delay and
+    driver ramp at RUN_ON_STEP_S, each wheel disturbed by the speed noise as the simulator
+    disturbs it (seeded)."""
+
+    def __init__(self, robot: RobotConfig, tuned: Dict[str, Any], n: int) -> None:
+        sides = [_loop_config(side, tuned["wheels"][side]) for side in ("left", "right")]
+        self.drive = Drive(replace(robot, motor_spread=MotorSpread()), np.zeros((n, 3)))
+        self.loops = WheelPair(WheelControlConfig(left=sides[0], right=sides[1]), n)
+        self.path = MotorPath(robot, n, RUN_ON_STEP_S)
+        self.rng = np.random.default_rng(0)
+        noise_s = robot.speed_noise_time_s
+        self.keep = math.exp(-RUN_ON_STEP_S / noise_s) if noise_s > 0 else 0.0
+        self.state = self.rng.standard_normal((n, 2))
+        self.noise_rad_s = robot.speed_noise_rad_s
+
+    def step(self, setpoint: np.ndarray) -> np.ndarray:
+        """One step toward the wheel ``setpoint`` (n, 2): the wheels' mean speed over it."""
+        dt = RUN_ON_STEP_S
+        at_motors = self.path.step(self.loops.compute_pwm(setpoint, self.drive.wheel_rad_s, dt), dt)
+        self.state = ou_step(self.state, self.keep, self.rng.standard_normal(self.state.shape))
+        end, mean = self.drive.wheel_response(at_motors, dt, self.noise_rad_s * self.state)
+        self.drive.wheel_rad_s = end
+        result: np.ndarray = mean
+        return result
+
+    @property
+    def at_rest(self) -> bool:
+        return bool(np.abs(self.drive.wheel_rad_s).max() < REST_SPEED_RAD_S)
+
+
 def stop_scatter_rad(robot: RobotConfig, tuned: Dict[str, Any]) -> float:
     """How far the heading a stop comes to rest at scatters [rad, sd] beyond what the stop
     rule predicts, for ``robot``'s speed noise (0 without it) under the ``tuned`` controller
-    (``tuned_controller``'s overrides): STOP_SCATTER_DRAWS robots, both wheels held at
-    RUN_ON_SPEED_RAD_S by their tuned loops through the command delay and driver ramp, each
-    wheel disturbed as the simulator disturbs it (seeded), then told 0; the heading they turn
-    from then to rest less what the stop rule predicts from their speeds at the stop (each
-    times its ``wheel_coast_s``). A stop rule cannot hold an angle band narrower than about
-    twice this (README "The wheels' scatter")."""
+    (``tuned_controller``'s overrides): STOP_SCATTER_DRAWS robots (``_Wheels``), both wheels
+    held at RUN_ON_SPEED_RAD_S by their tuned loops, then told 0; the heading they turn from
+    then to rest less what the stop rule predicts from their speeds at the stop (each times
+    its ``wheel_coast_s``). A stop rule cannot hold an angle band narrower than about twice
+    this (README "The wheels' scatter")."""
     if robot.speed_noise_rad_s <= 0:
         return 0.0
     n, dt = STOP_SCATTER_DRAWS, RUN_ON_STEP_S
-    sides = [_loop_config(side, tuned["wheels"][side]) for side in ("left", "right")]
     coast = np.array(tuned["controllers"]["default"]["stop"]["wheel_coast_s"], dtype=float)
-    drive = Drive(replace(robot, motor_spread=MotorSpread()), np.zeros((n, 3)))
-    loops = WheelPair(WheelControlConfig(left=sides[0], right=sides[1]), n)
-    path = MotorPath(robot, n, dt)
-    rng = np.random.default_rng(0)
-    keep = math.exp(-dt / robot.speed_noise_time_s)
-    state = rng.standard_normal((n, 2))
+    wheels = _Wheels(robot, tuned, n)
     hold = int(round(RUN_ON_HOLD_S / dt))
     turned, predicted = np.zeros(n), np.zeros(n)
     for step in range(hold + int(round(RUN_ON_LIMIT_S / dt))):
         if step == hold:
-            predicted = (drive.wheel_rad_s * coast) @ np.array([-1.0, 1.0])
-        setpoint = np.full((n, 2), 0.0 if step >= hold else RUN_ON_SPEED_RAD_S)
-        at_motors = path.step(loops.compute_pwm(setpoint, drive.wheel_rad_s, dt), dt)
-        state = ou_step(state, keep, rng.standard_normal((n, 2)))
-        disturbance = robot.speed_noise_rad_s * state
-        end, mean = drive.wheel_response(at_motors, dt, disturbance)
-        drive.wheel_rad_s = end
+            predicted = (wheels.drive.wheel_rad_s * coast) @ np.array([-1.0, 1.0])
+        mean = wheels.step(np.full((n, 2), 0.0 if step >= hold else RUN_ON_SPEED_RAD_S))
         if step >= hold:
             turned += (mean[:, 1] - mean[:, 0]) * dt
-            if np.abs(end).max() < REST_SPEED_RAD_S:
+            if wheels.at_rest:
                 break
     scale = robot.wheel_radius_mm / robot.track_width_mm
     return float(np.std(scale * (turned - predicted)))
+
+
+class TrimPulse(NamedTuple):
+    """What a trim's pulse (TrimConfig) turns a robot at rest: the control steps it spends
+    before its wheel turns, the turn per step after them [rad], and the scatter of a one-step
+    pulse's turn [rad, sd]."""
+
+    dead_steps: int
+    turn_per_step_rad: float
+    scatter_rad: float
+
+
+def trim_pulse(robot: RobotConfig, tuned: Dict[str, Any]) -> Optional[TrimPulse]:
+    """Fit the trim's pulses to ``robot`` under the ``tuned`` controller: from rest, one
+    wheel at a time driven at the trim's speed for k = 1..PULSE_MAX_STEPS control steps, then
+    told 0 until it rests (PULSE_DRAWS robots, ``_Wheels``, with the speed noise); the
+    heading it turned. The leading k whose mean turn is under PULSE_DEAD_RAD are dead steps;
+    the turn per step is the least-squares slope through 0 of the mean turn over the next
+    PULSE_FIT_STEPS steps; the scatter is the sd of the first of them (both wheels' means).
+    None where the longest pulse leaves too few steps to fit."""
+    dt, speed = RUN_ON_STEP_S, TrimConfig().trim_speed_rad_s
+    scale = robot.wheel_radius_mm / robot.track_width_mm
+    # (at rest only once what the pulse sent has come through the command delay)
+    wait = int(math.ceil(robot.actuation_delay_s / dt)) + PULSE_MAX_STEPS
+    means, sds = [], []
+    for k in range(1, PULSE_MAX_STEPS + 1):
+        per_wheel = []
+        for wheel in (0, 1):
+            wheels = _Wheels(robot, tuned, PULSE_DRAWS)
+            turned = np.zeros(PULSE_DRAWS)
+            for step in range(int(round(RUN_ON_LIMIT_S / dt))):
+                setpoint = np.zeros((PULSE_DRAWS, 2))
+                setpoint[:, wheel] = speed if step < k else 0.0
+                mean = wheels.step(setpoint)
+                turned += (mean[:, 1] - mean[:, 0]) * dt
+                if step >= k + wait and wheels.at_rest:
+                    break
+            per_wheel.append((scale if wheel else -scale) * turned)  # toward the pulse's side
+        means.append(float(np.mean([np.mean(t) for t in per_wheel])))
+        sds.append(float(np.mean([np.std(t) for t in per_wheel])))
+    dead = next((i for i, m in enumerate(means) if m >= PULSE_DEAD_RAD), len(means))
+    if dead + PULSE_FIT_STEPS > PULSE_MAX_STEPS:
+        return None
+    n_eff = np.arange(1, PULSE_FIT_STEPS + 1, dtype=float)
+    fitted = np.array(means[dead : dead + PULSE_FIT_STEPS])
+    per_step = float(n_eff @ fitted / (n_eff @ n_eff))
+    return TrimPulse(dead, per_step, sds[dead])
 
 
 def tuned_controller(
@@ -408,8 +485,34 @@ def _tuned(
     }
     # a stop whose run-on scatters the heading beyond what a trim at rest reaches: trimmed
     scatter = stop_scatter_rad(robot, tuned)
+    # (off unless turned on below: a profile tuned again keeps no trim of an earlier tune)
+    tuned["controllers"]["default"]["trim"] = {"trim_enabled": False}
     if 2.0 * scatter > TRIM_REACH_RAD:
+        # (its pulses as TrimConfig's defaults, measured on such a robot: from a loop fresh
+        # at rest a pulse does not turn it as it does after a docking)
         tuned["controllers"]["default"]["trim"] = {"trim_enabled": True}
+        return tuned, scatter
+    spread = robot.motor_spread
+    if max(spread.gain_sds()) > 0 or spread.lag_sd() > 0 or max(spread.dead_zone_sds()) > 0:
+        # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000
+        # L trials: 944 docked trimmed, 26 trims timed out, against 966 stopping while moving)
+        return tuned, scatter
+    # the pulses fitted on the wheel loops as a start leaves them (offsets at the dead zones)
+    found = {
+        side: _wheel(m, response_s, delay, 0.0, start_s - ramp_lag, slow_lag)
+        for side, m in zip(("left", "right"), (left, right))
+    }
+    pulse = trim_pulse(robot, {"wheels": found})
+    if pulse is not None and pulse.scatter_rad < PULSE_CERTAIN * pulse.turn_per_step_rad:
+        # a precise stop, and pulses that turn the robot as fitted: trimmed where the stop
+        # leaves it outside its band, each robot's pulses rescaled to its motors as they are
+        tuned["controllers"]["default"]["trim"] = {
+            "trim_enabled": True,
+            "trim_stop_angle_rad": TUNED_ANGLE_TOLERANCE_RAD,
+            "trim_dead_steps": pulse.dead_steps,
+            "trim_turn_per_step_rad": round(pulse.turn_per_step_rad, 5),
+            "trim_learn": True,
+        }
     return tuned, scatter
 
 
@@ -458,9 +561,14 @@ def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
     return robot.left_motor, robot.right_motor, robot.actuation_delay_s
 
 
-def tuned_note(response_s: float, scatter_rad: Optional[float] = None) -> List[str]:
+def tuned_note(
+    response_s: float,
+    scatter_rad: Optional[float] = None,
+    trim: Optional[Dict[str, Any]] = None,
+) -> List[str]:
     """The header lines that say a profile's default controller was tuned (TUNED_NOTE), and
-    with ``scatter_rad`` (``stop_scatter_rad``) how far its stops scatter the heading."""
+    with ``scatter_rad`` (``stop_scatter_rad``) how far its stops scatter the heading (and
+    what its ``trim``, the tuned ``controllers.default.trim``, does about it)."""
     lines = [
         line.format(response=response_s, margin=TAIL_MARGIN_MM, coast=COAST_REFERENCE_S)
         for line in TUNED_NOTE
@@ -470,16 +578,22 @@ def tuned_note(response_s: float, scatter_rad: Optional[float] = None) -> List[s
             NOTE + f"a stop scatters the heading by {scatter_rad:.4f} rad (sd: the wheels' speed "
             "noise over its",
             NOTE + "run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):",
-            NOTE + scatter_verdict(scatter_rad),
+            *(NOTE + line for line in _wrapped(scatter_verdict(scatter_rad, trim))),
         ]
     return lines
 
 
-def scatter_verdict(scatter_rad: float) -> str:
+def _wrapped(text: str, width: int = 88) -> List[str]:
+    return textwrap.wrap(text, width)
+
+
+def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -> str:
     """What a stop that scatters the heading by ``scatter_rad`` (sd) leaves of the tuned angle
     tolerance: the dockings' angle at rest reaches about the larger of twice the scatter and
     the tolerance, p95 (measured with agv-sim run, 1000 straight trials: 0.0087 predicted and
-    0.0094 run on vc200-nominal.yaml, 0.122 and 0.117 on vc200-identified.yaml)."""
+    0.0094 run on vc200-nominal.yaml, 0.122 and 0.117 on vc200-identified.yaml, both
+    stopping while moving); and what the tuned ``trim`` (``controllers.default.trim``) does
+    about it."""
     p95 = 2.0 * scatter_rad
     expected = max(p95, TUNED_ANGLE_TOLERANCE_RAD)
     beyond = (
@@ -488,7 +602,15 @@ def scatter_verdict(scatter_rad: float) -> str:
         else ""
     )
     verdict = f"its dockings' angle at rest should reach about {expected:.4f} rad p95{beyond}"
-    if p95 > TRIM_REACH_RAD:
+    trim = trim or {}
+    if trim.get("trim_learn"):
+        verdict += (
+            "; a docking that comes to rest outside the band is trimmed there by pulses "
+            f"fitted to these motors ({trim['trim_dead_steps']} dead steps, "
+            f"{trim['trim_turn_per_step_rad']:g} rad per step, rescaled per robot: "
+            "controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95)"
+        )
+    elif trim.get("trim_enabled"):
         verdict += "; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95)"
     return verdict + "."
 
@@ -509,7 +631,8 @@ def noted_controller(
     """``tuned_controller``, its header lines (``tuned_note`` with ``stop_scatter_rad``) and
     that scatter."""
     tuned, scatter = _tuned(robot, response_s, sensor)
-    return Noted(tuned, tuned_note(wheel_response_s(robot, response_s), scatter), scatter)
+    trim = tuned["controllers"]["default"].get("trim")
+    return Noted(tuned, tuned_note(wheel_response_s(robot, response_s), scatter, trim), scatter)
 
 
 def _leading_comments(text: str) -> List[str]:

@@ -107,11 +107,110 @@ def test_a_robot_whose_stops_scatter_docks_precisely_with_the_trim() -> None:
     assert load_config(IDENTIFIED).default_controller.trim.trim_enabled
 
 
-def test_tune_turns_the_trim_on_only_where_stops_scatter() -> None:
-    from pipeline.tune import tuned_controller
+def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses() -> None:
+    """A robot whose stops scatter: the trim on with its loose stop band and default pulses.
+    A calm one (vc200-nominal's motors): the precise stop kept, the trim catching what comes
+    to rest outside its band, with pulses fitted to the motors (a dead step, then ~0.0085 rad
+    per step, as a one-wheel pulse from rest turns that robot) that learn per robot."""
+    from pipeline.tune import TUNED_ANGLE_TOLERANCE_RAD, tuned_controller
 
     profiles = IDENTIFIED.parent
-    for name, on in (("vc200-identified.yaml", True), ("vc200-nominal.yaml", False)):
-        robot = load_config(profiles / name).sim.robot
-        tuned = tuned_controller(robot)["controllers"]["default"]
-        assert tuned.get("trim", {}).get("trim_enabled", False) is on, name
+    robot = load_config(profiles / "vc200-identified.yaml").sim.robot
+    assert tuned_controller(robot)["controllers"]["default"]["trim"] == {"trim_enabled": True}
+    spread = load_config(profiles / "vc200.yaml").sim.robot  # (motors drawn: left off)
+    assert tuned_controller(spread)["controllers"]["default"]["trim"] == {"trim_enabled": False}
+    robot = load_config(profiles / "vc200-nominal.yaml").sim.robot
+    trim = tuned_controller(robot)["controllers"]["default"]["trim"]
+    assert trim["trim_enabled"] and trim["trim_learn"] and trim["trim_dead_steps"] == 1
+    assert trim["trim_stop_angle_rad"] == TUNED_ANGLE_TOLERANCE_RAD
+    assert 0.007 < trim["trim_turn_per_step_rad"] < 0.010
+
+
+def test_the_fitted_pulse_is_what_a_pulse_from_rest_turns_the_robot() -> None:
+    """trim_pulse on vc200-nominal's motors: one dead step (a one-step pulse from rest does
+    not turn it), then a turn per step well above the pulses' scatter; motors whose dead
+    zones lie far above what the tuned loops drive give none (the trim left as it is)."""
+    from pipeline.tune import _tuned, trim_pulse
+
+    robot = load_config(profiles_nominal()).sim.robot
+    tuned, _ = _tuned(robot, 0.1, None)
+
+    def raised(pwm: float) -> object:
+        motors = {
+            side: replace(
+                getattr(robot, side), dead_zone_pwm=getattr(robot, side).dead_zone_pwm + pwm
+            )
+            for side in ("left_motor", "right_motor")
+        }
+        return trim_pulse(replace(robot, **motors), tuned)
+
+    fitted, beyond = trim_pulse(robot, tuned), raised(2000.0)
+    assert fitted is not None and beyond is None
+    assert fitted.dead_steps == 1 and 0.007 < fitted.turn_per_step_rad < 0.010
+    assert fitted.scatter_rad < 0.5 * fitted.turn_per_step_rad
+
+
+def profiles_nominal() -> Path:
+    return IDENTIFIED.parent / "vc200-nominal.yaml"
+
+
+def test_a_pulse_spends_its_dead_steps_first() -> None:
+    ctrl = _trimming(0.03, trim_turn_per_step_rad=0.01, trim_dead_steps=2)
+    sent = _at_rest(ctrl, 0.03, 120)
+    moving = [i for i, s in enumerate(sent) if np.any(s != 0.0)]
+    first = moving[0]
+    assert moving[:5] == list(range(first, first + 5))  # 2 dead + 3 (0.03 / 0.01)
+    assert np.all(sent[first + 5] == 0.0)
+
+
+def test_a_learning_trim_lengthens_the_pulses_that_turn_too_little() -> None:
+    """A robot its pulses do not turn (the angle holds): each pulse halves its turn per step
+    (down to TRIM_SCALE_LIMITS), so the next pulse is twice as long; without trim_learn the
+    pulses stay as long."""
+    from nodes.control.docking import TRIM_SCALE_LIMITS
+
+    def lengths(learn: bool) -> list:
+        ctrl = _trimming(0.02, trim_turn_per_step_rad=0.01, trim_learn=learn, trim_max_steps=8)
+        sent = _at_rest(ctrl, 0.02, 400)
+        moving = [i for i, s in enumerate(sent) if np.any(s != 0.0)]
+        runs, start = [], None
+        for i in moving:
+            if i - 1 not in moving:
+                start = i
+            if i + 1 not in moving:
+                runs.append(i - start + 1)
+        return runs
+
+    learnt, fixed = lengths(True), lengths(False)
+    assert fixed[:3] == [2, 2, 2]
+    assert learnt[:3] == [2, 4, 8]
+    assert TRIM_SCALE_LIMITS[0] <= 0.25
+
+
+def test_an_l_docking_past_its_front_setpoint_trims_backward() -> None:
+    """An L docking nearer the end wall than its front setpoint drives the other wheel
+    backward (the same turn), so its trim does not creep into the end wall."""
+    config = DockingConfig().with_values(trim_enabled=True, trim_turn_per_step_rad=0.01)
+    ctrl = DockingController(config, 1)
+    targets = DockingTargets(np.full(1, 500.0), np.full(1, 2.6), np.ones(1, bool), np.full(1, 300))
+    ctrl.start(targets, np.ones(1, bool))
+    ctrl._enter(Phase.TRIM, np.ones(1, bool))
+    front, rear = sensor_ranges(500.0, 0.03, ctrl.config.layout)
+    side = np.array([[float(front), float(rear)]])
+    sent = []
+    for _ in range(100):
+        speeds, _ = ctrl.step(side, np.full((1, 2), 280.0), np.zeros((1, 2)), 0.02)
+        sent.append(speeds[0].copy())
+    pulse = [s for s in sent if np.any(s != 0.0)]
+    assert pulse and all(s[0] == 0.0 and s[1] == -2.5 for s in pulse)  # right wheel back
+
+
+def test_the_calm_robots_tune_docks_the_corner_within_its_angle_band() -> None:
+    """vc200-nominal.yaml's tune (its trim catching what the stop leaves outside the band):
+    every L trial docked, p95 angle under 0.01 rad (stopping while moving: ~0.011)."""
+    config = load_config(profiles_nominal())
+    assert config.default_controller.trim.trim_learn
+    trials = sample_sweep(config, ["L"], 100, 0)
+    (result,), _ = run_sweep(config, trials, noise=True)
+    assert np.all(np.array(result.outcome) == "docked")
+    assert np.quantile(np.abs(result.angle_error_rad), 0.95) < 0.01

@@ -33,7 +33,8 @@
 # tune: coast longer than 1.25 s.
 # tune: a stop scatters the heading by 0.0611 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.1223 rad p95, beyond the stop's 0.006 rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95).
+# tune: its dockings' angle at rest should reach about 0.1223 rad p95, beyond the stop's 0.006
+# tune: rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95).
 controllers:
   default:
     align_pid:

@@ -13,7 +13,10 @@
 # tune: coast longer than 1.25 s.
 # tune: a stop scatters the heading by 0.0044 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0087 rad p95, beyond the stop's 0.006 rad band.
+# tune: its dockings' angle at rest should reach about 0.0087 rad p95, beyond the stop's 0.006
+# tune: rad band; a docking that comes to rest outside the band is trimmed there by pulses
+# tune: fitted to these motors (1 dead steps, 0.00849 rad per step, rescaled per robot:
+# tune: controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95).
 base: vc200.yaml
 controllers:
   default:
@@ -36,6 +39,12 @@ controllers:
       wheel_coast_s:
       - 0.2193
       - 0.2193
+    trim:
+      trim_dead_steps: 1
+      trim_enabled: true
+      trim_learn: true
+      trim_stop_angle_rad: 0.006
+      trim_turn_per_step_rad: 0.00849
 sim:
   robot:
     motor_spread:

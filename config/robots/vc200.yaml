@@ -36,7 +36,8 @@
 # tune: coast longer than 1.25 s.
 # tune: a stop scatters the heading by 0.0101 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0202 rad p95, beyond the stop's 0.006 rad band.
+# tune: its dockings' angle at rest should reach about 0.0202 rad p95, beyond the stop's 0.006
+# tune: rad band.
 controllers:
   default:
     align_pid:
@@ -58,6 +59,8 @@ controllers:
       wheel_coast_s:
       - 0.3204
       - 0.3228
+    trim:
+      trim_enabled: false
 sim:
   robot:
     actuation_delay_s: 0.092753

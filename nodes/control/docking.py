@@ -109,6 +109,21 @@ _IDLE, _APPROACH, _ALIGN, _FINAL, _DOCKED = (
 _BACKOFF = int(Phase.BACKOFF)
 _TRIM = int(Phase.TRIM)
 _TIMEOUT = int(Phase.TIMEOUT)
+# the trim's per-robot state (Docking.take keeps it with its robots)
+_TRIM_STATE = (
+    "trim_rest_s",
+    "trim_held_rad",
+    "trim_steps",
+    "trim_sense",
+    "trim_pulses",
+    "trim_scale",
+    "trim_from_rad",
+    "trim_meant_rad",
+    "trim_back",
+)
+# what one pulse may change the trim's turn per step by (x or /), and its bounds (x the config's)
+TRIM_LEARN_STEP = 2.0
+TRIM_SCALE_LIMITS = (0.25, 4.0)
 # failures a retry may recover from (a brief wall loss, a sensor fault that clears, the end
 # wall met unaligned, a phase timeout); never a collision, a tracking fault or a driver fault
 RECOVERABLE = tuple(
@@ -357,14 +372,18 @@ class TrimConfig:
     braked wheel can creep on for seconds, and a noisy encoder reads a resting wheel as
     turning now and then), it is judged: within ``trim_tolerance_rad`` the docking is done;
     else a pulse turns the robot toward parallel about one wheel, the other driven forward
-    at ``trim_speed_rad_s`` for round(|angle| / ``trim_turn_per_step_rad``) control steps (1
-    to ``trim_max_steps``), and it waits for rest again; after ``trim_max_pulses`` pulses it is
-    done as it lies (its error reported). The pulses' turns scatter (a VC200's shortest
-    pulse turns it about 0.02-0.04 rad, its speed noise acting on the wheel loop's brake at
-    the dead zone), so TRIM is a search that ends when one lands within the tolerance. A
-    robot whose wheels scatter its heading while they are driven (the real VC200's: README
-    "The wheels' scatter") cannot stop within a tight angle band while moving; at rest the
-    scatter stops too. TRIM lasting ``trim_timeout_s`` ends in TIMEOUT."""
+    at ``trim_speed_rad_s`` for ``trim_dead_steps`` control steps (those a pulse from rest
+    spends before its wheel turns: the command delay and the dead zone) plus round(|angle| /
+    ``trim_turn_per_step_rad``) (1 to ``trim_max_steps``; with ``trim_learn`` that turn per
+    step rescaled by what each pulse turned, per robot), and it waits for rest again. An L's
+    pulse drives its wheel backward where the robot is nearer the end wall than its front
+    setpoint. After ``trim_max_pulses`` pulses it is done as it lies (its error reported).
+    The pulses' turns scatter (a VC200's shortest pulse turns it about 0.02-0.04 rad, its
+    speed noise acting on the wheel loop's brake at the dead zone), so TRIM is a search that
+    ends when one lands within the tolerance. A robot whose wheels scatter its heading while
+    they are driven (the real VC200's: README "The wheels' scatter") cannot stop within a
+    tight angle band while moving; at rest the scatter stops too. ``agv-sim tune`` fits the
+    pulses to a profile's motors. TRIM lasting ``trim_timeout_s`` ends in TIMEOUT."""
 
     trim_enabled: bool = False
     trim_stop_angle_rad: float = positive(0.03)
@@ -373,8 +392,13 @@ class TrimConfig:
     trim_settle_rad: float = positive(0.002)
     trim_speed_rad_s: float = positive(2.5)
     trim_turn_per_step_rad: float = positive(0.0158)
+    trim_dead_steps: int = non_negative(0)
     trim_max_steps: int = at_least_one(5)
     trim_max_pulses: int = at_least_one(12)
+    # each pulse's turn, as the robot comes to rest, rescales its next pulses (a robot whose
+    # motors differ from those its pulses were fitted to; useless where a pulse's turn is
+    # mostly its wheels' scatter)
+    trim_learn: bool = False
     trim_timeout_s: float = positive(60.0)
 
     def __post_init__(self) -> None:
@@ -634,6 +658,12 @@ class DockingController:
         self.trim_steps = np.zeros(n, dtype=np.int64)
         self.trim_sense = np.zeros(n)
         self.trim_pulses = np.zeros(n, dtype=np.int64)
+        # ... what its pulses turn it, per trim_turn_per_step_rad (learnt from each pulse), the
+        # angle its last pulse began at and the turn that pulse was meant to make
+        self.trim_scale = np.ones(n)
+        self.trim_from_rad = np.full(n, np.nan)
+        self.trim_meant_rad = np.zeros(n)
+        self.trim_back = np.zeros(n, dtype=bool)  # its pulse drives a wheel backward
         # where a docking that meets the stop rule goes: TRIM, or DOCKED at once
         self._done = _TRIM if config.trim.trim_enabled else _DOCKED
 
@@ -689,7 +719,7 @@ class DockingController:
         self.pending = self.pending[index]
         self.cause = self.cause[index]
         self.backoff.take(index)
-        for name in ("trim_rest_s", "trim_held_rad", "trim_steps", "trim_sense", "trim_pulses"):
+        for name in _TRIM_STATE:
             setattr(self, name, getattr(self, name)[index])
         t = self.targets
         self.targets = DockingTargets(
@@ -733,6 +763,8 @@ class DockingController:
             self.trim_held_rad[mask] = np.nan
             self.trim_steps[mask] = 0
             self.trim_pulses[mask] = 0
+            self.trim_scale[mask] = 1.0
+            self.trim_from_rad[mask] = np.nan
 
     def step(
         self,
@@ -796,7 +828,7 @@ class DockingController:
 
         self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
         if np.count_nonzero(trimming):
-            speeds = self._trim(trimming, speeds, angle, valid, dt_s)
+            speeds = self._trim(trimming, speeds, angle, valid, front_distance, dt_s)
         moving = self.active & valid & ~hold
         if self.max_retries.any():
             speeds = self._retry(before, error, angle, valid, speeds, side_mm, hold, dt_s)
@@ -1148,6 +1180,7 @@ class DockingController:
         speeds: FloatArray,
         angle: FloatArray,
         valid: BoolArray,
+        front_mm: FloatArray,
         dt_s: float,
     ) -> FloatArray:
         """TRIM (TrimConfig): the wheel setpoints of the trimming robots (a pulse's, or 0),
@@ -1165,9 +1198,22 @@ class DockingController:
         spent = judged & (self.trim_pulses >= cfg.trim_max_pulses)
         self._enter(_DOCKED, aligned | spent)
         begin = judged & ~aligned & ~spent
-        steps = np.rint(np.abs(angle) / cfg.trim_turn_per_step_rad).astype(np.int64)
-        self.trim_steps = np.where(begin, np.clip(steps, 1, cfg.trim_max_steps), self.trim_steps)
+        if cfg.trim_learn:
+            self._learn_pulse(begin, angle)
+        per_step = cfg.trim_turn_per_step_rad * self.trim_scale
+        steps = np.clip(np.rint(np.abs(angle) / per_step).astype(np.int64), 1, cfg.trim_max_steps)
+        self.trim_steps = np.where(begin, cfg.trim_dead_steps + steps, self.trim_steps)
         self.trim_sense = np.where(begin, np.sign(angle), self.trim_sense)
+        self.trim_from_rad = np.where(begin, angle, self.trim_from_rad)
+        self.trim_meant_rad = np.where(begin, steps * per_step, self.trim_meant_rad)
+        # an L's pulse drives its wheel backward where the robot is nearer the end wall than
+        # its front setpoint (the other wheel: the same turn), so the trim does not creep
+        # into that wall; else forward, where the axle moves along the wall
+        self.trim_back = np.where(
+            begin,
+            self.targets.is_l & (front_mm < self.targets.front_setpoint_mm),
+            self.trim_back,
+        )
         self.trim_pulses = self.trim_pulses + begin
         self.trim_rest_s = np.where(begin, 0.0, self.trim_rest_s)
         self.trim_held_rad = np.where(begin, np.nan, self.trim_held_rad)
@@ -1176,13 +1222,28 @@ class DockingController:
         # a smaller angle: one wheel forward about the other (the angle to the wall grows as
         # the right wheel outruns the left one), the left one for a positive angle; the axle
         # then moves along the heading, not toward the wall
-        forward = np.where(self.trim_sense > 0, 0, 1)
+        driven = np.where((self.trim_sense > 0) != self.trim_back, 0, 1)
         trimmed = np.zeros((self.n, 2))
-        trimmed[np.arange(self.n), forward] = cfg.trim_speed_rad_s
+        trimmed[np.arange(self.n), driven] = (
+            np.where(self.trim_back, -1.0, 1.0) * cfg.trim_speed_rad_s
+        )
         trimmed = np.where(pulse[:, None], trimmed, 0.0)
         self._check_timeouts()
         result: FloatArray = np.where(trimming[:, None], trimmed, speeds)
         return result
+
+    def _learn_pulse(self, judged: BoolArray, angle: FloatArray) -> None:
+        """After a pulse, at rest again: the robots in ``judged`` scale what their next
+        pulses turn them per step by what this one turned against what it was meant to (at
+        most a factor of TRIM_LEARN_STEP each time, within TRIM_SCALE_LIMITS); a pulse that
+        turned it the wrong way or not at all halves it (the next is longer)."""
+        after = judged & np.isfinite(self.trim_from_rad)
+        if not np.count_nonzero(after):
+            return
+        turned = self.trim_sense * (self.trim_from_rad - angle)
+        ratio = np.clip(turned / self.trim_meant_rad, 1.0 / TRIM_LEARN_STEP, TRIM_LEARN_STEP)
+        scaled = np.clip(self.trim_scale * ratio, *TRIM_SCALE_LIMITS)
+        self.trim_scale = np.where(after, scaled, self.trim_scale)
 
     def _advance(
         self,

@@ -337,7 +337,7 @@ def tune_command(args: argparse.Namespace) -> int:
     print(f"wrote {args.out}")
     print(
         f"a stop scatters the heading by {scatter:.4f} rad (sd; the speed noise over its run-on): "
-        + scatter_verdict(scatter),
+        + scatter_verdict(scatter, noted.tuned["controllers"]["default"].get("trim")),
         file=sys.stderr,
     )
     print(json.dumps(noted.tuned, indent=2))
