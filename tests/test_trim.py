@@ -77,12 +77,20 @@ def test_a_robot_within_the_tolerance_is_docked_without_a_pulse() -> None:
 
 
 def test_the_pulses_spent_end_the_docking_as_it_lies_and_a_long_trim_times_out() -> None:
+    """After trim_max_pulses a trim is done as it lies, and so is one whose wheels rest
+    between pulses at trim_timeout_s; one whose wheels still turn then times out."""
     ctrl = _trimming(0.05, trim_max_pulses=2)
     _at_rest(ctrl, 0.05, 400)  # (the angle never changes: its pulses do not move it)
     assert ctrl.phase[0] == Phase.DOCKED and ctrl.trim_pulses[0] == 2
-    slow = _trimming(0.05, trim_timeout_s=1.5, trim_rest_s=1.0)
-    _at_rest(slow, 0.05, 400)
-    assert slow.phase[0] == Phase.TIMEOUT
+    late = _trimming(0.05, trim_timeout_s=4.5, trim_rest_s=1.0)
+    _at_rest(late, 0.05, 400)
+    assert late.phase[0] == Phase.DOCKED and 3 <= late.trim_pulses[0] < 12
+    moving = _trimming(0.05, trim_timeout_s=1.5, trim_rest_s=1.0)
+    front, rear = sensor_ranges(500.0, 0.05, moving.config.layout)
+    side = np.array([[float(front), float(rear)]])
+    for _ in range(200):  # (its wheels turn alike: the angle holds, the robot is not at rest)
+        moving.step(side, np.full((1, 2), np.nan), np.full((1, 2), 1.0), 0.02)
+    assert moving.phase[0] == Phase.TIMEOUT
 
 
 def _identified(trim: bool) -> AgvConfig:

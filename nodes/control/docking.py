@@ -41,7 +41,7 @@ from nodes.common.topics import FORWARD_CHANNELS as FORWARD
 from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.common.topics import TELEMETRY_FIELDS
 from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angle
-from nodes.control.kinematics import body_twist, wheel_difference
+from nodes.control.kinematics import REST_SPEED_RAD_S, body_twist, wheel_difference
 from nodes.control.laser import LaserFitConfig
 from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
 from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
@@ -383,7 +383,8 @@ class TrimConfig:
     ends when one lands within the tolerance. A robot whose wheels scatter its heading while
     they are driven (the real VC200's: README "The wheels' scatter") cannot stop within a
     tight angle band while moving; at rest the scatter stops too. ``agv-sim tune`` fits the
-    pulses to a profile's motors. TRIM lasting ``trim_timeout_s`` ends in TIMEOUT."""
+    pulses to a profile's motors. At ``trim_timeout_s`` in TRIM a robot whose wheels rest
+    between pulses is done as it lies; one still moving ends in TIMEOUT."""
 
     trim_enabled: bool = False
     trim_stop_angle_rad: float = positive(0.03)
@@ -828,7 +829,7 @@ class DockingController:
 
         self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
         if np.count_nonzero(trimming):
-            speeds = self._trim(trimming, speeds, angle, valid, front_distance, dt_s)
+            speeds = self._trim(trimming, speeds, angle, valid, front_distance, wheel_rad_s, dt_s)
         moving = self.active & valid & ~hold
         if self.max_retries.any():
             speeds = self._retry(before, error, angle, valid, speeds, side_mm, hold, dt_s)
@@ -1181,6 +1182,7 @@ class DockingController:
         angle: FloatArray,
         valid: BoolArray,
         front_mm: FloatArray,
+        wheel_rad_s: FloatArray,
         dt_s: float,
     ) -> FloatArray:
         """TRIM (TrimConfig): the wheel setpoints of the trimming robots (a pulse's, or 0),
@@ -1196,6 +1198,11 @@ class DockingController:
         judged = resting & (self.trim_rest_s >= cfg.trim_rest_s - spare)
         aligned = judged & (np.abs(angle) <= cfg.trim_tolerance_rad)
         spent = judged & (self.trim_pulses >= cfg.trim_max_pulses)
+        # at the timeout a robot at rest between pulses is done as it lies (one still moving
+        # times out below)
+        still = np.abs(wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S
+        late = trimming & ~pulsing & still & (self.phase_time_s >= cfg.trim_timeout_s - spare)
+        spent = spent | late
         self._enter(_DOCKED, aligned | spent)
         begin = judged & ~aligned & ~spent
         if cfg.trim_learn:
