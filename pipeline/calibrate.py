@@ -55,6 +55,7 @@ from nodes.sim.robot import MotorSpread, RobotConfig
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
 from pipeline.calibration_figures import Traces, merge_traces, write_figures
+from pipeline.closed_loop_noise import replayed_speed_noise
 from pipeline.rides import (
     CRUISE_S,
     MOVING_RAD_S,
@@ -871,9 +872,10 @@ def identify_profile(
     """``agv-sim identify``: write ``out``, a robot profile of the motors that ``identify``
     finds in the rides' wheel logs (the motors alone, open loop, from ``config``'s), with
     the speed noise whose scatter turns them as far as the rides' wheels turn beyond them
-    (pipeline.wheel_turns.matching_speed_noise; ``speed_noise`` False: none, the motors
-    alone) and the default controller tuned for them; returns what it wrote (values and
-    misses)."""
+    (pipeline.wheel_turns.matching_speed_noise open loop, then measured in closed loop as
+    the script ran: pipeline.closed_loop_noise.replayed_speed_noise; ``speed_noise`` False:
+    none, the motors alone) and the default controller tuned for them; returns what it
+    wrote (values and misses)."""
     from pipeline.tune import noted_controller
 
     out = Path(out)
@@ -893,6 +895,11 @@ def identify_profile(
     if speed_noise:
         say("identify: the speed noise that scatters the robot's turn as its wheels did")
         scatter = matching_speed_noise(replace(robot, speed_noise_rad_s=0.0), logs)
+        if scatter is not None:
+            say("identify: ... and in closed loop, replaying the rides as the script ran")
+            motors = with_params(config, found, IDENTIFY_PARAMS)
+            replayed = replayed_speed_noise(motors, rides, logs, scatter["speed_noise_rad_s"])
+            scatter = replayed or scatter
     noise = 0.0 if scatter is None else scatter["speed_noise_rad_s"]  # (0: the motors alone)
     found = {**found, "speed_noise": noise}
     params = IDENTIFY_PARAMS + (SPEED_NOISE,)
@@ -945,13 +952,25 @@ def _speed_noise_note(scatter: Optional[Dict[str, Any]]) -> List[str]:
     """The identified profile's header lines on its speed noise."""
     if scatter is None:
         return ["# speed_noise_rad_s: 0 (the motors alone, no scatter)"]
-    return [
+    lines = [
         f"# speed_noise_rad_s: measured (pipeline/wheel_turns.py): over {scatter['window_s']:g} s"
         " of motion the rides' wheels",
         f"# turn the robot {scatter['real_unexplained_rad']:.4f} rad (sd) beyond what these"
         " motors predict from the",
-        f"# commands; a speed noise of {scatter['speed_noise_rad_s']:g} rad/s scatters it as"
-        f" far ({scatter['seeds']} seeds).",
+    ]
+    if "replayed_unexplained_rad" not in scatter:
+        return lines + [
+            f"# commands; a speed noise of {scatter['speed_noise_rad_s']:g} rad/s scatters it as"
+            f" far ({scatter['seeds']} seeds)."
+        ]
+    return lines + [
+        f"# commands (turn gain {scatter['real_turn_gain']:g}); replayed as the script ran"
+        " (pipeline/closed_loop_noise.py,",
+        f"# {scatter['repeats']} replays per ride) with a speed noise of"
+        f" {scatter['speed_noise_rad_s']:g} rad/s they leave",
+        f"# {scatter['replayed_unexplained_rad']:.4f} rad unexplained (turn gain"
+        f" {scatter['replayed_turn_gain']:g}; open loop the match was"
+        f" {scatter['open_loop_rad_s']:g} rad/s).",
     ]
 
 

@@ -209,16 +209,23 @@ def test_identify_writes_a_profile_of_the_motors_the_wheel_logs_show(
     assert profile.wheels.left.dead_zone_offset_pwm == tuned["dead_zone_offset_pwm"]
     assert profile.wheels.left.pid.kp == tuned["pid"]["kp"] != AgvConfig().wheels.left.pid.kp
     assert profile.sim.robot.motor_spread.any is False
-    # the speed noise measured from the wheels' scatter: it turns the profile's robot as far
-    # as the rides' wheels turn beyond its motors (pipeline.wheel_turns)
+    # the speed noise measured from the wheels' scatter in closed loop: replayed as the script
+    # ran, the profile's robot leaves as much of its turn unexplained by its motors as the
+    # rides' wheels do (pipeline.closed_loop_noise), and the feedback's turn gain below 1
+    # like theirs; open loop the same noise scatters at least as far (pipeline.wheel_turns)
     from pipeline.wheel_turns import wheel_turns
 
     noise = result["speed_noise"]
     assert profile.sim.robot.speed_noise_rad_s == pytest.approx(noise["speed_noise_rad_s"])
     assert 0.2 < noise["speed_noise_rad_s"] < 5.0
-    assert f"a speed noise of {noise['speed_noise_rad_s']:g} rad/s scatters it" in text
+    assert noise["replayed_unexplained_rad"] == pytest.approx(
+        noise["real_unexplained_rad"], rel=0.15
+    )
+    assert noise["replayed_turn_gain"] < 0.9 and noise["real_turn_gain"] < 0.9
+    assert noise["speed_noise_rad_s"] >= noise["open_loop_rad_s"]
+    assert f"with a speed noise of {noise['speed_noise_rad_s']:g} rad/s they leave" in text
     turns = wheel_turns(profile.sim.robot, logs)
-    assert turns is not None and 0.8 < turns["ratio"] < 1.25
+    assert turns is not None and 0.8 < turns["ratio"] < 1.6
     before = out.read_text()
     new_rides = RIDES.parent / "rides_new_500"
     cases = [

@@ -140,3 +140,52 @@ def test_the_shared_rides_wheels_scatter_beyond_the_shipped_profiles_noise() -> 
     shipped = load_config(profiles / "vc200.yaml")
     ours = wheel_turns(shipped.sim.robot, wheel_logs(rides, shipped))
     assert ours is not None and ours["ratio"] < 0.2
+
+
+def _identified_rides() -> tuple:
+    from nodes.sim.settings import load_config
+    from pipeline.rides import load_rides
+
+    profiles = Path(__file__).resolve().parents[1] / "config" / "robots"
+    rides, _ = load_rides([RIDES / "rides_500_2"])
+    return load_config(profiles / "vc200-identified.yaml"), rides[:6]
+
+
+def _with_noise(config: object, sigma: float) -> object:
+    robot = replace(config.sim.robot, speed_noise_rad_s=sigma)  # type: ignore[attr-defined]
+    return replace(config, sim=replace(config.sim, robot=robot))  # type: ignore[attr-defined, type-var]
+
+
+@needs_rides
+def test_a_closed_loop_on_scattering_wheels_reads_a_turn_gain_below_one() -> None:
+    """Replays of the rides logged as the script logged (closed_loop_noise.replayed_logs) on
+    motors that are exactly the predictor's: without speed noise the motors explain every
+    turn; with it the wheel PIDs answer the scatter, so the commands carry part of it and
+    the real turn follows the predicted one by well under 1, as the rides' does."""
+    from pipeline.closed_loop_noise import replayed_logs
+
+    config, rides = _identified_rides()
+    quiet = replace(config.sim.robot, speed_noise_rad_s=0.0)
+    calm = wheel_turns(quiet, replayed_logs(_with_noise(config, 0.0), rides, repeats=1))
+    assert calm is not None and calm["turn_gain"] == pytest.approx(1.0, abs=1e-6)
+    assert calm["real_unexplained_rad"] == pytest.approx(0.0, abs=1e-9)
+    noisy = wheel_turns(quiet, replayed_logs(_with_noise(config, 1.2), rides, repeats=2))
+    assert noisy is not None and noisy["turn_gain"] < 0.8 and noisy["real_unexplained_rad"] > 0.02
+
+
+@needs_rides
+def test_the_closed_loop_measure_finds_the_noise_that_made_the_logs() -> None:
+    """Logs replayed with a speed noise of 0.8 rad/s (their own seed) stand for the rides:
+    replayed_speed_noise, started from the open-loop match (which reads it low), finds it."""
+    from pipeline.closed_loop_noise import replayed_logs, replayed_speed_noise
+
+    config, rides = _identified_rides()
+    made = replayed_logs(_with_noise(config, 0.8), rides, repeats=1, seed=7)
+    logs = [replace(log, name=ride.name) for log, ride in zip(made, rides)]
+    quiet = replace(config.sim.robot, speed_noise_rad_s=0.0)
+    start = matching_speed_noise(quiet, logs)
+    assert start is not None and start["speed_noise_rad_s"] < 0.75
+    found = replayed_speed_noise(config, rides, logs, start["speed_noise_rad_s"])
+    assert found is not None
+    assert found["speed_noise_rad_s"] == pytest.approx(0.8, rel=0.12)
+    assert replayed_speed_noise(config, rides, [], 1.0) is None
