@@ -591,7 +591,7 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
     """What a stop that scatters the heading by ``scatter_rad`` (sd) leaves of the tuned angle
     tolerance: the dockings' angle at rest reaches about the larger of twice the scatter and
     the tolerance, p95 (measured with agv-sim run, 1000 straight trials: 0.0087 predicted and
-    0.0094 run on vc200-nominal.yaml, 0.122 and 0.117 on vc200-identified.yaml, both
+    0.0094 run on vc200-nominal.yaml, 0.122 and 0.117 on vc200-identified.yaml at 1.12 rad/s, both
     stopping while moving); and what the tuned ``trim`` (``controllers.default.trim``) does
     about it."""
     p95 = 2.0 * scatter_rad
