@@ -38,6 +38,7 @@ import contextlib
 import json
 import math
 import sys
+import textwrap
 import time
 import warnings
 from dataclasses import dataclass, replace
@@ -861,33 +862,16 @@ def _profile_robot(
     return fitted_config.sim.robot
 
 
-def identify_profile(
+def identified_motors(
     config: AgvConfig,
     rides: Sequence[Ride],
-    out: Path,
-    force: bool = False,
-    say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
+    logs: Sequence[WheelLog],
     speed_noise: bool = True,
-) -> Dict[str, Any]:
-    """``agv-sim identify``: write ``out``, a robot profile of the motors that ``identify``
-    finds in the rides' wheel logs (the motors alone, open loop, from ``config``'s), with
-    the speed noise whose scatter turns them as far as the rides' wheels turn beyond them
-    (pipeline.wheel_turns.matching_speed_noise open loop, then measured in closed loop as
-    the script ran: pipeline.closed_loop_noise.replayed_speed_noise; ``speed_noise`` False:
-    none, the motors alone) and the default controller tuned for them; returns what it
-    wrote (values and misses)."""
-    from pipeline.tune import noted_controller
-
-    out = Path(out)
-    refuse_existing(out, force)
-    logs = wheel_logs(in_campaign_order(rides), config)
-    if not logs:
-        raise DockingError(
-            "identify needs rides that log their wheel speeds and the angle the script used "
-            "(rides_500_2-style logs); none of the given rides does"
-        )
-    started = time.time()
-    say(f"identify: least squares on the wheel speeds of {len(logs)} rides")
+    say: Callable[[str], None] = lambda line: None,
+) -> Tuple[Identified, Dict[str, float], Optional[Dict[str, Any]]]:
+    """The motors ``logs`` (the wheel logs of ``rides``) identify, the values with their
+    speed noise (``speed_noise``: matched open loop, then in closed loop on ``rides``; else
+    0), and that measure (None without it)."""
     identified = identify(config, logs, say)
     found = identified.values
     robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
@@ -901,7 +885,88 @@ def identify_profile(
             replayed = replayed_speed_noise(motors, rides, logs, scatter["speed_noise_rad_s"])
             scatter = replayed or scatter
     noise = 0.0 if scatter is None else scatter["speed_noise_rad_s"]  # (0: the motors alone)
-    found = {**found, "speed_noise": noise}
+    return identified, {**found, "speed_noise": noise}, scatter
+
+
+def cross_validate_identify(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    logs: Sequence[WheelLog],
+    folds: int,
+    score_repeats: int,
+    seed: int,
+    speed_noise: bool = True,
+    say: Callable[[str], None] = lambda line: None,
+) -> Dict[str, Any]:
+    """``identify_profile``'s motors cross-validated by ride as ``cross_validate`` does it
+    (the same folds): each fold's motors (and speed noise) identified from its training rides'
+    wheel logs alone, its held-out rides replayed with them ``score_repeats`` times; again
+    with each trial's motors drawn with the spread of the folds' fits (``with_spread``).
+    ``rides`` in campaign order."""
+    held_out = folds_of(len(rides), folds, seed)
+    fits = []
+    for k, held in enumerate(held_out):
+        train = _training(rides, held)
+        train_logs = _logs_of(logs, train)
+        if not train_logs:
+            raise DockingError(
+                f"identify --folds {folds}: fold {k + 1}'s training rides log no wheel speeds"
+            )
+        say(
+            f"identify: fold {k + 1}/{folds}: the motors of {len(train_logs)} wheel logs, "
+            f"score {len(held)} rides"
+        )
+        _, found, _ = identified_motors(config, train, train_logs, speed_noise)
+        fits.append({"fold": k + 1, "held_out": [rides[i].name for i in held], **found})
+    values = [{p.name: f[p.name] for p in PARAMS} for f in fits]
+    spread = motor_spread_of(values)
+    summary = _score_folds(config, rides, held_out, values, {}, score_repeats, seed)
+    summary["with_spread"] = _score_folds(
+        config, rides, held_out, values, spread, score_repeats, seed
+    )
+    summary["fits"] = fits
+    return summary
+
+
+def identify_profile(
+    config: AgvConfig,
+    rides: Sequence[Ride],
+    out: Path,
+    force: bool = False,
+    say: Callable[[str], None] = lambda line: print(line, file=sys.stderr, flush=True),
+    speed_noise: bool = True,
+    folds: int = 0,
+    score_repeats: int = 20,
+    seed: int = 0,
+) -> Dict[str, Any]:
+    """``agv-sim identify``: write ``out``, a robot profile of the motors that ``identify``
+    finds in the rides' wheel logs (the motors alone, open loop, from ``config``'s), with
+    the speed noise whose scatter turns them as far as the rides' wheels turn beyond them
+    (pipeline.wheel_turns.matching_speed_noise open loop, then measured in closed loop as
+    the script ran: pipeline.closed_loop_noise.replayed_speed_noise; ``speed_noise`` False:
+    none, the motors alone) and the default controller tuned for them; returns what it
+    wrote (values and misses). With ``folds`` (>= 2) it first cross-validates them by ride
+    (``cross_validate_identify``, ``score_repeats`` replays per held-out ride, ``seed``)."""
+    from pipeline.tune import noted_controller
+
+    out = Path(out)
+    refuse_existing(out, force)
+    logs = wheel_logs(in_campaign_order(rides), config)
+    if not logs:
+        raise DockingError(
+            "identify needs rides that log their wheel speeds and the angle the script used "
+            "(rides_500_2-style logs); none of the given rides does"
+        )
+    started = time.time()
+    rides = in_campaign_order(rides)
+    cv = None
+    if folds:
+        cv = cross_validate_identify(
+            config, rides, logs, folds, score_repeats, seed, speed_noise, say
+        )
+    say(f"identify: least squares on the wheel speeds of {len(logs)} rides")
+    identified, found, scatter = identified_motors(config, rides, logs, speed_noise, say)
+    robot = with_params(config, found, IDENTIFY_PARAMS).sim.robot
     params = IDENTIFY_PARAMS + (SPEED_NOISE,)
     sensor = config.sim.pololu
     result = {
@@ -911,6 +976,7 @@ def identify_profile(
         "wheel_trajectory_rms_rad_s": _rms_or_none(robot, logs),
         "start_rms_rad_s": _rms_or_none(config.sim.robot, logs),
         "speed_noise": scatter,
+        "cross_validation": cv,
         "wall_s": round(time.time() - started, 1),
     }
     provenance = {
@@ -941,11 +1007,38 @@ def identify_profile(
             for p in IDENTIFY_PARAMS
         ],
         *_speed_noise_note(scatter),
+        *_cross_validation_note(cv),
         *noted_controller(_profile_robot(config, found, params, None), sensor=sensor).note,
     ]
     body = _profile_body(config, found, params)
     write_text(out, "\n".join(header) + "\n" + body)
     return result
+
+
+def _cross_validation_note(cv: Optional[Dict[str, Any]]) -> List[str]:
+    """The identified profile's header lines on its cross-validation (none without one)."""
+    if cv is None:
+        return []
+
+    def line(scores: Dict[str, Any], what: str) -> List[str]:
+        ratio = scores["ratio"]
+        text = (
+            f"{what}: docking distance MAE {scores['docking_distance_mae_mm']:.0f} mm"
+            f" ({ratio:.2f} x the training folds' mean predictor), time MAE"
+            f" {scores['docking_time_mae_s']:.1f} s, final distance MAE"
+            f" {scores['final_distance_mae_mm']:.1f} mm, overshoot"
+            f" {100 * scores['overshoot_share']['sim']:.0f} % (real"
+            f" {100 * scores['overshoot_share']['real']:.0f} %), 90 % interval covers"
+            f" {100 * scores['coverage_90']:.0f} %"
+        )
+        return textwrap.wrap(text, 92, initial_indent="#   ", subsequent_indent="#     ")
+
+    return [
+        f"# Cross-validated by ride ({len(cv['fits'])} folds, each fold's motors identified"
+        " from its training rides' wheel logs):",
+        *line(cv, "its motors"),
+        *line(cv["with_spread"], "drawn with the folds' spread"),
+    ]
 
 
 def _speed_noise_note(scatter: Optional[Dict[str, Any]]) -> List[str]:

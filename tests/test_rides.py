@@ -534,3 +534,56 @@ def test_a_folds_fit_starts_from_its_identified_motors(monkeypatch: pytest.Monke
         config, sim=replace(config.sim, robot=replace(config.sim.robot, speed_noise_rad_s=0.4))
     )
     assert calibrate.fold_start(noisy, ["log"])["speed_noise"] == 0.4  # type: ignore[index,list-item]
+
+
+@needs_rides
+def test_identify_cross_validates_each_fold_on_its_own_wheel_logs(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """identify --folds K: each fold's motors are identified from its training rides' wheel
+    logs alone (never a held-out ride's), its held-out rides replayed with them and scored
+    against the training folds' mean; the scores go into the output and the header; a
+    --folds the rides cannot fill is refused before anything is written."""
+    import pipeline.calibrate as calibrate
+    from nodes.sim.settings import load_config
+
+    profiles = Path(__file__).resolve().parents[1] / "config" / "robots"
+    motors = load_config(profiles / "vc200-identified.yaml").sim.robot
+    values = {
+        "left_gain": motors.left_motor.gain_rad_s_per_pwm,
+        "right_gain": motors.right_motor.gain_rad_s_per_pwm,
+        "left_dead_zone": motors.left_motor.dead_zone_pwm,
+        "right_dead_zone": motors.right_motor.dead_zone_pwm,
+        "time_constant": motors.left_motor.time_constant_s,
+        "actuation_delay": motors.actuation_delay_s,
+        "pwm_slew": motors.pwm_slew_per_s,
+        "coast_time_constant": motors.left_motor.coast_time_constant_s,
+    }
+    seen: list = []
+
+    def fake_identify(config: object, logs: list, say: object = None) -> calibrate.Identified:
+        seen.append(sorted(log.name for log in logs))
+        return calibrate.Identified(dict(values), {p: None for p in values}, [])
+
+    monkeypatch.setattr(calibrate, "identify", fake_identify)
+    out = tmp_path / "robot.yaml"
+    argv = ["identify", str(RIDES), "-o", str(out), "--no-speed-noise", "--folds", "3"]
+    assert main([*argv, "--score-repeats", "2"]) == 0
+    printed = capsys.readouterr().out
+    cv = json.loads(printed[printed.index("{") :])["cross_validation"]
+    rides, _ = load_rides([RIDES])
+    assert [len(f["held_out"]) for f in cv["fits"]] == [4, 4, 4]
+    for fold, logs in zip(cv["fits"], seen[:3]):
+        assert not set(fold["held_out"]) & set(logs)  # (its motors: its training rides')
+        assert len(logs) == len(rides) - 4
+    assert len(seen) == 4 and len(seen[3]) == len(rides)  # (then the profile: every ride)
+    assert cv["docking_distance_mae_mm"] > 0 and cv["mean_predictor_mae_mm"] > 0
+    assert cv["ratio"] == pytest.approx(cv["docking_distance_mae_mm"] / cv["mean_predictor_mae_mm"])
+    assert 0.0 <= cv["coverage_90"] <= 1.0 and len(cv["per_ride"]) == len(rides)
+    assert "with_spread" in cv and "motor_spread" not in cv["fits"][0]
+    text = out.read_text()
+    assert "# Cross-validated by ride (3 folds" in text
+    assert f"docking distance MAE {cv['docking_distance_mae_mm']:.0f} mm" in text
+    bad = tmp_path / "bad.yaml"
+    assert main(["identify", str(RIDES), "-o", str(bad), "--no-speed-noise", "--folds", "1"]) != 0
+    assert "--folds 1" in capsys.readouterr().err and not bad.exists()

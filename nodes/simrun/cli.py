@@ -169,6 +169,20 @@ def _identify_parser(sub: Any) -> None:
         "turns the robot as far as the rides' wheels turn beyond the motors (README 'The "
         "wheels' scatter')",
     )
+    ident.add_argument(
+        "--folds",
+        type=count,
+        default=0,
+        help="first cross-validate by ride with this many folds, as calibrate does (each "
+        "fold's motors identified from its training rides alone; default 0: none)",
+    )
+    ident.add_argument(
+        "--score-repeats",
+        type=positive,
+        default=20,
+        help="noise seeds per held-out ride when a fold is scored (20)",
+    )
+    ident.add_argument("--seed", type=seed, default=0, help="seed of the folds and replays (0)")
 
 
 def _tune_parser(sub: Any) -> None:
@@ -322,7 +336,14 @@ def identify_command(args: argparse.Namespace) -> int:
 
     rides, skipped = _rides_of(args)
     result = identify_profile(
-        load_config(args.config), rides, args.out, args.force, speed_noise=not args.no_speed_noise
+        load_config(args.config),
+        rides,
+        args.out,
+        args.force,
+        speed_noise=not args.no_speed_noise,
+        folds=args.folds,
+        score_repeats=args.score_repeats,
+        seed=args.seed,
     )
     print(f"wrote {args.out} ({result['wall_s']:.0f} s)")
     print(json.dumps(result, indent=2))
