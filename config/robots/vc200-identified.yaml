@@ -3,8 +3,8 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "70828c80a6d4bb591f313700b15185cf336ee777"
-#   made: "2026-12-24T04:46:48Z"
+#   commit: "ec70e99d361661b4d7deec9b0f6d84e8ab661132"
+#   made: "2026-12-24T05:20:13Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   starts: [[0.0, 0.08], [0.0, 0.1], [0.0, 0.5], [0.0, 1.0], [0.15, 0.1], [0.15, 0.5], [0.15, 1.0], [0.3, 0.1], [0.3, 0.5], [0.3, 1.0]]
@@ -25,6 +25,13 @@
 # commands (turn gain 0.5427); replayed as the script ran (pipeline/closed_loop_noise.py,
 # 4 replays per ride) with a speed noise of 1.2667 rad/s they leave
 # 0.0590 rad unexplained (turn gain 0.5787; open loop the match was 1.1166 rad/s).
+# Cross-validated by ride (4 folds, each fold's motors identified from its training rides' wheel logs):
+#   its motors: docking distance MAE 460 mm (0.81 x the training folds' mean predictor),
+#     time MAE 3.5 s, final distance MAE 24.4 mm, overshoot 40 % (real 44 %), 90 % interval
+#     covers 50 %
+#   drawn with the folds' spread: docking distance MAE 473 mm (0.83 x the training folds'
+#     mean predictor), time MAE 3.5 s, final distance MAE 23.7 mm, overshoot 41 % (real 44
+#     %), 90 % interval covers 62 %
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
 # tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
 # tune: searches them), PI gains for a 0.1 s response (lambda tuning), the stop
