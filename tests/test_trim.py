@@ -222,3 +222,22 @@ def test_the_calm_robots_tune_docks_the_corner_within_its_angle_band() -> None:
     (result,), _ = run_sweep(config, trials, noise=True)
     assert np.all(np.array(result.outcome) == "docked")
     assert np.quantile(np.abs(result.angle_error_rad), 0.95) < 0.01
+
+
+def test_a_profile_tuned_again_keeps_no_trim_of_an_earlier_tune(tmp_path: Path) -> None:
+    """vc200.yaml (motors drawn: tune leaves the trim off) with a trim an earlier tune had
+    turned on: tuned again, the trim is off (the other trim keys may stay, unused)."""
+    import yaml
+
+    from pipeline.tune import tune_profile
+
+    source = IDENTIFIED.parent / "vc200.yaml"
+    data = yaml.safe_load(source.read_text())
+    data["controllers"]["default"]["trim"] = {"trim_enabled": True, "trim_learn": True}
+    old = tmp_path / "old.yaml"
+    old.write_text(yaml.safe_dump(data))
+    assert load_config(old).default_controller.trim.trim_enabled
+    tuned = tmp_path / "tuned.yaml"
+    noted = tune_profile(old, tuned)
+    assert noted.tuned["controllers"]["default"]["trim"] == {"trim_enabled": False}
+    assert not load_config(tuned).default_controller.trim.trim_enabled
