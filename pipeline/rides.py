@@ -704,8 +704,9 @@ def format_comparison(summary: Dict[str, Any]) -> str:
         lines.append(
             f"over {turns['window_s']:g} s of motion the real wheels turn the robot "
             f"{turns['real_unexplained_rad']:.3f} rad (sd) beyond what the motors predict from "
-            f"the commands (and {turns['turn_gain']:.2f} x the turn they predict); the "
-            f"profile's speed noise turns it {turns['simulated_rad']:.3f} rad"
+            f"the commands (and {turns['turn_gain']:.2f} x the turn they predict: below 1 "
+            "where the wheel loops answered a scatter); driven open loop by the same "
+            f"commands, the profile's speed noise turns it {turns['simulated_rad']:.3f} rad"
         )
     spread = summary["ride_spread"]
     if spread["pairs"]:
