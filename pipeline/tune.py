@@ -492,17 +492,12 @@ def _tuned(
         # at rest a pulse does not turn it as it does after a docking)
         tuned["controllers"]["default"]["trim"] = {"trim_enabled": True}
         return tuned, scatter
-    spread = robot.motor_spread
-    if max(spread.gain_sds()) > 0 or spread.lag_sd() > 0 or max(spread.dead_zone_sds()) > 0:
+    if robot.motor_spread.any:
         # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000
         # L trials: 944 docked trimmed, 26 trims timed out, against 966 stopping while moving)
         return tuned, scatter
-    # the pulses fitted on the wheel loops as a start leaves them (offsets at the dead zones)
-    found = {
-        side: _wheel(m, response_s, delay, 0.0, start_s - ramp_lag, slow_lag)
-        for side, m in zip(("left", "right"), (left, right))
-    }
-    pulse = trim_pulse(robot, {"wheels": found})
+    # (without a spread the tuned loops' offsets sit at the dead zones, as the pulses need)
+    pulse = trim_pulse(robot, tuned)
     if pulse is not None and pulse.scatter_rad < PULSE_CERTAIN * pulse.turn_per_step_rad:
         # a precise stop, and pulses that turn the robot as fitted: trimmed where the stop
         # leaves it outside its band, each robot's pulses rescaled to its motors as they are
@@ -578,13 +573,9 @@ def tuned_note(
             NOTE + f"a stop scatters the heading by {scatter_rad:.4f} rad (sd: the wheels' speed "
             "noise over its",
             NOTE + "run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):",
-            *(NOTE + line for line in _wrapped(scatter_verdict(scatter_rad, trim))),
+            *(NOTE + line for line in textwrap.wrap(scatter_verdict(scatter_rad, trim), 88)),
         ]
     return lines
-
-
-def _wrapped(text: str, width: int = 88) -> List[str]:
-    return textwrap.wrap(text, width)
 
 
 def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -> str:

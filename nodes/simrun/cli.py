@@ -154,6 +154,16 @@ def _fitting_arguments(parser: Any) -> None:
     parser.add_argument("--config", help="YAML overrides the fit starts from (default: built-in)")
 
 
+def _score_repeats_argument(parser: Any) -> None:
+    """What calibrate and identify's cross-validation share: the replays per held-out ride."""
+    parser.add_argument(
+        "--score-repeats",
+        type=positive,
+        default=20,
+        help="noise seeds per held-out ride when a fold is scored (20)",
+    )
+
+
 def _identify_parser(sub: Any) -> None:
     ident = sub.add_parser(
         "identify",
@@ -176,12 +186,7 @@ def _identify_parser(sub: Any) -> None:
         help="first cross-validate by ride with this many folds, as calibrate does (each "
         "fold's motors identified from its training rides alone; default 0: none)",
     )
-    ident.add_argument(
-        "--score-repeats",
-        type=positive,
-        default=20,
-        help="noise seeds per held-out ride when a fold is scored (20)",
-    )
+    _score_repeats_argument(ident)
     ident.add_argument("--seed", type=seed, default=0, help="seed of the folds and replays (0)")
 
 
@@ -216,12 +221,7 @@ def _calibrate_parser(sub: Any) -> None:
     cal.add_argument(
         "--repeats", type=positive, default=4, help="noise seeds per ride in the fit (4)"
     )
-    cal.add_argument(
-        "--score-repeats",
-        type=positive,
-        default=20,
-        help="noise seeds per held-out ride when a fold is scored (20)",
-    )
+    _score_repeats_argument(cal)
     cal.add_argument("--seed", type=seed, default=0, help="seed of folds, fit and noise (0)")
     cal.add_argument("--jobs", type=positive, default=1, help="processes evaluating candidates (1)")
     cal.add_argument("--force", action="store_true", help="replace an existing profile")
