@@ -378,6 +378,7 @@ controllers:
       retry_corridor_rad: 0.15
       retry_corridor_after_s: 2.0
       retry_staging_offset_mm: 100.0
+      retry_staging_angle_rad: 0.15
       retry_wait_readings_s: 2.0
     trim:
       trim_enabled: false
@@ -560,6 +561,7 @@ controllers:
       retry_corridor_rad: 0.15
       retry_corridor_after_s: 2.0
       retry_staging_offset_mm: 100.0
+      retry_staging_angle_rad: 0.15
       retry_wait_readings_s: 2.0
     trim:
       trim_enabled: false

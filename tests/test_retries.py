@@ -4,12 +4,14 @@ its named state, and never collide."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from nodes.control.docking import Phase, is_active
 from nodes.sim.engine import Engine
-from nodes.sim.settings import AgvConfig, with_faults
+from nodes.sim.settings import AgvConfig, load_config, with_faults
 from nodes.sim.summary import summarise
 from nodes.simrun.sweep import sample_sweep
 
@@ -62,3 +64,33 @@ def test_retried_results_do_not_depend_on_the_batch() -> None:
 def test_backoff_is_an_active_phase_but_not_a_final_one() -> None:
     assert is_active(np.array([Phase.BACKOFF]))[0] and not Phase.BACKOFF.final
     assert Phase.TIMEOUT.final and not is_active(np.array([Phase.DOCKED]))[0]
+
+
+def test_retries_on_drawn_motors_do_not_run_off_the_wall() -> None:
+    """vc200.yaml draws each trial's motors: on some (slow or lopsided) a straight wall's
+    back-off held to the undock's 0.03 rad hunted along the wall until the wall ended behind
+    the robot (`wall_lost`: 56 of 1000 with --max-retries 2, against none without); done at
+    its staging distance within retry_staging_angle_rad, none of these trials loses the wall
+    and retries dock at least as many as none."""
+    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200.yaml"
+    config = load_config(profile)
+    # trials of seed 0 that back off (one lost the wall with the undock's band)
+    picked = [15, 20, 22, 33, 35, 49]
+    trials = sample_sweep(config, ["straight"], 50, seed=0)[0].subset(np.array(picked))
+    results = {}
+    for retries in (0, 2):
+        engine = Engine(
+            config.sim,
+            config.controller("default"),
+            config.wheel_loops("default"),
+            "pololu",
+            retries,
+        )
+        results[retries] = engine.run(trials)
+    assert "wall_lost" not in results[2].outcome, results[2].outcome
+    assert results[2].retries.any()
+    assert results[2].docked.sum() >= results[0].docked.sum(), (
+        results[0].outcome,
+        results[2].outcome,
+    )
+    assert not results[2].collided.any()

@@ -20,7 +20,13 @@ def readings(distance: np.ndarray, angle: np.ndarray, config: DockingConfig) -> 
     return np.stack([front, front + lay.spacing_mm * np.tan(angle)], axis=1)
 
 
-def undock(distance_mm: float, angle_rad: float, steps: int = 1500, lose_after: int = -1):
+def undock(
+    distance_mm: float,
+    angle_rad: float,
+    steps: int = 1500,
+    lose_after: int = -1,
+    loose_angle_rad: float = 0.0,
+):
     config = DockingConfig()
     und = Undocking(
         config.undock,
@@ -29,9 +35,10 @@ def undock(distance_mm: float, angle_rad: float, steps: int = 1500, lose_after: 
         1,
         config.failure.wall_lost_time_s,
         config.steering.min_wheel_speed_rad_s,
+        loose_angle_rad,
     )
     d, a = np.array([distance_mm]), np.array([angle_rad])
-    und.start(und.target_for(d), np.ones(1, dtype=bool))
+    und.start(und.target_for(d), np.ones(1, dtype=bool), np.array([loose_angle_rad > 0]))
     wheels = np.zeros((1, 2))
     corner = []  # the front wall-side corner's distance from the wall
     for k in range(steps):
@@ -80,3 +87,22 @@ def test_the_wheels_turn_backwards_and_at_least_at_the_minimum_speed() -> None:
     side = readings(np.array([500.0, 790.0, 900.0]), np.array([0.0, 0.2, -0.2]), config)
     speeds = und.step(side, DT)
     assert (speeds <= -2.5 + 1e-9).all(), speeds
+
+
+def test_a_loose_backoff_is_done_at_or_beyond_the_target_within_its_angle_band() -> None:
+    """A docking retry's back-off: done once it is at or beyond the staging distance with
+    the angle within its band, which comes sooner than the undock's pose; the strict one
+    still settles on the target and parallel."""
+    strict, d_strict, a_strict, _, t_strict = undock(500.0, 0.0)
+    loose, d, a, _, t = undock(500.0, 0.0, loose_angle_rad=0.15)
+    assert strict.phase[0] == loose.phase[0] == UndockPhase.UNDOCKED
+    assert abs(a_strict) <= UndockConfig().staging_angle_tolerance_rad
+    assert d >= 800.0 - UndockConfig().staging_tolerance_mm and abs(a) <= 0.15
+    assert t < t_strict, (t, t_strict)
+    # beyond the target at the start: done there, not driven back toward the wall
+    far, d_far, *_ = undock(500.0, 0.0, loose_angle_rad=0.15, steps=1)
+    far.start(np.array([400.0]), np.ones(1, dtype=bool), np.ones(1, dtype=bool))
+    config = DockingConfig()
+    for _ in range(40):
+        far.step(readings(np.array([500.0]), np.array([0.0]), config), DT)
+    assert far.phase[0] == UndockPhase.UNDOCKED

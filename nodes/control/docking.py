@@ -357,6 +357,11 @@ class RetryConfig:
     retry_corridor_rad: float = positive(0.15)
     retry_corridor_after_s: float = non_negative(2.0)
     retry_staging_offset_mm: float = positive(100.0)
+    # a straight wall's back-off is done at or beyond its staging distance with the angle
+    # within this (the approach that follows starts from any heading the capture band takes:
+    # one held to the undock's 0.03 rad hunted along the wall on motors off the tuned ones
+    # until the wall ended behind the robot, README "Retries")
+    retry_staging_angle_rad: float = positive(0.15)
     retry_wait_readings_s: float = positive(2.0)  # backing off, invalid readings for so long
 
     def __post_init__(self) -> None:
@@ -522,10 +527,13 @@ def legacy_preset() -> DockingConfig:
 PRESETS = {"default": DockingConfig, "legacy": legacy_preset}
 
 
-def undocking_for(config: DockingConfig, n: int, wall_lost_time_s: float) -> Undocking:
+def undocking_for(
+    config: DockingConfig, n: int, wall_lost_time_s: float, retry: bool = False
+) -> Undocking:
     """The undocking law of this controller config (its alignment gains, sensor layout and
     wheels' minimum speed), for N robots; it gives up after ``wall_lost_time_s`` without
-    valid side readings."""
+    valid side readings. ``retry``: a retry's back-off (its loose robots done anywhere at or
+    beyond the staging distance, with the angle within ``retry.retry_staging_angle_rad``)."""
     return Undocking(
         config.undock,
         config.align_pid,
@@ -533,6 +541,7 @@ def undocking_for(config: DockingConfig, n: int, wall_lost_time_s: float) -> Und
         n,
         wall_lost_time_s,
         config.steering.min_wheel_speed_rad_s,
+        config.retry.retry_staging_angle_rad if retry else 0.0,
     )
 
 
@@ -649,7 +658,7 @@ class DockingController:
         self.retries = np.zeros(n, dtype=np.int64)
         self.pending = np.zeros(n, dtype=np.int64)
         self.cause = np.zeros(n, dtype=np.int64)  # the failure that began the back-off
-        self.backoff = undocking_for(config, n, config.retry.retry_wait_readings_s)
+        self.backoff = undocking_for(config, n, config.retry.retry_wait_readings_s, retry=True)
         self._phase_limits_s[_TRIM] = config.trim.trim_timeout_s
         # TRIM: how long each robot has been at rest (its angle within trim_settle_rad of
         # trim_held_rad), the steps left of its pulse, its sense (+1: to a smaller angle),
@@ -872,7 +881,10 @@ class DockingController:
             self.cause = np.where(begin, np.where(failed, self.phase, _IDLE), self.cause)
             estimated = np.where(np.isfinite(self.estimate[:, 1]), self.estimate[:, 1], 0.0)
             farther = np.maximum(estimated, self.targets.distance_setpoint_mm)
-            self.backoff.start(farther + cfg.retry_staging_offset_mm, begin)
+            # (an L's back-off keeps the undock's band: it also wins back its run-up to the
+            # end wall, and loosened, slow motors' second approaches met that wall)
+            loose = ~self.targets.is_l
+            self.backoff.start(farther + cfg.retry_staging_offset_mm, begin, loose)
             self.monitor.forgive(begin, dt_s, cfg.retry_wait_readings_s)
             self._enter(_BACKOFF, begin)
         backing = self.phase == _BACKOFF

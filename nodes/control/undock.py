@@ -13,6 +13,9 @@ The side readings' distance and angle are averaged over ``smoothing_s`` (the rea
 raw). Outcomes: ``UNDOCKED`` once the distance is within ``staging_tolerance_mm`` of the target
 and the angle within ``staging_angle_tolerance_rad`` for ``staging_settle_s``; ``WALL_LOST`` when
 the side readings stay invalid ``wall_lost_time_s``; ``TIMEOUT`` after ``undock_timeout_s``.
+A docking retry's back-off (``start``'s ``loose``) is done anywhere at or beyond its staging
+distance (less the tolerance) with the angle within ``loose_angle_rad``: it needs room to
+approach again, not a pose.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -76,8 +80,10 @@ class Undocking:
         n: int,
         wall_lost_time_s: float,
         min_wheel_speed_rad_s: float,
+        loose_angle_rad: float = 0.0,
     ) -> None:
         self.config = config
+        self.loose_angle_rad = loose_angle_rad
         self.layout = layout
         self.n = n
         self.wall_lost_time_s = wall_lost_time_s
@@ -92,6 +98,7 @@ class Undocking:
         self.settled_s = np.zeros(n)
         self.distance_mm = np.full(n, np.nan)
         self.angle_rad = np.full(n, np.nan)
+        self.loose = np.zeros(n, dtype=bool)  # per robot: done at or beyond the target
 
     @property
     def active(self) -> BoolArray:
@@ -103,8 +110,13 @@ class Undocking:
         result: FloatArray = distance_mm + self.config.staging_offset_mm
         return result
 
-    def start(self, target_mm: FloatArray, mask: BoolArray) -> None:
+    def start(
+        self, target_mm: FloatArray, mask: BoolArray, loose: Optional[BoolArray] = None
+    ) -> None:
+        """Undock the robots of ``mask`` to ``target_mm``; those of ``loose`` are done at or
+        beyond it with the angle within ``loose_angle_rad`` (module doc)."""
         self.phase = np.where(mask, UndockPhase.UNDOCKING, self.phase)
+        self.loose = np.where(mask, False if loose is None else loose, self.loose)
         self.target_mm = np.where(mask, target_mm, self.target_mm)
         for name in ("elapsed_s", "invalid_s", "settled_s"):
             setattr(self, name, np.where(mask, 0.0, getattr(self, name)))
@@ -123,6 +135,7 @@ class Undocking:
             "settled_s",
             "distance_mm",
             "angle_rad",
+            "loose",
         ):
             setattr(self, name, getattr(self, name)[index])
         self.n = len(index)
@@ -176,12 +189,11 @@ class Undocking:
         cfg = self.config
         self.elapsed_s = np.where(active, self.elapsed_s + dt, self.elapsed_s)
         self.invalid_s = np.where(active & ~valid, self.invalid_s + dt, 0.0)
-        there = (
-            active
-            & valid
-            & (np.abs(to_go) <= cfg.staging_tolerance_mm)
-            & (np.abs(angle) <= cfg.staging_angle_tolerance_rad)
+        reached = (to_go <= cfg.staging_tolerance_mm) & (
+            self.loose | (to_go >= -cfg.staging_tolerance_mm)
         )
+        band = np.where(self.loose, self.loose_angle_rad, cfg.staging_angle_tolerance_rad)
+        there = active & valid & reached & (np.abs(angle) <= band)
         self.settled_s = np.where(there, self.settled_s + dt, 0.0)
         spare = 0.5 * dt
         self.stop(UndockPhase.UNDOCKED, there & (self.settled_s >= cfg.staging_settle_s - spare))
