@@ -377,6 +377,7 @@ controllers:
       retry_corridor_mm: 40.0
       retry_corridor_rad: 0.15
       retry_corridor_after_s: 2.0
+      retry_corridor_hold_s: 0.0
       retry_staging_offset_mm: 100.0
       retry_staging_angle_rad: 0.15
       retry_wait_readings_s: 2.0
@@ -560,6 +561,7 @@ controllers:
       retry_corridor_mm: 40.0
       retry_corridor_rad: 0.15
       retry_corridor_after_s: 2.0
+      retry_corridor_hold_s: 0.0
       retry_staging_offset_mm: 100.0
       retry_staging_angle_rad: 0.15
       retry_wait_readings_s: 2.0

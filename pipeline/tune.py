@@ -61,6 +61,8 @@ motor stable: ``wheel_response_s``):
 - ``controllers.default.trim.trim_enabled``: on where a stop scatters the heading (the
   robot's speed noise over its run-on, ``stop_scatter_rad``) so far that twice it, a stop's
   p95, is beyond TRIM_REACH_RAD, what a trim at rest reaches (nodes.control.docking.TrimConfig);
+- ``controllers.default.retry.retry_corridor_hold_s``: RETRY_HOLD_S for such a robot (its
+  ALIGN swings past the retry corridor's angle and back), else 0;
 - ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
   half width from ``sim.robot``'s footprint: near the wall the angle away from it is limited
   so that the rear corner stays that far off the wall (a robot whose wheels lag overshoots the
@@ -291,6 +293,11 @@ PULSE_CERTAIN = 0.5
 # L, 200 trials each, against 0.117 / 0.147 stopping while moving); tune turns the trim on
 # where a stop's predicted p95 (twice stop_scatter_rad) is beyond it
 TRIM_REACH_RAD = 0.025
+# how long such a robot must stay outside the retry corridor before a retry backs it off (its
+# ALIGN swings past the corridor's angle and back: vc200-identified.yaml, 1000 trials per
+# wall with --max-retries 2, docked 983 / 789 backing off at once, 997 / 943 with this hold,
+# 996 / 942 without retries)
+RETRY_HOLD_S = 1.0
 
 
 class _Wheels:
@@ -487,10 +494,12 @@ def _tuned(
     scatter = stop_scatter_rad(robot, tuned)
     # (off unless turned on below: a profile tuned again keeps no trim of an earlier tune)
     tuned["controllers"]["default"]["trim"] = {"trim_enabled": False}
+    tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": 0.0}
     if 2.0 * scatter > TRIM_REACH_RAD:
         # (its pulses as TrimConfig's defaults, measured on such a robot: from a loop fresh
         # at rest a pulse does not turn it as it does after a docking)
         tuned["controllers"]["default"]["trim"] = {"trim_enabled": True}
+        tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
         return tuned, scatter
     if robot.motor_spread.any:
         # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000
@@ -602,7 +611,11 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             "controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95)"
         )
     elif trim.get("trim_enabled"):
-        verdict += "; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95)"
+        verdict += (
+            "; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95),"
+            f" and a retry backs it off only after {RETRY_HOLD_S:g} s outside its corridor"
+            " (controllers.default.retry)"
+        )
     return verdict + "."
 
 

@@ -94,3 +94,32 @@ def test_retries_on_drawn_motors_do_not_run_off_the_wall() -> None:
         results[2].outcome,
     )
     assert not results[2].collided.any()
+
+
+def test_a_scattering_robot_s_corridor_exit_must_last_before_it_backs_off() -> None:
+    """vc200-identified.yaml's wheels scatter its heading: its ALIGN swings past the retry
+    corridor's 0.15 rad and back, and backing off at once retried 16 of these 24 trials. Its
+    tune holds a corridor exit for 1 s: few back off, and retries dock at least as many as
+    none."""
+    import dataclasses
+
+    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200-identified.yaml"
+    config = load_config(profile)
+    docking = config.controller("default")
+    assert docking.retry.retry_corridor_hold_s == pytest.approx(1.0)
+    trials = sample_sweep(config, ["straight"], 24, seed=0)[0]
+    at_once = dataclasses.replace(
+        docking, retry=dataclasses.replace(docking.retry, retry_corridor_hold_s=0.0)
+    )
+    results = {}
+    for name, controller, retries in (
+        ("none", docking, 0),
+        ("at once", at_once, 2),
+        ("held", docking, 2),
+    ):
+        engine = Engine(config.sim, controller, config.wheel_loops("default"), "pololu", retries)
+        results[name] = engine.run(trials)
+    retried = {k: int((r.retries > 0).sum()) for k, r in results.items() if k != "none"}
+    assert retried["held"] <= retried["at once"] // 2, retried
+    assert results["held"].docked.sum() >= results["none"].docked.sum()
+    assert not any(r.collided.any() for r in results.values())

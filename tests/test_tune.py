@@ -8,6 +8,7 @@ import yaml
 
 from nodes.sim.settings import load_config
 from nodes.simrun.cli import main
+from pipeline.tune import RETRY_HOLD_S
 
 # a slow, weak robot like the calibrated VC200: the fixed defaults fail on it
 SLOW = {
@@ -400,6 +401,12 @@ def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: 
     out = tmp_path / name
     assert main(["tune", str(src), "-o", str(out)]) == 0
     assert load_config(str(out)) == load_config(str(src))
+    # a robot whose wheels scatter its heading (trimmed at rest) holds a retry's corridor
+    # exit; a calm one backs off at once, as the default does
+    tuned = load_config(str(out)).controller("default")
+    scattering = tuned.trim.trim_enabled and not tuned.trim.trim_learn
+    assert tuned.retry.retry_corridor_hold_s == (RETRY_HOLD_S if scattering else 0.0)
+    assert scattering == (name == "vc200-identified.yaml")
 
 
 def test_the_stop_time_puts_a_delayed_robot_s_front_stop_on_its_setpoint() -> None:

@@ -43,7 +43,9 @@
 # tune: a stop scatters the heading by 0.0676 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
 # tune: its dockings' angle at rest should reach about 0.1353 rad p95, beyond the stop's 0.006
-# tune: rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95).
+# tune: rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95),
+# tune: and a retry backs it off only after 1 s outside its corridor
+# tune: (controllers.default.retry).
 controllers:
   default:
     align_pid:
@@ -54,6 +56,8 @@ controllers:
       tracking_response_s: 0.9054
       tracking_start_s: 0.0
       tracking_time_s: 0.8054
+    retry:
+      retry_corridor_hold_s: 1.0
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0

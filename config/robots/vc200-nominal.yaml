@@ -28,6 +28,8 @@ controllers:
       tracking_response_s: 1.4989
       tracking_start_s: 0.0
       tracking_time_s: 1.3989
+    retry:
+      retry_corridor_hold_s: 0.0
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0

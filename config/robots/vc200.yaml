@@ -48,6 +48,8 @@ controllers:
       tracking_response_s: 1.7082
       tracking_start_s: 5.595504
       tracking_time_s: 1.3989
+    retry:
+      retry_corridor_hold_s: 0.0
     steering:
       body_half_width_mm: 150.0
       body_rear_mm: 300.0

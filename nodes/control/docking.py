@@ -351,11 +351,16 @@ class RetryConfig:
     undocking law, ``nodes.control.undock``) and approaches again; after the last failure
     the robot backs off too, then reports it. The corridor: in ALIGN, from
     ``retry_corridor_after_s`` on, the distance error within ``retry_corridor_mm`` and the
-    angle within ``retry_corridor_rad``."""
+    angle within ``retry_corridor_rad``; it is left once outside it for
+    ``retry_corridor_hold_s``."""
 
     retry_corridor_mm: float = positive(40.0)
     retry_corridor_rad: float = positive(0.15)
     retry_corridor_after_s: float = non_negative(2.0)
+    # a corridor exit counts once the robot has stayed outside this long (0: at once); agv-sim
+    # tune sets 1 s for a robot whose wheels scatter its heading, whose ALIGN swings past the
+    # 0.15 rad and back (vc200-identified.yaml: 696 of 1000 straight trials backed off)
+    retry_corridor_hold_s: float = non_negative(0.0)
     retry_staging_offset_mm: float = positive(100.0)
     # a straight wall's back-off is done at or beyond its staging distance with the angle
     # within this (the approach that follows starts from any heading the capture band takes:
@@ -658,6 +663,7 @@ class DockingController:
         self.retries = np.zeros(n, dtype=np.int64)
         self.pending = np.zeros(n, dtype=np.int64)
         self.cause = np.zeros(n, dtype=np.int64)  # the failure that began the back-off
+        self.outside_s = np.zeros(n)  # how long it has been outside the corridor
         self.backoff = undocking_for(config, n, config.retry.retry_wait_readings_s, retry=True)
         self._phase_limits_s[_TRIM] = config.trim.trim_timeout_s
         # TRIM: how long each robot has been at rest (its angle within trim_settle_rad of
@@ -728,6 +734,7 @@ class DockingController:
         self.retries = self.retries[index]
         self.pending = self.pending[index]
         self.cause = self.cause[index]
+        self.outside_s = self.outside_s[index]
         self.backoff.take(index)
         for name in _TRIM_STATE:
             setattr(self, name, getattr(self, name)[index])
@@ -868,13 +875,14 @@ class DockingController:
         allowed = self.max_retries > 0
         was_docking = is_active(before) & (before != _BACKOFF)
         failed = was_docking & np.isin(self.phase, RECOVERABLE) & allowed
-        corridor = (
+        outside = (
             (self.phase == _ALIGN)
             & valid
             & (self.phase_time_s >= cfg.retry_corridor_after_s)
             & ((np.abs(error) > cfg.retry_corridor_mm) | (np.abs(angle) > cfg.retry_corridor_rad))
-            & left
         )
+        self.outside_s = np.where(outside, self.outside_s + dt_s, 0.0)
+        corridor = outside & left & (self.outside_s >= cfg.retry_corridor_hold_s - 0.5 * dt_s)
         begin = failed | corridor
         if begin.any():
             self.pending = np.where(begin, np.where(left, _IDLE, self.phase), self.pending)
