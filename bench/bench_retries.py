@@ -4,16 +4,21 @@ a wheel slip that passes), per wall type, on the same trials (one seed), with th
 precision and median docking time of both.
 
     .venv/bin/python bench/bench_retries.py [--trials 1000] [--seed 0] [--retries 3]
+        [--config config/robots/vc200.yaml] [--nominal-only]
+
+``--config``: a robot profile instead of the built-in robot (README "Retries": the calibrated
+robots); ``--nominal-only``: the nominal rows alone.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+from pathlib import Path
 from typing import Any, Dict, List, Tuple
 
 from nodes.sim.faults import FaultConfig
-from nodes.sim.settings import AgvConfig
+from nodes.sim.settings import AgvConfig, load_config
 from nodes.simrun.job import SweepJob, run_job
 
 
@@ -57,13 +62,17 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=1000, help="per wall type and cell")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--retries", type=int, default=3)
+    parser.add_argument("--config", help="a robot profile (default: the built-in robot)")
+    parser.add_argument("--nominal-only", action="store_true", help="no fault rows")
     args = parser.parse_args()
-    base = AgvConfig()
-    print(f"{args.trials} trials per wall and cell, seed {args.seed}")
+    base = load_config(Path(args.config)) if args.config else AgvConfig()
+    conditions = CONDITIONS[:1] if args.nominal_only else CONDITIONS
+    where = f", --config {args.config}" if args.config else ""
+    print(f"{args.trials} trials per wall and cell, seed {args.seed}{where}")
     print("| condition | wall | docked, 0 retries | docked, " + f"{args.retries} retries |")
     print("|---|---|---|---|")
     nominal: Dict[Tuple[str, int], Dict[str, Any]] = {}
-    for name, make in CONDITIONS:
+    for name, make in conditions:
         config = make(base)
         for wall in ("straight", "L"):
             none = run(config, wall, args.trials, args.seed, 0)
