@@ -15,13 +15,18 @@ from nodes.sim.settings import AgvConfig, load_config, with_faults
 from nodes.sim.summary import summarise
 from nodes.simrun.sweep import sample_sweep
 
+PROFILES = Path(__file__).resolve().parent.parent / "config" / "robots"
+
+
+def _engine(config: AgvConfig, retries: int, docking=None) -> Engine:
+    """The engine of ``config``'s default controller (or ``docking``) with ``retries``."""
+    controller = config.controller("default") if docking is None else docking
+    return Engine(config.sim, controller, config.wheel_loops("default"), "pololu", retries)
+
 
 def _run(config: AgvConfig, wall: str, n: int, seed: int, retries: int, batch=None):
     trials = sample_sweep(config, [wall], n, seed=seed)[0]
-    engine = Engine(
-        config.sim, config.controller("default"), config.wheel_loops("default"), "pololu", retries
-    )
-    return engine.run(trials, batch=batch)
+    return _engine(config, retries).run(trials, batch=batch)
 
 
 @pytest.mark.parametrize("wall", ["straight", "L"])
@@ -72,21 +77,11 @@ def test_retries_on_drawn_motors_do_not_run_off_the_wall() -> None:
     the robot (`wall_lost`: 56 of 1000 with --max-retries 2, against none without); done at
     its staging distance within retry_staging_angle_rad, none of these trials loses the wall
     and retries dock at least as many as none."""
-    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200.yaml"
-    config = load_config(profile)
+    config = load_config(PROFILES / "vc200.yaml")
     # trials of seed 0 that back off (one lost the wall with the undock's band)
     picked = [15, 20, 22, 33, 35, 49]
     trials = sample_sweep(config, ["straight"], 50, seed=0)[0].subset(np.array(picked))
-    results = {}
-    for retries in (0, 2):
-        engine = Engine(
-            config.sim,
-            config.controller("default"),
-            config.wheel_loops("default"),
-            "pololu",
-            retries,
-        )
-        results[retries] = engine.run(trials)
+    results = {retries: _engine(config, retries).run(trials) for retries in (0, 2)}
     assert "wall_lost" not in results[2].outcome, results[2].outcome
     assert results[2].retries.any()
     assert results[2].docked.sum() >= results[0].docked.sum(), (
@@ -103,22 +98,15 @@ def test_a_scattering_robot_s_corridor_exit_must_last_before_it_backs_off() -> N
     none."""
     import dataclasses
 
-    profile = Path(__file__).resolve().parent.parent / "config" / "robots" / "vc200-identified.yaml"
-    config = load_config(profile)
+    config = load_config(PROFILES / "vc200-identified.yaml")
     docking = config.controller("default")
     assert docking.retry.retry_corridor_hold_s == pytest.approx(1.0)
     trials = sample_sweep(config, ["straight"], 24, seed=0)[0]
     at_once = dataclasses.replace(
         docking, retry=dataclasses.replace(docking.retry, retry_corridor_hold_s=0.0)
     )
-    results = {}
-    for name, controller, retries in (
-        ("none", docking, 0),
-        ("at once", at_once, 2),
-        ("held", docking, 2),
-    ):
-        engine = Engine(config.sim, controller, config.wheel_loops("default"), "pololu", retries)
-        results[name] = engine.run(trials)
+    runs = {"none": (docking, 0), "at once": (at_once, 2), "held": (docking, 2)}
+    results = {k: _engine(config, r, c).run(trials) for k, (c, r) in runs.items()}
     retried = {k: int((r.retries > 0).sum()) for k, r in results.items() if k != "none"}
     assert retried["held"] <= retried["at once"] // 2, retried
     assert results["held"].docked.sum() >= results["none"].docked.sum()
