@@ -43,7 +43,7 @@ import time
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -71,7 +71,13 @@ from pipeline.rides import (
     score,
     with_tof_errors,
 )
-from pipeline.script_commands import WheelLog, open_loop_batch, open_loop_rms, wheel_logs
+from pipeline.script_commands import (
+    WheelLog,
+    open_loop_batch,
+    open_loop_many,
+    open_loop_rms,
+    wheel_logs,
+)
 from pipeline.wheel_turns import matching_speed_noise, wheel_turns
 
 CONTROLLER = "legacy"
@@ -479,10 +485,20 @@ def identify(
 
     params = IDENTIFY_PARAMS
 
-    def misses(u: np.ndarray) -> np.ndarray:
-        robot = with_params(config, decode(list(u), params), params).sim.robot
-        speeds = open_loop_batch(robot, logs)  # (all logs in one batch)
+    def robot_at(u: np.ndarray) -> RobotConfig:
+        return with_params(config, decode(list(u), params), params).sim.robot
+
+    def residuals(speeds: Sequence[np.ndarray]) -> np.ndarray:
         return np.concatenate([(s - log.speed_rad_s).ravel() for s, log in zip(speeds, logs)])
+
+    def misses(u: np.ndarray) -> np.ndarray:
+        return residuals(open_loop_batch(robot_at(u), logs))  # (all logs in one batch)
+
+    def jacobian_steps(_: Any, points: Iterable[np.ndarray]) -> List[np.ndarray]:
+        # least_squares' map for its finite differences (``workers``): every stepped point's
+        # misses in one batch, each exactly what ``misses`` gives it
+        runs = open_loop_many([robot_at(u) for u in points], logs)
+        return [residuals(speeds) for speeds in runs]
 
     robot = config.sim.robot
     lag = 0.5 * (robot.left_motor.time_constant_s + robot.right_motor.time_constant_s)
@@ -496,6 +512,7 @@ def identify(
             bounds=(0.0, 1.0),
             diff_step=1e-3,
             max_nfev=IDENTIFY_EVALUATIONS,
+            workers=jacobian_steps,
         )
         rms = math.sqrt(2.0 * float(found.cost) / max(len(found.fun), 1))
         tried.append({"actuation_delay_s": delay, "time_constant_s": lag, "rms_rad_s": rms})

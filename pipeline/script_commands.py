@@ -27,7 +27,7 @@ import numpy as np
 
 from nodes.control.pid import PID
 from nodes.control.wheels import WheelController
-from nodes.sim.robot import Drive, RobotConfig
+from nodes.sim.robot import Drive, RobotConfig, motor_table
 from nodes.sim.settings import AgvConfig
 from nodes.sim.simulator import ou_step, ramp_pwm
 from pipeline.rides import Ride
@@ -129,40 +129,61 @@ def open_loop_batch(
     the motors' speeds are disturbed as the simulator disturbs them (``speed_noise_rad_s``:
     an Ornstein-Uhlenbeck process per wheel of ``speed_noise_time_s``, here over each row's
     own step, drawn from the seed); None: the nominal motors alone."""
-    n = len(logs)
+    return open_loop_many([robot], logs, noise_seed)[0]
+
+
+def open_loop_many(
+    robots: Sequence[RobotConfig], logs: Sequence[WheelLog], noise_seed: Optional[int] = None
+) -> List[List[np.ndarray]]:
+    """``open_loop_batch`` of each of ``robots`` (their motors, command delays and ramps; the
+    speed noise and top speeds of the first), all in one batch: per robot, the speeds of each
+    log, each the same as that robot's own batch gives (a least squares' steps in one run)."""
+    n = len(robots) * len(logs)
     rows = max(len(log.time_s) for log in logs)
     pwm = np.zeros((n, rows, 2))
     time_s = np.zeros((n, rows))
     sent = np.full((n, rows), -1)
-    for i, log in enumerate(logs):
-        k = len(log.time_s)
-        pwm[i, :k] = log.pwm
-        time_s[i, :k] = log.time_s
-        time_s[i, k:] = log.time_s[-1] + 1e-9 * np.arange(1, rows - k + 1)  # (past its end)
-        late = log.time_s - robot.actuation_delay_s + 1e-9
-        sent[i, :k] = np.searchsorted(log.time_s, late, side="right") - 1
+    for r, robot in enumerate(robots):
+        for i, log in enumerate(logs):
+            b, k = r * len(logs) + i, len(log.time_s)
+            pwm[b, :k] = log.pwm
+            time_s[b, :k] = log.time_s
+            time_s[b, k:] = log.time_s[-1] + 1e-9 * np.arange(1, rows - k + 1)  # (past its end)
+            late = log.time_s - robot.actuation_delay_s + 1e-9
+            sent[b, :k] = np.searchsorted(log.time_s, late, side="right") - 1
     steps = np.maximum(np.diff(time_s, axis=1), 1e-9)  # (a repeated stamp: no time passes)
-    drive = Drive(robot, np.zeros((n, 3)))
+    first = robots[0]
+    drive = Drive(first, np.zeros((n, 3)))
+    drive.set_motors(np.repeat(np.stack([motor_table(r) for r in robots]), len(logs), axis=0))
+    rates = np.repeat([r.pwm_slew_per_s for r in robots], len(logs))[:, None]
+    one_rate = bool(np.all(rates == rates[0]))
+    # the command at the motors' end of the delay at each row (0 before the first arrives)
+    arrived = pwm[np.arange(n)[:, None], np.maximum(sent, 0)]
+    commands = np.where((sent >= 0)[..., None], arrived, 0.0)
     at_motors = np.zeros((n, 2))
     out = np.zeros((n, rows, 2))
-    index = np.arange(n)
-    noisy = noise_seed is not None and robot.speed_noise_rad_s > 0
+    noisy = noise_seed is not None and first.speed_noise_rad_s > 0
     rng = np.random.default_rng(noise_seed)
     state = rng.standard_normal((n, 2)) if noisy else None
     for j in range(rows):
         out[:, j] = drive.wheel_rad_s
         if j + 1 == rows:
             break
-        command = np.where((sent[:, j] >= 0)[:, None], pwm[index, sent[:, j]], 0.0)
+        command = commands[:, j]
         dt = steps[:, j : j + 1]
-        at_motors = ramp_pwm(command, at_motors, robot.pwm_slew_per_s, dt)
+        if one_rate:
+            at_motors = ramp_pwm(command, at_motors, float(rates[0, 0]), dt)
+        else:  # (each robot its own ramp; none where its rate is 0)
+            ramped = ramp_pwm(command, at_motors, 1.0, dt * rates)
+            at_motors = np.where(rates > 0, ramped, command)
         disturbance = None
         if state is not None:
-            keep = np.exp(-dt / robot.speed_noise_time_s)
+            keep = np.exp(-dt / first.speed_noise_time_s)
             state = ou_step(state, keep, rng.standard_normal((n, 2)))
-            disturbance = robot.speed_noise_rad_s * state
+            disturbance = first.speed_noise_rad_s * state
         drive.wheel_rad_s = drive.wheel_response(at_motors, dt, disturbance)[0]
-    return [out[i, : len(log.time_s)] for i, log in enumerate(logs)]
+    per_log = [out[i, : len(logs[i % len(logs)].time_s)] for i in range(n)]
+    return [per_log[r * len(logs) : (r + 1) * len(logs)] for r in range(len(robots))]
 
 
 def open_loop_rms(robot: RobotConfig, logs: Sequence[WheelLog]) -> float:

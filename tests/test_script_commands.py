@@ -15,6 +15,8 @@ from nodes.sim.trials import TrialSet, trial_seeds
 from pipeline.rides import load_rides, replay_config
 from pipeline.script_commands import (
     WheelLog,
+    open_loop_batch,
+    open_loop_many,
     open_loop_rms,
     open_loop_speeds,
     script_pwm,
@@ -112,6 +114,58 @@ def test_motors_driven_open_loop_turn_as_the_simulators_do() -> None:
     assert open_loop_rms(same_lag, [log]) > 0.05
     assert open_loop_rms(replace(robot, pwm_slew_per_s=0.0), [log]) > 0.01
     assert np.isnan(open_loop_rms(robot, []))
+
+
+def test_robots_in_one_open_loop_batch_each_get_their_own_run() -> None:
+    """open_loop_many: robots of other motors, delays and ramps (none included) batched
+    together give each exactly the speeds its own batch gives, log by log."""
+    config = _robot_config()
+    run = _legacy_run(config)
+    logs = [
+        WheelLog("run", run["time_s"], run["pwm"], run["wheel_rad_s"]),
+        WheelLog("half", run["time_s"][::2], run["pwm"][::2], run["wheel_rad_s"][::2]),
+    ]
+    robot = config.sim.robot
+    robots = [
+        robot,
+        replace(robot, actuation_delay_s=0.3, pwm_slew_per_s=0.0),
+        replace(robot, left_motor=MotorConfig(470.0, 0.2, 0.3), pwm_slew_per_s=12000.0),
+    ]
+    together = open_loop_many(robots, logs)
+    assert [len(per_robot) for per_robot in together] == [2, 2, 2]
+    for alone, batched in zip((open_loop_batch(r, logs) for r in robots), together):
+        for a, b in zip(alone, batched):
+            assert np.array_equal(a, b)
+    assert not np.array_equal(together[0][0], together[1][0])
+
+
+@needs_rides
+def test_identify_steps_its_differences_in_one_batch_and_fits_as_scipy_does(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """identify hands least_squares a map that runs every finite-difference step of a
+    Jacobian in one open-loop batch: the fit, its standard errors and its misses are exactly
+    those of scipy's own step-by-step differences."""
+    import scipy.optimize  # type: ignore[import-untyped]
+
+    import pipeline.calibrate as calibrate
+
+    monkeypatch.setattr(calibrate, "IDENTIFY_STARTS", ())
+    monkeypatch.setattr(calibrate, "IDENTIFY_EVALUATIONS", 8)
+    rides, _ = load_rides([RIDES / "ride_10.csv", RIDES / "ride_4.csv"])
+    config = _robot_config()
+    logs = wheel_logs(rides, config)
+    batched = calibrate.identify(config, logs)
+    plain = scipy.optimize.least_squares
+
+    def step_by_step(*args: object, **kwargs: object) -> object:
+        assert callable(kwargs.pop("workers"))
+        return plain(*args, **kwargs)
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", step_by_step)
+    assert calibrate.identify(config, logs) == batched
+    params = calibrate.IDENTIFY_PARAMS
+    assert batched.values != calibrate.decode(calibrate._encode(config, params), params)
 
 
 def test_a_coasting_wheel_keeps_its_own_lag() -> None:

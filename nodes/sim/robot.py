@@ -231,6 +231,14 @@ def _sinc(x: FloatArray) -> FloatArray:
 _EPS = float(np.finfo(np.float64).eps)
 
 
+def motor_table(config: RobotConfig) -> FloatArray:
+    """The robot's motors as Drive holds them (4, 2): dead zone, gain, driven and coasting
+    lag of [left, right]."""
+    motors = (config.left_motor, config.right_motor)
+    fields = ("dead_zone_pwm", "gain_rad_s_per_pwm", "time_constant_s", "coast_lag_s")
+    return np.array([[getattr(m, f) for m in motors] for f in fields], dtype=float)
+
+
 class Drive:
     """Motors and kinematics of N robots: pose, true wheel speeds and path length."""
 
@@ -241,12 +249,16 @@ class Drive:
         self.wheel_rad_s = np.zeros((n, 2))  # true [left, right]
         self.path_mm = np.zeros(n)
         motors = (config.left_motor, config.right_motor)
-        fields = ("dead_zone_pwm", "gain_rad_s_per_pwm", "time_constant_s", "coast_lag_s")
-        # (4, 2) dead zone, gain, driven and coasting time constants of [left, right]
-        self._nominal = np.array([[getattr(m, f) for m in motors] for f in fields])
+        self._nominal = motor_table(config)
         self._coasts = any(m.coast_lag_s != m.time_constant_s for m in motors)
-        self._motors = np.repeat(self._nominal[None], n, axis=0)  # (N, 3, 2) each robot's
+        self._motors = np.repeat(self._nominal[None], n, axis=0)  # (N, 4, 2) each robot's
         self._max_speed = np.array([m.max_speed_rad_s for m in motors])
+
+    def set_motors(self, motors: FloatArray) -> None:
+        """Give each robot its own motors: (N, 4, 2), each a ``motor_table`` (the other
+        robot fields, delay, ramp and top speed, stay the config's)."""
+        self._motors = np.array(motors, dtype=float)
+        self._coasts = self._coasts or bool(np.any(self._motors[:, 3] != self._motors[:, 2]))
 
     def vary(self, mask: BoolArray, z: FloatArray, z_modes: FloatArray) -> None:
         """The robots of ``mask`` get motors drawn around the nominal ones (MotorSpread) with
