@@ -285,3 +285,25 @@ def test_the_wheels_speed_noise_is_a_trials_own_stationary_process() -> None:
         sim.step(pwm[2:3], noisy.dt_s)
         replaced.append(sim.drive.wheel_rad_s.copy())
     assert np.array_equal(np.array(replaced)[:, 0], alone[:, 0])
+
+
+def test_the_speed_noise_moves_a_wheel_by_at_most_its_own_speed_and_on_average_not_at_all() -> None:
+    """Drive.wheel_response: a driven wheel's steady speed disturbed by at most that speed
+    either way (between 0 and twice it), so that the disturbance has zero mean at any speed; a
+    wheel barely above its dead zone is not pushed on (cut at 0 on one side only, a disturbance
+    of 1 rad/s sd would have driven it at about 0.4 rad/s on average)."""
+    robot = RobotConfig(
+        left_motor=MotorConfig(450.0, 0.1, 0.08), right_motor=MotorConfig(450.0, 0.1, 0.08)
+    )
+    n = 20000
+    rng = np.random.default_rng(3)
+    disturbance = rng.standard_normal((n, 2))  # (sd 1 rad/s)
+    pwm = np.tile([[452.0, 480.0]], (n, 1))  # steady 0.2 and 3.0 rad/s
+    drive = Drive(robot, np.zeros((n, 3)))
+    steady, _ = drive.wheel_response(pwm, 100.0, disturbance)  # (long enough to reach it)
+    assert steady[:, 0].min() >= 0.0 and steady[:, 0].max() <= 0.4 + 1e-9
+    assert steady[:, 0].mean() == pytest.approx(0.2, abs=0.005)
+    assert steady[:, 1].mean() == pytest.approx(3.0, abs=0.03)
+    assert steady[:, 1].std() == pytest.approx(1.0, abs=0.03)  # (3 sd from 0: barely cut)
+    undriven, _ = drive.wheel_response(np.zeros((n, 2)), 100.0, disturbance)
+    assert np.array_equal(undriven, np.zeros((n, 2)))

@@ -3,8 +3,8 @@
 # pipeline/script_commands.py), follow the logged wheel speeds best (least squares);
 # the motors alone, not the closed loop (no motor_spread). Use it with --config.
 # Provenance:
-#   commit: "ec70e99d361661b4d7deec9b0f6d84e8ab661132"
-#   made: "2026-12-24T05:20:13Z"
+#   commit: "01ec081439a4bca59ba0445d422de18612738cb7+dirty"
+#   made: "2026-12-24T12:01:54Z"
 #   rides: ["rides_500_2/ride_0", "rides_500_2/ride_1", "rides_500_2/ride_10", "rides_500_2/ride_11", "rides_500_2/ride_12", "rides_500_2/ride_14", "rides_500_2/ride_2", "rides_500_2/ride_4", "rides_500_2/ride_5", "rides_500_2/ride_6", "rides_500_2/ride_8", "rides_500_2/ride_9"]
 #   evaluations: 300
 #   starts: [[0.0, 0.08], [0.0, 0.1], [0.0, 0.5], [0.0, 1.0], [0.15, 0.1], [0.15, 0.5], [0.15, 1.0], [0.3, 0.1], [0.3, 0.5], [0.3, 1.0]]
@@ -23,14 +23,14 @@
 # speed_noise_rad_s: measured (pipeline/wheel_turns.py): over 0.6 s of motion the rides' wheels
 # turn the robot 0.0591 rad (sd) beyond what these motors predict from the
 # commands (turn gain 0.5427); replayed as the script ran (pipeline/closed_loop_noise.py,
-# 4 replays per ride) with a speed noise of 1.2667 rad/s they leave
-# 0.0590 rad unexplained (turn gain 0.5787; open loop the match was 1.1166 rad/s).
+# 4 replays per ride) with a speed noise of 1.2715 rad/s they leave
+# 0.0589 rad unexplained (turn gain 0.5825; open loop the match was 1.117 rad/s).
 # Cross-validated by ride (4 folds, each fold's motors identified from its training rides' wheel logs):
-#   its motors: docking distance MAE 460 mm (0.81 x the training folds' mean predictor),
-#     time MAE 3.5 s, final distance MAE 24.4 mm, overshoot 40 % (real 44 %), 90 % interval
+#   its motors: docking distance MAE 462 mm (0.81 x the training folds' mean predictor),
+#     time MAE 3.4 s, final distance MAE 24.9 mm, overshoot 40 % (real 44 %), 90 % interval
 #     covers 50 %
-#   drawn with the folds' spread: docking distance MAE 473 mm (0.83 x the training folds'
-#     mean predictor), time MAE 3.5 s, final distance MAE 23.7 mm, overshoot 41 % (real 44
+#   drawn with the folds' spread: docking distance MAE 477 mm (0.84 x the training folds'
+#     mean predictor), time MAE 3.5 s, final distance MAE 24.4 mm, overshoot 40 % (real 44
 #     %), 90 % interval covers 62 %
 # tune: the default controller fitted to these motors by agv-sim tune (pipeline/tune.py):
 # tune: wheel loop offsets at the dead zones (with a spread: below them, and a start that
@@ -40,9 +40,9 @@
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
 # tune: coast longer than 1.25 s.
-# tune: a stop scatters the heading by 0.0676 rad (sd: the wheels' speed noise over its
+# tune: a stop scatters the heading by 0.0509 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.1353 rad p95, beyond the stop's 0.006
+# tune: its dockings' angle at rest should reach about 0.1019 rad p95, beyond the stop's 0.006
 # tune: rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95),
 # tune: and a retry backs it off only after 1 s outside its corridor
 # tune: (controllers.default.retry).
@@ -85,7 +85,7 @@ sim:
       dead_zone_pwm: 429.844478
       gain_rad_s_per_pwm: 0.133455
       time_constant_s: 0.649737
-    speed_noise_rad_s: 1.2667
+    speed_noise_rad_s: 1.2715
 wheels:
   left:
     anti_windup: true

@@ -34,9 +34,9 @@
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
 # tune: coast longer than 1.25 s.
-# tune: a stop scatters the heading by 0.0101 rad (sd: the wheels' speed noise over its
+# tune: a stop scatters the heading by 0.0103 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0202 rad p95, beyond the stop's 0.006
+# tune: its dockings' angle at rest should reach about 0.0206 rad p95, beyond the stop's 0.006
 # tune: rad band.
 controllers:
   default:

@@ -143,9 +143,10 @@ class RobotConfig:
     # each driven wheel's speed wanders about what its PWM drives it at (the floor, the
     # casters, the motor's own roughness: what real wheels scatter beyond their commands): its
     # steady speed is disturbed by a random process (Ornstein-Uhlenbeck, one per wheel, drawn
-    # from the trial's seed) of this standard deviation [rad/s] and correlation time; an
-    # undriven wheel coasts undisturbed; 0: none (the built-in robot; a robot profile fits it,
-    # README "Calibration")
+    # from the trial's seed) of this standard deviation [rad/s] and correlation time, by at
+    # most that steady speed either way (zero mean: a wheel barely above its dead zone is not
+    # pushed on); an undriven wheel coasts undisturbed; 0: none (the built-in robot; a robot
+    # profile fits it, README "Calibration")
     speed_noise_rad_s: float = non_negative(0.0)
     speed_noise_time_s: float = positive(0.2)
 
@@ -313,13 +314,14 @@ class Drive:
     ) -> Tuple[FloatArray, FloatArray]:
         """The wheel speeds (N, 2) after ``dt_s`` of the PWM (N, 2) held constant, and their
         exact mean over it (``dt_s``: one step for all, or (N, 1) one per robot, > 0);
-        ``disturbance`` (N, 2) [rad/s] moves a driven wheel's steady speed, in the
-        direction it is driven (never past 0)."""
+        ``disturbance`` (N, 2) [rad/s] moves a driven wheel's steady speed by at most that
+        speed either way (within 0 and twice it: zero mean; a one-sided cut at 0 would push a
+        wheel barely above its dead zone on by 0.4 sd on average)."""
         dead_zone, gain, tau = self._motors[:, 0], self._motors[:, 1], self._motors[:, 2]
         above = np.maximum(np.abs(pwm) - dead_zone, 0.0)
         speed = np.minimum(gain * above, self._max_speed)
-        if disturbance is not None:
-            speed = np.where(above > 0.0, np.maximum(speed + disturbance, 0.0), speed)
+        if disturbance is not None:  # (an undriven wheel's speed is 0: undisturbed)
+            speed = speed + np.clip(disturbance, -speed, speed)
         target = np.sign(pwm) * speed
         if self._coasts:
             tau = np.where(above > 0.0, tau, self._motors[:, 3])
