@@ -155,8 +155,7 @@ def open_loop_many(
     first = robots[0]
     drive = Drive(first, np.zeros((n, 3)))
     drive.set_motors(np.repeat(np.stack([motor_table(r) for r in robots]), len(logs), axis=0))
-    rates = np.repeat([r.pwm_slew_per_s for r in robots], len(logs))[:, None]
-    one_rate = bool(np.all(rates == rates[0]))
+    rates = np.repeat([r.pwm_slew_per_s for r in robots], len(logs))[:, None]  # (each its own)
     # the command at the motors' end of the delay at each row (0 before the first arrives)
     arrived = pwm[np.arange(n)[:, None], np.maximum(sent, 0)]
     commands = np.where((sent >= 0)[..., None], arrived, 0.0)
@@ -171,19 +170,15 @@ def open_loop_many(
             break
         command = commands[:, j]
         dt = steps[:, j : j + 1]
-        if one_rate:
-            at_motors = ramp_pwm(command, at_motors, float(rates[0, 0]), dt)
-        else:  # (each robot its own ramp; none where its rate is 0)
-            ramped = ramp_pwm(command, at_motors, 1.0, dt * rates)
-            at_motors = np.where(rates > 0, ramped, command)
+        at_motors = ramp_pwm(command, at_motors, rates, dt)
         disturbance = None
         if state is not None:
             keep = np.exp(-dt / first.speed_noise_time_s)
             state = ou_step(state, keep, rng.standard_normal((n, 2)))
             disturbance = first.speed_noise_rad_s * state
         drive.wheel_rad_s = drive.wheel_response(at_motors, dt, disturbance)[0]
-    per_log = [out[i, : len(logs[i % len(logs)].time_s)] for i in range(n)]
-    return [per_log[r * len(logs) : (r + 1) * len(logs)] for r in range(len(robots))]
+    first_row = [r * len(logs) for r in range(len(robots))]
+    return [[out[b + i, : len(log.time_s)] for i, log in enumerate(logs)] for b in first_row]
 
 
 def open_loop_rms(robot: RobotConfig, logs: Sequence[WheelLog]) -> float:

@@ -159,9 +159,8 @@ def test_a_sector_cast_holds_exactly_the_full_scan_s_beams() -> None:
 def test_laser_sweeps_are_precise_and_the_same_in_any_batch(sensor: str) -> None:
     config = AgvConfig()
     sets = sample_sweep(config, ["straight", "L"], 60, 4)
-    one, _ = run_sweep(
-        config, sets, sensor=sensor, batch=23
-    )  # (three batches, refilled from the queue)
+    # (three batches, refilled from the queue)
+    one, _ = run_sweep(config, sets, sensor=sensor, batch=23)
     two, _ = run_sweep(config, sets, sensor=sensor, batch=60, recording=RecordOptions(jobs=2))
     for a, b in zip(one, two):
         assert a.outcome == b.outcome

@@ -409,15 +409,21 @@ def true_front_mm(pose: FloatArray, config: SimConfig) -> FloatArray:
 
 
 def ramp_pwm(
-    pwm: FloatArray, at_motors: FloatArray, rate: float, dt_s: Union[float, FloatArray]
+    pwm: FloatArray,
+    at_motors: FloatArray,
+    rate: Union[float, FloatArray],
+    dt_s: Union[float, FloatArray],
 ) -> FloatArray:
-    """The PWM at the motors after the driver's ramp (robot.pwm_slew_per_s, ``rate``; 0:
-    none) over ``dt_s`` (one for all, or (N, 1) per robot), from ``at_motors``: its magnitude
-    grows by at most the rate times ``dt_s`` in the direction it had; a fall or a stop passes
-    at once, a reversal drops to 0 and grows from there."""
-    if rate <= 0:
+    """The PWM at the motors after the driver's ramp (robot.pwm_slew_per_s, ``rate``: one for
+    all, or (N, 1) per robot; 0: none) over ``dt_s`` (one for all, or (N, 1) per robot), from
+    ``at_motors``: its magnitude grows by at most the rate times ``dt_s`` in the direction it
+    had; a fall or a stop passes at once, a reversal drops to 0 and grows from there."""
+    per_robot = np.ndim(rate) > 0
+    if not per_robot and rate <= 0:
         return pwm
     direction = np.sign(pwm)
     had = np.where(direction * np.sign(at_motors) > 0, np.abs(at_motors), 0.0)
     result: FloatArray = direction * np.minimum(np.abs(pwm), had + rate * dt_s)
+    if per_robot:
+        result = np.where(np.asarray(rate) > 0, result, pwm)
     return result
