@@ -60,7 +60,10 @@ motor stable: ``wheel_response_s``):
   ``(lam + theta) / g``, and a wheel must stay short that long before it counts as stalled;
 - ``controllers.default.trim.trim_enabled``: on where a stop scatters the heading (the
   robot's speed noise over its run-on, ``stop_scatter_rad``) so far that twice it, a stop's
-  p95, is beyond TRIM_REACH_RAD, what a trim at rest reaches (nodes.control.docking.TrimConfig);
+  p95, is beyond TRIM_REACH_RAD, what a trim at rest reaches (nodes.control.docking.TrimConfig),
+  its pulses fitted to the motors (``trim_pulse``: dead steps, turn per step, learnt per robot)
+  unless they are drawn per trial (``motor_spread``); on calm motors without a spread, with
+  the stop's own band and fitted pulses where these turn the robot as fitted;
 - ``controllers.default.retry.retry_corridor_hold_s``: RETRY_HOLD_S for such a robot (its
   ALIGN swings past the retry corridor's angle and back), else 0;
 - ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
@@ -495,29 +498,42 @@ def _tuned(
     # (off unless turned on below: a profile tuned again keeps no trim of an earlier tune)
     tuned["controllers"]["default"]["trim"] = {"trim_enabled": False}
     tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": 0.0}
+    # (without a spread the tuned loops' offsets sit at the dead zones, as the pulses need)
+    pulse = None if robot.motor_spread.any else trim_pulse(robot, tuned)
     if 2.0 * scatter > TRIM_REACH_RAD:
-        # (its pulses as TrimConfig's defaults, measured on such a robot: from a loop fresh
-        # at rest a pulse does not turn it as it does after a docking)
-        tuned["controllers"]["default"]["trim"] = {"trim_enabled": True}
+        # trimmed at rest from a loose stop band; with pulses fitted to the motors where they
+        # are drawn from none (TrimConfig's default pulse, 0 dead steps, was dead on the
+        # identified motors: their driver's ramp does not pass their dead zone in one step,
+        # and 112 of 200 straight trials spent all 12 pulses at 0.021 rad p95; fitted, 0.008)
+        trim: Dict[str, Any] = {"trim_enabled": True}
+        if pulse is not None:
+            trim.update(_fitted_pulse(pulse))
+        tuned["controllers"]["default"]["trim"] = trim
         tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
         return tuned, scatter
     if robot.motor_spread.any:
         # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000
         # L trials: 944 docked trimmed, 26 trims timed out, against 966 stopping while moving)
         return tuned, scatter
-    # (without a spread the tuned loops' offsets sit at the dead zones, as the pulses need)
-    pulse = trim_pulse(robot, tuned)
     if pulse is not None and pulse.scatter_rad < PULSE_CERTAIN * pulse.turn_per_step_rad:
         # a precise stop, and pulses that turn the robot as fitted: trimmed where the stop
         # leaves it outside its band, each robot's pulses rescaled to its motors as they are
         tuned["controllers"]["default"]["trim"] = {
             "trim_enabled": True,
             "trim_stop_angle_rad": TUNED_ANGLE_TOLERANCE_RAD,
-            "trim_dead_steps": pulse.dead_steps,
-            "trim_turn_per_step_rad": round(pulse.turn_per_step_rad, 5),
-            "trim_learn": True,
+            **_fitted_pulse(pulse),
         }
     return tuned, scatter
+
+
+def _fitted_pulse(pulse: TrimPulse) -> Dict[str, Any]:
+    """The trim's pulses (TrimConfig) as ``pulse`` fits them, rescaled per robot by what its
+    pulses turn it (``trim_learn``)."""
+    return {
+        "trim_dead_steps": pulse.dead_steps,
+        "trim_turn_per_step_rad": round(pulse.turn_per_step_rad, 5),
+        "trim_learn": True,
+    }
 
 
 def tune_profile(
@@ -603,16 +619,23 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
     )
     verdict = f"its dockings' angle at rest should reach about {expected:.4f} rad p95{beyond}"
     trim = trim or {}
-    if trim.get("trim_learn"):
+    fitted = (
+        f"pulses fitted to these motors ({trim.get('trim_dead_steps')} dead steps, "
+        f"{trim.get('trim_turn_per_step_rad')} rad per step, rescaled per robot"
+    )
+    if trim.get("trim_enabled") and "trim_stop_angle_rad" in trim:
         verdict += (
-            "; a docking that comes to rest outside the band is trimmed there by pulses "
-            f"fitted to these motors ({trim['trim_dead_steps']} dead steps, "
-            f"{trim['trim_turn_per_step_rad']:g} rad per step, rescaled per robot: "
+            f"; a docking that comes to rest outside the band is trimmed there by {fitted}: "
             "controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95)"
         )
     elif trim.get("trim_enabled"):
+        pulses = (
+            f"by {fitted}; vc200-identified.yaml: ~0.008 rad p95)"
+            if trim.get("trim_learn")
+            else "(TrimConfig's default pulses: ~0.021 rad p95 on vc200-identified.yaml)"
+        )
         verdict += (
-            "; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95),"
+            f"; so the heading is trimmed at rest (controllers.default.trim) {pulses},"
             f" and a retry backs it off only after {RETRY_HOLD_S:g} s outside its corridor"
             " (controllers.default.retry)"
         )

@@ -6,7 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nodes.control.docking import DockingConfig, DockingController, DockingTargets, Phase, is_active
+from nodes.control.docking import (
+    DockingConfig,
+    DockingController,
+    DockingTargets,
+    Phase,
+    TrimConfig,
+    is_active,
+)
 from nodes.control.geometry import sensor_ranges
 from nodes.sim.settings import AgvConfig, load_config
 from nodes.simrun.sweep import run_sweep, sample_sweep
@@ -102,21 +109,31 @@ def _identified(trim: bool) -> AgvConfig:
 
 def test_a_robot_whose_stops_scatter_docks_precisely_with_the_trim() -> None:
     """The identified motors with the rides' measured wheel scatter: stopping while moving
-    docks few straight trials, far off parallel; trimmed at rest nearly all, within a few
-    hundredths of a radian; its tune turns the trim on."""
+    docks few straight trials, far off parallel; trimmed at rest with the pulses its tune
+    fitted all, within 0.01 rad; with TrimConfig's default pulse (no dead step: a one-step
+    pulse does not get through the driver's ramp and the dead zone) far wider."""
     trials = sample_sweep(_identified(True), ["straight"], 60, 0)
     (moving,), _ = run_sweep(_identified(False), trials, noise=True)
     (trimmed,), _ = run_sweep(_identified(True), trials, noise=True)
+    config = _identified(True)
+    controller = config.default_controller
+    default_pulse = replace(TrimConfig(), trim_enabled=True)
+    config = replace(config, default_controller=replace(controller, trim=default_pulse))
+    (unfitted,), _ = run_sweep(config, trials, noise=True)
     docked = np.array(trimmed.outcome) == "docked"
     assert np.mean(np.array(moving.outcome) == "docked") < 0.5
-    assert docked.mean() >= 0.95
-    assert np.quantile(np.abs(trimmed.angle_error_rad[docked]), 0.95) < 0.035
+    assert docked.all()
+    fitted_p95 = np.quantile(np.abs(trimmed.angle_error_rad[docked]), 0.95)
+    assert fitted_p95 < 0.01
     assert np.quantile(np.abs(trimmed.distance_error_mm[docked]), 0.95) < 5.0
-    assert load_config(IDENTIFIED).default_controller.trim.trim_enabled
+    assert controller.trim.trim_enabled and controller.trim.trim_dead_steps == 1
+    settled = np.array(unfitted.outcome) == "docked"
+    assert np.quantile(np.abs(unfitted.angle_error_rad[settled]), 0.95) > 1.5 * fitted_p95
 
 
 def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses() -> None:
-    """A robot whose stops scatter: the trim on with its loose stop band and default pulses.
+    """A robot whose stops scatter: the trim on with its loose stop band (TrimConfig's) and
+    pulses fitted to its motors (a dead step, then ~0.011 rad per step) that learn per robot.
     A calm one (vc200-nominal's motors): the precise stop kept, the trim catching what comes
     to rest outside its band, with pulses fitted to the motors (a dead step, then ~0.0085 rad
     per step, as a one-wheel pulse from rest turns that robot) that learn per robot."""
@@ -124,7 +141,10 @@ def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses
 
     profiles = IDENTIFIED.parent
     robot = load_config(profiles / "vc200-identified.yaml").sim.robot
-    assert tuned_controller(robot)["controllers"]["default"]["trim"] == {"trim_enabled": True}
+    scattering = tuned_controller(robot)["controllers"]["default"]["trim"]
+    assert scattering["trim_enabled"] and scattering["trim_learn"]
+    assert "trim_stop_angle_rad" not in scattering and scattering["trim_dead_steps"] == 1
+    assert 0.008 < scattering["trim_turn_per_step_rad"] < 0.015
     spread = load_config(profiles / "vc200.yaml").sim.robot  # (motors drawn: left off)
     assert tuned_controller(spread)["controllers"]["default"]["trim"] == {"trim_enabled": False}
     robot = load_config(profiles / "vc200-nominal.yaml").sim.robot

@@ -404,7 +404,7 @@ def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: 
     # a robot whose wheels scatter its heading (trimmed at rest) holds a retry's corridor
     # exit; a calm one backs off at once, as the default does
     tuned = load_config(str(out)).controller("default")
-    scattering = tuned.trim.trim_enabled and not tuned.trim.trim_learn
+    scattering = tuned.trim.trim_enabled and tuned.trim.trim_stop_angle_rad > 0.006
     assert tuned.retry.retry_corridor_hold_s == (RETRY_HOLD_S if scattering else 0.0)
     assert scattering == (name == "vc200-identified.yaml")
 

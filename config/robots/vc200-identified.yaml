@@ -43,9 +43,10 @@
 # tune: a stop scatters the heading by 0.0509 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
 # tune: its dockings' angle at rest should reach about 0.1019 rad p95, beyond the stop's 0.006
-# tune: rad band; so the heading is trimmed at rest (controllers.default.trim: ~0.022 rad p95),
-# tune: and a retry backs it off only after 1 s outside its corridor
-# tune: (controllers.default.retry).
+# tune: rad band; so the heading is trimmed at rest (controllers.default.trim) by pulses fitted
+# tune: to these motors (1 dead steps, 0.01117 rad per step, rescaled per robot;
+# tune: vc200-identified.yaml: ~0.008 rad p95), and a retry backs it off only after 1 s outside
+# tune: its corridor (controllers.default.retry).
 controllers:
   default:
     align_pid:
@@ -70,7 +71,10 @@ controllers:
       - 0.3935
       - 0.3935
     trim:
+      trim_dead_steps: 1
       trim_enabled: true
+      trim_learn: true
+      trim_turn_per_step_rad: 0.01117
 sim:
   robot:
     actuation_delay_s: 0.155631
