@@ -321,6 +321,7 @@ controllers:
       reject_side_wall: true
       run_in_s: 0.3
       aim_at_rest_s: 0.5
+      end_wall_band_mm: 0.0
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0
@@ -505,6 +506,7 @@ controllers:
       reject_side_wall: false
       run_in_s: 0.0
       aim_at_rest_s: 0.0
+      end_wall_band_mm: 0.0
     failure:
       wall_lost_time_s: 0.5
       approach_timeout_s: 60.0

@@ -65,7 +65,9 @@ motor stable: ``wheel_response_s``):
   unless they are drawn per trial (``motor_spread``); on calm motors without a spread, with
   the stop's own band and fitted pulses where these turn the robot as fitted;
 - ``controllers.default.retry.retry_corridor_hold_s``: RETRY_HOLD_S for such a robot (its
-  ALIGN swings past the retry corridor's angle and back), else 0;
+  ALIGN swings past the retry corridor's angle and back), else 0; and
+  ``controllers.default.corner.end_wall_band_mm``: END_WALL_BAND_MM (an L docking still
+  landing docks at the end wall within it, its angle left to the trim), else 0;
 - ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
   half width from ``sim.robot``'s footprint: near the wall the angle away from it is limited
   so that the rear corner stays that far off the wall (a robot whose wheels lag overshoots the
@@ -301,6 +303,11 @@ TRIM_REACH_RAD = 0.025
 # wall with --max-retries 2, docked 983 / 789 backing off at once, 997 / 943 with this hold,
 # 996 / 942 without retries)
 RETRY_HOLD_S = 1.0
+# how far from the side distance setpoint an L docking still landing may reach the end wall
+# and dock, its angle left to the trim (CornerConfig.end_wall_band_mm), on such a robot: as
+# far as those that settled reach it (vc200-identified.yaml, 1000 L trials: p95 5.6 mm at the
+# trim's start; docked 983 at the stop's 2 mm band, 998 at 5 mm, the same p95 distance)
+END_WALL_BAND_MM = 5.0
 
 
 class _Wheels:
@@ -498,6 +505,7 @@ def _tuned(
     # (off unless turned on below: a profile tuned again keeps no trim of an earlier tune)
     tuned["controllers"]["default"]["trim"] = {"trim_enabled": False}
     tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": 0.0}
+    tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": 0.0}
     # (without a spread the tuned loops' offsets sit at the dead zones, as the pulses need)
     pulse = None if robot.motor_spread.any else trim_pulse(robot, tuned)
     if 2.0 * scatter > TRIM_REACH_RAD:
@@ -510,6 +518,7 @@ def _tuned(
             trim.update(_fitted_pulse(pulse))
         tuned["controllers"]["default"]["trim"] = trim
         tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
+        tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": END_WALL_BAND_MM}
         return tuned, scatter
     if robot.motor_spread.any:
         # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000

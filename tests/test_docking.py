@@ -306,20 +306,25 @@ def test_the_stop_rule_counts_each_wheels_own_run_on() -> None:
         base.with_values(wheel_coast_s=(0.3, -1.0))
 
 
-def _corner_run(angle: float) -> Phase:
-    """An L robot on the side setpoint turned ``angle``, 400 mm short of its end wall stop
-    at 2.6 rad/s (3.3 s: it is still landing when it gets there): the phase it ends in."""
-    ctrl = _controller()
-    side = np.array([_tilted(angle)])
+def _corner_run(angle: float, off_mm: float = 0.0, **overrides: object) -> Phase:
+    """An L robot turned ``angle``, 400 mm short of its end wall stop at 2.6 rad/s (3.3 s: it
+    is still landing when it gets there), that drives along its heading to ``off_mm`` beyond
+    the side setpoint there: the phase it ends in (or enters: the trim's)."""
+    from nodes.control.geometry import sensor_ranges
+
+    ctrl = _controller(**overrides)
     wheels = np.array([[2.6, 2.6]])
     speed = 2.6 * ctrl.config.wheel_radius_mm
     front = 700.0
+    stop = 300.0 + speed * ctrl.config.stop.stop_time_s  # (where it stops, about)
     for _ in range(400):
+        distance = 500.0 + off_mm + (front - stop) * np.tan(angle)
+        side = np.array([sensor_ranges(distance, angle, ctrl.config.layout)], dtype=float)
         ctrl.step(side, np.full((1, 2), front / np.cos(angle)), wheels, 0.02)
         front -= speed * np.cos(angle) * 0.02
         if ctrl.phase[0] >= Phase.DOCKED:
             break
-    assert ctrl.phase_time_s[0] < ctrl.config.stop.landing_time_s
+    assert ctrl.phase_time_s[0] < ctrl.config.stop.landing_time_s or ctrl.phase[0] == Phase.TRIM
     return Phase(ctrl.phase[0])
 
 
@@ -328,6 +333,19 @@ def test_an_l_docking_is_judged_where_it_meets_the_end_wall() -> None:
     # holds there; one outside it (0.03 rad against 0.012) is unaligned
     assert _corner_run(0.0) is Phase.DOCKED
     assert _corner_run(0.03) is Phase.UNALIGNED
+    assert _corner_run(0.0, 3.0) is Phase.UNALIGNED  # (the stop's 2 mm)
+
+
+def test_with_the_trim_an_l_docking_still_landing_is_judged_by_its_distance_alone() -> None:
+    """With the trim at rest on, which sets the angle afterwards, a robot still landing when
+    the end wall meets it docks (enters the trim) if its distance is within
+    corner.end_wall_band_mm (0: the stop's distance tolerance), whatever its angle."""
+    trimmed = {"trim_enabled": True, "end_wall_band_mm": 5.0}
+    assert _corner_run(0.05, 4.0, **trimmed) is Phase.TRIM
+    assert _corner_run(-0.05, -4.0, **trimmed) is Phase.TRIM
+    assert _corner_run(0.0, 6.0, **trimmed) is Phase.UNALIGNED
+    assert _corner_run(0.05, 1.0, trim_enabled=True) is Phase.TRIM  # (the stop's 2 mm)
+    assert _corner_run(0.0, 3.0, trim_enabled=True) is Phase.UNALIGNED
 
 
 def test_the_legacy_stop_rule_judges_the_readings_as_they_are() -> None:

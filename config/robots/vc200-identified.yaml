@@ -52,6 +52,8 @@ controllers:
     align_pid:
       ki: 0.8814
       kp: 2.8166
+    corner:
+      end_wall_band_mm: 5.0
     monitor:
       runaway_time_s: 0.8054
       tracking_response_s: 0.9054

@@ -23,6 +23,8 @@ controllers:
     align_pid:
       ki: 1.5503
       kp: 3.7354
+    corner:
+      end_wall_band_mm: 0.0
     monitor:
       runaway_time_s: 1.3989
       tracking_response_s: 1.4989

@@ -43,6 +43,8 @@ controllers:
     align_pid:
       ki: 0.3563
       kp: 1.7908
+    corner:
+      end_wall_band_mm: 0.0
     monitor:
       runaway_time_s: 1.3989
       tracking_response_s: 1.7082

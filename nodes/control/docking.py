@@ -294,6 +294,14 @@ class CornerConfig:
     # which a late PWM turns into oscillation (loop-latency, L: 211 -> 368 tracking faults in
     # 1000 with it all through FINAL, 211 with it here). 0 (legacy): its angle now
     aim_at_rest_s: float = non_negative(0.5)
+    # At the end wall a docking still landing on the side wall (ALIGN) is docked if it holds
+    # the stop band there; with the trim at rest on (TrimConfig), which sets the angle
+    # afterwards, if its distance error is within end_wall_band_mm (0: the stop's distance
+    # tolerance), whatever its angle: driving along the wall, a robot whose wheels scatter
+    # its heading holds the side distance no closer than a few mm (vc200-identified.yaml:
+    # those that settled reach the end wall p95 5.6 mm off), and the stop's 2 mm for 0.2 s
+    # left 17 of 1000 L dockings unaligned (2 at 5 mm)
+    end_wall_band_mm: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -1321,7 +1329,11 @@ class DockingController:
         # at the end wall a side docking is over: docked if it settled on the side wall, or
         # if it is still landing but holds the band now (the landing's length is what makes a
         # straight docking's end predictable; an L's end is the end wall)
-        self._enter(self._done, at_front & ((phase == _FINAL) | ((phase == _ALIGN) & in_tol)))
+        landed_here = in_tol
+        if cfg.trim.trim_enabled:  # (the trim sets the angle: the distance alone is judged)
+            band = cfg.corner.end_wall_band_mm or cfg.stop.distance_tolerance_mm
+            landed_here = ok & (np.abs(error) <= band)
+        self._enter(self._done, at_front & ((phase == _FINAL) | ((phase == _ALIGN) & landed_here)))
         phase = self.phase
         self._enter(Phase.UNALIGNED, at_front & ((phase == _APPROACH) | (phase == _ALIGN)))
         self._check_timeouts()
