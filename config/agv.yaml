@@ -395,6 +395,9 @@ controllers:
       trim_max_pulses: 12
       trim_learn: false
       trim_timeout_s: 60.0
+      trim_distance_band_mm: 0.0
+      trim_sidestep_tolerance_rad: 0.02
+      trim_max_sidesteps: 2
     laser:
       angle_min_rad: -3.1241390705108643
       angle_increment_rad: 0.017453292519943295
@@ -580,6 +583,9 @@ controllers:
       trim_max_pulses: 12
       trim_learn: false
       trim_timeout_s: 60.0
+      trim_distance_band_mm: 0.0
+      trim_sidestep_tolerance_rad: 0.02
+      trim_max_sidesteps: 2
     laser:
       angle_min_rad: -3.1241390705108643
       angle_increment_rad: 0.017453292519943295

@@ -91,12 +91,18 @@ import numpy as np
 from nodes.common.config import from_mapping, merge, read_yaml, require
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, write_text
-from nodes.control.docking import DockingConfig, TrimConfig
+from nodes.control.docking import (
+    SIDESTEP_MAX_MM,
+    DockingConfig,
+    FailureConfig,
+    StopRuleConfig,
+    TrimConfig,
+)
 from nodes.control.kinematics import REST_SPEED_RAD_S
 from nodes.control.wheels import WheelConfig, WheelControlConfig, WheelPair
 from nodes.sim.robot import Drive, MotorConfig, MotorSpread, RobotConfig
 from nodes.sim.sensors import RangeSensorConfig
-from nodes.sim.simulator import MotorPath, ou_step
+from nodes.sim.simulator import MotorPath, SimConfig, ou_step
 
 ALIGN_PID = DockingConfig().align_pid  # the default controller's (what ALIGN_REFERENCE_S scales)
 
@@ -303,11 +309,17 @@ TRIM_REACH_RAD = 0.025
 # wall with --max-retries 2, docked 983 / 789 backing off at once, 997 / 943 with this hold,
 # 996 / 942 without retries)
 RETRY_HOLD_S = 1.0
-# how far from the side distance setpoint an L docking still landing may reach the end wall
-# and dock, its angle left to the trim (CornerConfig.end_wall_band_mm), on such a robot: as
-# far as those that settled reach it (vc200-identified.yaml, 1000 L trials: p95 5.6 mm at the
-# trim's start; docked 983 at the stop's 2 mm band, 998 at 5 mm, the same p95 distance)
-END_WALL_BAND_MM = 5.0
+# such a robot's sidestep at rest (TrimConfig.trim_distance_band_mm): a docking trimmed
+# parallel more than SIDESTEP_BAND_MM off its side setpoint moves sideways; its moving stop
+# then holds the same band (stop.distance_tolerance_mm), an L docking still landing docks at
+# the end wall as far off as one sidestep takes out (CornerConfig.end_wall_band_mm), its trim
+# may last SIDESTEP_TRIM_S, and the simulator's horizon (sim.max_time_s) is at least the
+# phases' timeouts together (vc200-identified.yaml, 1000 trials per wall, seed 0: without the
+# sidestep p95 distance straight 4.0 mm, L 6.4 mm, the L's drive along the wall leaving it
+# 5.6 mm p95 off at the end wall; with it 2.9 / 2.9 mm, 1000 / 1000 docked)
+SIDESTEP_BAND_MM = 3.0
+STOP_TOLERANCE_MM = StopRuleConfig().distance_tolerance_mm  # (the others')
+SIDESTEP_TRIM_S = 120.0
 
 
 class _Wheels:
@@ -506,6 +518,7 @@ def _tuned(
     tuned["controllers"]["default"]["trim"] = {"trim_enabled": False}
     tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": 0.0}
     tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": 0.0}
+    tuned["controllers"]["default"]["stop"]["distance_tolerance_mm"] = STOP_TOLERANCE_MM
     # (without a spread the tuned loops' offsets sit at the dead zones, as the pulses need)
     pulse = None if robot.motor_spread.any else trim_pulse(robot, tuned)
     if 2.0 * scatter > TRIM_REACH_RAD:
@@ -516,9 +529,9 @@ def _tuned(
         trim: Dict[str, Any] = {"trim_enabled": True}
         if pulse is not None:
             trim.update(_fitted_pulse(pulse))
+            trim.update(_sidestep(tuned))
         tuned["controllers"]["default"]["trim"] = trim
         tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
-        tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": END_WALL_BAND_MM}
         return tuned, scatter
     if robot.motor_spread.any:
         # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000
@@ -533,6 +546,18 @@ def _tuned(
             **_fitted_pulse(pulse),
         }
     return tuned, scatter
+
+
+def _sidestep(tuned: Dict[str, Any]) -> Dict[str, Any]:
+    """The sidestep at rest (SIDESTEP_BAND_MM) of a robot whose stops scatter: its trim's
+    settings; the stop band, the end wall's and the simulator's horizon set in ``tuned``."""
+    default = tuned["controllers"]["default"]
+    default["stop"]["distance_tolerance_mm"] = SIDESTEP_BAND_MM
+    default["corner"] = {"end_wall_band_mm": SIDESTEP_MAX_MM}
+    failure = FailureConfig()
+    phases = failure.approach_timeout_s + failure.align_timeout_s + failure.final_timeout_s
+    tuned["sim"] = {"max_time_s": max(SimConfig().max_time_s, phases + SIDESTEP_TRIM_S)}
+    return {"trim_distance_band_mm": SIDESTEP_BAND_MM, "trim_timeout_s": SIDESTEP_TRIM_S}
 
 
 def _fitted_pulse(pulse: TrimPulse) -> Dict[str, Any]:
@@ -643,6 +668,12 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             if trim.get("trim_learn")
             else "(TrimConfig's default pulses: ~0.021 rad p95 on vc200-identified.yaml)"
         )
+        if trim.get("trim_distance_band_mm"):
+            pulses += (
+                f", a docking more than {trim['trim_distance_band_mm']:g} mm off its side"
+                " setpoint sidesteps there (four pivots at rest; vc200-identified.yaml: p95"
+                " 2.9 mm on both walls)"
+            )
         verdict += (
             f"; so the heading is trimmed at rest (controllers.default.trim) {pulses},"
             f" and a retry backs it off only after {RETRY_HOLD_S:g} s outside its corridor"

@@ -137,7 +137,8 @@ def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses
     A calm one (vc200-nominal's motors): the precise stop kept, the trim catching what comes
     to rest outside its band, with pulses fitted to the motors (a dead step, then ~0.0085 rad
     per step, as a one-wheel pulse from rest turns that robot) that learn per robot."""
-    from pipeline.tune import TUNED_ANGLE_TOLERANCE_RAD, tuned_controller
+    from nodes.control.docking import SIDESTEP_MAX_MM
+    from pipeline.tune import SIDESTEP_BAND_MM, TUNED_ANGLE_TOLERANCE_RAD, tuned_controller
 
     profiles = IDENTIFIED.parent
     robot = load_config(profiles / "vc200-identified.yaml").sim.robot
@@ -145,6 +146,13 @@ def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses
     assert scattering["trim_enabled"] and scattering["trim_learn"]
     assert "trim_stop_angle_rad" not in scattering and scattering["trim_dead_steps"] == 1
     assert 0.008 < scattering["trim_turn_per_step_rad"] < 0.015
+    # ... its sidestep at rest, the stop band held to the same, the simulator's horizon long
+    # enough for the trim
+    tuned = tuned_controller(robot)
+    assert scattering["trim_distance_band_mm"] == SIDESTEP_BAND_MM
+    assert tuned["controllers"]["default"]["stop"]["distance_tolerance_mm"] == SIDESTEP_BAND_MM
+    assert tuned["controllers"]["default"]["corner"]["end_wall_band_mm"] == SIDESTEP_MAX_MM
+    assert tuned["sim"]["max_time_s"] >= 150.0 + scattering["trim_timeout_s"]
     spread = load_config(profiles / "vc200.yaml").sim.robot  # (motors drawn: left off)
     assert tuned_controller(spread)["controllers"]["default"]["trim"] == {"trim_enabled": False}
     robot = load_config(profiles / "vc200-nominal.yaml").sim.robot
@@ -261,3 +269,86 @@ def test_a_profile_tuned_again_keeps_no_trim_of_an_earlier_tune(tmp_path: Path) 
     noted = tune_profile(old, tuned)
     assert noted.tuned["controllers"]["default"]["trim"] == {"trim_enabled": False}
     assert not load_config(tuned).default_controller.trim.trim_enabled
+
+
+def _sidestep_run(offset_mm: float, steps: int = 6000, **trim: object) -> tuple:
+    """A straight docking in TRIM, parallel and ``offset_mm`` beyond its 500 mm setpoint, on
+    ideal wheels (each turns at its setpoint: a one-wheel step turns the robot r 2.5 dt /
+    track), driven by the controller's setpoints: its phase, true pose change (along,
+    distance error, yaw), the robot's sidesteps and the first wheel a pulse drove."""
+    config = DockingConfig().with_values(
+        trim_enabled=True, trim_turn_per_step_rad=47.3 * 2.5 * 0.02 / 300.0, **trim
+    )
+    ctrl = DockingController(config, 1)
+    targets = DockingTargets(np.full(1, 500.0), np.full(1, 2.6), np.zeros(1, bool), np.zeros(1))
+    ctrl.start(targets, np.ones(1, bool))
+    ctrl._enter(Phase.TRIM, np.ones(1, bool))
+    r, track, dt = config.wheel_radius_mm, config.track_width_mm, 0.02
+    x, distance, yaw = 0.0, 500.0 + offset_mm, 0.0
+    wheels, first = np.zeros((1, 2)), None
+    for _ in range(steps):
+        front, rear = sensor_ranges(distance, yaw, config.layout)
+        side = np.array([[float(front), float(rear)]])
+        wheels, _ = ctrl.step(side, np.full((1, 2), np.nan), wheels, dt)
+        if first is None and np.any(wheels != 0.0):
+            first = wheels[0].copy()
+        speed = 0.5 * r * (wheels[0, 0] + wheels[0, 1])
+        turn = r * (wheels[0, 1] - wheels[0, 0]) / track * dt
+        heading = yaw + 0.5 * turn
+        x, distance, yaw = (
+            x + speed * np.cos(heading) * dt,
+            distance - speed * np.sin(heading) * dt,
+            yaw + turn,
+        )
+        if ctrl.phase[0] != Phase.TRIM:
+            break
+    return Phase(ctrl.phase[0]), (x, distance - 500.0, yaw), int(ctrl.trim_sidesteps[0]), first
+
+
+@pytest.mark.parametrize("offset", [7.0, -7.0])
+def test_a_trimmed_docking_off_its_distance_sidesteps_at_rest(offset: float) -> None:
+    """trim_distance_band_mm: a docking trimmed parallel but 7 mm off its setpoint pivots
+    about its wheels (backward to -phi, back, forward to +phi, back: toward the wall the
+    right wheel backward first, away from it the left one) and ends docked within the band,
+    parallel, where it was along the wall; without the band it is docked as it lies."""
+    phase, (along, error, yaw), sidesteps, first = _sidestep_run(offset, trim_distance_band_mm=3.0)
+    assert phase is Phase.DOCKED and sidesteps >= 1
+    assert abs(error) <= 3.0 and abs(yaw) <= 0.006 and abs(along) < 5.0
+    wheel = 1 if offset > 0 else 0  # (too far: toward the wall)
+    assert first[wheel] == -2.5 and first[1 - wheel] == 0.0
+    phase, (along, error, yaw), sidesteps, first = _sidestep_run(offset)
+    assert phase is Phase.DOCKED and sidesteps == 0 and first is None
+    assert error == pytest.approx(offset)
+
+
+def test_a_docking_within_the_band_or_late_does_not_sidestep() -> None:
+    """Within the band no sidestep; none starts after half of trim_timeout_s, and a robot
+    takes at most trim_max_sidesteps."""
+    phase, (_, error, _), sidesteps, first = _sidestep_run(2.0, trim_distance_band_mm=3.0)
+    assert phase is Phase.DOCKED and sidesteps == 0 and first is None
+    late = _sidestep_run(7.0, trim_distance_band_mm=3.0, trim_timeout_s=1.5)
+    assert late[0] is Phase.DOCKED and late[2] == 0
+    # (a band one sidestep does not reach: a second one, unless capped at one)
+    assert _sidestep_run(7.0, trim_distance_band_mm=0.05)[2] == 2
+    capped = _sidestep_run(7.0, trim_distance_band_mm=0.05, trim_max_sidesteps=1)
+    assert capped[0] is Phase.DOCKED and capped[2] == 1
+
+
+def test_the_scattering_robot_s_sidestep_brings_its_corner_dockings_within_the_band() -> None:
+    """vc200-identified.yaml, 200 L trials: driving along the side wall its wheels' scatter
+    leaves the dockings several mm off the setpoint at the end wall; with its tune's sidestep
+    at rest every trial docks within a few mm (p95 ~2.9 mm on 1000; without ~6.4 mm)."""
+    config = load_config(IDENTIFIED)
+    controller = config.default_controller
+    assert controller.trim.trim_distance_band_mm > 0
+    trials = sample_sweep(config, ["L"], 200, 0)
+    (stepped,), _ = run_sweep(config, trials, noise=True)
+    no_step = replace(controller.trim, trim_distance_band_mm=0.0)
+    config = replace(config, default_controller=replace(controller, trim=no_step))
+    (lying,), _ = run_sweep(config, trials, noise=True)
+    assert np.all(np.array(stepped.outcome) == "docked")
+    p95 = np.quantile(np.abs(stepped.distance_error_mm), 0.95)
+    assert p95 < 4.0
+    docked = np.array(lying.outcome) == "docked"
+    assert np.quantile(np.abs(lying.distance_error_mm[docked]), 0.95) > 1.5 * p95
+    assert np.quantile(np.abs(stepped.angle_error_rad), 0.95) < 0.01

@@ -45,15 +45,17 @@
 # tune: its dockings' angle at rest should reach about 0.1019 rad p95, beyond the stop's 0.006
 # tune: rad band; so the heading is trimmed at rest (controllers.default.trim) by pulses fitted
 # tune: to these motors (1 dead steps, 0.01117 rad per step, rescaled per robot;
-# tune: vc200-identified.yaml: ~0.008 rad p95), and a retry backs it off only after 1 s outside
-# tune: its corridor (controllers.default.retry).
+# tune: vc200-identified.yaml: ~0.008 rad p95), a docking more than 3 mm off its side setpoint
+# tune: sidesteps there (four pivots at rest; vc200-identified.yaml: p95 2.9 mm on both walls),
+# tune: and a retry backs it off only after 1 s outside its corridor
+# tune: (controllers.default.retry).
 controllers:
   default:
     align_pid:
       ki: 0.8814
       kp: 2.8166
     corner:
-      end_wall_band_mm: 5.0
+      end_wall_band_mm: 10.0
     monitor:
       runaway_time_s: 0.8054
       tracking_response_s: 0.9054
@@ -67,6 +69,7 @@ controllers:
       tail_margin_mm: 60.0
     stop:
       angle_tolerance_rad: 0.006
+      distance_tolerance_mm: 3.0
       settle_straight: true
       stop_time_s: 0.3935
       wheel_coast_s:
@@ -74,10 +77,13 @@ controllers:
       - 0.3935
     trim:
       trim_dead_steps: 1
+      trim_distance_band_mm: 3.0
       trim_enabled: true
       trim_learn: true
+      trim_timeout_s: 120.0
       trim_turn_per_step_rad: 0.01117
 sim:
+  max_time_s: 270.0
   robot:
     actuation_delay_s: 0.155631
     left_motor:

@@ -58,6 +58,7 @@ controllers:
       tail_margin_mm: 60.0
     stop:
       angle_tolerance_rad: 0.006
+      distance_tolerance_mm: 2.0
       settle_straight: true
       stop_time_s: 0.3216
       wheel_coast_s:

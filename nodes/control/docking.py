@@ -120,9 +120,23 @@ _TRIM_STATE = (
     "trim_from_rad",
     "trim_meant_rad",
     "trim_back",
+    "trim_stage",
+    "trim_turn_rad",
+    "trim_sidesteps",
 )
+# a sidestep's pivots (TrimConfig): the heading each stage 1-4 turns the robot to, per its
+# signed pivot angle (trim_turn_rad: > 0 toward the wall), and the wheel driven (0 left, 1
+# right; toward the wall, the other one away from it): backward to -phi about the left wheel,
+# back to 0 about the right one, forward to +phi about the left, back to 0 about the right;
+# stage 0 is the trim to parallel
+SIDESTEP_TARGETS = np.array([0.0, -1.0, 0.0, 1.0, 0.0])
+SIDESTEP_WHEEL = np.array([0, 1, 0, 1, 0])
 # what one pulse may change the trim's turn per step by (x or /), and its bounds (x the config's)
 TRIM_LEARN_STEP = 2.0
+# the largest distance error one sidestep takes out (its pivots then turn 0.18 rad at a
+# 300 mm track)
+SIDESTEP_MAX_MM = 10.0
+SIDESTEP_STEPS = 4
 TRIM_SCALE_LIMITS = (0.25, 4.0)
 # failures a retry may recover from (a brief wall loss, a sensor fault that clears, the end
 # wall met unaligned, a phase timeout); never a collision, a tracking fault or a driver fault
@@ -296,11 +310,12 @@ class CornerConfig:
     aim_at_rest_s: float = non_negative(0.5)
     # At the end wall a docking still landing on the side wall (ALIGN) is docked if it holds
     # the stop band there; with the trim at rest on (TrimConfig), which sets the angle
-    # afterwards, if its distance error is within end_wall_band_mm (0: the stop's distance
-    # tolerance), whatever its angle: driving along the wall, a robot whose wheels scatter
-    # its heading holds the side distance no closer than a few mm (vc200-identified.yaml:
-    # those that settled reach the end wall p95 5.6 mm off), and the stop's 2 mm for 0.2 s
-    # left 17 of 1000 L dockings unaligned (2 at 5 mm)
+    # afterwards (and with its sidestep the distance), if its distance error is within
+    # end_wall_band_mm (0: the stop's distance tolerance), whatever its angle: driving along
+    # the wall, a robot whose wheels scatter its heading holds the side distance no closer
+    # than a few mm (vc200-identified.yaml: those that settled reach the end wall p95 5.6 mm
+    # off), and the stop's 2 mm for 0.2 s left 17 of 1000 L dockings unaligned (2 at 5 mm,
+    # none at 10 mm, what one sidestep takes out)
     end_wall_band_mm: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
@@ -402,7 +417,17 @@ class TrimConfig:
     they are driven (the real VC200's: README "The wheels' scatter") cannot stop within a
     tight angle band while moving; at rest the scatter stops too. ``agv-sim tune`` fits the
     pulses to a profile's motors. At ``trim_timeout_s`` in TRIM a robot whose wheels rest
-    between pulses is done as it lies; one still moving ends in TIMEOUT."""
+    between pulses is done as it lies; one still moving ends in TIMEOUT.
+
+    Sidestep (``trim_distance_band_mm`` > 0; 0 off): a docking trimmed parallel whose
+    distance estimate is more than that band off its setpoint moves sideways at rest by four
+    pivots, each about one wheel (the other driven by the same pulses, judged at rest as
+    above, within ``trim_sidestep_tolerance_rad`` of its heading): backward to -phi and back
+    to 0, then forward to +phi and back to 0 (toward the wall; the mirror away from it), which
+    moves the axle by 2 track (1 - cos phi) sideways and not along the wall, phi for the
+    distance error (up to SIDESTEP_MAX_MM); then it is trimmed parallel and judged again,
+    at most ``trim_max_sidesteps`` times. A stage that spends ``trim_max_pulses`` pulses ends
+    the sidestep (parallel next). None starts after half of ``trim_timeout_s``."""
 
     trim_enabled: bool = False
     trim_stop_angle_rad: float = positive(0.03)
@@ -419,6 +444,9 @@ class TrimConfig:
     # mostly its wheels' scatter)
     trim_learn: bool = False
     trim_timeout_s: float = positive(60.0)
+    trim_distance_band_mm: float = non_negative(0.0)
+    trim_sidestep_tolerance_rad: float = positive(0.02)
+    trim_max_sidesteps: int = non_negative(2)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -688,6 +716,10 @@ class DockingController:
         self.trim_from_rad = np.full(n, np.nan)
         self.trim_meant_rad = np.zeros(n)
         self.trim_back = np.zeros(n, dtype=bool)  # its pulse drives a wheel backward
+        # ... its sidestep: the stage (0: trimming parallel), its pivot angle and how many
+        self.trim_stage = np.zeros(n, dtype=np.int64)
+        self.trim_turn_rad = np.zeros(n)
+        self.trim_sidesteps = np.zeros(n, dtype=np.int64)
         # where a docking that meets the stop rule goes: TRIM, or DOCKED at once
         self._done = _TRIM if config.trim.trim_enabled else _DOCKED
 
@@ -790,6 +822,9 @@ class DockingController:
             self.trim_pulses[mask] = 0
             self.trim_scale[mask] = 1.0
             self.trim_from_rad[mask] = np.nan
+            self.trim_stage[mask] = 0
+            self.trim_turn_rad[mask] = 0.0
+            self.trim_sidesteps[mask] = 0
 
     def step(
         self,
@@ -853,7 +888,9 @@ class DockingController:
 
         self._advance(docking, valid, error, angle, front_distance, wheel_rad_s, speed, dt_s)
         if np.count_nonzero(trimming):
-            speeds = self._trim(trimming, speeds, angle, valid, front_distance, wheel_rad_s, dt_s)
+            speeds = self._trim(
+                trimming, speeds, angle, error, valid, front_distance, wheel_rad_s, dt_s
+            )
         moving = self.active & valid & ~hold
         if self.max_retries.any():
             speeds = self._retry(before, error, angle, valid, speeds, side_mm, hold, dt_s)
@@ -1208,13 +1245,15 @@ class DockingController:
         trimming: BoolArray,
         speeds: FloatArray,
         angle: FloatArray,
+        error: FloatArray,
         valid: BoolArray,
         front_mm: FloatArray,
         wheel_rad_s: FloatArray,
         dt_s: float,
     ) -> FloatArray:
         """TRIM (TrimConfig): the wheel setpoints of the trimming robots (a pulse's, or 0),
-        their pulses begun and their dockings ended; the others' ``speeds`` as they are."""
+        their pulses begun, their sidesteps' stages and their dockings ended; the others'
+        ``speeds`` as they are."""
         cfg = self.config.trim
         spare = 0.5 * dt_s
         self.phase_time_s = np.where(trimming, self.phase_time_s + dt_s, self.phase_time_s)
@@ -1224,31 +1263,46 @@ class DockingController:
         self.trim_rest_s = np.where(resting, self.trim_rest_s + dt_s, 0.0)
         self.trim_held_rad = np.where(trimming & ~resting, angle, self.trim_held_rad)
         judged = resting & (self.trim_rest_s >= cfg.trim_rest_s - spare)
-        aligned = judged & (np.abs(angle) <= cfg.trim_tolerance_rad)
-        spent = judged & (self.trim_pulses >= cfg.trim_max_pulses)
+        stepping = self.trim_stage > 0
+        off = angle - SIDESTEP_TARGETS[self.trim_stage] * self.trim_turn_rad
+        # (a pivot within its tolerance, or a quarter of its angle where that is less)
+        pivot = np.minimum(cfg.trim_sidestep_tolerance_rad, 0.25 * np.abs(self.trim_turn_rad))
+        tolerance = np.where(stepping, pivot, cfg.trim_tolerance_rad)
+        reached = judged & (np.abs(off) <= tolerance)
+        spent = judged & ~reached & (self.trim_pulses >= cfg.trim_max_pulses)
+        changed = self._sidestep(reached & ~stepping, reached & stepping, spent & stepping, error)
+        aligned = reached & ~stepping & ~changed
+        spent = spent & ~stepping
         # at the timeout a robot at rest between pulses is done as it lies (one still moving
         # times out below)
         still = np.abs(wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S
         late = trimming & ~pulsing & still & (self.phase_time_s >= cfg.trim_timeout_s - spare)
         spent = spent | late
         self._enter(_DOCKED, aligned | spent)
-        begin = judged & ~aligned & ~spent
+        # (a robot whose sidestep changed its stage is judged against its next heading at
+        # the next step, still at rest)
+        begin = judged & ~aligned & ~spent & ~changed & ~reached
         if cfg.trim_learn:
             self._learn_pulse(begin, angle)
         per_step = cfg.trim_turn_per_step_rad * self.trim_scale
-        steps = np.clip(np.rint(np.abs(angle) / per_step).astype(np.int64), 1, cfg.trim_max_steps)
+        # (a sidestep's pivot in one pulse, up to SIDESTEP_STEPS times the longest trim's)
+        longest = np.where(stepping, SIDESTEP_STEPS * cfg.trim_max_steps, cfg.trim_max_steps)
+        steps = np.clip(np.rint(np.abs(off) / per_step).astype(np.int64), 1, longest)
         self.trim_steps = np.where(begin, cfg.trim_dead_steps + steps, self.trim_steps)
-        self.trim_sense = np.where(begin, np.sign(angle), self.trim_sense)
+        self.trim_sense = np.where(begin, np.sign(off), self.trim_sense)
         self.trim_from_rad = np.where(begin, angle, self.trim_from_rad)
         self.trim_meant_rad = np.where(begin, steps * per_step, self.trim_meant_rad)
         # an L's pulse drives its wheel backward where the robot is nearer the end wall than
         # its front setpoint (the other wheel: the same turn), so the trim does not creep
-        # into that wall; else forward, where the axle moves along the wall
-        self.trim_back = np.where(
-            begin,
-            self.targets.is_l & (front_mm < self.targets.front_setpoint_mm),
-            self.trim_back,
-        )
+        # into that wall; else forward, where the axle moves along the wall; a sidestep's
+        # as its stage says
+        # as its stage says: its pivot's wheel, forward or backward for the turn's sense (a
+        # correction turns about the same wheel)
+        back = self.targets.is_l & (front_mm < self.targets.front_setpoint_mm)
+        wheel = SIDESTEP_WHEEL[self.trim_stage]
+        wheel = np.where(self.trim_turn_rad > 0, wheel, 1 - wheel)
+        back = np.where(self.trim_stage > 0, (np.sign(off) > 0) != (wheel == 0), back)
+        self.trim_back = np.where(begin, back, self.trim_back)
         self.trim_pulses = self.trim_pulses + begin
         self.trim_rest_s = np.where(begin, 0.0, self.trim_rest_s)
         self.trim_held_rad = np.where(begin, np.nan, self.trim_held_rad)
@@ -1266,6 +1320,37 @@ class DockingController:
         self._check_timeouts()
         result: FloatArray = np.where(trimming[:, None], trimmed, speeds)
         return result
+
+    def _sidestep(
+        self, parallel: BoolArray, reached: BoolArray, spent: BoolArray, error: FloatArray
+    ) -> BoolArray:
+        """A sidestep's stages (TrimConfig): a robot trimmed ``parallel`` whose distance
+        ``error`` is beyond the band begins one (stage 1; its pivot angle for that error);
+        one that ``reached`` its stage's heading goes on to the next (after stage 4, 0: trimmed
+        parallel again); one whose stage ``spent`` its pulses ends it (stage 0). Its pulses
+        are counted afresh. Returns the robots whose stage changed."""
+        cfg = self.config.trim
+        if cfg.trim_distance_band_mm <= 0:
+            return np.zeros(self.n, dtype=bool)
+        begin = (
+            parallel
+            & (np.abs(error) > cfg.trim_distance_band_mm)
+            & (self.trim_sidesteps < cfg.trim_max_sidesteps)
+            & (self.phase_time_s < 0.5 * cfg.trim_timeout_s)
+        )
+        # four pivots of phi about the wheels 'track' apart move the axle 2 track (1 - cos phi)
+        # sideways and, the backward S undone by the forward one, not along the wall; toward
+        # the wall (> 0) where it is too far from it (error > 0)
+        shift = np.minimum(np.abs(error), SIDESTEP_MAX_MM) / (2.0 * self.config.track_width_mm)
+        turn = np.sign(error) * np.arccos(np.clip(1.0 - shift, -1.0, 1.0))
+        self.trim_turn_rad = np.where(begin, turn, self.trim_turn_rad)
+        self.trim_sidesteps = self.trim_sidesteps + begin
+        stage = np.where(reached, (self.trim_stage + 1) % len(SIDESTEP_TARGETS), self.trim_stage)
+        stage = np.where(spent, 0, stage)
+        self.trim_stage = np.where(begin, 1, stage)
+        changed: BoolArray = begin | reached | spent
+        self.trim_pulses = np.where(changed, 0, self.trim_pulses)
+        return changed
 
     def _learn_pulse(self, judged: BoolArray, angle: FloatArray) -> None:
         """After a pulse, at rest again: the robots in ``judged`` scale what their next
