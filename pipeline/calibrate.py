@@ -47,7 +47,7 @@ from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequ
 
 import numpy as np
 
-from nodes.common.config import from_mapping
+from nodes.common.config import from_mapping, merge
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, staged_folder, write_text
 from nodes.common.provenance import git_commit
@@ -847,7 +847,7 @@ def _profile_body(
     sim: Dict[str, Any] = {"robot": robot}
     if sensor.misreads:
         sim["pololu"] = {"gain": list(sensor.gain), "offset_mm": list(sensor.offset_mm)}
-    return yaml.safe_dump({"sim": sim, **tuned}, sort_keys=True)
+    return yaml.safe_dump(merge({"sim": sim}, tuned), sort_keys=True)  # (tuned: sim too)
 
 
 def tof_provenance(config: AgvConfig, tof: Optional[Dict[str, Any]]) -> str:
