@@ -398,6 +398,7 @@ controllers:
       trim_distance_band_mm: 0.0
       trim_sidestep_tolerance_rad: 0.02
       trim_max_sidesteps: 2
+      trim_abort_rad: 0.3
     laser:
       angle_min_rad: -3.1241390705108643
       angle_increment_rad: 0.017453292519943295
@@ -586,6 +587,7 @@ controllers:
       trim_distance_band_mm: 0.0
       trim_sidestep_tolerance_rad: 0.02
       trim_max_sidesteps: 2
+      trim_abort_rad: 0.3
     laser:
       angle_min_rad: -3.1241390705108643
       angle_increment_rad: 0.017453292519943295

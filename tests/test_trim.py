@@ -352,3 +352,15 @@ def test_the_scattering_robot_s_sidestep_brings_its_corner_dockings_within_the_b
     docked = np.array(lying.outcome) == "docked"
     assert np.quantile(np.abs(lying.distance_error_mm[docked]), 0.95) > 1.5 * p95
     assert np.quantile(np.abs(stepped.angle_error_rad), 0.95) < 0.01
+
+
+def test_a_trim_that_turns_the_robot_far_off_ends_in_a_tracking_fault() -> None:
+    """A trimming robot more than trim_abort_rad (0.3) off the heading its stage aims at (its
+    pulses spun it: drawn motors whose loops wound up through the pulses turned 1.5 rad)
+    ends in TRACKING_FAULT with its wheels at 0; within it, it trims on."""
+    ctrl = _trimming(0.35)
+    sent = _at_rest(ctrl, 0.35, 5)
+    assert ctrl.phase[0] == Phase.TRACKING_FAULT and np.all(sent[-1] == 0.0)
+    near = _trimming(0.25)
+    _at_rest(near, 0.25, 5)
+    assert near.phase[0] == Phase.TRIM

@@ -427,7 +427,11 @@ class TrimConfig:
     moves the axle by 2 track (1 - cos phi) sideways and not along the wall, phi for the
     distance error (up to SIDESTEP_MAX_MM); then it is trimmed parallel and judged again,
     at most ``trim_max_sidesteps`` times. A stage that spends ``trim_max_pulses`` pulses ends
-    the sidestep (parallel next). None starts after half of ``trim_timeout_s``."""
+    the sidestep (parallel next). None starts after half of ``trim_timeout_s``.
+
+    A trimming robot whose heading gets more than ``trim_abort_rad`` from where its stage
+    aims (its pulses turned it the wrong way, or its wheels run on) ends in TRACKING_FAULT:
+    its wheels do not do what the pulses ask, and more pulses would spin it."""
 
     trim_enabled: bool = False
     trim_stop_angle_rad: float = positive(0.03)
@@ -447,6 +451,7 @@ class TrimConfig:
     trim_distance_band_mm: float = non_negative(0.0)
     trim_sidestep_tolerance_rad: float = positive(0.02)
     trim_max_sidesteps: int = non_negative(2)
+    trim_abort_rad: float = positive(0.3)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -1265,6 +1270,8 @@ class DockingController:
         judged = resting & (self.trim_rest_s >= cfg.trim_rest_s - spare)
         stepping = self.trim_stage > 0
         off = angle - SIDESTEP_TARGETS[self.trim_stage] * self.trim_turn_rad
+        self._enter(Phase.TRACKING_FAULT, trimming & valid & (np.abs(off) > cfg.trim_abort_rad))
+        judged &= self.phase == _TRIM
         # (a pivot within its tolerance, or a quarter of its angle where that is less)
         pivot = np.minimum(cfg.trim_sidestep_tolerance_rad, 0.25 * np.abs(self.trim_turn_rad))
         tolerance = np.where(stepping, pivot, cfg.trim_tolerance_rad)
