@@ -65,9 +65,10 @@ motor stable: ``wheel_response_s``):
   unless they are drawn per trial (``motor_spread``); on calm motors without a spread, with
   the stop's own band and fitted pulses where these turn the robot as fitted;
 - ``controllers.default.retry.retry_corridor_hold_s``: RETRY_HOLD_S for such a robot (its
-  ALIGN swings past the retry corridor's angle and back), else 0; and
-  ``controllers.default.corner.end_wall_band_mm``: END_WALL_BAND_MM (an L docking still
-  landing docks at the end wall within it, its angle left to the trim), else 0;
+  ALIGN swings past the retry corridor's angle and back), else 0; and with fitted pulses its
+  sidestep at rest (``trim_distance_band_mm = SIDESTEP_BAND_MM``, the moving stop's
+  ``distance_tolerance_mm`` the same, ``corner.end_wall_band_mm = SIDESTEP_MAX_MM``, a trim of
+  SIDESTEP_TRIM_S and ``sim.max_time_s`` for it; else the stop's 2 mm and no end-wall band);
 - ``controllers.default.steering.tail_margin_mm = TAIL_MARGIN_MM`` with the body's rear and
   half width from ``sim.robot``'s footprint: near the wall the angle away from it is limited
   so that the rear corner stays that far off the wall (a robot whose wheels lag overshoots the

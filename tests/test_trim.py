@@ -15,6 +15,7 @@ from nodes.control.docking import (
     is_active,
 )
 from nodes.control.geometry import sensor_ranges
+from nodes.control.kinematics import body_twist
 from nodes.sim.settings import AgvConfig, load_config
 from nodes.simrun.sweep import run_sweep, sample_sweep
 
@@ -292,8 +293,8 @@ def _sidestep_run(offset_mm: float, steps: int = 6000, **trim: object) -> tuple:
         wheels, _ = ctrl.step(side, np.full((1, 2), np.nan), wheels, dt)
         if first is None and np.any(wheels != 0.0):
             first = wheels[0].copy()
-        speed = 0.5 * r * (wheels[0, 0] + wheels[0, 1])
-        turn = r * (wheels[0, 1] - wheels[0, 0]) / track * dt
+        speed, yaw_rate = body_twist(wheels[0], r, track)
+        turn = yaw_rate * dt
         heading = yaw + 0.5 * turn
         x, distance, yaw = (
             x + speed * np.cos(heading) * dt,

@@ -133,11 +133,11 @@ SIDESTEP_TARGETS = np.array([0.0, -1.0, 0.0, 1.0, 0.0])
 SIDESTEP_WHEEL = np.array([0, 1, 0, 1, 0])
 # what one pulse may change the trim's turn per step by (x or /), and its bounds (x the config's)
 TRIM_LEARN_STEP = 2.0
+TRIM_SCALE_LIMITS = (0.25, 4.0)
 # the largest distance error one sidestep takes out (its pivots then turn 0.18 rad at a
-# 300 mm track)
+# 300 mm track), and its pivot's longest pulse (x trim_max_steps: a pivot in one pulse)
 SIDESTEP_MAX_MM = 10.0
 SIDESTEP_STEPS = 4
-TRIM_SCALE_LIMITS = (0.25, 4.0)
 # failures a retry may recover from (a brief wall loss, a sensor fault that clears, the end
 # wall met unaligned, a phase timeout); never a collision, a tracking fault or a driver fault
 RECOVERABLE = tuple(
@@ -1288,11 +1288,10 @@ class DockingController:
         self._enter(_DOCKED, aligned | spent)
         # (a robot whose sidestep changed its stage is judged against its next heading at
         # the next step, still at rest)
-        begin = judged & ~aligned & ~spent & ~changed & ~reached
+        begin = judged & ~reached & ~spent & ~changed
         if cfg.trim_learn:
             self._learn_pulse(begin, angle)
         per_step = cfg.trim_turn_per_step_rad * self.trim_scale
-        # (a sidestep's pivot in one pulse, up to SIDESTEP_STEPS times the longest trim's)
         longest = np.where(stepping, SIDESTEP_STEPS * cfg.trim_max_steps, cfg.trim_max_steps)
         steps = np.clip(np.rint(np.abs(off) / per_step).astype(np.int64), 1, longest)
         self.trim_steps = np.where(begin, cfg.trim_dead_steps + steps, self.trim_steps)
@@ -1301,14 +1300,13 @@ class DockingController:
         self.trim_meant_rad = np.where(begin, steps * per_step, self.trim_meant_rad)
         # an L's pulse drives its wheel backward where the robot is nearer the end wall than
         # its front setpoint (the other wheel: the same turn), so the trim does not creep
-        # into that wall; else forward, where the axle moves along the wall; a sidestep's
-        # as its stage says
-        # as its stage says: its pivot's wheel, forward or backward for the turn's sense (a
+        # into that wall; else forward, where the axle moves along the wall; a sidestep's as
+        # its stage says: its pivot's wheel, forward or backward for the turn's sense (a
         # correction turns about the same wheel)
         back = self.targets.is_l & (front_mm < self.targets.front_setpoint_mm)
         wheel = SIDESTEP_WHEEL[self.trim_stage]
         wheel = np.where(self.trim_turn_rad > 0, wheel, 1 - wheel)
-        back = np.where(self.trim_stage > 0, (np.sign(off) > 0) != (wheel == 0), back)
+        back = np.where(stepping, (np.sign(off) > 0) != (wheel == 0), back)
         self.trim_back = np.where(begin, back, self.trim_back)
         self.trim_pulses = self.trim_pulses + begin
         self.trim_rest_s = np.where(begin, 0.0, self.trim_rest_s)
