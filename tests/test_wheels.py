@@ -117,6 +117,86 @@ def test_a_braked_wheel_is_slowed_against_its_motion_but_never_pushed_back() -> 
     assert coasting.compute_pwm(np.array([0.0]), np.array([2.0]), 0.02)[0] == 0.0
 
 
+def test_a_brake_that_turned_its_wheel_backward_halves_once_per_stop_until_a_new_trial() -> None:
+    """brake_learn: a braked wheel measured turning against its motion faster than
+    BRAKE_REVERSE_RAD_S halves its brake gain (once in that stop; again in the next stop
+    that reverses it); the other wheels keep theirs; arm (a new trial) forgets it. Off, the
+    gain stays."""
+    from dataclasses import replace
+
+    from nodes.control.wheels import BRAKE_REVERSE_RAD_S
+
+    config = replace(WheelControlConfig().left, brake_pwm_per_rad_s=20.0, brake_learn=True)
+    wheel = WheelController(config, 2)
+    offset = config.dead_zone_offset_pwm
+
+    def stop(reversed_rad_s: float) -> np.ndarray:
+        wheel.compute_pwm(np.array([3.0, 3.0]), np.array([3.0, 3.0]), 0.02)
+        wheel.compute_pwm(np.zeros(2), np.array([2.0, 2.0]), 0.02)  # braked
+        # ... the first wheel overshoots into reverse (twice in a row: one halving)
+        for _ in range(2):
+            wheel.compute_pwm(np.zeros(2), np.array([-reversed_rad_s, 0.5]), 0.02)
+        return wheel.compute_pwm(np.zeros(2), np.array([1.0, 1.0]), 0.02)
+
+    np.testing.assert_allclose(stop(1.0), [-(offset + 10.0), -(offset + 20.0)])
+    np.testing.assert_allclose(stop(1.0), [-(offset + 5.0), -(offset + 20.0)])
+    # a wheel that only crept back (under BRAKE_REVERSE_RAD_S) was not braked too hard
+    np.testing.assert_allclose(stop(0.5 * BRAKE_REVERSE_RAD_S), [-(offset + 5.0), -(offset + 20.0)])
+    wheel.arm(np.array([True, False]))
+    np.testing.assert_allclose(wheel.brake_scale, [1.0, 1.0])
+    fixed = WheelController(replace(config, brake_learn=False), 1)
+    fixed.compute_pwm(np.array([3.0]), np.array([3.0]), 0.02)
+    fixed.compute_pwm(np.zeros(1), np.array([2.0]), 0.02)
+    fixed.compute_pwm(np.zeros(1), np.array([-1.0]), 0.02)
+    np.testing.assert_allclose(
+        fixed.compute_pwm(np.zeros(1), np.array([1.0]), 0.02), [-(offset + 20.0)]
+    )
+
+
+def test_a_strong_quick_motor_braked_into_reverse_learns_a_gentler_brake() -> None:
+    """A drawn motor 1.65 x the fit's gain and 3 x quicker (the VC200 spread's draws whose
+    trims spun), behind the fit's 0.093 s command delay, under the wheel loop tuned for the
+    fit (the right wheel's): each stop's brake turns it backward; with brake_learn its later
+    stops do not, where without they still do."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from nodes.sim.robot import MotorConfig
+    from nodes.sim.settings import load_config
+    from pipeline.tune import _Wheels
+
+    profile = Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml"
+    config = load_config(profile)
+    draw = MotorConfig(529.0, 0.375, 0.40, coast_time_constant_s=0.36)
+    robot = replace(config.sim.robot, left_motor=draw, right_motor=draw, speed_noise_rad_s=0.0)
+    tuned = {"wheels": {side: _as_dict(getattr(config.wheels, side)) for side in ("left", "right")}}
+
+    def backward_per_stop(learn: bool) -> list:
+        for side in ("left", "right"):
+            tuned["wheels"][side]["brake_learn"] = learn
+        wheels = _Wheels(robot, tuned, 1)
+        worst = []
+        for drive_s in (8.0, 1.0, 1.0):  # (the first start searches the dead zone)
+            for _ in range(int(drive_s / 0.02)):  # at 2.6 rad/s
+                wheels.step(np.full((1, 2), 2.6))
+            backward = 0.0
+            for _ in range(100):  # 2 s told to stop
+                backward = max(backward, -float(wheels.step(np.zeros((1, 2)))[0, 1]))
+            worst.append(backward)
+        return worst
+
+    learnt, fixed = backward_per_stop(True), backward_per_stop(False)
+    assert min(fixed) > 0.3  # (braked past rest every stop)
+    assert learnt[0] == pytest.approx(fixed[0])
+    assert max(learnt[1:]) < 0.5 * min(fixed[1:])
+
+
+def _as_dict(config: WheelConfig) -> dict:
+    from dataclasses import asdict
+
+    return asdict(config)
+
+
 def test_a_moving_wheel_that_overruns_its_setpoint_inside_its_dead_zone_is_braked() -> None:
     """overrun_brake_rad_s: a wheel told to move that turns more than that faster than asked,
     while its loop's PWM has dropped below the dead zone (it would coast), gets the brake's

@@ -54,6 +54,9 @@ REIN_MARGIN_RAD_S = 2.0
 # setpoint count as steady, averaged over this long
 STEADY_FRACTION = 0.2
 DEAD_ZONE_AVERAGE_S = 0.5
+# a braked wheel turning this fast against its motion was braked too hard
+# (WheelConfig.brake_learn): above the encoders' and the speed noise's scatter at rest
+BRAKE_REVERSE_RAD_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,12 @@ class WheelConfig:
     # rad/s for as long as it coasts (the VC200 spread's slow draws: seconds). 0: off (the
     # fixed and legacy loops, and a profile without a spread: ``agv-sim tune``)
     overrun_brake_rad_s: float = non_negative(0.0)
+    # ... and a wheel its stop's brake turned backward (faster than BRAKE_REVERSE_RAD_S
+    # against its motion) halves its brake gain for the rest of the trial (once per stop): a
+    # motor much stronger and quicker than the fit is braked past rest within the command
+    # delay, every stop and every trim pulse the same way (the VC200 spread: draws 1.7 x the
+    # fit's gain and 3 x quicker, a trim that turned each pulse back). False: the gain as set
+    brake_learn: bool = False
     # A wheel more than REIN_FACTOR times as fast as asked, plus REIN_MARGIN_RAD_S (the
     # monitor's runaway at its defaults), lowers its integral, and with the search its floor,
     # by this much PWM per second on top of the PID's own: a motor far stronger than the loop
@@ -254,6 +263,7 @@ class WheelController:
             "rein_pwm_s",
             "motor_gain_rad_s_per_pwm",
             "overrun_brake_rad_s",
+            "brake_learn",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -277,6 +287,13 @@ class WheelController:
         self.driven = DrivenDeadZone(gain, shape) if np.any(gain > 0) else None
         self._overrun = values[16]
         self._any_overrun = bool(np.any(np.asarray(self._overrun) > 0))
+        # with the learning: each wheel's brake gain over the set one, whether its brake has
+        # acted since it was told to stop, and whether it has been halved in this stop
+        self._learn = np.asarray(values[17], dtype=bool)
+        self._any_learn = bool(self._learn.any())
+        self.brake_scale = np.ones(shape)
+        self._stop_braked = np.zeros(shape, dtype=bool)
+        self._halved = np.zeros(shape, dtype=bool)
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -297,6 +314,9 @@ class WheelController:
         self.reset(mask)
         self.pid.arm(mask)
         self.direction[mask] = 0.0
+        self.brake_scale[mask] = 1.0
+        self._stop_braked[mask] = False
+        self._halved[mask] = False
         self.search.arm(mask)
         if self.driven is not None:
             self.driven.arm(mask)
@@ -305,6 +325,9 @@ class WheelController:
         self.pid.take(index)
         self.filtered = self.filtered[index]
         self.direction = self.direction[index]
+        self.brake_scale = self.brake_scale[index]
+        self._stop_braked = self._stop_braked[index]
+        self._halved = self._halved[index]
         self.search.take(index)
         if self.driven is not None:
             self.driven.take(index)
@@ -372,10 +395,12 @@ class WheelController:
         in its last direction of motion opposes it (within the PWM limit); with
         ``overrun_brake_rad_s``, so does that of a moving wheel that far faster than its
         setpoint ``target`` whose PWM no longer drives it, by the brake's gain times the
-        excess."""
+        excess; with ``brake_learn``, at the gain each wheel's stops have left."""
         along = self.direction * measured_rad_s  # (> 0: still turning the way it was driven)
         rate = np.asarray(self._brake)
         braking = ~moving & (rate > 0) & (along >= REST_SPEED_RAD_S)
+        if self._any_learn:
+            rate = rate * self._learnt(braking, moving, along)
         # from the dead zone: the offset, or the least PWM the wheel's start showed it needs
         # where its loop searched (an offset set below an uncertain dead zone would not brake)
         base = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
@@ -394,6 +419,16 @@ class WheelController:
         force = np.minimum(base + rate * speed, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
+
+    def _learnt(self, braking: BoolArray, moving: BoolArray, along: FloatArray) -> FloatArray:
+        """WheelConfig.brake_learn: each wheel's brake gain scale, halved where its stop's
+        brake has turned it backward."""
+        self._stop_braked = ~moving & (self._stop_braked | braking)
+        reversed_ = self._learn & self._stop_braked & ~self._halved
+        reversed_ &= along < -BRAKE_REVERSE_RAD_S
+        self.brake_scale = np.where(reversed_, 0.5 * self.brake_scale, self.brake_scale)
+        self._halved = ~moving & (self._halved | reversed_)
+        return self.brake_scale
 
     def _ramp(
         self,
