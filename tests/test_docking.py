@@ -389,3 +389,29 @@ def test_an_l_near_its_stop_steers_the_angle_it_will_have_at_rest() -> None:
     legacy.phase[:] = Phase.FINAL
     angle = legacy._steered_angle(np.full(1, 0.01), np.ones(1, bool), wheels[:1], front[:1], speed)
     assert angle[0] == 0.01
+
+
+def test_an_angle_error_that_keeps_swinging_halves_the_alignment_output() -> None:
+    """align_learn_swings: a robot steering in ALIGN or FINAL whose angle error crosses from
+    beyond +align_swing_rad to beyond -align_swing_rad (or back) that many times halves its
+    alignment PID's share (again after as many more, down to ALIGN_GAIN_FLOOR); swings inside
+    the band, in APPROACH or while not steering do not count; a new start forgets it."""
+    from nodes.control.docking import ALIGN_GAIN_FLOOR
+
+    ctrl = _controller(4, align_learn_swings=4)
+    ctrl.phase[:] = [Phase.ALIGN, Phase.FINAL, Phase.APPROACH, Phase.ALIGN]
+    run = np.array([True, True, True, True])
+    swing = [0.1, -0.1, 0.1, -0.1, 0.1]  # four crossings
+    small = 0.04  # (the fourth robot's swings stay inside the 0.05 rad band)
+    for k, e in enumerate(swing):
+        gain = ctrl._learn_swings(np.array([e, e, e, small * np.sign(e)]), run)
+        if k < len(swing) - 1:
+            assert gain.tolist() == [1.0] * 4
+    assert gain.tolist() == [0.5, 0.5, 1.0, 1.0]
+    for e in swing[1:] * 8:  # many more: down to the floor, never below
+        gain = ctrl._learn_swings(np.full(4, e), ~np.array([False, False, False, True]))
+    assert gain.tolist() == [ALIGN_GAIN_FLOOR, ALIGN_GAIN_FLOOR, 1.0, 1.0]
+    ctrl.start(ctrl.targets, np.array([True, False, False, False]))
+    assert ctrl.align_gain.tolist() == [1.0, ALIGN_GAIN_FLOOR, 1.0, 1.0]
+    off = _controller(1)
+    assert off.config.steering.align_learn_swings == 0  # (the fixed defaults: off)

@@ -138,6 +138,9 @@ TRIM_SCALE_LIMITS = (0.25, 4.0)
 # 300 mm track), and its pivot's longest pulse (x trim_max_steps: a pivot in one pulse)
 SIDESTEP_MAX_MM = 10.0
 SIDESTEP_STEPS = 4
+# the least share of its alignment PID's output a robot's swings leave it
+# (SteeringConfig.align_learn_swings)
+ALIGN_GAIN_FLOOR = 0.125
 # failures a retry may recover from (a brief wall loss, a sensor fault that clears, the end
 # wall met unaligned, a phase timeout); never a collision, a tracking fault or a driver fault
 RECOVERABLE = tuple(
@@ -227,6 +230,15 @@ class SteeringConfig:
     tail_margin_mm: float = non_negative(0.0)
     body_rear_mm: float = positive(300.0)
     body_half_width_mm: float = positive(150.0)
+    # Swings learnt: a robot whose angle error in ALIGN or FINAL crosses from beyond
+    # +align_swing_rad to beyond -align_swing_rad (or back) this many times halves its
+    # alignment PID's output for the rest of the trial (again after as many more, down to
+    # ALIGN_GAIN_FLOOR): wheels far slower than the gains were tuned for hold the robot in a
+    # limit cycle about the wall's angle that never meets the stop rule (the VC200 spread's
+    # draws lagging 3-5 s: +-0.11 rad every 6-7 s until ALIGN timed out). 0: off (the fixed
+    # defaults; ``agv-sim tune`` sets it for a robot whose motors are drawn per trial).
+    align_learn_swings: int = non_negative(0)
+    align_swing_rad: float = positive(0.05)
 
     def __post_init__(self) -> None:
         require(
@@ -662,6 +674,11 @@ class DockingController:
         self._wheel_coast = coast  # (stop.wheel_coast_s: [left, right])
         self.distance_pid = PID(config.distance_pid, n)
         self.align_pid = PID(config.align_pid, n)
+        # the share of the alignment PID's output each robot keeps, its swings since that was
+        # last halved and the side its angle error last swung to (align_learn_swings)
+        self.align_gain = np.ones(n)
+        self.align_swings = np.zeros(n, dtype=np.int64)
+        self.align_side = np.zeros(n)
         self.phase = np.full(n, Phase.IDLE, dtype=np.int64)
         self._active_for: np.ndarray | None = None
         self._active = np.zeros(n, dtype=bool)
@@ -740,6 +757,9 @@ class DockingController:
         self._attempt(mask)
         self.distance_pid.arm(mask)  # (a retry's approach is no first step)
         self.align_pid.arm(mask)
+        self.align_gain[mask] = 1.0  # (a retry keeps what the robot's swings taught)
+        self.align_swings[mask] = 0
+        self.align_side[mask] = 0.0
 
     def _attempt(self, mask: BoolArray) -> None:
         """A fresh approach for the robots in ``mask`` (the start, or a retry)."""
@@ -767,6 +787,9 @@ class DockingController:
             "invalid_s",
             "estimate",
             "last_angle_sp",
+            "align_gain",
+            "align_swings",
+            "align_side",
         ):
             setattr(self, name, getattr(self, name)[index])
         self.history = self.history[:, index]
@@ -887,6 +910,8 @@ class DockingController:
         angle_sp = self._shape_angle_setpoint(angle_sp, error, speed, run, distance)
         steered = self._steered_angle(angle, valid, wheel_rad_s, front_distance, speed)
         u = self.align_pid(angle_sp, steered, dt_s, active=run)
+        if cfg.steering.align_learn_swings:
+            u = u * self._learn_swings(angle_sp - steered, run)
         u = u + self._feedforward(angle_sp, run, dt_s)
         u = np.where(self._running_in(front_distance, speed) | self._settling(dt_s), 0.0, u)
         speeds = self._allocate(tgt.base_speed_rad_s, u)
@@ -904,6 +929,25 @@ class DockingController:
         self.last_setpoints = speeds
         telemetry = Telemetry(front, rear, angle, distance, angle_sp, error, front_distance, u)
         return speeds, telemetry
+
+    def _learn_swings(self, error: FloatArray, run: BoolArray) -> FloatArray:
+        """SteeringConfig.align_learn_swings: each robot's share of its alignment PID's
+        output, halved once its angle ``error`` has swung that many times across
+        +-align_swing_rad while steering in ALIGN or FINAL."""
+        steering = self.config.steering
+        aligning = run & ((self.phase == _ALIGN) | (self.phase == _FINAL))
+        beyond = steering.align_swing_rad
+        side = np.where(error > beyond, 1.0, np.where(error < -beyond, -1.0, 0.0))
+        aligning &= side != 0.0
+        swung = aligning & (self.align_side != 0.0) & (side != self.align_side)
+        self.align_side = np.where(aligning, side, self.align_side)
+        self.align_swings += swung
+        learnt = self.align_swings >= steering.align_learn_swings
+        self.align_gain = np.where(
+            learnt, np.maximum(0.5 * self.align_gain, ALIGN_GAIN_FLOOR), self.align_gain
+        )
+        self.align_swings[learnt] = 0
+        return self.align_gain
 
     def _retry(
         self,
