@@ -13,7 +13,8 @@ not recorded in its bag. The campaign ends with ``summary.json`` (the agv-sim su
 Params
   ~out_dir (str, required)  ~trials (int, 10, per wall type)  ~seed (int, 0)
   ~wall (straight|L|both, both)  ~controller (default|legacy)  ~config (str, "")
-  ~trial_timeout_s (float, 120)  ~noise (bool, true; recorded in the metadata)
+  ~trial_timeout_s (float; default the larger of 120 and ~config's sim.max_time_s)
+  ~noise (bool, true; recorded in the metadata)
   ~max_retries (int, 0): the docking node's ~max_retries in every trial (recorded)
   ~sensor (pololu|tfmini|laser|fused, pololu): the docking node's source (campaign.launch
       gives both the same; recorded)  ~world (str, ""): the simulator's world preset (the

@@ -129,6 +129,21 @@ def test_campaign_needs_an_output_folder() -> None:
         campaign_settings(getter({}))
 
 
+def test_a_campaign_trial_lasts_as_long_as_its_profile_s_horizon() -> None:
+    """~trial_timeout_s defaults to 120 s, or to a longer sim.max_time_s in ~config (a profile
+    that trims at rest: 270 s); set, it wins."""
+    from pathlib import Path
+
+    profile = str(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
+    assert campaign_settings(getter({"out_dir": "/tmp/x"})).trial_timeout_s == 120.0
+    long = campaign_settings(getter({"out_dir": "/tmp/x", "config": profile}))
+    assert long.trial_timeout_s == long.config.sim.max_time_s == 270.0
+    set_ = campaign_settings(
+        getter({"out_dir": "/tmp/x", "config": profile, "trial_timeout_s": 60})
+    )
+    assert set_.trial_timeout_s == 60.0
+
+
 def test_range_conversion_units_and_validity() -> None:
     rospy_msgs = pytest.importorskip("sensor_msgs.msg")
     from nodes.rosio.convert import joint_pair, range_mm, wheel_speeds

@@ -113,6 +113,11 @@ def optional_path(get: Getter, name: str) -> Optional[Path]:
     return Path(value) if value else None
 
 
+# a campaign trial's timeout [s] where neither ~trial_timeout_s nor a longer sim.max_time_s
+# in ~config sets one
+DEFAULT_TRIAL_TIMEOUT_S = 120.0
+
+
 @dataclass(frozen=True)
 class CampaignSettings:
     config: AgvConfig
@@ -137,14 +142,18 @@ def campaign_settings(get: Getter) -> CampaignSettings:
     out = optional_path(get, "out_dir")
     if out is None:
         raise ConfigError("~out_dir: required (the folder the trial bags go to)")
+    config = world_param(get, config_param(get, load_config))
+    # (a trial lasts as long as the config's simulator horizon allows, at least the 120 s a
+    # campaign has always had: a profile that trims at rest sets 270 s)
+    timeout_s = max(DEFAULT_TRIAL_TIMEOUT_S, config.sim.max_time_s)
     return CampaignSettings(
-        config=world_param(get, config_param(get, load_config)),
+        config=config,
         wall=choice_param(get, "wall", "both", WALL_CHOICES),
         trials=trials,
         seed=seed,
         out_dir=out,
         controller=choice_param(get, "controller", "default", CONTROLLERS),
-        trial_timeout_s=number_param(get, "trial_timeout_s", 120.0, 1.0, 3600.0),
+        trial_timeout_s=number_param(get, "trial_timeout_s", timeout_s, 1.0, 3600.0),
         noise=flag_param(get, "noise", True),
         idle_priority=flag_param(get, "idle_priority", True),
         max_retries=retries_param(get),
