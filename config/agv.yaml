@@ -150,6 +150,7 @@ wheels:
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
+    brake_learn: false
     rein_pwm_s: 0.0
   right:
     pid:
@@ -175,6 +176,7 @@ wheels:
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
+    brake_learn: false
     rein_pwm_s: 0.0
 legacy_wheels:
   left:
@@ -201,6 +203,7 @@ legacy_wheels:
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
+    brake_learn: false
     rein_pwm_s: 0.0
   right:
     pid:
@@ -226,6 +229,7 @@ legacy_wheels:
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
+    brake_learn: false
     rein_pwm_s: 0.0
 trials:
   distance_mm:
@@ -298,6 +302,8 @@ controllers:
       tail_margin_mm: 0.0
       body_rear_mm: 300.0
       body_half_width_mm: 150.0
+      align_learn_swings: 0
+      align_swing_rad: 0.05
     stop:
       stop_rule: precise
       distance_tolerance_mm: 2.0
@@ -487,6 +493,8 @@ controllers:
       tail_margin_mm: 0.0
       body_rear_mm: 300.0
       body_half_width_mm: 150.0
+      align_learn_swings: 0
+      align_swing_rad: 0.05
     stop:
       stop_rule: legacy
       distance_tolerance_mm: 2.0

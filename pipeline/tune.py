@@ -63,9 +63,15 @@ motor stable: ``wheel_response_s``):
   p95, is beyond TRIM_REACH_RAD, what a trim at rest reaches (nodes.control.docking.TrimConfig),
   its pulses fitted to the motors (``trim_pulse``: dead steps, turn per step, learnt per robot)
   unless they are drawn per trial (``motor_spread``); on calm motors without a spread, with
-  the stop's own band and fitted pulses where these turn the robot as fitted;
+  the stop's own band and fitted pulses where these turn the robot as fitted; on motors
+  drawn per trial, with pulses fitted to the nominal motors, SPREAD_TRIM_PULSES of them in
+  SIDESTEP_TRIM_S, an L docking at its end wall within SIDESTEP_MAX_MM
+  (``corner.end_wall_band_mm``), each wheel's brake halved where it reverses the wheel
+  (``wheels.<side>.brake_learn``) and the alignment PID halved for a robot that swings
+  (``steering.align_learn_swings = ALIGN_LEARN_SWINGS``; 0 and false without a spread);
 - ``controllers.default.retry.retry_corridor_hold_s``: RETRY_HOLD_S for such a robot (its
-  ALIGN swings past the retry corridor's angle and back), else 0; and with fitted pulses its
+  ALIGN swings past the retry corridor's angle and back), SPREAD_RETRY_HOLD_S for one whose
+  motors are drawn per trial and trimmed, else 0; and with fitted pulses its
   sidestep at rest (``trim_distance_band_mm = SIDESTEP_BAND_MM``, the moving stop's
   ``distance_tolerance_mm`` the same, ``corner.end_wall_band_mm = SIDESTEP_MAX_MM``, a trim of
   SIDESTEP_TRIM_S and ``sim.max_time_s`` for it; else the stop's 2 mm and no end-wall band);
@@ -230,6 +236,9 @@ def _wheel(
     wheel["motor_gain_rad_s_per_pwm"] = round(k, 6) if spread else 0.0
     # ... and brakes a moving wheel that overruns its setpoint (a drawn motor far slower)
     wheel["overrun_brake_rad_s"] = OVERRUN_BRAKE_RAD_S if spread else 0.0
+    # ... and halves the brake of a wheel it turned backward (a drawn motor far stronger and
+    # quicker: braked past rest within the command delay)
+    wheel["brake_learn"] = spread
     return wheel
 
 
@@ -321,6 +330,23 @@ RETRY_HOLD_S = 1.0
 SIDESTEP_BAND_MM = 3.0
 STOP_TOLERANCE_MM = StopRuleConfig().distance_tolerance_mm  # (the others')
 SIDESTEP_TRIM_S = 120.0
+# a robot whose motors are drawn per trial (motor_spread) and whose stops scatter less: trimmed
+# at rest with pulses fitted to its nominal motors (as tuned without the spread), learnt per
+# robot, up to SPREAD_TRIM_PULSES of them within SIDESTEP_TRIM_S (vc200.yaml, 1000 trials per
+# wall, seed 0: docked 983 / 990 at p95 0.0084 / 0.0094 rad, against 974 / 966 at 0.040 /
+# 0.040 stopping while moving; 965 / 974 with the default 12 pulses and without the brake's
+# learning, WheelConfig.brake_learn)
+SPREAD_TRIM_PULSES = 20
+# ... and its alignment PID's output halved after this many swings of its angle error
+# (SteeringConfig.align_learn_swings: the spread's slowest draws, lagging 3-5 s, held a limit
+# cycle in ALIGN until it timed out; vc200.yaml, seed 0, 1000 trials per wall, trimmed:
+# docked straight 983 -> 990, L 990 -> 991; after 2 / 3 / 6 swings 992 / 991 / 987 straight)
+ALIGN_LEARN_SWINGS = 4
+# ... and its corridor exits held this long before a retry backs it off (vc200.yaml, 1000
+# trials per wall, seed 0, --max-retries 2: docked straight / L 979 / 947 backing off at once,
+# 986 / 980 held 1 s, 990 / 997 held 2 s as without retries, 12 / 0 backed off; a draw lagging
+# 3.8 s, tests/test_retries.py, backed off twice at once and spun in its trim)
+SPREAD_RETRY_HOLD_S = 2.0
 
 
 class _Wheels:
@@ -442,15 +468,15 @@ def tuned_controller(
 
 
 def _tuned(
-    robot: RobotConfig, response_s: float, sensor: Optional[RangeSensorConfig]
+    robot: RobotConfig, requested_s: float, sensor: Optional[RangeSensorConfig]
 ) -> Tuple[Dict[str, Any], float]:
     """``tuned_controller`` and its ``stop_scatter_rad``."""
     require(
-        math.isfinite(response_s) and response_s > 0,
+        math.isfinite(requested_s) and requested_s > 0,
         "wheel_response_s",
-        f"must be a positive number of seconds, got {response_s!r}",
+        f"must be a positive number of seconds, got {requested_s!r}",
     )
-    response_s = wheel_response_s(robot, response_s)
+    response_s = wheel_response_s(robot, requested_s)
     left, right = robot.left_motor, robot.right_motor
     delay = robot.actuation_delay_s
     # the wheels' lag behind a command: the motors' own, after the command path's delay
@@ -515,8 +541,19 @@ def _tuned(
     }
     # a stop whose run-on scatters the heading beyond what a trim at rest reaches: trimmed
     scatter = stop_scatter_rad(robot, tuned)
-    # (off unless turned on below: a profile tuned again keeps no trim of an earlier tune)
-    tuned["controllers"]["default"]["trim"] = {"trim_enabled": False}
+    # (off unless turned on below: a profile tuned again keeps no trim of an earlier tune, and
+    # one based on a tuned profile none of its base's; the same for the horizon and swings)
+    trim_off = TrimConfig()
+    tuned["controllers"]["default"]["trim"] = {
+        "trim_enabled": False,
+        "trim_max_pulses": trim_off.trim_max_pulses,
+        "trim_timeout_s": trim_off.trim_timeout_s,
+        "trim_distance_band_mm": trim_off.trim_distance_band_mm,
+    }
+    tuned["sim"] = {"max_time_s": SimConfig().max_time_s}
+    tuned["controllers"]["default"]["steering"]["align_learn_swings"] = (
+        ALIGN_LEARN_SWINGS if robot.motor_spread.any else 0
+    )
     tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": 0.0}
     tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": 0.0}
     tuned["controllers"]["default"]["stop"]["distance_tolerance_mm"] = STOP_TOLERANCE_MM
@@ -527,25 +564,45 @@ def _tuned(
         # are drawn from none (TrimConfig's default pulse, 0 dead steps, was dead on the
         # identified motors: their driver's ramp does not pass their dead zone in one step,
         # and 112 of 200 straight trials spent all 12 pulses at 0.021 rad p95; fitted, 0.008)
-        trim: Dict[str, Any] = {"trim_enabled": True}
+        trim = tuned["controllers"]["default"]["trim"]
+        trim["trim_enabled"] = True
         if pulse is not None:
             trim.update(_fitted_pulse(pulse))
             trim.update(_sidestep(tuned))
-        tuned["controllers"]["default"]["trim"] = trim
         tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
         return tuned, scatter
     if robot.motor_spread.any:
-        # (motors drawn per trial: the slowest draws spend the trim's time; vc200.yaml, 1000
-        # L trials: 944 docked trimmed, 26 trims timed out, against 966 stopping while moving)
+        # motors drawn per trial: pulses fitted to the nominal motors under the loops tuned
+        # for them (the spread's offsets lie below the dead zones a pulse from rest must pass)
+        nominal = replace(robot, motor_spread=MotorSpread())
+        pulse = trim_pulse(nominal, _tuned(nominal, requested_s, sensor)[0])
+        if pulse is not None:
+            tuned["controllers"]["default"]["trim"].update(
+                trim_enabled=True,
+                **_fitted_pulse(pulse),
+                trim_max_pulses=SPREAD_TRIM_PULSES,
+                trim_timeout_s=SIDESTEP_TRIM_S,
+            )
+            # ... and an L still landing at the end wall docks (then trimmed) as far off as a
+            # sidestep would take out, though none is made (vc200.yaml, 1000 L trials, seeds
+            # 0 / 1 / 2: docked 997 / 988 / 990 against 991 / 978 / 986 within the stop's
+            # band, p95 3.1-3.2 mm against 3.1; with the sidestep too 994 on seed 0, and the
+            # straight angle p95 0.0095 rad against 0.0085)
+            tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": SIDESTEP_MAX_MM}
+            _trim_horizon(tuned, SIDESTEP_TRIM_S)
+            # ... and its slow draws' alignment swings past the retry corridor and back
+            # before they learn to swing less (SPREAD_RETRY_HOLD_S)
+            retry = {"retry_corridor_hold_s": SPREAD_RETRY_HOLD_S}
+            tuned["controllers"]["default"]["retry"] = retry
         return tuned, scatter
     if pulse is not None and pulse.scatter_rad < PULSE_CERTAIN * pulse.turn_per_step_rad:
         # a precise stop, and pulses that turn the robot as fitted: trimmed where the stop
         # leaves it outside its band, each robot's pulses rescaled to its motors as they are
-        tuned["controllers"]["default"]["trim"] = {
-            "trim_enabled": True,
-            "trim_stop_angle_rad": TUNED_ANGLE_TOLERANCE_RAD,
+        tuned["controllers"]["default"]["trim"].update(
+            trim_enabled=True,
+            trim_stop_angle_rad=TUNED_ANGLE_TOLERANCE_RAD,
             **_fitted_pulse(pulse),
-        }
+        )
     return tuned, scatter
 
 
@@ -555,10 +612,16 @@ def _sidestep(tuned: Dict[str, Any]) -> Dict[str, Any]:
     default = tuned["controllers"]["default"]
     default["stop"]["distance_tolerance_mm"] = SIDESTEP_BAND_MM
     default["corner"] = {"end_wall_band_mm": SIDESTEP_MAX_MM}
+    _trim_horizon(tuned, SIDESTEP_TRIM_S)
+    return {"trim_distance_band_mm": SIDESTEP_BAND_MM, "trim_timeout_s": SIDESTEP_TRIM_S}
+
+
+def _trim_horizon(tuned: Dict[str, Any], trim_s: float) -> None:
+    """The simulator's horizon in ``tuned`` (``sim.max_time_s``) for a trim of ``trim_s``: at
+    least the moving phases' timeouts and the trim's together."""
     failure = FailureConfig()
     phases = failure.approach_timeout_s + failure.align_timeout_s + failure.final_timeout_s
-    tuned["sim"] = {"max_time_s": max(SimConfig().max_time_s, phases + SIDESTEP_TRIM_S)}
-    return {"trim_distance_band_mm": SIDESTEP_BAND_MM, "trim_timeout_s": SIDESTEP_TRIM_S}
+    tuned["sim"] = {"max_time_s": max(SimConfig().max_time_s, phases + trim_s)}
 
 
 def _fitted_pulse(pulse: TrimPulse) -> Dict[str, Any]:
@@ -606,6 +669,8 @@ def tune_profile(
     if isinstance(data.get("base"), str):  # still the same file, seen from out's folder
         base = (profile.parent / data["base"]).resolve()
         data["base"] = os.path.relpath(base, out.resolve().parent)
+    # (the profile's own trim is tune's to write: none of an earlier tune's keys stays)
+    data.get("controllers", {}).get("default", {}).pop("trim", None)
     body = yaml.safe_dump(merge(data, tuned), sort_keys=True)
     write_text(out, "\n".join(header + note) + "\n" + body)
     return noted
@@ -662,6 +727,17 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
         verdict += (
             f"; a docking that comes to rest outside the band is trimmed there by {fitted}: "
             "controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95)"
+        )
+    elif trim.get("trim_enabled") and p95 <= TRIM_REACH_RAD:
+        verdict += (
+            "; its motors are drawn per trial, so a docking that comes to rest outside the band"
+            f" is trimmed there by {fitted.replace('these', 'its nominal')}, up to"
+            f" {trim.get('trim_max_pulses')} pulses: controllers.default.trim; an L meeting"
+            f" its end wall within {SIDESTEP_MAX_MM:g} mm docks there, controllers.default."
+            "corner), a wheel its"
+            " stop's brake turns backward halves its brake (wheels.<side>.brake_learn) and a"
+            " robot that swings about the wall's angle halves its alignment PID"
+            " (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95)"
         )
     elif trim.get("trim_enabled"):
         pulses = (

@@ -78,9 +78,12 @@ def test_retries_on_drawn_motors_do_not_run_off_the_wall() -> None:
     its staging distance within retry_staging_angle_rad, none of these trials loses the wall
     and retries dock at least as many as none."""
     config = load_config(PROFILES / "vc200.yaml")
-    # trials of seed 0 that back off (one lost the wall with the undock's band)
-    picked = [15, 20, 22, 33, 35, 49]
-    trials = sample_sweep(config, ["straight"], 50, seed=0)[0].subset(np.array(picked))
+    # trials of seed 0 that back off as the profile is tuned now (its corridor exits held
+    # 2 s; 243 and 294 time out without retries) and a slow draw (20, lag 3.8 s) that spun in
+    # its trim after two back-offs when they were held 1 s and its brake learnt only from
+    # 0.3 rad/s backward
+    picked = [17, 20, 49, 243, 294]
+    trials = sample_sweep(config, ["straight"], 300, seed=0)[0].subset(np.array(picked))
     results = {retries: _engine(config, retries).run(trials) for retries in (0, 2)}
     assert "wall_lost" not in results[2].outcome, results[2].outcome
     assert results[2].retries.any()

@@ -154,8 +154,19 @@ def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses
     assert tuned["controllers"]["default"]["stop"]["distance_tolerance_mm"] == SIDESTEP_BAND_MM
     assert tuned["controllers"]["default"]["corner"]["end_wall_band_mm"] == SIDESTEP_MAX_MM
     assert tuned["sim"]["max_time_s"] >= 150.0 + scattering["trim_timeout_s"]
-    spread = load_config(profiles / "vc200.yaml").sim.robot  # (motors drawn: left off)
-    assert tuned_controller(spread)["controllers"]["default"]["trim"] == {"trim_enabled": False}
+    # motors drawn per trial: the nominal motors' pulses, more of them, a longer trim and
+    # horizon, the end wall's band, no sidestep
+    from pipeline.tune import SIDESTEP_TRIM_S, SPREAD_TRIM_PULSES
+
+    spread = load_config(profiles / "vc200.yaml").sim.robot
+    drawn = tuned_controller(spread)
+    trim = drawn["controllers"]["default"]["trim"]
+    assert trim["trim_enabled"] and trim["trim_learn"] and trim["trim_dead_steps"] == 1
+    assert "trim_stop_angle_rad" not in trim and 0.007 < trim["trim_turn_per_step_rad"] < 0.010
+    assert trim["trim_max_pulses"] == SPREAD_TRIM_PULSES and trim["trim_distance_band_mm"] == 0
+    assert trim["trim_timeout_s"] == SIDESTEP_TRIM_S
+    assert drawn["sim"]["max_time_s"] >= 150.0 + SIDESTEP_TRIM_S
+    assert drawn["controllers"]["default"]["corner"]["end_wall_band_mm"] == SIDESTEP_MAX_MM
     robot = load_config(profiles / "vc200-nominal.yaml").sim.robot
     trim = tuned_controller(robot)["controllers"]["default"]["trim"]
     assert trim["trim_enabled"] and trim["trim_learn"] and trim["trim_dead_steps"] == 1
@@ -254,22 +265,26 @@ def test_the_calm_robots_tune_docks_the_corner_within_its_angle_band() -> None:
 
 
 def test_a_profile_tuned_again_keeps_no_trim_of_an_earlier_tune(tmp_path: Path) -> None:
-    """vc200.yaml (motors drawn: tune leaves the trim off) with a trim an earlier tune had
-    turned on: tuned again, the trim is off (the other trim keys may stay, unused)."""
+    """vc200.yaml with the trim an earlier tune of other motors had written (the sidestep's
+    band, the stop's own angle band): tuned again, its trim is the one tune makes of its
+    motors, none of the earlier keys left."""
     import yaml
 
     from pipeline.tune import tune_profile
 
     source = IDENTIFIED.parent / "vc200.yaml"
     data = yaml.safe_load(source.read_text())
-    data["controllers"]["default"]["trim"] = {"trim_enabled": True, "trim_learn": True}
+    stale = {"trim_enabled": True, "trim_distance_band_mm": 3.0, "trim_stop_angle_rad": 0.006}
+    data["controllers"]["default"]["trim"] = stale
     old = tmp_path / "old.yaml"
     old.write_text(yaml.safe_dump(data))
-    assert load_config(old).default_controller.trim.trim_enabled
+    assert load_config(old).default_controller.trim.trim_distance_band_mm == 3.0
     tuned = tmp_path / "tuned.yaml"
     noted = tune_profile(old, tuned)
-    assert noted.tuned["controllers"]["default"]["trim"] == {"trim_enabled": False}
-    assert not load_config(tuned).default_controller.trim.trim_enabled
+    trim = load_config(tuned).default_controller.trim
+    assert trim == load_config(source).default_controller.trim
+    assert trim.trim_distance_band_mm == 0.0 and trim.trim_stop_angle_rad == 0.03
+    assert "trim_stop_angle_rad" not in noted.tuned["controllers"]["default"]["trim"]
 
 
 def _sidestep_run(offset_mm: float, steps: int = 6000, **trim: object) -> tuple:

@@ -8,7 +8,7 @@ import yaml
 
 from nodes.sim.settings import load_config
 from nodes.simrun.cli import main
-from pipeline.tune import RETRY_HOLD_S
+from pipeline.tune import RETRY_HOLD_S, SPREAD_RETRY_HOLD_S, SPREAD_TRIM_PULSES
 
 # a slow, weak robot like the calibrated VC200: the fixed defaults fail on it
 SLOW = {
@@ -51,11 +51,13 @@ def test_tuned_settings_follow_the_motors() -> None:
     # (and, without a spread, no start allowance)
     monitor = {"tracking_response_s": 0.18, "tracking_time_s": 0.1, "tracking_start_s": 0.0}
     assert default["monitor"] == {**monitor, "runaway_time_s": 0.1}
-    # the tail clearance, with the body's own footprint
+    # the tail clearance, with the body's own footprint (and, without a spread, no learning
+    # from swings, written so that it overrides a base profile's)
     assert default["steering"] == {
         "tail_margin_mm": TAIL_MARGIN_MM,
         "body_rear_mm": robot.footprint_rear_mm,
         "body_half_width_mm": robot.footprint_half_width_mm,
+        "align_learn_swings": 0,
     }
     # a command path's dead time: the loop answers in lam + theta, the wheels lag tau + theta
     from dataclasses import replace
@@ -246,6 +248,7 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     from nodes.sim.robot import MotorSpread
     from pipeline.tune import (
         ABOVE_SDS,
+        ALIGN_LEARN_SWINGS,
         BELOW_SDS,
         OVERRUN_BRAKE_RAD_S,
         REIN_FRACTION,
@@ -287,6 +290,10 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     # ... and brakes a moving wheel that overruns its setpoint inside its dead zone
     assert wheels["right"]["overrun_brake_rad_s"] == OVERRUN_BRAKE_RAD_S > 0
     assert fixed["wheels"]["right"]["overrun_brake_rad_s"] == 0.0
+    # ... and learns a gentler brake where one reverses its wheel, and from swings
+    assert wheels["left"]["brake_learn"] is True and fixed["wheels"]["left"]["brake_learn"] is False
+    steering = tuned["controllers"]["default"]["steering"]
+    assert steering["align_learn_swings"] == ALIGN_LEARN_SWINGS > 0
 
 
 def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driving_showed() -> (
@@ -401,12 +408,17 @@ def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: 
     out = tmp_path / name
     assert main(["tune", str(src), "-o", str(out)]) == 0
     assert load_config(str(out)) == load_config(str(src))
-    # a robot whose wheels scatter its heading (trimmed at rest) holds a retry's corridor
-    # exit; a calm one backs off at once, as the default does
+    # a robot whose wheels scatter its heading, or whose motors are drawn per trial (trimmed at
+    # rest from a loose band), holds a retry's corridor exit; a calm one backs off at once, as
+    # the default does, trimmed too: from the stop's own band; the drawn one with more pulses
     tuned = load_config(str(out)).controller("default")
-    scattering = tuned.trim.trim_enabled and tuned.trim.trim_stop_angle_rad > 0.006
-    assert tuned.retry.retry_corridor_hold_s == (RETRY_HOLD_S if scattering else 0.0)
-    assert scattering == (name == "vc200-identified.yaml")
+    hold = {"vc200-nominal.yaml": 0.0, "vc200.yaml": SPREAD_RETRY_HOLD_S}.get(name, RETRY_HOLD_S)
+    assert tuned.retry.retry_corridor_hold_s == hold
+    assert tuned.trim.trim_enabled and tuned.trim.trim_learn
+    assert (tuned.trim.trim_stop_angle_rad > 0.006) == (name != "vc200-nominal.yaml")
+    assert (tuned.trim.trim_max_pulses == SPREAD_TRIM_PULSES) == (name == "vc200.yaml")
+    # ... and an L still landing at the end wall docks as far off as a sidestep takes out
+    assert (tuned.corner.end_wall_band_mm > 0) == (name != "vc200-nominal.yaml")
 
 
 def test_the_stop_time_puts_a_delayed_robot_s_front_stop_on_its_setpoint() -> None:
@@ -446,14 +458,48 @@ def test_our_controller_docks_across_the_calibrated_profile_s_spread(wall: str) 
     """config/robots/vc200.yaml draws its motors from the folds' spread (lags 0.5-3.6 s at 2
     sd, dead zones +-26 / +-48 PWM): its tune (a wheel response bounded for the quick draws,
     the integral time of the slow ones, brakes from the driven dead zone and against an
-    overrun) docks most of them without collisions (the tune before: 39-42 % docked, 2-4 %
-    collided)."""
+    overrun, learnt where they reverse a wheel; the trim at rest with the nominal motors'
+    pulses; the alignment halved for a robot that swings) docks nearly all of them without
+    collisions, within 0.012 rad p95 (stopping while moving: 97 % at 0.040 rad; the tune
+    before those: 39-42 % docked, 2-4 % collided)."""
     from nodes.simrun.sweep import run_sweep, sample_sweep
 
     config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
+    assert config.default_controller.trim.trim_enabled
     (res,), _ = run_sweep(config, sample_sweep(config, [wall], 300, 0), noise=True)
-    assert res.outcome.count("docked") >= 0.95 * 300
-    assert res.outcome.count("collision") <= 3
+    assert res.outcome.count("docked") >= 0.97 * 300
+    assert res.outcome.count("collision") <= 2
+    docked = np.array(res.outcome) == "docked"
+    assert np.percentile(np.abs(res.angle_error_rad[docked]), 95) <= 0.012
+
+
+def test_a_spread_s_slowest_draws_stop_swinging_once_they_learn_from_their_swings() -> None:
+    """A robot of the VC200 spread's slow end (lags of 3.8 s, 3 x the fit's) under the
+    controller tuned for the spread: its alignment swings about the wall's angle until ALIGN
+    times out in most trials; halving its alignment output after ALIGN_LEARN_SWINGS swings
+    (align_learn_swings, as tuned) docks most of them."""
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorConfig, MotorSpread
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
+    slow = replace(
+        config.sim.robot,
+        motor_spread=MotorSpread(),
+        left_motor=MotorConfig(255.0, 0.40, 3.8, coast_time_constant_s=3.4),
+        right_motor=MotorConfig(316.0, 0.133, 3.8, coast_time_constant_s=3.4),
+    )
+    config = replace(config, sim=replace(config.sim, robot=slow))
+    ctrl = config.default_controller
+    assert ctrl.steering.align_learn_swings > 0
+    docked = {}
+    for swings in (0, ctrl.steering.align_learn_swings):
+        steering = replace(ctrl.steering, align_learn_swings=swings)
+        learning = replace(config, default_controller=replace(ctrl, steering=steering))
+        (res,), _ = run_sweep(learning, sample_sweep(learning, ["straight"], 24, 0), noise=True)
+        docked[swings] = res.outcome.count("docked")
+    assert docked[0] <= 12 < 18 <= docked[ctrl.steering.align_learn_swings]
 
 
 def test_a_stops_heading_scatter_predicts_the_dockings_angle(

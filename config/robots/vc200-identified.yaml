@@ -64,6 +64,7 @@ controllers:
     retry:
       retry_corridor_hold_s: 1.0
     steering:
+      align_learn_swings: 0
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
       tail_margin_mm: 60.0
@@ -80,6 +81,7 @@ controllers:
       trim_distance_band_mm: 3.0
       trim_enabled: true
       trim_learn: true
+      trim_max_pulses: 12
       trim_timeout_s: 120.0
       trim_turn_per_step_rad: 0.01117
 sim:
@@ -101,6 +103,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_learn: false
     brake_pwm_per_rad_s: 7.79
     dead_zone_offset_pwm: 458.706
     dead_zone_search: false
@@ -118,6 +121,7 @@ wheels:
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
+    brake_learn: false
     brake_pwm_per_rad_s: 8.148
     dead_zone_offset_pwm: 429.844
     dead_zone_search: false

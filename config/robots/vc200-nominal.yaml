@@ -33,6 +33,7 @@ controllers:
     retry:
       retry_corridor_hold_s: 0.0
     steering:
+      align_learn_swings: 0
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
       tail_margin_mm: 60.0
@@ -46,11 +47,15 @@ controllers:
       - 0.2193
     trim:
       trim_dead_steps: 1
+      trim_distance_band_mm: 0.0
       trim_enabled: true
       trim_learn: true
+      trim_max_pulses: 12
       trim_stop_angle_rad: 0.006
+      trim_timeout_s: 60.0
       trim_turn_per_step_rad: 0.00849
 sim:
+  max_time_s: 90.0
   robot:
     motor_spread:
       dead_zone_sigma_pwm: 0.0
@@ -60,6 +65,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_learn: false
     brake_pwm_per_rad_s: 13.038
     dead_zone_offset_pwm: 305.627
     dead_zone_search: false
@@ -77,6 +83,7 @@ wheels:
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
+    brake_learn: false
     brake_pwm_per_rad_s: 26.63
     dead_zone_offset_pwm: 425.466
     dead_zone_search: false

@@ -37,22 +37,29 @@
 # tune: a stop scatters the heading by 0.0103 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
 # tune: its dockings' angle at rest should reach about 0.0206 rad p95, beyond the stop's 0.006
-# tune: rad band.
+# tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
+# tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
+# tune: per step, rescaled per robot, up to 20 pulses: controllers.default.trim; an L meeting
+# tune: its end wall within 10 mm docks there, controllers.default.corner), a wheel its stop's
+# tune: brake turns backward halves its brake (wheels.<side>.brake_learn) and a robot that
+# tune: swings about the wall's angle halves its alignment PID
+# tune: (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95).
 controllers:
   default:
     align_pid:
       ki: 0.3563
       kp: 1.7908
     corner:
-      end_wall_band_mm: 0.0
+      end_wall_band_mm: 10.0
     monitor:
       runaway_time_s: 1.3989
       tracking_response_s: 1.7082
       tracking_start_s: 5.595504
       tracking_time_s: 1.3989
     retry:
-      retry_corridor_hold_s: 0.0
+      retry_corridor_hold_s: 2.0
     steering:
+      align_learn_swings: 4
       body_half_width_mm: 150.0
       body_rear_mm: 300.0
       tail_margin_mm: 60.0
@@ -65,8 +72,15 @@ controllers:
       - 0.3204
       - 0.3228
     trim:
-      trim_enabled: false
+      trim_dead_steps: 1
+      trim_distance_band_mm: 0.0
+      trim_enabled: true
+      trim_learn: true
+      trim_max_pulses: 20
+      trim_timeout_s: 120.0
+      trim_turn_per_step_rad: 0.00849
 sim:
+  max_time_s: 270.0
   robot:
     actuation_delay_s: 0.092753
     left_motor:
@@ -106,6 +120,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_learn: true
     brake_pwm_per_rad_s: 6.956
     dead_zone_offset_pwm: 239.42
     dead_zone_search: true
@@ -123,6 +138,7 @@ wheels:
     stall_ramp_pwm_s: 28.4
   right:
     anti_windup: true
+    brake_learn: true
     brake_pwm_per_rad_s: 14.207
     dead_zone_offset_pwm: 305.134
     dead_zone_search: true
