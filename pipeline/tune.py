@@ -333,9 +333,10 @@ SIDESTEP_TRIM_S = 120.0
 # a robot whose motors are drawn per trial (motor_spread) and whose stops scatter less: trimmed
 # at rest with pulses fitted to its nominal motors (as tuned without the spread), learnt per
 # robot, up to SPREAD_TRIM_PULSES of them within SIDESTEP_TRIM_S (vc200.yaml, 1000 trials per
-# wall, seed 0: docked 983 / 990 at p95 0.0084 / 0.0094 rad, against 974 / 966 at 0.040 /
-# 0.040 stopping while moving; 965 / 974 with the default 12 pulses and without the brake's
-# learning, WheelConfig.brake_learn)
+# wall, seed 0, with the learning below: docked 990 / 997 at p95 0.0087 / 0.0092 rad, against
+# 974 / 966 at 0.040 / 0.041 stopping while moving; without the brake's learning,
+# WheelConfig.brake_learn, 965 / 974, 22 / 17 trims spun; with TrimConfig's 12 pulses in 60 s
+# and no learning 968 / 944)
 SPREAD_TRIM_PULSES = 20
 # ... and its alignment PID's output halved after this many swings of its angle error
 # (SteeringConfig.align_learn_swings: the spread's slowest draws, lagging 3-5 s, held a limit
@@ -733,11 +734,11 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             "; its motors are drawn per trial, so a docking that comes to rest outside the band"
             f" is trimmed there by {fitted.replace('these', 'its nominal')}, up to"
             f" {trim.get('trim_max_pulses')} pulses: controllers.default.trim; an L meeting"
-            f" its end wall within {SIDESTEP_MAX_MM:g} mm docks there, controllers.default."
-            "corner), a wheel its"
-            " stop's brake turns backward halves its brake (wheels.<side>.brake_learn) and a"
-            " robot that swings about the wall's angle halves its alignment PID"
-            " (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95)"
+            f" its end wall within {SIDESTEP_MAX_MM:g} mm docks there:"
+            " controllers.default.corner), a wheel its stop's brake turns backward halves its"
+            " brake (wheels.<side>.brake_learn) and a robot that swings about the wall's angle"
+            " halves its alignment PID (controllers.default.steering.align_learn_swings;"
+            " vc200.yaml: ~0.009 rad p95)"
         )
     elif trim.get("trim_enabled"):
         pulses = (

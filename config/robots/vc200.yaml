@@ -40,7 +40,7 @@
 # tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
 # tune: per step, rescaled per robot, up to 20 pulses: controllers.default.trim; an L meeting
-# tune: its end wall within 10 mm docks there, controllers.default.corner), a wheel its stop's
+# tune: its end wall within 10 mm docks there: controllers.default.corner), a wheel its stop's
 # tune: brake turns backward halves its brake (wheels.<side>.brake_learn) and a robot that
 # tune: swings about the wall's angle halves its alignment PID
 # tune: (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95).
