@@ -470,8 +470,9 @@ def tuned_controller(
 
 def _tuned(
     robot: RobotConfig, requested_s: float, sensor: Optional[RangeSensorConfig]
-) -> Tuple[Dict[str, Any], float]:
-    """``tuned_controller`` and its ``stop_scatter_rad``."""
+) -> Tuple[Dict[str, Any], float, Optional[TrimPulse]]:
+    """``tuned_controller``, its ``stop_scatter_rad`` and the trim's pulse fitted to the
+    robot's motors (``trim_pulse``; None where they are drawn per trial)."""
     require(
         math.isfinite(requested_s) and requested_s > 0,
         "wheel_response_s",
@@ -571,12 +572,12 @@ def _tuned(
             trim.update(_fitted_pulse(pulse))
             trim.update(_sidestep(tuned))
         tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
-        return tuned, scatter
+        return tuned, scatter, pulse
     if robot.motor_spread.any:
         # motors drawn per trial: pulses fitted to the nominal motors under the loops tuned
         # for them (the spread's offsets lie below the dead zones a pulse from rest must pass)
         nominal = replace(robot, motor_spread=MotorSpread())
-        pulse = trim_pulse(nominal, _tuned(nominal, requested_s, sensor)[0])
+        pulse = _tuned(nominal, requested_s, sensor)[2]
         if pulse is not None:
             tuned["controllers"]["default"]["trim"].update(
                 trim_enabled=True,
@@ -595,7 +596,7 @@ def _tuned(
             # before they learn to swing less (SPREAD_RETRY_HOLD_S)
             retry = {"retry_corridor_hold_s": SPREAD_RETRY_HOLD_S}
             tuned["controllers"]["default"]["retry"] = retry
-        return tuned, scatter
+        return tuned, scatter, None
     if pulse is not None and pulse.scatter_rad < PULSE_CERTAIN * pulse.turn_per_step_rad:
         # a precise stop, and pulses that turn the robot as fitted: trimmed where the stop
         # leaves it outside its band, each robot's pulses rescaled to its motors as they are
@@ -604,7 +605,7 @@ def _tuned(
             trim_stop_angle_rad=TUNED_ANGLE_TOLERANCE_RAD,
             **_fitted_pulse(pulse),
         )
-    return tuned, scatter
+    return tuned, scatter, pulse
 
 
 def _sidestep(tuned: Dict[str, Any]) -> Dict[str, Any]:
@@ -775,7 +776,7 @@ def noted_controller(
 ) -> Noted:
     """``tuned_controller``, its header lines (``tuned_note`` with ``stop_scatter_rad``) and
     that scatter."""
-    tuned, scatter = _tuned(robot, response_s, sensor)
+    tuned, scatter, _ = _tuned(robot, response_s, sensor)
     trim = tuned["controllers"]["default"].get("trim")
     return Noted(tuned, tuned_note(wheel_response_s(robot, response_s), scatter, trim), scatter)
 

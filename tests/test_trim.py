@@ -181,7 +181,7 @@ def test_the_fitted_pulse_is_what_a_pulse_from_rest_turns_the_robot() -> None:
     from pipeline.tune import _tuned, trim_pulse
 
     robot = load_config(profiles_nominal()).sim.robot
-    tuned, _ = _tuned(robot, 0.1, None)
+    tuned = _tuned(robot, 0.1, None)[0]
 
     def raised(pwm: float) -> object:
         motors = {

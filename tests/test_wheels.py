@@ -158,7 +158,7 @@ def test_a_strong_quick_motor_braked_into_reverse_learns_a_gentler_brake() -> No
     trims spun), behind the fit's 0.093 s command delay, under the wheel loop tuned for the
     fit (the right wheel's): each stop's brake turns it backward; with brake_learn its later
     stops do not, where without they still do."""
-    from dataclasses import replace
+    from dataclasses import asdict, replace
     from pathlib import Path
 
     from nodes.sim.robot import MotorConfig
@@ -169,7 +169,7 @@ def test_a_strong_quick_motor_braked_into_reverse_learns_a_gentler_brake() -> No
     config = load_config(profile)
     draw = MotorConfig(529.0, 0.375, 0.40, coast_time_constant_s=0.36)
     robot = replace(config.sim.robot, left_motor=draw, right_motor=draw, speed_noise_rad_s=0.0)
-    tuned = {"wheels": {side: _as_dict(getattr(config.wheels, side)) for side in ("left", "right")}}
+    tuned = {"wheels": {side: asdict(getattr(config.wheels, side)) for side in ("left", "right")}}
 
     def backward_per_stop(learn: bool) -> list:
         for side in ("left", "right"):
@@ -189,12 +189,6 @@ def test_a_strong_quick_motor_braked_into_reverse_learns_a_gentler_brake() -> No
     assert min(fixed) > 0.3  # (braked past rest every stop)
     assert learnt[0] == pytest.approx(fixed[0])
     assert max(learnt[1:]) < 0.5 * min(fixed[1:])
-
-
-def _as_dict(config: WheelConfig) -> dict:
-    from dataclasses import asdict
-
-    return asdict(config)
 
 
 def test_a_moving_wheel_that_overruns_its_setpoint_inside_its_dead_zone_is_braked() -> None:
