@@ -49,7 +49,8 @@ Params (read at start; units in the names)
       sources"); laser and fused read /scan (sensor_msgs/LaserScan, metres; beams, mount and
       fit thresholds: controllers.<preset>.laser); fixed while the node runs
   ~distance_setpoint_mm (500)  ~front_setpoint_mm (250, L)  ~base_speed_rad_s (2.5)
-  ~range_units (mm|m)  ~autostart (false: start when the first readings arrive, as legacy)
+  ~range_units (mm|m)  ~autostart (false: start when the first readings arrive, as legacy;
+      a start, ~start or autostart, also waits until a node subscribes to both setpoints)
   ~trigger (joint_states|timer, joint_states): run a control step on each /joint_states
       message (dt from their arrival) or on a ~control_rate_hz timer
   ~control_rate_hz (50)  ~stale_timeout_s (0.3): a Range topic silent that long is invalid
@@ -488,10 +489,15 @@ class DockingNode:
                 if self.pending_start is request:
                     self.pending_start = None
                 silent = self._silent_topics()
+                unserved = self._unserved_setpoints()
             if silent:
                 names = ", ".join(silent)
                 message = f"no reading yet from {names} within {START_WAIT_S:.0f} s"
                 raise GoalRefused(DockCode.WALL_NOT_FOUND, message)
+            if unserved:
+                names = ", ".join(unserved)
+                message = f"no wheel controller subscribes to {names} within {START_WAIT_S:.0f} s"
+                raise GoalRefused(DockCode.FAULT, message)
             message = f"no control step within {START_WAIT_S:.0f} s: are /joint_states arriving?"
             raise GoalRefused(DockCode.FAULT, message)
         if request.refusal is not None:
@@ -586,6 +592,14 @@ class DockingNode:
             self.undocking.stop(phase, np.ones(1, dtype=bool))
         self._stop_wheels()
         return active
+
+    def _unserved_setpoints(self) -> List[str]:
+        """The wheel setpoint topics that no node subscribes to yet (the wheel loop is not up,
+        or the master has not connected its subscription yet). A docking begun now would
+        command wheels whose loop never hears it: it ends in tracking_fault within 0.1 s (the
+        wheel node meanwhile sends PWM 0, its stale-setpoint answer)."""
+        pubs = (self.left, self.right)
+        return [pub.resolved_name for pub in pubs if not pub.get_num_connections()]
 
     def _silent_topics(self) -> List[str]:
         """The Range topics that have not delivered a reading yet (a subscription the
@@ -710,14 +724,22 @@ class DockingNode:
         request, self.pending_start = self.pending_start, None
         if request is None:
             return
-        if self._silent_topics():  # a start waits for each channel's first reading
+        # a start waits for each channel's first reading and for the wheel loop
+        if self._silent_topics() or self._unserved_setpoints():
             self.pending_start = request
         else:
             self._begin(request, now)
 
     def _autostart(self, readings: np.ndarray) -> None:
-        """~autostart: the first step with both side readings valid starts the docking."""
+        """~autostart: the first step with both side readings valid, once a wheel controller
+        subscribes to the setpoints, starts the docking."""
         if not (self.pending_autostart and np.isfinite(readings[0, SIDE]).all()):
+            return
+        unserved = self._unserved_setpoints()
+        if unserved:
+            rospy.loginfo_throttle(
+                10.0, "docking_node: autostart waits for a wheel controller on %s", unserved[0]
+            )
             return
         self.pending_autostart = False
         problem = self._goal_problem(self.settings)

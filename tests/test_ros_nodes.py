@@ -575,6 +575,32 @@ def test_a_legacy_style_controller_drives_the_sim(ros: RosMaster, tmp_path: Path
     assert 300.0 < side_mm < 400.0
 
 
+def test_a_start_waits_for_a_wheel_controller(ros: RosMaster, tmp_path: Path) -> None:
+    """A docking begun before any wheel controller subscribes to the setpoints commands wheels
+    nobody drives, and ends in tracking_fault 0.12 s later (a loaded CI machine connected the
+    wheel node late once). ~start waits for one and, after 2 s, is refused with the topic's
+    name; autostart waits until one subscribes, then docks."""
+    assert ros.run(["rosparam", "set", "/use_sim_time", "true"]).returncode == 0
+    sim = ["rosrun", "agv_docking", "sim_node.py", "_real_time_factor:=2"]
+    ros.start([*sim, "_initial_distance_mm:=700"], tmp_path / "sim.log")
+    dock = ["_autostart:=true", "_lockstep:=true", "_distance_setpoint_mm:=300"]
+    ros.start(["rosrun", "agv_docking", "docking_node.py", *dock], tmp_path / "docking.log")
+    assert "True" in _wait_for(ros, topics.SENSORS_READY, "True", 60)
+    answer = ros.run(["rosservice", "call", topics.DOCKING_START], timeout_s=30).stdout
+    wanted = f"no wheel controller subscribes to {topics.LEFT_SETPOINT}"
+    assert "success: False" in answer and wanted in answer, answer
+    log = (tmp_path / "docking.log").read_text()
+    assert "autostart waits for a wheel controller" in log, log[-2000:]
+    assert "idle" in (echo_once(ros, topics.PHASE) or "")
+    ros.start(
+        ["rosrun", "agv_docking", "wheel_controller_node.py", "_lockstep:=true"],
+        tmp_path / "wheels.log",
+    )
+    assert "docked" in _wait_phase(ros, ("docked", "fault"), 120), (
+        tmp_path / "docking.log"
+    ).read_text()[-2000:]
+
+
 def test_start_waits_for_every_range_topic_and_names_a_silent_one(
     ros: RosMaster, tmp_path: Path
 ) -> None:
@@ -706,6 +732,9 @@ def test_laser_sources_through_ros_agree_with_headless(
         assert meta["sensor"] == sensor
         assert meta["config"]["sim"]["world"] == config_world(config)
         name = f"{res.trials.wall} ({sensor}, {world})"
+        ours = {k: ros_result[k] for k in ("outcome", "docking_distance_mm", "distance_error_mm")}
+        theirs = (res.outcome[0], res.docking_distance_mm[0], res.distance_error_mm[0])
+        name = f"{name}: through ROS {ours}, headless {theirs}"
         assert ros_result["outcome"] == res.outcome[0] == "docked", name
         assert abs(ros_result["docking_distance_mm"] - res.docking_distance_mm[0]) <= 5.0, name
         assert abs(ros_result["distance_error_mm"] - res.distance_error_mm[0]) < 3.0, name
