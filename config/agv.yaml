@@ -317,6 +317,8 @@ controllers:
       - 0.0
       landing_time_s: 6.0
       settle_straight: false
+      docked_distance_band_mm: 10.0
+      docked_angle_band_rad: 0.05
     corner:
       front_tolerance_mm: 3.0
       front_agreement_mm: 40.0
@@ -508,6 +510,8 @@ controllers:
       - 0.0
       landing_time_s: 0.0
       settle_straight: false
+      docked_distance_band_mm: 0.0
+      docked_angle_band_rad: 0.0
     corner:
       front_tolerance_mm: 3.0
       front_agreement_mm: 40.0

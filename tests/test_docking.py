@@ -336,6 +336,40 @@ def test_an_l_docking_is_judged_where_it_meets_the_end_wall() -> None:
     assert _corner_run(0.0, 3.0) is Phase.UNALIGNED  # (the stop's 2 mm)
 
 
+def _final_at_end_wall(off_mm: float, **overrides: object) -> Phase:
+    """An L robot in FINAL, parallel ``off_mm`` beyond its side setpoint (its side drifted),
+    driving into its end wall stop: the phase it ends in."""
+    from nodes.control.geometry import sensor_ranges
+
+    ctrl = _controller(**overrides)
+    ctrl._enter(Phase.FINAL, np.ones(1, bool))
+    wheels = np.array([[2.6, 2.6]])
+    side = np.array([sensor_ranges(500.0 + off_mm, 0.0, ctrl.config.layout)], dtype=float)
+    front = 500.0
+    for _ in range(200):
+        ctrl.step(side, np.full((1, 2), front), wheels, 0.02)
+        front -= 2.6 * ctrl.config.wheel_radius_mm * 0.02
+        if ctrl.phase[0] >= Phase.DOCKED:
+            break
+    return Phase(ctrl.phase[0])
+
+
+def test_a_docking_that_ends_beyond_the_docked_bands_is_unaligned() -> None:
+    """FINAL ends at the end wall whatever the side distance: docked within the stop's
+    docked_distance_band_mm (10 mm) of the setpoint, beyond it unaligned (a retry may take it
+    up); 0 judges nothing (the legacy preset, whose own band is the script's)."""
+    from nodes.control.docking import legacy_preset
+
+    assert _final_at_end_wall(0.0) is Phase.DOCKED
+    assert _final_at_end_wall(8.0) is Phase.DOCKED
+    assert _final_at_end_wall(14.0) is Phase.UNALIGNED
+    assert _final_at_end_wall(-14.0) is Phase.UNALIGNED
+    assert _final_at_end_wall(14.0, docked_distance_band_mm=20.0) is Phase.DOCKED
+    assert _final_at_end_wall(40.0, docked_distance_band_mm=0.0) is Phase.DOCKED
+    stop = legacy_preset().stop
+    assert stop.docked_distance_band_mm == stop.docked_angle_band_rad == 0.0
+
+
 def test_with_the_trim_an_l_docking_still_landing_is_judged_by_its_distance_alone() -> None:
     """With the trim at rest on, which sets the angle afterwards, a robot still landing when
     the end wall meets it docks (enters the trim) if its distance is within

@@ -86,13 +86,18 @@ def test_a_robot_within_the_tolerance_is_docked_without_a_pulse() -> None:
 
 def test_the_pulses_spent_end_the_docking_as_it_lies_and_a_long_trim_times_out() -> None:
     """After trim_max_pulses a trim is done as it lies, and so is one whose wheels rest
-    between pulses at trim_timeout_s; one whose wheels still turn then times out."""
-    ctrl = _trimming(0.05, trim_max_pulses=2)
-    _at_rest(ctrl, 0.05, 400)  # (the angle never changes: its pulses do not move it)
+    between pulses at trim_timeout_s; one whose wheels still turn then times out. Done as it
+    lies beyond the stop's docked_angle_band_rad (0.05) is unaligned."""
+    ctrl = _trimming(0.04, trim_max_pulses=2)
+    _at_rest(ctrl, 0.04, 400)  # (the angle never changes: its pulses do not move it)
     assert ctrl.phase[0] == Phase.DOCKED and ctrl.trim_pulses[0] == 2
-    late = _trimming(0.05, trim_timeout_s=4.5, trim_rest_s=1.0)
-    _at_rest(late, 0.05, 400)
+    late = _trimming(0.04, trim_timeout_s=4.5, trim_rest_s=1.0)
+    _at_rest(late, 0.04, 400)
     assert late.phase[0] == Phase.DOCKED and 3 <= late.trim_pulses[0] < 12
+    for band, phase in ((0.05, Phase.UNALIGNED), (0.0, Phase.DOCKED)):  # (0: not judged)
+        beyond = _trimming(0.07, trim_max_pulses=2, docked_angle_band_rad=band)
+        _at_rest(beyond, 0.07, 400)
+        assert beyond.phase[0] == phase and beyond.trim_pulses[0] == 2
     moving = _trimming(0.05, trim_timeout_s=1.5, trim_rest_s=1.0)
     front, rear = sensor_ranges(500.0, 0.05, moving.config.layout)
     side = np.array([[float(front), float(rear)]])

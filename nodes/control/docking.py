@@ -15,7 +15,9 @@ driving on to the front setpoint measured by the forward sensors), ``DOCKED``; f
 (reported by the world), ``CANCELLED``, ``UNALIGNED`` (L: the end wall came before the robot
 was parallel at the distance setpoint, so it had to stop short of docking; an L docking is
 judged where it meets the end wall: one still landing that holds the stop rule's band there
-docks), ``FAULT`` (set by a
+docks; and any docking that ends, its trim at rest included, with its estimate beyond the
+stop's docked bands, ``StopRuleConfig.docked_distance_band_mm`` / ``docked_angle_band_rad``),
+``FAULT`` (set by a
 driver, e.g. the ROS node when wheel speeds stop arriving), ``SENSOR_FAULT`` (a range sensor
 silent, or its readings disagree with the wheel odometry) and ``TRACKING_FAULT`` (the wheels do
 not follow their setpoints, or the wheel loop's output stopped or froze): see
@@ -274,6 +276,17 @@ class StopRuleConfig:
     # steer straight (both wheels at the base speed), so that the wheels turn alike when
     # they are stopped and their coast adds no turn (a robot whose motors lag)
     settle_straight: bool = False
+    # A docking ends docked only where its own estimate lies within docked_distance_band_mm
+    # of its distance setpoint and docked_angle_band_rad of parallel (0: not judged); beyond
+    # either it ends unaligned, which a retry may take up. What the stop rule lets through
+    # is far inside; what it catches: an L that meets its end wall in FINAL however far its
+    # side drifted (vc200.yaml: one docked 43.6 mm off), and a trim at rest whose last pulse
+    # leaves the robot where it lies (one at 0.28 rad)
+    # (10 mm: the end-wall band's reach, twice issue 14's 5 mm p95; 0.05 rad, five times its
+    # 0.01: the figures of every other shipped profile stay put, their worst docked trial in
+    # 1000 per wall 5.7 mm and 0.040 rad)
+    docked_distance_band_mm: float = non_negative(10.0)
+    docked_angle_band_rad: float = non_negative(0.05)
 
     def __post_init__(self) -> None:
         require(
@@ -572,6 +585,8 @@ def legacy_preset() -> DockingConfig:
         run_in_s=0.0,
         aim_at_rest_s=0.0,
         stop_rule="legacy",
+        docked_distance_band_mm=0.0,  # (the script's band is judged alone)
+        docked_angle_band_rad=0.0,
         zero_angle_in_band=True,
         allocation="clamp",
         settle_time_s=0.0,
@@ -1329,7 +1344,7 @@ class DockingController:
         still = np.abs(wheel_rad_s).max(axis=1) < REST_SPEED_RAD_S
         late = trimming & ~pulsing & still & (self.phase_time_s >= cfg.trim_timeout_s - spare)
         spent = spent | late
-        self._enter(_DOCKED, aligned | spent)
+        self._dock(aligned | spent, error, angle)
         # (a robot whose sidestep changed its stage is judged against its next heading at
         # the next step, still at rest)
         begin = judged & ~reached & ~spent & ~changed
@@ -1449,7 +1464,7 @@ class DockingController:
         if cfg.stop.landing_time_s > 0:
             landed = (phase == _ALIGN) & (self.phase_time_s >= cfg.stop.landing_time_s - spare)
             done_side = done_side & landed
-        self._enter(self._done, done_side & ~tgt.is_l)
+        self._end_side(done_side & ~tgt.is_l, error, at_rest)
         self._enter(_FINAL, done_side & tgt.is_l)
 
         coast = speed_mm_s * cfg.stop.stop_time_s
@@ -1467,10 +1482,33 @@ class DockingController:
         if cfg.trim.trim_enabled:  # (the trim sets the angle: the distance alone is judged)
             band = cfg.corner.end_wall_band_mm or cfg.stop.distance_tolerance_mm
             landed_here = ok & (np.abs(error) <= band)
-        self._enter(self._done, at_front & ((phase == _FINAL) | ((phase == _ALIGN) & landed_here)))
+        ended = at_front & ((phase == _FINAL) | ((phase == _ALIGN) & landed_here))
+        self._end_side(ended, error, at_rest)
         phase = self.phase
         self._enter(Phase.UNALIGNED, at_front & ((phase == _APPROACH) | (phase == _ALIGN)))
         self._check_timeouts()
+
+    def _end_side(self, mask: BoolArray, error: FloatArray, angle: FloatArray) -> None:
+        """The side docking of the robots in ``mask`` is over: they trim at rest
+        (TrimConfig), or are done (``_dock``)."""
+        if self._done == _TRIM:
+            self._enter(_TRIM, mask)
+        else:
+            self._dock(mask, error, angle)
+
+    def _dock(self, mask: BoolArray, error: FloatArray, angle: FloatArray) -> None:
+        """The robots in ``mask`` end their docking: docked where their distance ``error``
+        and ``angle`` estimates lie within the stop's docked bands, else unaligned."""
+        stop = self.config.stop
+        off = np.zeros(len(mask), dtype=bool)
+        for band, value in (
+            (stop.docked_distance_band_mm, error),
+            (stop.docked_angle_band_rad, angle),
+        ):
+            if band > 0:
+                off |= ~(np.abs(value) <= band)  # (NaN: beyond)
+        self._enter(_DOCKED, mask & ~off)
+        self._enter(Phase.UNALIGNED, mask & off)
 
     def _check_timeouts(self) -> None:
         limits = self._phase_limits_s[self.phase]
