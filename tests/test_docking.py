@@ -1,3 +1,5 @@
+from typing import Optional
+
 import numpy as np
 import pytest
 
@@ -306,13 +308,18 @@ def test_the_stop_rule_counts_each_wheels_own_run_on() -> None:
         base.with_values(wheel_coast_s=(0.3, -1.0))
 
 
-def _corner_run(angle: float, off_mm: float = 0.0, **overrides: object) -> Phase:
+def _corner_run(
+    angle: float, off_mm: float = 0.0, entered: Optional[Phase] = None, **overrides: object
+) -> Phase:
     """An L robot turned ``angle``, 400 mm short of its end wall stop at 2.6 rad/s (3.3 s: it
     is still landing when it gets there), that drives along its heading to ``off_mm`` beyond
-    the side setpoint there: the phase it ends in (or enters: the trim's)."""
+    the side setpoint there (``entered``: in that phase from the start): the phase it ends in
+    (or enters: the trim's)."""
     from nodes.control.geometry import sensor_ranges
 
     ctrl = _controller(**overrides)
+    if entered is not None:
+        ctrl._enter(entered, np.ones(1, bool))
     wheels = np.array([[2.6, 2.6]])
     speed = 2.6 * ctrl.config.wheel_radius_mm
     front = 700.0
@@ -339,19 +346,7 @@ def test_an_l_docking_is_judged_where_it_meets_the_end_wall() -> None:
 def _final_at_end_wall(off_mm: float, **overrides: object) -> Phase:
     """An L robot in FINAL, parallel ``off_mm`` beyond its side setpoint (its side drifted),
     driving into its end wall stop: the phase it ends in."""
-    from nodes.control.geometry import sensor_ranges
-
-    ctrl = _controller(**overrides)
-    ctrl._enter(Phase.FINAL, np.ones(1, bool))
-    wheels = np.array([[2.6, 2.6]])
-    side = np.array([sensor_ranges(500.0 + off_mm, 0.0, ctrl.config.layout)], dtype=float)
-    front = 500.0
-    for _ in range(200):
-        ctrl.step(side, np.full((1, 2), front), wheels, 0.02)
-        front -= 2.6 * ctrl.config.wheel_radius_mm * 0.02
-        if ctrl.phase[0] >= Phase.DOCKED:
-            break
-    return Phase(ctrl.phase[0])
+    return _corner_run(0.0, off_mm, Phase.FINAL, **overrides)
 
 
 def test_a_docking_that_ends_beyond_the_docked_bands_is_unaligned() -> None:
