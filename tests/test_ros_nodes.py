@@ -70,40 +70,69 @@ def _launch_single(ros: RosMaster, tmp_path: Path, *args: str):
     )
 
 
-def _last_pwm_after(ros: RosMaster, tmp_path: Path, victim: str) -> list:
-    """Start a docking, SIGINT ``victim``, return the last PWM values seen on both topics."""
-    launch = _launch_single(ros, tmp_path)
-    assert echo_once(ros, topics.PHASE) is not None
-    log = {}
-    echo = {
-        t: ros.start(["rostopic", "echo", "-p", t], tmp_path / f"echo{i}.log")
-        for i, t in enumerate((topics.LEFT_PWM, topics.RIGHT_PWM))
-    }
-    time.sleep(4.0)
-    pid = ros.run(["rosnode", "info", victim]).stdout
-    node_pid = int(pid.split("Pid: ")[1].split()[0])
+def _pwm_after_sigint(ros: RosMaster, tmp_path: Path, victim: str) -> list:
+    """Once a docking drives both wheels, SIGINT node ``victim``; the (sim receipt time, PWM)
+    rows of both PWM topics, taken once both read 0 (or 30 s passed) and a second more."""
+    logs = [tmp_path / f"pwm{i}.log" for i in range(2)]
+    echo = [
+        ros.start(["rostopic", "echo", "-p", t], log)
+        for t, log in zip((topics.LEFT_PWM, topics.RIGHT_PWM), logs)
+    ]
+
+    def last() -> list:
+        return [rows[-1][1] if rows else None for rows in map(_pwm_log, logs)]
+
+    deadline = time.monotonic() + 60.0
+    info = ""
+    while "Pid: " not in info and time.monotonic() < deadline:  # until it has registered
+        info = ros.run(["rosnode", "info", victim], timeout_s=60).stdout
+    node_pid = int(info.split("Pid: ")[1].split()[0])
+    while time.monotonic() < deadline and not all(last()):
+        time.sleep(0.05)  # until both wheels are driven (not before the docking, nor after)
+    moving = last()
+    assert all(moving), f"the wheels were not driven before the SIGINT: {moving}"
     os.kill(node_pid, signal.SIGINT)
-    time.sleep(2.0)
-    for proc in echo.values():
+    # wait on state, not for a fixed time: roslaunch's teardown, and with the docking node
+    # gone the lockstep simulator steps only every lockstep_timeout_s of wall time, take a
+    # second or more on a loaded machine
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and last() != [0.0, 0.0]:
+        time.sleep(0.2)
+    time.sleep(1.0)  # ... and it stays 0
+    for proc in echo:
         ros.stop(proc)
-    ros.stop(launch)
-    for i, t in enumerate(echo):
-        lines = [
-            ln
-            for ln in (tmp_path / f"echo{i}.log").read_text().splitlines()
-            if ln and ln[0].isdigit()
-        ]
-        log[t] = float(lines[-1].split(",")[1])
-    return list(log.values())
+    return [_pwm_log(log) for log in logs]
 
 
 @pytest.mark.parametrize("victim", ["/wheel_controller_node", "/docking_node"])
-def test_sigint_leaves_pwm_zero(ros: RosMaster, tmp_path: Path, victim: str) -> None:
-    """SIGINT to the wheel node: it sends PWM 0 on shutdown. SIGINT to the docking node: it
-    sends zero setpoints on shutdown and the wheel node, seeing them go stale, PWM 0."""
-    assert _last_pwm_after(ros, tmp_path, victim) == [0.0, 0.0]
+def test_sigint_in_docking_launch_leaves_pwm_zero(
+    ros: RosMaster, tmp_path: Path, victim: str
+) -> None:
+    """Ctrl-C of one node of docking.launch mid-docking: its nodes are ``required``, so the
+    launch ends them all, and the wheel node's shutdown hook sends PWM 0 last."""
+    launch = _launch_single(ros, tmp_path)
+    rows = _pwm_after_sigint(ros, tmp_path, victim)
+    ros.stop(launch)
+    assert [wheel[-1][1] for wheel in rows] == [0.0, 0.0], [wheel[-5:] for wheel in rows]
     log = (tmp_path / "launch.log").read_text()
     assert log.count("docking-distance prediction off (no ~model_path)") == 1
+
+
+def test_sigint_to_the_docking_node_alone_leaves_pwm_zero(ros: RosMaster, tmp_path: Path) -> None:
+    """SIGINT to the docking node mid-docking, the wheel node living on (nodes started one by
+    one): in lockstep it answers only stamped setpoints, so the docking node's last zero
+    setpoints are not what stops it; its setpoints go stale (~stale_timeout_s, 0.2 s of sim
+    time) and from then on it sends PWM 0, within 0.3 s (sim) of the last PWM it drove."""
+    wheels = _start_loop(ros, tmp_path)
+    rows = _pwm_after_sigint(ros, tmp_path, "/docking_node")
+    assert wheels.poll() is None, "the wheel node died with the docking node"
+    for wheel in rows:
+        assert wheel[-1][1] == 0.0, wheel[-5:]
+        driven_s = max(t for t, v in wheel if v != 0.0)
+        stopped_s = min(t for t, v in wheel if v == 0.0 and t >= driven_s)
+        assert stopped_s - driven_s <= 0.3, (driven_s, stopped_s)
+    time.sleep(2.0)
+    assert abs(_speed_m_s(ros)) < 0.005
 
 
 # The phases of a docking under way: a test that needs "docking has started" waits for any of
