@@ -70,6 +70,21 @@ def _launch_single(ros: RosMaster, tmp_path: Path, *args: str):
     )
 
 
+def _last_pwm(logs: list) -> list:
+    """The last PWM value of each ``rostopic echo -p`` log (None before its first)."""
+    return [rows[-1][1] if rows else None for rows in map(_pwm_log, logs)]
+
+
+def wait_pwm_zero(logs: list, timeout_s: float = 30.0) -> None:
+    """Wait on state, not for a fixed time: until the last PWM of every ``rostopic echo -p``
+    log is 0 (or ``timeout_s`` of wall time passed), then one second more, in which it stays
+    0 (the caller asserts it)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and any(v != 0.0 for v in _last_pwm(logs)):
+        time.sleep(0.2)
+    time.sleep(1.0)
+
+
 def _pwm_after_sigint(ros: RosMaster, tmp_path: Path, victim: str) -> list:
     """Once a docking drives both wheels, SIGINT node ``victim``; the (sim receipt time, PWM)
     rows of both PWM topics, taken once both read 0 (or 30 s passed) and a second more."""
@@ -79,26 +94,19 @@ def _pwm_after_sigint(ros: RosMaster, tmp_path: Path, victim: str) -> list:
         for t, log in zip((topics.LEFT_PWM, topics.RIGHT_PWM), logs)
     ]
 
-    def last() -> list:
-        return [rows[-1][1] if rows else None for rows in map(_pwm_log, logs)]
-
     deadline = time.monotonic() + 60.0
     info = ""
     while "Pid: " not in info and time.monotonic() < deadline:  # until it has registered
         info = ros.run(["rosnode", "info", victim], timeout_s=60).stdout
     node_pid = int(info.split("Pid: ")[1].split()[0])
-    while time.monotonic() < deadline and not all(last()):
+    while time.monotonic() < deadline and not all(_last_pwm(logs)):
         time.sleep(0.05)  # until both wheels are driven (not before the docking, nor after)
-    moving = last()
+    moving = _last_pwm(logs)
     assert all(moving), f"the wheels were not driven before the SIGINT: {moving}"
     os.kill(node_pid, signal.SIGINT)
-    # wait on state, not for a fixed time: roslaunch's teardown, and with the docking node
-    # gone the lockstep simulator steps only every lockstep_timeout_s of wall time, take a
-    # second or more on a loaded machine
-    deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline and last() != [0.0, 0.0]:
-        time.sleep(0.2)
-    time.sleep(1.0)  # ... and it stays 0
+    # roslaunch's teardown, and with the docking node gone the lockstep simulator's slow
+    # steps, take a second or more on a loaded machine
+    wait_pwm_zero(logs)
     for proc in echo:
         ros.stop(proc)
     return [_pwm_log(log) for log in logs]
@@ -131,8 +139,7 @@ def test_sigint_to_the_docking_node_alone_leaves_pwm_zero(ros: RosMaster, tmp_pa
         driven_s = max(t for t, v in wheel if v != 0.0)
         stopped_s = min(t for t, v in wheel if v == 0.0 and t >= driven_s)
         assert stopped_s - driven_s <= 0.3, (driven_s, stopped_s)
-    time.sleep(2.0)
-    assert abs(_speed_m_s(ros)) < 0.005
+    assert _comes_to_rest(ros) < 0.005
 
 
 # The phases of a docking under way: a test that needs "docking has started" waits for any of
@@ -493,6 +500,18 @@ def _speed_m_s(ros: RosMaster) -> float:
     return float(odom.split("linear:")[1].split("x:")[1].split()[0])
 
 
+def _comes_to_rest(ros: RosMaster, timeout_s: float = 30.0) -> float:
+    """The robot's ground-truth speed [m/s] once below 5 mm/s, or the last one seen after
+    ``timeout_s`` of wall time (waits on state: with a node gone the lockstep simulator steps
+    only every lockstep_timeout_s, so a second of wall time can be 0.2 s of sim time)."""
+    deadline = time.monotonic() + timeout_s
+    speed = abs(_speed_m_s(ros))
+    while speed >= 0.005 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        speed = abs(_speed_m_s(ros))
+    return speed
+
+
 def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     ros: RosMaster, tmp_path: Path
 ) -> None:
@@ -507,8 +526,7 @@ def test_remapped_sensor_that_stops_publishing_stops_the_robot(
     ).read_text()[-2000:]
     log = (tmp_path / "docking.log").read_text()
     assert "phase approach" in log  # it did dock on the remapped topic before the loss
-    time.sleep(2.0)
-    assert abs(_speed_m_s(ros)) < 0.005
+    assert _comes_to_rest(ros) < 0.005
 
 
 def test_kill_9_of_the_wheel_node_ends_in_tracking_fault(ros: RosMaster, tmp_path: Path) -> None:
@@ -526,8 +544,7 @@ def test_kill_9_of_the_wheel_node_ends_in_tracking_fault(ros: RosMaster, tmp_pat
     last_pwm_s = _pwm_log(tmp_path / "pwm.log")[-1][0]
     assert 0.0 <= fault_s - last_pwm_s <= 0.3, (last_pwm_s, fault_s)
     assert "data: True" in (echo_once(ros, topics.MOTOR_STOP) or "")
-    time.sleep(2.0)
-    assert abs(_speed_m_s(ros)) < 0.005
+    assert _comes_to_rest(ros) < 0.005
 
 
 def test_frozen_side_topic_ends_in_sensor_fault_with_pwm_0(ros: RosMaster, tmp_path: Path) -> None:
