@@ -151,6 +151,7 @@ wheels:
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
+    brake_boost_s: 0.0
     rein_pwm_s: 0.0
   right:
     pid:
@@ -177,6 +178,7 @@ wheels:
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
+    brake_boost_s: 0.0
     rein_pwm_s: 0.0
 legacy_wheels:
   left:
@@ -204,6 +206,7 @@ legacy_wheels:
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
+    brake_boost_s: 0.0
     rein_pwm_s: 0.0
   right:
     pid:
@@ -230,6 +233,7 @@ legacy_wheels:
     motor_gain_rad_s_per_pwm: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
+    brake_boost_s: 0.0
     rein_pwm_s: 0.0
 trials:
   distance_mm:

@@ -36,7 +36,10 @@ motor stable: ``wheel_response_s``):
   drawn motor whose dead zone lies above the offset otherwise coasts on for seconds, and on
   the VC200 spread, seed 0, 400 straight trials, 151 docked against 351 with it), and
   ``overrun_brake_rad_s = OVERRUN_BRAKE_RAD_S`` brakes a moving wheel that overruns its
-  setpoint with its PWM inside the dead zone (a drawn motor far slower than the fit);
+  setpoint with its PWM inside the dead zone (a drawn motor far slower than the fit), and
+  ``brake_boost_s = tau_b`` doubles the brake of a stopping wheel that stays behind a ramp
+  to rest in ``2 tau_b`` (a drawn motor several times slower than the fit, which the fit's
+  brake let coast on for 150-250 mm into an L's end wall);
 - ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
   its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
   behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
@@ -230,12 +233,16 @@ def _wheel(
     wheel["search_delay_s"] = round(delay_s, 4)
     wheel["stall_fraction"] = STALL_FRACTION if spread else 0.0
     wheel["rein_pwm_s"] = round(REIN_FRACTION * wheel["stall_ramp_pwm_s"], 2)
-    wheel["brake_pwm_per_rad_s"] = brake_gain(motor, braked_stop_s(response_s, delay_s))
+    braked_s = braked_stop_s(response_s, delay_s)
+    wheel["brake_pwm_per_rad_s"] = brake_gain(motor, braked_s)
     # with a spread, the brake opposes the motion from the dead zone the driving showed (the
     # fit's gain; without one the offset is the fitted dead zone, which brakes the fit better)
     wheel["motor_gain_rad_s_per_pwm"] = round(k, 6) if spread else 0.0
     # ... and brakes a moving wheel that overruns its setpoint (a drawn motor far slower)
     wheel["overrun_brake_rad_s"] = OVERRUN_BRAKE_RAD_S if spread else 0.0
+    # ... and boosts the brake of a wheel slowing slower than the braked lag asks (a drawn
+    # motor far slower than the fit: its fit's brake let it coast on)
+    wheel["brake_boost_s"] = round(braked_s, 4) if spread else 0.0
     # ... and halves the brake of a wheel it turned backward (a drawn motor far stronger and
     # quicker: braked past rest within the command delay)
     wheel["brake_learn"] = spread
@@ -737,7 +744,8 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             f" {trim.get('trim_max_pulses')} pulses: controllers.default.trim; an L meeting"
             f" its end wall within {SIDESTEP_MAX_MM:g} mm docks there:"
             " controllers.default.corner), a wheel its stop's brake turns backward halves its"
-            " brake (wheels.<side>.brake_learn) and a robot that swings about the wall's angle"
+            " brake (wheels.<side>.brake_learn), one its brake slows too little doubles it"
+            " (wheels.<side>.brake_boost_s) and a robot that swings about the wall's angle"
             " halves its alignment PID (controllers.default.steering.align_learn_swings;"
             " vc200.yaml: ~0.009 rad p95)"
         )

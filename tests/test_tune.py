@@ -254,7 +254,9 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
         REIN_FRACTION,
         STALL_FRACTION,
         START_S,
+        braked_stop_s,
         tuned_controller,
+        wheel_response_s,
     )
 
     robot = load_config(None).sim.robot
@@ -292,6 +294,11 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     assert fixed["wheels"]["right"]["overrun_brake_rad_s"] == 0.0
     # ... and learns a gentler brake where one reverses its wheel, and from swings
     assert wheels["left"]["brake_learn"] is True and fixed["wheels"]["left"]["brake_learn"] is False
+    # ... and boosts the brake of a wheel slowing slower than the braked lag it tunes for
+    drawn = replace(robot, motor_spread=spread, actuation_delay_s=0.01)
+    braked = braked_stop_s(wheel_response_s(drawn), 0.01)
+    assert braked > 0 and wheels["left"]["brake_boost_s"] == pytest.approx(braked, abs=1e-4)
+    assert fixed["wheels"]["left"]["brake_boost_s"] == 0.0
     steering = tuned["controllers"]["default"]["steering"]
     assert steering["align_learn_swings"] == ALIGN_LEARN_SWINGS > 0
 

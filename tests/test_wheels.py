@@ -191,6 +191,64 @@ def test_a_strong_quick_motor_braked_into_reverse_learns_a_gentler_brake() -> No
     assert max(learnt[1:]) < 0.5 * min(fixed[1:])
 
 
+def _stop_of(motor_lag_x: float, boost: bool) -> tuple:
+    """The VC200 profile's tuned wheel loops on its fit's motors with their lags times
+    ``motor_lag_x`` (no speed noise), driven at 2.7 rad/s until steady and then told to stop,
+    with or without brake_boost_s: (run-on [rad] of the slower wheel, the fastest either
+    turns backward [rad/s], the boost's largest factor)."""
+    from dataclasses import asdict, replace
+    from pathlib import Path
+
+    from nodes.sim.settings import load_config
+    from pipeline.tune import _Wheels
+
+    profile = Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml"
+    config = load_config(profile)
+    robot = config.sim.robot
+    slow = {
+        side: replace(
+            getattr(robot, side),
+            time_constant_s=motor_lag_x * getattr(robot, side).time_constant_s,
+            coast_time_constant_s=motor_lag_x * getattr(robot, side).coast_time_constant_s,
+        )
+        for side in ("left_motor", "right_motor")
+    }
+    robot = replace(robot, speed_noise_rad_s=0.0, **slow)
+    tuned = {"wheels": {side: asdict(getattr(config.wheels, side)) for side in ("left", "right")}}
+    assert tuned["wheels"]["left"]["brake_boost_s"] > 0  # (agv-sim tune sets it with a spread)
+    if not boost:
+        for side in ("left", "right"):
+            tuned["wheels"][side]["brake_boost_s"] = 0.0
+    wheels = _Wheels(robot, tuned, 1)
+    for _ in range(int(40.0 / 0.02)):
+        wheels.step(np.full((1, 2), 2.7))
+    run_on, backward, most = 0.0, 0.0, 1.0
+    for _ in range(int(15.0 / 0.02)):
+        speeds = wheels.step(np.zeros((1, 2)))[0]
+        run_on += float(speeds.max()) * 0.02
+        backward = max(backward, -float(speeds.min()))
+        most = max(most, float(wheels.loops.loops.boost.max()))
+    return run_on, backward, most
+
+
+@pytest.mark.parametrize("lag_x", [2.0, 4.0, 6.0])
+def test_a_slow_motor_s_stop_is_boosted_and_let_go_before_it_reverses(lag_x: float) -> None:
+    """brake_boost_s: on motors 2-6 x slower than the fit (the VC200 spread's slow end) the
+    fit's brake lets the wheels run on for 1.8-5.2 rad (87-247 mm of a 47 mm wheel); boosted,
+    for at most 0.8 of that at 2 x and half of it at 6 x, and they never roll back (the boost
+    ends before rest, within twice the command delay). On the fit's own motors it never
+    engages: their stop is the same to the bit."""
+    plain, _, _ = _stop_of(lag_x, boost=False)
+    boosted, back, most = _stop_of(lag_x, boost=True)
+    assert plain > 1.7 * lag_x / 2.0, plain
+    assert boosted < (0.8 if lag_x < 4.0 else 0.65 if lag_x < 6.0 else 0.55) * plain, (
+        boosted,
+        plain,
+    )
+    assert most > 2.0 and back == 0.0, (most, back)
+    assert _stop_of(1.0, boost=True) == _stop_of(1.0, boost=False)
+
+
 def test_a_moving_wheel_that_overruns_its_setpoint_inside_its_dead_zone_is_braked() -> None:
     """overrun_brake_rad_s: a wheel told to move that turns more than that faster than asked,
     while its loop's PWM has dropped below the dead zone (it would coast), gets the brake's

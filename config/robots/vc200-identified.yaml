@@ -103,6 +103,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_boost_s: 0.0
     brake_learn: false
     brake_pwm_per_rad_s: 7.79
     dead_zone_offset_pwm: 458.706
@@ -121,6 +122,7 @@ wheels:
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
+    brake_boost_s: 0.0
     brake_learn: false
     brake_pwm_per_rad_s: 8.148
     dead_zone_offset_pwm: 429.844

@@ -65,6 +65,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_boost_s: 0.0
     brake_learn: false
     brake_pwm_per_rad_s: 13.038
     dead_zone_offset_pwm: 305.627
@@ -83,6 +84,7 @@ wheels:
     stall_ramp_pwm_s: 0.0
   right:
     anti_windup: true
+    brake_boost_s: 0.0
     brake_learn: false
     brake_pwm_per_rad_s: 26.63
     dead_zone_offset_pwm: 425.466

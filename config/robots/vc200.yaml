@@ -41,9 +41,10 @@
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
 # tune: per step, rescaled per robot, up to 20 pulses: controllers.default.trim; an L meeting
 # tune: its end wall within 10 mm docks there: controllers.default.corner), a wheel its stop's
-# tune: brake turns backward halves its brake (wheels.<side>.brake_learn) and a robot that
-# tune: swings about the wall's angle halves its alignment PID
-# tune: (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95).
+# tune: brake turns backward halves its brake (wheels.<side>.brake_learn), one its brake slows
+# tune: too little doubles it (wheels.<side>.brake_boost_s) and a robot that swings about the
+# tune: wall's angle halves its alignment PID (controllers.default.steering.align_learn_swings;
+# tune: vc200.yaml: ~0.009 rad p95).
 controllers:
   default:
     align_pid:
@@ -120,6 +121,7 @@ sim:
 wheels:
   left:
     anti_windup: true
+    brake_boost_s: 0.3093
     brake_learn: true
     brake_pwm_per_rad_s: 6.956
     dead_zone_offset_pwm: 239.42
@@ -138,6 +140,7 @@ wheels:
     stall_ramp_pwm_s: 28.4
   right:
     anti_windup: true
+    brake_boost_s: 0.3093
     brake_learn: true
     brake_pwm_per_rad_s: 14.207
     dead_zone_offset_pwm: 305.134

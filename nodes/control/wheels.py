@@ -29,9 +29,11 @@ so a motor with a high gain above its dead zone (a VC200 fit: ~1 rad/s per PWM) 
 setpoint instead of at the ramp's overshoot. ``brake_pwm_per_rad_s`` (0, off, in the fixed and
 legacy loops) brakes a wheel told to stop that still turns: the PWM opposes its motion, so a
 motor that would coast for a second (a VC200 identified from its rides' commands) stops in a
-few tenths. ``rein_pwm_s`` (0, off, in the fixed and legacy loops) lowers the integral of a
-wheel far faster than asked (the monitor's runaway threshold) at that rate: a motor far
-stronger than the fit turns a few PWM into several times its setpoint.
+few tenths, and ``brake_boost_s`` (0, off) boosts that brake where the wheel slows far slower
+than that (a motor several times slower than the fit). ``rein_pwm_s`` (0, off, in the fixed
+and legacy loops) lowers the integral of a wheel far faster than asked (the monitor's runaway
+threshold) at that rate: a motor far stronger than the fit turns a few PWM into several times
+its setpoint.
 """
 
 from __future__ import annotations
@@ -57,6 +59,13 @@ DEAD_ZONE_AVERAGE_S = 0.5
 # a braked wheel turning this fast against its motion was braked too hard
 # (WheelConfig.brake_learn): above the encoders' and the speed noise's scatter at rest
 BRAKE_REVERSE_RAD_S = 0.1
+# WheelConfig.brake_boost_s: the most a stop's brake force is boosted by; the least speed a
+# boosted stop begins at (a docking's stop, not the end of a trim pulse, whose wheel is still
+# speeding up when it is braked); and the share of that speed a wheel may lag its ramp by
+# (one near rest creeps on past the ramp's end)
+BRAKE_BOOST_MAX = 16.0
+BOOST_FROM_RAD_S = 2.0
+BOOST_MARGIN = 0.15
 
 
 @dataclass(frozen=True)
@@ -122,6 +131,16 @@ class WheelConfig:
     # delay, every stop and every trim pulse the same way (the VC200 spread: draws 1.7 x the
     # fit's gain and 3 x quicker, a trim that turned each pulse back). False: the gain as set
     brake_learn: bool = False
+    # ... and a braked wheel whose speed stays above a ramp from its speed when the stop
+    # began (past the command delay, search_delay_s) to rest in twice this time doubles its
+    # brake's force beyond the dead zone every quarter of this time it stays so (up to
+    # BRAKE_BOOST_MAX x), and a boosted brake lets go once the wheel, slowing as it does, would
+    # reach rest within the command delay (braked past rest, a slow motor rolls back for
+    # seconds): a motor several times slower than the fit (the VC200 spread's lags of 4-8 s)
+    # is braked as hard as its lag asks, where the fit's brake let it coast on for 150-250 mm
+    # (into an L's end wall). ``agv-sim tune`` sets the braked lag it tunes for, with a
+    # spread. 0: off
+    brake_boost_s: float = non_negative(0.0)
     # A wheel more than REIN_FACTOR times as fast as asked, plus REIN_MARGIN_RAD_S (the
     # monitor's runaway at its defaults), lowers its integral, and with the search its floor,
     # by this much PWM per second on top of the PID's own: a motor far stronger than the loop
@@ -264,6 +283,7 @@ class WheelController:
             "motor_gain_rad_s_per_pwm",
             "overrun_brake_rad_s",
             "brake_learn",
+            "brake_boost_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -277,6 +297,7 @@ class WheelController:
         self._stall_ramp, self._stall_speed, self._stall_fraction = values[8:11]
         self._any_ramp = bool(np.any(np.asarray(self._stall_ramp) > 0))
         self.search = DeadZoneSearch(np.asarray(values[11], dtype=bool), values[12], shape)
+        self._delay_s = np.asarray(values[12], dtype=float)  # the motor's command delay
         self._brake = values[13]
         self._any_brake = bool(np.any(np.asarray(self._brake) > 0))
         self._rein = values[14]
@@ -294,6 +315,16 @@ class WheelController:
         self.brake_scale = np.ones(shape)
         self._stop_braked = np.zeros(shape, dtype=bool)
         self._halved = np.zeros(shape, dtype=bool)
+        # with the boost: its time, how long this stop has braked, the speed it began at, and
+        # its brake force's factor in this stop
+        self._boost_s = np.asarray(values[18], dtype=float)
+        self._any_boost = bool(np.any(self._boost_s > 0))
+        self._braked_s = np.zeros(shape)
+        self._brake_from = np.zeros(shape)
+        self.boost = np.ones(shape)
+        self._last_along = np.zeros(shape)
+        self._decel = np.zeros(shape)  # rad/s^2, smoothed over a few steps
+        self.released = np.zeros(shape, dtype=bool)  # a boosted brake let go in this stop
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -317,6 +348,10 @@ class WheelController:
         self.brake_scale[mask] = 1.0
         self._stop_braked[mask] = False
         self._halved[mask] = False
+        self._braked_s[mask] = 0.0
+        self.boost[mask] = 1.0
+        self._decel[mask] = 0.0
+        self.released[mask] = False
         self.search.arm(mask)
         if self.driven is not None:
             self.driven.arm(mask)
@@ -328,6 +363,10 @@ class WheelController:
         self.brake_scale = self.brake_scale[index]
         self._stop_braked = self._stop_braked[index]
         self._halved = self._halved[index]
+        self._braked_s, self._brake_from = self._braked_s[index], self._brake_from[index]
+        self.boost = self.boost[index]
+        self._last_along, self._decel = self._last_along[index], self._decel[index]
+        self.released = self.released[index]
         self.search.take(index)
         if self.driven is not None:
             self.driven.take(index)
@@ -385,11 +424,16 @@ class WheelController:
         if self.driven is not None:
             self.driven.observe(result, target, measured_rad_s, dt_s)
         if self._any_brake:
-            result = self._braked(result, moving, measured_rad_s, target)
+            result = self._braked(result, moving, measured_rad_s, target, dt_s)
         return result
 
     def _braked(
-        self, pwm: FloatArray, moving: BoolArray, measured_rad_s: FloatArray, target: FloatArray
+        self,
+        pwm: FloatArray,
+        moving: BoolArray,
+        measured_rad_s: FloatArray,
+        target: FloatArray,
+        dt_s: float,
     ) -> FloatArray:
         """WheelConfig.brake_pwm_per_rad_s: the PWM of a wheel told to stop that still turns
         in its last direction of motion opposes it (within the PWM limit); with
@@ -416,9 +460,51 @@ class WheelController:
             overrun &= self.direction * pwm < base
             braking = braking | overrun
             speed = np.where(overrun, excess, along)
-        force = np.minimum(base + rate * speed, self.pwm_limit)
+        excess = rate * speed
+        if self._any_boost:
+            excess = excess * self._boosted(braking & ~moving, moving, along, dt_s)
+        force = np.minimum(base + excess, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
+
+    def _boosted(
+        self, braking: BoolArray, moving: BoolArray, along: FloatArray, dt_s: float
+    ) -> FloatArray:
+        """WheelConfig.brake_boost_s: each wheel's brake force factor in this stop, doubled
+        every quarter of its boost time that it stays above a ramp from the speed it began
+        braking at to rest in twice that time."""
+        boost_s = np.where(self._boost_s > 0, self._boost_s, np.inf)
+        first = braking & (self._braked_s == 0.0)
+        self._brake_from = np.where(first, along, self._brake_from)
+        self._braked_s = np.where(braking, self._braked_s + dt_s, self._braked_s)
+        # (the ramp begins once the brake reaches the motor: search_delay_s, its command delay)
+        late_s = np.maximum(self._braked_s - self._delay_s, 0.0)
+        ramp = self._brake_from * np.maximum(0.0, 1.0 - late_s / (2.0 * boost_s))
+        # (by more than a share of that speed: a wheel near rest creeps past the ramp's end)
+        margin = BOOST_MARGIN * self._brake_from
+        behind = braking & (along > ramp + margin) & (self._brake_from >= BOOST_FROM_RAD_S)
+        rate = np.where(first, 0.0, (self._last_along - along) / dt_s)
+        self._decel = np.where(braking, 0.5 * (self._decel + rate), 0.0)
+        self._last_along = along
+        # (no more once it slows as fast as the ramp: the boost it has still reaches it)
+        behind &= self._decel < self._brake_from / (2.0 * boost_s)
+        grown = self.boost * 2.0 ** (dt_s / (0.25 * boost_s))
+        self.boost = np.where(behind, np.minimum(grown, BRAKE_BOOST_MAX), self.boost)
+        # a boost ends once the wheel would come to rest within twice the command delay at the
+        # rate it slows now (what it commands reaches the motor that much later, its slowing
+        # still growing): a slow motor braked past rest rolls back for seconds; the plain
+        # brake takes it to rest
+        horizon = 2.0 * (self._delay_s + dt_s)
+        let_go = braking & (self.boost > 1.0) & (along <= self._decel * horizon)
+        self.released = self.released | let_go
+        self.boost = np.where(self.released, 1.0, self.boost)
+        # a wheel driven again, or at rest, begins its next stop afresh
+        afresh = moving | (along < REST_SPEED_RAD_S)
+        boost = self.boost
+        self._braked_s = np.where(afresh, 0.0, self._braked_s)
+        self.boost = np.where(afresh, 1.0, self.boost)
+        self.released = self.released & ~afresh
+        return boost
 
     def _learnt(self, braking: BoolArray, moving: BoolArray, along: FloatArray) -> FloatArray:
         """WheelConfig.brake_learn: each wheel's brake gain scale, halved where its stop's
