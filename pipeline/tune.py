@@ -68,7 +68,8 @@ motor stable: ``wheel_response_s``):
   unless they are drawn per trial (``motor_spread``); on calm motors without a spread, with
   the stop's own band and fitted pulses where these turn the robot as fitted; on motors
   drawn per trial, with pulses fitted to the nominal motors, SPREAD_TRIM_PULSES of them in
-  SIDESTEP_TRIM_S, an L docking at its end wall within SIDESTEP_MAX_MM
+  SIDESTEP_TRIM_S, a sidestep beyond SPREAD_SIDESTEP_BAND_MM, an L docking at its end wall
+  within SIDESTEP_MAX_MM
   (``corner.end_wall_band_mm``), each wheel's brake halved where it reverses the wheel
   (``wheels.<side>.brake_learn``) and the alignment PID halved for a robot that swings
   (``steering.align_learn_swings = ALIGN_LEARN_SWINGS``; 0 and false without a spread);
@@ -345,6 +346,14 @@ SIDESTEP_TRIM_S = 120.0
 # WheelConfig.brake_learn, 965 / 974, 22 / 17 trims spun; with TrimConfig's 12 pulses in 60 s
 # and no learning 968 / 944)
 SPREAD_TRIM_PULSES = 20
+# ... and a docking trimmed parallel beyond the stop's docked distance band sidesteps at rest
+# (TrimConfig.trim_distance_band_mm; its moving stop keeps the 2 mm band): vc200.yaml, seeds
+# 0-2, 1000 L trials each, docked 996 / 988 / 992 against 993 / 986 / 988, the straight
+# dockings the same (none ends that far off), no collision. Before the brake boost
+# (WheelConfig.brake_boost_s) its slow draws overran an L's front stop by up to 253 mm, and
+# a sidestep's forward pivot there ran into the end wall (seed 0, trial 727); at 6 or 8 mm
+# the straight dockings' sidesteps cost more than they rescue (979 / 983 docked of 1000)
+SPREAD_SIDESTEP_BAND_MM = 10.0
 # ... and its alignment PID's output halved after this many swings of its angle error
 # (SteeringConfig.align_learn_swings: the spread's slowest draws, lagging 3-5 s, held a limit
 # cycle in ALIGN until it timed out; vc200.yaml, seed 0, 1000 trials per wall, trimmed:
@@ -591,6 +600,7 @@ def _tuned(
                 **_fitted_pulse(pulse),
                 trim_max_pulses=SPREAD_TRIM_PULSES,
                 trim_timeout_s=SIDESTEP_TRIM_S,
+                trim_distance_band_mm=SPREAD_SIDESTEP_BAND_MM,
             )
             # ... and an L still landing at the end wall docks (then trimmed) as far off as a
             # sidestep would take out, though none is made (vc200.yaml, 1000 L trials, seeds
@@ -738,11 +748,15 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             "controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95)"
         )
     elif trim.get("trim_enabled") and p95 <= TRIM_REACH_RAD:
+        band = trim.get("trim_distance_band_mm") or 0.0
+        sidestep = (
+            f", one more than {band:g} mm off its side setpoint sidesteps there" if band else ""
+        )
         verdict += (
             "; its motors are drawn per trial, so a docking that comes to rest outside the band"
             f" is trimmed there by {fitted.replace('these', 'its nominal')}, up to"
-            f" {trim.get('trim_max_pulses')} pulses: controllers.default.trim; an L meeting"
-            f" its end wall within {SIDESTEP_MAX_MM:g} mm docks there:"
+            f" {trim.get('trim_max_pulses')} pulses{sidestep}: controllers.default.trim; an L"
+            f" meeting its end wall within {SIDESTEP_MAX_MM:g} mm docks there:"
             " controllers.default.corner), a wheel its stop's brake turns backward halves its"
             " brake (wheels.<side>.brake_learn), one its brake slows too little doubles it"
             " (wheels.<side>.brake_boost_s) and a robot that swings about the wall's angle"

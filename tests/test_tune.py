@@ -8,7 +8,13 @@ import yaml
 
 from nodes.sim.settings import load_config
 from nodes.simrun.cli import main
-from pipeline.tune import RETRY_HOLD_S, SPREAD_RETRY_HOLD_S, SPREAD_TRIM_PULSES
+from pipeline.tune import (
+    RETRY_HOLD_S,
+    SIDESTEP_BAND_MM,
+    SPREAD_RETRY_HOLD_S,
+    SPREAD_SIDESTEP_BAND_MM,
+    SPREAD_TRIM_PULSES,
+)
 
 # a slow, weak robot like the calibrated VC200: the fixed defaults fail on it
 SLOW = {
@@ -424,6 +430,9 @@ def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: 
     assert tuned.trim.trim_enabled and tuned.trim.trim_learn
     assert (tuned.trim.trim_stop_angle_rad > 0.006) == (name != "vc200-nominal.yaml")
     assert (tuned.trim.trim_max_pulses == SPREAD_TRIM_PULSES) == (name == "vc200.yaml")
+    # ... and sidesteps beyond its band: the scattering one's 3 mm, the drawn one's 10 mm
+    bands = {"vc200.yaml": SPREAD_SIDESTEP_BAND_MM, "vc200-identified.yaml": SIDESTEP_BAND_MM}
+    assert tuned.trim.trim_distance_band_mm == bands.get(name, 0.0)
     # ... and an L still landing at the end wall docks as far off as a sidestep takes out
     assert (tuned.corner.end_wall_band_mm > 0) == (name != "vc200-nominal.yaml")
 

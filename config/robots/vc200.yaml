@@ -39,12 +39,13 @@
 # tune: its dockings' angle at rest should reach about 0.0206 rad p95, beyond the stop's 0.006
 # tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
-# tune: per step, rescaled per robot, up to 20 pulses: controllers.default.trim; an L meeting
-# tune: its end wall within 10 mm docks there: controllers.default.corner), a wheel its stop's
-# tune: brake turns backward halves its brake (wheels.<side>.brake_learn), one its brake slows
-# tune: too little doubles it (wheels.<side>.brake_boost_s) and a robot that swings about the
-# tune: wall's angle halves its alignment PID (controllers.default.steering.align_learn_swings;
-# tune: vc200.yaml: ~0.009 rad p95).
+# tune: per step, rescaled per robot, up to 20 pulses, one more than 10 mm off its side setpoint
+# tune: sidesteps there: controllers.default.trim; an L meeting its end wall within 10 mm docks
+# tune: there: controllers.default.corner), a wheel its stop's brake turns backward halves its
+# tune: brake (wheels.<side>.brake_learn), one its brake slows too little doubles it
+# tune: (wheels.<side>.brake_boost_s) and a robot that swings about the wall's angle halves its
+# tune: alignment PID (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad
+# tune: p95).
 controllers:
   default:
     align_pid:
@@ -74,7 +75,7 @@ controllers:
       - 0.3228
     trim:
       trim_dead_steps: 1
-      trim_distance_band_mm: 0.0
+      trim_distance_band_mm: 10.0
       trim_enabled: true
       trim_learn: true
       trim_max_pulses: 20
