@@ -160,15 +160,24 @@ def test_tune_trims_a_scattering_robot_loosely_and_a_calm_one_with_fitted_pulses
     assert tuned["controllers"]["default"]["corner"]["end_wall_band_mm"] == SIDESTEP_MAX_MM
     assert tuned["sim"]["max_time_s"] >= 150.0 + scattering["trim_timeout_s"]
     # motors drawn per trial: the nominal motors' pulses, more of them, a longer trim and
-    # horizon, the end wall's band, no sidestep
-    from pipeline.tune import SIDESTEP_TRIM_S, SPREAD_TRIM_PULSES
+    # horizon, the end wall's band, a sidestep beyond the docked band only (its moving stop
+    # keeps the stop's own band)
+    from pipeline.tune import (
+        SIDESTEP_TRIM_S,
+        SPREAD_SIDESTEP_BAND_MM,
+        SPREAD_TRIM_PULSES,
+        STOP_TOLERANCE_MM,
+    )
 
     spread = load_config(profiles / "vc200.yaml").sim.robot
     drawn = tuned_controller(spread)
     trim = drawn["controllers"]["default"]["trim"]
     assert trim["trim_enabled"] and trim["trim_learn"] and trim["trim_dead_steps"] == 1
     assert "trim_stop_angle_rad" not in trim and 0.007 < trim["trim_turn_per_step_rad"] < 0.010
-    assert trim["trim_max_pulses"] == SPREAD_TRIM_PULSES and trim["trim_distance_band_mm"] == 0
+    assert trim["trim_max_pulses"] == SPREAD_TRIM_PULSES
+    assert trim["trim_distance_band_mm"] == SPREAD_SIDESTEP_BAND_MM == SIDESTEP_MAX_MM
+    stop = drawn["controllers"]["default"]["stop"]
+    assert stop["distance_tolerance_mm"] == STOP_TOLERANCE_MM < SIDESTEP_BAND_MM
     assert trim["trim_timeout_s"] == SIDESTEP_TRIM_S
     assert drawn["sim"]["max_time_s"] >= 150.0 + SIDESTEP_TRIM_S
     assert drawn["controllers"]["default"]["corner"]["end_wall_band_mm"] == SIDESTEP_MAX_MM
@@ -288,7 +297,8 @@ def test_a_profile_tuned_again_keeps_no_trim_of_an_earlier_tune(tmp_path: Path) 
     noted = tune_profile(old, tuned)
     trim = load_config(tuned).default_controller.trim
     assert trim == load_config(source).default_controller.trim
-    assert trim.trim_distance_band_mm == 0.0 and trim.trim_stop_angle_rad == 0.03
+    # (its own sidestep band, not the earlier 3 mm; the loose stop band, not the earlier one)
+    assert trim.trim_distance_band_mm == 10.0 and trim.trim_stop_angle_rad == 0.03
     assert "trim_stop_angle_rad" not in noted.tuned["controllers"]["default"]["trim"]
 
 
