@@ -603,10 +603,10 @@ def _tuned(
                 trim_distance_band_mm=SPREAD_SIDESTEP_BAND_MM,
             )
             # ... and an L still landing at the end wall docks (then trimmed) as far off as a
-            # sidestep would take out, though none is made (vc200.yaml, 1000 L trials, seeds
-            # 0 / 1 / 2: docked 997 / 988 / 990 against 991 / 978 / 986 within the stop's
-            # band, p95 3.1-3.2 mm against 3.1; with the sidestep too 994 on seed 0, and the
-            # straight angle p95 0.0095 rad against 0.0085)
+            # sidestep takes out (measured before the sidestep was made beyond
+            # SPREAD_SIDESTEP_BAND_MM, vc200.yaml, 1000 L trials, seeds 0 / 1 / 2: docked 997 /
+            # 988 / 990 against 991 / 978 / 986 within the stop's band, p95 3.1-3.2 mm against
+            # 3.1)
             tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": SIDESTEP_MAX_MM}
             _trim_horizon(tuned, SIDESTEP_TRIM_S)
             # ... and its slow draws' alignment swings past the retry corridor and back
