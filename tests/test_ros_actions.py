@@ -18,7 +18,7 @@ import pytest
 from nodes.common import topics
 from nodes.rosio.dock_goal import DockCode, UndockCode
 from pipeline.launcher import RosMaster, echo_once
-from tests.test_ros_nodes import _pwm_log, _start_loop, _wait_docking, wait_pwm_zero
+from tests.test_ros_nodes import _pwm_log, _start_loop, _wait_docking, _wait_pwm_zero
 
 pytestmark = pytest.mark.ros
 
@@ -176,7 +176,7 @@ def test_cancel_and_a_new_goal_preempt_with_wheels_at_zero(ros: RosMaster, tmp_p
         },
     ]
     cancelled, preempted, new = _run_client(ros, tmp_path, steps)
-    wait_pwm_zero([tmp_path / "pwm.log"])
+    _wait_pwm_zero([tmp_path / "pwm.log"])
     ros.stop(pwm)
     ros.stop(launch)
     for ended in (cancelled, preempted):

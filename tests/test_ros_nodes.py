@@ -75,13 +75,21 @@ def _last_pwm(logs: list) -> list:
     return [rows[-1][1] if rows else None for rows in map(_pwm_log, logs)]
 
 
-def wait_pwm_zero(logs: list, timeout_s: float = 30.0) -> None:
-    """Wait on state, not for a fixed time: until the last PWM of every ``rostopic echo -p``
-    log is 0 (or ``timeout_s`` of wall time passed), then one second more, in which it stays
-    0 (the caller asserts it)."""
+def _polled(probe: Any, done: Any, timeout_s: float, every_s: float = 0.2) -> Any:
+    """Wait on state, not for a fixed time: ``probe()`` every ``every_s`` until ``done`` of
+    its value, or ``timeout_s`` of wall time passed; the last value."""
     deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and any(v != 0.0 for v in _last_pwm(logs)):
-        time.sleep(0.2)
+    value = probe()
+    while not done(value) and time.monotonic() < deadline:
+        time.sleep(every_s)
+        value = probe()
+    return value
+
+
+def _wait_pwm_zero(logs: list, timeout_s: float = 30.0) -> None:
+    """Until the last PWM of every ``rostopic echo -p`` log is 0 (or ``timeout_s`` passed),
+    then one second more, in which it stays 0 (the caller asserts it)."""
+    _polled(lambda: _last_pwm(logs), lambda last: all(v == 0.0 for v in last), timeout_s)
     time.sleep(1.0)
 
 
@@ -94,19 +102,21 @@ def _pwm_after_sigint(ros: RosMaster, tmp_path: Path, victim: str) -> list:
         for t, log in zip((topics.LEFT_PWM, topics.RIGHT_PWM), logs)
     ]
 
-    deadline = time.monotonic() + 60.0
-    info = ""
-    while "Pid: " not in info and time.monotonic() < deadline:  # until it has registered
-        info = ros.run(["rosnode", "info", victim], timeout_s=60).stdout
+    # once the node has registered, and both wheels are driven (not before the docking, nor
+    # after it)
+    info = _polled(
+        lambda: ros.run(["rosnode", "info", victim], timeout_s=60).stdout,
+        lambda text: "Pid: " in text,
+        60.0,
+        0.0,
+    )
     node_pid = int(info.split("Pid: ")[1].split()[0])
-    while time.monotonic() < deadline and not all(_last_pwm(logs)):
-        time.sleep(0.05)  # until both wheels are driven (not before the docking, nor after)
-    moving = _last_pwm(logs)
+    moving = _polled(lambda: _last_pwm(logs), all, 60.0, 0.05)
     assert all(moving), f"the wheels were not driven before the SIGINT: {moving}"
     os.kill(node_pid, signal.SIGINT)
     # roslaunch's teardown, and with the docking node gone the lockstep simulator's slow
     # steps, take a second or more on a loaded machine
-    wait_pwm_zero(logs)
+    _wait_pwm_zero(logs)
     for proc in echo:
         ros.stop(proc)
     return [_pwm_log(log) for log in logs]
@@ -504,11 +514,7 @@ def _comes_to_rest(ros: RosMaster, timeout_s: float = 30.0) -> float:
     """The robot's ground-truth speed [m/s] once below 5 mm/s, or the last one seen after
     ``timeout_s`` of wall time (waits on state: with a node gone the lockstep simulator steps
     only every lockstep_timeout_s, so a second of wall time can be 0.2 s of sim time)."""
-    deadline = time.monotonic() + timeout_s
-    speed = abs(_speed_m_s(ros))
-    while speed >= 0.005 and time.monotonic() < deadline:
-        time.sleep(0.2)
-        speed = abs(_speed_m_s(ros))
+    speed: float = _polled(lambda: abs(_speed_m_s(ros)), lambda v: v < 0.005, timeout_s)
     return speed
 
 

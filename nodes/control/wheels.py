@@ -135,7 +135,7 @@ class WheelConfig:
     # began (past the command delay, search_delay_s) to rest in twice this time doubles its
     # brake's force beyond the dead zone every quarter of this time it stays so (up to
     # BRAKE_BOOST_MAX x), and a boosted brake lets go once the wheel, slowing as it does, would
-    # reach rest within the command delay (braked past rest, a slow motor rolls back for
+    # reach rest within twice the command delay (braked past rest, a slow motor rolls back for
     # seconds): a motor several times slower than the fit (the VC200 spread's lags of 4-8 s)
     # is braked as hard as its lag asks, where the fit's brake let it coast on for 150-250 mm
     # (into an L's end wall). ``agv-sim tune`` sets the braked lag it tunes for, with a
@@ -472,21 +472,22 @@ class WheelController:
     ) -> FloatArray:
         """WheelConfig.brake_boost_s: each wheel's brake force factor in this stop, doubled
         every quarter of its boost time that it stays above a ramp from the speed it began
-        braking at to rest in twice that time."""
+        braking at to rest in twice that time, and 1 again once it is let go."""
         boost_s = np.where(self._boost_s > 0, self._boost_s, np.inf)
         first = braking & (self._braked_s == 0.0)
         self._brake_from = np.where(first, along, self._brake_from)
         self._braked_s = np.where(braking, self._braked_s + dt_s, self._braked_s)
-        # (the ramp begins once the brake reaches the motor: search_delay_s, its command delay)
-        late_s = np.maximum(self._braked_s - self._delay_s, 0.0)
-        ramp = self._brake_from * np.maximum(0.0, 1.0 - late_s / (2.0 * boost_s))
-        # (by more than a share of that speed: a wheel near rest creeps past the ramp's end)
-        margin = BOOST_MARGIN * self._brake_from
-        behind = braking & (along > ramp + margin) & (self._brake_from >= BOOST_FROM_RAD_S)
         rate = np.where(first, 0.0, (self._last_along - along) / dt_s)
         self._decel = np.where(braking, 0.5 * (self._decel + rate), 0.0)
         self._last_along = along
-        # (no more once it slows as fast as the ramp: the boost it has still reaches it)
+        # (the ramp begins once the brake reaches the motor: search_delay_s, its command delay)
+        late_s = np.maximum(self._braked_s - self._delay_s, 0.0)
+        ramp = self._brake_from * np.maximum(0.0, 1.0 - late_s / (2.0 * boost_s))
+        # (by more than a share of that speed: a wheel near rest creeps past the ramp's end;
+        # and no more once it slows as fast as the ramp: the boost it has still reaches it)
+        margin = BOOST_MARGIN * self._brake_from
+        behind = braking & ~self.released & (along > ramp + margin)
+        behind &= self._brake_from >= BOOST_FROM_RAD_S
         behind &= self._decel < self._brake_from / (2.0 * boost_s)
         grown = self.boost * 2.0 ** (dt_s / (0.25 * boost_s))
         self.boost = np.where(behind, np.minimum(grown, BRAKE_BOOST_MAX), self.boost)
@@ -495,14 +496,12 @@ class WheelController:
         # still growing): a slow motor braked past rest rolls back for seconds; the plain
         # brake takes it to rest
         horizon = 2.0 * (self._delay_s + dt_s)
-        let_go = braking & (self.boost > 1.0) & (along <= self._decel * horizon)
-        self.released = self.released | let_go
-        self.boost = np.where(self.released, 1.0, self.boost)
+        self.released |= braking & (self.boost > 1.0) & (along <= self._decel * horizon)
+        boost = np.where(self.released, 1.0, self.boost)
         # a wheel driven again, or at rest, begins its next stop afresh
         afresh = moving | (along < REST_SPEED_RAD_S)
-        boost = self.boost
         self._braked_s = np.where(afresh, 0.0, self._braked_s)
-        self.boost = np.where(afresh, 1.0, self.boost)
+        self.boost = np.where(afresh, 1.0, boost)
         self.released = self.released & ~afresh
         return boost
 
