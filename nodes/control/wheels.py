@@ -497,7 +497,8 @@ class WheelController:
         # brake takes it to rest
         horizon = 2.0 * (self._delay_s + dt_s)
         self.released |= braking & (self.boost > 1.0) & (along <= self._decel * horizon)
-        boost = np.where(self.released, 1.0, self.boost)
+        # (a wheel not in a stop, e.g. one driven again and braked for overrunning, gets none)
+        boost = np.where(self.released | ~braking, 1.0, self.boost)
         # a wheel driven again, or at rest, begins its next stop afresh
         afresh = moving | (along < REST_SPEED_RAD_S)
         self._braked_s = np.where(afresh, 0.0, self._braked_s)
