@@ -153,6 +153,8 @@ wheels:
     brake_learn: false
     brake_boost_s: 0.0
     rein_pwm_s: 0.0
+    gain_learn_swings: 0
+    gain_swing_rad_s: 1.5
   right:
     pid:
       kp: 6.0
@@ -180,6 +182,8 @@ wheels:
     brake_learn: false
     brake_boost_s: 0.0
     rein_pwm_s: 0.0
+    gain_learn_swings: 0
+    gain_swing_rad_s: 1.5
 legacy_wheels:
   left:
     pid:
@@ -208,6 +212,8 @@ legacy_wheels:
     brake_learn: false
     brake_boost_s: 0.0
     rein_pwm_s: 0.0
+    gain_learn_swings: 0
+    gain_swing_rad_s: 1.5
   right:
     pid:
       kp: 6.0
@@ -235,6 +241,8 @@ legacy_wheels:
     brake_learn: false
     brake_boost_s: 0.0
     rein_pwm_s: 0.0
+    gain_learn_swings: 0
+    gain_swing_rad_s: 1.5
 trials:
   distance_mm:
   - 250.0

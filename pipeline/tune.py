@@ -39,7 +39,9 @@ motor stable: ``wheel_response_s``):
   setpoint with its PWM inside the dead zone (a drawn motor far slower than the fit), and
   ``brake_boost_s = tau_b`` doubles the brake of a stopping wheel that stays behind a ramp
   to rest in ``2 tau_b`` (a drawn motor several times slower than the fit, which the fit's
-  brake let coast on for 150-250 mm into an L's end wall);
+  brake let coast on for 150-250 mm into an L's end wall), and ``gain_learn_swings =
+  GAIN_LEARN_SWINGS`` halves the PI gains of a wheel whose speed swings quickly about its
+  setpoint (a drawn motor far quicker and stronger than the fit, whose loop limit-cycles);
 - ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
   its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
   behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
@@ -153,6 +155,12 @@ STALL_FRACTION = 0.5
 # this fraction of that ramp (on the VC200 spread, seed 0: 99.8 / 99.6 % docked against 99.3 /
 # 98.7 % without; the whole ramp 99.0 / 98.8 %, a quarter 99.7 / 99.6 %)
 REIN_FRACTION = 0.5
+# ... and a wheel whose speed swings across its setpoint this many times in a row, quickly,
+# halves its PI gains (WheelConfig.gain_learn_swings; the VC200 spread, seeds 0-2, 3000
+# trials each, docked straight / L at swings beyond 1 rad/s: off 2975 / 2977, 8 2982 / 2977,
+# 6 2980 / 2977; a healthy docking on the fitted motors swings at most 6 times in a row, the
+# limit cycles 20-40)
+GAIN_LEARN_SWINGS = 8
 # a profile whose gains vary: the monitor waits, before a wheel short of its reference counts
 # as stalled, for the response of a wheel loop on a motor this many standard deviations weaker
 # than the fit (on the VC200 spread, 0.23 s against 0.1: 99.9 / 99.7 % docked against 98.5 /
@@ -247,6 +255,9 @@ def _wheel(
     # ... and halves the brake of a wheel it turned backward (a drawn motor far stronger and
     # quicker: braked past rest within the command delay)
     wheel["brake_learn"] = spread
+    # ... and halves the PI gains of a wheel whose speed swings quickly about its setpoint (a
+    # drawn motor far quicker and stronger: its loop, tuned for the fit, limit-cycles)
+    wheel["gain_learn_swings"] = GAIN_LEARN_SWINGS if spread else 0
     return wheel
 
 
@@ -759,9 +770,10 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             f" meeting its end wall within {SIDESTEP_MAX_MM:g} mm docks there:"
             " controllers.default.corner), a wheel its stop's brake turns backward halves its"
             " brake (wheels.<side>.brake_learn), one its brake slows too little doubles it"
-            " (wheels.<side>.brake_boost_s) and a robot that swings about the wall's angle"
-            " halves its alignment PID (controllers.default.steering.align_learn_swings;"
-            " vc200.yaml: ~0.009 rad p95)"
+            " (wheels.<side>.brake_boost_s), one whose speed swings quickly about its"
+            " setpoint halves its PI gains (wheels.<side>.gain_learn_swings) and a robot that"
+            " swings about the wall's angle halves its alignment PID"
+            " (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95)"
         )
     elif trim.get("trim_enabled"):
         pulses = (

@@ -106,6 +106,33 @@ def test_the_pulses_spent_end_the_docking_as_it_lies_and_a_long_trim_times_out()
     assert moving.phase[0] == Phase.TIMEOUT
 
 
+def _aligning_until_late(distance_mm: float, **values: object) -> Phase:
+    """A straight docking (setpoint 500 mm) in ALIGN that drives on parallel at
+    ``distance_mm`` past a 2 s ALIGN timeout (never within the stop's 2 mm): its phase."""
+    config = DockingConfig().with_values(align_timeout_s=2.0, **values)
+    ctrl = DockingController(config, 1)
+    targets = DockingTargets(np.full(1, 500.0), np.full(1, 2.6), np.zeros(1, bool), np.zeros(1))
+    ctrl.start(targets, np.ones(1, bool))
+    ctrl._enter(Phase.ALIGN, np.ones(1, bool))
+    front, rear = sensor_ranges(distance_mm, 0.0, ctrl.config.layout)
+    side = np.array([[float(front), float(rear)]])
+    for _ in range(150):
+        ctrl.step(side, np.full((1, 2), np.nan), np.full((1, 2), 2.6), 0.02)
+        if ctrl.phase[0] != Phase.ALIGN:
+            break
+    return Phase(int(ctrl.phase[0]))
+
+
+def test_a_docking_near_its_setpoint_at_align_s_timeout_is_trimmed_there() -> None:
+    """ALIGN's timeout with the trim on: a robot within the stop's docked bands (10 mm, 0.05
+    rad) ends its side docking there, trimmed at rest (a robot whose wheels settle slower
+    than the stop band asks comes near its setpoint but never within 2 mm and the angle band
+    at once); beyond them, or without the trim, it times out."""
+    assert _aligning_until_late(506.0, trim_enabled=True) == Phase.TRIM
+    assert _aligning_until_late(515.0, trim_enabled=True) == Phase.TIMEOUT
+    assert _aligning_until_late(506.0) == Phase.TIMEOUT
+
+
 def _identified(trim: bool) -> AgvConfig:
     config = load_config(IDENTIFIED)
     controller = config.default_controller

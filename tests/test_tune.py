@@ -256,6 +256,7 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
         ABOVE_SDS,
         ALIGN_LEARN_SWINGS,
         BELOW_SDS,
+        GAIN_LEARN_SWINGS,
         OVERRUN_BRAKE_RAD_S,
         REIN_FRACTION,
         STALL_FRACTION,
@@ -305,6 +306,9 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     braked = braked_stop_s(wheel_response_s(drawn), 0.01)
     assert braked > 0 and wheels["left"]["brake_boost_s"] == pytest.approx(braked, abs=1e-4)
     assert fixed["wheels"]["left"]["brake_boost_s"] == 0.0
+    # ... and halves the PI gains of a wheel that swings quickly about its setpoint
+    assert wheels["right"]["gain_learn_swings"] == GAIN_LEARN_SWINGS > 0
+    assert fixed["wheels"]["right"]["gain_learn_swings"] == 0
     steering = tuned["controllers"]["default"]["steering"]
     assert steering["align_learn_swings"] == ALIGN_LEARN_SWINGS > 0
 

@@ -359,6 +359,63 @@ def test_a_wheel_far_faster_than_asked_is_reined_in() -> None:
     assert searching.search.least_pwm[0] == pytest.approx(470.0 - rein)
 
 
+def _swinging(wheel: WheelController, period_steps: int, steps: int) -> None:
+    """Drive ``wheel`` (3 robots: forward, backward, forward) at 3 rad/s with its measured
+    speed 2 rad/s above and then below the setpoint, turn about every ``period_steps``."""
+    setpoint = np.array([3.0, -3.0, 3.0])
+    for k in range(steps):
+        above = (k // period_steps) % 2 == 0
+        wheel.compute_pwm(setpoint, setpoint + np.sign(setpoint) * (2.0 if above else -2.0), 0.02)
+
+
+def test_a_wheel_that_swings_quickly_about_its_setpoint_halves_its_pi_gains() -> None:
+    """gain_learn_swings: a wheel whose speed swings across its setpoint (beyond
+    gain_swing_rad_s either way) that many times in a row, each within GAIN_SWING_S of the one
+    before, halves its PI gains (down to GAIN_SCALE_FLOOR), in either direction of motion;
+    swings seconds apart (a steering's slow swing) do not count; a new trial starts at full
+    gain; off (the fixed loops), never."""
+    from dataclasses import replace
+
+    from nodes.control.wheels import GAIN_SCALE_FLOOR, GAIN_SWING_S
+
+    assert WheelControlConfig().left.gain_learn_swings == 0
+    left = WheelControlConfig().left
+    # (the tuned loops' PI: no derivative, which the learning leaves as it is)
+    pid = replace(left.pid, kd=0.0)
+    base = replace(left, pid=pid, measurement_filter_s=0.0, gain_learn_swings=4)
+    wheel = WheelController(base, 3)
+    _swinging(wheel, 5, 5 * 4)  # (the first swing starts the run: 3 in a row)
+    assert wheel.gain_scale.tolist() == [1.0, 1.0, 1.0]
+    _swinging(wheel, 5, 5 * 2)
+    assert wheel.gain_scale.tolist() == [0.5, 0.5, 0.5]
+    _swinging(wheel, 5, 5 * 200)
+    assert wheel.gain_scale.tolist() == [GAIN_SCALE_FLOOR] * 3
+    # halved gains: the same error moves the PWM half as much (kp), and the integral half as
+    # fast (ki)
+    learnt, full = wheel, WheelController(base, 3)
+    for loop in (learnt, full):
+        loop.reset(np.ones(3, dtype=bool))
+        loop.compute_pwm(np.full(3, 3.0), np.full(3, 3.0), 0.02)
+    moved = [
+        loop.compute_pwm(np.full(3, 3.0), np.full(3, 2.0), 0.02)
+        - loop.compute_pwm(np.full(3, 3.0), np.full(3, 3.0), 0.02)
+        for loop in (learnt, full)
+    ]
+    np.testing.assert_allclose(moved[0], GAIN_SCALE_FLOOR * moved[1], rtol=0.05)
+    # (swings within the band do not count)
+    small = WheelController(replace(base, gain_swing_rad_s=2.5), 3)
+    _swinging(small, 5, 500)
+    assert small.gain_scale.tolist() == [1.0, 1.0, 1.0]
+    wheel.arm(np.ones(3, dtype=bool))
+    assert wheel.gain_scale.tolist() == [1.0, 1.0, 1.0]
+    slow = WheelController(base, 3)
+    _swinging(slow, int(1.5 * GAIN_SWING_S / 0.02), 2000)
+    assert slow.gain_scale.tolist() == [1.0, 1.0, 1.0]
+    plain = WheelController(replace(base, gain_learn_swings=0), 3)
+    _swinging(plain, 5, 500)
+    assert plain.gain_scale.tolist() == [1.0, 1.0, 1.0]
+
+
 def test_pwm_is_limited() -> None:
     wheel = WheelController(WheelControlConfig().left, 1)
     assert wheel.compute_pwm(np.array([300.0]), np.array([0.0]), 0.02)[0] == 1000.0

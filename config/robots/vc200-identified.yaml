@@ -108,6 +108,7 @@ wheels:
     brake_pwm_per_rad_s: 7.79
     dead_zone_offset_pwm: 458.706
     dead_zone_search: false
+    gain_learn_swings: 0
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
@@ -127,6 +128,7 @@ wheels:
     brake_pwm_per_rad_s: 8.148
     dead_zone_offset_pwm: 429.844
     dead_zone_search: false
+    gain_learn_swings: 0
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true

@@ -70,6 +70,7 @@ wheels:
     brake_pwm_per_rad_s: 13.038
     dead_zone_offset_pwm: 305.627
     dead_zone_search: false
+    gain_learn_swings: 0
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
@@ -89,6 +90,7 @@ wheels:
     brake_pwm_per_rad_s: 26.63
     dead_zone_offset_pwm: 425.466
     dead_zone_search: false
+    gain_learn_swings: 0
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true

@@ -43,9 +43,10 @@
 # tune: sidesteps there: controllers.default.trim; an L meeting its end wall within 10 mm docks
 # tune: there: controllers.default.corner), a wheel its stop's brake turns backward halves its
 # tune: brake (wheels.<side>.brake_learn), one its brake slows too little doubles it
-# tune: (wheels.<side>.brake_boost_s) and a robot that swings about the wall's angle halves its
-# tune: alignment PID (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad
-# tune: p95).
+# tune: (wheels.<side>.brake_boost_s), one whose speed swings quickly about its setpoint halves
+# tune: its PI gains (wheels.<side>.gain_learn_swings) and a robot that swings about the wall's
+# tune: angle halves its alignment PID (controllers.default.steering.align_learn_swings;
+# tune: vc200.yaml: ~0.009 rad p95).
 controllers:
   default:
     align_pid:
@@ -127,6 +128,7 @@ wheels:
     brake_pwm_per_rad_s: 6.956
     dead_zone_offset_pwm: 239.42
     dead_zone_search: true
+    gain_learn_swings: 8
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.463328
     offset_trim: true
@@ -146,6 +148,7 @@ wheels:
     brake_pwm_per_rad_s: 14.207
     dead_zone_offset_pwm: 305.134
     dead_zone_search: true
+    gain_learn_swings: 8
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.226843
     offset_trim: true

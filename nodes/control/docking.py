@@ -350,7 +350,8 @@ class CornerConfig:
 @dataclass(frozen=True)
 class FailureConfig:
     """When a docking gives up: no valid side reading for wall_lost_time_s, or a phase that
-    lasts longer than its timeout."""
+    lasts longer than its timeout (with the trim at rest on, a robot in ALIGN at its timeout
+    within the stop's docked bands ends its side docking there instead: README "Phases")."""
 
     wall_lost_time_s: float = positive(0.5)
     approach_timeout_s: float = positive(60.0)
@@ -1464,6 +1465,8 @@ class DockingController:
         if cfg.stop.landing_time_s > 0:
             landed = (phase == _ALIGN) & (self.phase_time_s >= cfg.stop.landing_time_s - spare)
             done_side = done_side & landed
+        if cfg.trim.trim_enabled:
+            done_side |= self._late_landing(ok & (phase == _ALIGN), error, at_rest)
         self._end_side(done_side & ~tgt.is_l, error, at_rest)
         self._enter(_FINAL, done_side & tgt.is_l)
 
@@ -1487,6 +1490,20 @@ class DockingController:
         phase = self.phase
         self._enter(Phase.UNALIGNED, at_front & ((phase == _APPROACH) | (phase == _ALIGN)))
         self._check_timeouts()
+
+    def _late_landing(self, aligning: BoolArray, error: FloatArray, angle: FloatArray) -> BoolArray:
+        """The ``aligning`` robots at ALIGN's timeout whose distance ``error`` and ``angle``
+        at rest lie within the stop's docked bands: their side docking ends there, trimmed at
+        rest (a robot whose wheels settle slower than the stop band asks is near its setpoint
+        but never within 2 mm and the angle band at once)."""
+        stop = self.config.stop
+        late = aligning & (self.phase_time_s > self._phase_limits_s[_ALIGN])
+        near = np.abs(error) <= (stop.docked_distance_band_mm or stop.distance_tolerance_mm)
+        near &= np.abs(angle) <= (
+            stop.docked_angle_band_rad or self.config.trim.trim_stop_angle_rad
+        )
+        result: BoolArray = late & near
+        return result
 
     def _end_side(self, mask: BoolArray, error: FloatArray, angle: FloatArray) -> None:
         """The side docking of the robots in ``mask`` is over: they trim at rest

@@ -66,6 +66,11 @@ BRAKE_REVERSE_RAD_S = 0.1
 BRAKE_BOOST_MAX = 16.0
 BOOST_FROM_RAD_S = 2.0
 BOOST_MARGIN = 0.15
+# WheelConfig.gain_learn_swings: a swing counts toward a run within this long of the one
+# before (a loop's own limit cycle swings its wheel every 0.1-0.3 s, a steering's swing on a
+# slow motor every few seconds); and the least share of its PI gains a wheel's swings leave
+GAIN_SWING_S = 1.0
+GAIN_SCALE_FLOOR = 0.125
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,20 @@ class WheelConfig:
     # several times its setpoint, which its ki takes too long to give back. 0: off (the fixed
     # and legacy loops); ``agv-sim tune`` sets it with the stall ramp.
     rein_pwm_s: float = non_negative(0.0)
+    # A moving wheel whose speed swings across its setpoint, from more than gain_swing_rad_s
+    # above it to more than that below (or back), this many times in a row, each swing
+    # within GAIN_SWING_S of the one before, halves its PI gains for the rest of the trial
+    # (again after as many more, down to GAIN_SCALE_FLOOR; the integral it holds is kept): a
+    # motor far quicker and stronger than the fit its gains were tuned for (the VC200 spread's
+    # draws at 0.2-0.3 x the fit's lag and 1.3-2.4 x its gain) holds its loop in a limit
+    # cycle at 2-5 Hz, 20-40 such swings in a row, that its steering cannot settle (ALIGN
+    # timed out; a healthy docking swings at most 6 times in a row beyond 1 rad/s). The
+    # swing's 1.5 rad/s is ten times the VC200 profile's speed noise (docked of 3000 trials
+    # per wall, straight / L: 2981 / 2982 at 1.5, 2982 / 2980 at 2, 2982 / 2977 at 1, 2974
+    # straight at 0.75; off 2975 / 2977). 0: off (the fixed and legacy loops); ``agv-sim
+    # tune`` sets it with a spread.
+    gain_learn_swings: int = non_negative(0)
+    gain_swing_rad_s: float = positive(1.5)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -284,6 +303,8 @@ class WheelController:
             "overrun_brake_rad_s",
             "brake_learn",
             "brake_boost_s",
+            "gain_learn_swings",
+            "gain_swing_rad_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -325,6 +346,15 @@ class WheelController:
         self._last_along = np.zeros(shape)
         self._decel = np.zeros(shape)  # rad/s^2, smoothed over a few steps
         self.released = np.zeros(shape, dtype=bool)  # a boosted brake let go in this stop
+        # with the gain learning: each wheel's share of its PI gains, the side of its setpoint
+        # it last swung to (0: none yet), its swings in a row and the time since its last one
+        self._gain_swings = np.asarray(values[19], dtype=np.int64)
+        self._gain_swing = np.asarray(values[20], dtype=float)
+        self._any_gain_learn = bool(np.any(self._gain_swings > 0))
+        self.gain_scale = np.ones(shape)
+        self._swing_side = np.zeros(shape)
+        self._swings = np.zeros(shape, dtype=np.int64)
+        self._since_swing_s = np.full(shape, np.inf)
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -352,6 +382,10 @@ class WheelController:
         self.boost[mask] = 1.0
         self._decel[mask] = 0.0
         self.released[mask] = False
+        self.gain_scale[mask] = 1.0
+        self._swing_side[mask] = 0.0
+        self._swings[mask] = 0
+        self._since_swing_s[mask] = np.inf
         self.search.arm(mask)
         if self.driven is not None:
             self.driven.arm(mask)
@@ -367,6 +401,8 @@ class WheelController:
         self.boost = self.boost[index]
         self._last_along, self._decel = self._last_along[index], self._decel[index]
         self.released = self.released[index]
+        self.gain_scale, self._swing_side = self.gain_scale[index], self._swing_side[index]
+        self._swings, self._since_swing_s = self._swings[index], self._since_swing_s[index]
         self.search.take(index)
         if self.driven is not None:
             self.driven.take(index)
@@ -398,7 +434,13 @@ class WheelController:
             # ... and one that resumes the other way starts its integral afresh
             turned = self._hold & moving & (direction * self.direction < 0)
             self.pid.integral = np.where(turned, 0.0, self.pid.integral)
-        out = self.pid(target, self._filter(measured_rad_s, dt_s), dt_s, active=moving)
+        measured = self._filter(measured_rad_s, dt_s)
+        setpoint = target
+        if self._any_gain_learn:
+            # (the PID's error scaled: its kp and ki, with the integral it holds as it is)
+            scale = self._learn_gain(moving, target, measured_rad_s, dt_s)
+            setpoint = np.where(scale < 1.0, measured + scale * (target - measured), target)
+        out = self.pid(setpoint, measured, dt_s, active=moving)
         stalled = self._ramp(moving, target, direction, measured_rad_s, dt_s)
         if self._any_rein:
             self._rein_in(moving, target, direction, measured_rad_s, dt_s)
@@ -515,6 +557,27 @@ class WheelController:
         self.brake_scale = np.where(reversed_, 0.5 * self.brake_scale, self.brake_scale)
         self._halved = ~moving & (self._halved | reversed_)
         return self.brake_scale
+
+    def _learn_gain(
+        self, moving: BoolArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: float
+    ) -> FloatArray:
+        """WheelConfig.gain_learn_swings: each wheel's share of its PI gains, halved once its
+        speed has swung across its setpoint that many times in a row, quickly."""
+        error = np.sign(target) * (measured_rad_s - target)  # (> 0: faster than asked)
+        swing = self._gain_swing
+        side = np.where(error > swing, 1.0, np.where(error < -swing, -1.0, 0.0))
+        beyond = moving & (side != 0.0) & (self._gain_swings > 0)
+        self._since_swing_s = self._since_swing_s + dt_s
+        swung = beyond & (self._swing_side != 0.0) & (side != self._swing_side)
+        quick = self._since_swing_s <= GAIN_SWING_S
+        self._swings = np.where(swung, np.where(quick, self._swings + 1, 0), self._swings)
+        self._since_swing_s = np.where(swung, 0.0, self._since_swing_s)
+        self._swing_side = np.where(beyond, side, self._swing_side)
+        learnt = swung & (self._swings >= self._gain_swings)
+        halved = np.maximum(0.5 * self.gain_scale, GAIN_SCALE_FLOOR)
+        self.gain_scale = np.where(learnt, halved, self.gain_scale)
+        self._swings = np.where(learnt, 0, self._swings)
+        return self.gain_scale
 
     def _ramp(
         self,
