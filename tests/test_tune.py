@@ -522,6 +522,40 @@ def test_a_spread_s_slowest_draws_stop_swinging_once_they_learn_from_their_swing
     assert docked[0] <= 12 < 18 <= docked[ctrl.steering.align_learn_swings]
 
 
+def test_a_spread_s_quickest_draws_dock_once_their_wheels_learn_from_their_swings() -> None:
+    """A robot of the VC200 spread's quick end (lags of 0.29 s, 0.22 x the fit's; gains 1.5 /
+    2.4 x, dead zones 92 / 182 PWM above the fit's) under the wheel loops tuned for the
+    spread: its loops limit-cycle and a third of its straight trials time out in ALIGN; halving a
+    wheel's PI gains after GAIN_LEARN_SWINGS quick swings about its setpoint
+    (gain_learn_swings, as tuned) docks most of them."""
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorConfig, MotorSpread
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
+    quick = replace(
+        config.sim.robot,
+        motor_spread=MotorSpread(),
+        left_motor=MotorConfig(398.0, 0.715, 0.29, coast_time_constant_s=0.26),
+        right_motor=MotorConfig(607.0, 0.544, 0.29, coast_time_constant_s=0.26),
+    )
+    config = replace(config, sim=replace(config.sim, robot=quick))
+    wheels = config.wheels
+    swings = wheels.left.gain_learn_swings
+    assert swings > 0 and wheels.right.gain_learn_swings == swings
+    docked = {}
+    for learnt in (0, swings):
+        sides = {
+            side: replace(getattr(wheels, side), gain_learn_swings=learnt)
+            for side in ("left", "right")
+        }
+        learning = replace(config, wheels=replace(wheels, **sides))
+        (res,), _ = run_sweep(learning, sample_sweep(learning, ["straight"], 48, 0), noise=True)
+        docked[learnt] = res.outcome.count("docked")
+    assert docked[0] <= 36 < 40 <= docked[swings]  # (30 and 45 as tuned now)
+
+
 def test_a_stops_heading_scatter_predicts_the_dockings_angle(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
