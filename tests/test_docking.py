@@ -368,13 +368,25 @@ def test_a_docking_that_ends_beyond_the_docked_bands_is_unaligned() -> None:
 def test_with_the_trim_an_l_docking_still_landing_is_judged_by_its_distance_alone() -> None:
     """With the trim at rest on, which sets the angle afterwards, a robot still landing when
     the end wall meets it docks (enters the trim) if its distance is within
-    corner.end_wall_band_mm (0: the stop's distance tolerance), whatever its angle."""
+    corner.end_wall_band_mm (0: the stop's distance tolerance), whatever its angle; with its
+    sidestep on, the sidesteps' reach beyond that too."""
     trimmed = {"trim_enabled": True, "end_wall_band_mm": 5.0}
     assert _corner_run(0.05, 4.0, **trimmed) is Phase.TRIM
     assert _corner_run(-0.05, -4.0, **trimmed) is Phase.TRIM
     assert _corner_run(0.0, 6.0, **trimmed) is Phase.UNALIGNED
     assert _corner_run(0.05, 1.0, trim_enabled=True) is Phase.TRIM  # (the stop's 2 mm)
     assert _corner_run(0.0, 3.0, trim_enabled=True) is Phase.UNALIGNED
+    # ... and with its sidestep on, beyond that by what its sidesteps reach (trim_max_sidesteps
+    # x SIDESTEP_MAX_MM: 2 x 10 mm), which take the rest out at rest (a robot still aligning:
+    # one beyond the capture band, still approaching, is unaligned)
+    sidestep = {**trimmed, "trim_distance_band_mm": 5.0}
+    aligning = Phase.ALIGN
+    assert _corner_run(0.05, 24.0, aligning, **sidestep) is Phase.TRIM
+    assert _corner_run(0.0, -24.0, aligning, **sidestep) is Phase.TRIM
+    assert _corner_run(0.0, 26.0, aligning, **sidestep) is Phase.UNALIGNED
+    assert _corner_run(0.0, 16.0, aligning, **sidestep, trim_max_sidesteps=1) is Phase.UNALIGNED
+    assert _corner_run(0.0, 16.0, aligning, **trimmed) is Phase.UNALIGNED  # (no sidestep)
+    assert _corner_run(0.0, 24.0, **sidestep) is Phase.UNALIGNED  # (approaching)
 
 
 def test_the_legacy_stop_rule_judges_the_readings_as_they_are() -> None:

@@ -1484,6 +1484,8 @@ class DockingController:
         landed_here = in_tol
         if cfg.trim.trim_enabled:  # (the trim sets the angle: the distance alone is judged)
             band = cfg.corner.end_wall_band_mm or cfg.stop.distance_tolerance_mm
+            if cfg.trim.trim_distance_band_mm > 0:  # (... and its sidesteps what they reach)
+                band += cfg.trim.trim_max_sidesteps * SIDESTEP_MAX_MM
             landed_here = ok & (np.abs(error) <= band)
         ended = at_front & ((phase == _FINAL) | ((phase == _ALIGN) & landed_here))
         self._end_side(ended, error, at_rest)
