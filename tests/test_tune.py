@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from nodes.sim.settings import load_config
+from nodes.sim.settings import AgvConfig, load_config
 from nodes.simrun.cli import main
 from pipeline.tune import (
     RETRY_HOLD_S,
@@ -493,6 +493,28 @@ def test_our_controller_docks_across_the_calibrated_profile_s_spread(wall: str) 
     assert np.percentile(np.abs(res.angle_error_rad[docked]), 95) <= 0.012
 
 
+def _vc200_with_motors(left: object, right: object) -> AgvConfig:
+    """config/robots/vc200.yaml, its controller and loops as tuned, on the motors ``left``
+    and ``right`` (MotorConfig) in every trial."""
+    from dataclasses import replace
+
+    from nodes.sim.robot import MotorSpread
+
+    config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
+    robot = replace(
+        config.sim.robot, motor_spread=MotorSpread(), left_motor=left, right_motor=right
+    )
+    return replace(config, sim=replace(config.sim, robot=robot))
+
+
+def _straight_docked(config: AgvConfig, trials: int) -> int:
+    """How many of ``trials`` straight trials (seed 0, noisy) ``config`` docks."""
+    from nodes.simrun.sweep import run_sweep, sample_sweep
+
+    (res,), _ = run_sweep(config, sample_sweep(config, ["straight"], trials, 0), noise=True)
+    return res.outcome.count("docked")
+
+
 def test_a_spread_s_slowest_draws_stop_swinging_once_they_learn_from_their_swings() -> None:
     """A robot of the VC200 spread's slow end (lags of 3.8 s, 3 x the fit's) under the
     controller tuned for the spread: its alignment swings about the wall's angle until ALIGN
@@ -500,47 +522,36 @@ def test_a_spread_s_slowest_draws_stop_swinging_once_they_learn_from_their_swing
     (align_learn_swings, as tuned) docks most of them."""
     from dataclasses import replace
 
-    from nodes.sim.robot import MotorConfig, MotorSpread
-    from nodes.simrun.sweep import run_sweep, sample_sweep
+    from nodes.sim.robot import MotorConfig
 
-    config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
-    slow = replace(
-        config.sim.robot,
-        motor_spread=MotorSpread(),
-        left_motor=MotorConfig(255.0, 0.40, 3.8, coast_time_constant_s=3.4),
-        right_motor=MotorConfig(316.0, 0.133, 3.8, coast_time_constant_s=3.4),
+    config = _vc200_with_motors(
+        MotorConfig(255.0, 0.40, 3.8, coast_time_constant_s=3.4),
+        MotorConfig(316.0, 0.133, 3.8, coast_time_constant_s=3.4),
     )
-    config = replace(config, sim=replace(config.sim, robot=slow))
     ctrl = config.default_controller
     assert ctrl.steering.align_learn_swings > 0
     docked = {}
     for swings in (0, ctrl.steering.align_learn_swings):
         steering = replace(ctrl.steering, align_learn_swings=swings)
         learning = replace(config, default_controller=replace(ctrl, steering=steering))
-        (res,), _ = run_sweep(learning, sample_sweep(learning, ["straight"], 24, 0), noise=True)
-        docked[swings] = res.outcome.count("docked")
+        docked[swings] = _straight_docked(learning, 24)
     assert docked[0] <= 12 < 18 <= docked[ctrl.steering.align_learn_swings]
 
 
 def test_a_spread_s_quickest_draws_dock_once_their_wheels_learn_from_their_swings() -> None:
     """A robot of the VC200 spread's quick end (lags of 0.29 s, 0.22 x the fit's; gains 1.5 /
     2.4 x, dead zones 92 / 182 PWM above the fit's) under the wheel loops tuned for the
-    spread: its loops limit-cycle and a third of its straight trials time out in ALIGN; halving a
-    wheel's PI gains after GAIN_LEARN_SWINGS quick swings about its setpoint
+    spread: its loops limit-cycle and a third of its straight trials time out in ALIGN;
+    halving a wheel's PI gains after GAIN_LEARN_SWINGS quick swings about its setpoint
     (gain_learn_swings, as tuned) docks most of them."""
     from dataclasses import replace
 
-    from nodes.sim.robot import MotorConfig, MotorSpread
-    from nodes.simrun.sweep import run_sweep, sample_sweep
+    from nodes.sim.robot import MotorConfig
 
-    config = load_config(Path(__file__).resolve().parent.parent / "config/robots/vc200.yaml")
-    quick = replace(
-        config.sim.robot,
-        motor_spread=MotorSpread(),
-        left_motor=MotorConfig(398.0, 0.715, 0.29, coast_time_constant_s=0.26),
-        right_motor=MotorConfig(607.0, 0.544, 0.29, coast_time_constant_s=0.26),
+    config = _vc200_with_motors(
+        MotorConfig(398.0, 0.715, 0.29, coast_time_constant_s=0.26),
+        MotorConfig(607.0, 0.544, 0.29, coast_time_constant_s=0.26),
     )
-    config = replace(config, sim=replace(config.sim, robot=quick))
     wheels = config.wheels
     swings = wheels.left.gain_learn_swings
     assert swings > 0 and wheels.right.gain_learn_swings == swings
@@ -550,9 +561,7 @@ def test_a_spread_s_quickest_draws_dock_once_their_wheels_learn_from_their_swing
             side: replace(getattr(wheels, side), gain_learn_swings=learnt)
             for side in ("left", "right")
         }
-        learning = replace(config, wheels=replace(wheels, **sides))
-        (res,), _ = run_sweep(learning, sample_sweep(learning, ["straight"], 48, 0), noise=True)
-        docked[learnt] = res.outcome.count("docked")
+        docked[learnt] = _straight_docked(replace(config, wheels=replace(wheels, **sides)), 48)
     assert docked[0] <= 36 < 40 <= docked[swings]  # (30 and 45 as tuned now)
 
 
