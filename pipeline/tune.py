@@ -41,7 +41,8 @@ motor stable: ``wheel_response_s``):
   to rest in ``2 tau_b`` (a drawn motor several times slower than the fit, which the fit's
   brake let coast on for 150-250 mm into an L's end wall), and ``gain_learn_swings =
   GAIN_LEARN_SWINGS`` halves the PI gains of a wheel whose speed swings quickly about its
-  setpoint (a drawn motor far quicker and stronger than the fit, whose loop limit-cycles);
+  setpoint (a drawn motor far quicker and stronger than the fit, whose loop limit-cycles)
+  beyond ``gain_swing_rad_s = max(1.5, GAIN_SWING_SDS speed_noise)`` (noise is no swing);
 - ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
   its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
   behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
@@ -161,6 +162,10 @@ REIN_FRACTION = 0.5
 # 6 2980 / 2977; a healthy docking on the fitted motors swings at most 6 times in a row, the
 # limit cycles 20-40)
 GAIN_LEARN_SWINGS = 8
+# ... beyond the loops' swing band (WheelConfig.gain_swing_rad_s, 1.5 rad/s) or this many
+# standard deviations of the profile's speed noise where that is more (a wheel whose encoders
+# scatter as the real VC200's, ~1.3 rad/s, would otherwise count its noise as swings)
+GAIN_SWING_SDS = 4.0
 # a profile whose gains vary: the monitor waits, before a wheel short of its reference counts
 # as stalled, for the response of a wheel loop on a motor this many standard deviations weaker
 # than the fit (on the VC200 spread, 0.23 s against 0.1: 99.9 / 99.7 % docked against 98.5 /
@@ -528,6 +533,9 @@ def _tuned(
         "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag, slow_lag),
         "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag, slow_lag),
     }
+    swing = max(WheelConfig().gain_swing_rad_s, GAIN_SWING_SDS * robot.speed_noise_rad_s)
+    for wheel in wheels.values():
+        wheel["gain_swing_rad_s"] = round(swing, 3)
     # ... and once stopped: each wheel's run-on, braked or coasting, as its loop stops it
     coast = tuple(
         round(run_on_s(robot, m, wheels[side]), 4)

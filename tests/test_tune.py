@@ -257,6 +257,7 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
         ALIGN_LEARN_SWINGS,
         BELOW_SDS,
         GAIN_LEARN_SWINGS,
+        GAIN_SWING_SDS,
         OVERRUN_BRAKE_RAD_S,
         REIN_FRACTION,
         STALL_FRACTION,
@@ -309,6 +310,11 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     # ... and halves the PI gains of a wheel that swings quickly about its setpoint
     assert wheels["right"]["gain_learn_swings"] == GAIN_LEARN_SWINGS > 0
     assert fixed["wheels"]["right"]["gain_learn_swings"] == 0
+    # ... beyond 1.5 rad/s, or GAIN_SWING_SDS of the speed noise where that is more
+    assert wheels["left"]["gain_swing_rad_s"] == 1.5 >= GAIN_SWING_SDS * robot.speed_noise_rad_s
+    noisy = replace(robot, motor_spread=spread, actuation_delay_s=0.01, speed_noise_rad_s=1.0)
+    noisy_wheels = tuned_controller(noisy)["wheels"]
+    assert noisy_wheels["right"]["gain_swing_rad_s"] == pytest.approx(GAIN_SWING_SDS * 1.0)
     steering = tuned["controllers"]["default"]["steering"]
     assert steering["align_learn_swings"] == ALIGN_LEARN_SWINGS > 0
 

@@ -109,6 +109,7 @@ wheels:
     dead_zone_offset_pwm: 458.706
     dead_zone_search: false
     gain_learn_swings: 0
+    gain_swing_rad_s: 5.086
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
@@ -129,6 +130,7 @@ wheels:
     dead_zone_offset_pwm: 429.844
     dead_zone_search: false
     gain_learn_swings: 0
+    gain_swing_rad_s: 5.086
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true

@@ -71,6 +71,7 @@ wheels:
     dead_zone_offset_pwm: 305.627
     dead_zone_search: false
     gain_learn_swings: 0
+    gain_swing_rad_s: 1.5
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true
@@ -91,6 +92,7 @@ wheels:
     dead_zone_offset_pwm: 425.466
     dead_zone_search: false
     gain_learn_swings: 0
+    gain_swing_rad_s: 1.5
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
     offset_trim: true

@@ -129,6 +129,7 @@ wheels:
     dead_zone_offset_pwm: 239.42
     dead_zone_search: true
     gain_learn_swings: 8
+    gain_swing_rad_s: 1.5
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.463328
     offset_trim: true
@@ -149,6 +150,7 @@ wheels:
     dead_zone_offset_pwm: 305.134
     dead_zone_search: true
     gain_learn_swings: 8
+    gain_swing_rad_s: 1.5
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.226843
     offset_trim: true

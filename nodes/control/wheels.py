@@ -163,8 +163,9 @@ class WheelConfig:
     # timed out; a healthy docking swings at most 6 times in a row beyond 1 rad/s). The
     # swing's 1.5 rad/s is ten times the VC200 profile's speed noise (docked of 3000 trials
     # per wall, straight / L: 2981 / 2982 at 1.5, 2982 / 2980 at 2, 2982 / 2977 at 1, 2974
-    # straight at 0.75; off 2975 / 2977). 0: off (the fixed and legacy loops); ``agv-sim
-    # tune`` sets it with a spread.
+    # straight at 0.75; off 2975 / 2977); ``agv-sim tune`` widens it to 4 sd of a noisier
+    # profile's speed noise (noise is no swing). 0: off (the fixed and legacy loops);
+    # ``agv-sim tune`` sets it with a spread.
     gain_learn_swings: int = non_negative(0)
     gain_swing_rad_s: float = positive(1.5)
 
