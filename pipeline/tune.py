@@ -222,6 +222,7 @@ def _wheel(
     dead_zone_sd: float,
     climb_s: float,
     slow_lag: float,
+    swing_rad_s: float,
 ) -> Dict[str, Any]:
     k, tau = motor.gain_rad_s_per_pwm, motor.time_constant_s
     # (lambda tuning with a dead time: the loop answers in lam + theta; its integral time the
@@ -263,6 +264,7 @@ def _wheel(
     # ... and halves the PI gains of a wheel whose speed swings quickly about its setpoint (a
     # drawn motor far quicker and stronger: its loop, tuned for the fit, limit-cycles)
     wheel["gain_learn_swings"] = GAIN_LEARN_SWINGS if spread else 0
+    wheel["gain_swing_rad_s"] = round(swing_rad_s, 3)
     return wheel
 
 
@@ -529,13 +531,13 @@ def _tuned(
     start_s = max(START_S, 4.0 * ramp_lag)
     # ... and the wheel loops' integral time that of a motor SPREAD_SDS slower than the fit
     slow_lag = math.exp(SPREAD_SDS * robot.motor_spread.lag_sd())
-    wheels = {
-        "left": _wheel(left, response_s, delay, sd_left, start_s - ramp_lag, slow_lag),
-        "right": _wheel(right, response_s, delay, sd_right, start_s - ramp_lag, slow_lag),
-    }
+    # ... and a swing that is no noise of its encoders (GAIN_SWING_SDS)
     swing = max(WheelConfig().gain_swing_rad_s, GAIN_SWING_SDS * robot.speed_noise_rad_s)
-    for wheel in wheels.values():
-        wheel["gain_swing_rad_s"] = round(swing, 3)
+    climb_s = start_s - ramp_lag
+    wheels = {
+        "left": _wheel(left, response_s, delay, sd_left, climb_s, slow_lag, swing),
+        "right": _wheel(right, response_s, delay, sd_right, climb_s, slow_lag, swing),
+    }
     # ... and once stopped: each wheel's run-on, braked or coasting, as its loop stops it
     coast = tuple(
         round(run_on_s(robot, m, wheels[side]), 4)

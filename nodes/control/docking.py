@@ -1498,13 +1498,8 @@ class DockingController:
         at rest lie within the stop's docked bands: their side docking ends there, trimmed at
         rest (a robot whose wheels settle slower than the stop band asks is near its setpoint
         but never within 2 mm and the angle band at once)."""
-        stop = self.config.stop
         late = aligning & (self.phase_time_s > self._phase_limits_s[_ALIGN])
-        near = np.abs(error) <= (stop.docked_distance_band_mm or stop.distance_tolerance_mm)
-        near &= np.abs(angle) <= (
-            stop.docked_angle_band_rad or self.config.trim.trim_stop_angle_rad
-        )
-        result: BoolArray = late & near
+        result: BoolArray = late & ~self._beyond_docked_bands(error, angle)
         return result
 
     def _end_side(self, mask: BoolArray, error: FloatArray, angle: FloatArray) -> None:
@@ -1518,16 +1513,22 @@ class DockingController:
     def _dock(self, mask: BoolArray, error: FloatArray, angle: FloatArray) -> None:
         """The robots in ``mask`` end their docking: docked where their distance ``error``
         and ``angle`` estimates lie within the stop's docked bands, else unaligned."""
+        off = self._beyond_docked_bands(error, angle)
+        self._enter(_DOCKED, mask & ~off)
+        self._enter(Phase.UNALIGNED, mask & off)
+
+    def _beyond_docked_bands(self, error: FloatArray, angle: FloatArray) -> BoolArray:
+        """The robots whose distance ``error`` or ``angle`` estimate lies beyond the stop's
+        docked bands (a band of 0 judges nothing; NaN: beyond)."""
         stop = self.config.stop
-        off = np.zeros(len(mask), dtype=bool)
+        off = np.zeros(self.n, dtype=bool)
         for band, value in (
             (stop.docked_distance_band_mm, error),
             (stop.docked_angle_band_rad, angle),
         ):
             if band > 0:
-                off |= ~(np.abs(value) <= band)  # (NaN: beyond)
-        self._enter(_DOCKED, mask & ~off)
-        self._enter(Phase.UNALIGNED, mask & off)
+                off |= ~(np.abs(value) <= band)
+        return off
 
     def _check_timeouts(self) -> None:
         limits = self._phase_limits_s[self.phase]
