@@ -149,6 +149,7 @@ wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    motor_gain_sd: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
@@ -178,6 +179,7 @@ wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    motor_gain_sd: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
@@ -208,6 +210,7 @@ legacy_wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    motor_gain_sd: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
@@ -237,6 +240,7 @@ legacy_wheels:
     search_delay_s: 0.0
     brake_pwm_per_rad_s: 0.0
     motor_gain_rad_s_per_pwm: 0.0
+    motor_gain_sd: 0.0
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0

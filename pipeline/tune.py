@@ -35,6 +35,9 @@ motor stable: ``wheel_response_s``):
   driving showed, not from the offset below it (``nodes.control.wheels.DrivenDeadZone``: a
   drawn motor whose dead zone lies above the offset otherwise coasts on for seconds, and on
   the VC200 spread, seed 0, 400 straight trials, 151 docked against 351 with it), and
+  ``motor_gain_sd`` = the spread's log-gain sd makes a stop's brake start that far above it
+  (the reading is low for a motor stronger than ``K``: 2-5 PWM on the spread's strong draws,
+  a brake inside the dead zone that let each trim pulse coast on), and
   ``overrun_brake_rad_s = OVERRUN_BRAKE_RAD_S`` brakes a moving wheel that overruns its
   setpoint with its PWM inside the dead zone (a drawn motor far slower than the fit), and
   ``brake_boost_s = tau_b`` doubles the brake of a stopping wheel that stays behind a ramp
@@ -64,18 +67,19 @@ motor stable: ``wheel_response_s``):
   standard deviation ``sg``, the larger motor's) ``(lam + theta) exp(TRACKING_GAIN_SDS sg)``
   where that is longer: a wheel loop tuned for the fit answers a motor ``g`` times weaker in
   ``(lam + theta) / g``, and a wheel must stay short that long before it counts as stalled;
-- ``controllers.default.trim.trim_enabled``: on where a stop scatters the heading (the
-  robot's speed noise over its run-on, ``stop_scatter_rad``) so far that twice it, a stop's
-  p95, is beyond TRIM_REACH_RAD, what a trim at rest reaches (nodes.control.docking.TrimConfig),
-  its pulses fitted to the motors (``trim_pulse``: dead steps, turn per step, learnt per robot)
-  unless they are drawn per trial (``motor_spread``); on calm motors without a spread, with
-  the stop's own band and fitted pulses where these turn the robot as fitted; on motors
-  drawn per trial, with pulses fitted to the nominal motors, SPREAD_TRIM_PULSES of them in
+- ``controllers.default.trim.trim_enabled``: on motors drawn per trial (``motor_spread``),
+  whatever their stops scatter, with pulses fitted to the nominal motors, SPREAD_TRIM_PULSES
+  of them in
   SIDESTEP_TRIM_S, a sidestep beyond SPREAD_SIDESTEP_BAND_MM, an L docking at its end wall
   within SIDESTEP_MAX_MM
   (``corner.end_wall_band_mm``), each wheel's brake halved where it reverses the wheel
   (``wheels.<side>.brake_learn``) and the alignment PID halved for a robot that swings
   (``steering.align_learn_swings = ALIGN_LEARN_SWINGS``; 0 and false without a spread);
+  else on where a stop scatters the heading (the robot's speed noise over its run-on,
+  ``stop_scatter_rad``) so far that twice it, a stop's p95, is beyond TRIM_REACH_RAD, what a
+  trim at rest reaches (nodes.control.docking.TrimConfig), its pulses fitted to the motors
+  (``trim_pulse``: dead steps, turn per step, learnt per robot); on calm motors, with the
+  stop's own band and fitted pulses where these turn the robot as fitted;
 - ``controllers.default.retry.retry_corridor_hold_s``: RETRY_HOLD_S for such a robot (its
   ALIGN swings past the retry corridor's angle and back), SPREAD_RETRY_HOLD_S for one whose
   motors are drawn per trial and trimmed, else 0; and with fitted pulses its
@@ -220,6 +224,7 @@ def _wheel(
     response_s: float,
     delay_s: float,
     dead_zone_sd: float,
+    gain_sd: float,
     climb_s: float,
     slow_lag: float,
     swing_rad_s: float,
@@ -253,6 +258,9 @@ def _wheel(
     # with a spread, the brake opposes the motion from the dead zone the driving showed (the
     # fit's gain; without one the offset is the fitted dead zone, which brakes the fit better)
     wheel["motor_gain_rad_s_per_pwm"] = round(k, 6) if spread else 0.0
+    # ... from above that reading by what it misreads on a motor one sd of the spread's gain
+    # stronger (its brake would only let that motor coast)
+    wheel["motor_gain_sd"] = round(gain_sd, 4) if spread else 0.0
     # ... and brakes a moving wheel that overruns its setpoint (a drawn motor far slower)
     wheel["overrun_brake_rad_s"] = OVERRUN_BRAKE_RAD_S if spread else 0.0
     # ... and boosts the brake of a wheel slowing slower than the braked lag asks (a drawn
@@ -522,6 +530,7 @@ def _tuned(
     coasting = max(left.coast_lag_s, right.coast_lag_s)
     slow = min(1.0, ALIGN_REFERENCE_S / (response_s + delay), COAST_REFERENCE_S / coasting)
     sd_left, sd_right = robot.motor_spread.dead_zone_sds()
+    gain_left, gain_right = robot.motor_spread.gain_sds()
     # a wheel loop on a motor TRACKING_GAIN_SDS weaker than the fit answers that much later
     gain_sd = max(robot.motor_spread.gain_sds())
     weak_s = (response_s + delay) * math.exp(TRACKING_GAIN_SDS * gain_sd) if gain_sd > 0 else 0.0
@@ -535,8 +544,8 @@ def _tuned(
     swing = max(WheelConfig().gain_swing_rad_s, GAIN_SWING_SDS * robot.speed_noise_rad_s)
     climb_s = start_s - ramp_lag
     wheels = {
-        "left": _wheel(left, response_s, delay, sd_left, climb_s, slow_lag, swing),
-        "right": _wheel(right, response_s, delay, sd_right, climb_s, slow_lag, swing),
+        "left": _wheel(left, response_s, delay, sd_left, gain_left, climb_s, slow_lag, swing),
+        "right": _wheel(right, response_s, delay, sd_right, gain_right, climb_s, slow_lag, swing),
     }
     # ... and once stopped: each wheel's run-on, braked or coasting, as its loop stops it
     coast = tuple(
@@ -598,27 +607,18 @@ def _tuned(
     tuned["controllers"]["default"]["stop"]["distance_tolerance_mm"] = STOP_TOLERANCE_MM
     # (without a spread the tuned loops' offsets sit at the dead zones, as the pulses need)
     pulse = None if robot.motor_spread.any else trim_pulse(robot, tuned)
-    if 2.0 * scatter > TRIM_REACH_RAD:
-        # trimmed at rest from a loose stop band; with pulses fitted to the motors where they
-        # are drawn from none (TrimConfig's default pulse, 0 dead steps, was dead on the
-        # identified motors: their driver's ramp does not pass their dead zone in one step,
-        # and 112 of 200 straight trials spent all 12 pulses at 0.021 rad p95; fitted, 0.008)
-        trim = tuned["controllers"]["default"]["trim"]
-        trim["trim_enabled"] = True
-        if pulse is not None:
-            trim.update(_fitted_pulse(pulse))
-            trim.update(_sidestep(tuned))
-        tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
-        return tuned, scatter, pulse
     if robot.motor_spread.any:
         # motors drawn per trial: pulses fitted to the nominal motors under the loops tuned
-        # for them (the spread's offsets lie below the dead zones a pulse from rest must pass)
+        # for them (the spread's offsets lie below the dead zones a pulse from rest must pass),
+        # however far its nominal motors' stops scatter (their brakes start above the dead
+        # zone for the draws stronger than the fit, wheels.<side>.motor_gain_sd, which brakes
+        # the fit itself harder: vc200.yaml's scatter 0.0102 -> 0.0148 rad)
         nominal = replace(robot, motor_spread=MotorSpread())
-        pulse = _tuned(nominal, requested_s, sensor)[2]
-        if pulse is not None:
+        fitted = _tuned(nominal, requested_s, sensor)[2]
+        if fitted is not None:
             tuned["controllers"]["default"]["trim"].update(
                 trim_enabled=True,
-                **_fitted_pulse(pulse),
+                **_fitted_pulse(fitted),
                 trim_max_pulses=SPREAD_TRIM_PULSES,
                 trim_timeout_s=SIDESTEP_TRIM_S,
                 trim_distance_band_mm=SPREAD_SIDESTEP_BAND_MM,
@@ -634,7 +634,19 @@ def _tuned(
             # before they learn to swing less (SPREAD_RETRY_HOLD_S)
             retry = {"retry_corridor_hold_s": SPREAD_RETRY_HOLD_S}
             tuned["controllers"]["default"]["retry"] = retry
-        return tuned, scatter, None
+            return tuned, scatter, None
+    if 2.0 * scatter > TRIM_REACH_RAD:
+        # trimmed at rest from a loose stop band; with pulses fitted to the motors where they
+        # are drawn from none (TrimConfig's default pulse, 0 dead steps, was dead on the
+        # identified motors: their driver's ramp does not pass their dead zone in one step,
+        # and 112 of 200 straight trials spent all 12 pulses at 0.021 rad p95; fitted, 0.008)
+        trim = tuned["controllers"]["default"]["trim"]
+        trim["trim_enabled"] = True
+        if pulse is not None:
+            trim.update(_fitted_pulse(pulse))
+            trim.update(_sidestep(tuned))
+        tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": RETRY_HOLD_S}
+        return tuned, scatter, pulse
     if pulse is not None and pulse.scatter_rad < PULSE_CERTAIN * pulse.turn_per_step_rad:
         # a precise stop, and pulses that turn the robot as fitted: trimmed where the stop
         # leaves it outside its band, each robot's pulses rescaled to its motors as they are
@@ -725,10 +737,12 @@ def tuned_note(
     response_s: float,
     scatter_rad: Optional[float] = None,
     trim: Optional[Dict[str, Any]] = None,
+    drawn: bool = False,
 ) -> List[str]:
     """The header lines that say a profile's default controller was tuned (TUNED_NOTE), and
     with ``scatter_rad`` (``stop_scatter_rad``) how far its stops scatter the heading (and
-    what its ``trim``, the tuned ``controllers.default.trim``, does about it)."""
+    what its ``trim``, the tuned ``controllers.default.trim``, does about it; ``drawn``: its
+    motors are drawn per trial)."""
     lines = [
         line.format(response=response_s, margin=TAIL_MARGIN_MM, coast=COAST_REFERENCE_S)
         for line in TUNED_NOTE
@@ -738,18 +752,20 @@ def tuned_note(
             NOTE + f"a stop scatters the heading by {scatter_rad:.4f} rad (sd: the wheels' speed "
             "noise over its",
             NOTE + "run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):",
-            *(NOTE + line for line in textwrap.wrap(scatter_verdict(scatter_rad, trim), 88)),
+            *(NOTE + line for line in textwrap.wrap(scatter_verdict(scatter_rad, trim, drawn), 88)),
         ]
     return lines
 
 
-def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -> str:
+def scatter_verdict(
+    scatter_rad: float, trim: Optional[Dict[str, Any]] = None, drawn: bool = False
+) -> str:
     """What a stop that scatters the heading by ``scatter_rad`` (sd) leaves of the tuned angle
     tolerance: the dockings' angle at rest reaches about the larger of twice the scatter and
     the tolerance, p95 (measured with agv-sim run, 1000 straight trials: 0.0087 predicted and
     0.0094 run on vc200-nominal.yaml, 0.122 and 0.117 on vc200-identified.yaml at 1.12 rad/s, both
     stopping while moving); and what the tuned ``trim`` (``controllers.default.trim``) does
-    about it."""
+    about it (``drawn``: for motors drawn per trial)."""
     p95 = 2.0 * scatter_rad
     expected = max(p95, TUNED_ANGLE_TOLERANCE_RAD)
     beyond = (
@@ -768,7 +784,7 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
             f"; a docking that comes to rest outside the band is trimmed there by {fitted}: "
             "controllers.default.trim; vc200-nominal.yaml: 0.008 rad p95)"
         )
-    elif trim.get("trim_enabled") and p95 <= TRIM_REACH_RAD:
+    elif trim.get("trim_enabled") and drawn:
         band = trim.get("trim_distance_band_mm") or 0.0
         sidestep = (
             f", one more than {band:g} mm off its side setpoint sidesteps there" if band else ""
@@ -806,11 +822,13 @@ def scatter_verdict(scatter_rad: float, trim: Optional[Dict[str, Any]] = None) -
 
 
 class Noted(NamedTuple):
-    """A tune: the overrides, its header lines and its stop's heading scatter [rad, sd]."""
+    """A tune: the overrides, its header lines, its stop's heading scatter [rad, sd] and what
+    that leaves of its angle band."""
 
     tuned: Dict[str, Any]
     note: List[str]
     scatter_rad: float
+    verdict: str  # (``scatter_verdict``)
 
 
 def noted_controller(
@@ -822,7 +840,10 @@ def noted_controller(
     that scatter."""
     tuned, scatter, _ = _tuned(robot, response_s, sensor)
     trim = tuned["controllers"]["default"].get("trim")
-    return Noted(tuned, tuned_note(wheel_response_s(robot, response_s), scatter, trim), scatter)
+    drawn = robot.motor_spread.any
+    response = wheel_response_s(robot, response_s)
+    note = tuned_note(response, scatter, trim, drawn)
+    return Noted(tuned, note, scatter, scatter_verdict(scatter, trim, drawn))
 
 
 def _leading_comments(text: str) -> List[str]:

@@ -297,6 +297,10 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
         robot.left_motor.gain_rad_s_per_pwm
     )
     assert fixed["wheels"]["left"]["motor_gain_rad_s_per_pwm"] == 0.0
+    # ... from above it by what a motor one sd of the spread's gain stronger misreads
+    assert wheels["left"]["motor_gain_sd"] == pytest.approx(0.1, abs=1e-4)
+    assert wheels["right"]["motor_gain_sd"] == pytest.approx(0.2, abs=1e-4)
+    assert fixed["wheels"]["left"]["motor_gain_sd"] == 0.0
     # ... and brakes a moving wheel that overruns its setpoint inside its dead zone
     assert wheels["right"]["overrun_brake_rad_s"] == OVERRUN_BRAKE_RAD_S > 0
     assert fixed["wheels"]["right"]["overrun_brake_rad_s"] == 0.0
@@ -345,6 +349,43 @@ def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driv
     assert from_offset > 0.8  # (it coasts most of its 1.2 s lag)
     assert from_driving < 0.4
     assert from_driving == pytest.approx(on_the_dead_zone, abs=0.05)
+
+
+def test_a_motor_stronger_than_the_fit_is_braked_from_above_the_dead_zone_its_driving_read() -> (
+    None
+):
+    """A drawn motor 1.8 x stronger than the gain its loop reads its dead zone with drives
+    at less PWM above it than that gain asks: the reading is 2.6 rad/s (1/0.25 - 1/0.45) =
+    5.8 PWM low, and a gentle brake from it stays inside the dead zone, so the wheel coasts
+    on with its 1.2 s lag. With the spread's log-gain sd (motor_gain_sd = ln 1.8) the brake
+    starts from the strong motor's dead zone and the wheel stops about as fast as one braked
+    from its true dead zone. The cost: the fit's own motor is braked harder than designed."""
+    import math
+
+    from nodes.sim.robot import MotorConfig
+    from pipeline.tune import run_on_s
+
+    robot = load_config(None).sim.robot
+    strong = MotorConfig(400.0, 0.45, 1.2, coast_time_constant_s=1.2)
+    wheel = {
+        "dead_zone_offset_pwm": 340.0,
+        "pid": {"kp": 24.0, "ki": 20.0, "kd": 0.0},
+        "offset_trim": True,
+        "anti_windup": True,
+        "hold_integral": True,
+        "brake_pwm_per_rad_s": 1.0,
+        "motor_gain_rad_s_per_pwm": 0.25,
+    }
+    read_low = run_on_s(robot, strong, wheel)
+    margin = run_on_s(robot, strong, {**wheel, "motor_gain_sd": math.log(1.8)})
+    true = run_on_s(robot, strong, {**wheel, "motor_gain_rad_s_per_pwm": 0.45})
+    assert read_low > 1.0  # (it coasts)
+    assert margin < 0.7
+    assert margin == pytest.approx(true, abs=0.1)
+    fit = MotorConfig(400.0, 0.25, 1.2, coast_time_constant_s=1.2)
+    assert run_on_s(robot, fit, {**wheel, "motor_gain_sd": math.log(1.8)}) < run_on_s(
+        robot, fit, wheel
+    )
 
 
 def test_a_profile_whose_motors_vary_gets_wheel_loops_slow_enough_for_its_quick_draws() -> None:

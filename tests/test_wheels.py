@@ -234,14 +234,15 @@ def _stop_of(motor_lag_x: float, boost: bool) -> tuple:
 @pytest.mark.parametrize("lag_x", [2.0, 4.0, 6.0])
 def test_a_slow_motor_s_stop_is_boosted_and_let_go_before_it_reverses(lag_x: float) -> None:
     """brake_boost_s: on motors 2-6 x slower than the fit (the VC200 spread's slow end) the
-    fit's brake lets the wheels run on for 1.8-5.2 rad (87-247 mm of a 47 mm wheel); boosted,
-    for at most 0.8 of that at 2 x and half of it at 6 x, and they never roll back (the boost
-    ends before rest, within twice the command delay). On the fit's own motors it never
-    engages: their stop is the same to the bit."""
+    fit's brake (from above the dead zone their driving read: motor_gain_sd) lets the wheels
+    run on for 1.6-4.6 rad (74-217 mm of a 47 mm wheel; 1.8-5.2 rad from the reading itself);
+    boosted, for at most 0.9 of that at 2 x and half of it at 6 x, and they never roll back
+    (the boost ends before rest, within twice the command delay). On the fit's own motors it
+    never engages: their stop is the same to the bit."""
     plain, _, _ = _stop_of(lag_x, boost=False)
     boosted, back, most = _stop_of(lag_x, boost=True)
-    assert plain > 1.7 * lag_x / 2.0, plain
-    assert boosted < (0.8 if lag_x < 4.0 else 0.65 if lag_x < 6.0 else 0.55) * plain, (
+    assert plain > 0.75 * lag_x, plain
+    assert boosted < (0.9 if lag_x < 4.0 else 0.65 if lag_x < 6.0 else 0.55) * plain, (
         boosted,
         plain,
     )
@@ -292,6 +293,35 @@ def test_the_driven_dead_zone_is_the_steady_pwm_less_the_speed_over_the_gain() -
     assert seen.dead_zone_pwm[0, 0] == pytest.approx(408.0, abs=0.1)
     seen.arm(np.array([True, False, False]))
     assert np.isnan(seen.dead_zone_pwm[0, 0])
+
+
+def test_the_driven_dead_zone_s_margin_is_what_a_stronger_motor_misreads() -> None:
+    """DrivenDeadZone.margin_pwm: a motor e**sd times stronger than the gain drives at speed v
+    with v / (e**sd gain) PWM above its dead zone, which the reading takes as v / gain: it
+    reads low by v / gain (1 - e**-sd). The speed is averaged like the reading; none before a
+    steady step, none for sd 0, and again none after arm."""
+    seen = DrivenDeadZone(np.array([0.25, 0.5]), (2, 2))
+    pwm = np.full((2, 2), 410.0)
+    target = np.full((2, 2), 2.5)
+    sd = np.array([0.4, 0.0])
+    assert (seen.margin_pwm(sd) == 0.0).all()
+    seen.observe(pwm, target, np.full((2, 2), 2.5), 0.02)
+    margin = seen.margin_pwm(sd)
+    assert margin[:, 0] == pytest.approx(2.5 / 0.25 * (1.0 - np.exp(-0.4)))
+    assert (margin[:, 1] == 0.0).all()
+    for _ in range(200):  # driven faster, it follows
+        seen.observe(pwm, np.full((2, 2), 4.0), np.full((2, 2), 4.0), 0.02)
+    assert seen.margin_pwm(sd)[0, 0] == pytest.approx(4.0 / 0.25 * (1.0 - np.exp(-0.4)), rel=1e-3)
+    # the reading plus the margin is the dead zone of the motor that much stronger
+    strong = 0.25 * np.exp(0.4)
+    dead_zone = 400.0
+    seen = DrivenDeadZone(np.array([0.25]), (1, 1))
+    drive = np.full((1, 1), dead_zone + 3.0 / strong)
+    seen.observe(drive, np.full((1, 1), 3.0), np.full((1, 1), 3.0), 0.02)
+    read = seen.dead_zone_pwm + seen.margin_pwm(np.array([0.4]))
+    assert read[0, 0] == pytest.approx(dead_zone)
+    seen.arm(np.array([True]))
+    assert seen.margin_pwm(np.array([0.4]))[0, 0] == 0.0
 
 
 def test_a_held_wheel_resumes_with_its_integral_unless_it_turns_back() -> None:

@@ -112,6 +112,7 @@ wheels:
     gain_swing_rad_s: 5.086
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
+    motor_gain_sd: 0.0
     offset_trim: true
     overrun_brake_rad_s: 0.0
     pid:
@@ -133,6 +134,7 @@ wheels:
     gain_swing_rad_s: 5.086
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.0
+    motor_gain_sd: 0.0
     offset_trim: true
     overrun_brake_rad_s: 0.0
     pid:

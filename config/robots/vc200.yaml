@@ -34,9 +34,9 @@
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
 # tune: coast longer than 1.25 s.
-# tune: a stop scatters the heading by 0.0103 rad (sd: the wheels' speed noise over its
+# tune: a stop scatters the heading by 0.0148 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0206 rad p95, beyond the stop's 0.006
+# tune: its dockings' angle at rest should reach about 0.0296 rad p95, beyond the stop's 0.006
 # tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
 # tune: per step, rescaled per robot, up to 20 pulses, one more than 10 mm off its side setpoint
@@ -70,10 +70,10 @@ controllers:
       angle_tolerance_rad: 0.006
       distance_tolerance_mm: 2.0
       settle_straight: true
-      stop_time_s: 0.3216
+      stop_time_s: 0.296
       wheel_coast_s:
-      - 0.3204
-      - 0.3228
+      - 0.2929
+      - 0.2991
     trim:
       trim_dead_steps: 1
       trim_distance_band_mm: 10.0
@@ -132,6 +132,7 @@ wheels:
     gain_swing_rad_s: 1.5
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.463328
+    motor_gain_sd: 0.309
     offset_trim: true
     overrun_brake_rad_s: 0.5
     pid:
@@ -153,6 +154,7 @@ wheels:
     gain_swing_rad_s: 1.5
     hold_integral: true
     motor_gain_rad_s_per_pwm: 0.226843
+    motor_gain_sd: 0.2314
     offset_trim: true
     overrun_brake_rad_s: 0.5
     pid:

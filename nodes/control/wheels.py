@@ -123,6 +123,14 @@ class WheelConfig:
     # seconds on a motor whose dead zone lies above it (the VC200 spread: a 0.3 rad turn
     # after the stop). 0: from the offset
     motor_gain_rad_s_per_pwm: float = non_negative(0.0)
+    # ... whose reading is low for a motor stronger than that gain (it drives at less PWM
+    # above its dead zone than the fit's gain asks for its speed): with this standard
+    # deviation of the motors' log gain about it (the profile's spread), a stop's brake
+    # starts from that reading plus what a motor one such deviation stronger reads it low by,
+    # the wheel's driven speed over the gain times (1 - exp(-sd)). A brake inside the dead
+    # zone only lets the wheel coast (the VC200 spread's strong draws, 2-5 PWM under: each
+    # trim pulse coasted on for seconds, 0.05-0.15 rad). 0: from the reading
+    motor_gain_sd: float = non_negative(0.0)
     # ... and a moving wheel more than this faster than its setpoint whose PWM has dropped
     # below the dead zone the brake starts from (its loop asks it to slow, but a PWM inside
     # the dead zone only lets it coast) is braked too, by the brake's gain times the excess:
@@ -199,13 +207,16 @@ class DrivenDeadZone:
         self._on = gain > 0
         self._gain = np.where(self._on, gain, 1.0)
         self.dead_zone_pwm = np.full(shape, np.nan)
+        self.speed_rad_s = np.zeros(shape)  # the speed it drove at, averaged alike
 
     def arm(self, mask: np.ndarray) -> None:
         """A new trial: its motors may be others."""
         self.dead_zone_pwm[mask] = np.nan
+        self.speed_rad_s[mask] = 0.0
 
     def take(self, index: np.ndarray) -> None:
         self.dead_zone_pwm = self.dead_zone_pwm[index]
+        self.speed_rad_s = self.speed_rad_s[index]
 
     def observe(
         self, pwm: FloatArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: float
@@ -225,6 +236,15 @@ class DrivenDeadZone:
         old = self.dead_zone_pwm
         mixed = np.where(np.isfinite(old), old + alpha * (seen - old), seen)
         self.dead_zone_pwm = np.where(steady, np.maximum(mixed, 0.0), old)
+        last = self.speed_rad_s
+        averaged = np.where(np.isfinite(old), last + alpha * (speed - last), speed)
+        self.speed_rad_s = np.where(steady, averaged, last)
+
+    def margin_pwm(self, gain_sd: FloatArray) -> FloatArray:
+        """How much low the reading is for a motor ``gain_sd`` (log) stronger than the gain:
+        the driven speed over the gain times (1 - exp(-gain_sd))."""
+        margin: FloatArray = self.speed_rad_s / self._gain * (1.0 - np.exp(-gain_sd))
+        return margin
 
 
 def _default(kp: float, offset: float) -> WheelConfig:
@@ -306,6 +326,7 @@ class WheelController:
             "brake_boost_s",
             "gain_learn_swings",
             "gain_swing_rad_s",
+            "motor_gain_sd",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -351,6 +372,7 @@ class WheelController:
         # it last swung to (0: none yet), its swings in a row and the time since its last one
         self._gain_swings = np.asarray(values[19], dtype=np.int64)
         self._gain_swing = np.asarray(values[20], dtype=float)
+        self._gain_sd = np.asarray(values[21], dtype=float)
         self._any_gain_learn = bool(np.any(self._gain_swings > 0))
         self.gain_scale = np.ones(shape)
         self._swing_side = np.zeros(shape)
@@ -503,6 +525,10 @@ class WheelController:
             overrun &= self.direction * pwm < base
             braking = braking | overrun
             speed = np.where(overrun, excess, along)
+        if self.driven is not None:
+            # (a stop's brake: from where a motor that much stronger than the fit is at rest)
+            margin = self.driven.margin_pwm(self._gain_sd)
+            base = np.where(np.isfinite(seen) & ~moving, seen + margin, base)
         excess = rate * speed
         if self._any_boost:
             excess = excess * self._boosted(braking & ~moving, moving, along, dt_s)

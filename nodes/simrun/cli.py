@@ -351,14 +351,14 @@ def identify_command(args: argparse.Namespace) -> int:
 
 
 def tune_command(args: argparse.Namespace) -> int:
-    from pipeline.tune import scatter_verdict, tune_profile
+    from pipeline.tune import tune_profile
 
     noted = tune_profile(args.profile, args.out, args.wheel_response, args.force)
     scatter = noted.scatter_rad
     print(f"wrote {args.out}")
     print(
         f"a stop scatters the heading by {scatter:.4f} rad (sd; the speed noise over its run-on): "
-        + scatter_verdict(scatter, noted.tuned["controllers"]["default"].get("trim")),
+        + noted.verdict,
         file=sys.stderr,
     )
     print(json.dumps(noted.tuned, indent=2))
