@@ -1,6 +1,7 @@
 """agv-sim tune: the default controller's robot-dependent settings from a profile's motors."""
 
 from pathlib import Path
+from typing import Any, Dict
 
 import numpy as np
 import pytest
@@ -323,6 +324,19 @@ def test_a_profile_with_uncertain_dead_zones_gets_low_offsets_and_a_dead_zone_se
     assert steering["align_learn_swings"] == ALIGN_LEARN_SWINGS > 0
 
 
+def _braked_loop(**brake: float) -> Dict[str, Any]:
+    """A wheel loop's overrides (PI for a 0.25 rad/s-per-PWM motor, its offset 60 PWM below
+    a 400 PWM dead zone) with the ``brake`` settings."""
+    return {
+        "dead_zone_offset_pwm": 340.0,
+        "pid": {"kp": 24.0, "ki": 20.0, "kd": 0.0},
+        "offset_trim": True,
+        "anti_windup": True,
+        "hold_integral": True,
+        **brake,
+    }
+
+
 def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driving_showed() -> (
     None
 ):
@@ -335,14 +349,7 @@ def test_a_wheel_whose_dead_zone_lies_above_its_offset_brakes_from_what_its_driv
 
     robot = load_config(None).sim.robot
     motor = MotorConfig(400.0, 0.25, 1.2, coast_time_constant_s=1.2)
-    wheel = {
-        "dead_zone_offset_pwm": 340.0,
-        "pid": {"kp": 24.0, "ki": 20.0, "kd": 0.0},
-        "offset_trim": True,
-        "anti_windup": True,
-        "hold_integral": True,
-        "brake_pwm_per_rad_s": 20.0,
-    }
+    wheel = _braked_loop(brake_pwm_per_rad_s=20.0)
     from_offset = run_on_s(robot, motor, wheel)
     from_driving = run_on_s(robot, motor, {**wheel, "motor_gain_rad_s_per_pwm": 0.25})
     on_the_dead_zone = run_on_s(robot, motor, {**wheel, "dead_zone_offset_pwm": 400.0})
@@ -367,15 +374,7 @@ def test_a_motor_stronger_than_the_fit_is_braked_from_above_the_dead_zone_its_dr
 
     robot = load_config(None).sim.robot
     strong = MotorConfig(400.0, 0.45, 1.2, coast_time_constant_s=1.2)
-    wheel = {
-        "dead_zone_offset_pwm": 340.0,
-        "pid": {"kp": 24.0, "ki": 20.0, "kd": 0.0},
-        "offset_trim": True,
-        "anti_windup": True,
-        "hold_integral": True,
-        "brake_pwm_per_rad_s": 1.0,
-        "motor_gain_rad_s_per_pwm": 0.25,
-    }
+    wheel = _braked_loop(brake_pwm_per_rad_s=1.0, motor_gain_rad_s_per_pwm=0.25)
     read_low = run_on_s(robot, strong, wheel)
     margin = run_on_s(robot, strong, {**wheel, "motor_gain_sd": math.log(1.8)})
     true = run_on_s(robot, strong, {**wheel, "motor_gain_rad_s_per_pwm": 0.45})
