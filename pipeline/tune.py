@@ -532,7 +532,7 @@ def _tuned(
     sd_left, sd_right = robot.motor_spread.dead_zone_sds()
     gain_left, gain_right = robot.motor_spread.gain_sds()
     # a wheel loop on a motor TRACKING_GAIN_SDS weaker than the fit answers that much later
-    gain_sd = max(robot.motor_spread.gain_sds())
+    gain_sd = max(gain_left, gain_right)
     weak_s = (response_s + delay) * math.exp(TRACKING_GAIN_SDS * gain_sd) if gain_sd > 0 else 0.0
     # the start's search: its ramp climbs within start_s less a wheel lag (at least 0.1 s; a
     # slow robot gets at least three lags)

@@ -241,8 +241,8 @@ class DrivenDeadZone:
         self.speed_rad_s = np.where(steady, averaged, last)
 
     def margin_pwm(self, gain_sd: FloatArray) -> FloatArray:
-        """How much low the reading is for a motor ``gain_sd`` (log) stronger than the gain:
-        the driven speed over the gain times (1 - exp(-gain_sd))."""
+        """How far below its dead zone a motor ``gain_sd`` (log) stronger than the gain reads:
+        the driven speed over the gain times (1 - exp(-gain_sd)); 0 before a steady step."""
         margin: FloatArray = self.speed_rad_s / self._gain * (1.0 - np.exp(-gain_sd))
         return margin
 
