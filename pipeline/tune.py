@@ -736,13 +736,11 @@ def _drive(robot: RobotConfig) -> Tuple[MotorConfig, MotorConfig, float]:
 def tuned_note(
     response_s: float,
     scatter_rad: Optional[float] = None,
-    trim: Optional[Dict[str, Any]] = None,
-    drawn: bool = False,
+    verdict: str = "",
 ) -> List[str]:
     """The header lines that say a profile's default controller was tuned (TUNED_NOTE), and
-    with ``scatter_rad`` (``stop_scatter_rad``) how far its stops scatter the heading (and
-    what its ``trim``, the tuned ``controllers.default.trim``, does about it; ``drawn``: its
-    motors are drawn per trial)."""
+    with ``scatter_rad`` (``stop_scatter_rad``) how far its stops scatter the heading and
+    the ``verdict`` on it (``scatter_verdict``)."""
     lines = [
         line.format(response=response_s, margin=TAIL_MARGIN_MM, coast=COAST_REFERENCE_S)
         for line in TUNED_NOTE
@@ -752,7 +750,7 @@ def tuned_note(
             NOTE + f"a stop scatters the heading by {scatter_rad:.4f} rad (sd: the wheels' speed "
             "noise over its",
             NOTE + "run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):",
-            *(NOTE + line for line in textwrap.wrap(scatter_verdict(scatter_rad, trim, drawn), 88)),
+            *(NOTE + line for line in textwrap.wrap(verdict, 88)),
         ]
     return lines
 
@@ -842,8 +840,8 @@ def noted_controller(
     trim = tuned["controllers"]["default"].get("trim")
     drawn = robot.motor_spread.any
     response = wheel_response_s(robot, response_s)
-    note = tuned_note(response, scatter, trim, drawn)
-    return Noted(tuned, note, scatter, scatter_verdict(scatter, trim, drawn))
+    verdict = scatter_verdict(scatter, trim, drawn)
+    return Noted(tuned, tuned_note(response, scatter, verdict), scatter, verdict)
 
 
 def _leading_comments(text: str) -> List[str]:

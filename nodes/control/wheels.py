@@ -527,8 +527,8 @@ class WheelController:
             speed = np.where(overrun, excess, along)
         if self.driven is not None:
             # (a stop's brake: from where a motor that much stronger than the fit is at rest)
-            margin = self.driven.margin_pwm(self._gain_sd)
-            base = np.where(np.isfinite(seen) & ~moving, seen + margin, base)
+            above = self.driven.margin_pwm(self._gain_sd)
+            base = base + np.where(np.isfinite(seen) & ~moving, above, 0.0)
         excess = rate * speed
         if self._any_boost:
             excess = excess * self._boosted(braking & ~moving, moving, along, dt_s)
