@@ -655,13 +655,19 @@ def wheel_scores(config: AgvConfig, rides: Sequence[Ride]) -> Dict[str, Any]:
     from each log: pipeline.script_commands), against the rides' logged wheel speeds:
     ``wheel_trajectory_rms_rad_s``, how far they miss them [rad/s RMS], and ``wheel_turns``,
     the turn the commands leave unexplained against the one the profile's speed noise makes
-    (pipeline.wheel_turns); None each where no ride logs its wheels."""
-    from pipeline.script_commands import open_loop_rms, wheel_logs
+    (pipeline.wheel_turns), and ``script_commands``, how far those commands reached against
+    the ±1000 our legacy loops send (pipeline.script_commands command_range); None each
+    where no ride logs its wheels."""
+    from pipeline.script_commands import command_range, open_loop_rms, wheel_logs
     from pipeline.wheel_turns import wheel_turns
 
     logs = wheel_logs(rides, config)
     rms = round(open_loop_rms(config.sim.robot, logs), 4) if logs else None
-    return {"wheel_trajectory_rms_rad_s": rms, "wheel_turns": wheel_turns(config.sim.robot, logs)}
+    return {
+        "wheel_trajectory_rms_rad_s": rms,
+        "wheel_turns": wheel_turns(config.sim.robot, logs),
+        "script_commands": command_range(config, logs),
+    }
 
 
 def format_comparison(summary: Dict[str, Any]) -> str:
@@ -698,6 +704,13 @@ def format_comparison(summary: Dict[str, Any]) -> str:
         lines.append(
             f"the motors driven by the script's own commands miss the logged wheel speeds by "
             f"{rms:.2f} rad/s RMS"
+        )
+    sent = summary.get("script_commands")
+    if sent is not None:
+        lines.append(
+            f"the script's commands, rebuilt from the logs, peak at {sent['peak_pwm']:.0f} PWM: "
+            f"{sent['beyond_rows']} of {sent['rows']} iterations beyond the "
+            f"±{sent['limit_pwm']:.0f} our legacy wheel loops send (and cut there)"
         )
     turns = summary.get("wheel_turns")
     if turns is not None:

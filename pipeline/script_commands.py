@@ -21,12 +21,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
 from nodes.control.pid import PID
-from nodes.control.wheels import WheelController
+from nodes.control.wheels import WheelConfig, WheelController
 from nodes.sim.robot import Drive, RobotConfig, motor_table
 from nodes.sim.settings import AgvConfig
 from nodes.sim.simulator import ou_step, ramp_pwm
@@ -40,12 +40,15 @@ COMMAND_COLUMNS = ("time_s", "angle_rad", "angle_setpoint_rad") + WHEEL_COLUMNS
 @dataclass(frozen=True)
 class WheelLog:
     """One ride's loop iterations: their times [s], the PWM the script sent at each (K, 2)
-    [left, right] and the wheel speeds it measured there (K, 2)."""
+    [left, right] within the range our legacy wheel loops send (their ``pwm_limit``: what
+    the motors get), the wheel speeds it measured there (K, 2), and the script's own PWM
+    before that limit (``script_pwm`` ``limited=False``; None: not kept)."""
 
     name: str
     time_s: np.ndarray
     pwm: np.ndarray
     speed_rad_s: np.ndarray
+    sent_pwm: Optional[np.ndarray] = None
 
 
 def script_pwm(
@@ -56,15 +59,23 @@ def script_pwm(
     speed_rad_s: np.ndarray,
     base_speed_rad_s: float,
     pause_s: float,
+    limited: bool = True,
 ) -> np.ndarray:
     """The PWM (K, 2) the legacy script sent at each logged iteration (module docstring); a
     reading the log leaves blank (NaN: the rows before the first valid one) counts as 0, as
-    the script's zero-filled median had it."""
+    the script's zero-filled median had it. ``limited``: within our legacy loops'
+    ``pwm_limit`` (what reaches the motors); else the script's own range, its wheel PID's
+    limit plus the dead-zone offset (``script_pwm_limit``; the PID's state is the same)."""
     docking = config.controller(CONTROLLER)
     wheels = config.wheel_loops(CONTROLLER)
     align = PID(replace(docking.align_pid, first_dt_s=pause_s), 1)
     loops = [
-        replace(w, pid=replace(w.pid, first_dt_s=pause_s)) for w in (wheels.left, wheels.right)
+        replace(
+            w,
+            pid=replace(w.pid, first_dt_s=pause_s),
+            pwm_limit=w.pwm_limit if limited else script_pwm_limit(w),
+        )
+        for w in (wheels.left, wheels.right)
     ]
     control = WheelController(loops, 1)
     angle = np.nan_to_num(np.asarray(angle_rad, dtype=float))
@@ -78,6 +89,33 @@ def script_pwm(
         wheel_setpoints = np.array([[base_speed_rad_s - u[0], base_speed_rad_s + u[0]]])
         out[i] = control.compute_pwm(wheel_setpoints, speed[i : i + 1], dt)[0]
     return out
+
+
+def script_pwm_limit(wheel: WheelConfig) -> float:
+    """The largest PWM the legacy script could send on a wheel: its PID's output limit plus
+    the dead-zone offset it adds (1480 on the left, 1450 on the right)."""
+    pid = wheel.pid
+    return max(pid.output_max, -pid.output_min) + wheel.dead_zone_offset_pwm
+
+
+def command_range(config: AgvConfig, logs: Sequence[WheelLog]) -> Optional[Dict[str, Any]]:
+    """How far the script's own commands (``WheelLog.sent_pwm``) reached against the range
+    our legacy wheel loops send (their ``pwm_limit``, ±1000: the commands beyond it are
+    cut there): ``peak_pwm`` (the largest magnitude), ``rows`` and ``beyond_rows`` (the
+    iterations where either wheel's command was beyond the limit) and ``limit_pwm`` (the
+    smaller wheel's limit); None without a log that kept them."""
+    sent = [log.sent_pwm for log in logs if log.sent_pwm is not None]
+    if not sent:
+        return None
+    wheels = config.wheel_loops(CONTROLLER)
+    limits = np.array([wheels.left.pwm_limit, wheels.right.pwm_limit])
+    every = np.abs(np.concatenate(sent))
+    return {
+        "peak_pwm": round(float(every.max()), 1),
+        "rows": int(len(every)),
+        "beyond_rows": int((every > limits + 1e-9).any(axis=1).sum()),
+        "limit_pwm": float(limits.min()),
+    }
 
 
 def wheel_log(ride: Ride, config: AgvConfig) -> Optional[WheelLog]:
@@ -95,7 +133,7 @@ def wheel_log(ride: Ride, config: AgvConfig) -> Optional[WheelLog]:
         return None
     time_s = np.asarray(steps["time_s"], dtype=float)
     speed = np.stack([np.asarray(steps[c], dtype=float) for c in WHEEL_COLUMNS], axis=1)
-    pwm = script_pwm(
+    sent = script_pwm(
         config,
         time_s,
         steps["angle_rad"],
@@ -103,8 +141,12 @@ def wheel_log(ride: Ride, config: AgvConfig) -> Optional[WheelLog]:
         speed,
         ride.base_speed_rad_s,
         ride.start_pause_s,
+        limited=False,
     )
-    return WheelLog(ride.name, time_s, pwm, np.nan_to_num(speed))
+    wheels = config.wheel_loops(CONTROLLER)
+    limit = np.array([wheels.left.pwm_limit, wheels.right.pwm_limit])
+    pwm = np.clip(sent, -limit, limit)  # (our loops' limit: what reaches the motors)
+    return WheelLog(ride.name, time_s, pwm, np.nan_to_num(speed), sent)
 
 
 def wheel_logs(rides: Sequence[Ride], config: AgvConfig) -> List[WheelLog]:

@@ -58,6 +58,11 @@ def test_compare_scores_each_ride_and_the_mean_predictor(tmp_path: Path) -> None
     turns = summary["wheel_turns"]
     assert turns["windows"] > 0 and turns["real_unexplained_rad"] > 0
     assert turns["simulated_rad"] == 0.0
+    # how far the script's own commands reached: these rides never past our loops' ±1000
+    sent = summary["script_commands"]
+    assert sent["rows"] > 0 and sent["limit_pwm"] == 1000.0
+    assert 0 < sent["peak_pwm"] < 1000 and sent["beyond_rows"] == 0
+    assert "iterations beyond the ±1000" in format_comparison(summary)
     assert "beyond what the motors predict" in format_comparison(summary)
 
 

@@ -15,11 +15,13 @@ from nodes.sim.trials import TrialSet, trial_seeds
 from pipeline.rides import load_rides, replay_config
 from pipeline.script_commands import (
     WheelLog,
+    command_range,
     open_loop_batch,
     open_loop_many,
     open_loop_rms,
     open_loop_speeds,
     script_pwm,
+    script_pwm_limit,
     wheel_logs,
 )
 
@@ -99,6 +101,28 @@ def test_the_scripts_pwm_is_rebuilt_from_what_it_logged() -> None:
     # another pause is another first step: the start's PWM differs
     other = rebuilt(0.5)
     assert abs(other[0, 1] - run["pwm"][0, 1]) > 5.0
+
+
+def test_the_scripts_commands_beyond_our_loops_range_are_cut_and_counted() -> None:
+    """A stalled start whose pause winds the wheel PIDs to their limit: the script sent its
+    limit plus the offsets (1480 / 1450), our loops send ±1000, and command_range counts
+    every such row."""
+    config = AgvConfig()
+    n = 50
+    time_s, zeros, stalled = np.arange(n) * 0.015, np.zeros(n), np.zeros((n, 2))
+    args = (config, time_s, zeros, zeros, stalled, BASE, 100.0)
+    sent = script_pwm(*args, limited=False)
+    cut = script_pwm(*args)
+    assert (sent == [1480.0, 1450.0]).all() and (cut == 1000.0).all()
+    wheels = config.wheel_loops("legacy")
+    assert [script_pwm_limit(w) for w in (wheels.left, wheels.right)] == [1480.0, 1450.0]
+    log = WheelLog("stalled", time_s, cut, stalled, sent)
+    reached = command_range(config, [log])
+    assert reached == {"peak_pwm": 1480.0, "rows": n, "beyond_rows": n, "limit_pwm": 1000.0}
+    # a row within the limit on both wheels is not counted; a log without them: None
+    within = WheelLog("half", time_s, cut, stalled, np.where(time_s[:, None] < 0.3, 500.0, sent))
+    assert command_range(config, [within])["beyond_rows"] == n - 20
+    assert command_range(config, [replace(log, sent_pwm=None)]) is None
 
 
 def test_motors_driven_open_loop_turn_as_the_simulators_do() -> None:
