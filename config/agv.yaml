@@ -125,6 +125,7 @@ sim:
   encoders:
     noise_sigma_rad_s: 0.03
     resolution_rad_s: 0.04
+  loop_step_quantiles_s: []
 wheels:
   left:
     pid:

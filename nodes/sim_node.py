@@ -67,6 +67,7 @@ Params
 import sys
 import threading
 import time
+from dataclasses import replace
 from typing import Optional, Tuple
 
 if __name__ == "__main__":
@@ -119,6 +120,13 @@ class SimNode:
         self.settings = settings
         self.get = get
         self.cfg = resolve_noise(self.settings.config, self.settings.noise).sim
+        if self.cfg.jittered:
+            # (the nodes' own timers set the steps here; the table is a headless replay's)
+            rospy.logwarn(
+                "sim_node: sim.loop_step_quantiles_s is for headless runs; the nodes step on "
+                f"their own timers, this one at {self.cfg.control_rate_hz:g} Hz"
+            )
+            self.cfg = replace(self.cfg, loop_step_quantiles_s=())
         self.lock = threading.Lock()
         self.answered = threading.Lock()  # guards the PWM pair and the step it answers
         self.fresh_pwm = [False, False]

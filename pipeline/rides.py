@@ -71,6 +71,9 @@ class Ride:
     start_pause_s: float = 0.0
     # the script's loop rate: logged rows (one per loop iteration) over the logged span
     loop_rate_hz: float = math.nan
+    # its loop's step lengths [s]: LOOP_STEP_QUANTILES quantiles of the times between its
+    # logged rows (``loop_steps_s``; empty: too few rows)
+    loop_steps_s: Tuple[float, ...] = ()
     # the script's distance gain (``distance_gain``: angle setpoint per mm of distance error;
     # NaN: the log does not show it)
     distance_gain: float = math.nan
@@ -188,6 +191,7 @@ def load_rides(paths: Sequence[Path]) -> Tuple[List[Ride], List[str]]:
                 **_wheel_features(steps, float(row.base_speed)),
                 start_pause_s=max(0.0, float(row.docking_time) - float(np.nanmax(time_s))),
                 loop_rate_hz=loop_rate_hz(time_s),
+                loop_steps_s=loop_steps_s(time_s),
                 distance_gain=distance_gain(steps),
                 dropout_share=dropout_share(steps["front_mm"], steps["rear_mm"]),
                 track_distance_mm=track(time_s, distance),
@@ -272,6 +276,24 @@ def loop_rate_hz(time_s: np.ndarray) -> float:
     return (len(t) - 1) / span if span > 0 else math.nan
 
 
+LOOP_STEP_QUANTILES = 21  # a log's step lengths: at 0, 5, ..., 100 %
+LOOP_MIN_STEPS = 50  # ... from this many steps on
+
+
+def loop_steps_s(time_s: np.ndarray) -> Tuple[float, ...]:
+    """A log's loop step lengths [s]: LOOP_STEP_QUANTILES evenly spaced quantiles of the
+    times between its timed rows (one row per iteration of the script's loop; a repeated
+    stamp, no time between two rows, is not a step), to 0.1 ms (SimConfig.
+    loop_step_quantiles_s); empty for fewer than LOOP_MIN_STEPS steps."""
+    t = np.asarray(time_s, dtype=float)
+    steps = np.diff(t[np.isfinite(t)])
+    steps = steps[steps > 0]
+    if len(steps) < LOOP_MIN_STEPS:
+        return ()
+    q = np.quantile(steps, np.linspace(0.0, 1.0, LOOP_STEP_QUANTILES))
+    return tuple(max(round(float(v), 4), 1e-4) for v in q)
+
+
 def _wheel_features(steps: Dict[str, np.ndarray], base_speed: float) -> Dict[str, Any]:
     if "left_speed_rad_s" not in steps or "right_speed_rad_s" not in steps:
         return {}
@@ -300,6 +322,7 @@ def replay_config(
     rate_hz: float = math.nan,
     distance_gain: float = math.nan,
     dropout_share: float = math.nan,
+    loop_steps_s: Tuple[float, ...] = (),
 ) -> AgvConfig:
     """``config`` as a ride replay runs it. The legacy script had no fault monitor, so the
     legacy preset replays a ride without ours (a motor slower than the built-in one would
@@ -314,7 +337,10 @@ def replay_config(
     NaN: the preset's) is the distance PID's kp. Its ToF readings dropped as often as the
     rides' logs show (``dropout_share``, the rides'; NaN: the config's dropout probability):
     the shared rides' ~5,000 samples hold none, where the default sensor model drops 1 %
-    (and the legacy preset stops its wheels on a lost reading)."""
+    (and the legacy preset stops its wheels on a lost reading). Its loop's steps were not
+    of one length (``loop_steps_s``, the rides' ``Ride.loop_steps_s``; empty: one length):
+    each step of a replay draws its own from them (SimConfig.loop_step_quantiles_s), at
+    rates up to MAX_REPLAY_RATE_HZ (a busy loop's steps, far shorter, are not drawn)."""
     if controller != "legacy":
         return config
     legacy = config.legacy_controller
@@ -337,6 +363,8 @@ def replay_config(
     sim = config.sim
     if math.isfinite(rate_hz):
         sim = replace(sim, control_rate_hz=min(rate_hz, MAX_REPLAY_RATE_HZ))
+    if loop_steps_s and not rate_hz > MAX_REPLAY_RATE_HZ:
+        sim = replace(sim, loop_step_quantiles_s=tuple(loop_steps_s))
     if math.isfinite(dropout_share):
         sim = replace(sim, pololu=replace(sim.pololu, dropout_probability=dropout_share))
     return replace(config, sim=sim, legacy_controller=legacy, legacy_wheels=wheels)
@@ -350,6 +378,7 @@ class Campaign(NamedTuple):
     rate_hz: float
     distance_gain: float
     dropout_share: float = math.nan
+    loop_steps_s: Tuple[float, ...] = ()
 
     def config(self, config: AgvConfig, controller: str) -> AgvConfig:
         """``config`` as this campaign's replay runs it (``replay_config``)."""
@@ -360,13 +389,15 @@ class Campaign(NamedTuple):
             self.rate_hz,
             self.distance_gain,
             self.dropout_share,
+            self.loop_steps_s,
         )
 
 
 def campaigns(rides: Sequence[Ride], repeats: int) -> List[Campaign]:
     """Each campaign's trials, its pause, loop rate and distance gain (the medians of its
-    rides': one script, one machine; NaN where none of its rides shows one) and its ToF
-    dropout share (its rides' mean), campaigns in the order they come."""
+    rides': one script, one machine; NaN where none of its rides shows one), its ToF
+    dropout share (its rides' mean) and its loop's step lengths (each quantile the median
+    of its rides' that show them), campaigns in the order they come."""
     groups: Dict[str, List[int]] = {}
     for i, ride in enumerate(rides):
         groups.setdefault(ride.campaign, []).append(i)
@@ -389,9 +420,19 @@ def campaigns(rides: Sequence[Ride], repeats: int) -> List[Campaign]:
                 median([rides[i].loop_rate_hz for i in members]),
                 median([rides[i].distance_gain for i in members]),
                 mean([rides[i].dropout_share for i in members]),
+                _median_steps([rides[i].loop_steps_s for i in members]),
             )
         )
     return out
+
+
+def _median_steps(each: List[Tuple[float, ...]]) -> Tuple[float, ...]:
+    """The quantile-wise median of the rides' loop step lengths (those that show them; a
+    median of non-decreasing rows does not decrease); empty where none does."""
+    shown = [steps for steps in each if steps]
+    if not shown or len({len(steps) for steps in shown}) != 1:
+        return ()
+    return tuple(round(float(v), 4) for v in np.median(np.array(shown), axis=0))
 
 
 def in_campaign_order(rides: Sequence[Ride]) -> List[Ride]:

@@ -263,3 +263,39 @@ def test_bags_written_by_two_processes_match_one(tmp_path: Path) -> None:
     assert np.array_equal(one[0].docking_distance_mm, two[0].docking_distance_mm)
     for bag in sorted((tmp_path / "one").glob("*.bag")):
         assert bag.read_bytes() == (tmp_path / "two" / bag.name).read_bytes()
+
+
+def test_a_jittered_loop_s_bags_keep_each_trial_s_own_clock(tmp_path: Path) -> None:
+    """With steps of their own length (a ride replay's legacy loop) each trial's bag is
+    stamped on its own clock: its telemetry rows every 13th step, not every 0.2 s, apart
+    from the other trial's; its result is the headless run's, its path the one it drove."""
+    from nodes.sim.settings import config_from_mapping
+
+    steps = [0.002, 0.003, 0.008, 0.009, 0.0135, 0.014, 0.019, 0.024, 0.032, 0.04, 0.06]
+    config = config_from_mapping(
+        {
+            "sim": {"control_rate_hz": 65.0, "loop_step_quantiles_s": steps},
+            "controllers": {"legacy": {"monitor": {"enabled": False}}},
+        }
+    )
+    sets = sample_sweep(config, ["straight"], 2, seed=6)
+    headless, _ = run_sweep(config, sets, controller="legacy")
+    lean = RecordOptions(every=13, scan=False)
+    recorded, _ = run_sweep(config, sets, controller="legacy", out_dir=tmp_path, recording=lean)
+    assert np.array_equal(headless[0].docking_distance_mm, recorded[0].docking_distance_mm)
+    clocks = []
+    for i in range(2):
+        bag = tmp_path / f"straight_{i:05d}.bag"
+        stamps = np.array([t for t, _ in _messages(bag, topics.TELEMETRY)], dtype=float)
+        gaps = np.diff(stamps) / 1e9
+        assert (gaps > 0).all() and gaps.std() > 0.01  # 13 drawn steps apart, not 0.2 s
+        mean_step = np.mean([(a + b) / 2 for a, b in zip(steps, steps[1:])])  # (19.35 ms)
+        assert gaps.mean() == pytest.approx(13 * mean_step, rel=0.15)
+        clocks.append(stamps)
+        result = json.loads(_messages(bag, topics.RESULT)[0][1].data)
+        assert result["docking_distance_mm"] == pytest.approx(recorded[0].docking_distance_mm[i])
+        assert _path_length_mm(bag) == pytest.approx(result["docking_distance_mm"], abs=1.0)
+        side = [t for t, _ in _messages(bag, topics.POLOLU_TOPIC.format(2))]
+        assert np.diff(side).min() > 0
+    n = min(len(c) for c in clocks)
+    assert not np.array_equal(clocks[0][1:n], clocks[1][1:n])

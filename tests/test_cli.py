@@ -104,11 +104,16 @@ def test_a_config_builds_on_its_base(tmp_path: Path) -> None:
     assert (motor.gain_rad_s_per_pwm, motor.dead_zone_pwm) == (0.3, 350)
     assert load_control_config(run).wheels.left.dead_zone_offset_pwm == 400
     # the shipped legacy-script profile is the calibrated robot as a rides_500_2 replay runs it
-    from pipeline.rides import replay_config
+    from pipeline.rides import campaigns, load_rides, replay_config
 
     shipped = load_config(ROOT / "config" / "robots" / "vc200-legacy-script.yaml")
     profile = load_config(ROOT / "config" / "robots" / "vc200.yaml")
-    replay = replay_config(profile, "legacy", 2.28, 65.0, 0.001, 0.0)
+    steps = shipped.sim.loop_step_quantiles_s
+    rides = ROOT.parent / "shared" / "data" / "legacy-robot" / "rides_500_2"
+    if rides.is_dir():  # (its step lengths are that campaign's)
+        (campaign,) = campaigns(load_rides([rides])[0], 1)
+        assert steps == campaign.loop_steps_s
+    replay = replay_config(profile, "legacy", 2.28, 65.0, 0.001, 0.0, steps)
     assert shipped.sim == replay.sim and not shipped.legacy_controller.monitor.enabled
     assert shipped.legacy_controller == replay.legacy_controller
     assert shipped.legacy_wheels == replay.legacy_wheels

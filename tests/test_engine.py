@@ -178,3 +178,110 @@ def test_l_starts_lie_a_sampled_distance_before_the_end_wall() -> None:
     assert np.allclose(corner.pose()[:, 0], config.sim.world.end_wall_x_mm - ahead)
     with pytest.raises(ConfigError, match="trials.end_wall_ahead_mm"):
         config_from_mapping({"trials": {"end_wall_ahead_mm": [3000, 8500]}})
+
+
+# a legacy script's loop (rides_500_2's logged step lengths, coarsely): steps of 2-60 ms
+STEPS_S = (0.002, 0.003, 0.008, 0.009, 0.0135, 0.014, 0.019, 0.024, 0.032, 0.04, 0.06)
+
+
+def _jittered(steps=STEPS_S, **legacy: object) -> AgvConfig:
+    """The legacy preset as a ride replay runs it (no monitor) with ``steps`` drawn."""
+    controllers = {"legacy": {"monitor": {"enabled": False}, **legacy}}
+    sim = {"control_rate_hz": 65.0, "loop_step_quantiles_s": list(steps)}
+    return config_from_mapping({"sim": sim, "controllers": controllers})
+
+
+def _legacy_engine(config: AgvConfig, max_retries: int = 0) -> Engine:
+    return Engine(
+        config.sim, config.controller("legacy"), config.wheel_loops("legacy"), "pololu", max_retries
+    )
+
+
+def test_jittered_steps_are_drawn_from_their_quantiles_per_trial_and_step() -> None:
+    from nodes.sim.noise import CounterNoise
+    from nodes.sim.simulator import loop_steps_s
+
+    noise = CounterNoise(np.arange(4000))
+    steps = loop_steps_s(STEPS_S, noise, np.zeros(4000, dtype=np.int64))
+    assert steps.min() >= STEPS_S[0] and steps.max() <= STEPS_S[-1]
+    # each tenth of the draws between two neighbouring quantiles (10 % apart)
+    deciles = np.quantile(steps, np.linspace(0.0, 1.0, len(STEPS_S)))
+    assert np.allclose(deciles[1:-1], STEPS_S[1:-1], atol=0.0015)
+    # a pure function of the trial's seed and its step: the same alone, another at step 1
+    alone = loop_steps_s(STEPS_S, noise.subset(np.array([7])), np.zeros(1, dtype=np.int64))
+    assert alone[0] == steps[7]
+    later = loop_steps_s(STEPS_S, noise, np.ones(4000, dtype=np.int64))
+    assert not np.array_equal(later, steps)
+    # two quantiles: uniform between them
+    two = loop_steps_s((0.01, 0.03), noise, np.zeros(4000, dtype=np.int64))
+    assert 0.0195 < two.mean() < 0.0205 and two.min() >= 0.01 and two.max() <= 0.03
+
+
+@pytest.mark.parametrize(
+    ("steps", "culprit"),
+    [([0.01], "at least 2"), ([0.01, -0.02], "> 0"), ([0.02, 0.01], "not decrease")],
+)
+def test_bad_loop_steps_name_the_field(steps: list, culprit: str) -> None:
+    with pytest.raises(ConfigError, match=f"loop_step_quantiles_s.*{culprit}"):
+        config_from_mapping({"sim": {"loop_step_quantiles_s": steps}})
+
+
+def test_a_jittered_loop_runs_each_trial_on_its_own_clock() -> None:
+    """Each step of a trial draws its own length: batches of 1, 2 and 5 and a refilled
+    batch give every trial the result it has alone (an (N,) step broadcast against a
+    robot's (N, 2) wheels would mix them), its times are no multiples of one step, and the
+    same trials at one step length end elsewhere; without noise there is no jitter."""
+    config = _jittered()
+    engine = _legacy_engine(config)
+    trials = sample_sweep(config, ["straight"], 5, seed=2)[0]
+    whole = engine.run(trials)
+    alone = [engine.run(trials.subset(np.array([i]))) for i in range(5)]
+    for name in ("docking_time_s", "docking_distance_mm", "distance_error_mm"):
+        single = np.array([getattr(a, name)[0] for a in alone])
+        assert np.array_equal(getattr(whole, name), single), name
+        pairs = np.concatenate(
+            [
+                getattr(engine.run(trials.subset(np.arange(k, min(k + 2, 5)))), name)
+                for k in (0, 2, 4)
+            ]
+        )
+        assert np.array_equal(pairs, single), name
+        assert np.array_equal(getattr(engine.run(trials, batch=2), name), single), name
+    assert [a.outcome[0] for a in alone] == whole.outcome
+    steps = whole.docking_time_s * config.sim.control_rate_hz
+    assert not np.allclose(steps, np.round(steps))
+    plain = dataclasses.replace(
+        config, sim=dataclasses.replace(config.sim, loop_step_quantiles_s=())
+    )
+    fixed = _legacy_engine(plain).run(trials)
+    assert not np.array_equal(fixed.docking_distance_mm, whole.docking_distance_mm)
+    quiet = run_sweep(config, [trials], controller="legacy", noise=False)[0][0]
+    assert np.array_equal(
+        quiet.docking_distance_mm,
+        run_sweep(plain, [trials], controller="legacy", noise=False)[0][0].docking_distance_mm,
+    )
+
+
+def test_a_jittered_loop_keeps_its_time_limit() -> None:
+    """A trial that never docks ends at its time limit, whatever its step count."""
+    config = _jittered(distance_pid={"kp": 0.0})  # (no angle setpoint: never closes in)
+    config = dataclasses.replace(config, sim=dataclasses.replace(config.sim, max_time_s=3.0))
+    result = _legacy_engine(config).run(sample_sweep(config, ["straight"], 2, seed=1)[0])
+    assert result.outcome == ["timeout", "timeout"]
+    assert np.array_equal(result.docking_time_s, [3.0, 3.0])
+
+
+@pytest.mark.parametrize("case", ["default", "monitor", "retries"])
+def test_a_jittered_loop_is_refused_where_a_controller_counts_whole_steps(case: str) -> None:
+    config = _jittered()
+    with pytest.raises(ConfigError, match="loop_step_quantiles_s.*legacy preset"):
+        if case == "default":
+            _engine_for(config, "default")
+        elif case == "monitor":
+            _legacy_engine(_jittered(monitor={"enabled": True}))
+        else:
+            _legacy_engine(config, max_retries=1)
+
+
+def _engine_for(config: AgvConfig, controller: str) -> Engine:
+    return Engine(config.sim, config.controller(controller), config.wheel_loops(controller))

@@ -335,6 +335,48 @@ def test_a_replay_runs_the_legacy_loop_at_the_rides_rate_on_the_latest_reading()
     assert replay_config(base, "legacy", 0.0, 63.0).sim.pololu == base.sim.pololu
 
 
+def test_a_replay_draws_each_step_from_the_campaign_s_logged_step_lengths() -> None:
+    """loop_steps_s: LOOP_STEP_QUANTILES quantiles of a log's times between rows (repeated
+    stamps are no step; too few steps: none); a campaign takes their quantile-wise median;
+    a legacy replay draws each step from them, but not a busy loop's (stepped at
+    MAX_REPLAY_RATE_HZ) nor the default preset's."""
+    from dataclasses import replace
+
+    from nodes.sim.settings import AgvConfig
+    from pipeline.rides import (
+        LOOP_MIN_STEPS,
+        LOOP_STEP_QUANTILES,
+        Ride,
+        campaigns,
+        loop_steps_s,
+        replay_config,
+    )
+
+    steps = np.tile([0.003, 0.008, 0.013, 0.0, 0.018], 40)  # (a repeated stamp in each five)
+    found = loop_steps_s(np.concatenate([[0.0], np.cumsum(steps)]))
+    assert len(found) == LOOP_STEP_QUANTILES
+    assert found[0] == 0.003 and found[-1] == 0.018 and found[10] == pytest.approx(0.0105)
+    assert list(found) == sorted(found)
+    assert loop_steps_s(np.arange(LOOP_MIN_STEPS) * 0.01) == ()
+    base = AgvConfig()
+    replay = replay_config(base, "legacy", 0.0, 63.0, loop_steps_s=found)
+    assert replay.sim.loop_step_quantiles_s == found
+    assert replay_config(base, "legacy", 0.0, 1800.0, loop_steps_s=found).sim == replace(
+        base.sim, control_rate_hz=200.0
+    )
+    assert replay_config(base, "default", 0.0, 63.0, loop_steps_s=found) == base
+
+    def ride(name: str, steps: tuple) -> Ride:
+        return Ride(name, 600, 0.0, 2.5, 500.0, 1000, 10.0, 500.0, 0.0, loop_steps_s=steps)
+
+    rides = [ride("a/1", (0.002, 0.01, 0.03)), ride("a/2", (0.004, 0.012, 0.05)), ride("a/3", ())]
+    rides.append(ride("a/4", (0.003, 0.02, 0.04)))
+    (campaign,) = campaigns(rides, repeats=1)
+    assert campaign.loop_steps_s == (0.003, 0.012, 0.04)
+    assert campaign.config(base, "legacy").sim.loop_step_quantiles_s == (0.003, 0.012, 0.04)
+    assert campaigns(rides[2:3], repeats=1)[0].loop_steps_s == ()
+
+
 def test_the_rides_dropouts_are_read_from_their_logs() -> None:
     """dropout_share: the rows from the first valid pair of side readings on where either
     reading is blank, 0 or at the sensor's maximum range; the zero-filled rows before the

@@ -176,7 +176,9 @@ def test_a_closed_loop_on_scattering_wheels_reads_a_turn_gain_below_one() -> Non
 @needs_rides
 def test_the_closed_loop_measure_finds_the_noise_that_made_the_logs() -> None:
     """Logs replayed with a speed noise of 0.8 rad/s (their own seed) stand for the rides:
-    replayed_speed_noise, started from the open-loop match (which reads it low), finds it."""
+    the open-loop match reads it near (0.80 on these replays, each step as long as the
+    campaign's script's; 0.74 when every step was one length), and replayed_speed_noise,
+    started well below it, finds it."""
     from pipeline.closed_loop_noise import replayed_logs, replayed_speed_noise
 
     config, rides = _identified_rides()
@@ -184,8 +186,8 @@ def test_the_closed_loop_measure_finds_the_noise_that_made_the_logs() -> None:
     logs = [replace(log, name=ride.name) for log, ride in zip(made, rides)]
     quiet = replace(config.sim.robot, speed_noise_rad_s=0.0)
     start = matching_speed_noise(quiet, logs)
-    assert start is not None and start["speed_noise_rad_s"] < 0.75
-    found = replayed_speed_noise(config, rides, logs, start["speed_noise_rad_s"])
+    assert start is not None and 0.7 < start["speed_noise_rad_s"] < 0.9
+    found = replayed_speed_noise(config, rides, logs, 0.6)
     assert found is not None
     assert found["speed_noise_rad_s"] == pytest.approx(0.8, rel=0.12)
     assert replayed_speed_noise(config, rides, [], 1.0) is None

@@ -46,7 +46,7 @@ from nodes.control.geometry import SideSensorLayout, distance_at_angle, get_angl
 from nodes.control.kinematics import REST_SPEED_RAD_S, body_twist, wheel_difference
 from nodes.control.laser import LaserFitConfig
 from nodes.control.monitor import FaultMonitor, MonitorConfig, MonitorInputs
-from nodes.control.pid import PID, BoolArray, FloatArray, PIDConfig, clamp
+from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, clamp, one_step
 from nodes.control.sources import FusionConfig, RangeCorrection, ReadingSource
 from nodes.control.undock import UndockConfig, Undocking, UndockPhase
 
@@ -875,7 +875,7 @@ class DockingController:
         side_mm: FloatArray,
         forward_mm: FloatArray,
         wheel_rad_s: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
         inputs: Optional[MonitorInputs] = None,
         reading_age_s: Optional[FloatArray] = None,
     ) -> Tuple[FloatArray, Telemetry]:
@@ -974,7 +974,7 @@ class DockingController:
         speeds: FloatArray,
         side_mm: FloatArray,
         hold: BoolArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> FloatArray:
         """Retries: an attempt that failed this step in a recoverable way, or left the
         corridor, backs off (and approaches again while retries are left); robots backing
@@ -1009,7 +1009,7 @@ class DockingController:
         if not backing.any():
             return speeds
         held = np.where(hold[:, None], np.nan, side_mm)  # no reversing on a late reading
-        reverse = self.backoff.step(np.where(backing[:, None], held, np.nan), dt_s)
+        reverse = self.backoff.step(np.where(backing[:, None], held, np.nan), one_step(dt_s))
         done = backing & (self.backoff.phase != UndockPhase.UNDOCKING)
         if done.any():
             staged = done & (self.backoff.phase == UndockPhase.UNDOCKED)
@@ -1034,7 +1034,7 @@ class DockingController:
         forward_mm: FloatArray,
         wheel_rad_s: FloatArray,
         angle: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> BoolArray:
         """Run the fault monitor (with ``inputs``): failed robots enter their fault phase;
         returns the robots to hold still this step."""
@@ -1057,7 +1057,7 @@ class DockingController:
         self._enter(Phase.TRACKING_FAULT, tracking & self.active)
         return hold
 
-    def _forget_stale_front(self, seen: BoolArray, dt_s: float) -> None:
+    def _forget_stale_front(self, seen: BoolArray, dt_s: ArrayLike) -> None:
         """Without a valid front reading for corner.front_stale_s the front estimate is
         unknown again (odometry alone would carry an old or wrong reading on for metres)."""
         self.front_unseen_s = np.where(seen, 0.0, self.front_unseen_s + dt_s)
@@ -1079,7 +1079,7 @@ class DockingController:
         measured: FloatArray,
         valid: BoolArray,
         wheel_rad_s: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
         side_mm: FloatArray,
         age_s: Optional[FloatArray] = None,
     ) -> FloatArray:
@@ -1093,6 +1093,7 @@ class DockingController:
         cfg = self.config
         est = self.estimate
         np.copyto(est, measured, where=~np.isfinite(est) & valid)
+        dt_s = one_step(dt_s)
         lag = int(round(cfg.estimator.measurement_lag_s / dt_s))
         # readings of a given age reach further back (half the first history's size; one
         # older than that is stale, and the monitor holds the wheels)
@@ -1165,7 +1166,7 @@ class DockingController:
         result: FloatArray = np.where(near, seen + self._coast_turn(wheel_rad_s), seen)
         return result
 
-    def _feedforward(self, angle_sp: FloatArray, run: BoolArray, dt_s: float) -> FloatArray:
+    def _feedforward(self, angle_sp: FloatArray, run: BoolArray, dt_s: ArrayLike) -> FloatArray:
         cfg = self.config
         if not cfg.steering.setpoint_feedforward:
             return np.zeros_like(angle_sp)
@@ -1224,7 +1225,7 @@ class DockingController:
         )
         return result
 
-    def _settling(self, dt_s: float) -> BoolArray:
+    def _settling(self, dt_s: ArrayLike) -> BoolArray:
         """Side dockings in the band whose step ends within ``stop.settle_time_s`` of when
         they may end (``stop.settle_straight``; off: none)."""
         stop = self.config.stop
@@ -1314,7 +1315,7 @@ class DockingController:
         valid: BoolArray,
         front_mm: FloatArray,
         wheel_rad_s: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> FloatArray:
         """TRIM (TrimConfig): the wheel setpoints of the trimming robots (a pulse's, or 0),
         their pulses begun, their sidesteps' stages and their dockings ended; the others'
@@ -1439,7 +1440,7 @@ class DockingController:
         front: FloatArray,
         wheel_rad_s: FloatArray,
         speed_mm_s: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> None:
         cfg, tgt = self.config, self.targets
         self.phase_time_s = np.where(active, self.phase_time_s + dt_s, self.phase_time_s)

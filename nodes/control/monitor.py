@@ -47,7 +47,7 @@ from nodes.common.config import at_least_one, check_fields, non_negative, positi
 from nodes.common.topics import FORWARD_CHANNELS, SIDE_CHANNELS
 from nodes.control.geometry import SideSensorLayout
 from nodes.control.kinematics import body_twist
-from nodes.control.pid import BoolArray, FloatArray
+from nodes.control.pid import ArrayLike, BoolArray, FloatArray, one_step
 from nodes.control.wheels import apply_min_speed
 
 # why a robot failed (FaultMonitor.reason), 0: none
@@ -249,7 +249,7 @@ class FaultMonitor:
         self.reason[mask] = 0
         self.silence_limit_s[mask] = self.config.sensor_fault_s
 
-    def forgive(self, mask: BoolArray, dt_s: float, silence_s: float) -> None:
+    def forgive(self, mask: BoolArray, dt_s: ArrayLike, silence_s: float) -> None:
         """A retry backs off after a fault (``mask``): the fault is forgiven, not forgotten.
         A channel still silent keeps the wheels held and fails after ``silence_s`` more; the
         odometry checks start afresh (a spike or a slip no longer counts)."""
@@ -284,7 +284,7 @@ class FaultMonitor:
         active: BoolArray,
         is_l: BoolArray,
         angle_rad: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> Tuple[BoolArray, BoolArray, BoolArray]:
         """One step: ``filtered`` (N, 4) median-filtered readings, ``wheel_rad_s`` measured
         speeds, ``setpoints`` the wheel setpoints sent last step, ``angle_rad`` the
@@ -325,7 +325,7 @@ class FaultMonitor:
             self.reason = np.where(active & mask & (self.reason == 0), code, self.reason)
         return hold, sensor_fault, tracking_fault
 
-    def _record(self, filtered: FloatArray, wheel_rad_s: FloatArray, dt_s: float) -> FloatArray:
+    def _record(self, filtered: FloatArray, wheel_rad_s: FloatArray, dt_s: ArrayLike) -> FloatArray:
         """Keep this step's readings and odometry; returns the axle speed [mm/s]."""
         v, w = body_twist(wheel_rad_s, *self.wheel)
         odo = self.odometry
@@ -343,13 +343,14 @@ class FaultMonitor:
         return (self.pos - steps) % HISTORY
 
     def _consistency(
-        self, is_l: BoolArray, angle_rad: FloatArray, dt_s: float
+        self, is_l: BoolArray, angle_rad: FloatArray, dt_s: ArrayLike
     ) -> Tuple[BoolArray, BoolArray]:
         """Readings that moved differently from what the odometry says, for
         ``consistency_steps`` steps in a row: (side, forward) masks."""
         cfg = self.config
-        window = max(1, int(round(cfg.consistency_window_s / dt_s)))
-        lag = int(round(self.lag_s / dt_s))
+        step = one_step(dt_s)
+        window = max(1, int(round(cfg.consistency_window_s / step)))
+        lag = int(round(self.lag_s / step))
         window = min(window, HISTORY - 1 - lag)
         now_r, then_r = self.readings[self.pos], self.readings[self._back(window)]
         # a channel with an invalid reading in the window (a dropout, a wall at the edge of
@@ -428,7 +429,7 @@ class FaultMonitor:
         wheel_rad_s: FloatArray,
         setpoints: FloatArray,
         active: BoolArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> Tuple[BoolArray, BoolArray, BoolArray, BoolArray]:
         cfg = self.config
         target = apply_min_speed(setpoints, self.min_wheel)

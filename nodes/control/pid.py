@@ -24,6 +24,16 @@ BoolArray = npt.NDArray[np.bool_]
 ArrayLike = Union[float, FloatArray]
 
 
+def one_step(dt_s: ArrayLike) -> float:
+    """The step's length for a part that counts whole steps (a delay line, the estimator's
+    measurement lag, the monitor's windows): those need every robot's step of one length,
+    so steps of their own length, (N,) (SimConfig.loop_step_quantiles_s, which Engine runs
+    only where no such part does), are refused."""
+    if np.ndim(dt_s) != 0:
+        raise ValueError("a part that counts whole steps got steps of their own length")
+    return float(dt_s)
+
+
 def clamp(values: ArrayLike, low: ArrayLike, high: ArrayLike) -> FloatArray:
     """``values`` limited to [low, high], NaN kept: np.clip's result (for non-zero bounds, where
     no signed zero can differ) at a fraction of its call overhead on small arrays."""
@@ -100,7 +110,7 @@ class PID:
         self,
         setpoint: ArrayLike,
         measurement: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
         active: Optional[BoolArray] = None,
         integrate: Optional[BoolArray] = None,
     ) -> FloatArray:
@@ -109,7 +119,7 @@ class PID:
         Where ``integrate`` is false the integral is held (conditional integration); by
         default it always integrates, as simple-pid does.
         """
-        if not dt_s > 0:
+        if not np.all(np.asarray(dt_s) > 0):
             raise ValueError(f"dt_s must be positive, got {dt_s!r}")
         lo, hi = self.low, self.high
         error = setpoint - measurement

@@ -35,7 +35,7 @@ from nodes.common.topics import SIDE_CHANNELS as SIDE
 from nodes.control.filters import MedianFilter
 from nodes.control.geometry import SideSensorLayout, side_pose
 from nodes.control.laser import LaserFitConfig, LaserWalls
-from nodes.control.pid import BoolArray, FloatArray
+from nodes.control.pid import ArrayLike, BoolArray, FloatArray
 
 
 @dataclass(frozen=True)
@@ -173,7 +173,7 @@ class ReadingSource:
         self.scan_age_s = self.scan_age_s[index]
         self._value = None
 
-    def begin_step(self, dt_s: float) -> None:
+    def begin_step(self, dt_s: ArrayLike) -> None:
         """A new control step of ``dt_s`` after the last: ``arrived`` starts empty, the last
         scan is that much older."""
         self.arrived[:] = False

@@ -46,7 +46,16 @@ import numpy as np
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.deadzone import DeadZoneSearch
 from nodes.control.kinematics import REST_SPEED_RAD_S
-from nodes.control.pid import PID, ArrayLike, BoolArray, FloatArray, PIDConfig, clamp, per_loop
+from nodes.control.pid import (
+    PID,
+    ArrayLike,
+    BoolArray,
+    FloatArray,
+    PIDConfig,
+    clamp,
+    one_step,
+    per_loop,
+)
 
 # a wheel this much faster than asked is reined in (WheelConfig.rein_pwm_s): the fault monitor's
 # runaway threshold at its defaults (MonitorConfig overspeed_factor, overspeed_margin_rad_s)
@@ -219,7 +228,7 @@ class DrivenDeadZone:
         self.speed_rad_s = self.speed_rad_s[index]
 
     def observe(
-        self, pwm: FloatArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: float
+        self, pwm: FloatArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: ArrayLike
     ) -> None:
         """Fold in this step's PWM and measured speed where the wheel runs steadily."""
         speed = np.abs(target)
@@ -430,7 +439,7 @@ class WheelController:
         if self.driven is not None:
             self.driven.take(index)
 
-    def _filter(self, measured_rad_s: FloatArray, dt_s: float) -> FloatArray:
+    def _filter(self, measured_rad_s: FloatArray, dt_s: ArrayLike) -> FloatArray:
         if not self._any_filter:
             return measured_rad_s
         tau = self.filter_s
@@ -443,7 +452,7 @@ class WheelController:
         return result
 
     def compute_pwm(
-        self, setpoint_rad_s: FloatArray, measured_rad_s: FloatArray, dt_s: float
+        self, setpoint_rad_s: FloatArray, measured_rad_s: FloatArray, dt_s: ArrayLike
     ) -> FloatArray:
         """PWM command for this step, of the setpoints' shape."""
         moving = setpoint_rad_s != 0.0
@@ -476,7 +485,8 @@ class WheelController:
             # (this step's output too: it was made from the integral before the search)
             before = self.pid.integral
             standing = moving & (np.abs(measured_rad_s) < self._stall_speed)
-            self.pid.integral = self.search.step(before, stalled, direction, offset, dt_s, standing)
+            step = one_step(dt_s)  # (the search's look-back counts whole steps)
+            self.pid.integral = self.search.step(before, stalled, direction, offset, step, standing)
             out = out + (self.pid.integral - before)
         self.direction = np.where(moving, direction, self.direction)
         # legacy: an output opposing the motion is cut, else the offset is added
@@ -498,7 +508,7 @@ class WheelController:
         moving: BoolArray,
         measured_rad_s: FloatArray,
         target: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> FloatArray:
         """WheelConfig.brake_pwm_per_rad_s: the PWM of a wheel told to stop that still turns
         in its last direction of motion opposes it (within the PWM limit); with
@@ -537,7 +547,7 @@ class WheelController:
         return result
 
     def _boosted(
-        self, braking: BoolArray, moving: BoolArray, along: FloatArray, dt_s: float
+        self, braking: BoolArray, moving: BoolArray, along: FloatArray, dt_s: ArrayLike
     ) -> FloatArray:
         """WheelConfig.brake_boost_s: each wheel's brake force factor in this stop, doubled
         every quarter of its boost time that it stays above a ramp from the speed it began
@@ -586,7 +596,7 @@ class WheelController:
         return self.brake_scale
 
     def _learn_gain(
-        self, moving: BoolArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: float
+        self, moving: BoolArray, target: FloatArray, measured_rad_s: FloatArray, dt_s: ArrayLike
     ) -> FloatArray:
         """WheelConfig.gain_learn_swings: each wheel's share of its PI gains, halved once its
         speed has swung across its setpoint that many times in a row, quickly."""
@@ -612,7 +622,7 @@ class WheelController:
         target: FloatArray,
         direction: FloatArray,
         measured_rad_s: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> Optional[BoolArray]:
         """stall_ramp_pwm_s: the stalled wheels' integrals climb (at the search's scale);
         with the search, a wheel at its floor and faster than asked lowers the floor by as
@@ -635,7 +645,7 @@ class WheelController:
         target: FloatArray,
         direction: FloatArray,
         measured_rad_s: FloatArray,
-        dt_s: float,
+        dt_s: ArrayLike,
     ) -> None:
         """rein_pwm_s: a wheel far faster than asked lowers its integral (and its search
         floor) by that much per second."""
@@ -675,6 +685,10 @@ class WheelPair:
         """A trial starts for the robots in ``mask`` (see WheelController.arm)."""
         self.loops.arm(mask)
 
-    def compute_pwm(self, setpoints: FloatArray, measured: FloatArray, dt_s: float) -> FloatArray:
-        """``setpoints`` and ``measured`` are (N, 2) [left, right] rad/s; returns (N, 2) PWM."""
-        return self.loops.compute_pwm(setpoints, measured, dt_s)
+    def compute_pwm(
+        self, setpoints: FloatArray, measured: FloatArray, dt_s: ArrayLike
+    ) -> FloatArray:
+        """``setpoints`` and ``measured`` are (N, 2) [left, right] rad/s; returns (N, 2) PWM.
+        ``dt_s``: the step's length, one for all or (N,) one per robot."""
+        each = dt_s if np.ndim(dt_s) == 0 else np.asarray(dt_s, dtype=float)[:, None]
+        return self.loops.compute_pwm(setpoints, measured, each)

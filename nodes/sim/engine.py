@@ -11,10 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from nodes.common.config import require
 from nodes.common.names import SENSOR_KINDS
 from nodes.common.records import TrialResult
 from nodes.common.topics import FORWARD_CHANNELS as FORWARD
@@ -37,6 +38,7 @@ from nodes.sim.sensors import valid_or_nan
 from nodes.sim.simulator import (
     SimConfig,
     Simulator,
+    loop_steps_s,
     rest_limit_s,
     true_distance_mm,
     true_front_mm,
@@ -65,6 +67,12 @@ class StepRecord:
     # which robots' wheel loops published their PWM (None: all)
     published: Dict[str, BoolArray] = field(default_factory=dict)
     pwm_delivered: Optional[BoolArray] = None
+    # each trial's time at the start of the step and the step's length, where the trials'
+    # clocks differ (SimConfig.loop_step_quantiles_s; None: ``time_s`` and the config's
+    # step for every trial), and the trials whose sample of each kind in ``fresh`` is new
+    times_s: Optional[FloatArray] = None
+    dt_s: Optional[FloatArray] = None
+    fresh_rows: Dict[str, BoolArray] = field(default_factory=dict)
 
 
 Recorder = Callable[[StepRecord], None]
@@ -148,6 +156,18 @@ class Engine:
         self.kind = range_kind(sensor)  # the range sensor kind it reads (None: laser only)
         if self.kind is not None:
             sim_config.sensor(self.kind)
+        if sim_config.jittered:
+            # (the estimator's measurement lag, the monitor's windows and the retries' and
+            # the dead-zone search's look-backs count whole steps: nodes.control.pid one_step)
+            counts = docking.estimator.estimator_time_s > 0 or docking.monitor.enabled
+            require(
+                not counts and max_retries == 0,
+                "sim.loop_step_quantiles_s",
+                "steps of their own length run a controller that takes each step's length: "
+                "the legacy preset without its fault monitor (controllers.legacy.monitor."
+                "enabled: false, as a ride replay runs it) and without retries; ours counts "
+                "whole steps",
+            )
 
     def run(
         self,
@@ -170,7 +190,7 @@ class Engine:
         n = len(trials)
         slots = n if batch is None or recorder is not None else max(1, min(batch, n))
         run = _Run(self, trials, slots, record_sensors, scan)
-        max_steps = int(round(self.sim_config.max_time_s / self.sim_config.dt_s))
+        max_steps = run.max_steps()
         period = run.sensor_period_steps()
         step = 0
         # on while a trial runs or waits: when every slot is free between two refill steps
@@ -184,7 +204,7 @@ class Engine:
             if progress is not None:
                 progress(run.done, n)
             step += 1
-        return self._results(trials, run.final, max_steps * self.sim_config.dt_s)
+        return self._results(trials, run.final, run.horizon_s(max_steps))
 
     def _results(self, trials: TrialSet, final: _Final, horizon_s: float) -> TrialResults:
         phase = final.phase.copy()
@@ -299,7 +319,32 @@ class _Run:
         self.running = np.ones(slots, dtype=bool)
         self.pwm = np.zeros((slots, 2))  # the wheel loop's last published PWM
         self.pwm_arrived = np.ones(slots, dtype=bool)
+        self.clock_s = np.zeros(slots)  # each slot's trial time (with steps of their own length)
         self._start(np.ones(slots, dtype=bool))
+
+    def max_steps(self) -> int:
+        """The most steps a trial runs: its time limit in steps (with steps of their own
+        length, in the shortest step: the limit is then the trial's own time)."""
+        cfg = self.engine.sim_config
+        if cfg.jittered:
+            return int(math.ceil(cfg.max_time_s / min(cfg.loop_step_quantiles_s) - 1e-9))
+        return int(round(cfg.max_time_s / cfg.dt_s))
+
+    def horizon_s(self, max_steps: int) -> float:
+        """The time limit of a trial that ran out of it."""
+        cfg = self.engine.sim_config
+        return cfg.max_time_s if cfg.jittered else max_steps * cfg.dt_s
+
+    def _clock(self) -> Tuple[FloatArray, Any]:
+        """Each slot's time at this step's start and the step's length: its steps so far in
+        the config's step, or its own clock and a length drawn for this step."""
+        cfg = self.engine.sim_config
+        if not cfg.jittered:
+            dt = cfg.dt_s
+            t: FloatArray = (self.local * dt).astype(np.float64)
+            return t, dt
+        steps = loop_steps_s(cfg.loop_step_quantiles_s, self.sim.noise, self.local)
+        return self.clock_s.copy(), steps
 
     def sensor_period_steps(self, cap: int = 50) -> int:
         """Control steps after which every sensor's sampling pattern repeats (at most ``cap``).
@@ -340,6 +385,7 @@ class _Run:
         self.running[mask] = True
         self.pwm[mask] = 0.0
         self.pwm_arrived[mask] = True
+        self.clock_s[mask] = 0.0
 
     def refill_or_compact(self) -> None:
         free = ~self.running
@@ -364,6 +410,7 @@ class _Run:
             self.end_time, self.rest = self.end_time[keep], self.rest[keep]
             self.running = self.running[keep]
             self.pwm, self.pwm_arrived = self.pwm[keep], self.pwm_arrived[keep]
+            self.clock_s = self.clock_s[keep]
             self.last = {k: v[keep] for k, v in self.last.items()}
 
     def _sample(self, kind: str, rate_hz: float, t: FloatArray) -> Tuple[np.ndarray, BoolArray]:
@@ -404,8 +451,7 @@ class _Run:
     def step(self, max_steps: int, keep_record: bool) -> Optional[StepRecord]:
         cfg = self.engine.sim_config
         sim, ctrl, source = self.sim, self.ctrl, self.source
-        dt = cfg.dt_s
-        t: FloatArray = (self.local * dt).astype(np.float64)
+        t, dt = self._clock()
         fresh: Dict[str, BoolArray] = {}
         readings: Dict[str, FloatArray] = {}
         for name in self.kinds:
@@ -463,6 +509,9 @@ class _Run:
                 sim.drive.wheel_rad_s.copy(),
                 {kind: arrived} if kind is not None and sim.faults.any and own.any() else {},
                 delivered if sim.faults.any else None,
+                t if cfg.jittered else None,
+                dt if cfg.jittered else None,
+                fresh,
             )
         sim.step(pwm, dt, delivered, t, self.local)
         self._track_overshoot()
@@ -472,6 +521,9 @@ class _Run:
         self.rest = np.where(~ctrl.active, self.rest + dt, 0.0)
         self.local += 1
         out_of_time = self.local >= max_steps
+        if cfg.jittered:
+            self.clock_s = t + dt
+            out_of_time |= self.clock_s >= cfg.max_time_s - 1e-9
         finished = self.running & (
             resting | (self.rest >= rest_limit_s(cfg, sim.drive)) | sim.collided | out_of_time
         )

@@ -203,8 +203,11 @@ def motor_steady_speed(pwm: FloatArray, config: MotorConfig) -> FloatArray:
     return result
 
 
-def arc_step(pose: FloatArray, v_mm_s: FloatArray, w_rad_s: FloatArray, dt_s: float) -> FloatArray:
-    """Exact pose after ``dt_s`` at constant forward speed and yaw rate (N, 3).
+def arc_step(
+    pose: FloatArray, v_mm_s: FloatArray, w_rad_s: FloatArray, dt_s: Union[float, FloatArray]
+) -> FloatArray:
+    """Exact pose after ``dt_s`` (one for all, or (N,)) at constant forward speed and yaw
+    rate (N, 3).
 
     The axle centre moves along the chord of its arc: length ``v dt sinc(dth / 2)`` in the
     direction of the mean heading ``th + dth / 2`` (a straight line when ``dth = 0``).
@@ -287,11 +290,12 @@ class Drive:
     def step(
         self,
         pwm: FloatArray,
-        dt_s: float,
+        dt_s: Union[float, FloatArray],
         ground_scale: Optional[FloatArray] = None,
         disturbance: Optional[FloatArray] = None,
     ) -> None:
-        """Advance ``dt_s`` with the PWM commands (N, 2) [left, right] held constant;
+        """Advance ``dt_s`` (one for all, or (N,) one per robot) with the PWM commands (N, 2)
+        [left, right] held constant;
         ``ground_scale`` (N, 2): ground speed / turning speed of each wheel (slip; 1 default);
         ``disturbance`` (N, 2): added to each driven wheel's steady speed (robot.speed_noise).
 
@@ -299,7 +303,8 @@ class Drive:
         mean wheel speeds over the step (the exact average of the exponential response).
         """
         cfg = self.config
-        end, mean = self.wheel_response(pwm, dt_s, disturbance)
+        each = dt_s if np.ndim(dt_s) == 0 else np.asarray(dt_s)[:, None]
+        end, mean = self.wheel_response(pwm, each, disturbance)
         ground = mean if ground_scale is None else mean * ground_scale
         v, w = body_twist(ground, cfg.wheel_radius_mm, cfg.track_width_mm)
         self.pose = arc_step(self.pose, v, w, dt_s)

@@ -31,7 +31,15 @@ from nodes.sim.sensors import (
 )
 from nodes.sim.world import WorldConfig, build_segments, distance_to_segments, polygon_hits_walls
 
-STREAMS = {"pololu": 10, "tfmini": 20, "laser": 30, "encoders": 40, "motors": 45, "speed_noise": 47}
+STREAMS = {
+    "pololu": 10,
+    "tfmini": 20,
+    "laser": 30,
+    "encoders": 40,
+    "motors": 45,
+    "speed_noise": 47,
+    "loop_steps": 48,
+}
 
 
 def _tfmini() -> RangeSensorConfig:
@@ -59,14 +67,47 @@ class SimConfig:
     tfmini: RangeSensorConfig = field(default_factory=_tfmini)
     laser: LaserConfig = field(default_factory=LaserConfig)
     encoders: EncoderConfig = field(default_factory=EncoderConfig)
+    # the control loop's step lengths [s] where it did not run at one rate (the legacy
+    # script's loop: README "The simulator against real rides"): K >= 2 non-decreasing
+    # quantiles at evenly spaced probabilities (the first the shortest step, the last the
+    # longest); each control step of a trial draws its length from them (linear between
+    # quantiles) from the trial's seed and its step count, and every part of the step (the
+    # controller's PIDs and wheel loops, the motors, the sensors' sampling) takes that length.
+    # Headless runs of a controller that takes each step's own length (the legacy preset
+    # without its fault monitor: Engine refuses others), bags included; the ROS nodes step on
+    # their own timers and ignore it. Off without noise. Empty (the default): every step is
+    # 1 / control_rate_hz, which stays the nominal rate (the recorder's and the command
+    # delay's step counts).
+    loop_step_quantiles_s: Tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         check_fields(self)
         check_faults(self.faults)
+        steps = self.loop_step_quantiles_s
+        require(
+            len(steps) != 1,
+            "loop_step_quantiles_s",
+            "needs at least 2 quantiles (the shortest and the longest step), or none",
+        )
+        require(
+            all(step > 0 for step in steps),
+            "loop_step_quantiles_s",
+            f"must all be > 0 s, got {list(steps)}",
+        )
+        require(
+            all(b >= a for a, b in zip(steps, steps[1:])),
+            "loop_step_quantiles_s",
+            f"must not decrease (quantiles in order), got {list(steps)}",
+        )
 
     @property
     def dt_s(self) -> float:
         return 1.0 / self.control_rate_hz
+
+    @property
+    def jittered(self) -> bool:
+        """Whether each control step draws its own length (loop_step_quantiles_s)."""
+        return bool(self.loop_step_quantiles_s)
 
     def sensor(self, kind: str) -> RangeSensorConfig:
         require(kind in SENSOR_KINDS, "sensor", f"must be one of {SENSOR_KINDS}, got {kind!r}")
@@ -88,7 +129,20 @@ class SimConfig:
             laser=replace(self.laser, noise_sigma_mm=0.0, invalid_probability=0.0),
             encoders=replace(self.encoders, noise_sigma_rad_s=0.0),
             robot=replace(self.robot, motor_spread=MotorSpread(), speed_noise_rad_s=0.0),
+            loop_step_quantiles_s=(),
         )
+
+
+def loop_steps_s(quantiles: Tuple[float, ...], noise: CounterNoise, step: np.ndarray) -> FloatArray:
+    """Each trial's length [s] of its control step ``step`` (N,): the inverse of the
+    distribution ``quantiles`` (SimConfig.loop_step_quantiles_s, linear between them) at a
+    uniform drawn from the trial's seed and that step count (the same whatever its batch)."""
+    q = np.asarray(quantiles, dtype=float)
+    u = noise.uniform(STREAMS["loop_steps"], step, 1)[:, 0]
+    x = u * (len(q) - 1)
+    i = np.minimum(x.astype(np.int64), len(q) - 2)
+    result: FloatArray = q[i] + (x - i) * (q[i + 1] - q[i])
+    return result
 
 
 def sample_index(time_s: float, rate_hz: float) -> int:
@@ -126,25 +180,50 @@ class MotorPath:
     """The PWM's way from the wheel loops to the motors of N robots: it arrives
     robot.actuation_delay_s late (in whole control steps of ``dt_s``; robots that just
     started get 0 until their first command arrives), then through the driver's ramp
-    (``ramp_pwm``, robot.pwm_slew_per_s)."""
+    (``ramp_pwm``, robot.pwm_slew_per_s). With ``shortest_step_s`` (steps of their own
+    length: SimConfig.loop_step_quantiles_s) the delay is in time instead: the command at
+    the motors is the last one sent at least the delay before (``step``'s ``time_s``)."""
 
-    def __init__(self, robot: RobotConfig, n: int, dt_s: float) -> None:
+    def __init__(
+        self, robot: RobotConfig, n: int, dt_s: float, shortest_step_s: Optional[float] = None
+    ) -> None:
         self.rate = robot.pwm_slew_per_s
+        self.delay_s = robot.actuation_delay_s
+        self.timed = False
+        if shortest_step_s is not None and self.delay_s > 0:
+            self.timed = True
+            # (enough of the last commands to reach one sent the delay ago at any step)
+            slots = int(math.ceil(self.delay_s / shortest_step_s)) + 2
+            self.sent_s = np.full((n, slots), -np.inf)  # when each was sent
+        else:
+            slots = int(round(robot.actuation_delay_s / dt_s))
+            self.sent_s = np.zeros((n, 0))
         # the last steps' PWM on its way, and the PWM the ramp has reached
-        self.in_transit = np.zeros((n, int(round(robot.actuation_delay_s / dt_s)), 2))
+        self.in_transit = np.zeros((n, slots, 2))
         self.at_motors = np.zeros((n, 2))
 
     def reset(self, mask: BoolArray) -> None:
         self.in_transit[mask] = 0.0
         self.at_motors[mask] = 0.0
+        self.sent_s[mask] = -np.inf
 
     def take(self, index: np.ndarray) -> None:
         self.in_transit, self.at_motors = self.in_transit[index], self.at_motors[index]
+        self.sent_s = self.sent_s[index]
 
-    def step(self, pwm: FloatArray, dt_s: float) -> FloatArray:
-        """The PWM (N, 2) at the motors this step, given the one sent now."""
+    def step(
+        self,
+        pwm: FloatArray,
+        dt_s: Union[float, FloatArray],
+        time_s: Optional[FloatArray] = None,
+    ) -> FloatArray:
+        """The PWM (N, 2) at the motors this step, given the one sent now (``dt_s``: the
+        step's length, one for all or (N, 1) one per robot; ``time_s`` (N,): each robot's
+        time now, for a delay in time)."""
         arriving = pwm
-        if self.in_transit.shape[1]:
+        if self.timed:
+            arriving = self._arriving(pwm, np.asarray(time_s, dtype=float))
+        elif self.in_transit.shape[1]:
             arriving = self.in_transit[:, 0].copy()
             self.in_transit[:, :-1] = self.in_transit[:, 1:]
             self.in_transit[:, -1] = pwm
@@ -152,6 +231,18 @@ class MotorPath:
             return arriving
         self.at_motors = ramp_pwm(arriving, self.at_motors, self.rate, dt_s)
         return self.at_motors
+
+    def _arriving(self, pwm: FloatArray, time_s: FloatArray) -> FloatArray:
+        """The last command sent at or before ``time_s`` less the delay, once ``pwm`` is
+        sent now (0 where none was: a robot that just started)."""
+        self.sent_s[:, :-1] = self.sent_s[:, 1:]
+        self.sent_s[:, -1] = time_s
+        self.in_transit[:, :-1] = self.in_transit[:, 1:]
+        self.in_transit[:, -1] = pwm
+        due = self.sent_s <= (time_s - self.delay_s + 1e-9)[:, None]
+        last = due.shape[1] - 1 - np.argmax(due[:, ::-1], axis=1)
+        result: FloatArray = self.in_transit[np.arange(len(pwm)), last]
+        return result
 
 
 def ou_step(value: FloatArray, keep: Any, z: FloatArray) -> FloatArray:
@@ -170,7 +261,8 @@ class SpeedNoise:
 
     def __init__(self, robot: RobotConfig, n: int, dt_s: float) -> None:
         self.sigma = robot.speed_noise_rad_s
-        self.keep = math.exp(-dt_s / robot.speed_noise_time_s)
+        self.time_s = robot.speed_noise_time_s
+        self.keep = math.exp(-dt_s / self.time_s)
         self.value = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)  # each trial's steps so far
 
@@ -181,17 +273,24 @@ class SpeedNoise:
     def take(self, index: np.ndarray) -> None:
         self.value, self.steps = self.value[index], self.steps[index]
 
-    def step(self, noise: CounterNoise, step: Optional[np.ndarray] = None) -> Optional[FloatArray]:
+    def step(
+        self,
+        noise: CounterNoise,
+        step: Optional[np.ndarray] = None,
+        dt_s: Optional[FloatArray] = None,
+    ) -> Optional[FloatArray]:
         """This step's disturbance (N, 2) [rad/s], or None without speed noise; ``step``:
         each trial's step count as its driver counts it (the one its sensors' samples and
         faults are timed by; default: the steps this process has taken since the trial's
-        start)."""
+        start); ``dt_s`` (N, 1): each robot's step length where they differ (default: the
+        one the process was made for)."""
         if self.sigma <= 0:
             return None
         counter = self.steps if step is None else np.asarray(step, dtype=np.int64)
         z = noise.normal(STREAMS["speed_noise"], counter, 2)
         first = (self.steps == 0)[:, None]
-        self.value = np.where(first, z, ou_step(self.value, self.keep, z))
+        keep = self.keep if dt_s is None else np.exp(-dt_s / self.time_s)
+        self.value = np.where(first, z, ou_step(self.value, keep, z))
         self.steps = self.steps + 1
         result: FloatArray = self.sigma * self.value
         return result
@@ -232,7 +331,8 @@ class Simulator:
         self.command = np.zeros((n, 2))  # the PWM the motor driver holds
         self.command_age_s = np.zeros(n)  # since its last PWM command
         self.motor_stop = np.zeros(n, dtype=bool)  # the driver's stop input (docking faults)
-        self.motor_path = MotorPath(config.robot, n, config.dt_s)
+        shortest = min(config.loop_step_quantiles_s) if config.jittered else None
+        self.motor_path = MotorPath(config.robot, n, config.dt_s, shortest)
         self.speed_noise = SpeedNoise(config.robot, n, config.dt_s)
         self._vary_motors(np.ones(n, dtype=bool))
 
@@ -299,32 +399,34 @@ class Simulator:
     def step(
         self,
         pwm: FloatArray,
-        dt_s: float,
+        dt_s: Union[float, FloatArray],
         delivered: Optional[BoolArray] = None,
         time_s: Optional[FloatArray] = None,
         step: Optional[np.ndarray] = None,
     ) -> None:
-        """Advance the physics by one control step; robots that collided stay put.
+        """Advance the physics by one control step of ``dt_s`` (one for all, or (N,) one per
+        robot: SimConfig.loop_step_quantiles_s); robots that collided stay put.
 
         ``pwm`` (N, 2) is the command of the robots where ``delivered`` (default: all); the
         motor driver keeps the last one and stops the motors once none came for
         ``pwm_timeout_s``, or while ``motor_stop`` is set. ``time_s`` and ``step`` (each
         robot's trial time and step count) time the injected faults."""
         n = self.n
+        each = None if np.ndim(dt_s) == 0 else np.asarray(dt_s, dtype=float)[:, None]
         got = np.ones(n, dtype=bool) if delivered is None else delivered
         self.command = np.where(got[:, None], pwm, self.command)
         self.command_age_s = np.where(got, 0.0, self.command_age_s + dt_s)
         timeout = self.config.pwm_timeout_s
         held = (self.command_age_s > timeout + 1e-9) if timeout > 0 else np.zeros(n, bool)
         sent = np.where((held | self.motor_stop)[:, None], 0.0, self.command)
-        motors = self.motor_path.step(sent, dt_s)
+        motors = self.motor_path.step(sent, dt_s if each is None else each, time_s)
         scale = None
         if self.faults.any:
             t = np.zeros(n) if time_s is None else time_s
             k = np.zeros(n, dtype=np.int64) if step is None else step
             motors = self.faults.motor_pwm(motors, t, k, self.noise)
             scale = self.faults.ground_scale(t)
-        disturbance = self.speed_noise.step(self.noise, step)
+        disturbance = self.speed_noise.step(self.noise, step, each)
         sub = dt_s / self.config.physics_substeps
         frozen = self.collided.copy()
         before = self.drive.pose.copy()

@@ -106,25 +106,30 @@ class BagRecorder:
         self.last_stamp = np.zeros(n, dtype=np.int64)
         self.every = record_every
         self.scan = scan
-        self.sensor_time = {"pololu": -np.inf, "tfmini": -np.inf, "laser": -np.inf}
+        # each trial's last recorded sample of each kind (its own clock)
+        self.sensor_time = {k: np.full(n, -np.inf) for k in ("pololu", "tfmini", "laser")}
         self.last_motion = np.zeros((n, 5))  # x, y, yaw, v, w of each trial's latest step
         self.odom_stamp = np.zeros(n, dtype=np.int64)
         self.started = False
 
     def __call__(self, rec: StepRecord) -> None:
-        stamp = m.stamp_ns(rec.time_s)
         n = len(self.writers)
+        # each trial's own time (they differ with steps of their own length) and step
+        times = np.full(n, rec.time_s) if rec.times_s is None else rec.times_s
+        stamps = np.array([m.stamp_ns(t) for t in times], dtype=np.int64)
         if not self.started:
             for i in range(n):
                 meta = trial_metadata(self.trials, i, self.metadata, self.cfg.world)
-                self.writers[i].write(m.text_message(topics.METADATA, stamp, json.dumps(meta)))
+                text = m.text_message(topics.METADATA, int(stamps[i]), json.dumps(meta))
+                self.writers[i].write(text)
             self.started = True
-        self.position += rec.encoders * self.cfg.dt_s
+        step = self.cfg.dt_s if rec.dt_s is None else rec.dt_s[:, None]
+        self.position += rec.encoders * step
         robot = self.cfg.robot
         v, w = body_twist(rec.wheel_rad_s, robot.wheel_radius_mm, robot.track_width_mm)
-        self.last_stamp[rec.running] = stamp
+        self.last_stamp[rec.running] = stamps[rec.running]
         tick = rec.step % self.every == 0
-        due = self._sensors_due(rec)
+        due = self._sensors_due(rec, times)
         motion = np.column_stack([rec.pose, v, w])
         self.last_motion[rec.running] = motion[rec.running]
         if not tick and not due:
@@ -132,23 +137,29 @@ class BagRecorder:
         running = [int(k) for k in np.nonzero(rec.running)[0]]
         telem = self._telemetry(rec) if tick else None
         for i in running:
-            for msg in self._sensor_messages(rec, i, stamp, due):
+            stamp = int(stamps[i])
+            mine = [kind for kind, rows in due.items() if rows[i]]
+            for msg in self._sensor_messages(rec, i, stamp, mine):
                 self.writers[i].write(msg)
             if telem is not None:
                 for msg in self._step_messages(rec, i, stamp, v[i], w[i], telem[i]):
                     self.writers[i].write(msg)
                 self.odom_stamp[i] = stamp
 
-    def _sensors_due(self, rec: StepRecord) -> List[str]:
-        """Sensor kinds with a fresh sample to record at this step."""
+    def _sensors_due(self, rec: StepRecord, times: np.ndarray) -> Dict[str, np.ndarray]:
+        """The sensor kinds with a fresh sample to record at this step, each with the trials
+        whose sample it is (``times``: each trial's time now)."""
         kinds = [*SENSOR_KINDS, *(["laser"] if self.scan else [])]
-        due = []
+        due = {}
         for kind in kinds:
-            fresh = rec.fresh.get(kind) and kind in rec.readings
-            gap = rec.time_s - self.sensor_time[kind]
-            if fresh and gap >= (self.every - 0.5) * self.cfg.dt_s:
-                self.sensor_time[kind] = rec.time_s
-                due.append(kind)
+            if not (rec.fresh.get(kind) and kind in rec.readings):
+                continue
+            fresh = rec.fresh_rows.get(kind)
+            rows = np.ones(len(times), dtype=bool) if fresh is None else fresh.copy()
+            rows &= times - self.sensor_time[kind] >= (self.every - 0.5) * self.cfg.dt_s
+            if rows.any():
+                self.sensor_time[kind] = np.where(rows, times, self.sensor_time[kind])
+                due[kind] = rows
         return due
 
     def _sensor_messages(
