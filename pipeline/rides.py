@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -740,28 +740,10 @@ def format_comparison(summary: Dict[str, Any]) -> str:
         f"overshoot share real {over['real']:.0%}, sim {over['sim']:.0%}; 90 % interval "
         f"covers {summary['coverage_90']:.0%} of rides (* outside)",
     ]
-    rms = summary.get("wheel_trajectory_rms_rad_s")
-    if rms is not None:
-        lines.append(
-            f"the motors driven by the script's own commands miss the logged wheel speeds by "
-            f"{rms:.2f} rad/s RMS"
-        )
-    sent = summary.get("script_commands")
-    if sent is not None:
-        lines.append(
-            f"the script's commands, rebuilt from the logs, peak at {sent['peak_pwm']:.0f} PWM: "
-            f"{sent['beyond_rows']} of {sent['rows']} iterations beyond the "
-            f"±{sent['limit_pwm']:.0f} our legacy wheel loops send (and cut there)"
-        )
-    turns = summary.get("wheel_turns")
-    if turns is not None:
-        lines.append(
-            f"over {turns['window_s']:g} s of motion the real wheels turn the robot "
-            f"{turns['real_unexplained_rad']:.3f} rad (sd) beyond what the motors predict from "
-            f"the commands (and {turns['turn_gain']:.2f} x the turn they predict: below 1 "
-            "where the wheel loops answered a scatter); driven open loop by the same "
-            f"commands, the profile's speed noise turns it {turns['simulated_rad']:.3f} rad"
-        )
+    for key, line in _WHEEL_LINES:
+        value = summary.get(key)
+        if value is not None:
+            lines.append(line(value))
     spread = summary["ride_spread"]
     if spread["pairs"]:
         lines.append(
@@ -773,6 +755,39 @@ def format_comparison(summary: Dict[str, Any]) -> str:
             f"below {_floor(spread['final_distance_mm'], 'mm', 1)} mm (90 % over the pairs)"
         )
     return "\n".join(lines)
+
+
+def _miss_line(rms: float) -> str:
+    return (
+        f"the motors driven by the script's own commands miss the logged wheel speeds by "
+        f"{rms:.2f} rad/s RMS"
+    )
+
+
+def _commands_line(sent: Dict[str, Any]) -> str:
+    return (
+        f"the script's commands, rebuilt from the logs, peak at {sent['peak_pwm']:.0f} PWM: "
+        f"{sent['beyond_rows']} of {sent['rows']} iterations beyond the "
+        f"±{sent['limit_pwm']:.0f} our legacy wheel loops send (and cut there)"
+    )
+
+
+def _turns_line(turns: Dict[str, Any]) -> str:
+    return (
+        f"over {turns['window_s']:g} s of motion the real wheels turn the robot "
+        f"{turns['real_unexplained_rad']:.3f} rad (sd) beyond what the motors predict from "
+        f"the commands (and {turns['turn_gain']:.2f} x the turn they predict: below 1 "
+        "where the wheel loops answered a scatter); driven open loop by the same "
+        f"commands, the profile's speed noise turns it {turns['simulated_rad']:.3f} rad"
+    )
+
+
+# the comparison's lines on the wheel logs (wheel_scores), each where its score is known
+_WHEEL_LINES: Tuple[Tuple[str, Callable[[Any], str]], ...] = (
+    ("wheel_trajectory_rms_rad_s", _miss_line),
+    ("script_commands", _commands_line),
+    ("wheel_turns", _turns_line),
+)
 
 
 def _floor(spread: Dict[str, Any], unit: str, digits: int) -> str:
