@@ -51,7 +51,7 @@ from nodes.common.config import from_mapping, merge
 from nodes.common.errors import DockingError
 from nodes.common.outputs import refuse_existing, staged_folder, write_text
 from nodes.common.provenance import git_commit
-from nodes.sim.engine import Engine, Recorder, StepRecord, TrialResults
+from nodes.sim.engine import Engine, Recorder, StepRecord, TimeGrid, TrialResults
 from nodes.sim.robot import MotorSpread, RobotConfig
 from nodes.sim.settings import AgvConfig, resolve_noise
 from nodes.simrun.sweep import concat_results
@@ -213,38 +213,36 @@ class WheelFeatures:
         self.turn_sq = np.zeros(n)
         self.last = np.full((n, 2), np.nan)  # distance mm, angle rad
         self.tracked = np.full((n, len(TRACK_TIMES_S), 2), np.nan)
-        self.next_sample = 0
+        self.grid = TimeGrid(n, TRACK_TIMES_S)
 
     def __call__(self, rec: StepRecord) -> None:
         wheels = rec.encoders
         speed = wheels.mean(axis=1)
         on = rec.running
-        t = rec.time_s
+        t = rec.clocks_s()  # (each trial's own where steps differ)
         now = np.stack([rec.telemetry.distance_mm, rec.telemetry.angle_rad], axis=1)
         fresh = on[:, None] & np.isfinite(now)
         self.last = np.where(fresh, now, self.last)
-        while self.next_sample < len(TRACK_TIMES_S) and t >= TRACK_TIMES_S[self.next_sample]:
-            self.tracked[:, self.next_sample] = self.last
-            self.next_sample += 1
-        if t <= START_WINDOW_S:
-            self.peak = np.where(on[:, None], np.maximum(self.peak, wheels), self.peak)
+        for rows, k in self.grid.due(t):
+            self.tracked[rows, k] = self.last[rows]
+        early = (on & (t <= START_WINDOW_S))[:, None]
+        self.peak = np.where(early, np.maximum(self.peak, wheels), self.peak)
         first = on & np.isnan(self.moving_s) & (speed > MOVING_RAD_S)
-        self.moving_s[first] = t
-        if CRUISE_S[0] <= t <= CRUISE_S[1]:
-            running = np.where(on[:, None], wheels, 0.0)
+        self.moving_s[first] = t[first]
+        cruising = on & (CRUISE_S[0] <= t) & (t <= CRUISE_S[1])
+        if cruising.any():
+            running = np.where(cruising[:, None], wheels, 0.0)
             turn = running[:, 1] - running[:, 0]
             self.cruise_sum += running
             self.cruise_sq += running**2
             self.turn_sum += turn
             self.turn_sq += turn**2
-            self.cruise_n += on
+            self.cruise_n += cruising
 
     def track(self) -> np.ndarray:
         """(n, len(TRACK_TIMES_S), 2): distance and angle at each time (the last values for
         the times after every trial stopped)."""
-        out = self.tracked.copy()
-        out[:, self.next_sample :] = self.last[:, None, :]
-        return out
+        return np.where(self.grid.left()[..., None], self.last[:, None, :], self.tracked)
 
     def cruise(self) -> np.ndarray:
         """(n, 2): each wheel's mean speed over CRUISE_S (NaN: never running there)."""

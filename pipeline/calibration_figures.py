@@ -24,7 +24,7 @@ from typing import Any, Dict, List, Sequence, Tuple
 import numpy as np
 
 from model.figures import pyplot
-from nodes.sim.engine import StepRecord
+from nodes.sim.engine import StepRecord, TimeGrid
 from pipeline.rides import Ride
 from pipeline.script_commands import WheelLog, open_loop_speeds
 
@@ -38,20 +38,16 @@ class Traces:
     def __init__(self, n: int, max_time_s: float) -> None:
         self.times = np.arange(0.0, max_time_s + TRACE_EVERY_S, TRACE_EVERY_S)
         self.values = np.full((n, len(self.times), 3), np.nan)
-        self.next_sample = 0
+        self.grid = TimeGrid(n, self.times)
 
     def __call__(self, rec: StepRecord) -> None:
-        while self.next_sample < len(self.times) and rec.time_s >= self.times[self.next_sample]:
-            now = np.stack(
-                [
-                    rec.telemetry.distance_mm,
-                    rec.telemetry.angle_rad,
-                    rec.encoders.mean(axis=1),
-                ],
-                axis=1,
-            )
-            self.values[:, self.next_sample] = np.where(rec.running[:, None], now, np.nan)
-            self.next_sample += 1
+        now = None
+        for rows, k in self.grid.due(rec.clocks_s()):
+            if now is None:
+                mean_speed = rec.encoders.mean(axis=1)
+                now = np.stack([rec.telemetry.distance_mm, rec.telemetry.angle_rad, mean_speed], 1)
+                now = np.where(rec.running[:, None], now, np.nan)
+            self.values[rows, k] = now[rows]
 
 
 def _real_steps(ride: Ride) -> Dict[str, np.ndarray]:

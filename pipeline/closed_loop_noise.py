@@ -58,7 +58,7 @@ def replayed_logs(
         rows: List[List[np.ndarray]] = [[] for _ in campaign.trials]
 
         def record(rec: StepRecord, rows: List[List[np.ndarray]] = rows) -> None:
-            times = np.full(len(rec.running), rec.time_s) if rec.times_s is None else rec.times_s
+            times = rec.clocks_s()
             for i in np.flatnonzero(rec.running):
                 rows[i].append(np.concatenate([[times[i]], rec.pwm[i], rec.wheel_rad_s[i]]))
 

@@ -285,3 +285,51 @@ def test_a_jittered_loop_is_refused_where_a_controller_counts_whole_steps(case: 
 
 def _engine_for(config: AgvConfig, controller: str) -> Engine:
     return Engine(config.sim, config.controller(controller), config.wheel_loops(controller))
+
+
+def test_a_time_grid_samples_each_trial_on_its_own_clock() -> None:
+    from nodes.sim.engine import TimeGrid
+
+    grid = TimeGrid(3, [0.5, 1.0, 1.5])
+    assert [(r.tolist(), k.tolist()) for r, k in grid.due(np.array([0.4, 0.5, 1.2]))] == [
+        ([1, 2], [0, 0]),
+        ([2], [1]),
+    ]
+    assert grid.left().tolist() == [[True] * 3, [False, True, True], [False, False, True]]
+    assert [(r.tolist(), k.tolist()) for r, k in grid.due(np.array([2.0, 0.9, 1.3]))] == [
+        ([0], [0]),
+        ([0], [1]),
+        ([0], [2]),
+    ]
+    assert not list(grid.due(np.array([3.0, 0.95, 1.4])))
+
+
+def test_the_calibration_s_features_follow_each_trial_s_own_clock() -> None:
+    """agv-sim calibrate's wheel features and tracks (pipeline.calibrate WheelFeatures) and
+    its report's traces, recorded from a batch of jittered trials, are each trial's alone."""
+    from pipeline.calibrate import WheelFeatures
+    from pipeline.calibration_figures import Traces
+
+    config = _jittered()
+    engine = _legacy_engine(config)
+    trials = sample_sweep(config, ["straight"], 3, seed=8)[0]
+
+    def record(part):  # (features, traces) of a run of ``part``
+        features, traces = WheelFeatures(len(part)), Traces(len(part), 12.0)
+
+        def both(rec) -> None:
+            features(rec)
+            traces(rec)
+
+        engine.run(part, recorder=both)
+        return features, traces
+
+    whole = record(trials)
+    for i in range(3):
+        alone = record(trials.subset(np.array([i])))
+        for name in ("peak", "moving_s"):
+            assert np.array_equal(getattr(whole[0], name)[i], getattr(alone[0], name)[0]), name
+        for name in ("track", "cruise", "cruise_sd", "turn_sd"):
+            got, want = getattr(whole[0], name)()[i], getattr(alone[0], name)()[0]
+            assert np.array_equal(got, want, equal_nan=True), name
+        assert np.array_equal(whole[1].values[i], alone[1].values[0], equal_nan=True)

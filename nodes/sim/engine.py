@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -73,6 +73,39 @@ class StepRecord:
     times_s: Optional[FloatArray] = None
     dt_s: Optional[FloatArray] = None
     fresh_rows: Dict[str, BoolArray] = field(default_factory=dict)
+
+    def clocks_s(self) -> FloatArray:
+        """Each trial's time at the start of the step (its own clock where steps differ)."""
+        if self.times_s is not None:
+            return self.times_s
+        return np.full(len(self.running), self.time_s)
+
+
+class TimeGrid:
+    """For a recorder that samples each trial at the times ``grid_s`` (ascending): which
+    trials' clocks have passed their next time, each trial on its own clock."""
+
+    def __init__(self, n: int, grid_s: Union[Sequence[float], FloatArray]) -> None:
+        self.grid_s = np.asarray(grid_s, dtype=float)
+        self.next = np.zeros(n, dtype=np.int64)  # each trial's next time's index
+
+    def due(self, clocks_s: FloatArray) -> Iterator[Tuple[np.ndarray, np.ndarray]]:
+        """(trials, their grid indices) of each time passed, the earliest first; each trial
+        moves on to its next time as it is yielded."""
+        last = len(self.grid_s) - 1
+        while True:
+            ahead = self.next <= last
+            passed = clocks_s >= self.grid_s[np.minimum(self.next, last)]
+            rows = np.flatnonzero(ahead & passed)
+            if not len(rows):
+                return
+            yield rows, self.next[rows].copy()
+            self.next[rows] += 1
+
+    def left(self) -> BoolArray:
+        """(n, len(grid_s)): the times each trial's clock has not yet passed."""
+        result: BoolArray = np.arange(len(self.grid_s))[None, :] >= self.next[:, None]
+        return result
 
 
 Recorder = Callable[[StepRecord], None]

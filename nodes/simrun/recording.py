@@ -115,7 +115,7 @@ class BagRecorder:
     def __call__(self, rec: StepRecord) -> None:
         n = len(self.writers)
         # each trial's own time (they differ with steps of their own length) and step
-        times = np.full(n, rec.time_s) if rec.times_s is None else rec.times_s
+        times = rec.clocks_s()
         stamps = np.array([m.stamp_ns(t) for t in times], dtype=np.int64)
         if not self.started:
             for i in range(n):
