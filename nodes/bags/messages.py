@@ -57,6 +57,11 @@ def stamp_ns(time_s: float) -> int:
     return BASE_STAMP_NS + int(round(time_s * 1e9))
 
 
+def stamps_ns(times_s: FloatArray) -> np.ndarray:
+    """``stamp_ns`` of each of ``times_s`` (int64; np.rint rounds half to even, as round)."""
+    return BASE_STAMP_NS + np.rint(np.asarray(times_s) * 1e9).astype(np.int64)
+
+
 def range_messages(
     kind: str,
     stamp: int,

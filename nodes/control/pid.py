@@ -34,6 +34,12 @@ def one_step(dt_s: ArrayLike) -> float:
     return float(dt_s)
 
 
+def per_robot(dt_s: ArrayLike) -> ArrayLike:
+    """A step's length for arrays (N, K) of N robots: one for all as it is, or (N,) one per
+    robot as a column (N, 1) (SimConfig.loop_step_quantiles_s)."""
+    return dt_s if np.ndim(dt_s) == 0 else np.asarray(dt_s, dtype=float)[:, None]
+
+
 def clamp(values: ArrayLike, low: ArrayLike, high: ArrayLike) -> FloatArray:
     """``values`` limited to [low, high], NaN kept: np.clip's result (for non-zero bounds, where
     no signed zero can differ) at a fraction of its call overhead on small arrays."""

@@ -55,6 +55,7 @@ from nodes.control.pid import (
     clamp,
     one_step,
     per_loop,
+    per_robot,
 )
 
 # a wheel this much faster than asked is reined in (WheelConfig.rein_pwm_s): the fault monitor's
@@ -690,5 +691,4 @@ class WheelPair:
     ) -> FloatArray:
         """``setpoints`` and ``measured`` are (N, 2) [left, right] rad/s; returns (N, 2) PWM.
         ``dt_s``: the step's length, one for all or (N,) one per robot."""
-        each = dt_s if np.ndim(dt_s) == 0 else np.asarray(dt_s, dtype=float)[:, None]
-        return self.loops.compute_pwm(setpoints, measured, each)
+        return self.loops.compute_pwm(setpoints, measured, per_robot(dt_s))

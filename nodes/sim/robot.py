@@ -14,7 +14,7 @@ import numpy as np
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.geometry import SideSensorLayout
 from nodes.control.kinematics import REST_SPEED_RAD_S, body_twist
-from nodes.control.pid import BoolArray, FloatArray
+from nodes.control.pid import BoolArray, FloatArray, per_robot
 
 
 @dataclass(frozen=True)
@@ -303,8 +303,7 @@ class Drive:
         mean wheel speeds over the step (the exact average of the exponential response).
         """
         cfg = self.config
-        each = dt_s if np.ndim(dt_s) == 0 else np.asarray(dt_s)[:, None]
-        end, mean = self.wheel_response(pwm, each, disturbance)
+        end, mean = self.wheel_response(pwm, per_robot(dt_s), disturbance)
         ground = mean if ground_scale is None else mean * ground_scale
         v, w = body_twist(ground, cfg.wheel_radius_mm, cfg.track_width_mm)
         self.pose = arc_step(self.pose, v, w, dt_s)

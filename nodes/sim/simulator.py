@@ -14,7 +14,7 @@ import numpy as np
 
 from nodes.common.config import at_least_one, check_fields, non_negative, positive, require
 from nodes.common.names import SENSOR_KINDS
-from nodes.control.pid import BoolArray, FloatArray
+from nodes.control.pid import ArrayLike, BoolArray, FloatArray, per_robot
 from nodes.control.settings import CONTROL_RATE_HZ
 from nodes.sim.faults import FaultConfig, FaultState, check_faults
 from nodes.sim.noise import CounterNoise, LookaheadNoise
@@ -277,19 +277,21 @@ class SpeedNoise:
         self,
         noise: CounterNoise,
         step: Optional[np.ndarray] = None,
-        dt_s: Optional[FloatArray] = None,
+        dt_s: Optional[ArrayLike] = None,
     ) -> Optional[FloatArray]:
         """This step's disturbance (N, 2) [rad/s], or None without speed noise; ``step``:
         each trial's step count as its driver counts it (the one its sensors' samples and
         faults are timed by; default: the steps this process has taken since the trial's
-        start); ``dt_s`` (N, 1): each robot's step length where they differ (default: the
-        one the process was made for)."""
+        start); ``dt_s`` (N, 1): each robot's step length where they differ (one for all or
+        None: the one the process was made for)."""
         if self.sigma <= 0:
             return None
         counter = self.steps if step is None else np.asarray(step, dtype=np.int64)
         z = noise.normal(STREAMS["speed_noise"], counter, 2)
         first = (self.steps == 0)[:, None]
-        keep = self.keep if dt_s is None else np.exp(-dt_s / self.time_s)
+        # (one step for all: the length the process was made for)
+        each = dt_s is not None and np.ndim(dt_s) > 0
+        keep = np.exp(-np.asarray(dt_s) / self.time_s) if each else self.keep
         self.value = np.where(first, z, ou_step(self.value, keep, z))
         self.steps = self.steps + 1
         result: FloatArray = self.sigma * self.value
@@ -412,14 +414,14 @@ class Simulator:
         ``pwm_timeout_s``, or while ``motor_stop`` is set. ``time_s`` and ``step`` (each
         robot's trial time and step count) time the injected faults."""
         n = self.n
-        each = None if np.ndim(dt_s) == 0 else np.asarray(dt_s, dtype=float)[:, None]
+        each = per_robot(dt_s)
         got = np.ones(n, dtype=bool) if delivered is None else delivered
         self.command = np.where(got[:, None], pwm, self.command)
         self.command_age_s = np.where(got, 0.0, self.command_age_s + dt_s)
         timeout = self.config.pwm_timeout_s
         held = (self.command_age_s > timeout + 1e-9) if timeout > 0 else np.zeros(n, bool)
         sent = np.where((held | self.motor_stop)[:, None], 0.0, self.command)
-        motors = self.motor_path.step(sent, dt_s if each is None else each, time_s)
+        motors = self.motor_path.step(sent, each, time_s)
         scale = None
         if self.faults.any:
             t = np.zeros(n) if time_s is None else time_s

@@ -25,6 +25,7 @@ from nodes.common.config import config_hash
 from nodes.common.names import SENSOR_KINDS
 from nodes.control.docking import Phase
 from nodes.control.kinematics import body_twist
+from nodes.control.pid import per_robot
 from nodes.sim.engine import StepRecord, TrialResults
 from nodes.sim.settings import AgvConfig, config_as_yaml_mapping
 from nodes.sim.simulator import SimConfig
@@ -116,14 +117,14 @@ class BagRecorder:
         n = len(self.writers)
         # each trial's own time (they differ with steps of their own length) and step
         times = rec.clocks_s()
-        stamps = np.array([m.stamp_ns(t) for t in times], dtype=np.int64)
+        stamps = m.stamps_ns(times)
         if not self.started:
             for i in range(n):
                 meta = trial_metadata(self.trials, i, self.metadata, self.cfg.world)
                 text = m.text_message(topics.METADATA, int(stamps[i]), json.dumps(meta))
                 self.writers[i].write(text)
             self.started = True
-        step = self.cfg.dt_s if rec.dt_s is None else rec.dt_s[:, None]
+        step = self.cfg.dt_s if rec.dt_s is None else per_robot(rec.dt_s)
         self.position += rec.encoders * step
         robot = self.cfg.robot
         v, w = body_twist(rec.wheel_rad_s, robot.wheel_radius_mm, robot.track_width_mm)
