@@ -157,6 +157,8 @@ wheels:
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
+    identify_motor: false
+    motor_time_constant_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -187,6 +189,8 @@ wheels:
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
+    identify_motor: false
+    motor_time_constant_s: 0.0
 legacy_wheels:
   left:
     pid:
@@ -218,6 +222,8 @@ legacy_wheels:
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
+    identify_motor: false
+    motor_time_constant_s: 0.0
   right:
     pid:
       kp: 6.0
@@ -248,6 +254,8 @@ legacy_wheels:
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
+    identify_motor: false
+    motor_time_constant_s: 0.0
 trials:
   distance_mm:
   - 250.0

@@ -45,7 +45,10 @@ motor stable: ``wheel_response_s``):
   brake let coast on for 150-250 mm into an L's end wall), and ``gain_learn_swings =
   GAIN_LEARN_SWINGS`` halves the PI gains of a wheel whose speed swings quickly about its
   setpoint (a drawn motor far quicker and stronger than the fit, whose loop limit-cycles)
-  beyond ``gain_swing_rad_s = max(1.5, GAIN_SWING_SDS speed_noise)`` (noise is no swing);
+  beyond ``gain_swing_rad_s = max(1.5, GAIN_SWING_SDS speed_noise)`` (noise is no swing),
+  and ``identify_motor`` with ``motor_time_constant_s = tau`` scales kp to the motor the
+  wheel's own driving identifies (``nodes.control.motorfit``: a drawn motor several times
+  slower and weaker than the fit answers that much later);
 - ``controllers.default.stop.wheel_coast_s``: each wheel's run-on after a stop, simulated as
   its tuned loop stops it (``run_on_s``): about the delay and then ``tau_b`` (braked; less
   behind a long delay) or its coasting lag ``tau_c`` (``coast_time_constant_s``, its driven
@@ -273,6 +276,10 @@ def _wheel(
     # drawn motor far quicker and stronger: its loop, tuned for the fit, limit-cycles)
     wheel["gain_learn_swings"] = GAIN_LEARN_SWINGS if spread else 0
     wheel["gain_swing_rad_s"] = round(swing_rad_s, 3)
+    # ... and scales kp to the motor its driving identifies (a drawn motor several times
+    # slower and weaker than the fit answers that much later: nodes.control.motorfit)
+    wheel["identify_motor"] = spread
+    wheel["motor_time_constant_s"] = round(tau, 6) if spread else 0.0
     return wheel
 
 
@@ -795,8 +802,9 @@ def scatter_verdict(
             " controllers.default.corner), a wheel its stop's brake turns backward halves its"
             " brake (wheels.<side>.brake_learn), one its brake slows too little doubles it"
             " (wheels.<side>.brake_boost_s), one whose speed swings quickly about its"
-            " setpoint halves its PI gains (wheels.<side>.gain_learn_swings) and a robot that"
-            " swings about the wall's angle halves its alignment PID"
+            " setpoint halves its PI gains (wheels.<side>.gain_learn_swings), each wheel's kp"
+            " follows the motor its driving identifies (wheels.<side>.identify_motor) and a"
+            " robot that swings about the wall's angle halves its alignment PID"
             " (controllers.default.steering.align_learn_swings; vc200.yaml: ~0.009 rad p95)"
         )
     elif trim.get("trim_enabled"):

@@ -539,9 +539,10 @@ def test_our_controller_docks_across_the_calibrated_profile_s_spread(wall: str) 
     assert np.percentile(np.abs(res.angle_error_rad[docked]), 95) <= 0.012
 
 
-def _vc200_with_motors(left: object, right: object) -> AgvConfig:
+def _vc200_with_motors(left: object, right: object, identify: bool = False) -> AgvConfig:
     """config/robots/vc200.yaml, its controller and loops as tuned, on the motors ``left``
-    and ``right`` (MotorConfig) in every trial."""
+    and ``right`` (MotorConfig) in every trial; the loops' motor fit (identify_motor, on as
+    tuned) only with ``identify``, so that each learning is seen alone."""
     from dataclasses import replace
 
     from nodes.sim.robot import MotorSpread
@@ -550,7 +551,26 @@ def _vc200_with_motors(left: object, right: object) -> AgvConfig:
     robot = replace(
         config.sim.robot, motor_spread=MotorSpread(), left_motor=left, right_motor=right
     )
-    return replace(config, sim=replace(config.sim, robot=robot))
+    wheels = config.wheels
+    assert wheels.left.identify_motor and wheels.right.identify_motor
+    sides = {
+        side: replace(getattr(wheels, side), identify_motor=identify) for side in ("left", "right")
+    }
+    return replace(config, sim=replace(config.sim, robot=robot), wheels=replace(wheels, **sides))
+
+
+def test_a_spread_s_slow_weak_draws_dock_once_their_wheels_fit_kp_to_their_motors() -> None:
+    """A robot of the VC200 spread's slow end (lags of 4.1 s, 3.2 x the fit's; gains 0.74 /
+    0.52 x): the loops tuned for the fit answer it 4-6 x later than tuned and its alignment
+    swings about the wall until ALIGN times out (the other learnings on, as tuned); with
+    identify_motor (as tuned) each wheel's kp follows the motor its driving identifies and it
+    docks."""
+    from nodes.sim.robot import MotorConfig
+
+    left = MotorConfig(237.6, 0.342, 4.13, coast_time_constant_s=3.71)
+    right = MotorConfig(290.1, 0.118, 4.13, coast_time_constant_s=3.71)
+    docked = {on: _straight_docked(_vc200_with_motors(left, right, on), 24) for on in (0, 1)}
+    assert docked[0] <= 18 < 23 <= docked[1]
 
 
 def _straight_docked(config: AgvConfig, trials: int) -> int:

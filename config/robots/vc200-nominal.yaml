@@ -73,8 +73,10 @@ wheels:
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
     hold_integral: true
+    identify_motor: false
     motor_gain_rad_s_per_pwm: 0.0
     motor_gain_sd: 0.0
+    motor_time_constant_s: 0.0
     offset_trim: true
     overrun_brake_rad_s: 0.0
     pid:
@@ -95,8 +97,10 @@ wheels:
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
     hold_integral: true
+    identify_motor: false
     motor_gain_rad_s_per_pwm: 0.0
     motor_gain_sd: 0.0
+    motor_time_constant_s: 0.0
     offset_trim: true
     overrun_brake_rad_s: 0.0
     pid:

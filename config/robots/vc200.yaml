@@ -36,7 +36,7 @@
 # tune: coast longer than 1.25 s.
 # tune: a stop scatters the heading by 0.0148 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0296 rad p95, beyond the stop's 0.006
+# tune: its dockings' angle at rest should reach about 0.0297 rad p95, beyond the stop's 0.006
 # tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
 # tune: per step, rescaled per robot, up to 20 pulses, one more than 10 mm off its side setpoint
@@ -44,8 +44,9 @@
 # tune: there: controllers.default.corner), a wheel its stop's brake turns backward halves its
 # tune: brake (wheels.<side>.brake_learn), one its brake slows too little doubles it
 # tune: (wheels.<side>.brake_boost_s), one whose speed swings quickly about its setpoint halves
-# tune: its PI gains (wheels.<side>.gain_learn_swings) and a robot that swings about the wall's
-# tune: angle halves its alignment PID (controllers.default.steering.align_learn_swings;
+# tune: its PI gains (wheels.<side>.gain_learn_swings), each wheel's kp follows the motor its
+# tune: driving identifies (wheels.<side>.identify_motor) and a robot that swings about the
+# tune: wall's angle halves its alignment PID (controllers.default.steering.align_learn_swings;
 # tune: vc200.yaml: ~0.009 rad p95).
 controllers:
   default:
@@ -131,8 +132,10 @@ wheels:
     gain_learn_swings: 8
     gain_swing_rad_s: 1.5
     hold_integral: true
+    identify_motor: true
     motor_gain_rad_s_per_pwm: 0.463328
     motor_gain_sd: 0.309
+    motor_time_constant_s: 1.306123
     offset_trim: true
     overrun_brake_rad_s: 0.5
     pid:
@@ -153,8 +156,10 @@ wheels:
     gain_learn_swings: 8
     gain_swing_rad_s: 1.5
     hold_integral: true
+    identify_motor: true
     motor_gain_rad_s_per_pwm: 0.226843
     motor_gain_sd: 0.2314
+    motor_time_constant_s: 1.306123
     offset_trim: true
     overrun_brake_rad_s: 0.5
     pid:

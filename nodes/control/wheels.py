@@ -46,6 +46,7 @@ import numpy as np
 from nodes.common.config import check_fields, non_negative, positive, require
 from nodes.control.deadzone import DeadZoneSearch
 from nodes.control.kinematics import REST_SPEED_RAD_S
+from nodes.control.motorfit import MotorFit
 from nodes.control.pid import (
     PID,
     ArrayLike,
@@ -186,6 +187,17 @@ class WheelConfig:
     # ``agv-sim tune`` sets it with a spread.
     gain_learn_swings: int = non_negative(0)
     gain_swing_rad_s: float = positive(1.5)
+    # The wheel's motor identified from its own driving (nodes.control.motorfit): its speed
+    # gained per PWM in a step, fitted by least squares over its driven steps, scales kp by
+    # the profile's over the fitted one (shrunk toward 1 by two standard errors, within 1/8
+    # and 8): lambda tuning's kp for the identified motor, where the profile's fit is this
+    # motor_gain_rad_s_per_pwm and motor_time_constant_s. A motor several times slower and
+    # weaker than the fit its loop was tuned for answers that much later, and the steering
+    # above it swings (the VC200 spread's slow draws: 11 of the 14 draws in 6000 trials that
+    # did not dock). False: the gains as set (the fixed and legacy loops; ``agv-sim tune``
+    # turns it on with a spread)
+    identify_motor: bool = False
+    motor_time_constant_s: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -199,6 +211,13 @@ class WheelConfig:
             not self.dead_zone_search or self.stall_ramp_pwm_s > 0,
             "dead_zone_search",
             "needs stall_ramp_pwm_s > 0 (the ramp whose climb it brackets)",
+        )
+        require(
+            not self.identify_motor
+            or (self.motor_gain_rad_s_per_pwm > 0 and self.motor_time_constant_s > 0),
+            "identify_motor",
+            "needs the fit's motor_gain_rad_s_per_pwm > 0 and motor_time_constant_s > 0 (the "
+            "motor its gains were tuned for)",
         )
 
 
@@ -337,6 +356,8 @@ class WheelController:
             "gain_learn_swings",
             "gain_swing_rad_s",
             "motor_gain_sd",
+            "identify_motor",
+            "motor_time_constant_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -388,6 +409,11 @@ class WheelController:
         self._swing_side = np.zeros(shape)
         self._swings = np.zeros(shape, dtype=np.int64)
         self._since_swing_s = np.full(shape, np.inf)
+        # with the identification: the motor's fit and the PI gains it was tuned with
+        on = np.asarray(values[22], dtype=bool)
+        delay = float(np.max(self._delay_s))
+        self.motor = MotorFit(on, gain, values[23], delay, float(np.max(self.pwm_limit)), shape)
+        self._tuned_kp = self.pid.kp
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -422,6 +448,8 @@ class WheelController:
         self.search.arm(mask)
         if self.driven is not None:
             self.driven.arm(mask)
+        if self.motor.any:
+            self.motor.arm(mask)
 
     def take(self, index: np.ndarray) -> None:
         self.pid.take(index)
@@ -439,6 +467,8 @@ class WheelController:
         self.search.take(index)
         if self.driven is not None:
             self.driven.take(index)
+        if self.motor.any:
+            self.motor.take(index)
 
     def _filter(self, measured_rad_s: FloatArray, dt_s: ArrayLike) -> FloatArray:
         if not self._any_filter:
@@ -468,6 +498,11 @@ class WheelController:
             turned = self._hold & moving & (direction * self.direction < 0)
             self.pid.integral = np.where(turned, 0.0, self.pid.integral)
         measured = self._filter(measured_rad_s, dt_s)
+        if self.motor.any:
+            # (the last step's PWM at the motor, from the PWM the start showed turns it)
+            floor = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
+            self.motor.observe(measured_rad_s, direction, floor, self._stall_speed, one_step(dt_s))
+            self.pid.kp = self._tuned_kp * self.motor.kp_scale
         setpoint = target
         if self._any_gain_learn:
             # (the PID's error scaled: its kp and ki, with the integral it holds as it is)
@@ -501,6 +536,8 @@ class WheelController:
             self.driven.observe(result, target, measured_rad_s, dt_s)
         if self._any_brake:
             result = self._braked(result, moving, measured_rad_s, target, dt_s)
+        if self.motor.any:
+            self.motor.sent_pwm(result)
         return result
 
     def _braked(
