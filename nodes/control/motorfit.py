@@ -10,32 +10,35 @@ the stop and the trim above it, tuned for wheels that answer as the fit's, swing
 spin (11 of the 14 draws in 6000 trials that did not dock); on a motor far quicker and
 stronger, the loop limit-cycles.
 
-Above its dead zone a first-order motor sampled every ``dt`` follows exactly
+Above its dead zone a first-order motor follows ``dw/dt = (K (u - dz) - w) / tau``: over a step
+of length ``dt`` (its own: a ROS node's steps are as long as its timer's wake-ups)
 
-    w[k+1] = a w[k] + b u[k] + c,    a = exp(-dt / tau),  b = (1 - a) K,  c = -b dz,
+    (w[k+1] - w[k]) / dt = a w[k] + b u[k] + c,    a = -1 / tau,  b = K / tau,  c = -b dz,
 
-where ``u[k]`` is the PWM at the motor over the step (the one sent the command delay
-earlier) and ``b`` its speed gained per PWM in one step, ``K dt / tau`` for a lag well above
-a step. ``MotorFit`` keeps the sums of the least squares of (a, b, c) over every step a wheel
-was driven in its direction of motion (its speed beyond the stall speed, both steps told the
-same way), by the PWM at the motor in bins of BIN_PWM, and fits them every SOLVE_STEPS of a
-trial's steps over the steps above the dead zone: from the least PWM its start showed turns
-it, then from the dead zone that fit finds, twice (GATE_PASSES; below its dead zone a motor
-coasts at another lag, and those steps would pull the fit's ``b`` down: the spread's strong
-draws, driven within 3-6 PWM of their dead zones, read several times weaker). A weaker ``b`` raises
-kp by the profile's ``b`` over the one fitted (``b_fit / b^``: the loop's gain above the
-corner back at ``1 / (lam + theta)``), shrunk toward 1 by SHRINK_SES standard errors of
-``b^`` (a fit not yet sure of a motor far from the profile's raises kp only as far as it is
-sure), at most MAX_SCALE times, after MIN_SAMPLES such steps (1 before). A stronger one
-leaves kp as tuned: a quick strong draw's loop is gentled by its swings already
-(``WheelConfig.gain_learn_swings`` halves both gains, down to 1/8, where a wheel limit-cycles),
-and kp lowered as well left such wheels 1-2 rad/s behind their setpoints for seconds, their
-heading overshooting into the wall (VC200 spread, seed 0: 4 collisions in 2000 trials, 1
-without). ki stays as tuned: the integral time grows with the scale toward a slower motor's
-lag (lambda tuning of ki as well, ``1 / (K^ (lam + theta))``, docked 13 of the same 14 draws
-that kp alone docks 13 of, with the exact motors). The integral is held in PWM, so a change
-of kp moves only the output's proportional part. A new trial (``arm``) forgets the fit: its
-motors may be others.
+where ``u[k]`` is the PWM at the motor over the step (the one sent the command delay earlier)
+and ``b`` its acceleration per PWM (the step's mean slope: within 1 % of the exact response for
+lags above 1 s at 50 Hz, 5 % at 0.2 s). ``MotorFit`` keeps the sums of the least squares of (a,
+b, c) over every step a wheel was driven in its direction of motion (its speed beyond the stall
+speed, both steps told the same way), by the PWM at the motor in bins of BIN_PWM, and fits them
+every SOLVE_STEPS of its driven steps (not of a driver's calls: the ROS wheel node is called a
+varying number of times before a trial's first driven step, and a fit solved on its calls left
+ROS and headless runs of the same trial 5-30 mm of docking distance apart, against 0.02 mm)
+over the steps above the dead zone: from the least PWM its start showed turns it, then from the
+dead zone that fit finds, twice (GATE_PASSES; below its dead zone a motor coasts at another
+lag, and those steps would pull the fit's ``b`` down: the spread's strong draws, driven within
+3-6 PWM of their dead zones, read several times weaker). A weaker ``b`` raises kp by the
+profile's ``b`` over the one fitted (``(K / tau) / b^``: the loop's gain above the corner back
+at ``1 / (lam + theta)``), shrunk toward 1 by SHRINK_SES standard errors of ``b^`` (a fit not
+yet sure of a motor far from the profile's raises kp only as far as it is sure), at most
+MAX_SCALE times, after MIN_SAMPLES such steps (1 before). A stronger one leaves kp as tuned: a
+quick strong draw's loop is gentled by its swings already (``WheelConfig.gain_learn_swings``
+halves both gains, down to 1/8, where a wheel limit-cycles), and kp lowered as well left such
+wheels 1-2 rad/s behind their setpoints for seconds, their heading overshooting into the wall
+(VC200 spread, seed 0: 4 collisions in 2000 trials, 1 without). ki stays as tuned: the integral
+time grows with the scale toward a slower motor's lag (lambda tuning of ki as well, ``1 / (K^
+(lam + theta))``, docked 13 of the same 14 draws that kp alone docks 13 of, with the exact
+motors). The integral is held in PWM, so a change of kp moves only the output's proportional
+part. A new trial (``arm``) forgets the fit: its motors may be others.
 """
 
 from __future__ import annotations
@@ -55,8 +58,8 @@ SHRINK_SES = 2.0
 MAX_SCALE = 8.0
 # a motor this far from the fit's is no motor of the profile (a fit gone astray)
 PLAUSIBLE = 20.0
-# the driven steps' sums are kept by the PWM at the motor in bins this wide; each trial's fit
-# is solved every SOLVE_STEPS of its own steps, its dead zone found in GATE_PASSES passes (each
+# the driven steps' sums are kept by the PWM at the motor in bins this wide; each wheel's fit
+# is solved every SOLVE_STEPS of its driven steps, its dead zone found in GATE_PASSES passes (each
 # takes the steps above the dead zone the pass before found)
 BIN_PWM = 4.0
 SOLVE_STEPS = 10
@@ -88,7 +91,9 @@ class MotorFit:
         # that a fit takes only the steps above the dead zone it finds itself
         bins = int(math.ceil(pwm_limit / BIN_PWM)) + 1
         self.sums = np.zeros(shape + (bins, 13)) if self.any else np.zeros(shape + (0, 13))
-        self.steps = np.zeros(shape[:1], dtype=np.int64)  # each trial's steps so far
+        # each wheel's driven steps so far (its fit is solved every SOLVE_STEPS of them: on
+        # its data alone, not on how often a driver calls it)
+        self.samples = np.zeros(shape, dtype=np.int64)
         self._delay_s = delay_s
         # the last PWMs sent, oldest first (made at the first step, which gives its length)
         self.sent = np.zeros(shape + (0,))
@@ -104,7 +109,7 @@ class MotorFit:
         """A new trial for the robots in ``mask`` (N,): forget their fit."""
         for array in (self.sums, self.sent, self.last_speed, self.last_direction):
             array[mask] = 0.0
-        self.steps[mask] = 0
+        self.samples[mask] = 0
         self.kp_scale[mask] = 1.0
         for array in (self.lag_s, self.gain_rad_s_per_pwm, self.dead_zone_pwm):
             array[mask] = np.nan
@@ -112,7 +117,7 @@ class MotorFit:
     def take(self, index: np.ndarray) -> None:
         for name in (
             "sums",
-            "steps",
+            "samples",
             "sent",
             "last_speed",
             "last_direction",
@@ -150,20 +155,18 @@ class MotorFit:
             x = np.stack(
                 [self.last_direction * self.last_speed, at_motor, np.ones_like(at_motor)], -1
             )[where]
-            y = along[where]
+            # (the speed's change per second: a step of its own length, as the ROS node's are)
+            y = (along[where] - x[:, 0]) / dt_s
             values = np.concatenate(
                 [(x[:, :, None] * x[:, None, :]).reshape(-1, 9), x * y[:, None], (y * y)[:, None]],
                 axis=1,
             )
             bins = np.minimum((at_motor[where] / BIN_PWM).astype(np.int64), self.sums.shape[-2] - 1)
             self.sums[where + (bins,)] += values
-        self.steps += 1
-        due = self.steps % SOLVE_STEPS == 0
-        if self.sums.ndim > 3:  # (a pair of wheels per robot: solve both)
-            due = np.broadcast_to(due[:, None], self.last_speed.shape)
-        due = due & self.enabled
-        if np.any(due):
-            self._solve(due, np.broadcast_to(least_pwm, due.shape), dt_s)
+            self.samples = self.samples + driven
+            due = driven & (self.samples % SOLVE_STEPS == 0)
+            if np.any(due):
+                self._solve(due, np.broadcast_to(least_pwm, due.shape))
         self.last_speed = np.asarray(measured_rad_s, dtype=float)
         self.last_direction = np.asarray(direction, dtype=float)
 
@@ -172,7 +175,7 @@ class MotorFit:
         self.sent[..., :-1] = self.sent[..., 1:]
         self.sent[..., -1] = pwm
 
-    def _solve(self, due: BoolArray, least_pwm: FloatArray, dt_s: float) -> None:
+    def _solve(self, due: BoolArray, least_pwm: FloatArray) -> None:
         """The fit of the wheels ``due`` over their steps above the dead zone (found by the
         fit itself, from ``least_pwm`` up), and their kp's scale."""
         where = np.nonzero(due)
@@ -187,20 +190,19 @@ class MotorFit:
             dead_zone = fit[3]
             found = np.ceil(np.where(np.isfinite(dead_zone), dead_zone, 0.0) / BIN_PWM)
             gate = np.clip(found.astype(np.int64), first, above.shape[1] - 1)
-        a, b, b_share, dead_zone, valid = _fit(above[np.arange(len(gate)), gate])
-        nominal = self._gain * (1.0 - np.exp(-dt_s / self._lag))
-        nominal = np.broadcast_to(nominal, due.shape)[where]  # the profile's b
+        slope, b, b_share, dead_zone, valid = _fit(above[np.arange(len(gate)), gate])
+        nominal = np.broadcast_to(self._gain / self._lag, due.shape)[where]  # the profile's b
         b_safe = np.where(valid, b, nominal)
         valid &= _within(b_safe / nominal)
         # the scale toward 1 by SHRINK_SES standard errors (a fit not yet certain of a motor
         # far from the profile's raises kp only as far as it is sure), and never below 1
         scale = nominal / (b_safe * (1.0 + SHRINK_SES * b_share))
         scale = np.clip(scale, 1.0, MAX_SCALE)
-        a_safe = np.where(valid, a, 0.5)
+        lag = -1.0 / np.where(valid, slope, -1.0)
         for array, value in (
             (self.kp_scale, scale),
-            (self.lag_s, -dt_s / np.log(a_safe)),
-            (self.gain_rad_s_per_pwm, b_safe / (1.0 - a_safe)),
+            (self.lag_s, lag),
+            (self.gain_rad_s_per_pwm, b_safe * lag),
             (self.dead_zone_pwm, dead_zone),
         ):
             array[where] = np.where(valid, value, array[where])
@@ -210,7 +212,7 @@ def _fit(
     sums: FloatArray,
 ) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray, BoolArray]:
     """Least squares from the sums (M, 13): a, b, b's standard error over b, the dead zone
-    -c / b and whether the fit is one (MIN_SAMPLES steps, 0 < a < 1, b > 0). Solved about the
+    -c / b and whether the fit is one (MIN_SAMPLES steps, a < 0, b > 0). Solved about the
     steps' means (a motor driven near its dead zone has PWMs within a few per cent of each
     other: about 0 they would leave the equations ill-conditioned)."""
     matrix = sums[:, :9].reshape(-1, 3, 3)
@@ -237,11 +239,11 @@ def _fit(
         / det[:, None, None]
     )
     slopes = np.einsum("...ij,...j->...i", inverse, cross)
-    a, b = slopes[:, 0], slopes[:, 1]
+    a, b = slopes[:, 0], slopes[:, 1]  # (the speed's and the PWM's)
     c = mean_y - a * mean[:, 0] - b * mean[:, 1]
     residual = squares - n * mean_y**2 - np.einsum("...i,...i->...", slopes, cross)
     variance = np.maximum(residual, 0.0) / np.maximum(n - 3, 1)
-    valid = ready & (a > 0.0) & (a < 1.0) & (b > 0.0)
+    valid = ready & (a < 0.0) & (b > 0.0)
     b_safe = np.where(valid, b, 1.0)
     share = np.sqrt(np.maximum(variance * inverse[:, 1, 1], 0.0)) / b_safe
     dead_zone = np.where(valid, -c / b_safe, np.nan)
