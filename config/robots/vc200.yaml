@@ -36,7 +36,7 @@
 # tune: coast longer than 1.25 s.
 # tune: a stop scatters the heading by 0.0148 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0297 rad p95, beyond the stop's 0.006
+# tune: its dockings' angle at rest should reach about 0.0295 rad p95, beyond the stop's 0.006
 # tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
 # tune: per step, rescaled per robot, up to 20 pulses, one more than 10 mm off its side setpoint

@@ -166,7 +166,7 @@ class MotorFit:
             self.samples = self.samples + driven
             due = driven & (self.samples % SOLVE_STEPS == 0)
             if np.any(due):
-                self._solve(due, np.broadcast_to(least_pwm, due.shape))
+                self._solve(due, np.broadcast_to(least_pwm, due.shape), dt_s)
         self.last_speed = np.asarray(measured_rad_s, dtype=float)
         self.last_direction = np.asarray(direction, dtype=float)
 
@@ -175,7 +175,7 @@ class MotorFit:
         self.sent[..., :-1] = self.sent[..., 1:]
         self.sent[..., -1] = pwm
 
-    def _solve(self, due: BoolArray, least_pwm: FloatArray) -> None:
+    def _solve(self, due: BoolArray, least_pwm: FloatArray, dt_s: float) -> None:
         """The fit of the wheels ``due`` over their steps above the dead zone (found by the
         fit itself, from ``least_pwm`` up), and their kp's scale."""
         where = np.nonzero(due)
@@ -191,7 +191,10 @@ class MotorFit:
             found = np.ceil(np.where(np.isfinite(dead_zone), dead_zone, 0.0) / BIN_PWM)
             gate = np.clip(found.astype(np.int64), first, above.shape[1] - 1)
         slope, b, b_share, dead_zone, valid = _fit(above[np.arange(len(gate)), gate])
-        nominal = np.broadcast_to(self._gain / self._lag, due.shape)[where]  # the profile's b
+        # the profile's b, as the fit reads it: its step's mean slope (0.8 % below K / tau at a
+        # 1.3 s lag and 50 Hz; against K / tau the fit's own motor got kp raised that much)
+        mean_slope = self._gain * (1.0 - np.exp(-dt_s / self._lag)) / dt_s
+        nominal = np.broadcast_to(mean_slope, due.shape)[where]
         b_safe = np.where(valid, b, nominal)
         valid &= _within(b_safe / nominal)
         # the scale toward 1 by SHRINK_SES standard errors (a fit not yet certain of a motor

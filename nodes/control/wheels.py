@@ -187,15 +187,15 @@ class WheelConfig:
     # ``agv-sim tune`` sets it with a spread.
     gain_learn_swings: int = non_negative(0)
     gain_swing_rad_s: float = positive(1.5)
-    # The wheel's motor identified from its own driving (nodes.control.motorfit): its speed
-    # gained per PWM in a step, fitted by least squares over its driven steps, scales kp by
-    # the profile's over the fitted one (shrunk toward 1 by two standard errors, within 1/8
-    # and 8): lambda tuning's kp for the identified motor, where the profile's fit is this
-    # motor_gain_rad_s_per_pwm and motor_time_constant_s. A motor several times slower and
-    # weaker than the fit its loop was tuned for answers that much later, and the steering
-    # above it swings (the VC200 spread's slow draws: 11 of the 14 draws in 6000 trials that
-    # did not dock). False: the gains as set (the fixed and legacy loops; ``agv-sim tune``
-    # turns it on with a spread)
+    # The wheel's motor identified from its own driving (nodes.control.motorfit): its
+    # acceleration per PWM, fitted by least squares over its driven steps above its dead zone,
+    # raises kp by the profile's over the fitted one where that is weaker (shrunk toward 1 by
+    # two standard errors, at most 8 x): lambda tuning's kp for the identified motor, where
+    # the profile's fit is this motor_gain_rad_s_per_pwm and motor_time_constant_s. A motor
+    # several times slower and weaker than the fit its loop was tuned for answers that much
+    # later, and the steering above it swings (the VC200 spread's slow draws: 11 of the 14
+    # draws in 6000 trials that did not dock). False: the gains as set (the fixed and legacy
+    # loops; ``agv-sim tune`` turns it on with a spread)
     identify_motor: bool = False
     motor_time_constant_s: float = non_negative(0.0)
 
