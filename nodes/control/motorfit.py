@@ -152,9 +152,9 @@ class MotorFit:
         )
         if np.any(driven):
             where = np.nonzero(driven)
-            x = np.stack(
-                [self.last_direction * self.last_speed, at_motor, np.ones_like(at_motor)], -1
-            )[where]
+            # (the driven wheels' alone: the regressors, speed before and PWM at the motor, and 1)
+            before = (self.last_direction * self.last_speed)[where]
+            x = np.stack([before, at_motor[where], np.ones_like(before)], -1)
             # (the speed's change per second: a step of its own length, as the ROS node's are)
             y = (along[where] - x[:, 0]) / dt_s
             values = np.concatenate(

@@ -499,8 +499,7 @@ class WheelController:
             self.pid.integral = np.where(turned, 0.0, self.pid.integral)
         measured = self._filter(measured_rad_s, dt_s)
         if self.motor.any:
-            # (the last step's PWM at the motor, from the PWM the start showed turns it)
-            floor = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
+            floor = self._least_pwm()  # (the fit's dead zone is sought from there up)
             self.motor.observe(measured_rad_s, direction, floor, self._stall_speed, one_step(dt_s))
             self.pid.kp = self._tuned_kp * self.motor.kp_scale
         setpoint = target
@@ -540,6 +539,12 @@ class WheelController:
             self.motor.sent_pwm(result)
         return result
 
+    def _least_pwm(self) -> FloatArray:
+        """The least PWM known to turn each wheel: the offset, or the least PWM its start
+        showed it needs where its loop searched (DeadZoneSearch.least_pwm), if more."""
+        result: FloatArray = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
+        return result
+
     def _braked(
         self,
         pwm: FloatArray,
@@ -558,9 +563,8 @@ class WheelController:
         braking = ~moving & (rate > 0) & (along >= REST_SPEED_RAD_S)
         if self._any_learn:
             rate = rate * self._learnt(braking, moving, along)
-        # from the dead zone: the offset, or the least PWM the wheel's start showed it needs
-        # where its loop searched (an offset set below an uncertain dead zone would not brake)
-        base = np.maximum(self.dead_zone_offset_pwm, self.search.least_pwm)
+        # from the dead zone (an offset set below an uncertain dead zone would not brake)
+        base = self._least_pwm()
         if self.driven is not None:
             seen = self.driven.dead_zone_pwm
             base = np.where(np.isfinite(seen), seen, base)
