@@ -154,6 +154,7 @@ wheels:
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
+    brake_creep_pwm_s: 0.0
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
@@ -186,6 +187,7 @@ wheels:
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
+    brake_creep_pwm_s: 0.0
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
@@ -219,6 +221,7 @@ legacy_wheels:
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
+    brake_creep_pwm_s: 0.0
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5
@@ -251,6 +254,7 @@ legacy_wheels:
     overrun_brake_rad_s: 0.0
     brake_learn: false
     brake_boost_s: 0.0
+    brake_creep_pwm_s: 0.0
     rein_pwm_s: 0.0
     gain_learn_swings: 0
     gain_swing_rad_s: 1.5

@@ -42,7 +42,10 @@ motor stable: ``wheel_response_s``):
   setpoint with its PWM inside the dead zone (a drawn motor far slower than the fit), and
   ``brake_boost_s = tau_b`` doubles the brake of a stopping wheel that stays behind a ramp
   to rest in ``2 tau_b`` (a drawn motor several times slower than the fit, which the fit's
-  brake let coast on for 150-250 mm into an L's end wall), and ``gain_learn_swings =
+  brake let coast on for 150-250 mm into an L's end wall), and ``brake_creep_pwm_s =
+  stall_ramp_pwm_s`` raises a brake that still only lets its wheel coast once its stop should
+  be over (a dead zone read a PWM or two low: a strong slow draw coasted on for seconds and
+  its trim at rest spun it 0.3 rad), and ``gain_learn_swings =
   GAIN_LEARN_SWINGS`` halves the PI gains of a wheel whose speed swings quickly about its
   setpoint (a drawn motor far quicker and stronger than the fit, whose loop limit-cycles)
   beyond ``gain_swing_rad_s = max(1.5, GAIN_SWING_SDS speed_noise)`` (noise is no swing),
@@ -269,6 +272,10 @@ def _wheel(
     # ... and boosts the brake of a wheel slowing slower than the braked lag asks (a drawn
     # motor far slower than the fit: its fit's brake let it coast on)
     wheel["brake_boost_s"] = round(braked_s, 4) if spread else 0.0
+    # ... and raises, at the stall ramp's rate, a brake that still only lets its wheel coast
+    # once the stop should be over (a brake from a dead zone read low lies inside the true
+    # one: a strong slow draw coasts on for seconds, its trim at rest spun)
+    wheel["brake_creep_pwm_s"] = wheel["stall_ramp_pwm_s"] if spread else 0.0
     # ... and halves the brake of a wheel it turned backward (a drawn motor far stronger and
     # quicker: braked past rest within the command delay)
     wheel["brake_learn"] = spread

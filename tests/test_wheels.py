@@ -1,3 +1,5 @@
+from typing import Tuple
+
 import numpy as np
 import pytest
 
@@ -191,11 +193,14 @@ def test_a_strong_quick_motor_braked_into_reverse_learns_a_gentler_brake() -> No
     assert max(learnt[1:]) < 0.5 * min(fixed[1:])
 
 
-def _stop_of(motor_lag_x: float, boost: bool) -> tuple:
+def _stop_of(
+    motor_lag_x: float, boost: bool, gain_x: float = 1.0, creep: bool = True
+) -> Tuple[float, float, float, float]:
     """The VC200 profile's tuned wheel loops on its fit's motors with their lags times
-    ``motor_lag_x`` (no speed noise), driven at 2.7 rad/s until steady and then told to stop,
-    with or without brake_boost_s: (run-on [rad] of the slower wheel, the fastest either
-    turns backward [rad/s], the boost's largest factor)."""
+    ``motor_lag_x`` and the left one's gain times ``gain_x`` (no speed noise), driven at 2.7
+    rad/s until steady and then told to stop, with or without brake_boost_s and
+    brake_creep_pwm_s: (run-on [rad] of the faster wheel, the fastest either turns backward
+    [rad/s], the boost's largest factor, the time both take to rest [s])."""
     from dataclasses import asdict, replace
     from pathlib import Path
 
@@ -213,22 +218,29 @@ def _stop_of(motor_lag_x: float, boost: bool) -> tuple:
         )
         for side in ("left_motor", "right_motor")
     }
+    left = slow["left_motor"]
+    slow["left_motor"] = replace(left, gain_rad_s_per_pwm=gain_x * left.gain_rad_s_per_pwm)
     robot = replace(robot, speed_noise_rad_s=0.0, **slow)
     tuned = {"wheels": {side: asdict(getattr(config.wheels, side)) for side in ("left", "right")}}
-    assert tuned["wheels"]["left"]["brake_boost_s"] > 0  # (agv-sim tune sets it with a spread)
-    if not boost:
-        for side in ("left", "right"):
+    for key in ("brake_boost_s", "brake_creep_pwm_s"):  # (agv-sim tune sets them with a spread)
+        assert tuned["wheels"]["left"][key] > 0
+    for side in ("left", "right"):
+        if not boost:
             tuned["wheels"][side]["brake_boost_s"] = 0.0
+        if not boost or not creep:
+            tuned["wheels"][side]["brake_creep_pwm_s"] = 0.0
     wheels = _Wheels(robot, tuned, 1)
     for _ in range(int(40.0 / 0.02)):
         wheels.step(np.full((1, 2), 2.7))
-    run_on, backward, most = 0.0, 0.0, 1.0
-    for _ in range(int(15.0 / 0.02)):
+    run_on, backward, most, rest_s = 0.0, 0.0, 1.0, np.inf
+    for k in range(int(15.0 / 0.02)):
         speeds = wheels.step(np.zeros((1, 2)))[0]
         run_on += float(speeds.max()) * 0.02
         backward = max(backward, -float(speeds.min()))
         most = max(most, float(wheels.loops.loops.boost.max()))
-    return run_on, backward, most
+        if wheels.at_rest:
+            rest_s = min(rest_s, (k + 1) * 0.02)
+    return run_on, backward, most, rest_s
 
 
 @pytest.mark.parametrize("lag_x", [2.0, 4.0, 6.0])
@@ -239,8 +251,8 @@ def test_a_slow_motor_s_stop_is_boosted_and_let_go_before_it_reverses(lag_x: flo
     boosted, for at most 0.9 of that at 2 x and half of it at 6 x, and they never roll back
     (the boost ends before rest, within twice the command delay). On the fit's own motors it
     never engages: their stop is the same to the bit."""
-    plain, _, _ = _stop_of(lag_x, boost=False)
-    boosted, back, most = _stop_of(lag_x, boost=True)
+    plain, _, _, _ = _stop_of(lag_x, boost=False)
+    boosted, back, most, _ = _stop_of(lag_x, boost=True)
     assert plain > 0.75 * lag_x, plain
     assert boosted < (0.9 if lag_x < 4.0 else 0.65 if lag_x < 6.0 else 0.55) * plain, (
         boosted,
@@ -248,6 +260,24 @@ def test_a_slow_motor_s_stop_is_boosted_and_let_go_before_it_reverses(lag_x: flo
     )
     assert most > 2.0 and back == 0.0, (most, back)
     assert _stop_of(1.0, boost=True) == _stop_of(1.0, boost=False)
+
+
+@pytest.mark.parametrize("lag_x", [3.0, 5.0])
+def test_a_brake_that_only_lets_a_strong_slow_wheel_coast_creeps_up(lag_x: float) -> None:
+    """brake_creep_pwm_s: a motor twice as strong as the fit and 3-5 x slower reads its dead
+    zone low from its driving, so its boosted brake, let go, lies inside the true one and
+    the wheels take 3.7 / 10.4 s to rest (the VC200 spread's trims at rest that spun 0.3 rad
+    while the other wheel stood). The creep raises that brake once the stop should be over:
+    they rest within 2.4 s, the strong wheel's run-on 0.9 / 0.7 x, hardly rolling back; on the
+    fit's own motors, and on a slow one of the fit's gain, it never engages."""
+    coasting = _stop_of(lag_x, boost=True, gain_x=2.0, creep=False)
+    crept = _stop_of(lag_x, boost=True, gain_x=2.0)
+    assert coasting[3] > 3.5 and crept[3] < min(2.5, 0.7 * coasting[3]), (coasting, crept)
+    assert crept[0] < 0.95 * coasting[0] and crept[1] < 0.1, (coasting, crept)
+    for lag, gain in ((1.0, 1.0), (lag_x, 1.0)):
+        assert _stop_of(lag, boost=True, gain_x=gain) == _stop_of(
+            lag, boost=True, gain_x=gain, creep=False
+        )
 
 
 def test_a_moving_wheel_that_overruns_its_setpoint_inside_its_dead_zone_is_braked() -> None:

@@ -66,6 +66,7 @@ wheels:
   left:
     anti_windup: true
     brake_boost_s: 0.0
+    brake_creep_pwm_s: 0.0
     brake_learn: false
     brake_pwm_per_rad_s: 13.038
     dead_zone_offset_pwm: 305.627
@@ -90,6 +91,7 @@ wheels:
   right:
     anti_windup: true
     brake_boost_s: 0.0
+    brake_creep_pwm_s: 0.0
     brake_learn: false
     brake_pwm_per_rad_s: 26.63
     dead_zone_offset_pwm: 425.466

@@ -34,9 +34,9 @@
 # tune: off it; a wheel whose motor lags more than its braked stop takes brakes at a stop,
 # tune: and the alignment PID is slowed for wheels that answer slower than 0.12 s or
 # tune: coast longer than 1.25 s.
-# tune: a stop scatters the heading by 0.0148 rad (sd: the wheels' speed noise over its
+# tune: a stop scatters the heading by 0.0113 rad (sd: the wheels' speed noise over its
 # tune: run-on, pipeline/tune.py stop_scatter_rad; without the motors' spread):
-# tune: its dockings' angle at rest should reach about 0.0295 rad p95, beyond the stop's 0.006
+# tune: its dockings' angle at rest should reach about 0.0226 rad p95, beyond the stop's 0.006
 # tune: rad band; its motors are drawn per trial, so a docking that comes to rest outside the
 # tune: band is trimmed there by pulses fitted to its nominal motors (1 dead steps, 0.00849 rad
 # tune: per step, rescaled per robot, up to 20 pulses, one more than 10 mm off its side setpoint
@@ -125,6 +125,7 @@ wheels:
   left:
     anti_windup: true
     brake_boost_s: 0.3093
+    brake_creep_pwm_s: 28.4
     brake_learn: true
     brake_pwm_per_rad_s: 6.956
     dead_zone_offset_pwm: 239.42
@@ -149,6 +150,7 @@ wheels:
   right:
     anti_windup: true
     brake_boost_s: 0.3093
+    brake_creep_pwm_s: 51.61
     brake_learn: true
     brake_pwm_per_rad_s: 14.207
     dead_zone_offset_pwm: 305.134

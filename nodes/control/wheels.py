@@ -75,6 +75,9 @@ BRAKE_REVERSE_RAD_S = 0.1
 # speeding up when it is braked); and the share of that speed a wheel may lag its ramp by
 # (one near rest creeps on past the ramp's end)
 BRAKE_BOOST_MAX = 16.0
+# WheelConfig.brake_creep_pwm_s: a braked wheel that, slowing as it does, would take longer
+# than this to come to rest is coasting, not braked
+CREEP_HORIZON_S = 1.0
 BOOST_FROM_RAD_S = 2.0
 BOOST_MARGIN = 0.15
 # WheelConfig.gain_learn_swings: a swing counts toward a run within this long of the one
@@ -165,6 +168,16 @@ class WheelConfig:
     # (into an L's end wall). ``agv-sim tune`` sets the braked lag it tunes for, with a
     # spread. 0: off
     brake_boost_s: float = non_negative(0.0)
+    # ... and a stop's brake still holding its wheel after the command delay plus the fit's
+    # lag (search_delay_s + motor_time_constant_s: its stop would be over by then), that at
+    # the rate it slows (the boost's) would not come to rest within CREEP_HORIZON_S, raises
+    # its force by this much PWM per second until the wheel rests (from 0 again at the next
+    # stop): a brake from a dead zone read a PWM or two low lies inside the true one, where
+    # it only lets the wheel coast, and a slow strong motor coasts on at a few tenths of a
+    # rad/s for many seconds while its twin stands (the VC200 spread: trims at rest turned
+    # 0.3 rad and aborted, 5 of the 22 failures in 16000 trials). ``agv-sim tune`` sets the
+    # stall ramp's rate with a spread. 0: off
+    brake_creep_pwm_s: float = non_negative(0.0)
     # A wheel more than REIN_FACTOR times as fast as asked, plus REIN_MARGIN_RAD_S (the
     # monitor's runaway at its defaults), lowers its integral, and with the search its floor,
     # by this much PWM per second on top of the PID's own: a motor far stronger than the loop
@@ -211,6 +224,13 @@ class WheelConfig:
             not self.dead_zone_search or self.stall_ramp_pwm_s > 0,
             "dead_zone_search",
             "needs stall_ramp_pwm_s > 0 (the ramp whose climb it brackets)",
+        )
+        require(
+            self.brake_creep_pwm_s == 0
+            or (self.brake_boost_s > 0 and self.motor_time_constant_s > 0),
+            "brake_creep_pwm_s",
+            "needs brake_boost_s > 0 (the slowing it reads is the boost's) and the fit's "
+            "motor_time_constant_s > 0 (how long a stop takes)",
         )
         require(
             not self.identify_motor
@@ -358,6 +378,7 @@ class WheelController:
             "motor_gain_sd",
             "identify_motor",
             "motor_time_constant_s",
+            "brake_creep_pwm_s",
         )
         shape, values = per_loop(config, WheelConfig, n, *fields)
         self.dead_zone_offset_pwm, self.min_speed_rad_s, self.pwm_limit, self.filter_s = values[:4]
@@ -414,6 +435,11 @@ class WheelController:
         delay = float(np.max(self._delay_s))
         self.motor = MotorFit(on, gain, values[23], delay, float(np.max(self.pwm_limit)), shape)
         self._tuned_kp = self.pid.kp
+        # with the creep: its rate, when it may begin in a stop, and what it has added
+        self._creep_rate = np.asarray(values[24], dtype=float)
+        self._any_creep = bool(np.any(self._creep_rate > 0))
+        self._creep_after_s = self._delay_s + np.asarray(values[23], dtype=float)
+        self.creep = np.zeros(shape)
         self.direction = np.zeros(shape)  # each wheel's last direction of motion (0: none yet)
         self._filtering = np.asarray(self.filter_s) > 0  # the wheels with a speed filter
         self._any_filter, self._all_filter = (
@@ -441,6 +467,7 @@ class WheelController:
         self.boost[mask] = 1.0
         self._decel[mask] = 0.0
         self.released[mask] = False
+        self.creep[mask] = 0.0
         self.gain_scale[mask] = 1.0
         self._swing_side[mask] = 0.0
         self._swings[mask] = 0
@@ -462,6 +489,7 @@ class WheelController:
         self.boost = self.boost[index]
         self._last_along, self._decel = self._last_along[index], self._decel[index]
         self.released = self.released[index]
+        self.creep = self.creep[index]
         self.gain_scale, self._swing_side = self.gain_scale[index], self._swing_side[index]
         self._swings, self._since_swing_s = self._swings[index], self._since_swing_s[index]
         self.search.take(index)
@@ -582,8 +610,12 @@ class WheelController:
             above = self.driven.margin_pwm(self._gain_sd)
             base = base + np.where(np.isfinite(seen) & ~moving, above, 0.0)
         excess = rate * speed
+        if self._any_creep:
+            base = base + np.where(moving, 0.0, self.creep)
         if self._any_boost:
             excess = excess * self._boosted(braking & ~moving, moving, along, dt_s)
+        if self._any_creep:
+            self._creeping(braking & ~moving, moving, along, dt_s)
         force = np.minimum(base + excess, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
@@ -626,6 +658,19 @@ class WheelController:
         self.boost = np.where(afresh, 1.0, boost)
         self.released = self.released & ~afresh
         return boost
+
+    def _creeping(
+        self, braking: BoolArray, moving: BoolArray, along: FloatArray, dt_s: ArrayLike
+    ) -> None:
+        """WheelConfig.brake_creep_pwm_s: what each wheel's stop adds to its brake from the
+        next step on, grown where the stop has braked past its fit's time and the wheel, at
+        the rate the boost saw it slow, would not rest within CREEP_HORIZON_S; 0 again once
+        it is driven or at rest."""
+        coasting = braking & (self._braked_s > self._creep_after_s)
+        coasting &= along > np.maximum(self._decel, 0.0) * CREEP_HORIZON_S
+        grown = self.creep + self._creep_rate * dt_s
+        self.creep = np.where(coasting, grown, self.creep)
+        self.creep = np.where(moving | (along < REST_SPEED_RAD_S), 0.0, self.creep)
 
     def _learnt(self, braking: BoolArray, moving: BoolArray, along: FloatArray) -> FloatArray:
         """WheelConfig.brake_learn: each wheel's brake gain scale, halved where its stop's
