@@ -135,6 +135,7 @@ wheels:
       output_min: -1000.0
       output_max: 1000.0
       first_dt_s: 0.0
+      integral_limit: 0.0
     dead_zone_offset_pwm: 480.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -168,6 +169,7 @@ wheels:
       output_min: -1000.0
       output_max: 1000.0
       first_dt_s: 0.0
+      integral_limit: 0.0
     dead_zone_offset_pwm: 450.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -202,6 +204,7 @@ legacy_wheels:
       output_min: -1000.0
       output_max: 1000.0
       first_dt_s: 0.0
+      integral_limit: 0.0
     dead_zone_offset_pwm: 480.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -235,6 +238,7 @@ legacy_wheels:
       output_min: -1000.0
       output_max: 1000.0
       first_dt_s: 0.0
+      integral_limit: 0.0
     dead_zone_offset_pwm: 450.0
     min_speed_rad_s: 2.5
     pwm_limit: 1000.0
@@ -293,6 +297,7 @@ controllers:
       output_min: -0.3
       output_max: 0.3
       first_dt_s: 0.0
+      integral_limit: 0.0
     align_pid:
       kp: 6.0
       ki: 4.0
@@ -300,6 +305,7 @@ controllers:
       output_min: -20.0
       output_max: 20.0
       first_dt_s: 0.0
+      integral_limit: 0.0
     layout:
       spacing_mm: 195.0
       lateral_mm: 150.0
@@ -486,6 +492,7 @@ controllers:
       output_min: -0.3
       output_max: 0.3
       first_dt_s: 0.0
+      integral_limit: 0.0
     align_pid:
       kp: 3.0
       ki: 0.5
@@ -493,6 +500,7 @@ controllers:
       output_min: -20.0
       output_max: 20.0
       first_dt_s: 0.0
+      integral_limit: 0.0
     layout:
       spacing_mm: 195.0
       lateral_mm: 150.0

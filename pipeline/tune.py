@@ -80,7 +80,10 @@ motor stable: ``wheel_response_s``):
   within SIDESTEP_MAX_MM
   (``corner.end_wall_band_mm``), each wheel's brake halved where it reverses the wheel
   (``wheels.<side>.brake_learn``) and the alignment PID halved for a robot that swings
-  (``steering.align_learn_swings = ALIGN_LEARN_SWINGS``; 0 and false without a spread);
+  (``steering.align_learn_swings = ALIGN_LEARN_SWINGS``) with its integral held within
+  ``align_pid.integral_limit = ALIGN_INTEGRAL_LIMIT_RAD_S`` (wound up over a slow draw's
+  swings, it held the robot turned toward the wall while it unwound; 0 and false without a
+  spread);
   else on where a stop scatters the heading (the robot's speed noise over its run-on,
   ``stop_scatter_rad``) so far that twice it, a stop's p95, is beyond TRIM_REACH_RAD, what a
   trim at rest reaches (nodes.control.docking.TrimConfig), its pulses fitted to the motors
@@ -399,6 +402,12 @@ SPREAD_SIDESTEP_BAND_MM = 10.0
 # cycle in ALIGN until it timed out; vc200.yaml, seed 0, 1000 trials per wall, trimmed:
 # docked straight 983 -> 990, L 990 -> 991; after 2 / 3 / 6 swings 992 / 991 / 987 straight)
 ALIGN_LEARN_SWINGS = 4
+# ... and its alignment PID's integral held within this many rad/s of wheel difference (a fifth
+# of the base speed; PIDConfig.integral_limit): over the slow draws' swings it wound up to
+# 1-1.6 rad/s and then, unwinding, held the robot turned toward the wall for seconds (3
+# collisions and 6 ALIGN timeouts in 26,000 trials, seeds 0-12; limited, none and 2; 0.3
+# collided 2 of 16,000 and failed 23, 0.7 and 1.0 were as without, 16)
+ALIGN_INTEGRAL_LIMIT_RAD_S = 0.5
 # ... and its corridor exits held this long before a retry backs it off (vc200.yaml, 1000
 # trials per wall, seed 0, --max-retries 2: docked straight / L 979 / 947 backing off at once,
 # 986 / 980 held 1 s, 990 / 997 held 2 s as without retries, 12 / 0 backed off; a draw lagging
@@ -615,6 +624,9 @@ def _tuned(
     tuned["sim"] = {"max_time_s": SimConfig().max_time_s}
     tuned["controllers"]["default"]["steering"]["align_learn_swings"] = (
         ALIGN_LEARN_SWINGS if robot.motor_spread.any else 0
+    )
+    tuned["controllers"]["default"]["align_pid"]["integral_limit"] = (
+        ALIGN_INTEGRAL_LIMIT_RAD_S if robot.motor_spread.any else 0.0
     )
     tuned["controllers"]["default"]["retry"] = {"retry_corridor_hold_s": 0.0}
     tuned["controllers"]["default"]["corner"] = {"end_wall_band_mm": 0.0}

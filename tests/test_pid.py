@@ -58,6 +58,34 @@ def test_integral_is_clamped_to_output_limits() -> None:
     assert pid(np.array([-5.0]), np.array([0.0]), 0.1)[0] < 1.0
 
 
+def test_integral_limit_holds_the_integral_within_it_and_the_output_limits() -> None:
+    """integral_limit: the integral stays within ±limit (inside the output limits), so a
+    long error winds it up no further and it unwinds at once when the error turns; P still
+    reaches the output limits. 0 is the output limits alone; a limit beyond them changes
+    nothing."""
+    limited = PID(PIDConfig(1.0, 10.0, 0.0, -20.0, 20.0, integral_limit=0.5), 2)
+    plain = PID(PIDConfig(1.0, 10.0, 0.0, -20.0, 20.0), 2)
+    for _ in range(100):
+        out = limited(np.array([2.0, -3.0]), np.zeros(2), 0.1)
+        plain(np.array([2.0, -3.0]), np.zeros(2), 0.1)
+    assert limited.integral.tolist() == [0.5, -0.5]
+    assert out.tolist() == [2.5, -3.5]
+    assert plain.integral.tolist() == [20.0, -20.0]
+    out = limited(np.array([-0.1, 0.1]), np.zeros(2), 0.1)
+    assert out.tolist() == pytest.approx([-0.1 + 0.4, 0.1 - 0.4])
+    wide = PID(PIDConfig(1.0, 10.0, 0.0, -1.0, 1.0, integral_limit=5.0), 1)
+    for _ in range(10):
+        wide(np.array([2.0]), np.zeros(1), 0.1)
+    assert wide.integral.tolist() == [1.0]
+    # per column: the first of two configurations limited, the second not
+    pair = PID([PIDConfig(1.0, 10.0, 0.0, -20.0, 20.0, 0.0, 0.5), PIDConfig(1.0, 10.0)], 1)
+    for _ in range(10):
+        pair(np.full((1, 2), 2.0), np.zeros((1, 2)), 0.1)
+    assert pair.integral.tolist() == [[0.5, 1.0]]
+    with pytest.raises(ConfigError, match="integral_limit"):
+        from_mapping(PIDConfig, {"integral_limit": -1.0})
+
+
 def test_reset_forgets_integral_and_derivative() -> None:
     pid = PID(PIDConfig(1.0, 1.0, 1.0, -100.0, 100.0), 2)
     pid(np.array([1.0, 1.0]), np.array([0.0, 0.0]), 0.1)

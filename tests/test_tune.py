@@ -77,7 +77,12 @@ def test_tuned_settings_follow_the_motors() -> None:
     monitor = {"tracking_response_s": 0.28, "tracking_time_s": 0.18, "tracking_start_s": 0.0}
     assert default["monitor"] == {**monitor, "runaway_time_s": 0.18}
     # ... answers slower than ALIGN_REFERENCE_S: the alignment PID slowed with it
-    assert default["align_pid"] == {"kp": pytest.approx(6.0 * 0.6), "ki": pytest.approx(4 * 0.36)}
+    # (its integral within the output limits: no spread)
+    assert default["align_pid"] == {
+        "kp": pytest.approx(6.0 * 0.6),
+        "ki": pytest.approx(4 * 0.36),
+        "integral_limit": 0.0,
+    }
     assert slow["wheels"]["left"]["brake_pwm_per_rad_s"] == 0.0  # (it stops in 0.08 s)
     with pytest.raises(ValueError, match="wheel_response_s"):
         tuned_controller(robot, 0.0)
@@ -95,7 +100,11 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
     robot = load_config(None).sim.robot
     built_in = tuned_controller(robot, 0.1)
     assert built_in["wheels"]["left"]["brake_pwm_per_rad_s"] == 0.0
-    assert built_in["controllers"]["default"]["align_pid"] == {"kp": 6.0, "ki": 4.0}
+    assert built_in["controllers"]["default"]["align_pid"] == {
+        "kp": 6.0,
+        "ki": 4.0,
+        "integral_limit": 0.0,
+    }
     assert (
         built_in["controllers"]["default"]["stop"]["wheel_coast_s"]
         == [pytest.approx(0.08, rel=0.03)] * 2
@@ -114,13 +123,18 @@ def test_a_motor_that_lags_its_braked_stop_gets_a_brake() -> None:
     assert align == {
         "kp": pytest.approx(6 * ratio, abs=1e-4),
         "ki": pytest.approx(4 * ratio**2, abs=1e-4),
+        "integral_limit": 0.0,
     }
     coasting = replace(
         slow, actuation_delay_s=0.0, left_motor=replace(slow.left_motor, coast_time_constant_s=2.0)
     )
     align = tuned_controller(coasting, 0.1)["controllers"]["default"]["align_pid"]
     ratio = COAST_REFERENCE_S / 2.0
-    assert align == {"kp": pytest.approx(6 * ratio), "ki": pytest.approx(4 * ratio**2)}
+    assert align == {
+        "kp": pytest.approx(6 * ratio),
+        "ki": pytest.approx(4 * ratio**2),
+        "integral_limit": 0.0,
+    }
     assert tuned["wheels"]["left"]["brake_pwm_per_rad_s"] == pytest.approx(
         (0.54 / braked - 1) / 0.12, abs=1e-3
     )
@@ -478,6 +492,8 @@ def test_the_shipped_profiles_are_what_tune_makes_of_them(tmp_path: Path, name: 
     hold = {"vc200-nominal.yaml": 0.0, "vc200.yaml": SPREAD_RETRY_HOLD_S}.get(name, RETRY_HOLD_S)
     assert tuned.retry.retry_corridor_hold_s == hold
     assert tuned.trim.trim_enabled and tuned.trim.trim_learn
+    # ... the drawn one's alignment integral held within ALIGN_INTEGRAL_LIMIT_RAD_S
+    assert tuned.align_pid.integral_limit == (0.5 if name == "vc200.yaml" else 0.0)
     assert (tuned.trim.trim_stop_angle_rad > 0.006) == (name != "vc200-nominal.yaml")
     assert (tuned.trim.trim_max_pulses == SPREAD_TRIM_PULSES) == (name == "vc200.yaml")
     # ... and sidesteps beyond its band: the scattering one's 3 mm, the drawn one's 10 mm

@@ -21,6 +21,7 @@ base: vc200.yaml
 controllers:
   default:
     align_pid:
+      integral_limit: 0.0
       ki: 1.5503
       kp: 3.7354
     corner:

@@ -51,6 +51,7 @@
 controllers:
   default:
     align_pid:
+      integral_limit: 0.5
       ki: 0.3563
       kp: 1.7908
     corner:

@@ -1,7 +1,8 @@
 """Batched PID controller with the legacy (simple-pid 2.x) semantics.
 
 Per step, for each robot: ``error = setpoint - measurement``; P on the error; the integral
-``+= ki * error * dt`` is clamped to the output limits (anti-windup); the derivative is on the
+``+= ki * error * dt`` is clamped to the output limits (anti-windup; or tighter, to
+±``integral_limit``); the derivative is on the
 measurement (``-kd * d(measurement) / dt``, zero on the first call after a reset); the sum is
 clamped to the output limits. ``dt_s`` is explicit; nothing reads a clock. simple-pid times its
 first step from its creation: ``first_dt_s`` > 0 is what the first step after ``arm`` (a
@@ -57,6 +58,11 @@ class PIDConfig:
     output_min: float = -1.0
     output_max: float = 1.0
     first_dt_s: float = non_negative(0.0)
+    # the integral's own bound, ±integral_limit within the output limits (0: the output
+    # limits alone, as simple-pid): a loop that answers through a slow plant winds its
+    # integral up over the plant's lag and then holds the output against its error while it
+    # unwinds (README "Trim at rest": the alignment PID over the VC200 spread's slow draws)
+    integral_limit: float = non_negative(0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -84,9 +90,15 @@ class PID:
     which for small N costs a fraction of K separate loops."""
 
     def __init__(self, config: Union[PIDConfig, Sequence[PIDConfig]], n: int) -> None:
-        names = ("kp", "ki", "kd", "output_min", "output_max", "first_dt_s")
+        names = ("kp", "ki", "kd", "output_min", "output_max", "first_dt_s", "integral_limit")
         shape, values = per_loop(config, PIDConfig, n, *names)
-        self.kp, self.ki, self.kd, self.low, self.high, self.first_dt = values
+        self.kp, self.ki, self.kd, self.low, self.high, self.first_dt = values[:6]
+        # the integral's bounds: the output limits, or within them ±integral_limit
+        limit = np.asarray(values[6], dtype=float)
+        self.integral_low, self.integral_high = self.low, self.high
+        if np.any(limit > 0):
+            self.integral_low = np.where(limit > 0, np.maximum(self.low, -limit), self.low)
+            self.integral_high = np.where(limit > 0, np.minimum(self.high, limit), self.high)
         self.integral = np.zeros(shape)
         self.last_measurement = np.zeros(shape)
         self.has_last = np.zeros(shape, dtype=bool)
@@ -138,7 +150,7 @@ class PID:
         gained = self.ki * error * step_dt
         if integrate is not None:
             gained = np.where(integrate, gained, 0.0)
-        integral = clamp(self.integral + gained, lo, hi)
+        integral = clamp(self.integral + gained, self.integral_low, self.integral_high)
         output = clamp(self.kp * error + integral - self.kd * d_meas / dt_s, lo, hi)
         if active is None:
             self.integral = integral
