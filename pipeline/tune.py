@@ -405,8 +405,8 @@ ALIGN_LEARN_SWINGS = 4
 # ... and its alignment PID's integral held within this many rad/s of wheel difference (a fifth
 # of the base speed; PIDConfig.integral_limit): over the slow draws' swings it wound up to
 # 1-1.6 rad/s and then, unwinding, held the robot turned toward the wall for seconds (3
-# collisions and 6 ALIGN timeouts in 26,000 trials, seeds 0-12; limited, none and 2; 0.3
-# collided 2 of 16,000 and failed 23, 0.7 and 1.0 were as without, 16)
+# collisions and 9 timeouts in 26,000 trials, seeds 0-12; limited, none and 4; on seeds 0-7
+# 0.3 collided 2 of 16,000 and failed 23, 0.7 and 1.0 failed 16, 17 without)
 ALIGN_INTEGRAL_LIMIT_RAD_S = 0.5
 # ... and its corridor exits held this long before a retry backs it off (vc200.yaml, 1000
 # trials per wall, seed 0, --max-retries 2: docked straight / L 979 / 947 backing off at once,
