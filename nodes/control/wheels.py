@@ -30,7 +30,9 @@ setpoint instead of at the ramp's overshoot. ``brake_pwm_per_rad_s`` (0, off, in
 legacy loops) brakes a wheel told to stop that still turns: the PWM opposes its motion, so a
 motor that would coast for a second (a VC200 identified from its rides' commands) stops in a
 few tenths, and ``brake_boost_s`` (0, off) boosts that brake where the wheel slows far slower
-than that (a motor several times slower than the fit). ``rein_pwm_s`` (0, off, in the fixed
+than that (a motor several times slower than the fit), and ``brake_creep_pwm_s`` (0, off)
+raises a brake that, once the stop should be over, still only lets its wheel coast (a dead
+zone read low). ``rein_pwm_s`` (0, off, in the fixed
 and legacy loops) lowers the integral of a wheel far faster than asked (the monitor's runaway
 threshold) at that rate: a motor far stronger than the fit turns a few PWM into several times
 its setpoint.
