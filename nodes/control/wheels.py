@@ -77,11 +77,11 @@ BRAKE_REVERSE_RAD_S = 0.1
 # speeding up when it is braked); and the share of that speed a wheel may lag its ramp by
 # (one near rest creeps on past the ramp's end)
 BRAKE_BOOST_MAX = 16.0
+BOOST_FROM_RAD_S = 2.0
+BOOST_MARGIN = 0.15
 # WheelConfig.brake_creep_pwm_s: a braked wheel that, slowing as it does, would take longer
 # than this to come to rest is coasting, not braked
 CREEP_HORIZON_S = 1.0
-BOOST_FROM_RAD_S = 2.0
-BOOST_MARGIN = 0.15
 # WheelConfig.gain_learn_swings: a swing counts toward a run within this long of the one
 # before (a loop's own limit cycle swings its wheel every 0.1-0.3 s, a steering's swing on a
 # slow motor every few seconds); and the least share of its PI gains a wheel's swings leave
@@ -612,12 +612,10 @@ class WheelController:
             above = self.driven.margin_pwm(self._gain_sd)
             base = base + np.where(np.isfinite(seen) & ~moving, above, 0.0)
         excess = rate * speed
-        if self._any_creep:
-            base = base + np.where(moving, 0.0, self.creep)
         if self._any_boost:
             excess = excess * self._boosted(braking & ~moving, moving, along, dt_s)
         if self._any_creep:
-            self._creeping(braking & ~moving, moving, along, dt_s)
+            base = base + np.where(moving, 0.0, self._crept(braking & ~moving, moving, along, dt_s))
         force = np.minimum(base + excess, self.pwm_limit)
         result: FloatArray = np.where(braking, -self.direction * force, pwm)
         return result
@@ -661,18 +659,20 @@ class WheelController:
         self.released = self.released & ~afresh
         return boost
 
-    def _creeping(
+    def _crept(
         self, braking: BoolArray, moving: BoolArray, along: FloatArray, dt_s: ArrayLike
-    ) -> None:
-        """WheelConfig.brake_creep_pwm_s: what each wheel's stop adds to its brake from the
-        next step on, grown where the stop has braked past its fit's time and the wheel, at
-        the rate the boost saw it slow, would not rest within CREEP_HORIZON_S; 0 again once
-        it is driven or at rest."""
+    ) -> FloatArray:
+        """WheelConfig.brake_creep_pwm_s: what each wheel's stop adds to its brake at this
+        step (its steps so far grew it); for the next one grown where the stop has braked
+        past its fit's time and the wheel, at the rate the boost saw it slow, would not rest
+        within CREEP_HORIZON_S, and 0 again once it is driven or at rest."""
+        added = self.creep
         coasting = braking & (self._braked_s > self._creep_after_s)
         coasting &= along > np.maximum(self._decel, 0.0) * CREEP_HORIZON_S
         grown = self.creep + self._creep_rate * dt_s
         self.creep = np.where(coasting, grown, self.creep)
         self.creep = np.where(moving | (along < REST_SPEED_RAD_S), 0.0, self.creep)
+        return added
 
     def _learnt(self, braking: BoolArray, moving: BoolArray, along: FloatArray) -> FloatArray:
         """WheelConfig.brake_learn: each wheel's brake gain scale, halved where its stop's
